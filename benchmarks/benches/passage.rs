@@ -1,0 +1,26 @@
+//! One Section 5.2 passage: 360 km/h, 16 modes, 12 vehicles, dt = 1 ms, 3300 steps.
+use criterion::{criterion_group, criterion_main, Criterion};
+use maglev_env::{Params, Simulation};
+use std::hint::black_box;
+use std::sync::Arc;
+
+fn passage(c: &mut Criterion) {
+    let params = Params::resonance();
+    let model = Arc::new(maglev_env::Model::new(&params).expect("preset is valid"));
+    c.bench_function("section_5_2_passage_gap_feedback", |b| {
+        b.iter(|| {
+            let mut sim = Simulation::new(Arc::clone(&model));
+            black_box(sim.run_to_end())
+        })
+    });
+    let mut psd = params.clone();
+    psd.irregularity.kind = maglev_env::IrregularityKind::Psd;
+    let model_psd = Arc::new(maglev_env::Model::new(&psd).expect("preset is valid"));
+    c.bench_function("section_5_2_passage_psd_guideway", |b| {
+        b.iter(|| black_box(Simulation::new(Arc::clone(&model_psd)).run_to_end()))
+    });
+    c.bench_function("model_build_psd_profile", |b| b.iter(|| black_box(maglev_env::Model::new(&psd))));
+}
+
+criterion_group!(benches, passage);
+criterion_main!(benches);

@@ -1,0 +1,180 @@
+//! Guideway irregularity r(x) from the power spectral density of Eq. 26.
+//!
+//! S(Omega) = Av Omega_c^2 / ((Omega^2 + Omega_r^2)(Omega^2 + Omega_c^2))  (m^2 / (rad/m)).
+//!
+//! Convention: S is **one-sided** in the spatial circular frequency Omega (rad/m), so that the
+//! variance of r over the generated band is sigma^2 = int_{Omega_min}^{Omega_max} S(Omega) dOmega.
+//! The spectral representation is
+//! r(x) = sum_j sqrt(2 S(Omega_j) dOmega) cos(Omega_j x + theta_j),
+//! Omega_j = Omega_min + (j + 1/2) dOmega, theta_j uniform in [0, 2 pi) from a seeded ChaCha8
+//! generator. The profile and its first two derivatives are tabulated once on a uniform grid
+//! (16 points per shortest wavelength) and interpolated linearly during the run.
+
+use crate::params::IrregularityParams;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::f64::consts::PI;
+
+/// Eq. 26: one-sided PSD S(Omega) (m^2 per rad/m).
+pub fn psd(p: &IrregularityParams, omega: f64) -> f64 {
+    p.av * p.omega_c.powi(2)
+        / ((omega * omega + p.omega_r.powi(2)) * (omega * omega + p.omega_c.powi(2)))
+}
+
+/// The closed-form integral of S over [a, b]: the exact variance of the band (m^2).
+pub fn band_variance(p: &IrregularityParams, a: f64, b: f64) -> f64 {
+    // Partial fractions: 1/((w^2+r^2)(w^2+c^2)) = (1/(c^2-r^2)) (1/(w^2+r^2) - 1/(w^2+c^2)).
+    let (r, c) = (p.omega_r, p.omega_c);
+    let f = |w: f64| ((w / r).atan() / r - (w / c).atan() / c) / (c * c - r * r);
+    p.av * c * c * (f(b) - f(a))
+}
+
+/// A tabulated irregularity profile r(x), r'(x), r''(x) over [x0, x0 + n dx].
+#[derive(Debug, Clone)]
+pub struct Profile {
+    x0: f64,
+    inv_dx: f64,
+    /// Interleaved samples [r, r', r''] per grid point (m, -, 1/m).
+    samples: Vec<[f64; 3]>,
+}
+
+impl Profile {
+    /// A smooth guideway: r = 0 everywhere.
+    pub fn smooth() -> Profile {
+        Profile {
+            x0: 0.0,
+            inv_dx: 1.0,
+            samples: Vec::new(),
+        }
+    }
+
+    /// Draw the realisation of `p` over [x_from, x_to] (m).
+    pub fn generate(p: &IrregularityParams, x_from: f64, x_to: f64) -> Profile {
+        let m = p.components;
+        let d_omega = (p.omega_max - p.omega_min) / m as f64;
+        let mut rng = ChaCha8Rng::seed_from_u64(p.seed);
+        let dx = 2.0 * PI / p.omega_max / 16.0;
+        let n = ((x_to - x_from) / dx).ceil() as usize + 2;
+        let mut samples = vec![[0.0; 3]; n];
+        for j in 0..m {
+            let omega = p.omega_min + (j as f64 + 0.5) * d_omega;
+            let amp = (2.0 * psd(p, omega) * d_omega).sqrt();
+            let theta: f64 = rng.random::<f64>() * 2.0 * PI;
+            // Rotate the phasor exp(i (omega x + theta)) along the grid: one sin/cos per component.
+            let (ds, dc) = (omega * dx).sin_cos();
+            let (mut s, mut c) = (omega * x_from + theta).sin_cos();
+            for sample in samples.iter_mut() {
+                sample[0] += amp * c;
+                sample[1] -= amp * omega * s;
+                sample[2] -= amp * omega * omega * c;
+                let c_next = c * dc - s * ds;
+                s = s * dc + c * ds;
+                c = c_next;
+            }
+        }
+        Profile {
+            x0: x_from,
+            inv_dx: 1.0 / dx,
+            samples,
+        }
+    }
+
+    /// Whether the profile is identically zero.
+    pub fn is_smooth(&self) -> bool {
+        self.samples.is_empty()
+    }
+
+    /// [r, dr/dx, d2r/dx2] at x (m, -, 1/m); held constant beyond the tabulated range.
+    #[inline]
+    pub fn at(&self, x: f64) -> [f64; 3] {
+        if self.samples.is_empty() {
+            return [0.0; 3];
+        }
+        let last = self.samples.len() - 1;
+        let u = ((x - self.x0) * self.inv_dx).clamp(0.0, last as f64);
+        let i = (u as usize).min(last.saturating_sub(1));
+        let w = u - i as f64;
+        let (a, b) = (&self.samples[i], &self.samples[(i + 1).min(last)]);
+        [
+            a[0] + w * (b[0] - a[0]),
+            a[1] + w * (b[1] - a[1]),
+            a[2] + w * (b[2] - a[2]),
+        ]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::{IrregularityKind, Params};
+
+    fn params(seed: u64) -> IrregularityParams {
+        let mut p = Params::resonance().irregularity;
+        p.kind = IrregularityKind::Psd;
+        p.seed = seed;
+        p
+    }
+
+    /// Over one period 2 pi / dOmega the harmonics are orthogonal, so the sample variance of any
+    /// realisation equals sum_j S(Omega_j) dOmega; the midpoint rule puts that within 0.5 % of
+    /// the closed-form integral of S for 512 components over [2 pi/100, 2 pi] rad/m.
+    #[test]
+    fn sample_variance_matches_psd_integral() {
+        let p = params(7);
+        let d_omega = (p.omega_max - p.omega_min) / p.components as f64;
+        let period = 2.0 * PI / d_omega;
+        let prof = Profile::generate(&p, 0.0, period);
+        let n = 200_000;
+        let (mut sum, mut sum2) = (0.0, 0.0);
+        for i in 0..n {
+            let r = prof.at(period * i as f64 / n as f64)[0];
+            sum += r;
+            sum2 += r * r;
+        }
+        let var = sum2 / n as f64 - (sum / n as f64).powi(2);
+        let exact = band_variance(&p, p.omega_min, p.omega_max);
+        assert!(
+            (var / exact - 1.0).abs() < 0.01,
+            "sample {var:e} vs integral {exact:e}"
+        );
+        // And the closed form agrees with a numerical quadrature of Eq. 26.
+        let m = 200_000;
+        let h = (p.omega_max - p.omega_min) / m as f64;
+        let quad: f64 = (0..m)
+            .map(|j| psd(&p, p.omega_min + (j as f64 + 0.5) * h) * h)
+            .sum();
+        assert!((quad / exact - 1.0).abs() < 1e-6);
+    }
+
+    /// At grid nodes the central difference of the interpolated profile over one grid spacing
+    /// has a truncation error of (Omega dx)^2 / 6 <= 2.6 % for the shortest wavelength
+    /// (16 points per wavelength); the tabulated derivatives must agree within that.
+    #[test]
+    fn derivatives_are_consistent() {
+        let p = params(3);
+        let prof = Profile::generate(&p, -10.0, 40.0);
+        let dx = 1.0 / prof.inv_dx;
+        let (mut err1, mut err2, mut ref1, mut ref2) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+        for i in 1..(prof.samples.len() - 1) {
+            let x = prof.x0 + i as f64 * dx;
+            let [_, d, dd] = prof.at(x);
+            let fd = (prof.at(x + dx)[0] - prof.at(x - dx)[0]) / (2.0 * dx);
+            let fdd = (prof.at(x + dx)[1] - prof.at(x - dx)[1]) / (2.0 * dx);
+            err1 = err1.max((fd - d).abs());
+            err2 = err2.max((fdd - dd).abs());
+            ref1 = ref1.max(d.abs());
+            ref2 = ref2.max(dd.abs());
+        }
+        assert!(err1 < 0.026 * ref1, "r': {err1:e} vs {ref1:e}");
+        assert!(err2 < 0.026 * ref2, "r'': {err2:e} vs {ref2:e}");
+    }
+
+    #[test]
+    fn seeds_are_deterministic_and_distinct() {
+        let a = Profile::generate(&params(1), 0.0, 50.0);
+        let b = Profile::generate(&params(1), 0.0, 50.0);
+        let c = Profile::generate(&params(2), 0.0, 50.0);
+        assert_eq!(a.at(12.34)[0].to_bits(), b.at(12.34)[0].to_bits());
+        assert_ne!(a.at(12.34)[0], c.at(12.34)[0]);
+    }
+}

@@ -1,0 +1,37 @@
+//! # maglev-env
+//!
+//! A series of identical maglev vehicles crossing a simply supported flexible guideway at
+//! constant speed, after J.D. Yau, "Vibration control of maglev vehicles traveling over a
+//! flexible guideway" (Sections 2, 3 and 5). Pure Rust: parameters ([`params`]), the modal
+//! guideway ([`guideway`]), the vehicle models ([`vehicle`]), control laws and their stability
+//! ([`control`]), guideway irregularity ([`irregularity`]), the Newmark constants ([`solver`]),
+//! the stepper ([`simulation`]) and what a run reports ([`metrics`]).
+//!
+//! ```
+//! use maglev_env::{Params, Simulation};
+//! let mut p = Params::preset("resonance").unwrap();
+//! p.train.speed_kmh = 200.0;
+//! let summary = Simulation::from_params(&p).unwrap().run_to_end();
+//! assert_eq!(summary.status.as_str(), "ok");
+//! ```
+//!
+//! The derivation of every equation as implemented is in `docs/model.md`.
+
+pub mod control;
+pub mod guideway;
+pub mod irregularity;
+pub mod metrics;
+pub mod params;
+pub mod simulation;
+pub mod solver;
+pub mod vehicle;
+
+pub use control::{stability, Controller, StabilityReport};
+pub use metrics::{History, Status, Summary};
+pub use params::{ConfigError, ControlLaw, IrregularityKind, Params, VehicleModel};
+pub use simulation::{Model, Simulation};
+
+/// Run `params` to the end and summarise (validation errors are returned, never panics).
+pub fn simulate(params: &Params) -> Result<Summary, ConfigError> {
+    Ok(Simulation::from_params(params)?.run_to_end())
+}

@@ -1,0 +1,117 @@
+//! What a run reports: the status, the response maxima of Section 5, and optional histories.
+
+use serde::{Deserialize, Serialize};
+use std::io::Write;
+
+/// How a run ended (or stands).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    /// Running, or finished with every gap inside (0, 2 h0).
+    Ok,
+    /// A gap left (0, 2 h0) or a state became non-finite.
+    LevitationLost,
+    /// The equilibrium iteration did not reach the tolerance within `max_iterations`.
+    NotConverged,
+}
+
+impl Status {
+    /// The status word used in JSON and CSV.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Status::Ok => "ok",
+            Status::LevitationLost => "levitation_lost",
+            Status::NotConverged => "not_converged",
+        }
+    }
+}
+
+/// Where and when a run failed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Failure {
+    /// Time of the failure (s).
+    pub time: f64,
+    /// Vehicle index (0-based, 0 = first into the span), when one vehicle is to blame.
+    pub vehicle: Option<usize>,
+    /// What happened, in words.
+    pub reason: String,
+}
+
+/// Running maxima over vehicles and time.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// `ok`, `levitation_lost` or `not_converged`.
+    pub status: Status,
+    /// a_v,max: max over vehicles and time of |car-body acceleration y2''| (m/s^2).
+    pub a_v_max: f64,
+    /// a_g,max: max over time of |mid-span guideway acceleration| (m/s^2).
+    pub a_g_max: f64,
+    /// Max over time of |mid-span deflection| (m).
+    pub u_mid_max: f64,
+    /// Smallest gap of any vehicle (m); `None` for vehicle models without a gap.
+    pub gap_min: Option<f64>,
+    /// Largest gap of any vehicle (m); `None` for vehicle models without a gap.
+    pub gap_max: Option<f64>,
+    /// Simulated time reached (s).
+    pub t_end: f64,
+    /// Newmark steps taken.
+    pub steps: usize,
+    /// Mean equilibrium iterations per step.
+    pub mean_iterations: f64,
+    /// Per-vehicle max |y2''| (m/s^2), vehicle 0 first into the span.
+    pub a_v_max_per_vehicle: Vec<f64>,
+    /// a_v,max of the first vehicle (m/s^2).
+    pub a_v_max_first: f64,
+    /// a_v,max of the last vehicle (m/s^2).
+    pub a_v_max_last: f64,
+    /// Set when status is not `ok`.
+    pub failure: Option<Failure>,
+}
+
+/// Time histories recorded each step: t, u_mid, a_mid, then per vehicle (gap, a_v, e).
+#[derive(Debug, Clone, Default)]
+pub struct History {
+    /// Number of vehicles.
+    pub vehicles: usize,
+    /// Row-major values, `3 + 3 vehicles` per row.
+    pub data: Vec<f64>,
+}
+
+impl History {
+    /// Values per row.
+    pub fn width(&self) -> usize {
+        3 + 3 * self.vehicles
+    }
+
+    /// Number of rows recorded.
+    pub fn rows(&self) -> usize {
+        self.data.len() / self.width()
+    }
+
+    /// Column names: `t, u_mid, a_mid, gap_1, a_v_1, flux_error_1, ...` (1-based vehicles).
+    pub fn header(&self) -> Vec<String> {
+        let mut h = vec!["t".to_string(), "u_mid".to_string(), "a_mid".to_string()];
+        for k in 1..=self.vehicles {
+            h.push(format!("gap_{k}"));
+            h.push(format!("a_v_{k}"));
+            h.push(format!("flux_error_{k}"));
+        }
+        h
+    }
+
+    /// One column by name.
+    pub fn column(&self, name: &str) -> Option<Vec<f64>> {
+        let j = self.header().iter().position(|h| h == name)?;
+        Some(self.data.chunks(self.width()).map(|r| r[j]).collect())
+    }
+
+    /// Write as CSV (header first).
+    pub fn write_csv<W: Write>(&self, mut w: W) -> std::io::Result<()> {
+        writeln!(w, "{}", self.header().join(","))?;
+        for row in self.data.chunks(self.width()) {
+            let line: Vec<String> = row.iter().map(|x| format!("{x:e}")).collect();
+            writeln!(w, "{}", line.join(","))?;
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,799 @@
+//! Configuration: plain serde structs in SI units, the embedded presets, layered loading
+//! (preset, then TOML file, then `section.key=value` overrides) and validation.
+//!
+//! Every field is named after the paper's symbol (Yau, "Vibration control of maglev vehicles
+//! traveling over a flexible guideway"); the equations are cited in each doc comment.
+//! Validation happens once, here: a [`Params`] that passed [`Params::validate`] builds a model
+//! without panics.
+
+use serde::{Deserialize, Serialize};
+use std::fmt;
+
+/// Gravitational acceleration g (m/s^2), used for p0 = (m1 + m2) g (Eq. 2 and 6).
+pub const GRAVITY: f64 = 9.81;
+
+/// A configuration error: the offending field, the value given, and what is allowed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("invalid configuration: {field} = {value}: {allowed}")]
+pub struct ConfigError {
+    /// Dotted field name, e.g. `guideway.length`.
+    pub field: String,
+    /// The value as given (or a description of it).
+    pub value: String,
+    /// What would have been accepted.
+    pub allowed: String,
+}
+
+impl ConfigError {
+    /// Build an error for `field` with the given value and the allowed range.
+    pub fn new(
+        field: impl Into<String>,
+        value: impl fmt::Display,
+        allowed: impl Into<String>,
+    ) -> Self {
+        ConfigError {
+            field: field.into(),
+            value: value.to_string(),
+            allowed: allowed.into(),
+        }
+    }
+}
+
+/// The simply supported Bernoulli-Euler guideway (Eq. 1, 3, 13-15).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GuidewayParams {
+    /// Span L (m).
+    pub length: f64,
+    /// Flexural rigidity EI (N m^2).
+    pub ei: f64,
+    /// Mass per unit length m (kg/m).
+    pub mass: f64,
+    /// Viscous damping per unit length c (N s/m^2), Eq. 1.
+    pub damping: f64,
+    /// Number of sine modes in the modal superposition, Eq. 13.
+    pub modes: usize,
+}
+
+/// Which vehicle model rides the guideway.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum VehicleModel {
+    /// The paper's two-dof maglev oscillator with the control-error dof (Eq. 4-12).
+    Maglev,
+    /// A single sprung mass m2 on (kv, cv) whose lower end follows the guideway surface.
+    SprungMass,
+    /// A constant force p0 with no dynamics.
+    MovingForce,
+}
+
+impl VehicleModel {
+    /// The configuration name of the model.
+    pub fn name(self) -> &'static str {
+        match self {
+            VehicleModel::Maglev => "maglev",
+            VehicleModel::SprungMass => "sprung-mass",
+            VehicleModel::MovingForce => "moving-force",
+        }
+    }
+}
+
+/// One vehicle of the train (Table 2; Eq. 4-8).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VehicleParams {
+    /// Vehicle model.
+    pub model: VehicleModel,
+    /// Magnet (wheel-set) mass m1 (kg).
+    pub m1: f64,
+    /// Car-body mass m2 (kg).
+    pub m2: f64,
+    /// Primary suspension damping cv (N s/m).
+    pub cv: f64,
+    /// Primary suspension stiffness kv (N/m).
+    pub kv: f64,
+    /// Nominal levitation gap h0 (m).
+    pub h0: f64,
+    /// Nominal coil current i0 (A).
+    pub i0: f64,
+    /// Coil resistance R0 (ohm), Eq. 7.
+    pub r0: f64,
+    /// Static load p0 (N); `(m1 + m2) g` when absent (`m2 g` for the sprung mass), Eq. 6.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub p0: Option<f64>,
+}
+
+/// The train: N identical vehicles at equal spacing d and constant speed v (Eq. 2).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainParams {
+    /// Number of vehicles N.
+    pub count: usize,
+    /// Vehicle spacing d (m).
+    pub spacing: f64,
+    /// Speed v (km/h).
+    pub speed_kmh: f64,
+}
+
+/// Which control law sets the coil voltage.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ControlLaw {
+    /// Eq. 9-12 exactly: PI on the flux error e = gamma0 - i/h. Open-loop unstable.
+    Paper,
+    /// The same PI plus gap feedback kg (h - h0) + kd dh/dt in the voltage.
+    GapFeedback,
+}
+
+impl ControlLaw {
+    /// The configuration name of the law.
+    pub fn name(self) -> &'static str {
+        match self {
+            ControlLaw::Paper => "paper",
+            ControlLaw::GapFeedback => "gap-feedback",
+        }
+    }
+}
+
+/// The on-board controller (Eq. 9-10 and the gap-feedback extension, `docs/model.md`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControlParams {
+    /// Control law.
+    pub law: ControlLaw,
+    /// Integral gain Ki (V m/A/s), Eq. 9.
+    pub ki: f64,
+    /// Proportional gain Kp (V m/A); `2 zeta sqrt(Gamma0 Ki)` when absent (Eq. 10).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kp: Option<f64>,
+    /// Equivalent damping ratio zeta of the flux-error equation (Eq. 10).
+    pub zeta: f64,
+    /// Gap-feedback gain kg (V/m); ignored by the `paper` law.
+    pub kg: f64,
+    /// Gap-rate feedback gain kd (V s/m); ignored by the `paper` law.
+    pub kd: f64,
+}
+
+/// Kind of guideway irregularity.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum IrregularityKind {
+    /// Smooth guideway, r(x) = 0.
+    None,
+    /// A seeded realisation of the PSD of Eq. 26.
+    Psd,
+}
+
+/// Guideway irregularity r(x) from the PSD of Eq. 26, one-sided in Omega (rad/m).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IrregularityParams {
+    /// `none` or `psd`.
+    pub kind: IrregularityKind,
+    /// Roughness coefficient Av (m rad), Eq. 26.
+    pub av: f64,
+    /// Omega_r (rad/m), Eq. 26 (printed 2.06e-6; the German spectrum uses 0.0206).
+    pub omega_r: f64,
+    /// Omega_c (rad/m), Eq. 26.
+    pub omega_c: f64,
+    /// Lower end of the generated band (rad/m): the longest wavelength is 2 pi / omega_min.
+    pub omega_min: f64,
+    /// Upper end of the generated band (rad/m): the shortest wavelength is 2 pi / omega_max.
+    pub omega_max: f64,
+    /// Number of harmonic components of the spectral representation.
+    pub components: usize,
+    /// Seed of the ChaCha8 generator for the random phases.
+    pub seed: u64,
+}
+
+/// Newmark-beta integration with the incremental-iterative scheme (Eq. 16-22).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolverParams {
+    /// Time step dt (s).
+    pub dt: f64,
+    /// Newmark beta (1/4: average acceleration).
+    pub beta: f64,
+    /// Newmark gamma (1/2).
+    pub gamma: f64,
+    /// Tolerance of the equilibrium check, Eq. 22, on the acceleration-equivalent unbalance
+    /// norm (m/s^2); see `docs/model.md`.
+    pub tolerance: f64,
+    /// Maximum number of iterations per step; exceeding it ends the run `not_converged`.
+    pub max_iterations: usize,
+    /// End time (s); `(L + N d) / v` when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub t_end: Option<f64>,
+}
+
+/// The complete, validated-at-build configuration of one run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Params {
+    /// `[guideway]`
+    pub guideway: GuidewayParams,
+    /// `[vehicle]`
+    pub vehicle: VehicleParams,
+    /// `[train]`
+    pub train: TrainParams,
+    /// `[control]`
+    pub control: ControlParams,
+    /// `[irregularity]`
+    pub irregularity: IrregularityParams,
+    /// `[solver]`
+    pub solver: SolverParams,
+}
+
+/// The names of the embedded presets.
+pub const PRESETS: &[&str] = &["resonance", "tr06", "biggs"];
+
+/// Keys allowed in each section (the optional ones included).
+pub const SECTION_KEYS: &[(&str, &[&str])] = &[
+    ("guideway", &["length", "ei", "mass", "damping", "modes"]),
+    (
+        "vehicle",
+        &["model", "m1", "m2", "cv", "kv", "h0", "i0", "r0", "p0"],
+    ),
+    ("train", &["count", "spacing", "speed_kmh"]),
+    ("control", &["law", "ki", "kp", "zeta", "kg", "kd"]),
+    (
+        "irregularity",
+        &[
+            "kind",
+            "av",
+            "omega_r",
+            "omega_c",
+            "omega_min",
+            "omega_max",
+            "components",
+            "seed",
+        ],
+    ),
+    (
+        "solver",
+        &[
+            "dt",
+            "beta",
+            "gamma",
+            "tolerance",
+            "max_iterations",
+            "t_end",
+        ],
+    ),
+];
+
+fn default_irregularity() -> IrregularityParams {
+    IrregularityParams {
+        kind: IrregularityKind::None,
+        av: 1.5e-7,
+        omega_r: 2.06e-6,
+        omega_c: 0.825,
+        omega_min: 2.0 * std::f64::consts::PI / 100.0,
+        omega_max: 2.0 * std::f64::consts::PI / 1.0,
+        components: 512,
+        seed: 0,
+    }
+}
+
+fn default_solver() -> SolverParams {
+    SolverParams {
+        dt: 1e-3,
+        beta: 0.25,
+        gamma: 0.5,
+        tolerance: 1e-3,
+        max_iterations: 20,
+        t_end: None,
+    }
+}
+
+/// Gap-feedback gains by the documented rule kg = 5 R0 gamma0, kd = (1.5 s) R0 gamma0
+/// (`docs/model.md`): for Tables 1-2 this gives kg = 1.0e4 V/m and kd = 3.0e3 V s/m.
+pub fn gap_feedback_rule(r0: f64, i0: f64, h0: f64) -> (f64, f64) {
+    let r0_gamma0 = r0 * i0 / h0;
+    (5.0 * r0_gamma0, 1.5 * r0_gamma0)
+}
+
+impl Params {
+    /// The embedded preset `name`: `resonance` (Tables 1-2, Section 5.2, the default),
+    /// `tr06` (Section 5.1) or `biggs` (the sprung-mass benchmark).
+    pub fn preset(name: &str) -> Result<Params, ConfigError> {
+        match name {
+            "resonance" => Ok(Self::resonance()),
+            "tr06" => Ok(Self::tr06()),
+            "biggs" => Ok(Self::biggs()),
+            other => Err(ConfigError::new(
+                "preset",
+                other,
+                format!("one of {}", PRESETS.join(", ")),
+            )),
+        }
+    }
+
+    /// Section 5.2: Tables 1 and 2, 12 vehicles at the resonant speed 360 km/h, Kp = 0.24,
+    /// Ki = 2.28 (Kp from zeta = 0.4), gap-feedback law.
+    pub fn resonance() -> Params {
+        let (kg, kd) = gap_feedback_rule(0.8, 25.0, 0.01);
+        Params {
+            guideway: GuidewayParams {
+                length: 30.0,
+                ei: 7.9e10,
+                mass: 1.5e4,
+                damping: 3.77e4,
+                modes: 16,
+            },
+            vehicle: VehicleParams {
+                model: VehicleModel::Maglev,
+                m1: 3.0e3,
+                m2: 1.0e4,
+                cv: 1.5e4,
+                kv: 3.0e5,
+                h0: 0.01,
+                i0: 25.0,
+                r0: 0.8,
+                p0: Some(1.28e5),
+            },
+            train: TrainParams {
+                count: 12,
+                spacing: 25.0,
+                speed_kmh: 360.0,
+            },
+            control: ControlParams {
+                law: ControlLaw::GapFeedback,
+                ki: 2.28,
+                kp: None,
+                zeta: 0.4,
+                kg,
+                kd,
+            },
+            irregularity: default_irregularity(),
+            solver: default_solver(),
+        }
+    }
+
+    /// Section 5.1: the TR06 vehicle as eight two-dof sets at d = 3 m on the 24.854 m concrete
+    /// span at 400 km/h with (Ki, Kp) = (6.0, 0.01). The paper gives no guideway damping: we use
+    /// 1 % of critical in mode 1 (EN 1991-2 for prestressed spans over 20 m): c = 2 (0.01) m w1.
+    pub fn tr06() -> Params {
+        let (length, ei, mass): (f64, f64, f64) = (24.854, 24.56e9, 3760.0);
+        let omega1 = (std::f64::consts::PI / length).powi(2) * (ei / mass).sqrt();
+        let damping = 2.0 * 0.01 * mass * omega1;
+        let (kg, kd) = gap_feedback_rule(1.10, 37.0, 0.008);
+        Params {
+            guideway: GuidewayParams {
+                length,
+                ei,
+                mass,
+                damping,
+                modes: 16,
+            },
+            vehicle: VehicleParams {
+                model: VehicleModel::Maglev,
+                m1: 4000.0,
+                m2: 3700.0,
+                cv: 10.6e3,
+                kv: 85e3,
+                h0: 0.008,
+                i0: 37.0,
+                r0: 1.10,
+                p0: None,
+            },
+            train: TrainParams {
+                count: 8,
+                spacing: 3.0,
+                speed_kmh: 400.0,
+            },
+            control: ControlParams {
+                law: ControlLaw::GapFeedback,
+                ki: 6.0,
+                kp: Some(0.01),
+                zeta: 0.4,
+                kg,
+                kd,
+            },
+            irregularity: default_irregularity(),
+            solver: default_solver(),
+        }
+    }
+
+    /// The classic sprung-mass benchmark (Biggs; Yang, Yau and Wu 2004): L = 25 m,
+    /// EI = 2.87e9 x 2.90 N m^2, m = 2303 kg/m, one 5750 kg mass on kv = 1595 kN/m at 100 km/h,
+    /// no damping anywhere.
+    pub fn biggs() -> Params {
+        let mut p = Self::resonance();
+        p.guideway = GuidewayParams {
+            length: 25.0,
+            ei: 2.87e9 * 2.90,
+            mass: 2303.0,
+            damping: 0.0,
+            modes: 16,
+        };
+        p.vehicle = VehicleParams {
+            model: VehicleModel::SprungMass,
+            m1: 1.0,
+            m2: 5750.0,
+            cv: 0.0,
+            kv: 1595e3,
+            h0: 0.01,
+            i0: 25.0,
+            r0: 0.8,
+            p0: None,
+        };
+        p.train = TrainParams {
+            count: 1,
+            spacing: 25.0,
+            speed_kmh: 100.0,
+        };
+        p
+    }
+
+    /// Speed v (m/s).
+    pub fn speed(&self) -> f64 {
+        self.train.speed_kmh / 3.6
+    }
+
+    /// Static load p0 (N), Eq. 6: the configured value, else (m1 + m2) g (m2 g for the sprung mass).
+    pub fn p0(&self) -> f64 {
+        self.vehicle.p0.unwrap_or(match self.vehicle.model {
+            VehicleModel::SprungMass => self.vehicle.m2 * GRAVITY,
+            _ => (self.vehicle.m1 + self.vehicle.m2) * GRAVITY,
+        })
+    }
+
+    /// Coil inductance factor Gamma0 = 2 K0 = 2 p0 (h0/i0)^2 (Eq. 6-7) (H m).
+    pub fn gamma0_inductance(&self) -> f64 {
+        2.0 * self.p0() * (self.vehicle.h0 / self.vehicle.i0).powi(2)
+    }
+
+    /// Proportional gain Kp: the configured one, else 2 zeta sqrt(Gamma0 Ki) (Eq. 10).
+    pub fn kp(&self) -> f64 {
+        self.control.kp.unwrap_or_else(|| {
+            kp_from_zeta(self.control.zeta, self.gamma0_inductance(), self.control.ki)
+        })
+    }
+
+    /// End time (s): the configured one, else (L + N d)/v.
+    pub fn t_end(&self) -> f64 {
+        self.solver.t_end.unwrap_or(
+            (self.guideway.length + self.train.count as f64 * self.train.spacing) / self.speed(),
+        )
+    }
+
+    /// Number of Newmark steps of the run: ceil(t_end / dt).
+    pub fn steps(&self) -> usize {
+        (self.t_end() / self.solver.dt - 1e-9).ceil().max(1.0) as usize
+    }
+
+    /// Check every field; the first violation is returned with its field, value and range.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let g = &self.guideway;
+        positive("guideway.length", g.length)?;
+        positive("guideway.ei", g.ei)?;
+        positive("guideway.mass", g.mass)?;
+        non_negative("guideway.damping", g.damping)?;
+        int_range("guideway.modes", g.modes, 1, 200)?;
+        let v = &self.vehicle;
+        positive("vehicle.m1", v.m1)?;
+        positive("vehicle.m2", v.m2)?;
+        non_negative("vehicle.cv", v.cv)?;
+        positive("vehicle.kv", v.kv)?;
+        range("vehicle.h0", v.h0, 1e-4, 1.0)?;
+        positive("vehicle.i0", v.i0)?;
+        non_negative("vehicle.r0", v.r0)?;
+        if let Some(p0) = v.p0 {
+            positive("vehicle.p0", p0)?;
+        }
+        let t = &self.train;
+        int_range("train.count", t.count, 1, 1000)?;
+        positive("train.spacing", t.spacing)?;
+        range("train.speed_kmh", t.speed_kmh, 1.0, 2000.0)?;
+        let c = &self.control;
+        range("control.ki", c.ki, 1e-6, 1e6)?;
+        if let Some(kp) = c.kp {
+            range("control.kp", kp, 0.0, 1e6)?;
+        }
+        range("control.zeta", c.zeta, 0.0, 100.0)?;
+        range("control.kg", c.kg, 0.0, 1e9)?;
+        range("control.kd", c.kd, 0.0, 1e9)?;
+        let r = &self.irregularity;
+        non_negative("irregularity.av", r.av)?;
+        positive("irregularity.omega_r", r.omega_r)?;
+        positive("irregularity.omega_c", r.omega_c)?;
+        positive("irregularity.omega_min", r.omega_min)?;
+        if !(r.omega_max.is_finite() && r.omega_max > r.omega_min && r.omega_max <= 1e3) {
+            return Err(ConfigError::new(
+                "irregularity.omega_max",
+                r.omega_max,
+                format!("a finite number in ({}, 1000] rad/m", r.omega_min),
+            ));
+        }
+        int_range("irregularity.components", r.components, 1, 65536)?;
+        let s = &self.solver;
+        range("solver.dt", s.dt, 1e-7, 0.1)?;
+        range("solver.beta", s.beta, 1e-3, 0.5)?;
+        range("solver.gamma", s.gamma, 0.5, 1.0)?;
+        range("solver.tolerance", s.tolerance, 1e-14, 1e3)?;
+        int_range("solver.max_iterations", s.max_iterations, 1, 1000)?;
+        if let Some(t_end) = s.t_end {
+            range("solver.t_end", t_end, 1e-9, 1e6)?;
+        }
+        let steps = self.t_end() / s.dt;
+        if steps > 1e8 {
+            return Err(ConfigError::new(
+                "solver.dt",
+                s.dt,
+                format!(
+                    "at most 1e8 steps over t_end = {} s (dt >= {:e})",
+                    self.t_end(),
+                    self.t_end() / 1e8
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Load a configuration: the preset, then the TOML text `file` (if any), then the
+    /// `section.key=value` overrides, then validation.
+    pub fn load(preset: &str, file: Option<&str>, sets: &[String]) -> Result<Params, ConfigError> {
+        Params::layered(&Params::preset(preset)?, file, sets)
+    }
+
+    /// `base`, then the TOML text `file`, then the overrides, then validation.
+    fn layered(base: &Params, file: Option<&str>, sets: &[String]) -> Result<Params, ConfigError> {
+        let mut table = match toml::Value::try_from(base) {
+            Ok(toml::Value::Table(t)) => t,
+            _ => {
+                return Err(ConfigError::new(
+                    "params",
+                    "?",
+                    "a serialisable configuration",
+                ))
+            }
+        };
+        if let Some(text) = file {
+            let parsed: toml::Table = text.parse().map_err(|e: toml::de::Error| {
+                ConfigError::new("config file", one_line(&e.to_string()), "valid TOML")
+            })?;
+            for (section, value) in parsed {
+                let keys = section_keys(&section)?;
+                let toml::Value::Table(entries) = value else {
+                    return Err(ConfigError::new(
+                        section.clone(),
+                        value,
+                        "a [section] table",
+                    ));
+                };
+                for (key, v) in entries {
+                    set_key(&mut table, &section, keys, &key, v)?;
+                }
+            }
+        }
+        for assignment in sets {
+            let (path, raw) = assignment.split_once('=').ok_or_else(|| {
+                ConfigError::new(
+                    "--set",
+                    assignment,
+                    "section.key=value, e.g. train.speed_kmh=300",
+                )
+            })?;
+            let (section, key) = path.trim().split_once('.').ok_or_else(|| {
+                ConfigError::new(
+                    "--set",
+                    assignment,
+                    "section.key=value, e.g. train.speed_kmh=300",
+                )
+            })?;
+            let keys = section_keys(section)?;
+            let raw = raw.trim();
+            let value = match format!("v = {raw}").parse::<toml::Table>() {
+                Ok(mut t) => t
+                    .remove("v")
+                    .unwrap_or(toml::Value::String(raw.to_string())),
+                Err(_) => toml::Value::String(raw.to_string()),
+            };
+            set_key(&mut table, section, keys, key, value)?;
+        }
+        let params = Params::from_table(table)?;
+        params.validate()?;
+        Ok(params)
+    }
+
+    /// Deserialize section by section so that type errors name the section and key.
+    fn from_table(mut table: toml::Table) -> Result<Params, ConfigError> {
+        fn take<T: serde::de::DeserializeOwned>(
+            table: &mut toml::Table,
+            section: &str,
+        ) -> Result<T, ConfigError> {
+            let value = table
+                .remove(section)
+                .unwrap_or(toml::Value::Table(toml::Table::new()));
+            value.clone().try_into().map_err(|e: toml::de::Error| {
+                let msg = one_line(&e.to_string());
+                ConfigError::new(
+                    section.to_string(),
+                    msg,
+                    "the documented type and values (see README)",
+                )
+            })
+        }
+        Ok(Params {
+            guideway: take(&mut table, "guideway")?,
+            vehicle: take(&mut table, "vehicle")?,
+            train: take(&mut table, "train")?,
+            control: take(&mut table, "control")?,
+            irregularity: take(&mut table, "irregularity")?,
+            solver: take(&mut table, "solver")?,
+        })
+    }
+
+    /// Parse with the default preset `resonance` and no overrides.
+    pub fn from_toml(text: &str) -> Result<Params, ConfigError> {
+        Params::load("resonance", Some(text), &[])
+    }
+
+    /// Apply `section.key=value` overrides to an existing configuration, then validate.
+    pub fn with_overrides(&self, sets: &[String]) -> Result<Params, ConfigError> {
+        Params::layered(self, None, sets)
+    }
+}
+
+/// Kp = 2 zeta sqrt(Gamma0 Ki), the proportional-damping rule below Eq. 10.
+pub fn kp_from_zeta(zeta: f64, gamma0_inductance: f64, ki: f64) -> f64 {
+    2.0 * zeta * (gamma0_inductance * ki).sqrt()
+}
+
+fn section_keys(section: &str) -> Result<&'static [&'static str], ConfigError> {
+    SECTION_KEYS
+        .iter()
+        .find(|(s, _)| *s == section)
+        .map(|(_, k)| *k)
+        .ok_or_else(|| {
+            let names: Vec<&str> = SECTION_KEYS.iter().map(|(s, _)| *s).collect();
+            ConfigError::new(
+                "section",
+                section,
+                format!("one of [{}]", names.join("], [")),
+            )
+        })
+}
+
+fn set_key(
+    table: &mut toml::Table,
+    section: &str,
+    keys: &[&str],
+    key: &str,
+    value: toml::Value,
+) -> Result<(), ConfigError> {
+    if !keys.contains(&key) {
+        return Err(ConfigError::new(
+            format!("{section}.{key}"),
+            value,
+            format!("an existing key of [{section}]: {}", keys.join(", ")),
+        ));
+    }
+    let entry = table
+        .entry(section.to_string())
+        .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+    if let toml::Value::Table(t) = entry {
+        // Integers are accepted where a float is expected.
+        let value = match (t.get(key), value) {
+            (Some(toml::Value::Float(_)), toml::Value::Integer(i)) => toml::Value::Float(i as f64),
+            (None, toml::Value::Integer(i))
+                if !matches!(
+                    key,
+                    "modes" | "count" | "components" | "seed" | "max_iterations"
+                ) =>
+            {
+                toml::Value::Float(i as f64)
+            }
+            (_, v) => v,
+        };
+        t.insert(key.to_string(), value);
+    }
+    Ok(())
+}
+
+fn one_line(s: &str) -> String {
+    s.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+fn positive(field: &str, x: f64) -> Result<(), ConfigError> {
+    if x.is_finite() && x > 0.0 {
+        Ok(())
+    } else {
+        Err(ConfigError::new(field, x, "a finite number > 0"))
+    }
+}
+
+fn non_negative(field: &str, x: f64) -> Result<(), ConfigError> {
+    if x.is_finite() && x >= 0.0 {
+        Ok(())
+    } else {
+        Err(ConfigError::new(field, x, "a finite number >= 0"))
+    }
+}
+
+fn range(field: &str, x: f64, lo: f64, hi: f64) -> Result<(), ConfigError> {
+    if x.is_finite() && x >= lo && x <= hi {
+        Ok(())
+    } else {
+        Err(ConfigError::new(
+            field,
+            x,
+            format!("a finite number in [{lo:e}, {hi:e}]"),
+        ))
+    }
+}
+
+fn int_range(field: &str, x: usize, lo: usize, hi: usize) -> Result<(), ConfigError> {
+    if (lo..=hi).contains(&x) {
+        Ok(())
+    } else {
+        Err(ConfigError::new(
+            field,
+            x,
+            format!("an integer in [{lo}, {hi}]"),
+        ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn presets_validate() {
+        for name in PRESETS {
+            Params::preset(name).unwrap().validate().unwrap();
+        }
+    }
+
+    #[test]
+    fn table_values_are_derived() {
+        let p = Params::resonance();
+        assert!((p.gamma0_inductance() - 0.041).abs() < 1e-3);
+        assert!((p.kp() - 0.24).abs() < 0.01);
+        assert!((p.t_end() - (30.0 + 12.0 * 25.0) / 100.0).abs() < 1e-12);
+        assert_eq!((p.control.kg, p.control.kd), (1.0e4, 3.0e3));
+    }
+
+    #[test]
+    fn layered_loading_and_errors() {
+        let p = Params::load(
+            "resonance",
+            Some("[train]\nspeed_kmh = 300\n"),
+            &["control.ki=5".into()],
+        )
+        .unwrap();
+        assert_eq!(p.train.speed_kmh, 300.0);
+        assert_eq!(p.control.ki, 5.0);
+        let p = Params::load("resonance", None, &["control.law=paper".into()]).unwrap();
+        assert_eq!(p.control.law, ControlLaw::Paper);
+        let e = Params::load("resonance", None, &["guideway.length=-1".into()]).unwrap_err();
+        assert_eq!(e.field, "guideway.length");
+        let e = Params::load("resonance", Some("[guideway]\nlenght = 3\n"), &[]).unwrap_err();
+        assert_eq!(e.field, "guideway.lenght");
+        let e = Params::load("resonance", Some("[gideway]\nlength = 3\n"), &[]).unwrap_err();
+        assert_eq!(e.field, "section");
+        let e = Params::load("resonance", None, &["guideway.length=\"abc\"".into()]).unwrap_err();
+        assert_eq!(e.field, "guideway");
+        let e = Params::load("nope", None, &[]).unwrap_err();
+        assert_eq!(e.field, "preset");
+        let e = Params::load("resonance", None, &["control.ki=0".into()]).unwrap_err();
+        assert_eq!(e.field, "control.ki");
+        let e = Params::load("resonance", None, &["guideway.modes=0".into()]).unwrap_err();
+        assert_eq!(e.field, "guideway.modes");
+        let e = Params::load("resonance", None, &["solver.dt=nan".into()]).unwrap_err();
+        assert_eq!(e.field, "solver.dt");
+    }
+
+    #[test]
+    fn overrides_keep_derived_options() {
+        let p = Params::resonance();
+        let q = p.with_overrides(&["control.ki=10".into()]).unwrap();
+        assert_eq!(q.control.kp, None);
+        assert!((q.kp() - 0.512).abs() < 2e-3);
+        assert_eq!(q.vehicle.p0, Some(1.28e5));
+        let t = Params::tr06().with_overrides(&[]).unwrap();
+        assert_eq!(t, Params::tr06());
+    }
+}

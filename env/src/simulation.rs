@@ -1,0 +1,789 @@
+//! The coupled run: [`Model`] (immutable constants of a run) and [`Simulation`] (state, scratch,
+//! stepper). One [`Simulation::step`] advances every guideway mode and every vehicle by dt with
+//! the incremental-iterative Newmark scheme of Eq. 16-22; it allocates nothing.
+//!
+//! Within a step the partitioned iteration alternates (Gauss-Seidel) between
+//! 1. the guideway kinematics under each vehicle from the current modal iterate,
+//! 2. the vehicles: unbalanced force = pseudo-force - ([m_v] u'' + [c_v] u' + [k_v] u) (Eq. 21c-d),
+//!    correction [K_v,eq]^-1 times it (Eq. 19b-20b),
+//! 3. the guideway modes: unbalanced force p_n - (m q'' + c q' + k_n q) (Eq. 21a-b), correction
+//!    divided by K_n,eq (Eq. 19a-20a),
+//!
+//! until the acceleration-equivalent norm of the corrections (Eq. 22, `docs/model.md`) is below
+//! the tolerance.
+
+use crate::control::Controller;
+use crate::guideway::Guideway;
+use crate::irregularity::Profile;
+use crate::metrics::{Failure, History, Status, Summary};
+use crate::params::{ConfigError, ControlLaw, IrregularityKind, Params, VehicleModel};
+use crate::solver::Newmark;
+use crate::vehicle::{inverse, mul, Mat3, Vehicle};
+use std::sync::Arc;
+
+/// The constants of one run, built once from validated [`Params`].
+#[derive(Debug, Clone)]
+pub struct Model {
+    /// The configuration the model was built from.
+    pub params: Params,
+    /// Modal guideway.
+    pub guideway: Guideway,
+    /// Vehicle constants.
+    pub vehicle: Vehicle,
+    /// Irregularity profile along the track.
+    pub profile: Arc<Profile>,
+    /// Newmark constants.
+    pub newmark: Newmark,
+    /// Speed v (m/s).
+    pub speed: f64,
+    /// Number of vehicles N.
+    pub count: usize,
+    /// Spacing d (m).
+    pub spacing: f64,
+    /// Number of steps of a full run.
+    pub steps: usize,
+}
+
+impl Model {
+    /// Validate `params` and precompute everything constant during a run.
+    pub fn new(params: &Params) -> Result<Model, ConfigError> {
+        params.validate()?;
+        let profile = match params.irregularity.kind {
+            IrregularityKind::None => Profile::smooth(),
+            IrregularityKind::Psd => {
+                let (from, to) = Model::track_range(params);
+                Profile::generate(&params.irregularity, from, to)
+            }
+        };
+        Model::with_profile(params, Arc::new(profile))
+    }
+
+    /// As [`Model::new`] with a given irregularity profile (shared between runs).
+    pub fn with_profile(params: &Params, profile: Arc<Profile>) -> Result<Model, ConfigError> {
+        params.validate()?;
+        Ok(Model {
+            params: params.clone(),
+            guideway: Guideway::new(&params.guideway),
+            vehicle: Vehicle::new(params),
+            profile,
+            newmark: Newmark::new(&params.solver),
+            speed: params.speed(),
+            count: params.train.count,
+            spacing: params.train.spacing,
+            steps: params.steps(),
+        })
+    }
+
+    /// The stretch of track [x_min, x_max] (m) that any vehicle visits during the run.
+    pub fn track_range(params: &Params) -> (f64, f64) {
+        let n = params.train.count as f64;
+        (
+            -(n - 1.0) * params.train.spacing - 1.0,
+            params.speed() * params.t_end() + 1.0,
+        )
+    }
+
+    /// Position x_k (m) of vehicle k (0-based) at time t: it enters at t_k = k d / v.
+    #[inline]
+    pub fn position(&self, k: usize, t: f64) -> f64 {
+        self.speed * t - k as f64 * self.spacing
+    }
+}
+
+/// Guideway and irregularity kinematics under one vehicle (all along the moving point).
+#[derive(Debug, Clone, Copy, Default)]
+struct Contact {
+    /// u_d(x_k) (m).
+    u: f64,
+    /// Total rate du_d/dt + v du_d/dx (m/s).
+    u_rate: f64,
+    /// Total second derivative along the moving point (m/s^2).
+    u_acc: f64,
+    /// r(x_k) (m).
+    r: f64,
+    /// v r'(x_k) (m/s).
+    r_rate: f64,
+    /// v^2 r''(x_k) (m/s^2).
+    r_acc: f64,
+}
+
+/// State, scratch and stepper of one run.
+#[derive(Debug, Clone)]
+pub struct Simulation {
+    model: Arc<Model>,
+    controller: Controller,
+    m: Mat3,
+    c: Mat3,
+    k: Mat3,
+    m_inv: Mat3,
+    k_eq_inv: Mat3,
+    beam_k_eq_inv: Vec<f64>,
+    /// Committed modal state at t: q, q', q'' (flat, `modes` each).
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    qdd: Vec<f64>,
+    /// Trial modal state at t + dt.
+    q1: Vec<f64>,
+    qd1: Vec<f64>,
+    qdd1: Vec<f64>,
+    /// Committed vehicle state (3 per vehicle: y1, y2, e).
+    u: Vec<f64>,
+    ud: Vec<f64>,
+    udd: Vec<f64>,
+    /// Trial vehicle state.
+    u1: Vec<f64>,
+    ud1: Vec<f64>,
+    udd1: Vec<f64>,
+    /// Mode shapes and slopes under each vehicle (flat, `modes` per vehicle).
+    shape: Vec<f64>,
+    slope: Vec<f64>,
+    on_span: Vec<bool>,
+    contact: Vec<Contact>,
+    force: Vec<f64>,
+    /// Voltage correction per vehicle (V), added to the control law's output.
+    voltage: Vec<f64>,
+    time: f64,
+    step_index: usize,
+    iterations: usize,
+    status: Status,
+    failure: Option<Failure>,
+    a_v_max: Vec<f64>,
+    a_g_max: f64,
+    u_mid_max: f64,
+    gap_min: f64,
+    gap_max: f64,
+    history: Option<History>,
+}
+
+impl Simulation {
+    /// Build a model from `params` and start a simulation at rest at t = 0.
+    pub fn from_params(params: &Params) -> Result<Simulation, ConfigError> {
+        Ok(Simulation::new(Arc::new(Model::new(params)?)))
+    }
+
+    /// Start a simulation of `model` at rest (static equilibrium) at t = 0.
+    pub fn new(model: Arc<Model>) -> Simulation {
+        let modes = model.guideway.modes();
+        let n = model.count;
+        let controller = Controller::new(&model.params);
+        let g = &model.guideway;
+        let nm = model.newmark;
+        let beam_k_eq_inv = g
+            .stiffness
+            .iter()
+            .map(|k| 1.0 / (nm.a0 * g.mass + nm.a1 * g.damping + k))
+            .collect();
+        let mut sim = Simulation {
+            controller,
+            m: [[0.0; 3]; 3],
+            c: [[0.0; 3]; 3],
+            k: [[0.0; 3]; 3],
+            m_inv: [[0.0; 3]; 3],
+            k_eq_inv: [[0.0; 3]; 3],
+            beam_k_eq_inv,
+            q: vec![0.0; modes],
+            qd: vec![0.0; modes],
+            qdd: vec![0.0; modes],
+            q1: vec![0.0; modes],
+            qd1: vec![0.0; modes],
+            qdd1: vec![0.0; modes],
+            u: vec![0.0; 3 * n],
+            ud: vec![0.0; 3 * n],
+            udd: vec![0.0; 3 * n],
+            u1: vec![0.0; 3 * n],
+            ud1: vec![0.0; 3 * n],
+            udd1: vec![0.0; 3 * n],
+            shape: vec![0.0; modes * n],
+            slope: vec![0.0; modes * n],
+            on_span: vec![false; n],
+            contact: vec![Contact::default(); n],
+            force: vec![0.0; n],
+            voltage: vec![0.0; n],
+            time: 0.0,
+            step_index: 0,
+            iterations: 0,
+            status: Status::Ok,
+            failure: None,
+            a_v_max: vec![0.0; n],
+            a_g_max: 0.0,
+            u_mid_max: 0.0,
+            gap_min: f64::INFINITY,
+            gap_max: f64::NEG_INFINITY,
+            history: None,
+            model,
+        };
+        sim.rebuild_matrices();
+        sim.update_contacts_committed();
+        sim.refresh_vehicle_accelerations();
+        sim.observe_gaps();
+        sim
+    }
+
+    /// Record time histories from now on (one row per step, plus the current state).
+    pub fn record_history(&mut self) {
+        let mut h = History {
+            vehicles: self.model.count,
+            data: Vec::with_capacity((self.model.steps + 1) * (3 + 3 * self.model.count)),
+        };
+        self.push_history_row(&mut h);
+        self.history = Some(h);
+    }
+
+    /// The recorded histories, if [`Simulation::record_history`] was called.
+    pub fn history(&self) -> Option<&History> {
+        self.history.as_ref()
+    }
+
+    /// The model being simulated.
+    pub fn model(&self) -> &Arc<Model> {
+        &self.model
+    }
+
+    /// The controller gains in force.
+    pub fn controller(&self) -> Controller {
+        self.controller
+    }
+
+    /// Change Kp and Ki (and keep kg, kd) between steps. The velocity form keeps the coil
+    /// voltage continuous (bumpless); the vehicle accelerations are re-derived from the
+    /// equations of motion at the current state with the new gains.
+    pub fn set_gains(&mut self, kp: f64, ki: f64) -> Result<(), ConfigError> {
+        if !(kp.is_finite() && kp >= 0.0) {
+            return Err(ConfigError::new("control.kp", kp, "a finite number >= 0"));
+        }
+        if !(ki.is_finite() && ki > 0.0) {
+            return Err(ConfigError::new("control.ki", ki, "a finite number > 0"));
+        }
+        self.controller.kp = kp;
+        self.controller.ki = ki;
+        self.rebuild_matrices();
+        self.refresh_vehicle_accelerations();
+        Ok(())
+    }
+
+    /// Set the voltage correction (V) of each vehicle, added to the control law's output from
+    /// now on. A step dV in the coil voltage makes the flux rate jump: e' changes by
+    /// -dV / Gamma0 (the integral of Eq. 10 across the step); current and gap stay continuous.
+    pub fn set_voltage_correction(&mut self, volts: &[f64]) -> Result<(), ConfigError> {
+        if volts.len() != self.model.count {
+            return Err(ConfigError::new(
+                "voltage",
+                format!("{} values", volts.len()),
+                format!("exactly {} values, one per vehicle", self.model.count),
+            ));
+        }
+        if let Some(bad) = volts.iter().find(|x| !x.is_finite()) {
+            return Err(ConfigError::new("voltage", bad, "finite numbers (V)"));
+        }
+        if self.model.vehicle.model != VehicleModel::Maglev {
+            return Ok(());
+        }
+        let inductance = self.model.vehicle.inductance;
+        for (k, (&new, old)) in volts.iter().zip(self.voltage.iter_mut()).enumerate() {
+            let jump = new - *old;
+            if jump != 0.0 {
+                self.ud[3 * k + 2] -= jump / inductance;
+                *old = new;
+            }
+        }
+        self.refresh_vehicle_accelerations();
+        Ok(())
+    }
+
+    fn rebuild_matrices(&mut self) {
+        let (m, c, k) = self.model.vehicle.matrices(&self.controller);
+        let nm = self.model.newmark;
+        let mut k_eq = [[0.0; 3]; 3];
+        for i in 0..3 {
+            for j in 0..3 {
+                k_eq[i][j] = nm.a0 * m[i][j] + nm.a1 * c[i][j] + k[i][j];
+            }
+        }
+        self.m = m;
+        self.c = c;
+        self.k = k;
+        // Validated parameters make both matrices regular (masses and Gamma0 > 0).
+        self.m_inv = inverse(&m).unwrap_or([[0.0; 3]; 3]);
+        self.k_eq_inv = inverse(&k_eq).unwrap_or([[0.0; 3]; 3]);
+    }
+
+    /// Simulated time t (s).
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Steps taken so far.
+    pub fn steps_taken(&self) -> usize {
+        self.step_index
+    }
+
+    /// Current status.
+    pub fn status(&self) -> Status {
+        self.status
+    }
+
+    /// Whether the run is over: failed, or the passage complete (t >= t_end).
+    pub fn is_done(&self) -> bool {
+        self.status != Status::Ok || self.step_index >= self.model.steps
+    }
+
+    /// Whether the passage is complete without failure.
+    pub fn is_complete(&self) -> bool {
+        self.status == Status::Ok && self.step_index >= self.model.steps
+    }
+
+    /// Position of the first vehicle v t (m).
+    pub fn lead_position(&self) -> f64 {
+        self.model.speed * self.time
+    }
+
+    /// Mid-span deflection u_d(L/2) (m), positive downward.
+    pub fn mid_span_deflection(&self) -> f64 {
+        self.model.guideway.mid_span(&self.q)
+    }
+
+    /// Mid-span acceleration (m/s^2).
+    pub fn mid_span_acceleration(&self) -> f64 {
+        self.model.guideway.mid_span(&self.qdd)
+    }
+
+    /// Modal coordinates q_n (m).
+    pub fn modal_displacement(&self) -> &[f64] {
+        &self.q
+    }
+
+    /// Guideway deflection u_d(x) (m) at any x in [0, L] by Eq. 13.
+    pub fn deflection_at(&self, x: f64) -> f64 {
+        if !(0.0..=self.model.guideway.length).contains(&x) {
+            return 0.0;
+        }
+        let kx = std::f64::consts::PI * x / self.model.guideway.length;
+        self.q
+            .iter()
+            .enumerate()
+            .map(|(n, q)| q * ((n + 1) as f64 * kx).sin())
+            .sum()
+    }
+
+    /// Levitation gap h_k = h0 + y1 - u_d(x_k) + r(x_k) (m) of vehicle k.
+    pub fn gap(&self, k: usize) -> f64 {
+        let c = &self.contact[k];
+        self.model.vehicle.h0 + self.u[3 * k] - c.u + c.r
+    }
+
+    /// Car-body acceleration y2'' (m/s^2) of vehicle k, positive downward.
+    pub fn car_body_acceleration(&self, k: usize) -> f64 {
+        self.udd[3 * k + 1]
+    }
+
+    /// Flux error e = gamma0 - i/h (A/m) of vehicle k, Eq. 9.
+    pub fn flux_error(&self, k: usize) -> f64 {
+        self.u[3 * k + 2]
+    }
+
+    /// Coil current i = h gamma = h (gamma0 - e) (A) of vehicle k.
+    pub fn current(&self, k: usize) -> f64 {
+        self.gap(k) * (self.model.vehicle.gamma0 - self.flux_error(k))
+    }
+
+    /// Whether vehicle k is on the span.
+    pub fn on_span(&self, k: usize) -> bool {
+        self.on_span[k]
+    }
+
+    /// Magnet force on the guideway G_k (N) of vehicle k (p0 for the moving force).
+    pub fn guideway_force(&self, k: usize) -> f64 {
+        self.force[k]
+    }
+
+    /// Vehicle state (y1, y2, e) of vehicle k and its rates.
+    pub fn vehicle_state(&self, k: usize) -> ([f64; 3], [f64; 3], [f64; 3]) {
+        let s = |v: &[f64]| [v[3 * k], v[3 * k + 1], v[3 * k + 2]];
+        (s(&self.u), s(&self.ud), s(&self.udd))
+    }
+
+    /// The voltage corrections in force (V).
+    pub fn voltage_correction(&self) -> &[f64] {
+        &self.voltage
+    }
+
+    /// Coil voltage V_k = R0 h gamma - Gamma0 gamma' (V), from Eq. 8 with gamma' = -e'.
+    pub fn voltage(&self, k: usize) -> f64 {
+        let v = &self.model.vehicle;
+        let gamma = v.gamma0 - self.u[3 * k + 2];
+        v.r0 * self.gap(k) * gamma + v.inductance * self.ud[3 * k + 2]
+    }
+
+    /// Advance up to `n` steps (fewer if the run ends); returns the status.
+    pub fn advance(&mut self, n: usize) -> Status {
+        for _ in 0..n {
+            if self.is_done() {
+                break;
+            }
+            self.step();
+        }
+        self.status
+    }
+
+    /// Run to the end of the passage (or the first failure) and summarise.
+    pub fn run_to_end(&mut self) -> Summary {
+        while !self.is_done() {
+            self.step();
+        }
+        self.summary()
+    }
+
+    /// The metrics so far.
+    pub fn summary(&self) -> Summary {
+        let has_gap = self.model.vehicle.model == VehicleModel::Maglev;
+        let a_v_max = self.a_v_max.iter().copied().fold(0.0, f64::max);
+        Summary {
+            status: self.status,
+            a_v_max,
+            a_g_max: self.a_g_max,
+            u_mid_max: self.u_mid_max,
+            gap_min: has_gap.then_some(self.gap_min).filter(|x| x.is_finite()),
+            gap_max: has_gap.then_some(self.gap_max).filter(|x| x.is_finite()),
+            t_end: self.time,
+            steps: self.step_index,
+            mean_iterations: if self.step_index > 0 {
+                self.iterations as f64 / self.step_index as f64
+            } else {
+                0.0
+            },
+            a_v_max_per_vehicle: self.a_v_max.clone(),
+            a_v_max_first: self.a_v_max[0],
+            a_v_max_last: self.a_v_max[self.model.count - 1],
+            failure: self.failure.clone(),
+        }
+    }
+
+    /// One Newmark step t -> t + dt by the incremental-iterative scheme. Does nothing once the
+    /// run has failed. Allocation-free.
+    pub fn step(&mut self) -> Status {
+        if self.status != Status::Ok {
+            return self.status;
+        }
+        let model = Arc::clone(&self.model);
+        let nm = model.newmark;
+        let t1 = (self.step_index + 1) as f64 * nm.dt;
+        self.locate_vehicles(&model, t1);
+        // Predictor with zero increment (the i = 1 branch of Eq. 21).
+        for n in 0..self.q.len() {
+            (self.q1[n], self.qd1[n], self.qdd1[n]) =
+                nm.predict(self.q[n], self.qd[n], self.qdd[n]);
+        }
+        for j in 0..self.u.len() {
+            (self.u1[j], self.ud1[j], self.udd1[j]) =
+                nm.predict(self.u[j], self.ud[j], self.udd[j]);
+        }
+        let tol2 = model.params.solver.tolerance.powi(2);
+        let mut converged = false;
+        let mut norm2 = 0.0;
+        for _ in 0..model.params.solver.max_iterations {
+            self.iterations += 1;
+            self.update_contacts(&model, true);
+            norm2 = self.correct_vehicles(&model) + self.correct_guideway(&model);
+            if !norm2.is_finite() {
+                break;
+            }
+            if norm2 <= tol2 {
+                converged = true;
+                break;
+            }
+        }
+        // Commit t + dt.
+        std::mem::swap(&mut self.q, &mut self.q1);
+        std::mem::swap(&mut self.qd, &mut self.qd1);
+        std::mem::swap(&mut self.qdd, &mut self.qdd1);
+        std::mem::swap(&mut self.u, &mut self.u1);
+        std::mem::swap(&mut self.ud, &mut self.ud1);
+        std::mem::swap(&mut self.udd, &mut self.udd1);
+        self.time = t1;
+        self.step_index += 1;
+        self.update_contacts(&model, false);
+        if !norm2.is_finite() {
+            self.fail(
+                Status::LevitationLost,
+                None,
+                "a state became non-finite".to_string(),
+            );
+        } else if !converged {
+            self.fail(
+                Status::NotConverged,
+                None,
+                format!(
+                    "unbalance {:.3e} m/s^2 above tolerance {:.3e} after {} iterations",
+                    norm2.sqrt(),
+                    model.params.solver.tolerance,
+                    model.params.solver.max_iterations
+                ),
+            );
+        }
+        if self.status == Status::Ok {
+            self.observe(&model);
+        }
+        if self.history.is_some() {
+            let mut h = self.history.take().unwrap_or_default();
+            self.push_history_row(&mut h);
+            self.history = Some(h);
+        }
+        self.status
+    }
+
+    fn fail(&mut self, status: Status, vehicle: Option<usize>, reason: String) {
+        self.status = status;
+        self.failure = Some(Failure {
+            time: self.time,
+            vehicle,
+            reason,
+        });
+    }
+
+    /// Positions at time t, on-span flags and mode shapes under the vehicles.
+    fn locate_vehicles(&mut self, model: &Model, t: f64) {
+        let modes = model.guideway.modes();
+        let length = model.guideway.length;
+        for k in 0..model.count {
+            let x = model.position(k, t);
+            let on = (0.0..=length).contains(&x);
+            self.on_span[k] = on;
+            if on {
+                let range = k * modes..(k + 1) * modes;
+                model
+                    .guideway
+                    .shapes_at(x, &mut self.shape[range.clone()], &mut self.slope[range]);
+            }
+            let [r, dr, ddr] = model.profile.at(x);
+            let c = &mut self.contact[k];
+            c.r = r;
+            c.r_rate = model.speed * dr;
+            c.r_acc = model.speed * model.speed * ddr;
+        }
+    }
+
+    fn update_contacts_committed(&mut self) {
+        let model = Arc::clone(&self.model);
+        self.locate_vehicles(&model, self.time);
+        self.update_contacts(&model, false);
+    }
+
+    /// Guideway kinematics under each vehicle from the trial (or committed) modal state, and
+    /// the forces the vehicles exert on the guideway.
+    fn update_contacts(&mut self, model: &Model, trial: bool) {
+        let modes = model.guideway.modes();
+        let v = model.speed;
+        let (q, qd, qdd, u, ud) = if trial {
+            (&self.q1, &self.qd1, &self.qdd1, &self.u1, &self.ud1)
+        } else {
+            (&self.q, &self.qd, &self.qdd, &self.u, &self.ud)
+        };
+        for k in 0..model.count {
+            let c = &mut self.contact[k];
+            if self.on_span[k] {
+                let phi = &self.shape[k * modes..(k + 1) * modes];
+                let dphi = &self.slope[k * modes..(k + 1) * modes];
+                let (mut uu, mut ut, mut ux, mut utt, mut uxt, mut uxx) =
+                    (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+                for n in 0..modes {
+                    let kn = model.guideway.wavenumber[n];
+                    uu += q[n] * phi[n];
+                    ut += qd[n] * phi[n];
+                    ux += q[n] * dphi[n];
+                    utt += qdd[n] * phi[n];
+                    uxt += qd[n] * dphi[n];
+                    uxx -= q[n] * kn * kn * phi[n];
+                }
+                c.u = uu;
+                c.u_rate = ut + v * ux;
+                c.u_acc = utt + 2.0 * v * uxt + v * v * uxx;
+            } else {
+                c.u = 0.0;
+                c.u_rate = 0.0;
+                c.u_acc = 0.0;
+            }
+            let vehicle = &model.vehicle;
+            self.force[k] = match vehicle.model {
+                VehicleModel::Maglev => vehicle.magnet_force(u[3 * k + 2]),
+                VehicleModel::SprungMass => {
+                    let (w, w_rate) = (c.u - c.r, c.u_rate - c.r_rate);
+                    vehicle.p0
+                        + vehicle.kv * (u[3 * k + 1] - w)
+                        + vehicle.cv * (ud[3 * k + 1] - w_rate)
+                }
+                VehicleModel::MovingForce => vehicle.p0,
+            };
+        }
+    }
+
+    /// The pseudo-forces {f_vk} of Eq. 12e (as implemented, `docs/model.md`) for vehicle k at
+    /// displacement `u`, velocity `ud`.
+    #[inline]
+    fn pseudo_force(&self, model: &Model, k: usize, u: &[f64], ud: &[f64]) -> [f64; 3] {
+        let v = &model.vehicle;
+        let c = &self.contact[k];
+        match v.model {
+            VehicleModel::Maglev => {
+                let (y1, e) = (u[0], u[2]);
+                let (y1d, ed) = (ud[0], ud[2]);
+                let (kg, kd) = self.controller.gap_gains();
+                let gap_dev = y1 - c.u + c.r;
+                let gap_rate = y1d - c.u_rate + c.r_rate;
+                let f1 = -v.p0 * (e / v.gamma0).powi(2);
+                let f3 = (v.r0 * v.gamma0 - kg) * (c.r_rate - c.u_rate)
+                    - kd * (c.r_acc - c.u_acc)
+                    - v.r0 * (gap_dev * ed + gap_rate * e);
+                [f1, 0.0, f3]
+            }
+            VehicleModel::SprungMass => {
+                let (w, w_rate) = (c.u - c.r, c.u_rate - c.r_rate);
+                [0.0, v.kv * w + v.cv * w_rate, 0.0]
+            }
+            VehicleModel::MovingForce => [0.0; 3],
+        }
+    }
+
+    /// Equilibrium check and correction of every vehicle; returns its part of the squared
+    /// acceleration-equivalent norm.
+    fn correct_vehicles(&mut self, model: &Model) -> f64 {
+        let nm = model.newmark;
+        let e_to_length = model.vehicle.h0 / model.vehicle.gamma0;
+        let mut norm2 = 0.0;
+        for k in 0..model.count {
+            let s = 3 * k..3 * k + 3;
+            let f = self.pseudo_force(model, k, &self.u1[s.clone()], &self.ud1[s.clone()]);
+            let (ma, cv, ku) = (
+                mul(&self.m, &self.udd1[s.clone()]),
+                mul(&self.c, &self.ud1[s.clone()]),
+                mul(&self.k, &self.u1[s]),
+            );
+            let unbalanced = [
+                f[0] - ma[0] - cv[0] - ku[0],
+                f[1] - ma[1] - cv[1] - ku[1],
+                f[2] - ma[2] - cv[2] - ku[2],
+            ];
+            let delta = mul(&self.k_eq_inv, &unbalanced);
+            for (i, d) in delta.iter().enumerate() {
+                let j = 3 * k + i;
+                self.u1[j] += d;
+                self.ud1[j] += nm.a1 * d;
+                self.udd1[j] += nm.a0 * d;
+            }
+            let scaled = [delta[0], delta[1], delta[2] * e_to_length];
+            norm2 += scaled.iter().map(|d| (nm.a0 * d).powi(2)).sum::<f64>();
+            // The force on the guideway at the corrected state.
+            let vehicle = &model.vehicle;
+            if vehicle.model == VehicleModel::Maglev {
+                self.force[k] = vehicle.magnet_force(self.u1[3 * k + 2]);
+            } else if vehicle.model == VehicleModel::SprungMass {
+                let c = &self.contact[k];
+                let (w, w_rate) = (c.u - c.r, c.u_rate - c.r_rate);
+                self.force[k] = vehicle.p0
+                    + vehicle.kv * (self.u1[3 * k + 1] - w)
+                    + vehicle.cv * (self.ud1[3 * k + 1] - w_rate);
+            }
+        }
+        norm2
+    }
+
+    /// Equilibrium check and correction of every guideway mode.
+    fn correct_guideway(&mut self, model: &Model) -> f64 {
+        let nm = model.newmark;
+        let g = &model.guideway;
+        let modes = g.modes();
+        let scale = 2.0 / g.length;
+        let mut norm2 = 0.0;
+        for n in 0..modes {
+            let mut p = 0.0;
+            for k in 0..model.count {
+                if self.on_span[k] {
+                    p += self.force[k] * self.shape[k * modes + n];
+                }
+            }
+            let unbalanced = scale * p
+                - (g.mass * self.qdd1[n] + g.damping * self.qd1[n] + g.stiffness[n] * self.q1[n]);
+            let d = unbalanced * self.beam_k_eq_inv[n];
+            self.q1[n] += d;
+            self.qd1[n] += nm.a1 * d;
+            self.qdd1[n] += nm.a0 * d;
+            norm2 += (nm.a0 * d).powi(2);
+        }
+        norm2
+    }
+
+    /// Re-derive the committed vehicle accelerations from the equations of motion,
+    /// u'' = [m_v]^-1 (f - [c_v] u' - [k_v] u), at the current state (after a gain or voltage
+    /// change, and at t = 0).
+    fn refresh_vehicle_accelerations(&mut self) {
+        let model = Arc::clone(&self.model);
+        for k in 0..model.count {
+            let s = 3 * k..3 * k + 3;
+            let f = self.pseudo_force(&model, k, &self.u[s.clone()], &self.ud[s.clone()]);
+            let (cv, ku) = (mul(&self.c, &self.ud[s.clone()]), mul(&self.k, &self.u[s]));
+            let rhs = [
+                f[0] - cv[0] - ku[0],
+                f[1] - cv[1] - ku[1],
+                f[2] - cv[2] - ku[2],
+            ];
+            let a = mul(&self.m_inv, &rhs);
+            self.udd[3 * k..3 * k + 3].copy_from_slice(&a);
+        }
+    }
+
+    fn observe_gaps(&mut self) {
+        if self.model.vehicle.model != VehicleModel::Maglev {
+            return;
+        }
+        for k in 0..self.model.count {
+            let h = self.gap(k);
+            self.gap_min = self.gap_min.min(h);
+            self.gap_max = self.gap_max.max(h);
+        }
+    }
+
+    /// Update the running maxima and check levitation.
+    fn observe(&mut self, model: &Model) {
+        for k in 0..model.count {
+            let a = self.udd[3 * k + 1].abs();
+            if a > self.a_v_max[k] {
+                self.a_v_max[k] = a;
+            }
+        }
+        let g = &model.guideway;
+        self.a_g_max = self.a_g_max.max(g.mid_span(&self.qdd).abs());
+        self.u_mid_max = self.u_mid_max.max(g.mid_span(&self.q).abs());
+        if model.vehicle.model == VehicleModel::Maglev {
+            let h0 = model.vehicle.h0;
+            for k in 0..model.count {
+                let h = self.gap(k);
+                if !(h > 0.0 && h < 2.0 * h0) {
+                    let reason = if h.is_finite() {
+                        format!("gap {h:.5} m left (0, {:.5}) m", 2.0 * h0)
+                    } else {
+                        "gap became non-finite".to_string()
+                    };
+                    self.fail(Status::LevitationLost, Some(k), reason);
+                    return;
+                }
+                self.gap_min = self.gap_min.min(h);
+                self.gap_max = self.gap_max.max(h);
+            }
+        }
+    }
+
+    fn push_history_row(&self, h: &mut History) {
+        h.data.push(self.time);
+        h.data.push(self.mid_span_deflection());
+        h.data.push(self.mid_span_acceleration());
+        for k in 0..self.model.count {
+            h.data.push(self.gap(k));
+            h.data.push(self.car_body_acceleration(k));
+            h.data.push(self.flux_error(k));
+        }
+    }
+
+    /// The law in force.
+    pub fn law(&self) -> ControlLaw {
+        self.controller.law
+    }
+}

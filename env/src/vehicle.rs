@@ -1,0 +1,173 @@
+//! The vehicle models and their linear matrices (Eq. 4-12).
+//!
+//! Every vehicle carries three degrees of freedom u = (y1, y2, e), displacements positive
+//! downward from static equilibrium (Eq. 4) and e = gamma0 - i/h the flux error (Eq. 9).
+//! The models that need fewer dofs keep the unused ones on the trivial equation u'' + u = 0
+//! from rest, so one solver path serves all three:
+//! - `maglev`: all three (Eq. 11-12, with the control law of [`crate::control`]);
+//! - `sprung-mass`: only y2 (the car body on kv, cv over the guideway surface);
+//! - `moving-force`: none (a constant force p0).
+
+use crate::control::Controller;
+use crate::params::{Params, VehicleModel};
+
+/// A 3x3 matrix, row major.
+pub type Mat3 = [[f64; 3]; 3];
+
+/// Constants of one (identical) vehicle, derived from the configuration.
+#[derive(Debug, Clone)]
+pub struct Vehicle {
+    /// Vehicle model.
+    pub model: VehicleModel,
+    /// Magnet mass m1 (kg).
+    pub m1: f64,
+    /// Car-body mass m2 (kg).
+    pub m2: f64,
+    /// Suspension damping cv (N s/m).
+    pub cv: f64,
+    /// Suspension stiffness kv (N/m).
+    pub kv: f64,
+    /// Nominal gap h0 (m).
+    pub h0: f64,
+    /// Nominal current i0 (A).
+    pub i0: f64,
+    /// Coil resistance R0 (ohm).
+    pub r0: f64,
+    /// Static load p0 (N), Eq. 6.
+    pub p0: f64,
+    /// Nominal flux variable gamma0 = i0 / h0 (A/m), Eq. 8.
+    pub gamma0: f64,
+    /// Coil inductance factor Gamma0 = 2 K0 = 2 p0 (h0/i0)^2 (H m), Eq. 7.
+    pub inductance: f64,
+}
+
+impl Vehicle {
+    /// Derive the vehicle constants of `p`.
+    pub fn new(p: &Params) -> Vehicle {
+        let v = &p.vehicle;
+        Vehicle {
+            model: v.model,
+            m1: v.m1,
+            m2: v.m2,
+            cv: v.cv,
+            kv: v.kv,
+            h0: v.h0,
+            i0: v.i0,
+            r0: v.r0,
+            p0: p.p0(),
+            gamma0: v.i0 / v.h0,
+            inductance: p.gamma0_inductance(),
+        }
+    }
+
+    /// Coupling factor K0 = p0 (h0/i0)^2 (N m^2/A^2), Eq. 6.
+    pub fn k0(&self) -> f64 {
+        self.p0 / self.gamma0.powi(2)
+    }
+
+    /// Electromagnetic force G = K0 gamma^2 = p0 (1 - e/gamma0)^2 (N), Eq. 5.
+    #[inline]
+    pub fn magnet_force(&self, flux_error: f64) -> f64 {
+        let ratio = 1.0 - flux_error / self.gamma0;
+        self.p0 * ratio * ratio
+    }
+
+    /// The linear mass, damping and stiffness matrices [m_v], [c_v], [k_v] (Eq. 12a-d) with the
+    /// control law's terms, and the linear part R0 h0 of the pseudo-force R0 h e' moved to the
+    /// left (`docs/model.md`, "Vehicle equations as implemented").
+    pub fn matrices(&self, control: &Controller) -> (Mat3, Mat3, Mat3) {
+        match self.model {
+            VehicleModel::Maglev => {
+                let (kg, kd) = control.gap_gains();
+                let m = [
+                    [self.m1, 0.0, 0.0],
+                    [0.0, self.m2, 0.0],
+                    [kd, 0.0, self.inductance],
+                ];
+                let c = [
+                    [self.cv, -self.cv, 0.0],
+                    [-self.cv, self.cv, 0.0],
+                    [
+                        kg - self.r0 * self.gamma0,
+                        0.0,
+                        control.kp + self.r0 * self.h0,
+                    ],
+                ];
+                let k = [
+                    [self.kv, -self.kv, -2.0 * self.p0 / self.gamma0],
+                    [-self.kv, self.kv, 0.0],
+                    [0.0, 0.0, control.ki],
+                ];
+                (m, c, k)
+            }
+            VehicleModel::SprungMass => (
+                [[1.0, 0.0, 0.0], [0.0, self.m2, 0.0], [0.0, 0.0, 1.0]],
+                [[0.0; 3], [0.0, self.cv, 0.0], [0.0; 3]],
+                [[1.0, 0.0, 0.0], [0.0, self.kv, 0.0], [0.0, 0.0, 1.0]],
+            ),
+            VehicleModel::MovingForce => (identity(), [[0.0; 3]; 3], identity()),
+        }
+    }
+}
+
+/// The 3x3 identity.
+pub fn identity() -> Mat3 {
+    [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+}
+
+/// y = A x.
+#[inline]
+pub fn mul(a: &Mat3, x: &[f64]) -> [f64; 3] {
+    [
+        a[0][0] * x[0] + a[0][1] * x[1] + a[0][2] * x[2],
+        a[1][0] * x[0] + a[1][1] * x[1] + a[1][2] * x[2],
+        a[2][0] * x[0] + a[2][1] * x[1] + a[2][2] * x[2],
+    ]
+}
+
+/// Inverse of a 3x3 matrix by cofactors; `None` when singular.
+pub fn inverse(a: &Mat3) -> Option<Mat3> {
+    let c = |i: usize, j: usize| {
+        let (r0, r1) = ((i + 1) % 3, (i + 2) % 3);
+        let (c0, c1) = ((j + 1) % 3, (j + 2) % 3);
+        a[r0][c0] * a[r1][c1] - a[r0][c1] * a[r1][c0]
+    };
+    let det = a[0][0] * c(0, 0) + a[0][1] * c(0, 1) + a[0][2] * c(0, 2);
+    if !det.is_finite() || det.abs() < 1e-300 {
+        return None;
+    }
+    let mut inv = [[0.0; 3]; 3];
+    for (i, row) in inv.iter_mut().enumerate() {
+        for (j, x) in row.iter_mut().enumerate() {
+            *x = c(j, i) / det;
+        }
+    }
+    Some(inv)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn inverse_is_inverse() {
+        let a = [[4.0, 1.0, 0.5], [0.2, 3.0, -1.0], [2.0, 0.0, 5.0]];
+        let b = inverse(&a).unwrap();
+        for i in 0..3 {
+            let col = [b[0][i], b[1][i], b[2][i]];
+            let e = mul(&a, &col);
+            for (j, x) in e.iter().enumerate() {
+                assert!((x - if i == j { 1.0 } else { 0.0 }).abs() < 1e-14);
+            }
+        }
+        assert!(inverse(&[[1.0, 2.0, 3.0], [2.0, 4.0, 6.0], [0.0, 0.0, 1.0]]).is_none());
+    }
+
+    #[test]
+    fn static_equilibrium_force() {
+        let v = Vehicle::new(&Params::resonance());
+        assert_eq!(v.magnet_force(0.0), v.p0);
+        assert!((v.k0() * v.gamma0.powi(2) - v.p0).abs() < 1e-6);
+        assert!((v.inductance - 2.0 * v.k0()).abs() < 1e-15);
+    }
+}

@@ -1,0 +1,1 @@
+//! Validation tests live in `tests/`.
