@@ -19,7 +19,9 @@ fn passage(c: &mut Criterion) {
     c.bench_function("section_5_2_passage_psd_guideway", |b| {
         b.iter(|| black_box(Simulation::new(Arc::clone(&model_psd)).run_to_end()))
     });
-    c.bench_function("model_build_psd_profile", |b| b.iter(|| black_box(maglev_env::Model::new(&psd))));
+    c.bench_function("model_build_psd_profile", |b| {
+        b.iter(|| black_box(maglev_env::Model::new(&psd)))
+    });
 }
 
 criterion_group!(benches, passage);

@@ -138,6 +138,9 @@ pub struct Simulation {
     shape: Vec<f64>,
     slope: Vec<f64>,
     on_span: Vec<bool>,
+    /// On-span flags and total guideway rate under each vehicle at the committed time t.
+    was_on_span: Vec<bool>,
+    u_rate_old: Vec<f64>,
     contact: Vec<Contact>,
     force: Vec<f64>,
     /// Voltage correction per vehicle (V), added to the control law's output.
@@ -196,6 +199,8 @@ impl Simulation {
             shape: vec![0.0; modes * n],
             slope: vec![0.0; modes * n],
             on_span: vec![false; n],
+            was_on_span: vec![false; n],
+            u_rate_old: vec![0.0; n],
             contact: vec![Contact::default(); n],
             force: vec![0.0; n],
             voltage: vec![0.0; n],
@@ -467,6 +472,10 @@ impl Simulation {
         let model = Arc::clone(&self.model);
         let nm = model.newmark;
         let t1 = (self.step_index + 1) as f64 * nm.dt;
+        for k in 0..model.count {
+            self.was_on_span[k] = self.on_span[k];
+            self.u_rate_old[k] = self.contact[k].u_rate;
+        }
         self.locate_vehicles(&model, t1);
         // Predictor with zero increment (the i = 1 branch of Eq. 21).
         for n in 0..self.q.len() {
@@ -502,6 +511,7 @@ impl Simulation {
         self.time = t1;
         self.step_index += 1;
         self.update_contacts(&model, false);
+        self.apply_support_kinks(&model);
         if !norm2.is_finite() {
             self.fail(
                 Status::LevitationLost,
@@ -529,6 +539,29 @@ impl Simulation {
             self.history = Some(h);
         }
         self.status
+    }
+
+    /// At the supports the guideway slope is discontinuous (rigid approach, deflected span), so
+    /// the gap rate h' jumps by -(jump of du_d/dt along the vehicle) when a vehicle enters or
+    /// leaves the span. The law's kd h' term then steps the coil voltage by kd dh'; as for any
+    /// voltage step, e' jumps by -kd dh' / Gamma0 (`docs/model.md`, "Support kinks"). Without
+    /// this impulse the velocity form would silently bias the voltage by kd dh'.
+    fn apply_support_kinks(&mut self, model: &Model) {
+        let (_, kd) = self.controller.gap_gains();
+        if kd == 0.0 || model.vehicle.model != VehicleModel::Maglev {
+            return;
+        }
+        let mut changed = false;
+        for k in 0..model.count {
+            if self.on_span[k] != self.was_on_span[k] {
+                let gap_rate_jump = -(self.contact[k].u_rate - self.u_rate_old[k]);
+                self.ud[3 * k + 2] -= kd * gap_rate_jump / model.vehicle.inductance;
+                changed = true;
+            }
+        }
+        if changed {
+            self.refresh_vehicle_accelerations();
+        }
     }
 
     fn fail(&mut self, status: Status, vehicle: Option<usize>, reason: String) {

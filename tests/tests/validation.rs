@@ -1,0 +1,362 @@
+//! Physics validation of maglev-env (issue "simulation core", items 1-7).
+//!
+//! Each test compares the simulator with something independent of it: a closed form, a second
+//! integrator written here, the paper's reported behaviour, or itself under refinement.
+
+use maglev_env::guideway::Guideway;
+use maglev_env::params::kp_from_zeta;
+use maglev_env::{
+    stability, ControlLaw, Controller, IrregularityKind, Params, Simulation, Status, VehicleModel,
+};
+use std::f64::consts::PI;
+
+fn run(p: &Params) -> maglev_env::Summary {
+    Simulation::from_params(p)
+        .expect("valid params")
+        .run_to_end()
+}
+
+fn with_gains(mut p: Params, ki: f64) -> Params {
+    p.control.ki = ki;
+    p.control.kp = Some(kp_from_zeta(0.4, p.gamma0_inductance(), ki));
+    p
+}
+
+/// 1. Table 1: f1 = 4.0 Hz, v_res = f1 d = 360 km/h, and a speed sweep of the resonance
+///    preset peaks at 360 km/h in a_g,max.
+#[test]
+fn resonance_sweep_peaks_at_360_kmh() {
+    let p = Params::resonance();
+    let f1 = Guideway::new(&p.guideway).fundamental_hz();
+    assert!((f1 - 4.0).abs() < 0.01, "f1 = {f1} Hz");
+    assert!((f1 * p.train.spacing * 3.6 - 360.0).abs() < 1.0);
+    let mut best = (0.0, 0.0);
+    for speed in (300..=420).step_by(10) {
+        let mut q = p.clone();
+        q.train.speed_kmh = speed as f64;
+        let s = run(&q);
+        assert_eq!(s.status, Status::Ok, "{speed} km/h");
+        if s.a_g_max > best.1 {
+            best = (speed as f64, s.a_g_max);
+        }
+    }
+    assert_eq!(best.0, 360.0, "a_g,max peaks at {} km/h", best.0);
+}
+
+/// Fryba's closed form for a constant force P crossing an undamped simple beam:
+/// u(L/2, t) = v0 sum_n sin(n pi/2) / (n^2 (n^2 - alpha^2)) [sin(n w t) - (alpha/n) sin(n^2 w1 t)],
+/// v0 = 2 P L^3 / (pi^4 EI), w = pi v / L, alpha = w / w1 (and its limit at n = alpha).
+fn fryba_mid_span(p0: f64, l: f64, ei: f64, w1: f64, alpha: f64, t: f64, terms: usize) -> f64 {
+    let v0 = 2.0 * p0 * l.powi(3) / (PI.powi(4) * ei);
+    let w = alpha * w1;
+    (1..=terms)
+        .map(|n| {
+            let nf = n as f64;
+            let s = (nf * PI / 2.0).sin();
+            let denom = nf * nf - alpha * alpha;
+            let term = if denom.abs() < 1e-9 {
+                // n = alpha (only n = 1 here): the resonant limit.
+                ((nf * w * t).sin() - nf * w * t * (nf * w * t).cos()) / (2.0 * nf * nf)
+            } else {
+                ((nf * w * t).sin() - alpha / nf * (nf * nf * w1 * t).sin()) / (nf * nf * denom)
+            };
+            s * term
+        })
+        .sum::<f64>()
+        * v0
+}
+
+/// 2. A constant force crossing the undamped beam: the mid-span deflection history within 1 %
+///    of the maximum of Fryba's closed form for alpha = 0.1, 0.5 and 1. The 1 % budget covers
+///    the truncation to 16 modes (< 1e-4 of the static term) and the Newmark period error
+///    (w1 dt)^2 / 12 < 1e-5 at dt = 2e-4 s.
+#[test]
+fn moving_force_matches_fryba() {
+    for alpha in [0.1, 0.5, 1.0] {
+        let mut p = Params::resonance();
+        p.vehicle.model = VehicleModel::MovingForce;
+        p.guideway.damping = 0.0;
+        p.train.count = 1;
+        let g = Guideway::new(&p.guideway);
+        let w1 = g.omega(1);
+        let speed = alpha * w1 * p.guideway.length / PI;
+        p.train.speed_kmh = speed * 3.6;
+        p.solver.dt = 2e-4;
+        p.solver.t_end = Some(p.guideway.length / speed);
+        let mut sim = Simulation::from_params(&p).unwrap();
+        sim.record_history();
+        assert_eq!(sim.run_to_end().status, Status::Ok);
+        let h = sim.history().unwrap();
+        let (t, u) = (h.column("t").unwrap(), h.column("u_mid").unwrap());
+        let exact: Vec<f64> = t
+            .iter()
+            .map(|&t| fryba_mid_span(p.p0(), p.guideway.length, p.guideway.ei, w1, alpha, t, 400))
+            .collect();
+        let peak = exact.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let err = u
+            .iter()
+            .zip(&exact)
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        assert!(
+            err < 0.01 * peak,
+            "alpha = {alpha}: max error {err:e} vs peak {peak:e}"
+        );
+    }
+}
+
+/// The sprung-mass benchmark by an independent integrator: classical RK4 on the first-order
+/// form of the same modal equations (q_n, q_n', y2, y2'), with a step 20x smaller.
+fn sprung_mass_rk4(p: &Params, dt: f64) -> (f64, f64) {
+    let g = Guideway::new(&p.guideway);
+    let modes = g.modes();
+    let (l, m, v) = (p.guideway.length, p.guideway.mass, p.speed());
+    let (m2, kv, p0) = (p.vehicle.m2, p.vehicle.kv, p.p0());
+    let n_state = 2 * modes + 2;
+    let deriv = |t: f64, s: &[f64], ds: &mut [f64]| {
+        let x = v * t;
+        let w: f64 = (0..modes)
+            .map(|n| s[n] * ((n + 1) as f64 * PI * x / l).sin())
+            .sum();
+        let spring = kv * (s[2 * modes] - w);
+        let force = p0 + spring;
+        for n in 0..modes {
+            let phi = ((n + 1) as f64 * PI * x / l).sin();
+            ds[n] = s[modes + n];
+            ds[modes + n] = (2.0 / l * force * phi - g.stiffness[n] * s[n]) / m;
+        }
+        ds[2 * modes] = s[2 * modes + 1];
+        ds[2 * modes + 1] = -spring / m2;
+    };
+    let mut s = vec![0.0; n_state];
+    let (mut k1, mut k2, mut k3, mut k4, mut tmp) = (
+        vec![0.0; n_state],
+        vec![0.0; n_state],
+        vec![0.0; n_state],
+        vec![0.0; n_state],
+        vec![0.0; n_state],
+    );
+    let steps = (l / v / dt).round() as usize;
+    let (mut u_max, mut a_max) = (0.0f64, 0.0f64);
+    for i in 0..steps {
+        let t = i as f64 * dt;
+        deriv(t, &s, &mut k1);
+        for j in 0..n_state {
+            tmp[j] = s[j] + 0.5 * dt * k1[j];
+        }
+        deriv(t + 0.5 * dt, &tmp, &mut k2);
+        for j in 0..n_state {
+            tmp[j] = s[j] + 0.5 * dt * k2[j];
+        }
+        deriv(t + 0.5 * dt, &tmp, &mut k3);
+        for j in 0..n_state {
+            tmp[j] = s[j] + dt * k3[j];
+        }
+        deriv(t + dt, &tmp, &mut k4);
+        for j in 0..n_state {
+            s[j] += dt / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
+        }
+        deriv(t + dt, &s, &mut k1);
+        u_max = u_max.max(g.mid_span(&s[..modes]).abs());
+        a_max = a_max.max(k1[2 * modes + 1].abs());
+    }
+    (u_max, a_max)
+}
+
+/// 3. The Biggs sprung-mass benchmark: max mid-span deflection and sprung-mass acceleration
+///    during the crossing agree with the RK4 solution within 1 % (Newmark at dt = 1e-4 s has a
+///    period error below 1e-4 for the modes that carry the response).
+#[test]
+fn sprung_mass_matches_independent_rk4() {
+    let mut p = Params::biggs();
+    p.guideway.modes = 4;
+    p.solver.dt = 1e-4;
+    p.solver.t_end = Some(p.guideway.length / p.speed());
+    let s = run(&p);
+    assert_eq!(s.status, Status::Ok);
+    let (u_ref, a_ref) = sprung_mass_rk4(&p, 5e-6);
+    assert!(
+        (s.u_mid_max / u_ref - 1.0).abs() < 0.01,
+        "u_mid,max {} vs {}",
+        s.u_mid_max,
+        u_ref
+    );
+    assert!(
+        (s.a_v_max / a_ref - 1.0).abs() < 0.01,
+        "a_v,max {} vs {}",
+        s.a_v_max,
+        a_ref
+    );
+    // The textbook magnitude: a few millimetres of deflection under 56 kN.
+    assert!(u_ref > 1e-3 && u_ref < 1e-2, "u_ref = {u_ref}");
+}
+
+/// 4a. The `paper` law: positive real eigenvalue (about 5 1/s) and levitation lost in the
+///     Section 5.2 run within about 0.7 s.
+#[test]
+fn paper_law_diverges() {
+    let mut p = Params::resonance();
+    p.control.law = ControlLaw::Paper;
+    p.control.kp = Some(0.24);
+    let r = stability(&p, &Controller::new(&p));
+    assert!(!r.stable);
+    assert!(r.eigenvalues[0].im.abs() < 1e-9 && (r.eigenvalues[0].re - 5.0).abs() < 0.1);
+    let s = run(&p);
+    assert_eq!(s.status, Status::LevitationLost);
+    let f = s.failure.expect("failure recorded");
+    assert!(f.time > 0.3 && f.time < 1.0, "lost at {} s", f.time);
+    assert!(s.a_v_max.is_finite() && s.a_g_max.is_finite() && s.gap_min.unwrap().is_finite());
+}
+
+/// 4b. `gap-feedback`: stable over the whole gain grid, and the grid's corner runs finish ok.
+#[test]
+fn gap_feedback_grid_corners_finish_ok() {
+    for ki in [0.25, 10.0] {
+        let p = with_gains(Params::resonance(), ki);
+        assert!(stability(&p, &Controller::new(&p)).stable);
+        for speed in [100.0, 600.0] {
+            let mut q = p.clone();
+            q.train.speed_kmh = speed;
+            let s = run(&q);
+            assert_eq!(
+                s.status,
+                Status::Ok,
+                "Ki = {ki}, {speed} km/h: {:?}",
+                s.failure
+            );
+        }
+    }
+}
+
+/// 5. Convergence at resonance: halving dt changes a_v,max by less than 2 % and doubling the
+///    modes (16 -> 32) by less than 1 %. Newmark's error is O(dt^2) in the car-body response
+///    (about 1.4 Hz here, ω dt ~ 0.01): the budget is dominated by the higher guideway modes.
+#[test]
+fn refinement_changes_little() {
+    let base = run(&Params::resonance());
+    let mut fine = Params::resonance();
+    fine.solver.dt = 5e-4;
+    let fine = run(&fine);
+    let mut modes = Params::resonance();
+    modes.guideway.modes = 32;
+    let modes = run(&modes);
+    let rel = |a: f64, b: f64| (a / b - 1.0).abs();
+    assert!(
+        rel(fine.a_v_max, base.a_v_max) < 0.02,
+        "dt: {} vs {}",
+        fine.a_v_max,
+        base.a_v_max
+    );
+    assert!(
+        rel(modes.a_v_max, base.a_v_max) < 0.01,
+        "modes: {} vs {}",
+        modes.a_v_max,
+        base.a_v_max
+    );
+    let mut tight = Params::resonance();
+    tight.solver.tolerance = 1e-8;
+    let tight = run(&tight);
+    assert!(
+        rel(tight.a_v_max, base.a_v_max) < 1e-3,
+        "tolerance: {} vs {}",
+        tight.a_v_max,
+        base.a_v_max
+    );
+}
+
+/// 6. Same seed, same result to the bit; different seeds, different irregularity.
+/// (Av is lowered 100x: at the printed Av the gap-feedback defaults lose levitation on the
+/// PSD guideway, see `docs/model.md`, "Irregularity and the gap-feedback defaults".)
+#[test]
+fn seeds_are_deterministic() {
+    let mut p = Params::resonance();
+    p.irregularity.kind = IrregularityKind::Psd;
+    p.irregularity.av = 1.5e-9;
+    p.irregularity.seed = 11;
+    let a = run(&p);
+    let b = run(&p);
+    assert_eq!(a.a_v_max.to_bits(), b.a_v_max.to_bits());
+    assert_eq!(a.a_g_max.to_bits(), b.a_g_max.to_bits());
+    assert_eq!(a.gap_min.unwrap().to_bits(), b.gap_min.unwrap().to_bits());
+    p.irregularity.seed = 12;
+    let c = run(&p);
+    assert_ne!(a.a_v_max, c.a_v_max);
+    assert_eq!(c.status, Status::Ok);
+}
+
+/// 7. The paper's findings under gap-feedback at resonance: the last vehicle's acceleration
+///    exceeds the first's, and larger PI gains give smaller a_v,max (Section 5.2's two pairs and
+///    the ends of the grid).
+#[test]
+fn paper_qualitative_findings() {
+    let mut low = Params::resonance();
+    low.control.ki = 0.56;
+    low.control.kp = Some(0.12);
+    let mut high = Params::resonance();
+    high.control.ki = 2.28;
+    high.control.kp = Some(0.24);
+    let (low, high) = (run(&low), run(&high));
+    assert!(
+        high.a_v_max_last > high.a_v_max_first,
+        "{} vs {}",
+        high.a_v_max_last,
+        high.a_v_max_first
+    );
+    assert!(low.a_v_max_last > low.a_v_max_first);
+    assert!(
+        high.a_v_max < low.a_v_max,
+        "{} vs {}",
+        high.a_v_max,
+        low.a_v_max
+    );
+    let a_lo = run(&with_gains(Params::resonance(), 0.25)).a_v_max;
+    let a_hi = run(&with_gains(Params::resonance(), 10.0)).a_v_max;
+    assert!(a_hi < a_lo, "{a_hi} vs {a_lo}");
+}
+
+/// Gains changing mid-run do not kick the voltage: the voltage change over the step after
+/// the change is of the size of the steps before it (bumpless transfer of the velocity form).
+#[test]
+fn gain_change_is_bumpless() {
+    let mut sim = Simulation::from_params(&Params::resonance()).unwrap();
+    sim.advance(1000);
+    let mut before = 0.0f64;
+    let mut v_prev = sim.voltage(0);
+    for _ in 0..20 {
+        sim.step();
+        let v = sim.voltage(0);
+        before = before.max((v - v_prev).abs());
+        v_prev = v;
+    }
+    let v0 = sim.voltage(0);
+    sim.set_gains(0.51, 10.0).unwrap();
+    assert_eq!(
+        sim.voltage(0).to_bits(),
+        v0.to_bits(),
+        "a gain change alone must not move V"
+    );
+    sim.step();
+    let jump = (sim.voltage(0) - v0).abs();
+    assert!(
+        jump < 5.0 * before.max(1e-6),
+        "jump {jump} vs typical step change {before}"
+    );
+}
+
+/// A voltage correction changes the coil current continuously (inductance), not by a jump.
+#[test]
+fn voltage_correction_keeps_current_continuous() {
+    let mut sim = Simulation::from_params(&Params::resonance()).unwrap();
+    sim.advance(200);
+    let i0 = sim.current(0);
+    let n = sim.model().count;
+    sim.set_voltage_correction(&vec![50.0; n]).unwrap();
+    assert_eq!(sim.current(0).to_bits(), i0.to_bits());
+    sim.step();
+    assert!(
+        (sim.current(0) - i0).abs() < 0.5,
+        "current moved by {}",
+        sim.current(0) - i0
+    );
+    assert!(sim.set_voltage_correction(&[1.0]).is_err());
+    assert!(sim.set_voltage_correction(&vec![f64::NAN; n]).is_err());
+}

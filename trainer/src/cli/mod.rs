@@ -1,0 +1,95 @@
+//! The `trainer` command line: one module per subcommand.
+
+pub mod simulate;
+pub mod stability;
+
+use clap::{Args, Parser, Subcommand};
+use maglev_env::{ConfigError, Params};
+use std::path::PathBuf;
+
+/// Exit status for bad input (configuration, arguments, files).
+pub const EXIT_USAGE: i32 = 2;
+
+/// An error of a subcommand: bad input (exit 2) or a failure while running (exit 1).
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    /// Bad configuration or arguments: exit code 2.
+    #[error("{0}")]
+    Input(String),
+    /// I/O or another runtime failure: exit code 1.
+    #[error("{0}")]
+    Runtime(String),
+}
+
+impl CliError {
+    /// The process exit code for this error.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            CliError::Input(_) => EXIT_USAGE,
+            CliError::Runtime(_) => 1,
+        }
+    }
+}
+
+impl From<ConfigError> for CliError {
+    fn from(e: ConfigError) -> Self {
+        CliError::Input(e.to_string())
+    }
+}
+
+/// maglev-gym trainer: simulate maglev trains on a flexible guideway, build the learning
+/// database, train gain models and report.
+#[derive(Debug, Parser)]
+#[command(name = "trainer", version, about)]
+pub struct Cli {
+    /// The subcommand.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run one passage of the train over the span and print the response maxima.
+    Simulate(simulate::SimulateArgs),
+    /// Eigenvalues of the linearised vehicle for a control law and gains.
+    Stability(stability::StabilityArgs),
+}
+
+/// Where the configuration comes from: a preset, a TOML file, `--set` overrides.
+#[derive(Debug, Clone, Args)]
+pub struct ConfigArgs {
+    /// Embedded preset: resonance (Tables 1-2, default), tr06 (Section 5.1), biggs (sprung mass).
+    #[arg(long, default_value = "resonance")]
+    pub preset: String,
+    /// TOML file with [guideway], [vehicle], [train], [control], [irregularity], [solver].
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Override one field, e.g. `--set train.speed_kmh=300` (repeatable, applied last).
+    #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
+    pub sets: Vec<String>,
+}
+
+impl ConfigArgs {
+    /// Load and validate the configuration.
+    pub fn load(&self) -> Result<Params, CliError> {
+        let text = match &self.config {
+            Some(path) => Some(std::fs::read_to_string(path).map_err(|e| {
+                CliError::Input(format!(
+                    "invalid configuration: --config {}: cannot read: {e}",
+                    path.display()
+                ))
+            })?),
+            None => None,
+        };
+        Ok(Params::load(&self.preset, text.as_deref(), &self.sets)?)
+    }
+}
+
+/// Run the parsed command line.
+pub fn run(cli: Cli) -> Result<(), CliError> {
+    match cli.command {
+        Command::Simulate(args) => simulate::run(&args),
+        Command::Stability(args) => stability::run(&args),
+    }
+}
