@@ -6,5 +6,9 @@
 
 pub mod baseline;
 pub mod cli;
+pub mod database;
 pub mod io;
+pub mod neuro_pi;
 pub mod nn;
+pub mod plots;
+pub mod report;

@@ -1,7 +1,12 @@
 //! The `trainer` command line: one module per subcommand.
 
+pub mod database;
+pub mod neuro_pi;
+pub mod report;
+pub mod reproduce;
 pub mod simulate;
 pub mod stability;
+pub mod train;
 
 use clap::{Args, Parser, Subcommand};
 use maglev_env::{ConfigError, Params};
@@ -54,6 +59,20 @@ pub enum Command {
     Simulate(simulate::SimulateArgs),
     /// Eigenvalues of the linearised vehicle for a control law and gains.
     Stability(stability::StabilityArgs),
+    /// Build the learning database: speeds x Ki grid of closed-loop passages (Section 5.3).
+    Database(database::DatabaseArgs),
+    /// Train the paper's back-propagation network 3:16:2 (Eq. 23-25).
+    Bpn(train::TrainArgs),
+    /// Train a modern MLP gain model.
+    Mlp(train::TrainArgs),
+    /// Train the forward surrogate a_v,max = f(v, a_g,max, Ki) for inverse gain search.
+    Surrogate(train::TrainArgs),
+    /// Neuro-PI evaluation of every method for prescribed accelerations (Figs. 13-16).
+    NeuroPi(neuro_pi::NeuroPiArgs),
+    /// Write results/REPORT.md and the PNG figures (Figs. 8-16 analogues, benchmark tables).
+    Report(report::ReportArgs),
+    /// The main job: database, BPN, alternatives, neuro-PI, report.
+    Reproduce(reproduce::ReproduceArgs),
 }
 
 /// Where the configuration comes from: a preset, a TOML file, `--set` overrides.
@@ -91,5 +110,12 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
         Command::Simulate(args) => simulate::run(&args),
         Command::Stability(args) => stability::run(&args),
+        Command::Database(args) => database::run(&args),
+        Command::Bpn(args) => train::train(train::ModelKind::Bpn, &args).map(|_| ()),
+        Command::Mlp(args) => train::train(train::ModelKind::Mlp, &args).map(|_| ()),
+        Command::Surrogate(args) => train::train(train::ModelKind::Surrogate, &args).map(|_| ()),
+        Command::NeuroPi(args) => neuro_pi::run(&args),
+        Command::Report(args) => report::run(&args),
+        Command::Reproduce(args) => reproduce::run(&args),
     }
 }

@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# Every test of the project: Rust (fast and slow), lint, and the Python package in its own venv.
+# Usage: bash scripts/test-all.sh        (from the repository root; needs cargo and python3)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+echo "== cargo fmt --check"
+cargo fmt --all -- --check
+
+echo "== cargo clippy (workspace default members, all targets)"
+cargo clippy --all-targets -- -D warnings
+
+echo "== cargo test (fast and slow tests)"
+cargo test --workspace -- --include-ignored
+
+if [ -f python/pyproject.toml ]; then
+  echo "== Python package maglev_gym in a fresh virtual environment"
+  VENV=target/test-venv
+  python3 -m venv "$VENV"
+  # shellcheck disable=SC1091
+  . "$VENV/bin/activate"
+  python -m pip install --quiet --upgrade pip
+  python -m pip install --quiet "./python[test]"
+  (cd python && python -m pytest -q tests)
+fi
+echo "== all tests passed"

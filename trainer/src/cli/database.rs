@@ -1,0 +1,98 @@
+//! `trainer database`: the learning database of Section 5.3.
+
+use super::{CliError, ConfigArgs};
+use crate::database::{parse_range, run_grid, DatabaseMeta, Grid};
+use crate::nn::data::write_database;
+use clap::{Args, ValueEnum};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Guideway condition of the database runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Irregularity {
+    /// As configured (the presets: smooth guideway).
+    Config,
+    /// The PSD guideway of Eq. 26, one realisation per `--seeds` value.
+    Psd,
+}
+
+/// Arguments of `trainer database`.
+#[derive(Debug, Clone, Args)]
+pub struct DatabaseArgs {
+    /// Preset, config file and overrides of the base configuration.
+    #[command(flatten)]
+    pub config: ConfigArgs,
+    /// Output CSV: speed_kmh, a_v_max, a_g_max, kp, ki, status.
+    #[arg(long, default_value = "results/database.csv")]
+    pub out: PathBuf,
+    /// Speeds (km/h): start:stop:step or a,b,c.
+    #[arg(long, default_value = "100:600:10")]
+    pub speeds: String,
+    /// Integral gains Ki: start:stop:step or a,b,c.
+    #[arg(long, default_value = "0.25:10:0.25")]
+    pub kis: String,
+    /// Damping ratio of the Kp rule Kp = 2 zeta sqrt(Gamma0 Ki).
+    #[arg(long, default_value_t = 0.4)]
+    pub zeta: f64,
+    /// Guideway irregularity of the runs.
+    #[arg(long, value_enum, default_value_t = Irregularity::Config)]
+    pub irregularity: Irregularity,
+    /// Irregularity seeds (with `--irregularity psd`), e.g. `1,2,3`.
+    #[arg(long, value_delimiter = ',', default_value = "1")]
+    pub seeds: Vec<u64>,
+}
+
+impl DatabaseArgs {
+    /// The grid and the seeds these arguments describe.
+    pub fn grid(&self) -> Result<(Grid, Vec<Option<u64>>), CliError> {
+        let speeds = parse_range(&self.speeds).map_err(|e| CliError::Input(format!("--speeds {e}")))?;
+        let kis = parse_range(&self.kis).map_err(|e| CliError::Input(format!("--kis {e}")))?;
+        if !(self.zeta.is_finite() && self.zeta >= 0.0) {
+            return Err(CliError::Input(format!("--zeta {}: a finite number >= 0", self.zeta)));
+        }
+        let seeds = match self.irregularity {
+            Irregularity::Config => vec![None],
+            Irregularity::Psd => self.seeds.iter().map(|&s| Some(s)).collect(),
+        };
+        Ok((Grid { speeds, kis, zeta: self.zeta }, seeds))
+    }
+}
+
+/// Path of the metadata file beside a database.
+pub fn meta_path(out: &Path) -> PathBuf {
+    let mut name = out.file_name().map(|n| n.to_os_string()).unwrap_or_default();
+    name.push(".meta.json");
+    out.with_file_name(name)
+}
+
+/// Build and write the database; returns its metadata.
+pub fn build(args: &DatabaseArgs) -> Result<DatabaseMeta, CliError> {
+    let params = args.config.load()?;
+    let (grid, seeds) = args.grid()?;
+    let start = Instant::now();
+    let rows = run_grid(&params, &grid, &seeds)?;
+    let seconds = start.elapsed().as_secs_f64();
+    if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| CliError::Runtime(format!("cannot create {}: {e}", dir.display())))?;
+    }
+    write_database(&args.out, &rows).map_err(|e| CliError::Runtime(e.to_string()))?;
+    let meta = DatabaseMeta { params, grid, seeds };
+    let text = serde_json::to_string_pretty(&meta).map_err(|e| CliError::Runtime(e.to_string()))?;
+    let meta_file = meta_path(&args.out);
+    crate::io::write_atomically(&meta_file, |w| w.write_all(text.as_bytes()))
+        .map_err(|e| CliError::Runtime(format!("cannot write {}: {e}", meta_file.display())))?;
+    let failed = rows.iter().filter(|r| r.status != "ok").count();
+    eprintln!(
+        "database: {} runs in {seconds:.2} s ({:.2} ms/run on {} threads), {failed} not ok -> {}",
+        rows.len(),
+        1e3 * seconds * rayon::current_num_threads() as f64 / rows.len().max(1) as f64,
+        rayon::current_num_threads(),
+        args.out.display()
+    );
+    Ok(meta)
+}
+
+/// Entry point of `trainer database`.
+pub fn run(args: &DatabaseArgs) -> Result<(), CliError> {
+    build(args).map(|_| ())
+}

@@ -1,0 +1,170 @@
+//! The learning database of Section 5.3: a grid of speeds x integral gains, one closed-loop
+//! passage per point, in parallel (rayon), written atomically.
+
+use crate::nn::data::DatabaseRow;
+use indicatif::{ProgressBar, ProgressStyle};
+use maglev_env::irregularity::Profile;
+use maglev_env::params::kp_from_zeta;
+use maglev_env::{ConfigError, IrregularityKind, Model, Params, Simulation, Summary};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+
+/// A grid of speeds (km/h) and integral gains Ki, with Kp = 2 zeta sqrt(Gamma0 Ki).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Grid {
+    /// Speeds v (km/h).
+    pub speeds: Vec<f64>,
+    /// Integral gains Ki (V m/A/s).
+    pub kis: Vec<f64>,
+    /// Equivalent damping ratio zeta of the Kp rule.
+    pub zeta: f64,
+}
+
+impl Grid {
+    /// The paper's grid: 100..600 km/h step 10 (51) x Ki 0.25..10 step 0.25 (40), zeta = 0.4.
+    pub fn paper() -> Grid {
+        Grid { speeds: parse_range("100:600:10").unwrap_or_default(), kis: parse_range("0.25:10:0.25").unwrap_or_default(), zeta: 0.4 }
+    }
+
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.speeds.len() * self.kis.len()
+    }
+
+    /// Whether the grid is empty.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// Parse `start:stop:step` (inclusive) or a comma list `a,b,c` of positive numbers.
+pub fn parse_range(text: &str) -> Result<Vec<f64>, String> {
+    let bad = |why: &str| format!("{text:?}: {why} (expected start:stop:step or a,b,c of positive numbers)");
+    let num = |s: &str| s.trim().parse::<f64>().map_err(|_| bad("not a number")).and_then(|x| {
+        if x.is_finite() && x > 0.0 { Ok(x) } else { Err(bad("values must be finite and > 0")) }
+    });
+    let parts: Vec<&str> = text.split(':').collect();
+    let values = match parts.as_slice() {
+        [start, stop, step] => {
+            let (a, b, h) = (num(start)?, num(stop)?, num(step)?);
+            if b < a {
+                return Err(bad("stop < start"));
+            }
+            let n = ((b - a) / h + 1e-9).floor() as usize;
+            if n > 100_000 {
+                return Err(bad("more than 100000 values"));
+            }
+            // Round to 1e-9 so that 0.25 * j prints as written.
+            (0..=n).map(|j| ((a + j as f64 * h) * 1e9).round() / 1e9).collect()
+        }
+        [_] => text.split(',').map(num).collect::<Result<Vec<_>, _>>()?,
+        _ => return Err(bad("malformed")),
+    };
+    if values.is_empty() {
+        return Err(bad("empty"));
+    }
+    Ok(values)
+}
+
+/// One closed-loop passage of `base` at `speed_kmh` with gains (kp, ki) on `profile`.
+pub fn simulate_point(base: &Params, speed_kmh: f64, kp: f64, ki: f64, profile: &Arc<Profile>) -> Result<Summary, ConfigError> {
+    let mut p = base.clone();
+    p.train.speed_kmh = speed_kmh;
+    p.control.ki = ki;
+    p.control.kp = Some(kp);
+    let model = Model::with_profile(&p, Arc::clone(profile))?;
+    Ok(Simulation::new(Arc::new(model)).run_to_end())
+}
+
+/// The irregularity profile of `base` (smooth unless `irregularity.kind = psd`), generated once
+/// and shared by every run with the same seed (the visited stretch of track does not depend on
+/// the speed when t_end is the default (L + N d)/v).
+pub fn profile_for(base: &Params) -> Arc<Profile> {
+    Arc::clone(&Model::new(base).map(|m| m.profile).unwrap_or_else(|_| Arc::new(Profile::smooth())))
+}
+
+/// A progress bar on stderr (hidden when stderr is not a terminal).
+pub fn progress(len: usize, what: &str) -> ProgressBar {
+    let bar = ProgressBar::new(len as u64);
+    if let Ok(style) = ProgressStyle::with_template("{msg} [{elapsed_precise}] {wide_bar} {pos}/{len} ({eta})") {
+        bar.set_style(style);
+    }
+    bar.set_message(what.to_string());
+    bar
+}
+
+/// Run every grid point (in parallel) for each seed (`None`: the smooth guideway of `base`).
+/// Rows come in grid order (seed, speed, Ki); failures are rows with their status.
+pub fn run_grid(base: &Params, grid: &Grid, seeds: &[Option<u64>]) -> Result<Vec<DatabaseRow>, ConfigError> {
+    base.validate()?;
+    let gamma0 = base.gamma0_inductance();
+    let mut points = Vec::with_capacity(grid.len() * seeds.len().max(1));
+    let mut profiles = Vec::new();
+    for (s, seed) in seeds.iter().enumerate() {
+        let mut p = base.clone();
+        if let Some(seed) = seed {
+            p.irregularity.kind = IrregularityKind::Psd;
+            p.irregularity.seed = *seed;
+        }
+        profiles.push((p.clone(), profile_for(&p)));
+        for &v in &grid.speeds {
+            for &ki in &grid.kis {
+                points.push((s, v, ki, kp_from_zeta(grid.zeta, gamma0, ki)));
+            }
+        }
+    }
+    let bar = progress(points.len(), "database");
+    let rows = points
+        .par_iter()
+        .map(|&(s, v, ki, kp)| {
+            let (p, profile) = &profiles[s];
+            let summary = simulate_point(p, v, kp, ki, profile)?;
+            bar.inc(1);
+            Ok(DatabaseRow { speed_kmh: v, a_v_max: summary.a_v_max, a_g_max: summary.a_g_max, kp, ki, status: summary.status.as_str().to_string() })
+        })
+        .collect::<Result<Vec<_>, ConfigError>>();
+    bar.finish_and_clear();
+    rows
+}
+
+/// What a database was built from, saved beside it as `<file>.meta.json`; `trainer reproduce`
+/// reuses a database only when this matches.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DatabaseMeta {
+    /// The base configuration (speed and gains are overridden per point).
+    pub params: Params,
+    /// The grid.
+    pub grid: Grid,
+    /// Irregularity seeds (`None`: smooth guideway).
+    pub seeds: Vec<Option<u64>>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ranges_parse() {
+        assert_eq!(parse_range("100:600:10").unwrap().len(), 51);
+        let kis = parse_range("0.25:10:0.25").unwrap();
+        assert_eq!(kis.len(), 40);
+        assert_eq!(kis[39], 10.0);
+        assert_eq!(kis[8], 2.25);
+        assert_eq!(parse_range("105,255").unwrap(), vec![105.0, 255.0]);
+        assert!(parse_range("1:0:1").is_err());
+        assert!(parse_range("a").is_err());
+        assert!(parse_range("-1").is_err());
+    }
+
+    #[test]
+    fn tiny_grid_runs_in_order() {
+        let grid = Grid { speeds: vec![200.0, 360.0], kis: vec![0.5, 5.0], zeta: 0.4 };
+        let rows = run_grid(&Params::resonance(), &grid, &[None]).unwrap();
+        assert_eq!(rows.len(), 4);
+        assert_eq!((rows[1].speed_kmh, rows[1].ki), (200.0, 5.0));
+        assert!(rows.iter().all(|r| r.status == "ok"));
+        // Larger gains, smaller car-body acceleration at resonance.
+        assert!(rows[3].a_v_max < rows[2].a_v_max);
+    }
+}

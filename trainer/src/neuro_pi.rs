@@ -1,0 +1,187 @@
+//! The neuro-PI evaluation (Sections 5.3-5.4): gains from each method for (v, a_g,max, a_rst),
+//! a closed-loop passage with them, and the achieved a_v,max; plus the Fig. 13-14 check.
+
+use crate::baseline::DatabaseBaseline;
+use crate::database::{profile_for, progress, simulate_point};
+use crate::nn::GainModel;
+use maglev_env::params::kp_from_zeta;
+use maglev_env::{ConfigError, IrregularityKind, Params};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// The constant PI of Section 5.2 whose response feeds the networks: Kp = 0.24, Ki = 2.28.
+pub const REFERENCE_GAINS: (f64, f64) = (0.24, 2.28);
+
+/// Smallest integral gain a method may apply (V m/A/s): predictions are clipped to it.
+pub const KI_FLOOR: f64 = 1e-3;
+
+/// How a method chooses gains.
+pub enum Method<'a> {
+    /// Fixed gains (kp, ki).
+    Constant(f64, f64),
+    /// A learned or tabulated model fed with (v, a_rst, a_g,max).
+    Model(&'a dyn GainModel),
+}
+
+/// One evaluation case: a guideway condition at one speed.
+#[derive(Debug, Clone)]
+pub struct Case {
+    /// `training` (smooth guideway, grid speeds) or `unseen`.
+    pub condition: String,
+    /// The configuration (irregularity included).
+    pub params: Params,
+    /// Speed (km/h).
+    pub speed_kmh: f64,
+}
+
+/// One row of `results/neuro_pi.csv`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct NeuroPiRow {
+    /// Method name.
+    pub method: String,
+    /// `training` or `unseen`.
+    pub condition: String,
+    /// Prescribed acceleration a_rst (m/s^2).
+    pub a_rst: f64,
+    /// Speed (km/h).
+    pub speed_kmh: f64,
+    /// Gains applied.
+    pub kp: f64,
+    /// Gains applied.
+    pub ki: f64,
+    /// Achieved a_v,max (m/s^2).
+    pub a_v_max: f64,
+    /// Achieved a_g,max (m/s^2).
+    pub a_g_max: f64,
+    /// Run status.
+    pub status: String,
+    /// Irregularity seed (empty for the smooth guideway).
+    pub seed: Option<u64>,
+}
+
+/// The cases: grid speeds on the smooth guideway (`training`), then off-grid speeds on the smooth
+/// guideway and `psd_speeds` on PSD guideways with `psd_seeds` at amplitude `psd_av` (`unseen`).
+pub fn cases(base: &Params, speeds: &[f64], unseen_speeds: &[f64], psd_speeds: &[f64], psd_seeds: &[u64], psd_av: f64) -> Vec<Case> {
+    let mut smooth = base.clone();
+    smooth.irregularity.kind = IrregularityKind::None;
+    let mut out: Vec<Case> =
+        speeds.iter().map(|&v| Case { condition: "training".into(), params: smooth.clone(), speed_kmh: v }).collect();
+    out.extend(unseen_speeds.iter().map(|&v| Case { condition: "unseen".into(), params: smooth.clone(), speed_kmh: v }));
+    for &seed in psd_seeds {
+        let mut p = base.clone();
+        p.irregularity.kind = IrregularityKind::Psd;
+        p.irregularity.seed = seed;
+        p.irregularity.av = psd_av;
+        out.extend(psd_speeds.iter().map(|&v| Case { condition: "unseen".into(), params: p.clone(), speed_kmh: v }));
+    }
+    out
+}
+
+/// Evaluate every method on every case and a_rst (parallel over cases). The guideway input
+/// a_g,max of each case is the response under the reference constant PI, as in Section 5.4.
+pub fn evaluate(cases: &[Case], methods: &[(String, Method)], a_rst: &[f64]) -> Result<Vec<NeuroPiRow>, ConfigError> {
+    let bar = progress(cases.len(), "neuro-pi");
+    let per_case = cases
+        .par_iter()
+        .map(|case| {
+            let profile = profile_for(&case.params);
+            let seed = (case.params.irregularity.kind == IrregularityKind::Psd).then_some(case.params.irregularity.seed);
+            let (kp0, ki0) = REFERENCE_GAINS;
+            let reference = simulate_point(&case.params, case.speed_kmh, kp0, ki0, &profile)?;
+            let mut rows = Vec::new();
+            for (name, method) in methods {
+                for &target in a_rst {
+                    let (kp, ki) = match method {
+                        Method::Constant(kp, ki) => (*kp, *ki),
+                        Method::Model(m) => m.predict_gains(case.speed_kmh, target, reference.a_g_max),
+                    };
+                    let (kp, ki) = (if kp.is_finite() { kp.max(0.0) } else { 0.0 }, if ki.is_finite() { ki.max(KI_FLOOR) } else { KI_FLOOR });
+                    let s = simulate_point(&case.params, case.speed_kmh, kp, ki, &profile)?;
+                    rows.push(NeuroPiRow {
+                        method: name.clone(),
+                        condition: case.condition.clone(),
+                        a_rst: target,
+                        speed_kmh: case.speed_kmh,
+                        kp,
+                        ki,
+                        a_v_max: s.a_v_max,
+                        a_g_max: s.a_g_max,
+                        status: s.status.as_str().into(),
+                        seed,
+                    });
+                }
+            }
+            bar.inc(1);
+            Ok(rows)
+        })
+        .collect::<Result<Vec<_>, ConfigError>>()?;
+    bar.finish_and_clear();
+    // Order: method, condition, a_rst, speed (stable for diffs and plots).
+    let mut rows: Vec<NeuroPiRow> = per_case.into_iter().flatten().collect();
+    let order = |name: &str| methods.iter().position(|(n, _)| n == name).unwrap_or(usize::MAX);
+    rows.sort_by(|a, b| {
+        (order(&a.method), a.condition.as_str(), a.seed, a.a_rst.to_bits(), a.speed_kmh.to_bits())
+            .cmp(&(order(&b.method), b.condition.as_str(), b.seed, b.a_rst.to_bits(), b.speed_kmh.to_bits()))
+    });
+    Ok(rows)
+}
+
+/// One row of the Fig. 13-14 check.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct CheckRow {
+    /// Speed (km/h).
+    pub speed_kmh: f64,
+    /// The constant PI's Kp.
+    pub kp_target: f64,
+    /// The constant PI's Ki.
+    pub ki_target: f64,
+    /// Predicted Kp from the constant PI's (v, a_v,max, a_g,max).
+    pub kp_pred: f64,
+    /// Predicted Ki.
+    pub ki_pred: f64,
+    /// a_v,max under the constant PI (m/s^2).
+    pub a_v_target: f64,
+    /// a_v,max re-simulated with the predicted gains (m/s^2).
+    pub a_v_resim: f64,
+    /// Status of the re-simulation.
+    pub status: String,
+}
+
+/// Fig. 13-14: feed the constant PI's response to `model`, re-simulate with its gains.
+pub fn reference_check(base: &Params, speeds: &[f64], model: &dyn GainModel) -> Result<Vec<CheckRow>, ConfigError> {
+    let profile = profile_for(base);
+    let (kp0, ki0) = REFERENCE_GAINS;
+    speeds
+        .par_iter()
+        .map(|&v| {
+            let reference = simulate_point(base, v, kp0, ki0, &profile)?;
+            let (kp, ki) = model.predict_gains(v, reference.a_v_max, reference.a_g_max);
+            let ki = ki.max(KI_FLOOR);
+            let kp = kp.max(0.0);
+            let s = simulate_point(base, v, kp, ki, &profile)?;
+            Ok(CheckRow {
+                speed_kmh: v,
+                kp_target: kp0,
+                ki_target: ki0,
+                kp_pred: kp,
+                ki_pred: ki,
+                a_v_target: reference.a_v_max,
+                a_v_resim: s.a_v_max,
+                status: s.status.as_str().into(),
+            })
+        })
+        .collect()
+}
+
+/// The standard method list: constant PI at the grid's low and high gains, the database
+/// baseline, then the given models.
+pub fn methods<'a>(base: &Params, kis: (f64, f64), zeta: f64, baseline: &'a DatabaseBaseline, models: &'a [(String, Box<dyn GainModel>)]) -> Vec<(String, Method<'a>)> {
+    let g0 = base.gamma0_inductance();
+    let mut out = vec![
+        ("constant-pi-low".to_string(), Method::Constant(kp_from_zeta(zeta, g0, kis.0), kis.0)),
+        ("constant-pi-high".to_string(), Method::Constant(kp_from_zeta(zeta, g0, kis.1), kis.1)),
+        ("database-baseline".to_string(), Method::Model(baseline)),
+    ];
+    out.extend(models.iter().map(|(n, m)| (n.clone(), Method::Model(m.as_ref()))));
+    out
+}

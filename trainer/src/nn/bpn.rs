@@ -1,0 +1,431 @@
+//! The paper's back-propagation network (Yau, Sec. 4 and 5.3).
+//!
+//! - Architecture 3:16:2: inputs `(v, a_v_max, a_g_max)`, 16 sigmoid hidden neurons, 2 sigmoid
+//!   outputs `(Kp, Ki)` (Eq. 24; the bias sign of Eq. 24 is absorbed in the learnt bias).
+//! - Inputs are min-max scaled into [`BpnConfig::input_range`] (default `[0, 1]`); targets are
+//!   min-max scaled into [`BpnConfig::target_range`] (default `[0.1, 0.9]`) so that the sigmoid
+//!   outputs never have to saturate to reach them.
+//! - Error: the half-sum of squared errors of Eq. 23, **averaged over the patterns**
+//!   (`E = 1/N sum_p 1/2 sum_j (T_pj - Y_pj)^2`), so that the paper's `eta = 0.95` is a stable
+//!   full-batch step.
+//! - Update: full-batch gradient descent with momentum, Eq. 25,
+//!   `dw(k+1) = -eta dE/dw + alpha dw(k)` with `eta = 0.95`, `alpha = 0.5`; this is burn's
+//!   `Sgd` with momentum `alpha` and zero dampening.
+//! - Noise factor 0.01: our reading of "a noise factor (0.01) in the updating weights" is that
+//!   after every update each weight receives an independent Gaussian perturbation of standard
+//!   deviation [`BpnConfig::noise`] (not fed back into the momentum term).
+//! - Initial weights and biases are Gaussian, `N(0, init_std^2)`; 1000 learning cycles.
+//!
+//! Gradients come from burn's autodiff; the update rule is a small custom burn `Optimizer`.
+
+use std::path::Path;
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+use burn::config::Config;
+use burn::module::Module;
+use burn::nn::Linear;
+use burn::optim::momentum::MomentumConfig;
+use burn::optim::{
+    GradientsParams, LearningRate, ModuleOptimizer, Optimizer, Sgd, SgdConfig, SgdState,
+};
+use burn::tensor::activation::sigmoid;
+use burn::tensor::{Device, Tensor, TensorData};
+use rand_chacha::ChaCha8Rng;
+
+use super::data::{DatabaseRow, NnError, Normaliser, Scaling};
+use super::{GainModel, TrainReport};
+
+/// The `kind` recorded in a BPN folder's `config.json`.
+pub const KIND: &str = "bpn";
+
+/// Hyper-parameters of the paper's BPN, plus the normalisers fitted by training.
+#[derive(Config, Debug)]
+pub struct BpnConfig {
+    /// Model kind tag, always `bpn`.
+    #[config(default = "String::from(\"bpn\")")]
+    pub kind: String,
+    /// Hidden sigmoid neurons (paper: 16).
+    #[config(default = 16)]
+    pub hidden: usize,
+    /// Learning rate `eta` of Eq. 25 (paper: 0.95).
+    #[config(default = 0.95)]
+    pub learning_rate: f64,
+    /// Momentum term `alpha` of Eq. 25 (paper: 0.5).
+    #[config(default = 0.5)]
+    pub momentum: f64,
+    /// Standard deviation of the Gaussian noise added to each weight after each update
+    /// (paper's noise factor: 0.01).
+    #[config(default = 0.01)]
+    pub noise: f64,
+    /// Standard deviation of the Gaussian initial weights and biases.
+    #[config(default = 0.5)]
+    pub init_std: f64,
+    /// Learning cycles `k` (paper: 1000).
+    #[config(default = 1000)]
+    pub epochs: usize,
+    /// Seed of the initial weights and of the noise.
+    #[config(default = 42)]
+    pub seed: u64,
+    /// Range the inputs are min-max scaled into.
+    #[config(default = "[0.0, 1.0]")]
+    pub input_range: [f64; 2],
+    /// Range the targets are min-max scaled into (inside the sigmoid's open interval).
+    #[config(default = "[0.1, 0.9]")]
+    pub target_range: [f64; 2],
+    /// Input normaliser `(v, a_v_max, a_g_max)`, set by training.
+    pub input_norm: Option<Normaliser>,
+    /// Target normaliser `(Kp, Ki)`, set by training.
+    pub output_norm: Option<Normaliser>,
+}
+
+/// The 3:H:2 network: sigmoid hidden layer, sigmoid output layer.
+#[derive(Module, Debug)]
+pub struct BpnNet {
+    /// Input -> hidden weights `W_h` and biases.
+    pub hidden: Linear,
+    /// Hidden -> output weights `W_o` and biases.
+    pub output: Linear,
+}
+
+impl BpnNet {
+    /// A network with Gaussian initial weights drawn from `seed`.
+    pub fn init(config: &BpnConfig, device: &Device) -> Self {
+        let mut rng = super::rng(config.seed);
+        Self {
+            hidden: super::linear(3, config.hidden, config.init_std, true, &mut rng, device),
+            output: super::linear(config.hidden, 2, config.init_std, true, &mut rng, device),
+        }
+    }
+
+    /// Forward pass on scaled inputs `[n, 3]`, giving scaled outputs `[n, 2]` in (0, 1).
+    pub fn forward(&self, x: Tensor<2>) -> Tensor<2> {
+        sigmoid(self.output.forward(sigmoid(self.hidden.forward(x))))
+    }
+}
+
+/// Eq. 25 with the noise factor: burn's momentum SGD (zero dampening) followed by a Gaussian
+/// perturbation of every updated weight.
+#[derive(Clone)]
+struct NoisyMomentumSgd {
+    sgd: Sgd,
+    noise: f64,
+    rng: Arc<Mutex<ChaCha8Rng>>,
+}
+
+impl NoisyMomentumSgd {
+    fn new(momentum: f64, noise: f64, seed: u64) -> Self {
+        let momentum = MomentumConfig::new()
+            .with_momentum(momentum)
+            .with_dampening(0.0)
+            .with_nesterov(false);
+        Self {
+            sgd: SgdConfig::new().with_momentum(Some(momentum)).build(),
+            noise,
+            rng: Arc::new(Mutex::new(super::rng(seed))),
+        }
+    }
+}
+
+impl Optimizer for NoisyMomentumSgd {
+    type State<const D: usize> = SgdState<D>;
+
+    fn step<const D: usize>(
+        &self,
+        lr: LearningRate,
+        tensor: Tensor<D>,
+        grad: Tensor<D>,
+        state: Option<Self::State<D>>,
+    ) -> (Tensor<D>, Option<Self::State<D>>) {
+        let (updated, state) = self.sgd.step(lr, tensor, grad, state);
+        if self.noise <= 0.0 {
+            return (updated, state);
+        }
+        let dims = updated.dims();
+        let count: usize = dims.iter().product();
+        let noise: Vec<f32> = {
+            let mut rng = self.rng.lock().expect("noise generator lock");
+            (0..count)
+                .map(|_| (self.noise * super::gaussian(&mut rng)) as f32)
+                .collect()
+        };
+        let noise = Tensor::from_data(TensorData::new(noise, dims), &updated.device());
+        (updated + noise, state)
+    }
+
+    fn to_device<const D: usize>(state: Self::State<D>, device: &Device) -> Self::State<D> {
+        <Sgd as Optimizer>::to_device(state, device)
+    }
+}
+
+/// A trained (or loaded) BPN gain model.
+#[derive(Debug)]
+pub struct Bpn {
+    config: BpnConfig,
+    net: BpnNet,
+    device: Device,
+    report: Option<TrainReport>,
+}
+
+fn inputs_of(rows: &[DatabaseRow]) -> Vec<[f64; 3]> {
+    rows.iter()
+        .map(|r| [r.speed_kmh, r.a_v_max, r.a_g_max])
+        .collect()
+}
+
+fn targets_of(rows: &[DatabaseRow]) -> Vec<[f64; 2]> {
+    rows.iter().map(|r| [r.kp, r.ki]).collect()
+}
+
+impl Bpn {
+    /// Train on the `ok` rows of `rows` with `config` (its normalisers are fitted here).
+    pub fn train(config: &BpnConfig, rows: &[DatabaseRow]) -> Result<Self, NnError> {
+        let start = Instant::now();
+        let rows = super::training_rows(rows)?;
+        let n = rows.len();
+        let [in_lo, in_hi] = config.input_range;
+        let [out_lo, out_hi] = config.target_range;
+        let inputs = inputs_of(&rows);
+        let targets = targets_of(&rows);
+        let input_norm = Normaliser::fit(
+            &inputs,
+            Scaling::MinMax {
+                lo: in_lo,
+                hi: in_hi,
+            },
+        )?;
+        let output_norm = Normaliser::fit(
+            &targets,
+            Scaling::MinMax {
+                lo: out_lo,
+                hi: out_hi,
+            },
+        )?;
+        let config = config
+            .clone()
+            .with_kind(KIND.into())
+            .with_input_norm(Some(input_norm.clone()))
+            .with_output_norm(Some(output_norm.clone()));
+
+        let device = super::train_device();
+        let x = super::tensor2(input_norm.transform_flat(&inputs), n, 3, &device);
+        let y = super::tensor2(output_norm.transform_flat(&targets), n, 2, &device);
+        let mut net = BpnNet::init(&config, &device);
+        let mut optim = ModuleOptimizer::from(NoisyMomentumSgd::new(
+            config.momentum,
+            config.noise,
+            config.seed.wrapping_add(1),
+        ));
+        let half_over_n = 0.5 / n as f64;
+        let mut history = Vec::with_capacity(config.epochs);
+        let mut initial_loss = f64::NAN;
+        for epoch in 0..config.epochs {
+            let loss = (net.forward(x.clone()) - y.clone())
+                .square()
+                .sum()
+                .mul_scalar(half_over_n);
+            let value = f64::from(loss.clone().into_scalar::<f32>());
+            if epoch == 0 {
+                initial_loss = value;
+            }
+            let grads = GradientsParams::from_grads(loss.backward(), &net);
+            net = optim.step(config.learning_rate, net, grads);
+            history.push(value);
+        }
+        let net = net.valid();
+        let final_loss = {
+            let x = super::tensor2(input_norm.transform_flat(&inputs), n, 3, &super::device());
+            let y = super::tensor2(output_norm.transform_flat(&targets), n, 2, &super::device());
+            f64::from(
+                (net.forward(x) - y)
+                    .square()
+                    .sum()
+                    .mul_scalar(half_over_n)
+                    .into_scalar::<f32>(),
+            )
+        };
+        if config.epochs == 0 {
+            initial_loss = final_loss;
+        }
+        let report = TrainReport {
+            model: KIND.into(),
+            epochs: config.epochs,
+            n_train: n,
+            initial_loss,
+            final_loss,
+            loss_history: history,
+            train_seconds: start.elapsed().as_secs_f64(),
+        };
+        Ok(Self {
+            config,
+            net,
+            device: super::device(),
+            report: Some(report),
+        })
+    }
+
+    /// The configuration (with fitted normalisers).
+    pub fn config(&self) -> &BpnConfig {
+        &self.config
+    }
+
+    /// The training report (`None` for a loaded model without `metrics.json`).
+    pub fn report(&self) -> Option<&TrainReport> {
+        self.report.as_ref()
+    }
+
+    /// Save `config.json`, `model.bpk` and `metrics.json` into `dir`.
+    pub fn save(&self, dir: impl AsRef<Path>) -> Result<(), NnError> {
+        super::save_parts(
+            dir.as_ref(),
+            &self.config,
+            self.net.clone(),
+            self.report.as_ref(),
+        )
+    }
+
+    /// Load a BPN saved by [`Bpn::save`]; a folder of another model kind is an
+    /// [`NnError::ModelMismatch`].
+    pub fn load(dir: impl AsRef<Path>) -> Result<Self, NnError> {
+        let dir = dir.as_ref();
+        let config: BpnConfig = super::load_config(dir, KIND)?;
+        if config.input_norm.is_none() || config.output_norm.is_none() {
+            return Err(NnError::Config {
+                path: dir.join(super::CONFIG_FILE),
+                message: "untrained BPN config: no normalisers".into(),
+            });
+        }
+        let device = super::device();
+        let (net, report) = super::load_parts(dir, BpnNet::init(&config, &device))?;
+        Ok(Self {
+            config,
+            net,
+            device,
+            report,
+        })
+    }
+
+    fn norms(&self) -> (&Normaliser, &Normaliser) {
+        (
+            self.config.input_norm.as_ref().expect("trained BPN"),
+            self.config.output_norm.as_ref().expect("trained BPN"),
+        )
+    }
+}
+
+impl GainModel for Bpn {
+    fn name(&self) -> &str {
+        KIND
+    }
+
+    fn predict_gains(&self, speed_kmh: f64, a_v: f64, a_g: f64) -> (f64, f64) {
+        self.predict_batch(&[[speed_kmh, a_v, a_g]])[0]
+    }
+
+    fn predict_batch(&self, inputs: &[[f64; 3]]) -> Vec<(f64, f64)> {
+        if inputs.is_empty() {
+            return Vec::new();
+        }
+        let (input_norm, output_norm) = self.norms();
+        let x = super::tensor2(
+            input_norm.transform_flat(inputs),
+            inputs.len(),
+            3,
+            &self.device,
+        );
+        let y = super::to_vec(self.net.forward(x));
+        y.chunks(2)
+            .map(|o| {
+                let g = output_norm.inverse(o);
+                (g[0], g[1])
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::nn::{grid, synthetic_database, test_dir};
+
+    fn small_db() -> Vec<DatabaseRow> {
+        let (speeds, kis) = grid(50.0, 1.0);
+        synthetic_database(&speeds, &kis)
+    }
+
+    #[test]
+    fn training_reduces_the_loss_on_a_synthetic_problem() {
+        let rows = small_db();
+        let config = BpnConfig::new().with_epochs(300);
+        let bpn = Bpn::train(&config, &rows).unwrap();
+        let report = bpn.report().unwrap();
+        assert_eq!(report.loss_history.len(), 300);
+        assert!(
+            report.final_loss < 0.5 * report.initial_loss,
+            "{} -> {}",
+            report.initial_loss,
+            report.final_loss
+        );
+        // Ki is a monotone function of a_v at a fixed speed: the fit must follow it.
+        let lo = bpn.predict_gains(200.0, crate::nn::synthetic_a_v(200.0, 8.0), 0.5);
+        let hi = bpn.predict_gains(200.0, crate::nn::synthetic_a_v(200.0, 2.0), 0.5);
+        assert!(lo.1 > hi.1, "{lo:?} {hi:?}");
+    }
+
+    #[test]
+    fn training_is_deterministic() {
+        let rows = small_db();
+        let config = BpnConfig::new().with_epochs(20);
+        let a = Bpn::train(&config, &rows).unwrap();
+        let b = Bpn::train(&config, &rows).unwrap();
+        assert_eq!(
+            a.report().unwrap().loss_history,
+            b.report().unwrap().loss_history
+        );
+        assert_eq!(
+            a.predict_gains(300.0, 0.1, 0.5),
+            b.predict_gains(300.0, 0.1, 0.5)
+        );
+    }
+
+    #[test]
+    fn save_then_load_gives_identical_predictions() {
+        let rows = small_db();
+        let bpn = Bpn::train(&BpnConfig::new().with_epochs(30), &rows).unwrap();
+        let dir = test_dir("bpn_save");
+        bpn.save(&dir).unwrap();
+        for file in ["config.json", "model.bpk", "metrics.json"] {
+            assert!(dir.join(file).exists(), "{file}");
+        }
+        let loaded = Bpn::load(&dir).unwrap();
+        let inputs: Vec<[f64; 3]> = rows
+            .iter()
+            .map(|r| [r.speed_kmh, r.a_v_max, r.a_g_max])
+            .collect();
+        assert_eq!(bpn.predict_batch(&inputs), loaded.predict_batch(&inputs));
+        assert_eq!(loaded.report(), bpn.report());
+
+        let err = crate::nn::mlp::Mlp::load(&dir).unwrap_err();
+        assert!(matches!(err, NnError::ModelMismatch { .. }), "{err}");
+        let msg = err.to_string();
+        assert!(msg.contains("bpn") && msg.contains("mlp"), "{msg}");
+
+        let any = crate::nn::load_gain_model(&dir).unwrap();
+        assert_eq!(any.name(), "bpn");
+    }
+
+    /// `cargo test --release -p maglev-trainer --lib nn::bpn -- --ignored --nocapture`
+    #[test]
+    #[ignore]
+    fn time_1000_epochs_on_the_paper_grid() {
+        let (speeds, kis) = grid(10.0, 0.25);
+        let rows = synthetic_database(&speeds, &kis);
+        assert_eq!(rows.len(), 2040);
+        let bpn = Bpn::train(&BpnConfig::new(), &rows).unwrap();
+        let report = bpn.report().unwrap();
+        println!(
+            "BPN 1000 epochs on {} rows: {:.2} s, loss {:.5} -> {:.5}",
+            report.n_train, report.train_seconds, report.initial_loss, report.final_loss
+        );
+    }
+}

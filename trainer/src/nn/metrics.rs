@@ -1,0 +1,339 @@
+//! Prediction quality: the correlation coefficient of Eq. 27, RMSE, and the two evaluation
+//! protocols.
+//!
+//! - [`Protocol::Paper`]: train on all `ok` rows and test on a seeded random subset of them
+//!   (the paper: 1020 of 2040). Test rows are seen in training, so this measures fit only.
+//! - [`Protocol::Honest`]: hold out whole speeds (every `speed_every`-th grid speed) and whole
+//!   gains (every `ki_every`-th grid `Ki`); train on rows with neither, test on rows with a
+//!   held-out speed or gain.
+
+use std::time::Instant;
+
+use rand::seq::SliceRandom;
+use serde::{Deserialize, Serialize};
+
+use super::data::{ok_rows, DatabaseRow, NnError};
+use super::GainModel;
+
+/// Correlation coefficient of Eq. 27,
+/// `rho = sum (T_i - T̄)(P_i - P̄) / ((n - 1) sigma_T sigma_P)` with sample standard deviations.
+///
+/// Returns 0 when either series has zero spread or fewer than two points; rounding is
+/// clamped to `[-1, 1]`.
+pub fn correlation(targets: &[f64], predictions: &[f64]) -> f64 {
+    let n = targets.len().min(predictions.len());
+    if n < 2 {
+        return 0.0;
+    }
+    let (t, p) = (&targets[..n], &predictions[..n]);
+    let mean = |x: &[f64]| x.iter().sum::<f64>() / n as f64;
+    let (mt, mp) = (mean(t), mean(p));
+    let std = |x: &[f64], m: f64| {
+        (x.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt()
+    };
+    let (st, sp) = (std(t, mt), std(p, mp));
+    if st == 0.0 || sp == 0.0 {
+        return 0.0;
+    }
+    let cov: f64 = t.iter().zip(p).map(|(a, b)| (a - mt) * (b - mp)).sum();
+    (cov / ((n - 1) as f64 * st * sp)).clamp(-1.0, 1.0)
+}
+
+/// Root-mean-square error between `targets` and `predictions` (0 for empty input).
+pub fn rmse(targets: &[f64], predictions: &[f64]) -> f64 {
+    let n = targets.len().min(predictions.len());
+    if n == 0 {
+        return 0.0;
+    }
+    (targets
+        .iter()
+        .zip(predictions)
+        .map(|(a, b)| (a - b).powi(2))
+        .sum::<f64>()
+        / n as f64)
+        .sqrt()
+}
+
+/// Scores of a gain model on a set of test rows.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Scores {
+    /// Eq. 27 correlation of predicted vs target `Kp`.
+    pub rho_kp: f64,
+    /// Eq. 27 correlation of predicted vs target `Ki`.
+    pub rho_ki: f64,
+    /// RMSE of `Kp`.
+    pub rmse_kp: f64,
+    /// RMSE of `Ki`.
+    pub rmse_ki: f64,
+}
+
+/// Score `model` on `test` rows: inputs `(v, a_v_max, a_g_max)`, targets `(Kp, Ki)`.
+pub fn evaluate(model: &dyn GainModel, test: &[DatabaseRow]) -> Scores {
+    let inputs: Vec<[f64; 3]> = test
+        .iter()
+        .map(|r| [r.speed_kmh, r.a_v_max, r.a_g_max])
+        .collect();
+    let pred = model.predict_batch(&inputs);
+    let (pk, pi): (Vec<f64>, Vec<f64>) = pred.into_iter().unzip();
+    let tk: Vec<f64> = test.iter().map(|r| r.kp).collect();
+    let ti: Vec<f64> = test.iter().map(|r| r.ki).collect();
+    Scores {
+        rho_kp: correlation(&tk, &pk),
+        rho_ki: correlation(&ti, &pi),
+        rmse_kp: rmse(&tk, &pk),
+        rmse_ki: rmse(&ti, &pi),
+    }
+}
+
+/// How to split a database into training and test rows.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Protocol {
+    /// The paper's: train on all `ok` rows, test on `n_test` of them drawn with `seed`.
+    Paper {
+        /// Test rows (paper: 1020); capped at the number of `ok` rows.
+        n_test: usize,
+        /// Seed of the draw.
+        seed: u64,
+    },
+    /// Hold out whole speeds and whole gains.
+    Honest {
+        /// Every `speed_every`-th distinct speed (counting from the `speed_every / 2`-th, so
+        /// the end points stay in training) is held out.
+        speed_every: usize,
+        /// Every `ki_every`-th distinct `Ki`, likewise.
+        ki_every: usize,
+    },
+}
+
+impl Protocol {
+    /// The paper's protocol: 1020 test rows, seed 7.
+    pub fn paper() -> Self {
+        Protocol::Paper {
+            n_test: 1020,
+            seed: 7,
+        }
+    }
+
+    /// The honest protocol holding out every 5th speed and every 5th `Ki`.
+    pub fn honest() -> Self {
+        Protocol::Honest {
+            speed_every: 5,
+            ki_every: 5,
+        }
+    }
+
+    /// Short name, `paper` or `honest`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Protocol::Paper { .. } => "paper",
+            Protocol::Honest { .. } => "honest",
+        }
+    }
+}
+
+/// Training and test rows of a protocol.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Split {
+    /// Rows to train on.
+    pub train: Vec<DatabaseRow>,
+    /// Rows to test on.
+    pub test: Vec<DatabaseRow>,
+}
+
+/// Distinct values of `values`, sorted (exact float equality).
+fn distinct(values: impl Iterator<Item = f64>) -> Vec<f64> {
+    let mut v: Vec<f64> = values.collect();
+    v.sort_by(f64::total_cmp);
+    v.dedup();
+    v
+}
+
+fn held_out(values: &[f64], every: usize) -> Vec<f64> {
+    if every == 0 {
+        return Vec::new();
+    }
+    values
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| i % every == every / 2)
+        .map(|(_, v)| *v)
+        .collect()
+}
+
+/// Split the `ok` rows of `rows` according to `protocol`.
+pub fn split(rows: &[DatabaseRow], protocol: &Protocol) -> Split {
+    let ok = ok_rows(rows);
+    match *protocol {
+        Protocol::Paper { n_test, seed } => {
+            let mut idx: Vec<usize> = (0..ok.len()).collect();
+            idx.shuffle(&mut super::rng(seed));
+            idx.truncate(n_test.min(ok.len()));
+            idx.sort_unstable();
+            let test = idx.iter().map(|&i| ok[i].clone()).collect();
+            Split { train: ok, test }
+        }
+        Protocol::Honest {
+            speed_every,
+            ki_every,
+        } => {
+            let speeds = held_out(&distinct(ok.iter().map(|r| r.speed_kmh)), speed_every);
+            let kis = held_out(&distinct(ok.iter().map(|r| r.ki)), ki_every);
+            let (test, train) = ok
+                .into_iter()
+                .partition(|r| speeds.contains(&r.speed_kmh) || kis.contains(&r.ki));
+            Split { train, test }
+        }
+    }
+}
+
+/// The outcome of one protocol run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ProtocolReport {
+    /// `paper` or `honest`.
+    pub protocol: String,
+    /// Model kind.
+    pub model: String,
+    /// Eq. 27 correlation of `Kp` on the test rows.
+    pub rho_kp: f64,
+    /// Eq. 27 correlation of `Ki` on the test rows.
+    pub rho_ki: f64,
+    /// RMSE of `Kp` on the test rows.
+    pub rmse_kp: f64,
+    /// RMSE of `Ki` on the test rows.
+    pub rmse_ki: f64,
+    /// Training rows.
+    pub n_train: usize,
+    /// Test rows.
+    pub n_test: usize,
+    /// Wall-clock time of `train` (s).
+    pub train_seconds: f64,
+}
+
+/// Split `rows` by `protocol`, train a model with `train` on the training rows (timed) and
+/// score it on the test rows.
+pub fn run_protocol<F>(
+    rows: &[DatabaseRow],
+    protocol: &Protocol,
+    train: F,
+) -> Result<ProtocolReport, NnError>
+where
+    F: FnOnce(&[DatabaseRow]) -> Result<Box<dyn GainModel>, NnError>,
+{
+    let split = split(rows, protocol);
+    if split.test.is_empty() || split.train.is_empty() {
+        return Err(NnError::InvalidInput(format!(
+            "protocol {} leaves {} training and {} test rows",
+            protocol.name(),
+            split.train.len(),
+            split.test.len()
+        )));
+    }
+    let start = Instant::now();
+    let model = train(&split.train)?;
+    let train_seconds = start.elapsed().as_secs_f64();
+    let scores = evaluate(model.as_ref(), &split.test);
+    Ok(ProtocolReport {
+        protocol: protocol.name().into(),
+        model: model.name().into(),
+        rho_kp: scores.rho_kp,
+        rho_ki: scores.rho_ki,
+        rmse_kp: scores.rmse_kp,
+        rmse_ki: scores.rmse_ki,
+        n_train: split.train.len(),
+        n_test: split.test.len(),
+        train_seconds,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::nn::{grid, synthetic_database};
+
+    #[test]
+    fn correlation_of_identical_is_one_and_of_reversed_is_minus_one() {
+        let a = [0.1, 0.5, 0.2, 0.9, 1.3];
+        assert!((correlation(&a, &a) - 1.0).abs() < 1e-12);
+        // A sorted series against its reverse (a linear reversal) is exactly -1.
+        let lin = [1.0, 2.0, 3.0, 4.0, 5.0];
+        let rev: Vec<f64> = lin.iter().rev().copied().collect();
+        assert!((correlation(&lin, &rev) + 1.0).abs() < 1e-12);
+        let neg: Vec<f64> = a.iter().map(|x| -x).collect();
+        assert!((correlation(&a, &neg) + 1.0).abs() < 1e-12);
+        assert_eq!(correlation(&a, &[1.0; 5]), 0.0);
+        assert_eq!(rmse(&a, &a), 0.0);
+        assert!((rmse(&[0.0, 0.0], &[3.0, 4.0]) - 12.5f64.sqrt()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn protocols_split_as_documented() {
+        let (speeds, kis) = grid(10.0, 0.25);
+        let rows = synthetic_database(&speeds, &kis);
+        let s = split(&rows, &Protocol::paper());
+        assert_eq!((s.train.len(), s.test.len()), (2040, 1020));
+        assert_eq!(s, split(&rows, &Protocol::paper()));
+        let s = split(&rows, &Protocol::honest());
+        // 51 speeds -> 10 held out (indices 2, 7, ..., 47); 40 Ki -> 8 held out.
+        assert_eq!(s.train.len(), 41 * 32);
+        assert_eq!(s.test.len(), 2040 - 41 * 32);
+        let held: Vec<f64> = s.test.iter().map(|r| r.speed_kmh).collect();
+        assert!(!s.train.iter().any(|r| r.speed_kmh == 120.0 || r.ki == 0.75));
+        assert!(held.contains(&120.0));
+    }
+
+    #[test]
+    fn run_protocol_reports_sizes_and_scores() {
+        struct Oracle;
+        impl GainModel for Oracle {
+            fn name(&self) -> &str {
+                "oracle"
+            }
+            fn predict_gains(&self, v: f64, a_v: f64, _a_g: f64) -> (f64, f64) {
+                // invert the synthetic a_v = 0.5/(1+ki) * peak(v)
+                let peak = 1.0 + 0.5 * (-((v - 360.0) / 30.0f64).powi(2)).exp();
+                let ki = 0.5 * peak / a_v - 1.0;
+                (crate::nn::kp_from_ki(ki, 0.4, 0.041), ki)
+            }
+        }
+        let (speeds, kis) = grid(50.0, 1.0);
+        let rows = synthetic_database(&speeds, &kis);
+        let report = run_protocol(&rows, &Protocol::honest(), |_| Ok(Box::new(Oracle))).unwrap();
+        assert_eq!(report.model, "oracle");
+        assert!(
+            report.rho_ki > 0.999999 && report.rmse_ki < 1e-9,
+            "{report:?}"
+        );
+        assert_eq!(report.n_train + report.n_test, rows.len());
+    }
+
+    /// `cargo test -p maglev-trainer --lib nn::metrics -- --ignored --nocapture`
+    #[test]
+    #[ignore]
+    fn print_both_protocols_for_all_models_on_the_paper_grid() {
+        use crate::baseline::DatabaseBaseline;
+        use crate::nn::bpn::{Bpn, BpnConfig};
+        use crate::nn::mlp::{Mlp, MlpConfig};
+        use crate::nn::surrogate::{Surrogate, SurrogateConfig};
+        let (speeds, kis) = grid(10.0, 0.25);
+        let rows = synthetic_database(&speeds, &kis);
+        for protocol in [Protocol::paper(), Protocol::honest()] {
+            let reports = [
+                run_protocol(&rows, &protocol, |r| {
+                    Ok(Box::new(Bpn::train(&BpnConfig::new(), r)?))
+                }),
+                run_protocol(&rows, &protocol, |r| {
+                    Ok(Box::new(Mlp::train(&MlpConfig::new(), r)?))
+                }),
+                run_protocol(&rows, &protocol, |r| {
+                    Ok(Box::new(Surrogate::train(&SurrogateConfig::new(), r)?))
+                }),
+                run_protocol(&rows, &protocol, |r| {
+                    Ok(Box::new(DatabaseBaseline::from_rows(r)?))
+                }),
+            ];
+            for r in reports {
+                println!("{}", serde_json::to_string(&r.unwrap()).unwrap());
+            }
+        }
+    }
+}

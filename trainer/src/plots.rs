@@ -1,0 +1,566 @@
+//! PNG line charts for the report: titled figures of one or more panels, each with labelled
+//! axes and a legend, drawn with plotters' bitmap backend and written atomically (into a
+//! temporary file in the same folder, then renamed over the target).
+//!
+//! The module knows nothing about maglev data: [`crate::report`] turns the CSVs into
+//! [`Figure`]s and calls [`render_png`].
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use serde::Serialize;
+
+/// The default figure size in pixels (width, height).
+pub const DEFAULT_SIZE: (u32, u32) = (900, 600);
+
+/// The series colours (matplotlib's `tab10`); [`Series::color`] indexes it modulo its length.
+pub const PALETTE: [RGBColor; 10] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
+];
+
+/// An error while drawing or writing a figure; names the file.
+#[derive(Debug, thiserror::Error)]
+pub enum PlotError {
+    /// plotters failed to draw (fonts, backend, ranges).
+    #[error("cannot draw {path}: {message}")]
+    Draw {
+        /// The figure being written.
+        path: PathBuf,
+        /// plotters' message.
+        message: String,
+    },
+    /// Creating the folder or renaming the temporary file failed.
+    #[error("cannot write {path}: {source}")]
+    Io {
+        /// The figure being written.
+        path: PathBuf,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+}
+
+/// How a series is drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum SeriesKind {
+    /// A solid line.
+    Line,
+    /// Markers only.
+    Points,
+    /// A solid line with markers.
+    LinePoints,
+    /// A dashed line (reference and target lines).
+    Dashed,
+}
+
+/// One labelled series of `(x, y)` points. Non-finite points (and, on a log axis,
+/// non-positive `y`) are dropped when drawn.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Series {
+    /// Legend label.
+    pub label: String,
+    /// The points, in drawing order.
+    pub points: Vec<(f64, f64)>,
+    /// How to draw it.
+    pub kind: SeriesKind,
+    /// Index into [`PALETTE`]; `None` draws in black.
+    pub color: Option<usize>,
+}
+
+impl Series {
+    /// A series of `kind` in palette colour `color`.
+    pub fn new(
+        label: impl Into<String>,
+        points: Vec<(f64, f64)>,
+        kind: SeriesKind,
+        color: usize,
+    ) -> Self {
+        Self {
+            label: label.into(),
+            points,
+            kind,
+            color: Some(color),
+        }
+    }
+
+    /// A black dashed horizontal reference line at `y` across `x0..=x1`.
+    pub fn hline(label: impl Into<String>, y: f64, x0: f64, x1: f64) -> Self {
+        Self {
+            label: label.into(),
+            points: vec![(x0, y), (x1, y)],
+            kind: SeriesKind::Dashed,
+            color: None,
+        }
+    }
+}
+
+/// One chart: a caption, axis labels (with units) and its series.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Panel {
+    /// Panel caption.
+    pub title: String,
+    /// x-axis label with unit.
+    pub x_label: String,
+    /// y-axis label with unit.
+    pub y_label: String,
+    /// Logarithmic y axis.
+    pub log_y: bool,
+    /// The series.
+    pub series: Vec<Series>,
+}
+
+impl Panel {
+    /// An empty linear panel.
+    pub fn new(
+        title: impl Into<String>,
+        x_label: impl Into<String>,
+        y_label: impl Into<String>,
+    ) -> Self {
+        Self {
+            title: title.into(),
+            x_label: x_label.into(),
+            y_label: y_label.into(),
+            log_y: false,
+            series: Vec::new(),
+        }
+    }
+
+    /// Whether any series has a drawable point.
+    pub fn has_data(&self) -> bool {
+        self.series
+            .iter()
+            .any(|s| s.points.iter().any(|&p| drawable(p, self.log_y)))
+    }
+}
+
+/// A titled figure of panels laid out on a `rows x cols` grid (row-major).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Figure {
+    /// Figure title.
+    pub title: String,
+    /// The panels; at most `rows * cols` are drawn.
+    pub panels: Vec<Panel>,
+    /// Grid (rows, cols).
+    pub grid: (usize, usize),
+    /// Size in pixels (width, height).
+    pub size: (u32, u32),
+}
+
+impl Figure {
+    /// A one-panel figure of [`DEFAULT_SIZE`].
+    pub fn single(title: impl Into<String>, panel: Panel) -> Self {
+        Self {
+            title: title.into(),
+            panels: vec![panel],
+            grid: (1, 1),
+            size: DEFAULT_SIZE,
+        }
+    }
+}
+
+fn drawable((x, y): (f64, f64), log_y: bool) -> bool {
+    x.is_finite() && y.is_finite() && (!log_y || y > 0.0)
+}
+
+/// A padded range of `values`; a degenerate or empty one is widened.
+fn axis_range(values: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
+    let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+        (lo.min(v), hi.max(v))
+    });
+    if !lo.is_finite() || !hi.is_finite() {
+        return if log { (0.1, 1.0) } else { (0.0, 1.0) };
+    }
+    if log {
+        let (lo, hi) = if hi / lo < 1.0 + 1e-9 {
+            (lo / 2.0, hi * 2.0)
+        } else {
+            let f = (hi / lo).powf(0.05);
+            (lo / f, hi * f)
+        };
+        (lo, hi)
+    } else if hi - lo <= 1e-12 * hi.abs().max(1.0) {
+        let d = if lo == 0.0 { 1.0 } else { 0.1 * lo.abs() };
+        (lo - d, hi + d)
+    } else {
+        let d = 0.05 * (hi - lo);
+        (lo - d, hi + d)
+    }
+}
+
+/// A tick label with about three significant digits and no trailing zeros.
+fn tick(v: &f64) -> String {
+    let a = v.abs();
+    if a == 0.0 || !a.is_finite() {
+        return if a == 0.0 { "0".into() } else { v.to_string() };
+    }
+    if !(1e-3..1e5).contains(&a) {
+        return format!("{v:.1e}");
+    }
+    let decimals = (2 - a.log10().floor() as i32).clamp(0, 6) as usize;
+    let s = format!("{v:.decimals$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
+/// Labelled and light tick values of a log axis over `lo..hi`: `1, 2, 5 x 10^k` (every
+/// integer mantissa when that gives fewer than four), and every integer mantissa as light lines.
+fn log_ticks(lo: f64, hi: f64) -> (Vec<f64>, Vec<f64>) {
+    let in_range = |v: &f64| *v >= lo * (1.0 - 1e-9) && *v <= hi * (1.0 + 1e-9);
+    let (k0, k1) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
+    let with = |mantissas: &[f64]| -> Vec<f64> {
+        (k0..=k1)
+            .flat_map(|k| mantissas.iter().map(move |m| m * 10f64.powi(k)))
+            .filter(in_range)
+            .collect()
+    };
+    let all = with(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0]);
+    let mut bold = with(&[1.0, 2.0, 5.0]);
+    if bold.len() < 4 {
+        bold = all.clone();
+    }
+    if (k1 - k0) > 6 {
+        bold = with(&[1.0]);
+    }
+    (bold, all)
+}
+
+/// The legend corner holding the fewest points (coordinates normalised to the axes).
+fn legend_corner(
+    pts: &[(f64, f64)],
+    x: (f64, f64),
+    y: (f64, f64),
+    log_y: bool,
+) -> SeriesLabelPosition {
+    let ny = |v: f64| {
+        if log_y {
+            (v.ln() - y.0.ln()) / (y.1.ln() - y.0.ln())
+        } else {
+            (v - y.0) / (y.1 - y.0)
+        }
+    };
+    let count = |right: bool, upper: bool| {
+        pts.iter()
+            .filter(|&&(px, py)| {
+                let (u, w) = ((px - x.0) / (x.1 - x.0), ny(py));
+                (if right { u > 0.6 } else { u < 0.4 }) && (if upper { w > 0.6 } else { w < 0.4 })
+            })
+            .count()
+    };
+    [
+        (SeriesLabelPosition::UpperRight, true, true),
+        (SeriesLabelPosition::UpperLeft, false, true),
+        (SeriesLabelPosition::LowerRight, true, false),
+        (SeriesLabelPosition::LowerLeft, false, false),
+    ]
+    .into_iter()
+    .min_by_key(|&(_, r, u)| count(r, u))
+    .map_or(SeriesLabelPosition::UpperRight, |c| c.0)
+}
+
+/// The drawable runs of a series: lines break at non-drawable points (a NaN marks a gap);
+/// markers-only series are one run.
+fn segments(s: &Series, log_y: bool) -> Vec<Vec<(f64, f64)>> {
+    let mut out: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
+    for &p in &s.points {
+        if drawable(p, log_y) {
+            out.last_mut().expect("never empty").push(p);
+        } else if s.kind != SeriesKind::Points && !out.last().expect("never empty").is_empty() {
+            out.push(Vec::new());
+        }
+    }
+    out.retain(|v| !v.is_empty());
+    out
+}
+
+fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    panel: &Panel,
+) -> Result<(), String> {
+    let es = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let log_y = panel.log_y;
+    let pts = |s: &Series| -> Vec<(f64, f64)> {
+        s.points
+            .iter()
+            .copied()
+            .filter(|&p| drawable(p, log_y))
+            .collect()
+    };
+    let all: Vec<(f64, f64)> = panel.series.iter().flat_map(pts).collect();
+    let (x0, x1) = axis_range(all.iter().map(|p| p.0), false);
+    let (y0, y1) = axis_range(all.iter().map(|p| p.1), log_y);
+    let title = if all.is_empty() {
+        format!("{} (no data)", panel.title)
+    } else {
+        panel.title.clone()
+    };
+    let mut builder = ChartBuilder::on(area);
+    builder
+        .caption(title, ("sans-serif", 18))
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(70);
+
+    macro_rules! body {
+        ($chart:ident) => {{
+            $chart
+                .configure_mesh()
+                .x_desc(panel.x_label.as_str())
+                .y_desc(panel.y_label.as_str())
+                .x_label_formatter(&tick)
+                .y_label_formatter(&tick)
+                .y_labels(10)
+                .label_style(("sans-serif", 13))
+                .axis_desc_style(("sans-serif", 15))
+                .draw()
+                .map_err(es)?;
+            let mut labelled = false;
+            for s in &panel.series {
+                let color = s.color.map_or(BLACK, |i| PALETTE[i % PALETTE.len()]);
+                let line = color.stroke_width(2);
+                for (k, p) in segments(s, log_y).into_iter().enumerate() {
+                    let anno = match s.kind {
+                        SeriesKind::Line => {
+                            $chart.draw_series(LineSeries::new(p, line)).map_err(es)?
+                        }
+                        SeriesKind::LinePoints => $chart
+                            .draw_series(LineSeries::new(p, line).point_size(3))
+                            .map_err(es)?,
+                        SeriesKind::Dashed => $chart
+                            .draw_series(DashedLineSeries::new(p, 8, 5, line))
+                            .map_err(es)?,
+                        SeriesKind::Points => $chart
+                            .draw_series(p.into_iter().map(|q| Circle::new(q, 3, color.filled())))
+                            .map_err(es)?,
+                    };
+                    if k > 0 || s.label.is_empty() {
+                        continue;
+                    }
+                    labelled = true;
+                    if s.kind == SeriesKind::Points {
+                        anno.label(s.label.as_str())
+                            .legend(move |(x, y)| Circle::new((x + 10, y), 3, color.filled()));
+                    } else {
+                        anno.label(s.label.as_str()).legend(move |(x, y)| {
+                            PathElement::new(vec![(x, y), (x + 20, y)], line)
+                        });
+                    }
+                }
+            }
+            if labelled {
+                $chart
+                    .configure_series_labels()
+                    .position(legend_corner(&all, (x0, x1), (y0, y1), log_y))
+                    .background_style(WHITE.mix(0.85))
+                    .border_style(BLACK)
+                    .label_font(("sans-serif", 13))
+                    .draw()
+                    .map_err(es)?;
+            }
+        }};
+    }
+
+    if log_y {
+        let (bold, light) = log_ticks(y0, y1);
+        let y_spec = (y0..y1)
+            .log_scale()
+            .with_key_points(bold)
+            .with_light_points(light);
+        let mut chart = builder.build_cartesian_2d(x0..x1, y_spec).map_err(es)?;
+        body!(chart);
+    } else {
+        let mut chart = builder.build_cartesian_2d(x0..x1, y0..y1).map_err(es)?;
+        body!(chart);
+    }
+    Ok(())
+}
+
+fn draw_figure(tmp: &Path, fig: &Figure) -> Result<(), String> {
+    let root = BitMapBackend::new(tmp, fig.size).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let body = root
+        .titled(&fig.title, ("sans-serif", 24))
+        .map_err(|e| e.to_string())?;
+    let (rows, cols) = (fig.grid.0.max(1), fig.grid.1.max(1));
+    for (area, panel) in body.split_evenly((rows, cols)).iter().zip(&fig.panels) {
+        draw_panel(area, panel)?;
+    }
+    root.present().map_err(|e| e.to_string())
+}
+
+static TMP_COUNTER: AtomicU64 = AtomicU64::new(0);
+
+/// Draw `fig` into the PNG file `path`, atomically: the image is written to a temporary
+/// `.png` in the same folder and renamed over `path` once complete.
+pub fn render_png(path: &Path, fig: &Figure) -> Result<(), PlotError> {
+    let io_err = |source| PlotError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    fs::create_dir_all(dir).map_err(io_err)?;
+    let stem = path
+        .file_stem()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "figure".into());
+    // The bitmap encoder picks the format from the extension, so the temp name ends in .png.
+    let tmp = dir.join(format!(
+        ".{stem}.tmp{}-{}.png",
+        std::process::id(),
+        TMP_COUNTER.fetch_add(1, Ordering::Relaxed)
+    ));
+    match draw_figure(&tmp, fig) {
+        Ok(()) => fs::rename(&tmp, path).map_err(|e| {
+            let _ = fs::remove_file(&tmp);
+            io_err(e)
+        }),
+        Err(message) => {
+            let _ = fs::remove_file(&tmp);
+            Err(PlotError::Draw {
+                path: path.to_path_buf(),
+                message,
+            })
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn temp_dir(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!(
+            "maglev-plots-{name}-{}-{}",
+            std::process::id(),
+            TMP_COUNTER.fetch_add(1, Ordering::Relaxed)
+        ));
+        let _ = fs::remove_dir_all(&d);
+        fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    fn is_png(path: &Path) -> bool {
+        fs::read(path).is_ok_and(|b| b.starts_with(b"\x89PNG\r\n\x1a\n"))
+    }
+
+    #[test]
+    fn renders_a_two_panel_figure_with_log_axis_and_leaves_no_temp_file() {
+        let dir = temp_dir("two");
+        let path = dir.join("fig.png");
+        let mut lin = Panel::new("linear", "speed (km/h)", "a (m/s²)");
+        lin.series.push(Series::new(
+            "a",
+            vec![(100.0, 0.1), (200.0, f64::NAN), (300.0, 0.3)],
+            SeriesKind::LinePoints,
+            0,
+        ));
+        lin.series.push(Series::hline("limit", 0.2, 100.0, 300.0));
+        let mut log = lin.clone();
+        log.log_y = true;
+        log.series.push(Series::new(
+            "pts",
+            vec![(150.0, 0.0), (250.0, 0.05)],
+            SeriesKind::Points,
+            1,
+        ));
+        let fig = Figure {
+            title: "test".into(),
+            panels: vec![lin, log],
+            grid: (1, 2),
+            size: DEFAULT_SIZE,
+        };
+        render_png(&path, &fig).unwrap();
+        assert!(is_png(&path));
+        let names: Vec<String> = fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        assert_eq!(names, vec!["fig.png".to_string()]);
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn an_empty_panel_still_renders() {
+        let dir = temp_dir("empty");
+        let path = dir.join("empty.png");
+        let panel = Panel::new("nothing", "t (s)", "y (-)");
+        assert!(!panel.has_data());
+        render_png(&path, &Figure::single("empty", panel)).unwrap();
+        assert!(is_png(&path));
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn tick_labels_are_short() {
+        assert_eq!(tick(&0.30000000000000004), "0.3");
+        assert_eq!(tick(&100.0), "100");
+        assert_eq!(tick(&0.05), "0.05");
+        assert_eq!(tick(&2.5), "2.5");
+        assert_eq!(tick(&-0.125), "-0.125");
+        assert_eq!(tick(&0.0), "0");
+        assert_eq!(tick(&2e-5), "2.0e-5");
+    }
+
+    #[test]
+    fn log_ticks_are_round() {
+        let (bold, light) = log_ticks(0.015, 0.35);
+        let want = [0.02, 0.05, 0.1, 0.2];
+        assert_eq!(bold.len(), want.len());
+        assert!(bold.iter().zip(want).all(|(a, b)| (a - b).abs() < 1e-12));
+        assert_eq!(light.len(), 8 + 3);
+        let (bold, _) = log_ticks(0.11, 0.35);
+        assert_eq!(bold.len(), 2);
+    }
+
+    #[test]
+    fn lines_break_at_gaps() {
+        let pts = vec![
+            (0.0, 1.0),
+            (1.0, f64::NAN),
+            (2.0, 2.0),
+            (3.0, 3.0),
+            (4.0, f64::NAN),
+        ];
+        let line = Series::new("l", pts.clone(), SeriesKind::Line, 0);
+        assert_eq!(
+            segments(&line, false),
+            vec![vec![(0.0, 1.0)], vec![(2.0, 2.0), (3.0, 3.0)]]
+        );
+        let dots = Series::new("p", pts, SeriesKind::Points, 0);
+        assert_eq!(segments(&dots, false).len(), 1);
+    }
+
+    #[test]
+    fn legend_avoids_the_data() {
+        let pts = [(0.9, 0.9), (0.8, 0.95), (0.1, 0.1), (0.9, 0.1)];
+        let pos = legend_corner(&pts, (0.0, 1.0), (0.0, 1.0), false);
+        assert!(matches!(pos, SeriesLabelPosition::UpperLeft));
+    }
+
+    #[test]
+    fn axis_ranges_are_padded_and_never_degenerate() {
+        let (a, b) = axis_range([1.0, 1.0].into_iter(), false);
+        assert!(a < 1.0 && b > 1.0);
+        let (a, b) = axis_range([0.0, 10.0].into_iter(), false);
+        assert!((a + 0.5).abs() < 1e-12 && (b - 10.5).abs() < 1e-12);
+        let (a, b) = axis_range([0.01, 1.0].into_iter(), true);
+        assert!(a > 0.0 && a < 0.01 && b > 1.0);
+        assert_eq!(axis_range(std::iter::empty(), false), (0.0, 1.0));
+    }
+}
