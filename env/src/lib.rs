@@ -17,6 +17,9 @@
 //!
 //! The derivation of every equation as implemented is in `docs/model.md`.
 
+// Numeric kernels index several flat arrays in lockstep; index loops read like the equations.
+#![allow(clippy::needless_range_loop)]
+
 pub mod control;
 pub mod guideway;
 pub mod irregularity;

@@ -1,3 +1,4 @@
+#![allow(clippy::needless_range_loop)]
 //! Physics validation of maglev-env (issue "simulation core", items 1-7).
 //!
 //! Each test compares the simulator with something independent of it: a closed form, a second
@@ -264,8 +265,9 @@ fn refinement_changes_little() {
 }
 
 /// 6. Same seed, same result to the bit; different seeds, different irregularity.
-/// (Av is lowered 100x: at the printed Av the gap-feedback defaults lose levitation on the
-/// PSD guideway, see `docs/model.md`, "Irregularity and the gap-feedback defaults".)
+///
+/// Av is lowered 100x: at the printed Av the gap-feedback defaults lose levitation on the
+/// PSD guideway (`docs/model.md`, section 6).
 #[test]
 fn seeds_are_deterministic() {
     let mut p = Params::resonance();

@@ -24,7 +24,11 @@ pub struct Grid {
 impl Grid {
     /// The paper's grid: 100..600 km/h step 10 (51) x Ki 0.25..10 step 0.25 (40), zeta = 0.4.
     pub fn paper() -> Grid {
-        Grid { speeds: parse_range("100:600:10").unwrap_or_default(), kis: parse_range("0.25:10:0.25").unwrap_or_default(), zeta: 0.4 }
+        Grid {
+            speeds: parse_range("100:600:10").unwrap_or_default(),
+            kis: parse_range("0.25:10:0.25").unwrap_or_default(),
+            zeta: 0.4,
+        }
     }
 
     /// Number of points.
@@ -40,10 +44,21 @@ impl Grid {
 
 /// Parse `start:stop:step` (inclusive) or a comma list `a,b,c` of positive numbers.
 pub fn parse_range(text: &str) -> Result<Vec<f64>, String> {
-    let bad = |why: &str| format!("{text:?}: {why} (expected start:stop:step or a,b,c of positive numbers)");
-    let num = |s: &str| s.trim().parse::<f64>().map_err(|_| bad("not a number")).and_then(|x| {
-        if x.is_finite() && x > 0.0 { Ok(x) } else { Err(bad("values must be finite and > 0")) }
-    });
+    let bad = |why: &str| {
+        format!("{text:?}: {why} (expected start:stop:step or a,b,c of positive numbers)")
+    };
+    let num = |s: &str| {
+        s.trim()
+            .parse::<f64>()
+            .map_err(|_| bad("not a number"))
+            .and_then(|x| {
+                if x.is_finite() && x > 0.0 {
+                    Ok(x)
+                } else {
+                    Err(bad("values must be finite and > 0"))
+                }
+            })
+    };
     let parts: Vec<&str> = text.split(':').collect();
     let values = match parts.as_slice() {
         [start, stop, step] => {
@@ -56,7 +71,9 @@ pub fn parse_range(text: &str) -> Result<Vec<f64>, String> {
                 return Err(bad("more than 100000 values"));
             }
             // Round to 1e-9 so that 0.25 * j prints as written.
-            (0..=n).map(|j| ((a + j as f64 * h) * 1e9).round() / 1e9).collect()
+            (0..=n)
+                .map(|j| ((a + j as f64 * h) * 1e9).round() / 1e9)
+                .collect()
         }
         [_] => text.split(',').map(num).collect::<Result<Vec<_>, _>>()?,
         _ => return Err(bad("malformed")),
@@ -68,7 +85,13 @@ pub fn parse_range(text: &str) -> Result<Vec<f64>, String> {
 }
 
 /// One closed-loop passage of `base` at `speed_kmh` with gains (kp, ki) on `profile`.
-pub fn simulate_point(base: &Params, speed_kmh: f64, kp: f64, ki: f64, profile: &Arc<Profile>) -> Result<Summary, ConfigError> {
+pub fn simulate_point(
+    base: &Params,
+    speed_kmh: f64,
+    kp: f64,
+    ki: f64,
+    profile: &Arc<Profile>,
+) -> Result<Summary, ConfigError> {
     let mut p = base.clone();
     p.train.speed_kmh = speed_kmh;
     p.control.ki = ki;
@@ -81,13 +104,19 @@ pub fn simulate_point(base: &Params, speed_kmh: f64, kp: f64, ki: f64, profile: 
 /// and shared by every run with the same seed (the visited stretch of track does not depend on
 /// the speed when t_end is the default (L + N d)/v).
 pub fn profile_for(base: &Params) -> Arc<Profile> {
-    Arc::clone(&Model::new(base).map(|m| m.profile).unwrap_or_else(|_| Arc::new(Profile::smooth())))
+    Arc::clone(
+        &Model::new(base)
+            .map(|m| m.profile)
+            .unwrap_or_else(|_| Arc::new(Profile::smooth())),
+    )
 }
 
 /// A progress bar on stderr (hidden when stderr is not a terminal).
 pub fn progress(len: usize, what: &str) -> ProgressBar {
     let bar = ProgressBar::new(len as u64);
-    if let Ok(style) = ProgressStyle::with_template("{msg} [{elapsed_precise}] {wide_bar} {pos}/{len} ({eta})") {
+    if let Ok(style) =
+        ProgressStyle::with_template("{msg} [{elapsed_precise}] {wide_bar} {pos}/{len} ({eta})")
+    {
         bar.set_style(style);
     }
     bar.set_message(what.to_string());
@@ -96,7 +125,11 @@ pub fn progress(len: usize, what: &str) -> ProgressBar {
 
 /// Run every grid point (in parallel) for each seed (`None`: the smooth guideway of `base`).
 /// Rows come in grid order (seed, speed, Ki); failures are rows with their status.
-pub fn run_grid(base: &Params, grid: &Grid, seeds: &[Option<u64>]) -> Result<Vec<DatabaseRow>, ConfigError> {
+pub fn run_grid(
+    base: &Params,
+    grid: &Grid,
+    seeds: &[Option<u64>],
+) -> Result<Vec<DatabaseRow>, ConfigError> {
     base.validate()?;
     let gamma0 = base.gamma0_inductance();
     let mut points = Vec::with_capacity(grid.len() * seeds.len().max(1));
@@ -121,7 +154,14 @@ pub fn run_grid(base: &Params, grid: &Grid, seeds: &[Option<u64>]) -> Result<Vec
             let (p, profile) = &profiles[s];
             let summary = simulate_point(p, v, kp, ki, profile)?;
             bar.inc(1);
-            Ok(DatabaseRow { speed_kmh: v, a_v_max: summary.a_v_max, a_g_max: summary.a_g_max, kp, ki, status: summary.status.as_str().to_string() })
+            Ok(DatabaseRow {
+                speed_kmh: v,
+                a_v_max: summary.a_v_max,
+                a_g_max: summary.a_g_max,
+                kp,
+                ki,
+                status: summary.status.as_str().to_string(),
+            })
         })
         .collect::<Result<Vec<_>, ConfigError>>();
     bar.finish_and_clear();
@@ -159,7 +199,11 @@ mod tests {
 
     #[test]
     fn tiny_grid_runs_in_order() {
-        let grid = Grid { speeds: vec![200.0, 360.0], kis: vec![0.5, 5.0], zeta: 0.4 };
+        let grid = Grid {
+            speeds: vec![200.0, 360.0],
+            kis: vec![0.5, 5.0],
+            zeta: 0.4,
+        };
         let rows = run_grid(&Params::resonance(), &grid, &[None]).unwrap();
         assert_eq!(rows.len(), 4);
         assert_eq!((rows[1].speed_kmh, rows[1].ki), (200.0, 5.0));

@@ -15,6 +15,9 @@ pub const REFERENCE_GAINS: (f64, f64) = (0.24, 2.28);
 /// Smallest integral gain a method may apply (V m/A/s): predictions are clipped to it.
 pub const KI_FLOOR: f64 = 1e-3;
 
+/// A loaded gain model with its method name.
+pub type NamedModel = (String, Box<dyn GainModel>);
+
 /// How a method chooses gains.
 pub enum Method<'a> {
     /// Fixed gains (kp, ki).
@@ -61,31 +64,57 @@ pub struct NeuroPiRow {
 
 /// The cases: grid speeds on the smooth guideway (`training`), then off-grid speeds on the smooth
 /// guideway and `psd_speeds` on PSD guideways with `psd_seeds` at amplitude `psd_av` (`unseen`).
-pub fn cases(base: &Params, speeds: &[f64], unseen_speeds: &[f64], psd_speeds: &[f64], psd_seeds: &[u64], psd_av: f64) -> Vec<Case> {
+pub fn cases(
+    base: &Params,
+    speeds: &[f64],
+    unseen_speeds: &[f64],
+    psd_speeds: &[f64],
+    psd_seeds: &[u64],
+    psd_av: f64,
+) -> Vec<Case> {
     let mut smooth = base.clone();
     smooth.irregularity.kind = IrregularityKind::None;
-    let mut out: Vec<Case> =
-        speeds.iter().map(|&v| Case { condition: "training".into(), params: smooth.clone(), speed_kmh: v }).collect();
-    out.extend(unseen_speeds.iter().map(|&v| Case { condition: "unseen".into(), params: smooth.clone(), speed_kmh: v }));
+    let mut out: Vec<Case> = speeds
+        .iter()
+        .map(|&v| Case {
+            condition: "training".into(),
+            params: smooth.clone(),
+            speed_kmh: v,
+        })
+        .collect();
+    out.extend(unseen_speeds.iter().map(|&v| Case {
+        condition: "unseen".into(),
+        params: smooth.clone(),
+        speed_kmh: v,
+    }));
     for &seed in psd_seeds {
         let mut p = base.clone();
         p.irregularity.kind = IrregularityKind::Psd;
         p.irregularity.seed = seed;
         p.irregularity.av = psd_av;
-        out.extend(psd_speeds.iter().map(|&v| Case { condition: "unseen".into(), params: p.clone(), speed_kmh: v }));
+        out.extend(psd_speeds.iter().map(|&v| Case {
+            condition: "unseen".into(),
+            params: p.clone(),
+            speed_kmh: v,
+        }));
     }
     out
 }
 
 /// Evaluate every method on every case and a_rst (parallel over cases). The guideway input
 /// a_g,max of each case is the response under the reference constant PI, as in Section 5.4.
-pub fn evaluate(cases: &[Case], methods: &[(String, Method)], a_rst: &[f64]) -> Result<Vec<NeuroPiRow>, ConfigError> {
+pub fn evaluate(
+    cases: &[Case],
+    methods: &[(String, Method)],
+    a_rst: &[f64],
+) -> Result<Vec<NeuroPiRow>, ConfigError> {
     let bar = progress(cases.len(), "neuro-pi");
     let per_case = cases
         .par_iter()
         .map(|case| {
             let profile = profile_for(&case.params);
-            let seed = (case.params.irregularity.kind == IrregularityKind::Psd).then_some(case.params.irregularity.seed);
+            let seed = (case.params.irregularity.kind == IrregularityKind::Psd)
+                .then_some(case.params.irregularity.seed);
             let (kp0, ki0) = REFERENCE_GAINS;
             let reference = simulate_point(&case.params, case.speed_kmh, kp0, ki0, &profile)?;
             let mut rows = Vec::new();
@@ -93,9 +122,18 @@ pub fn evaluate(cases: &[Case], methods: &[(String, Method)], a_rst: &[f64]) -> 
                 for &target in a_rst {
                     let (kp, ki) = match method {
                         Method::Constant(kp, ki) => (*kp, *ki),
-                        Method::Model(m) => m.predict_gains(case.speed_kmh, target, reference.a_g_max),
+                        Method::Model(m) => {
+                            m.predict_gains(case.speed_kmh, target, reference.a_g_max)
+                        }
                     };
-                    let (kp, ki) = (if kp.is_finite() { kp.max(0.0) } else { 0.0 }, if ki.is_finite() { ki.max(KI_FLOOR) } else { KI_FLOOR });
+                    let (kp, ki) = (
+                        if kp.is_finite() { kp.max(0.0) } else { 0.0 },
+                        if ki.is_finite() {
+                            ki.max(KI_FLOOR)
+                        } else {
+                            KI_FLOOR
+                        },
+                    );
                     let s = simulate_point(&case.params, case.speed_kmh, kp, ki, &profile)?;
                     rows.push(NeuroPiRow {
                         method: name.clone(),
@@ -118,10 +156,27 @@ pub fn evaluate(cases: &[Case], methods: &[(String, Method)], a_rst: &[f64]) -> 
     bar.finish_and_clear();
     // Order: method, condition, a_rst, speed (stable for diffs and plots).
     let mut rows: Vec<NeuroPiRow> = per_case.into_iter().flatten().collect();
-    let order = |name: &str| methods.iter().position(|(n, _)| n == name).unwrap_or(usize::MAX);
+    let order = |name: &str| {
+        methods
+            .iter()
+            .position(|(n, _)| n == name)
+            .unwrap_or(usize::MAX)
+    };
     rows.sort_by(|a, b| {
-        (order(&a.method), a.condition.as_str(), a.seed, a.a_rst.to_bits(), a.speed_kmh.to_bits())
-            .cmp(&(order(&b.method), b.condition.as_str(), b.seed, b.a_rst.to_bits(), b.speed_kmh.to_bits()))
+        (
+            order(&a.method),
+            a.condition.as_str(),
+            a.seed,
+            a.a_rst.to_bits(),
+            a.speed_kmh.to_bits(),
+        )
+            .cmp(&(
+                order(&b.method),
+                b.condition.as_str(),
+                b.seed,
+                b.a_rst.to_bits(),
+                b.speed_kmh.to_bits(),
+            ))
     });
     Ok(rows)
 }
@@ -148,7 +203,11 @@ pub struct CheckRow {
 }
 
 /// Fig. 13-14: feed the constant PI's response to `model`, re-simulate with its gains.
-pub fn reference_check(base: &Params, speeds: &[f64], model: &dyn GainModel) -> Result<Vec<CheckRow>, ConfigError> {
+pub fn reference_check(
+    base: &Params,
+    speeds: &[f64],
+    model: &dyn GainModel,
+) -> Result<Vec<CheckRow>, ConfigError> {
     let profile = profile_for(base);
     let (kp0, ki0) = REFERENCE_GAINS;
     speeds
@@ -175,13 +234,29 @@ pub fn reference_check(base: &Params, speeds: &[f64], model: &dyn GainModel) -> 
 
 /// The standard method list: constant PI at the grid's low and high gains, the database
 /// baseline, then the given models.
-pub fn methods<'a>(base: &Params, kis: (f64, f64), zeta: f64, baseline: &'a DatabaseBaseline, models: &'a [(String, Box<dyn GainModel>)]) -> Vec<(String, Method<'a>)> {
+pub fn methods<'a>(
+    base: &Params,
+    kis: (f64, f64),
+    zeta: f64,
+    baseline: &'a DatabaseBaseline,
+    models: &'a [NamedModel],
+) -> Vec<(String, Method<'a>)> {
     let g0 = base.gamma0_inductance();
     let mut out = vec![
-        ("constant-pi-low".to_string(), Method::Constant(kp_from_zeta(zeta, g0, kis.0), kis.0)),
-        ("constant-pi-high".to_string(), Method::Constant(kp_from_zeta(zeta, g0, kis.1), kis.1)),
+        (
+            "constant-pi-low".to_string(),
+            Method::Constant(kp_from_zeta(zeta, g0, kis.0), kis.0),
+        ),
+        (
+            "constant-pi-high".to_string(),
+            Method::Constant(kp_from_zeta(zeta, g0, kis.1), kis.1),
+        ),
         ("database-baseline".to_string(), Method::Model(baseline)),
     ];
-    out.extend(models.iter().map(|(n, m)| (n.clone(), Method::Model(m.as_ref()))));
+    out.extend(
+        models
+            .iter()
+            .map(|(n, m)| (n.clone(), Method::Model(m.as_ref()))),
+    );
     out
 }

@@ -16,10 +16,28 @@ fn temp_dir(name: &str) -> PathBuf {
 
 #[test]
 fn simulate_json_has_the_documented_fields() {
-    let out = trainer().args(["simulate", "--json", "--set", "train.speed_kmh=300"]).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("stdout is one JSON object");
-    for key in ["status", "a_v_max", "a_g_max", "u_mid_max", "gap_min", "gap_max", "t_end", "steps", "mean_iterations"] {
+    let out = trainer()
+        .args(["simulate", "--json", "--set", "train.speed_kmh=300"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value =
+        serde_json::from_slice(&out.stdout).expect("stdout is one JSON object");
+    for key in [
+        "status",
+        "a_v_max",
+        "a_g_max",
+        "u_mid_max",
+        "gap_min",
+        "gap_max",
+        "t_end",
+        "steps",
+        "mean_iterations",
+    ] {
         assert!(v.get(key).is_some(), "missing {key}");
     }
     assert_eq!(v["status"], "ok");
@@ -28,7 +46,10 @@ fn simulate_json_has_the_documented_fields() {
 
 #[test]
 fn simulate_reports_levitation_loss_for_the_paper_law() {
-    let out = trainer().args(["simulate", "--json", "--set", "control.law=paper"]).output().unwrap();
+    let out = trainer()
+        .args(["simulate", "--json", "--set", "control.law=paper"])
+        .output()
+        .unwrap();
     assert!(out.status.success());
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["status"], "levitation_lost");
@@ -52,7 +73,12 @@ fn bad_input_exits_2_with_one_line() {
         vec!["neuro-pi", "--a-rst", "-0.1"],
     ] {
         let out = trainer().args(&args).output().unwrap();
-        assert_eq!(out.status.code(), Some(2), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+        assert_eq!(
+            out.status.code(),
+            Some(2),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(!err.contains("panicked"), "{args:?}: {err}");
         assert!(out.stdout.is_empty(), "{args:?}");
@@ -63,13 +89,28 @@ fn bad_input_exits_2_with_one_line() {
 fn config_file_and_history() {
     let dir = temp_dir("history");
     let cfg = dir.join("run.toml");
-    std::fs::write(&cfg, "[train]\ncount = 3\nspeed_kmh = 250\n[control]\nki = 4.0\n").unwrap();
+    std::fs::write(
+        &cfg,
+        "[train]\ncount = 3\nspeed_kmh = 250\n[control]\nki = 4.0\n",
+    )
+    .unwrap();
     let hist = dir.join("h.csv");
     let out = trainer()
-        .args(["simulate", "--json", "--config", cfg.to_str().unwrap(), "--history", hist.to_str().unwrap()])
+        .args([
+            "simulate",
+            "--json",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--history",
+            hist.to_str().unwrap(),
+        ])
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let text = std::fs::read_to_string(&hist).unwrap();
     let header = text.lines().next().unwrap();
     assert_eq!(header.split(',').count(), 3 + 3 * 3);
@@ -82,12 +123,35 @@ fn reproduce_runs_end_to_end_on_a_tiny_grid() {
     let dir = temp_dir("reproduce");
     let (results, artifacts) = (dir.join("results"), dir.join("artifacts"));
     let out = trainer()
-        .args(["reproduce", "--speeds", "300,360,420", "--kis", "0.5:5:1.5", "--epochs", "20"])
-        .args(["--results", results.to_str().unwrap(), "--artifacts", artifacts.to_str().unwrap()])
+        .args([
+            "reproduce",
+            "--speeds",
+            "300,360,420",
+            "--kis",
+            "0.5:5:1.5",
+            "--epochs",
+            "20",
+        ])
+        .args([
+            "--results",
+            results.to_str().unwrap(),
+            "--artifacts",
+            artifacts.to_str().unwrap(),
+        ])
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    for f in ["database.csv", "neuro_pi.csv", "fig13_check.csv", "REPORT.md", "fig16_a_v_vs_speed.png"] {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for f in [
+        "database.csv",
+        "neuro_pi.csv",
+        "fig13_check.csv",
+        "REPORT.md",
+        "fig16_a_v_vs_speed.png",
+    ] {
         assert!(results.join(f).exists(), "missing {f}");
     }
     for m in ["bpn", "mlp", "surrogate"] {
@@ -97,8 +161,21 @@ fn reproduce_runs_end_to_end_on_a_tiny_grid() {
     assert_eq!(db.lines().count(), 1 + 3 * 4);
     // A second run reuses the database.
     let again = trainer()
-        .args(["reproduce", "--speeds", "300,360,420", "--kis", "0.5:5:1.5", "--epochs", "20"])
-        .args(["--results", results.to_str().unwrap(), "--artifacts", artifacts.to_str().unwrap()])
+        .args([
+            "reproduce",
+            "--speeds",
+            "300,360,420",
+            "--kis",
+            "0.5:5:1.5",
+            "--epochs",
+            "20",
+        ])
+        .args([
+            "--results",
+            results.to_str().unwrap(),
+            "--artifacts",
+            artifacts.to_str().unwrap(),
+        ])
         .output()
         .unwrap();
     assert!(again.status.success());

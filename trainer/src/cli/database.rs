@@ -45,22 +45,36 @@ pub struct DatabaseArgs {
 impl DatabaseArgs {
     /// The grid and the seeds these arguments describe.
     pub fn grid(&self) -> Result<(Grid, Vec<Option<u64>>), CliError> {
-        let speeds = parse_range(&self.speeds).map_err(|e| CliError::Input(format!("--speeds {e}")))?;
+        let speeds =
+            parse_range(&self.speeds).map_err(|e| CliError::Input(format!("--speeds {e}")))?;
         let kis = parse_range(&self.kis).map_err(|e| CliError::Input(format!("--kis {e}")))?;
         if !(self.zeta.is_finite() && self.zeta >= 0.0) {
-            return Err(CliError::Input(format!("--zeta {}: a finite number >= 0", self.zeta)));
+            return Err(CliError::Input(format!(
+                "--zeta {}: a finite number >= 0",
+                self.zeta
+            )));
         }
         let seeds = match self.irregularity {
             Irregularity::Config => vec![None],
             Irregularity::Psd => self.seeds.iter().map(|&s| Some(s)).collect(),
         };
-        Ok((Grid { speeds, kis, zeta: self.zeta }, seeds))
+        Ok((
+            Grid {
+                speeds,
+                kis,
+                zeta: self.zeta,
+            },
+            seeds,
+        ))
     }
 }
 
 /// Path of the metadata file beside a database.
 pub fn meta_path(out: &Path) -> PathBuf {
-    let mut name = out.file_name().map(|n| n.to_os_string()).unwrap_or_default();
+    let mut name = out
+        .file_name()
+        .map(|n| n.to_os_string())
+        .unwrap_or_default();
     name.push(".meta.json");
     out.with_file_name(name)
 }
@@ -73,10 +87,15 @@ pub fn build(args: &DatabaseArgs) -> Result<DatabaseMeta, CliError> {
     let rows = run_grid(&params, &grid, &seeds)?;
     let seconds = start.elapsed().as_secs_f64();
     if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| CliError::Runtime(format!("cannot create {}: {e}", dir.display())))?;
+        std::fs::create_dir_all(dir)
+            .map_err(|e| CliError::Runtime(format!("cannot create {}: {e}", dir.display())))?;
     }
     write_database(&args.out, &rows).map_err(|e| CliError::Runtime(e.to_string()))?;
-    let meta = DatabaseMeta { params, grid, seeds };
+    let meta = DatabaseMeta {
+        params,
+        grid,
+        seeds,
+    };
     let text = serde_json::to_string_pretty(&meta).map_err(|e| CliError::Runtime(e.to_string()))?;
     let meta_file = meta_path(&args.out);
     crate::io::write_atomically(&meta_file, |w| w.write_all(text.as_bytes()))

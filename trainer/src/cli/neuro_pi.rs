@@ -4,9 +4,9 @@ use super::{CliError, ConfigArgs};
 use crate::baseline::DatabaseBaseline;
 use crate::cli::train::ModelKind;
 use crate::database::parse_range;
-use crate::neuro_pi::{cases, evaluate, methods, reference_check};
+use crate::neuro_pi::{cases, evaluate, methods, reference_check, NamedModel};
 use crate::nn::data::{ok_rows, read_database};
-use crate::nn::{load_gain_model, GainModel};
+use crate::nn::load_gain_model;
 use clap::Args;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -18,7 +18,11 @@ pub struct NeuroPiArgs {
     #[command(flatten)]
     pub config: ConfigArgs,
     /// Prescribed accelerations a_rst (m/s^2), comma separated.
-    #[arg(long = "a-rst", value_delimiter = ',', default_value = "0.05,0.10,0.15,0.20")]
+    #[arg(
+        long = "a-rst",
+        value_delimiter = ',',
+        default_value = "0.05,0.10,0.15,0.20"
+    )]
     pub a_rst: Vec<f64>,
     /// A model folder to evaluate (repeatable); default: every model under --artifacts.
     #[arg(long = "model")]
@@ -50,9 +54,13 @@ pub struct NeuroPiArgs {
     pub psd_av: f64,
 }
 
-fn load_models(args: &NeuroPiArgs) -> Result<Vec<(String, Box<dyn GainModel>)>, CliError> {
+fn load_models(args: &NeuroPiArgs) -> Result<Vec<NamedModel>, CliError> {
     let dirs: Vec<PathBuf> = if args.models.is_empty() {
-        ModelKind::ALL.iter().map(|k| args.artifacts.join(k.name())).filter(|d| d.join("config.json").exists()).collect()
+        ModelKind::ALL
+            .iter()
+            .map(|k| args.artifacts.join(k.name()))
+            .filter(|d| d.join("config.json").exists())
+            .collect()
     } else {
         args.models.clone()
     };
@@ -67,24 +75,38 @@ fn load_models(args: &NeuroPiArgs) -> Result<Vec<(String, Box<dyn GainModel>)>, 
 /// Run the evaluation and write `neuro_pi.csv` and `fig13_check.csv` into `results`.
 pub fn run(args: &NeuroPiArgs) -> Result<(), CliError> {
     if let Some(bad) = args.a_rst.iter().find(|a| !(a.is_finite() && **a > 0.0)) {
-        return Err(CliError::Input(format!("invalid argument: --a-rst {bad}: finite numbers > 0 (m/s^2)")));
+        return Err(CliError::Input(format!(
+            "invalid argument: --a-rst {bad}: finite numbers > 0 (m/s^2)"
+        )));
     }
     if !(args.psd_av.is_finite() && args.psd_av >= 0.0) {
-        return Err(CliError::Input(format!("invalid argument: --psd-av {}: a finite number >= 0", args.psd_av)));
+        return Err(CliError::Input(format!(
+            "invalid argument: --psd-av {}: a finite number >= 0",
+            args.psd_av
+        )));
     }
-    let range = |flag: &str, s: &str| parse_range(s).map_err(|e| CliError::Input(format!("{flag} {e}")));
+    let range =
+        |flag: &str, s: &str| parse_range(s).map_err(|e| CliError::Input(format!("{flag} {e}")));
     let speeds = range("--speeds", &args.speeds)?;
     let unseen = range("--unseen-speeds", &args.unseen_speeds)?;
     let psd_speeds = range("--psd-speeds", &args.psd_speeds)?;
     let base = args.config.load()?;
     let rows = ok_rows(&read_database(&args.database).map_err(|e| CliError::Input(e.to_string()))?);
-    let baseline = DatabaseBaseline::from_rows(&rows).map_err(|e| CliError::Input(e.to_string()))?;
+    let baseline =
+        DatabaseBaseline::from_rows(&rows).map_err(|e| CliError::Input(e.to_string()))?;
     let kis = (baseline.kis()[0], baseline.kis()[baseline.kis().len() - 1]);
     let zeta = super::train::database_zeta(&args.database);
     let models = load_models(args)?;
     let methods = methods(&base, kis, zeta, &baseline, &models);
     let start = Instant::now();
-    let cases = cases(&base, &speeds, &unseen, &psd_speeds, &args.psd_seeds, args.psd_av);
+    let cases = cases(
+        &base,
+        &speeds,
+        &unseen,
+        &psd_speeds,
+        &args.psd_seeds,
+        args.psd_av,
+    );
     let table = evaluate(&cases, &methods, &args.a_rst)?;
     write_csv(&args.results.join("neuro_pi.csv"), &table)?;
     eprintln!(
@@ -130,12 +152,23 @@ pub fn summary_table(rows: &[crate::neuro_pi::NeuroPiRow]) -> String {
     }
     let mut out = String::from("| method | a_rst (m/s^2) | speeds meeting a_rst | worst a_v,max/a_rst | mean Ki |\n|---|---|---|---|---|\n");
     for (method, bits) in keys {
-        let sel: Vec<_> = rows.iter().filter(|r| r.condition == "training" && r.method == method && r.a_rst.to_bits() == bits).collect();
+        let sel: Vec<_> = rows
+            .iter()
+            .filter(|r| {
+                r.condition == "training" && r.method == method && r.a_rst.to_bits() == bits
+            })
+            .collect();
         let a_rst = f64::from_bits(bits);
-        let met = sel.iter().filter(|r| r.status == "ok" && r.a_v_max <= a_rst).count();
+        let met = sel
+            .iter()
+            .filter(|r| r.status == "ok" && r.a_v_max <= a_rst)
+            .count();
         let worst = sel.iter().map(|r| r.a_v_max / a_rst).fold(0.0, f64::max);
         let ki = sel.iter().map(|r| r.ki).sum::<f64>() / sel.len().max(1) as f64;
-        out.push_str(&format!("| {method} | {a_rst:.2} | {met}/{} | {worst:.2} | {ki:.2} |\n", sel.len()));
+        out.push_str(&format!(
+            "| {method} | {a_rst:.2} | {met}/{} | {worst:.2} | {ki:.2} |\n",
+            sel.len()
+        ));
     }
     out
 }

@@ -22,7 +22,10 @@ pub struct ReportArgs {
 /// Section 5.2's two constant PI pairs at the resonant speed: histories for Figs. 8-9.
 pub fn write_histories(args: &ReportArgs) -> Result<(), CliError> {
     let base = args.config.load()?;
-    for (name, kp, ki) in [("resonance_low", 0.12, 0.56), ("resonance_high", 0.24, 2.28)] {
+    for (name, kp, ki) in [
+        ("resonance_low", 0.12, 0.56),
+        ("resonance_high", 0.24, 2.28),
+    ] {
         let mut p = base.clone();
         p.control.kp = Some(kp);
         p.control.ki = ki;
@@ -39,10 +42,16 @@ pub fn write_histories(args: &ReportArgs) -> Result<(), CliError> {
 /// Entry point of `trainer report`.
 pub fn run(args: &ReportArgs) -> Result<(), CliError> {
     write_histories(args)?;
-    let summary = crate::report::write_report(&args.results, &args.artifacts).map_err(|e| match e {
-        crate::report::ReportError::MissingInput { .. } => CliError::Input(e.to_string()),
-        _ => CliError::Runtime(e.to_string()),
-    })?;
-    eprintln!("report: {} figures, {} -> {}", summary.figures.len(), summary.skipped.len(), Path::new(&summary.report).display());
+    let summary =
+        crate::report::write_report(&args.results, &args.artifacts).map_err(|e| match e {
+            crate::report::ReportError::MissingInput { .. } => CliError::Input(e.to_string()),
+            _ => CliError::Runtime(e.to_string()),
+        })?;
+    eprintln!(
+        "report: {} figures, {} -> {}",
+        summary.figures.len(),
+        summary.skipped.len(),
+        Path::new(&summary.report).display()
+    );
     Ok(())
 }

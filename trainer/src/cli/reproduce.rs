@@ -51,17 +51,35 @@ pub fn run(args: &ReproduceArgs) -> Result<(), CliError> {
         seeds: vec![1],
     };
     let (grid, seeds) = db_args.grid()?;
-    let wanted = DatabaseMeta { params: args.config.load()?, grid, seeds };
-    let existing = std::fs::read_to_string(meta_path(&database)).ok().and_then(|t| serde_json::from_str::<DatabaseMeta>(&t).ok());
+    let wanted = DatabaseMeta {
+        params: args.config.load()?,
+        grid,
+        seeds,
+    };
+    let existing = std::fs::read_to_string(meta_path(&database))
+        .ok()
+        .and_then(|t| serde_json::from_str::<DatabaseMeta>(&t).ok());
     if !args.force && database.exists() && existing.as_ref() == Some(&wanted) {
-        eprintln!("[1/5] database: reusing {} (same configuration and grid)", database.display());
+        eprintln!(
+            "[1/5] database: reusing {} (same configuration and grid)",
+            database.display()
+        );
     } else {
-        eprintln!("[1/5] database: building {} ({} runs)", database.display(), wanted.grid.len());
+        eprintln!(
+            "[1/5] database: building {} ({} runs)",
+            database.display(),
+            wanted.grid.len()
+        );
         super::database::build(&db_args)?;
     }
     for (i, kind) in ModelKind::ALL.iter().enumerate() {
         eprintln!("[2/5] training {} ({}/3)", kind.name(), i + 1);
-        let t = TrainArgs { database: database.clone(), out: Some(args.artifacts.join(kind.name())), epochs: args.epochs, seed: 42 };
+        let t = TrainArgs {
+            database: database.clone(),
+            out: Some(args.artifacts.join(kind.name())),
+            epochs: args.epochs,
+            seed: 42,
+        };
         train(*kind, &t)?;
     }
     eprintln!("[3/5] neuro-PI evaluation");
@@ -80,7 +98,15 @@ pub fn run(args: &ReproduceArgs) -> Result<(), CliError> {
     };
     super::neuro_pi::run(&np)?;
     eprintln!("[4/5] report");
-    super::report::run(&ReportArgs { config: args.config.clone(), results: args.results.clone(), artifacts: args.artifacts.clone() })?;
-    eprintln!("[5/5] done in {:.1} s: {}", start.elapsed().as_secs_f64(), args.results.join("REPORT.md").display());
+    super::report::run(&ReportArgs {
+        config: args.config.clone(),
+        results: args.results.clone(),
+        artifacts: args.artifacts.clone(),
+    })?;
+    eprintln!(
+        "[5/5] done in {:.1} s: {}",
+        start.elapsed().as_secs_f64(),
+        args.results.join("REPORT.md").display()
+    );
     Ok(())
 }

@@ -91,23 +91,42 @@ pub fn database_zeta(database: &Path) -> f64 {
 }
 
 /// A trainer for `kind` with these arguments.
-fn trainer_for(kind: ModelKind, args: &TrainArgs, rule: (f64, f64)) -> impl Fn(&[DatabaseRow]) -> Result<Box<dyn TrainedModel>, NnError> {
+fn trainer_for(
+    kind: ModelKind,
+    args: &TrainArgs,
+    rule: (f64, f64),
+) -> impl Fn(&[DatabaseRow]) -> Result<Box<dyn TrainedModel>, NnError> {
     let (epochs, seed) = (args.epochs, args.seed);
     move |rows: &[DatabaseRow]| -> Result<Box<dyn TrainedModel>, NnError> {
         Ok(match kind {
             ModelKind::Bpn => {
                 let c = BpnConfig::new().with_seed(seed);
-                let c = if let Some(e) = epochs { c.with_epochs(e) } else { c };
+                let c = if let Some(e) = epochs {
+                    c.with_epochs(e)
+                } else {
+                    c
+                };
                 Box::new(Bpn::train(&c, rows)?)
             }
             ModelKind::Mlp => {
                 let c = MlpConfig::new().with_seed(seed);
-                let c = if let Some(e) = epochs { c.with_epochs(e) } else { c };
+                let c = if let Some(e) = epochs {
+                    c.with_epochs(e)
+                } else {
+                    c
+                };
                 Box::new(Mlp::train(&c, rows)?)
             }
             ModelKind::Surrogate => {
-                let c = SurrogateConfig::new().with_seed(seed).with_zeta(rule.0).with_gamma0(rule.1);
-                let c = if let Some(e) = epochs { c.with_epochs(e) } else { c };
+                let c = SurrogateConfig::new()
+                    .with_seed(seed)
+                    .with_zeta(rule.0)
+                    .with_gamma0(rule.1);
+                let c = if let Some(e) = epochs {
+                    c.with_epochs(e)
+                } else {
+                    c
+                };
                 Box::new(Surrogate::train(&c, rows)?)
             }
         })
@@ -141,14 +160,17 @@ trained!(Surrogate);
 /// Train `kind`: both protocols, then the final model on every `ok` row; save it.
 pub fn train(kind: ModelKind, args: &TrainArgs) -> Result<PathBuf, CliError> {
     if args.epochs == Some(0) {
-        return Err(CliError::Input("invalid argument: --epochs = 0: an integer >= 1".into()));
+        return Err(CliError::Input(
+            "invalid argument: --epochs = 0: an integer >= 1".into(),
+        ));
     }
     let rows = read_database(&args.database).map_err(nn_input)?;
     let rows = ok_rows(&rows);
     let fit = trainer_for(kind, args, kp_rule(&args.database));
     let mut protocols = Vec::new();
     for protocol in [Protocol::paper(), Protocol::honest()] {
-        let report = run_protocol(&rows, &protocol, |r| fit(r).map(|m| m.as_gain_model())).map_err(nn_input)?;
+        let report = run_protocol(&rows, &protocol, |r| fit(r).map(|m| m.as_gain_model()))
+            .map_err(nn_input)?;
         eprintln!(
             "{} {:>6} protocol: rho_Kp = {:.4}, rho_Ki = {:.4} on {} test rows ({} train, {:.2} s)",
             kind.name(),
@@ -162,18 +184,32 @@ pub fn train(kind: ModelKind, args: &TrainArgs) -> Result<PathBuf, CliError> {
         protocols.push(report);
     }
     let model = fit(&rows).map_err(nn_input)?;
-    let out = args.out.clone().unwrap_or_else(|| Path::new("artifacts").join(kind.name()));
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| Path::new("artifacts").join(kind.name()));
     // Save into a fresh sibling folder, then swap it in: a crash never leaves half a model.
     let staging = out.with_extension("staging");
     let _ = std::fs::remove_dir_all(&staging);
-    std::fs::create_dir_all(&staging).map_err(|e| CliError::Runtime(format!("cannot create {}: {e}", staging.display())))?;
-    model.save_to(&staging).map_err(|e| CliError::Runtime(e.to_string()))?;
-    let evaluation = Evaluation { model: kind, database: args.database.display().to_string(), protocols };
-    let text = serde_json::to_string_pretty(&evaluation).map_err(|e| CliError::Runtime(e.to_string()))?;
-    crate::io::write_atomically(&staging.join("evaluation.json"), |w| w.write_all(text.as_bytes()))
+    std::fs::create_dir_all(&staging)
+        .map_err(|e| CliError::Runtime(format!("cannot create {}: {e}", staging.display())))?;
+    model
+        .save_to(&staging)
         .map_err(|e| CliError::Runtime(e.to_string()))?;
+    let evaluation = Evaluation {
+        model: kind,
+        database: args.database.display().to_string(),
+        protocols,
+    };
+    let text =
+        serde_json::to_string_pretty(&evaluation).map_err(|e| CliError::Runtime(e.to_string()))?;
+    crate::io::write_atomically(&staging.join("evaluation.json"), |w| {
+        w.write_all(text.as_bytes())
+    })
+    .map_err(|e| CliError::Runtime(e.to_string()))?;
     let _ = std::fs::remove_dir_all(&out);
-    std::fs::rename(&staging, &out).map_err(|e| CliError::Runtime(format!("cannot move model to {}: {e}", out.display())))?;
+    std::fs::rename(&staging, &out)
+        .map_err(|e| CliError::Runtime(format!("cannot move model to {}: {e}", out.display())))?;
     eprintln!("{} saved to {}", kind.name(), out.display());
     Ok(out)
 }
