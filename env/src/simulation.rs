@@ -249,7 +249,7 @@ impl Simulation {
         self.controller
     }
 
-    /// Change Kp and Ki (and keep kg, kd) between steps. The velocity form keeps the coil
+    /// Change Kp and Ki (and keep kg, kd) between steps; unchanged gains are a no-op. The velocity form keeps the coil
     /// voltage continuous (bumpless); the vehicle accelerations are re-derived from the
     /// equations of motion at the current state with the new gains.
     pub fn set_gains(&mut self, kp: f64, ki: f64) -> Result<(), ConfigError> {
@@ -258,6 +258,9 @@ impl Simulation {
         }
         if !(ki.is_finite() && ki > 0.0) {
             return Err(ConfigError::new("control.ki", ki, "a finite number > 0"));
+        }
+        if kp == self.controller.kp && ki == self.controller.ki {
+            return Ok(());
         }
         self.controller.kp = kp;
         self.controller.ki = ki;

@@ -1,0 +1,66 @@
+"""maglev_gym: the Gymnasium environment ``Maglev-v0`` on the Rust simulator ``maglev_env``.
+
+Importing the package registers ``Maglev-v0`` (with a native ``vector_entry_point``)::
+
+    import gymnasium as gym
+    import maglev_gym
+
+    env = gym.make("Maglev-v0")
+    envs = gym.make_vec("Maglev-v0", num_envs=64, vectorization_mode="vector_entry_point")
+
+``gym.make("maglev_gym:Maglev-v0")`` works without the import.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Mapping, Optional
+
+import gymnasium
+
+from . import _core
+from ._config import STATUS_NAMES
+from ._core import KI_RANGE, PRESETS, ZETA_RANGE, gains_from_action
+from .env import MaglevEnv
+from .vector import MaglevVectorEnv
+
+__version__: str = _core.__version__
+
+ENV_ID = "Maglev-v0"
+
+__all__ = [
+    "ENV_ID",
+    "KI_RANGE",
+    "PRESETS",
+    "STATUS_NAMES",
+    "ZETA_RANGE",
+    "MaglevEnv",
+    "MaglevVectorEnv",
+    "gains_from_action",
+    "params",
+    "simulate",
+    "__version__",
+]
+
+
+def simulate(preset: str = "resonance", overrides: Optional[Mapping[str, Any]] = None) -> dict:
+    """Run one passage with constant gains (``maglev_env::simulate``, as ``trainer simulate
+    --json``): returns the summary dict (status, a_v_max, a_g_max, u_mid_max, gap_min, ...)."""
+    return _core.simulate(preset, dict(overrides) if overrides is not None else None)
+
+
+def params(preset: str = "resonance", overrides: Optional[Mapping[str, Any]] = None) -> dict:
+    """The resolved configuration (preset + overrides) as a nested dict."""
+    return _core.params(preset, dict(overrides) if overrides is not None else None)
+
+
+def _register() -> None:
+    if ENV_ID in gymnasium.registry:
+        return
+    gymnasium.register(
+        id=ENV_ID,
+        entry_point="maglev_gym.env:MaglevEnv",
+        vector_entry_point="maglev_gym.vector:MaglevVectorEnv",
+    )
+
+
+_register()

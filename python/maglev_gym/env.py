@@ -1,0 +1,274 @@
+"""The single Gymnasium environment ``Maglev-v0``."""
+
+from __future__ import annotations
+
+from typing import Any, Mapping, Optional, SupportsFloat, Tuple
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from . import _core
+from ._config import (
+    N_STATS,
+    STAT_A_G_MAX,
+    STAT_A_V_MAX,
+    STAT_KI,
+    STAT_KP,
+    STAT_SPEED,
+    STAT_STATUS,
+    STAT_TIME,
+    STAT_ZETA,
+    STATUS_NAMES,
+    SpeedArg,
+    check_action_array,
+    core_kwargs,
+    draw_episode,
+)
+from .render import render_side_view
+
+__all__ = ["MaglevEnv"]
+
+
+def stats_info(row: list) -> dict:
+    """The ``info`` dict of one statistics row (a list of floats)."""
+    return {
+        "status": STATUS_NAMES[int(row[STAT_STATUS])],
+        "a_v_max": row[STAT_A_V_MAX],
+        "a_g_max": row[STAT_A_G_MAX],
+        "ki": row[STAT_KI],
+        "kp": row[STAT_KP],
+        "zeta": row[STAT_ZETA],
+        "time": row[STAT_TIME],
+        "speed_kmh": row[STAT_SPEED],
+    }
+
+
+class MaglevEnv(gym.Env[np.ndarray, np.ndarray]):
+    r"""
+    ## Description
+
+    A train of N identical maglev vehicles (two-dof oscillators with a PI flux controller)
+    crosses a simply supported flexible guideway span at constant speed, after J.D. Yau,
+    "Vibration control of maglev vehicles traveling over a flexible guideway". The coupled
+    vehicle/guideway dynamics are integrated in Rust (``maglev_env``: modal beam, Newmark
+    incremental-iterative solver, dt = 1 ms). An episode is **one passage** of the train over
+    the span, from the first vehicle entering until the last one has left
+    (t_end = (L + N d) / v). The agent acts every ``control_period`` (10 ms of simulated time by
+    default, i.e. 10 Newmark steps per environment step). The default ``resonance`` preset is
+    Section 5.2 of the paper: 12 vehicles at d = 25 m over a 30 m span, 360 km/h (resonance),
+    with the ``gap-feedback`` control law (the paper's pure flux PI, ``law="paper"``, is open-loop
+    unstable and loses levitation after about 0.7 s).
+
+    ## Action Space
+
+    ``action_mode="gains"`` (default): ``Box(-1, 1, (2,), float32)``: learned gain scheduling,
+    applied to the whole train for the next control period. Components outside [-1, 1] are
+    clipped.
+
+    | Num | Action | Mapping | Range |
+    |-----|--------|---------|-------|
+    | 0 | integral gain Ki | log scale: Ki = 0.25 * 40^((a0 + 1) / 2) | 0.25 .. 10 V m/A/s |
+    | 1 | damping ratio zeta | linear: zeta = 0.2 + 0.8 (a1 + 1) / 2 | 0.2 .. 1.0 |
+
+    The proportional gain follows the paper's rule Kp = 2 zeta sqrt(Gamma0 Ki) (Gamma0 the coil
+    inductance factor, 0.041 H m for the resonance preset). Gain changes are bumpless: the
+    controller is in velocity form, so the coil voltage stays continuous.
+
+    ``action_mode="voltage"``: ``Box(-1, 1, (N,), float32)``: one voltage correction per
+    vehicle, a_k * ``voltage_limit`` volts (default 5 V; the nominal coil voltage R0 i0 is 20 V),
+    added to the PI output (configured gains) for the next control period.
+
+    ## Observation Space
+
+    ``Box(low, high, (4 + 4 N,), float32)`` (52 values for 12 vehicles). Every value is scaled to
+    order one and clipped to its bounds; non-finite values (only possible at the failing step
+    of a lost levitation) are reported as 0.
+
+    | Num | Observation | Scaling | Min | Max | Unit of the raw value |
+    |-----|-------------|---------|-----|-----|------|
+    | 0 | train speed v | v / 600 km/h | 0 | 4 | km/h |
+    | 1 | lead vehicle position | x_1 / (v t_end) | 0 | 1 | m |
+    | 2 | mid-span deflection u_d(L/2) (down +) | u / (p0 L^3 / 48 EI) | -20 | 20 | m |
+    | 3 | mid-span guideway acceleration | a / (1 m/s^2) | -20 | 20 | m/s^2 |
+    | 4 + 4k | gap deviation of vehicle k | (h_k - h0) / h0 | -1 | 1 | m |
+    | 5 + 4k | car-body acceleration of vehicle k (down +) | a_v / a_rst | -20 | 20 | m/s^2 |
+    | 6 + 4k | flux error e_k = gamma0 - i/h | e / gamma0 | -2 | 2 | A/m |
+    | 7 + 4k | vehicle k on the span | 0 or 1 | 0 | 1 | - |
+
+    Vehicle k = 0 enters the span first. For vehicle models without a gap (``biggs``), the gap
+    and flux channels are 0.
+
+    ## Rewards
+
+    With A_t the peak |car-body acceleration| over all vehicles and all Newmark steps of the
+    control period, r = A_t / a_rst, and E_t = mean_k ((V_k - R0 i0) / (R0 i0))^2 the control
+    effort (relative coil-voltage deviation at the end of the period):
+
+        cost_t = w_acc r^2 + w_exceed max(0, r - 1) + w_effort E_t,
+        reward_t = -min(cost_t, cost_cap)
+
+    When levitation is lost (or the solver does not converge) the reward of that step is
+    ``-(loss_penalty + cost_cap * remaining_steps)``, so that failing is always worse than any
+    completed passage. Defaults: w_acc = 1, w_exceed = 1, w_effort = 0.1, cost_cap = 10,
+    loss_penalty = 100, a_rst = 0.10 m/s^2.
+
+    ## Starting State
+
+    All vehicles at static equilibrium on the undeflected guideway, the lead vehicle at the
+    span entrance (x = 0), gains as configured (Ki = 2.28, Kp = 0.24 for ``resonance``). The speed
+    is fixed, or drawn uniformly per episode from ``speed_kmh = (low, high)`` with the
+    environment's ``np_random``; with ``irregularity="psd"`` a fresh irregularity profile
+    (Eq. 26 of the paper) is generated per episode from a seed drawn from ``np_random``.
+    ``reset(options={"speed_kmh": v})`` forces the speed of that episode.
+
+    ## Episode End
+
+    The episode is *terminated* when the passage is complete (t >= t_end) or when levitation
+    is lost (a gap leaves (0, 2 h0)) or the solver fails to converge. It is never truncated by
+    the environment itself. ``info`` carries ``status`` ("ok", "levitation_lost",
+    "not_converged"), ``a_v_max`` and ``a_g_max`` so far (m/s^2; at the end of the passage they
+    equal the core's summary), the gains in use ``ki``, ``kp``, ``zeta``, the simulated
+    ``time`` (s) and ``speed_kmh``.
+
+    ## Arguments
+
+    ```python
+    import gymnasium as gym
+    import maglev_gym
+    env = gym.make("Maglev-v0", preset="resonance", config={"train.count": 6},
+                   speed_kmh=(100, 600), irregularity="psd", a_rst=0.10)
+    ```
+
+    * ``preset``: ``"resonance"`` (default), ``"tr06"`` or ``"biggs"``.
+    * ``config``: overrides with the keys of the TOML configuration, flat
+      (``{"train.count": 6}``) or nested (``{"train": {"count": 6}}``); ``None`` for the optional
+      ``control.kp``, ``vehicle.p0``, ``solver.t_end`` means "derived". Bad keys or values raise
+      ``ValueError`` naming the field, the value and the allowed range.
+    * ``speed_kmh``: ``None`` (the configuration's speed), a fixed speed, or a ``(low, high)``
+      range sampled per episode (km/h).
+    * ``irregularity``: ``"none"`` (default) or ``"psd"``.
+    * ``law``: ``None`` (the configuration's, ``gap-feedback`` in every preset) or ``"paper"``.
+    * ``a_rst``: prescribed car-body acceleration (m/s^2), default 0.10.
+    * ``control_period``: simulated seconds per environment step, a multiple of dt (default 0.01).
+    * ``action_mode``: ``"gains"`` (default) or ``"voltage"``; ``voltage_limit`` (V, default 5).
+    * ``w_acc``, ``w_exceed``, ``w_effort``, ``cost_cap``, ``loss_penalty``: reward weights.
+    * ``render_mode``: ``None`` or ``"rgb_array"`` (a side view of the deflected guideway and
+      the vehicles, deflections and gaps exaggerated).
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 100}
+
+    def __init__(
+        self,
+        preset: str = "resonance",
+        config: Optional[Mapping[str, Any]] = None,
+        speed_kmh: SpeedArg = None,
+        irregularity: Optional[str] = "none",
+        law: Optional[str] = None,
+        a_rst: float = 0.10,
+        control_period: float = 0.01,
+        action_mode: str = "gains",
+        voltage_limit: float = 5.0,
+        w_acc: float = 1.0,
+        w_exceed: float = 1.0,
+        w_effort: float = 0.1,
+        cost_cap: float = 10.0,
+        loss_penalty: float = 100.0,
+        render_mode: Optional[str] = None,
+    ) -> None:
+        kwargs = core_kwargs(
+            preset=preset,
+            config=config,
+            speed_kmh=speed_kmh,
+            irregularity=irregularity,
+            law=law,
+            a_rst=a_rst,
+            control_period=control_period,
+            action_mode=action_mode,
+            voltage_limit=voltage_limit,
+            w_acc=w_acc,
+            w_exceed=w_exceed,
+            w_effort=w_effort,
+            cost_cap=cost_cap,
+            loss_penalty=loss_penalty,
+        )
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode = {render_mode!r}: expected None or 'rgb_array'")
+        self.render_mode = render_mode
+        self._core = _core.Core(1, **kwargs)
+        core = self._core
+        low, high = core.obs_bounds()
+        self.observation_space = spaces.Box(low=low, high=high, dtype=np.float32)
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(core.act_dim,), dtype=np.float32)
+        self._act_shape: Tuple[int, ...] = (core.act_dim,)
+        self._obs = np.zeros(core.obs_dim, dtype=np.float32)
+        self._stats = np.zeros(N_STATS, dtype=np.float64)
+        self._speed_range: Tuple[float, float] = core.speed_range
+        self._psd: bool = core.psd
+        self.metadata = dict(self.metadata, render_fps=round(1.0 / (core.substeps * core.dt)))
+
+    # ------------------------------------------------------------------ properties
+    @property
+    def core(self) -> _core.Core:
+        """The native core (one environment)."""
+        return self._core
+
+    @property
+    def num_vehicles(self) -> int:
+        return self._core.count
+
+    @property
+    def observation_names(self) -> list:
+        return self._core.obs_names
+
+    # ------------------------------------------------------------------ API
+    def reset(
+        self, *, seed: Optional[int] = None, options: Optional[dict] = None
+    ) -> Tuple[np.ndarray, dict]:
+        super().reset(seed=seed)
+        speed_option = None
+        if options:
+            unknown = set(options) - {"speed_kmh"}
+            if unknown:
+                raise ValueError(f"reset options {sorted(unknown)}: only 'speed_kmh' is known")
+            speed_option = options.get("speed_kmh")
+        speed, psd_seed = draw_episode(self.np_random, self._speed_range, self._psd, speed_option)
+        self._core.reset1(speed, psd_seed, self._obs, self._stats)
+        return self._obs.copy(), stats_info(self._stats.tolist())
+
+    def step(self, action: np.ndarray) -> Tuple[np.ndarray, SupportsFloat, bool, bool, dict]:
+        a = action
+        if (
+            type(a) is not np.ndarray
+            or a.dtype != np.float32
+            or a.shape != self._act_shape
+            or not a.flags.c_contiguous
+        ):
+            a = check_action_array(a, self._act_shape)
+        reward, terminated = self._core.step1(a, self._obs, self._stats)
+        return self._obs.copy(), reward, terminated, False, stats_info(self._stats.tolist())
+
+    def render(self) -> Optional[np.ndarray]:  # type: ignore[override]
+        if self.render_mode is None:
+            gym.logger.warn(
+                "Calling render without specifying render_mode: use "
+                'gymnasium.make("Maglev-v0", render_mode="rgb_array")'
+            )
+            return None
+        return render_side_view(self._core, 0)
+
+    def summary(self) -> dict:
+        """The core's summary of the episode so far (as ``maglev_gym.simulate`` returns)."""
+        return self._core.summary(0)
+
+    def coil_voltages(self) -> np.ndarray:
+        """Coil voltage of each vehicle (V)."""
+        return self._core.voltages(0)
+
+    def episode_params(self) -> dict:
+        """The resolved configuration of the current episode (speed, irregularity seed...)."""
+        return self._core.episode_params(0)
+
+    def close(self) -> None:
+        pass

@@ -1,0 +1,301 @@
+"""The native vector environment: all sub-environments step in Rust, GIL released, in parallel
+over the cores (rayon)."""
+
+from __future__ import annotations
+
+from typing import Any, List, Mapping, Optional, Sequence, Tuple, Union
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from . import _core
+from ._config import (
+    N_STATS,
+    STAT_A_G_MAX,
+    STAT_A_V_MAX,
+    STAT_KI,
+    STAT_KP,
+    STAT_SPEED,
+    STAT_STATUS,
+    STAT_STEPS,
+    STAT_TIME,
+    STAT_ZETA,
+    STATUS_NAMES,
+    SpeedArg,
+    core_kwargs,
+    draw_episode,
+)
+from .render import render_side_view
+
+__all__ = ["MaglevVectorEnv"]
+
+_STATUS = np.array(STATUS_NAMES, dtype=object)
+
+
+class MaglevVectorEnv(VectorEnv):
+    """``num_envs`` independent ``Maglev-v0`` environments stepped together in Rust.
+
+    Takes the arguments of :class:`maglev_gym.env.MaglevEnv` plus ``num_envs``,
+    ``autoreset_mode`` (``NEXT_STEP`` by default, ``SAME_STEP`` or ``DISABLED``, per Gymnasium
+    1.x) and ``max_episode_steps`` (truncation; ``None`` by default since a passage ends by
+    itself). ``reset(seed=s)`` seeds sub-environment i with ``s + i`` (or with ``seed[i]`` for a
+    list), exactly as a :class:`~gymnasium.vector.SyncVectorEnv` of ``MaglevEnv`` does, so that
+    sub-environment i reproduces the single environment reset with the same seed, bit for bit.
+    Each sub-environment draws its own speed (for a speed range) and irregularity seed from its
+    own generator. ``reset(options=...)`` accepts ``"reset_mask"`` (bool array) and
+    ``"speed_kmh"`` (a speed or one per sub-environment).
+
+    ``infos`` hold numpy arrays (with the ``_key`` masks): ``status``, ``a_v_max``,
+    ``a_g_max``, ``ki``, ``kp``, ``zeta``, ``time``, ``speed_kmh``. Observations are written by
+    Rust into preallocated buffers; ``step`` returns copies.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "autoreset_mode": AutoresetMode.NEXT_STEP}
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        preset: str = "resonance",
+        config: Optional[Mapping[str, Any]] = None,
+        speed_kmh: SpeedArg = None,
+        irregularity: Optional[str] = "none",
+        law: Optional[str] = None,
+        a_rst: float = 0.10,
+        control_period: float = 0.01,
+        action_mode: str = "gains",
+        voltage_limit: float = 5.0,
+        w_acc: float = 1.0,
+        w_exceed: float = 1.0,
+        w_effort: float = 0.1,
+        cost_cap: float = 10.0,
+        loss_penalty: float = 100.0,
+        render_mode: Optional[str] = None,
+        autoreset_mode: Union[str, AutoresetMode] = AutoresetMode.NEXT_STEP,
+        max_episode_steps: Optional[int] = None,
+    ) -> None:
+        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+            raise ValueError(f"num_envs = {num_envs!r}: expected an integer >= 1")
+        try:
+            mode = (
+                autoreset_mode
+                if isinstance(autoreset_mode, AutoresetMode)
+                else AutoresetMode(autoreset_mode)
+            )
+        except ValueError:
+            raise ValueError(
+                f"autoreset_mode = {autoreset_mode!r}: expected one of "
+                f"{[m.value for m in AutoresetMode]}"
+            ) from None
+        if render_mode is not None and render_mode != "rgb_array":
+            raise ValueError(f"render_mode = {render_mode!r}: expected None or 'rgb_array'")
+        if max_episode_steps is not None and (
+            isinstance(max_episode_steps, bool)
+            or not isinstance(max_episode_steps, (int, np.integer))
+            or max_episode_steps < 1
+        ):
+            raise ValueError(f"max_episode_steps = {max_episode_steps!r}: expected None or >= 1")
+        kwargs = core_kwargs(
+            preset=preset,
+            config=config,
+            speed_kmh=speed_kmh,
+            irregularity=irregularity,
+            law=law,
+            a_rst=a_rst,
+            control_period=control_period,
+            action_mode=action_mode,
+            voltage_limit=voltage_limit,
+            w_acc=w_acc,
+            w_exceed=w_exceed,
+            w_effort=w_effort,
+            cost_cap=cost_cap,
+            loss_penalty=loss_penalty,
+        )
+        n = int(num_envs)
+        self.num_envs = n
+        self.render_mode = render_mode
+        self.autoreset_mode = mode
+        self.max_episode_steps = max_episode_steps
+        self._core = _core.Core(n, **kwargs)
+        core = self._core
+        self.metadata = dict(
+            self.metadata,
+            autoreset_mode=mode,
+            render_fps=round(1.0 / (core.substeps * core.dt)),
+        )
+        low, high = core.obs_bounds()
+        self.single_observation_space = spaces.Box(low=low, high=high, dtype=np.float32)
+        self.single_action_space = spaces.Box(-1.0, 1.0, shape=(core.act_dim,), dtype=np.float32)
+        self.observation_space = batch_space(self.single_observation_space, n)
+        self.action_space = batch_space(self.single_action_space, n)
+        self._act_shape = (n, core.act_dim)
+        self._obs = np.zeros((n, core.obs_dim), dtype=np.float32)
+        self._rewards = np.zeros(n, dtype=np.float64)
+        self._terminated = np.zeros(n, dtype=np.bool_)
+        self._truncated = np.zeros(n, dtype=np.bool_)
+        self._stats = np.zeros((n, N_STATS), dtype=np.float64)
+        self._speeds = np.zeros(n, dtype=np.float64)
+        self._seeds = np.zeros(n, dtype=np.uint64)
+        self._autoreset = np.zeros(n, dtype=np.bool_)
+        self._no_reset = np.zeros(n, dtype=np.bool_)
+        self._all = np.ones(n, dtype=np.bool_)
+        self._rngs: List[Optional[np.random.Generator]] = [None] * n
+        self._speed_range: Tuple[float, float] = core.speed_range
+        self._psd: bool = core.psd
+
+    # ------------------------------------------------------------------ helpers
+    @property
+    def core(self) -> _core.Core:
+        """The native core."""
+        return self._core
+
+    def _draw(self, mask: np.ndarray, speed_option: Any = None) -> None:
+        for i in np.flatnonzero(mask):
+            rng = self._rngs[i]
+            if rng is None:
+                rng, _ = seeding.np_random(None)
+                self._rngs[i] = rng
+            opt = None
+            if speed_option is not None:
+                opt = speed_option if np.ndim(speed_option) == 0 else speed_option[i]
+            self._speeds[i], self._seeds[i] = draw_episode(rng, self._speed_range, self._psd, opt)
+
+    def _infos(self, mask: Optional[np.ndarray] = None) -> dict:
+        st = self._stats
+        m = self._all if mask is None else mask
+        info = {
+            "status": _STATUS[st[:, STAT_STATUS].astype(np.intp)],
+            "a_v_max": st[:, STAT_A_V_MAX].copy(),
+            "a_g_max": st[:, STAT_A_G_MAX].copy(),
+            "ki": st[:, STAT_KI].copy(),
+            "kp": st[:, STAT_KP].copy(),
+            "zeta": st[:, STAT_ZETA].copy(),
+            "time": st[:, STAT_TIME].copy(),
+            "speed_kmh": st[:, STAT_SPEED].copy(),
+        }
+        out: dict = {}
+        for k, v in info.items():
+            if mask is not None:
+                v = v.copy()
+                v[~m] = None if v.dtype == object else 0
+            out[k] = v
+            out[f"_{k}"] = m.copy()
+        return out
+
+    # ------------------------------------------------------------------ API
+    def reset(
+        self,
+        *,
+        seed: Union[int, Sequence[Optional[int]], None] = None,
+        options: Optional[dict] = None,
+    ) -> Tuple[np.ndarray, dict]:
+        n = self.num_envs
+        if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+            super().reset(seed=int(seed))
+            seeds: List[Optional[int]] = [int(seed) + i for i in range(n)]
+        elif seed is None:
+            seeds = [None] * n
+        else:
+            seeds = list(seed)
+            if len(seeds) != n:
+                raise ValueError(
+                    f"seed has {len(seeds)} entries: a list of seeds needs one per "
+                    f"sub-environment ({n})"
+                )
+        options = dict(options or {})
+        mask = options.pop("reset_mask", None)
+        speed_option = options.pop("speed_kmh", None)
+        if options:
+            raise ValueError(
+                f"reset options {sorted(options)}: only 'reset_mask' and 'speed_kmh' are known"
+            )
+        if mask is None:
+            mask = self._all
+        else:
+            if not isinstance(mask, np.ndarray) or mask.dtype != np.bool_ or mask.shape != (n,):
+                raise ValueError(f"options['reset_mask'] must be a bool array of shape ({n},)")
+            if not mask.any():
+                raise ValueError("options['reset_mask'] must contain at least one True value")
+        if speed_option is not None and np.ndim(speed_option) not in (0, 1):
+            raise ValueError("options['speed_kmh'] must be a speed or one speed per sub-environment")
+        if speed_option is not None and np.ndim(speed_option) == 1 and len(speed_option) != n:
+            raise ValueError(f"options['speed_kmh'] must have {n} entries")
+        for i in np.flatnonzero(mask):
+            if seeds[i] is not None:
+                self._rngs[i], _ = seeding.np_random(seeds[i])
+        self._draw(mask, speed_option)
+        self._core.reset(mask, self._speeds, self._seeds, self._obs, self._stats)
+        self._autoreset[mask] = False
+        self._terminated[mask] = False
+        self._truncated[mask] = False
+        return self._obs.copy(), self._infos(None if mask is self._all else mask)
+
+    def step(
+        self, actions: np.ndarray
+    ) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict]:
+        a = actions
+        if (
+            type(a) is not np.ndarray
+            or a.dtype != np.float32
+            or a.shape != self._act_shape
+            or not a.flags.c_contiguous
+        ):
+            a = np.asarray(a)
+            if a.dtype.kind not in "fiu":
+                raise ValueError(f"actions have dtype {a.dtype}: expected float32 {self._act_shape}")
+            if a.shape != self._act_shape:
+                raise ValueError(f"actions have shape {a.shape}: expected {self._act_shape}")
+            a = np.ascontiguousarray(a, dtype=np.float32)
+        mode = self.autoreset_mode
+        if mode == AutoresetMode.NEXT_STEP and self._autoreset.any():
+            mask = self._autoreset
+            self._draw(mask)
+        else:
+            mask = self._no_reset
+        self._core.step(
+            a, mask, self._speeds, self._seeds, self._obs, self._rewards, self._terminated, self._stats
+        )
+        if self.max_episode_steps is not None:
+            np.logical_and(
+                self._stats[:, STAT_STEPS] >= self.max_episode_steps,
+                ~self._terminated,
+                out=self._truncated,
+            )
+        done = self._terminated | self._truncated
+        infos = self._infos()
+        if mode == AutoresetMode.SAME_STEP and done.any():
+            final_obs = np.full(self.num_envs, None, dtype=object)
+            for i in np.flatnonzero(done):
+                final_obs[i] = self._obs[i].copy()
+            final_info = self._infos(done)
+            self._draw(done)
+            self._core.reset(done, self._speeds, self._seeds, self._obs, self._stats)
+            infos = self._infos()
+            infos["final_obs"] = final_obs
+            infos["_final_obs"] = done.copy()
+            infos["final_info"] = final_info
+            infos["_final_info"] = done.copy()
+        self._autoreset = done
+        return (
+            self._obs.copy(),
+            self._rewards.copy(),
+            self._terminated.copy(),
+            self._truncated.copy(),
+            infos,
+        )
+
+    def render(self) -> Optional[Tuple[np.ndarray, ...]]:
+        if self.render_mode is None:
+            gym.logger.warn("Calling render without specifying render_mode='rgb_array'")
+            return None
+        return tuple(render_side_view(self._core, i) for i in range(self.num_envs))
+
+    def summary(self, index: int) -> dict:
+        """The core's summary of sub-environment ``index``'s episode so far."""
+        return self._core.summary(int(index))
+
+    def close_extras(self, **kwargs: Any) -> None:
+        pass

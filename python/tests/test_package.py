@@ -1,0 +1,106 @@
+import ast
+import inspect
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import gymnasium as gym
+import pytest
+
+import maglev_gym
+from maglev_gym import _core
+
+PKG = Path(maglev_gym.__file__).parent
+
+
+def test_make_with_module_prefix_without_import():
+    code = (
+        "import gymnasium as gym, sys\n"
+        "assert 'maglev_gym' not in sys.modules\n"
+        "env = gym.make('maglev_gym:Maglev-v0')\n"
+        "obs, info = env.reset(seed=0)\n"
+        "print(type(env.unwrapped).__name__, obs.shape)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["MaglevEnv", "(52,)"]
+
+
+def test_import_registers_once():
+    spec = gym.spec("Maglev-v0")
+    assert spec.entry_point == "maglev_gym.env:MaglevEnv"
+    assert spec.vector_entry_point == "maglev_gym.vector:MaglevVectorEnv"
+    maglev_gym._register()  # idempotent, no override warning
+    assert gym.spec("Maglev-v0") is spec
+
+
+def test_py_typed_and_stub_present():
+    assert (PKG / "py.typed").is_file()
+    assert (PKG / "_core.pyi").is_file()
+
+
+def _stub_names():
+    tree = ast.parse((PKG / "_core.pyi").read_text())
+    top, classes = set(), {}
+    for node in tree.body:
+        if isinstance(node, ast.FunctionDef):
+            top.add(node.name)
+        elif isinstance(node, ast.AnnAssign):
+            top.add(node.target.id)
+        elif isinstance(node, ast.Assign):
+            top.update(t.id for t in node.targets)
+        elif isinstance(node, ast.ClassDef):
+            top.add(node.name)
+            classes[node.name] = {n.name for n in node.body if isinstance(n, ast.FunctionDef)}
+    return top, classes
+
+
+def test_stub_matches_module():
+    top, classes = _stub_names()
+    public = {n for n in dir(_core) if not n.startswith("_") or n == "__version__"}
+    assert top - {"__all__"} == public, (top ^ public)
+    assert sorted(_core.__all__) == sorted(public)
+    for cls, members in classes.items():
+        real = {n for n in vars(getattr(_core, cls)) if not n.startswith("_")}
+        assert members - {"__new__"} == real, (cls, members ^ real)
+
+
+def test_stub_signatures_match_text_signatures():
+    tree = ast.parse((PKG / "_core.pyi").read_text())
+    funcs = {n.name: n for n in tree.body if isinstance(n, ast.FunctionDef)}
+    for name, node in funcs.items():
+        sig = inspect.signature(getattr(_core, name))
+        stub_params = [a.arg for a in node.args.args + node.args.kwonlyargs]
+        assert list(sig.parameters) == stub_params, name
+    cls = next(n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == "Core")
+    for node in cls.body:
+        if isinstance(node, ast.FunctionDef) and not node.decorator_list:
+            if node.name == "__new__":
+                sig = inspect.signature(_core.Core)
+            else:
+                sig = inspect.signature(getattr(_core.Core, node.name))
+            stub_params = [a.arg for a in node.args.args + node.args.kwonlyargs]
+            stub_params = [p for p in stub_params if p not in ("self", "cls")]
+            got = [p for p in sig.parameters if p not in ("self", "cls")]
+            assert got == stub_params, (node.name, got, stub_params)
+
+
+def test_mypy_stubtest():
+    pytest.importorskip("mypy")
+    env = dict(os.environ)
+    out = subprocess.run(
+        [sys.executable, "-m", "mypy.stubtest", "maglev_gym._core"],
+        capture_output=True,
+        text=True,
+        env=env,
+    )
+    assert out.returncode == 0, out.stdout + out.stderr
+
+
+def test_public_api():
+    for name in maglev_gym.__all__:
+        assert hasattr(maglev_gym, name), name
+    assert maglev_gym.PRESETS == ["resonance", "tr06", "biggs"]
+    p = maglev_gym.params("resonance", {"train": {"count": 6}})
+    assert p["train"]["count"] == 6 and p["control"]["law"] == "gap-feedback"
+    assert maglev_gym.__version__ == "0.1.0"

@@ -1,0 +1,221 @@
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.vector import AutoresetMode, SyncVectorEnv
+from gymnasium.vector.utils import batch_space
+
+import maglev_gym
+from maglev_gym import MaglevEnv, MaglevVectorEnv
+
+SMALL = dict(config={"train.count": 2, "guideway.length": 20.0, "train.spacing": 10.0})
+
+
+def make_pair(n, autoreset_mode=AutoresetMode.NEXT_STEP, **kw):
+    kw = {**SMALL, **kw}
+    native = MaglevVectorEnv(n, autoreset_mode=autoreset_mode, **kw)
+    sync = SyncVectorEnv(
+        [lambda: MaglevEnv(**kw) for _ in range(n)], autoreset_mode=autoreset_mode
+    )
+    return native, sync
+
+
+def test_make_vec_vector_entry_point():
+    envs = gym.make_vec("Maglev-v0", num_envs=64, vectorization_mode="vector_entry_point")
+    assert isinstance(envs.unwrapped, MaglevVectorEnv)
+    assert envs.num_envs == 64
+    assert envs.observation_space.shape == (64, 52)
+    assert envs.action_space.shape == (64, 2)
+    assert envs.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
+    obs, info = envs.reset(seed=0)
+    assert obs.shape == (64, 52) and obs.dtype == np.float32
+    obs, rew, term, trunc, info = envs.step(envs.action_space.sample())
+    assert rew.shape == (64,) and rew.dtype == np.float64
+    assert term.dtype == np.bool_ and trunc.dtype == np.bool_
+    assert info["status"].shape == (64,) and info["_status"].all()
+    envs.close()
+    # Default vectorization mode picks the vector entry point too.
+    envs = gym.make_vec("Maglev-v0", num_envs=2, speed_kmh=(100, 600))
+    assert isinstance(envs.unwrapped, MaglevVectorEnv)
+
+
+def test_vector_api_checks():
+    """Gymnasium's vector API: spaces, batched returns inside the spaces, infos with masks,
+    and compatibility with Gymnasium's vector wrappers."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        envs = MaglevVectorEnv(4, speed_kmh=(100, 600), **SMALL)
+        assert isinstance(envs, gym.vector.VectorEnv)
+        assert envs.single_observation_space.shape == (12,)
+        assert envs.observation_space == batch_space(envs.single_observation_space, 4)
+        assert envs.action_space == batch_space(envs.single_action_space, 4)
+        assert isinstance(envs.metadata["autoreset_mode"], AutoresetMode)
+        obs, info = envs.reset(seed=1)
+        assert obs in envs.observation_space
+        assert isinstance(info, dict)
+        for k in ("status", "a_v_max", "a_g_max", "ki", "kp", "zeta"):
+            assert info[k].shape == (4,) and info[f"_{k}"].all()
+        envs.action_space.seed(0)
+        for _ in range(200):
+            obs, rew, term, trunc, info = envs.step(envs.action_space.sample())
+            assert obs in envs.observation_space
+            assert not np.isnan(obs).any()
+            assert rew.shape == term.shape == trunc.shape == (4,)
+        # Data is not reused between calls.
+        o1, *_ = envs.step(envs.action_space.sample())
+        o2, *_ = envs.step(envs.action_space.sample())
+        assert o1 is not o2 and not np.shares_memory(o1, o2)
+        # Gymnasium vector wrappers work on it.
+        wrapped = gym.wrappers.vector.RecordEpisodeStatistics(envs)
+        wrapped = gym.wrappers.vector.NormalizeObservation(wrapped)
+        wrapped.reset(seed=0)
+        episodes = 0
+        for _ in range(300):
+            _, _, term, trunc, info = wrapped.step(envs.action_space.sample())
+            if "episode" in info:
+                episodes += int(info["_episode"].sum())
+        assert episodes > 0
+        envs.close()
+        envs.close()  # closing twice is allowed
+
+
+@pytest.mark.parametrize(
+    "mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP, AutoresetMode.DISABLED]
+)
+def test_native_matches_sync_vector_env_of_single_envs(mode):
+    """Identical to Gymnasium's SyncVectorEnv over MaglevEnv: observations, rewards,
+    terminations, truncations, infos, autoreset (several episodes per sub-env)."""
+    kw = dict(speed_kmh=(200, 600), irregularity="psd")
+    native, sync = make_pair(3, mode, **kw)
+    o1, i1 = native.reset(seed=11)
+    o2, i2 = sync.reset(seed=11)
+    assert np.array_equal(o1, o2)
+    assert np.array_equal(i1["speed_kmh"], i2["speed_kmh"])
+    rng = np.random.default_rng(0)
+    ends = 0
+    for t in range(400):
+        a = rng.uniform(-1, 1, size=(3, 2)).astype(np.float32)
+        r1 = native.step(a)
+        r2 = sync.step(a)
+        for x, y in zip(r1[:4], r2[:4]):
+            assert np.array_equal(x, y), t
+        for k in ("status", "a_v_max", "a_g_max", "ki", "kp", "zeta", "speed_kmh"):
+            assert np.array_equal(r1[4][k][r2[4][f"_{k}"]], r2[4][k][r2[4][f"_{k}"]]), (t, k)
+        if mode == AutoresetMode.SAME_STEP and "final_obs" in r2[4]:
+            assert np.array_equal(r1[4]["_final_obs"], r2[4]["_final_obs"])
+            for i in np.flatnonzero(r2[4]["_final_obs"]):
+                assert np.array_equal(r1[4]["final_obs"][i], r2[4]["final_obs"][i])
+                assert r1[4]["final_info"]["a_v_max"][i] == r2[4]["final_info"]["a_v_max"][i]
+        ends += int(r1[2].sum())
+        if mode == AutoresetMode.DISABLED and r1[2].any():
+            mask = r1[2].copy()
+            o1, _ = native.reset(options={"reset_mask": mask})
+            o2, _ = sync.reset(options={"reset_mask": mask.copy()})
+            assert np.array_equal(o1, o2)
+    assert ends >= 3
+
+
+def test_vector_sub_env_matches_single_env():
+    kw = dict(speed_kmh=(150, 500), irregularity="psd", config={"train.count": 3})
+    envs = MaglevVectorEnv(4, **kw)
+    obs, info = envs.reset(seed=100)
+    singles = [MaglevEnv(**kw) for _ in range(4)]
+    sobs = [e.reset(seed=100 + i)[0] for i, e in enumerate(singles)]
+    assert np.array_equal(obs, np.array(sobs))
+    assert len(set(info["speed_kmh"])) == 4  # per-environment speeds
+    rng = np.random.default_rng(5)
+    done = [False] * 4
+    resets = 0
+    for _ in range(300):
+        a = rng.uniform(-1, 1, (4, 2)).astype(np.float32)
+        obs, rew, term, *_ = envs.step(a)
+        for i, e in enumerate(singles):
+            if done[i]:  # next-step autoreset
+                o, r, t = e.reset()[0], 0.0, False
+                resets += 1
+            else:
+                o, r, t, *_ = e.step(a[i])
+            done[i] = t
+            assert obs[i].tobytes() == o.tobytes()
+            assert rew[i] == r and term[i] == t
+    assert resets >= 4
+
+
+def test_vector_same_seed_identical_different_seed_differs():
+    def run(seed):
+        envs = MaglevVectorEnv(3, speed_kmh=(100, 600), **SMALL)
+        envs.reset(seed=seed)
+        rng = np.random.default_rng(0)
+        out = []
+        for _ in range(150):
+            out.append(envs.step(rng.uniform(-1, 1, (3, 2)).astype(np.float32))[0])
+        return np.array(out)
+
+    a, b, c = run(3), run(3), run(4)
+    assert a.tobytes() == b.tobytes()
+    assert not np.array_equal(a, c)
+
+
+def test_seed_list_and_speed_options():
+    envs = MaglevVectorEnv(3, speed_kmh=(100, 600), **SMALL)
+    obs, info = envs.reset(seed=[5, None, 7], options={"speed_kmh": [120.0, 240.0, 360.0]})
+    assert list(info["speed_kmh"]) == [120.0, 240.0, 360.0]
+    single = MaglevEnv(speed_kmh=(100, 600), **SMALL)
+    assert np.array_equal(obs[2], single.reset(seed=7, options={"speed_kmh": 360.0})[0])
+    with pytest.raises(ValueError, match="one per"):
+        envs.reset(seed=[1, 2])
+    with pytest.raises(ValueError, match="reset_mask"):
+        envs.reset(options={"reset_mask": np.zeros(3, bool)})
+    with pytest.raises(ValueError, match="only"):
+        envs.reset(options={"bogus": 1})
+
+
+def test_next_step_autoreset_semantics():
+    envs = MaglevVectorEnv(2, law="paper", config={"train.count": 6})
+    envs.reset(seed=0)
+    zero = np.zeros((2, 2), np.float32)
+    for _ in range(1000):
+        obs, rew, term, trunc, info = envs.step(zero)
+        if term.any():
+            break
+    assert term.all()  # identical sub-envs fail together
+    assert (info["status"] == "levitation_lost").all()
+    obs, rew, term, trunc, info = envs.step(np.full((2, 2), np.nan, np.float32))  # ignored: reset step
+    assert (rew == 0).all() and not term.any()
+    assert (info["time"] == 0).all() and (info["status"] == "ok").all()
+
+
+def test_truncation_with_max_episode_steps():
+    envs = MaglevVectorEnv(2, max_episode_steps=5, **SMALL)
+    envs.reset(seed=0)
+    for t in range(5):
+        _, _, term, trunc, _ = envs.step(np.zeros((2, 2), np.float32))
+    assert trunc.all() and not term.any()
+    _, _, _, trunc, info = envs.step(np.zeros((2, 2), np.float32))
+    assert not trunc.any() and (info["time"] == 0).all()
+
+
+def test_vector_bad_actions():
+    envs = MaglevVectorEnv(2, **SMALL)
+    envs.reset(seed=0)
+    with pytest.raises(ValueError, match="shape"):
+        envs.step(np.zeros((3, 2), np.float32))
+    with pytest.raises(ValueError, match="not finite"):
+        envs.step(np.array([[0, 0], [np.nan, 0]], np.float32))
+    with pytest.raises(ValueError, match="dtype"):
+        envs.step(np.array([["a", "b"], ["c", "d"]]))
+    with pytest.raises(ValueError, match="num_envs"):
+        MaglevVectorEnv(0)
+    with pytest.raises(ValueError, match="autoreset_mode"):
+        MaglevVectorEnv(2, autoreset_mode="sometimes")
+    with pytest.raises(ValueError, match="count"):
+        MaglevVectorEnv(2, config={"train.count": -1})
+    envs.step(np.zeros((2, 2), np.float64))  # still usable, float64 accepted
+
+
+def test_vector_render():
+    envs = MaglevVectorEnv(2, render_mode="rgb_array", **SMALL)
+    envs.reset(seed=0)
+    frames = envs.render()
+    assert len(frames) == 2 and frames[0].shape == (240, 640, 3)
