@@ -7,7 +7,7 @@ cargo build --release -q -p maglev-trainer
 out=$(mktemp -d)
 bin=target/release/trainer
 t0=$(date +%s.%N); $bin database --out "$out/database.csv" 2>&1 | tail -1; t1=$(date +%s.%N)
-echo "database (2040 runs): $(echo "$t1 - $t0" | bc) s wall"
+echo "database (2040 runs): $(awk "BEGIN{printf \"%.2f\", $t1 - $t0}") s wall"
 t0=$(date +%s.%N); $bin bpn --database "$out/database.csv" --out "$out/bpn" 2>&1 | tail -3; t1=$(date +%s.%N)
-echo "bpn (two protocols + final fit, 1000 epochs each): $(echo "$t1 - $t0" | bc) s wall"
+echo "bpn (two protocols + final fit, 1000 epochs each): $(awk "BEGIN{printf \"%.2f\", $t1 - $t0}") s wall"
 rm -rf "$out"
