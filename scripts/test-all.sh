@@ -21,6 +21,8 @@ if [ -f python/pyproject.toml ]; then
   . "$VENV/bin/activate"
   python -m pip install --quiet --upgrade pip
   python -m pip install --quiet "./python[test]"
-  (cd python && python -m pytest -q tests)
+  # From the repository root, so that the installed package (with _core) is imported, not the
+  # source folder python/maglev_gym.
+  python -m pytest -q python/tests
 fi
 echo "== all tests passed"
