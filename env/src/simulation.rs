@@ -286,16 +286,22 @@ impl Simulation {
         if self.model.vehicle.model != VehicleModel::Maglev {
             return Ok(());
         }
-        let inductance = self.model.vehicle.inductance;
-        for (k, (&new, old)) in volts.iter().zip(self.voltage.iter_mut()).enumerate() {
-            let jump = new - *old;
+        for (k, &new) in volts.iter().enumerate() {
+            let jump = new - self.voltage[k];
             if jump != 0.0 {
-                self.ud[3 * k + 2] -= jump / inductance;
-                *old = new;
+                self.step_voltage(k, jump);
+                self.voltage[k] = new;
             }
         }
         self.refresh_vehicle_accelerations();
         Ok(())
+    }
+
+    /// A step `jump` (V) in vehicle k's coil voltage: an impulse in V' of Eq. 10, so the flux
+    /// rate jumps, e' -= jump / Gamma0 (`docs/model.md` 5.3). The caller re-derives the
+    /// accelerations afterwards.
+    fn step_voltage(&mut self, k: usize, jump: f64) {
+        self.ud[3 * k + 2] -= jump / self.model.vehicle.inductance;
     }
 
     fn rebuild_matrices(&mut self) {
@@ -558,7 +564,7 @@ impl Simulation {
         for k in 0..model.count {
             if self.on_span[k] != self.was_on_span[k] {
                 let gap_rate_jump = -(self.contact[k].u_rate - self.u_rate_old[k]);
-                self.ud[3 * k + 2] -= kd * gap_rate_jump / model.vehicle.inductance;
+                self.step_voltage(k, kd * gap_rate_jump);
                 changed = true;
             }
         }
@@ -604,8 +610,9 @@ impl Simulation {
         self.update_contacts(&model, false);
     }
 
-    /// Guideway kinematics under each vehicle from the trial (or committed) modal state, and
-    /// the forces the vehicles exert on the guideway.
+    /// Guideway kinematics under each vehicle from the trial (or committed) modal state; for the
+    /// committed state also the forces on the guideway (during the iteration
+    /// [`Simulation::correct_vehicles`] sets them from the corrected vehicle state).
     fn update_contacts(&mut self, model: &Model, trial: bool) {
         let modes = model.guideway.modes();
         let v = model.speed;
@@ -638,17 +645,15 @@ impl Simulation {
                 c.u_rate = 0.0;
                 c.u_acc = 0.0;
             }
-            let vehicle = &model.vehicle;
-            self.force[k] = match vehicle.model {
-                VehicleModel::Maglev => vehicle.magnet_force(u[3 * k + 2]),
-                VehicleModel::SprungMass => {
-                    let (w, w_rate) = (c.u - c.r, c.u_rate - c.r_rate);
-                    vehicle.p0
-                        + vehicle.kv * (u[3 * k + 1] - w)
-                        + vehicle.cv * (ud[3 * k + 1] - w_rate)
-                }
-                VehicleModel::MovingForce => vehicle.p0,
-            };
+            if !trial {
+                let s = 3 * k..3 * k + 3;
+                self.force[k] = model.vehicle.guideway_force(
+                    &u[s.clone()],
+                    &ud[s],
+                    c.u - c.r,
+                    c.u_rate - c.r_rate,
+                );
+            }
         }
     }
 
@@ -708,16 +713,14 @@ impl Simulation {
             let scaled = [delta[0], delta[1], delta[2] * e_to_length];
             norm2 += scaled.iter().map(|d| (nm.a0 * d).powi(2)).sum::<f64>();
             // The force on the guideway at the corrected state.
-            let vehicle = &model.vehicle;
-            if vehicle.model == VehicleModel::Maglev {
-                self.force[k] = vehicle.magnet_force(self.u1[3 * k + 2]);
-            } else if vehicle.model == VehicleModel::SprungMass {
-                let c = &self.contact[k];
-                let (w, w_rate) = (c.u - c.r, c.u_rate - c.r_rate);
-                self.force[k] = vehicle.p0
-                    + vehicle.kv * (self.u1[3 * k + 1] - w)
-                    + vehicle.cv * (self.ud1[3 * k + 1] - w_rate);
-            }
+            let c = &self.contact[k];
+            let s = 3 * k..3 * k + 3;
+            self.force[k] = model.vehicle.guideway_force(
+                &self.u1[s.clone()],
+                &self.ud1[s],
+                c.u - c.r,
+                c.u_rate - c.r_rate,
+            );
         }
         norm2
     }

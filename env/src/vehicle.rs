@@ -72,6 +72,27 @@ impl Vehicle {
         self.p0 * ratio * ratio
     }
 
+    /// The force F_k this vehicle exerts on the guideway (N, downward), Eq. 2 and 15: the magnet
+    /// force G for `maglev`, p0 + kv (y2 - w) + cv (y2' - w') for `sprung-mass` (w: the surface
+    /// displacement under the vehicle, m; w': its rate along the vehicle, m/s), p0 for
+    /// `moving-force`. `state` and `rate` are (y1, y2, e) and their rates.
+    #[inline]
+    pub fn guideway_force(
+        &self,
+        state: &[f64],
+        rate: &[f64],
+        surface: f64,
+        surface_rate: f64,
+    ) -> f64 {
+        match self.model {
+            VehicleModel::Maglev => self.magnet_force(state[2]),
+            VehicleModel::SprungMass => {
+                self.p0 + self.kv * (state[1] - surface) + self.cv * (rate[1] - surface_rate)
+            }
+            VehicleModel::MovingForce => self.p0,
+        }
+    }
+
     /// The linear mass, damping and stiffness matrices [m_v], [c_v], [k_v] (Eq. 12a-d) with the
     /// control law's terms, and the linear part R0 h0 of the pseudo-force R0 h e' moved to the
     /// left (`docs/model.md`, "Vehicle equations as implemented").

@@ -122,24 +122,27 @@ fn config_file_and_history() {
 fn reproduce_runs_end_to_end_on_a_tiny_grid() {
     let dir = temp_dir("reproduce");
     let (results, artifacts) = (dir.join("results"), dir.join("artifacts"));
-    let out = trainer()
-        .args([
-            "reproduce",
-            "--speeds",
-            "300,360,420",
-            "--kis",
-            "0.5:5:1.5",
-            "--epochs",
-            "20",
-        ])
-        .args([
-            "--results",
-            results.to_str().unwrap(),
-            "--artifacts",
-            artifacts.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
+    let reproduce = || {
+        trainer()
+            .args([
+                "reproduce",
+                "--speeds",
+                "300,360,420",
+                "--kis",
+                "0.5:5:1.5",
+                "--epochs",
+                "20",
+            ])
+            .args([
+                "--results",
+                results.to_str().unwrap(),
+                "--artifacts",
+                artifacts.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap()
+    };
+    let out = reproduce();
     assert!(
         out.status.success(),
         "{}",
@@ -160,24 +163,7 @@ fn reproduce_runs_end_to_end_on_a_tiny_grid() {
     let db = std::fs::read_to_string(results.join("database.csv")).unwrap();
     assert_eq!(db.lines().count(), 1 + 3 * 4);
     // A second run reuses the database.
-    let again = trainer()
-        .args([
-            "reproduce",
-            "--speeds",
-            "300,360,420",
-            "--kis",
-            "0.5:5:1.5",
-            "--epochs",
-            "20",
-        ])
-        .args([
-            "--results",
-            results.to_str().unwrap(),
-            "--artifacts",
-            artifacts.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
+    let again = reproduce();
     assert!(again.status.success());
     assert!(String::from_utf8_lossy(&again.stderr).contains("reusing"));
     let _ = std::fs::remove_dir_all(&dir);

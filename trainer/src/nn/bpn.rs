@@ -287,16 +287,12 @@ impl Bpn {
     /// Load a BPN saved by [`Bpn::save`]; a folder of another model kind is an
     /// [`NnError::ModelMismatch`].
     pub fn load(dir: impl AsRef<Path>) -> Result<Self, NnError> {
-        let dir = dir.as_ref();
-        let config: BpnConfig = super::load_config(dir, KIND)?;
-        if config.input_norm.is_none() || config.output_norm.is_none() {
-            return Err(NnError::Config {
-                path: dir.join(super::CONFIG_FILE),
-                message: "untrained BPN config: no normalisers".into(),
-            });
-        }
-        let device = super::device();
-        let (net, report) = super::load_parts(dir, BpnNet::init(&config, &device))?;
+        let (config, net, device, report) = super::load_trained(
+            dir.as_ref(),
+            KIND,
+            |c: &BpnConfig| c.input_norm.is_some() && c.output_norm.is_some(),
+            |c, d| BpnNet::init(c, d),
+        )?;
         Ok(Self {
             config,
             net,

@@ -145,6 +145,20 @@ fn csv_error(path: &Path, err: &csv::Error) -> NnError {
     }
 }
 
+/// The error for a file that cannot be opened: [`NnError::MissingFile`] when it does not exist.
+pub(crate) fn open_error(path: &Path, e: std::io::Error) -> NnError {
+    if e.kind() == std::io::ErrorKind::NotFound {
+        NnError::MissingFile {
+            path: path.to_path_buf(),
+        }
+    } else {
+        NnError::Io {
+            path: path.to_path_buf(),
+            source: e,
+        }
+    }
+}
+
 /// Read the learning database at `path`.
 ///
 /// All rows are returned (also the failed ones); errors are returned for a missing file,
@@ -152,18 +166,7 @@ fn csv_error(path: &Path, err: &csv::Error) -> NnError {
 /// any `ok` row.
 pub fn read_database(path: impl AsRef<Path>) -> Result<Vec<DatabaseRow>, NnError> {
     let path = path.as_ref();
-    let file = std::fs::File::open(path).map_err(|e| {
-        if e.kind() == std::io::ErrorKind::NotFound {
-            NnError::MissingFile {
-                path: path.to_path_buf(),
-            }
-        } else {
-            NnError::Io {
-                path: path.to_path_buf(),
-                source: e,
-            }
-        }
-    })?;
+    let file = std::fs::File::open(path).map_err(|e| open_error(path, e))?;
     let mut reader = csv::ReaderBuilder::new()
         .has_headers(true)
         .trim(csv::Trim::All)

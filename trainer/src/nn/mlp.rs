@@ -237,17 +237,12 @@ impl Mlp {
     /// Load an MLP saved by [`Mlp::save`]; a folder of another model kind is an
     /// [`NnError::ModelMismatch`].
     pub fn load(dir: impl AsRef<Path>) -> Result<Self, NnError> {
-        let dir = dir.as_ref();
-        let config: MlpConfig = super::load_config(dir, KIND)?;
-        if config.input_norm.is_none() || config.output_norm.is_none() {
-            return Err(NnError::Config {
-                path: dir.join(super::CONFIG_FILE),
-                message: "untrained MLP config: no normalisers".into(),
-            });
-        }
-        let device = super::device();
-        let net = MlpNet::init(3, &config.hidden, 2, config.seed, &device);
-        let (net, report) = super::load_parts(dir, net)?;
+        let (config, net, device, report) = super::load_trained(
+            dir.as_ref(),
+            KIND,
+            |c: &MlpConfig| c.input_norm.is_some() && c.output_norm.is_some(),
+            |c, d| MlpNet::init(3, &c.hidden, 2, c.seed, d),
+        )?;
         Ok(Self {
             config,
             net,

@@ -149,18 +149,7 @@ pub fn read_kind(dir: &Path) -> Result<String, NnError> {
 }
 
 fn read_text(path: &Path) -> Result<String, NnError> {
-    std::fs::read_to_string(path).map_err(|e| {
-        if e.kind() == std::io::ErrorKind::NotFound {
-            NnError::MissingFile {
-                path: path.to_path_buf(),
-            }
-        } else {
-            NnError::Io {
-                path: path.to_path_buf(),
-                source: e,
-            }
-        }
-    })
+    std::fs::read_to_string(path).map_err(|e| data::open_error(path, e))
 }
 
 /// Check that `dir` holds a model of kind `expected` and parse its config.
@@ -215,6 +204,27 @@ pub(crate) fn save_parts<C: burn::config::Config, M: burn::module::Module>(
 }
 
 /// Load weights from `dir` into `module` (same architecture) and read `metrics.json` if any.
+/// Load a trained model of `kind` from `dir`: its config (which must carry fitted normalisers,
+/// `has_norms`), a module built by `init` from it, the weights into that module and the report.
+pub(crate) fn load_trained<C: burn::config::Config, M: burn::module::Module>(
+    dir: &Path,
+    kind: &str,
+    has_norms: impl Fn(&C) -> bool,
+    init: impl FnOnce(&C, &Device) -> M,
+) -> Result<(C, M, Device, Option<TrainReport>), NnError> {
+    let config: C = load_config(dir, kind)?;
+    if !has_norms(&config) {
+        return Err(NnError::Config {
+            path: dir.join(CONFIG_FILE),
+            message: format!("untrained {kind} config: no normalisers"),
+        });
+    }
+    let device = device();
+    let module = init(&config, &device);
+    let (net, report) = load_parts(dir, module)?;
+    Ok((config, net, device, report))
+}
+
 pub(crate) fn load_parts<M: burn::module::Module>(
     dir: &Path,
     module: M,

@@ -273,17 +273,12 @@ impl Surrogate {
     /// Load a surrogate saved by [`Surrogate::save`]; a folder of another model kind is an
     /// [`NnError::ModelMismatch`].
     pub fn load(dir: impl AsRef<Path>) -> Result<Self, NnError> {
-        let dir = dir.as_ref();
-        let config: SurrogateConfig = super::load_config(dir, KIND)?;
-        if config.input_norm.is_none() || config.output_norm.is_none() {
-            return Err(NnError::Config {
-                path: dir.join(super::CONFIG_FILE),
-                message: "untrained surrogate config: no normalisers".into(),
-            });
-        }
-        let device = super::device();
-        let net = MlpNet::init(3, &config.hidden, 1, config.seed, &device);
-        let (net, report) = super::load_parts(dir, net)?;
+        let (config, net, device, report) = super::load_trained(
+            dir.as_ref(),
+            KIND,
+            |c: &SurrogateConfig| c.input_norm.is_some() && c.output_norm.is_some(),
+            |c, d| MlpNet::init(3, &c.hidden, 1, c.seed, d),
+        )?;
         Ok(Self {
             config,
             net,
