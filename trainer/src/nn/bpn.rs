@@ -291,7 +291,7 @@ impl Bpn {
             dir.as_ref(),
             KIND,
             |c: &BpnConfig| c.input_norm.is_some() && c.output_norm.is_some(),
-            |c, d| BpnNet::init(c, d),
+            BpnNet::init,
         )?;
         Ok(Self {
             config,
