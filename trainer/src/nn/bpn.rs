@@ -8,15 +8,25 @@
 //! - Error: the half-sum of squared errors of Eq. 23, **averaged over the patterns**
 //!   (`E = 1/N sum_p 1/2 sum_j (T_pj - Y_pj)^2`), so that the paper's `eta = 0.95` is a stable
 //!   full-batch step.
-//! - Update: full-batch gradient descent with momentum, Eq. 25,
-//!   `dw(k+1) = -eta dE/dw + alpha dw(k)` with `eta = 0.95`, `alpha = 0.5`; this is burn's
-//!   `Sgd` with momentum `alpha` and zero dampening.
-//! - Noise factor 0.01: our reading of "a noise factor (0.01) in the updating weights" is that
-//!   after every update each weight receives an independent Gaussian perturbation of standard
-//!   deviation [`BpnConfig::noise`] (not fed back into the momentum term).
+//! - Update, Eq. 25 `dw(k+1) = -eta dE/dw + alpha dw(k)` with `eta = 0.95`, `alpha = 0.5`,
+//!   in one of two readings of a "learning cycle" ([`BpnConfig::update`]):
+//!   - `pattern` (default): the classical BPN (Hassoun 1995, the paper's ref. [27]): every cycle
+//!     presents all patterns in a seeded random order and updates after each one (the
+//!     gradient of that pattern's half-sum). 1000 cycles are 2.04 million updates of a
+//!     66-weight network, so this loop is written out on host arrays (per-update framework
+//!     overhead would dominate by three orders of magnitude); the weights start from and end in
+//!     the burn module [`BpnNet`], which does all inference and is what is saved. The noise
+//!     factor multiplies each weight change by `(1 + 0.01 N(0, 1))`: an additive 0.01 per update
+//!     would random-walk the weights by 0.01 sqrt(2e6) = 14 and swamp the learning.
+//!   - `batch`: one full-batch update per cycle on the pattern-averaged error, burn's `Sgd`
+//!     with momentum `alpha` and zero dampening via autodiff; after every update each weight
+//!     receives an independent Gaussian perturbation of standard deviation
+//!     [`BpnConfig::noise`] (not fed back into the momentum term).
 //! - Initial weights and biases are Gaussian, `N(0, init_std^2)`; 1000 learning cycles.
 //!
-//! Gradients come from burn's autodiff; the update rule is a small custom burn `Optimizer`.
+//! On the resonance database the `pattern` reading reaches rho ~ 0.95 where `batch` stays near
+//! 0.4 after 1000 cycles. In `batch` mode gradients come from burn's autodiff and the update
+//! rule is a small custom burn `Optimizer`.
 
 use std::path::Path;
 use std::sync::{Arc, Mutex};
@@ -61,6 +71,11 @@ pub struct BpnConfig {
     /// Standard deviation of the Gaussian initial weights and biases.
     #[config(default = 0.5)]
     pub init_std: f64,
+    /// When the weights are updated: `pattern` (the classical BPN: one Eq. 25 update after each
+    /// pattern, patterns in a seeded random order every cycle; the default) or `batch` (one
+    /// full-batch update per cycle through burn's autodiff).
+    #[config(default = "String::from(\"pattern\")")]
+    pub update: String,
     /// Learning cycles `k` (paper: 1000).
     #[config(default = 1000)]
     pub epochs: usize,
@@ -177,6 +192,137 @@ fn targets_of(rows: &[DatabaseRow]) -> Vec<[f64; 2]> {
     rows.iter().map(|r| [r.kp, r.ki]).collect()
 }
 
+/// Full-batch training through burn's autodiff (the `batch` reading of a learning cycle).
+/// Returns the inference-device network, the initial loss and the loss per cycle.
+fn batch_fit(config: &BpnConfig, x: Vec<f32>, y: Vec<f32>, n: usize) -> (BpnNet, f64, Vec<f64>) {
+    let device = super::train_device();
+    let x = super::tensor2(x, n, 3, &device);
+    let y = super::tensor2(y, n, 2, &device);
+    let mut net = BpnNet::init(config, &device);
+    let mut optim = ModuleOptimizer::from(NoisyMomentumSgd::new(
+        config.momentum,
+        config.noise,
+        config.seed.wrapping_add(1),
+    ));
+    let half_over_n = 0.5 / n as f64;
+    let mut history = Vec::with_capacity(config.epochs);
+    let mut initial_loss = f64::NAN;
+    for epoch in 0..config.epochs {
+        let loss = (net.forward(x.clone()) - y.clone())
+            .square()
+            .sum()
+            .mul_scalar(half_over_n);
+        let value = f64::from(loss.clone().into_scalar::<f32>());
+        if epoch == 0 {
+            initial_loss = value;
+        }
+        let grads = GradientsParams::from_grads(loss.backward(), &net);
+        net = optim.step(config.learning_rate, net, grads);
+        history.push(value);
+    }
+    (net.valid(), initial_loss, history)
+}
+
+fn sigmoid_f64(z: f64) -> f64 {
+    1.0 / (1.0 + (-z).exp())
+}
+
+/// Per-pattern back-propagation (the `pattern` reading, see the module docs): starts from
+/// [`BpnNet::init`]'s weights and returns them in a [`BpnNet`] on the inference device, with
+/// the initial loss and the loss (pattern-averaged half-sum) after each cycle.
+fn pattern_fit(config: &BpnConfig, x: &[f32], y: &[f32], n: usize) -> (BpnNet, f64, Vec<f64>) {
+    use rand::seq::SliceRandom;
+    let device = super::device();
+    let init = BpnNet::init(config, &device);
+    let h = config.hidden;
+    let (mut w1, mut b1) = super::linear_parts(&init.hidden); // [3, h], [h]
+    let (mut w2, mut b2) = super::linear_parts(&init.output); // [h, 2], [2]
+    let (mut vw1, mut vb1, mut vw2, mut vb2) =
+        (vec![0.0; 3 * h], vec![0.0; h], vec![0.0; 2 * h], [0.0; 2]);
+    let (eta, alpha, noise) = (config.learning_rate, config.momentum, config.noise);
+    let mut rng = super::rng(config.seed.wrapping_add(1));
+    let mut order: Vec<usize> = (0..n).collect();
+    let mut hid = vec![0.0; h];
+    let mut dh = vec![0.0; h];
+    let forward =
+        |w1: &[f64], b1: &[f64], w2: &[f64], b2: &[f64], p: usize, hid: &mut [f64]| -> [f64; 2] {
+            let xp = &x[3 * p..3 * p + 3];
+            for j in 0..h {
+                let z = b1[j]
+                    + (0..3)
+                        .map(|i| f64::from(xp[i]) * w1[i * h + j])
+                        .sum::<f64>();
+                hid[j] = sigmoid_f64(z);
+            }
+            let mut out = [0.0; 2];
+            for (o, v) in out.iter_mut().enumerate() {
+                *v = sigmoid_f64(b2[o] + (0..h).map(|j| hid[j] * w2[j * 2 + o]).sum::<f64>());
+            }
+            out
+        };
+    let loss = |w1: &[f64], b1: &[f64], w2: &[f64], b2: &[f64], hid: &mut [f64]| -> f64 {
+        (0..n)
+            .map(|p| {
+                let out = forward(w1, b1, w2, b2, p, hid);
+                (0..2)
+                    .map(|o| 0.5 * (out[o] - f64::from(y[2 * p + o])).powi(2))
+                    .sum::<f64>()
+            })
+            .sum::<f64>()
+            / n as f64
+    };
+    // One momentum update with the multiplicative noise factor.
+    let update = |w: &mut f64, v: &mut f64, g: f64, rng: &mut rand_chacha::ChaCha8Rng| {
+        *v = (-eta * g + alpha * *v) * (1.0 + noise * super::gaussian(rng));
+        *w += *v;
+    };
+    let initial_loss = loss(&w1, &b1, &w2, &b2, &mut hid);
+    let mut history = Vec::with_capacity(config.epochs);
+    for _ in 0..config.epochs {
+        order.shuffle(&mut rng);
+        for &p in &order {
+            let out = forward(&w1, &b1, &w2, &b2, p, &mut hid);
+            let dy = [0, 1].map(|o| (out[o] - f64::from(y[2 * p + o])) * out[o] * (1.0 - out[o]));
+            for j in 0..h {
+                dh[j] = (w2[j * 2] * dy[0] + w2[j * 2 + 1] * dy[1]) * hid[j] * (1.0 - hid[j]);
+            }
+            for j in 0..h {
+                for o in 0..2 {
+                    update(
+                        &mut w2[j * 2 + o],
+                        &mut vw2[j * 2 + o],
+                        hid[j] * dy[o],
+                        &mut rng,
+                    );
+                }
+            }
+            for o in 0..2 {
+                update(&mut b2[o], &mut vb2[o], dy[o], &mut rng);
+            }
+            let xp = &x[3 * p..3 * p + 3];
+            for i in 0..3 {
+                for j in 0..h {
+                    update(
+                        &mut w1[i * h + j],
+                        &mut vw1[i * h + j],
+                        f64::from(xp[i]) * dh[j],
+                        &mut rng,
+                    );
+                }
+            }
+            for j in 0..h {
+                update(&mut b1[j], &mut vb1[j], dh[j], &mut rng);
+            }
+        }
+        history.push(loss(&w1, &b1, &w2, &b2, &mut hid));
+    }
+    let net = BpnNet {
+        hidden: super::linear_from(&w1, &b1, 3, h, &device),
+        output: super::linear_from(&w2, &b2, h, 2, &device),
+    };
+    (net, initial_loss, history)
+}
+
 impl Bpn {
     /// Train on the `ok` rows of `rows` with `config` (its normalisers are fitted here).
     pub fn train(config: &BpnConfig, rows: &[DatabaseRow]) -> Result<Self, NnError> {
@@ -207,32 +353,18 @@ impl Bpn {
             .with_input_norm(Some(input_norm.clone()))
             .with_output_norm(Some(output_norm.clone()));
 
-        let device = super::train_device();
-        let x = super::tensor2(input_norm.transform_flat(&inputs), n, 3, &device);
-        let y = super::tensor2(output_norm.transform_flat(&targets), n, 2, &device);
-        let mut net = BpnNet::init(&config, &device);
-        let mut optim = ModuleOptimizer::from(NoisyMomentumSgd::new(
-            config.momentum,
-            config.noise,
-            config.seed.wrapping_add(1),
-        ));
-        let half_over_n = 0.5 / n as f64;
-        let mut history = Vec::with_capacity(config.epochs);
-        let mut initial_loss = f64::NAN;
-        for epoch in 0..config.epochs {
-            let loss = (net.forward(x.clone()) - y.clone())
-                .square()
-                .sum()
-                .mul_scalar(half_over_n);
-            let value = f64::from(loss.clone().into_scalar::<f32>());
-            if epoch == 0 {
-                initial_loss = value;
+        let x = input_norm.transform_flat(&inputs);
+        let y = output_norm.transform_flat(&targets);
+        let (net, mut initial_loss, history) = match config.update.as_str() {
+            "pattern" => pattern_fit(&config, &x, &y, n),
+            "batch" => batch_fit(&config, x.clone(), y.clone(), n),
+            other => {
+                return Err(NnError::InvalidInput(format!(
+                    "BPN update = {other:?}: expected \"pattern\" or \"batch\""
+                )))
             }
-            let grads = GradientsParams::from_grads(loss.backward(), &net);
-            net = optim.step(config.learning_rate, net, grads);
-            history.push(value);
-        }
-        let net = net.valid();
+        };
+        let half_over_n = 0.5 / n as f64;
         let final_loss = {
             let x = super::tensor2(input_norm.transform_flat(&inputs), n, 3, &super::device());
             let y = super::tensor2(output_norm.transform_flat(&targets), n, 2, &super::device());

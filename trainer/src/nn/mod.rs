@@ -287,18 +287,29 @@ pub(crate) fn linear(
     rng: &mut ChaCha8Rng,
     device: &Device,
 ) -> Linear {
-    let w: Vec<f32> = (0..d_in * d_out)
-        .map(|_| (std * gaussian(rng)) as f32)
-        .collect();
-    let b: Vec<f32> = (0..d_out)
+    let w: Vec<f64> = (0..d_in * d_out).map(|_| std * gaussian(rng)).collect();
+    let b: Vec<f64> = (0..d_out)
         .map(|_| {
             if gaussian_bias {
-                (std * gaussian(rng)) as f32
+                std * gaussian(rng)
             } else {
                 0.0
             }
         })
         .collect();
+    linear_from(&w, &b, d_in, d_out, device)
+}
+
+/// A linear layer `[d_in -> d_out]` with the given row-major weights `[d_in, d_out]` and biases.
+pub(crate) fn linear_from(
+    w: &[f64],
+    b: &[f64],
+    d_in: usize,
+    d_out: usize,
+    device: &Device,
+) -> Linear {
+    let w: Vec<f32> = w.iter().map(|&x| x as f32).collect();
+    let b: Vec<f32> = b.iter().map(|&x| x as f32).collect();
     Linear {
         weight: Param::from_tensor(tensor2(w, d_in, d_out, device)),
         bias: Some(Param::from_tensor(Tensor::from_data(
@@ -306,6 +317,25 @@ pub(crate) fn linear(
             device,
         ))),
     }
+}
+
+/// The weights `[d_in, d_out]` (row major) and biases of a linear layer, as `f64`.
+pub(crate) fn linear_parts(layer: &Linear) -> (Vec<f64>, Vec<f64>) {
+    let w = to_vec(layer.weight.val());
+    let b = layer
+        .bias
+        .as_ref()
+        .map(|b| {
+            b.val()
+                .into_data()
+                .try_into_vec::<f32>()
+                .expect("float tensor holds f32")
+                .into_iter()
+                .map(f64::from)
+                .collect()
+        })
+        .unwrap_or_default();
+    (w, b)
 }
 
 /// The `ok` rows of `rows`, or an error naming what is missing.
