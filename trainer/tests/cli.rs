@@ -162,9 +162,28 @@ fn reproduce_runs_end_to_end_on_a_tiny_grid() {
     }
     let db = std::fs::read_to_string(results.join("database.csv")).unwrap();
     assert_eq!(db.lines().count(), 1 + 3 * 4);
-    // A second run reuses the database.
+    // A second run reuses the database and puts an external (RL) table beside the methods.
+    std::fs::create_dir_all(results.join("rl")).unwrap();
+    std::fs::write(
+        results.join("rl/policy.csv"),
+        "method,a_rst,speed_kmh,kp,ki,a_v_max,a_g_max,status,mean_ki\nrl-test,0.1,360,0.3,3.0,0.08,2.1,ok,3.0\n",
+    )
+    .unwrap();
     let again = reproduce();
-    assert!(again.status.success());
+    assert!(
+        again.status.success(),
+        "{}",
+        String::from_utf8_lossy(&again.stderr)
+    );
     assert!(String::from_utf8_lossy(&again.stderr).contains("reusing"));
+    assert!(std::fs::read_to_string(results.join("neuro_pi.csv"))
+        .unwrap()
+        .contains("rl-test,training,0.1,360"));
+    assert!(std::fs::read_to_string(results.join("REPORT.md"))
+        .unwrap()
+        .contains("rl-test"));
+    // A malformed external table is bad input.
+    std::fs::write(results.join("rl/policy.csv"), "method,a_rst\nrl-test,abc\n").unwrap();
+    assert_eq!(reproduce().status.code(), Some(2));
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -52,6 +52,62 @@ pub struct NeuroPiArgs {
     /// gap-feedback defaults (docs/model.md), so the default is 100x lower.
     #[arg(long, default_value_t = 1.5e-9)]
     pub psd_av: f64,
+    /// More rows to put beside the methods (repeatable), e.g. an RL policy's table from
+    /// `python -m maglev_gym.experiments evaluate`: columns method, a_rst, speed_kmh, kp, ki,
+    /// a_v_max, a_g_max, status; counted as the training condition. Every `<results>/rl/*.csv`
+    /// is added too.
+    #[arg(long = "extra")]
+    pub extra: Vec<PathBuf>,
+}
+
+/// A row of an external evaluation table (the RL experiments' CSV).
+#[derive(Debug, serde::Deserialize)]
+struct ExtraRow {
+    method: String,
+    a_rst: f64,
+    speed_kmh: f64,
+    kp: f64,
+    ki: f64,
+    a_v_max: f64,
+    a_g_max: f64,
+    status: String,
+}
+
+/// The `--extra` tables and `<results>/rl/*.csv`, as neuro-PI rows of the training condition.
+fn extra_rows(args: &NeuroPiArgs) -> Result<Vec<crate::neuro_pi::NeuroPiRow>, CliError> {
+    let mut files = args.extra.clone();
+    if let Ok(dir) = std::fs::read_dir(args.results.join("rl")) {
+        let mut found: Vec<PathBuf> = dir
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "csv"))
+            .collect();
+        found.sort();
+        files.extend(found);
+    }
+    let mut rows = Vec::new();
+    for file in files {
+        let bad = |e: &dyn std::fmt::Display| {
+            CliError::Input(format!("invalid input: --extra {}: {e}", file.display()))
+        };
+        let mut reader = csv::Reader::from_path(&file).map_err(|e| bad(&e))?;
+        for row in reader.deserialize::<ExtraRow>() {
+            let r = row.map_err(|e| bad(&e))?;
+            rows.push(crate::neuro_pi::NeuroPiRow {
+                method: r.method,
+                condition: "training".into(),
+                a_rst: r.a_rst,
+                speed_kmh: r.speed_kmh,
+                kp: r.kp,
+                ki: r.ki,
+                a_v_max: r.a_v_max,
+                a_g_max: r.a_g_max,
+                status: r.status,
+                seed: None,
+            });
+        }
+        eprintln!("neuro-pi: added rows of {}", file.display());
+    }
+    Ok(rows)
 }
 
 fn load_models(args: &NeuroPiArgs) -> Result<Vec<NamedModel>, CliError> {
@@ -107,7 +163,8 @@ pub fn run(args: &NeuroPiArgs) -> Result<(), CliError> {
         &args.psd_seeds,
         args.psd_av,
     );
-    let table = evaluate(&cases, &methods, &args.a_rst)?;
+    let mut table = evaluate(&cases, &methods, &args.a_rst)?;
+    table.extend(extra_rows(args)?);
     write_csv(&args.results.join("neuro_pi.csv"), &table)?;
     eprintln!(
         "neuro-pi: {} methods x {} a_rst x {} cases = {} runs in {:.1} s -> {}",

@@ -95,6 +95,7 @@ pub fn run(args: &ReproduceArgs) -> Result<(), CliError> {
         psd_speeds: "100:600:50".into(),
         psd_seeds: vec![1001, 1002],
         psd_av: 1.5e-9,
+        extra: Vec::new(),
     };
     super::neuro_pi::run(&np)?;
     eprintln!("[4/5] report");
