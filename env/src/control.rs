@@ -1,18 +1,52 @@
-//! Control laws and the linearised stability report.
+//! Control laws, the `ems` gain rule and the linearised stability report.
 //!
-//! Both laws are written in the paper's differentiated (velocity) form, Eq. 10: the coil
+//! Every law is written in the paper's differentiated (velocity) form, Eq. 10: the coil
 //! equation Gamma0 d(i/h)/dt + R0 i = V (Eq. 7) is differentiated once, so the control voltage
 //! V never appears as a state and a change of gains between steps cannot make it jump
-//! (bumpless transfer). With h = h0 + y1 - u_d(x_k) + r(x_k):
+//! (bumpless transfer). With h = h0 + y1 - u_d(x_k) + r(x_k), dh = h - h0:
 //! - `paper` (Eq. 9): V = Kp e + Ki int e dt, giving
 //!   Gamma0 e'' + Kp e' + Ki e = R0 gamma0 h' - R0 (h e' + h' e);
-//! - `gap-feedback`: V = Kp e + Ki int e dt + kg (h - h0) + kd h', giving
-//!   Gamma0 e'' + Kp e' + Ki e + kg h' + kd h'' = R0 gamma0 h' - R0 (h e' + h' e).
+//! - `gap-feedback`: V = Kp e + Ki int e dt + kg dh + kd h';
+//! - `ems` (the default): V = Kp e + Ki int e dt + kg dh + kd h' + kv y1' + ka y1'' + kb y2'
+//!   + kI int dh dt, with y1', y1'' the magnet's absolute velocity and acceleration (an
+//!   accelerometer), y2' the car body's absolute velocity, and the outer gains placed from
+//!   (Kp, Ki) by [`ems_gains`] (`docs/model.md` 5.3).
+//!
+//! The coil amplifier clips V to [-V_max, V_max] ([`Controller::v_max`]); the stepper handles
+//! the clipping (`docs/model.md` 5.6).
 
 use crate::params::{ControlLaw, Params, VehicleModel};
 use crate::vehicle::Vehicle;
 use nalgebra::{Complex, DMatrix};
 use serde::Serialize;
+
+/// The feedback gains that act beside the paper's PI (all zero for the `paper` law).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct OuterGains {
+    /// Gap gain kg (V/m) on dh = h - h0.
+    pub kg: f64,
+    /// Gap-rate gain kd (V s/m) on the measured gap rate h'.
+    pub kd: f64,
+    /// Magnet absolute-velocity gain kv (V s/m) on y1' (integrated accelerometer).
+    pub kv: f64,
+    /// Magnet absolute-acceleration gain ka (V s^2/m) on y1'' (accelerometer).
+    pub ka: f64,
+    /// Car-body absolute-velocity gain kb (V s/m) on y2'.
+    pub kb: f64,
+    /// Gap integral gain kI (V/(m s)) on int dh dt.
+    pub ki_gap: f64,
+}
+
+/// The constants of the `ems` gain rule (`docs/model.md` 5.3).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct EmsRule {
+    /// Reference frequency omega_0 (rad/s): omega_L = sqrt(omega_0 sqrt(Ki / Gamma0)).
+    pub omega_0: f64,
+    /// Share of the damping gain on the magnet's absolute velocity, in [0, 1].
+    pub rate_blend: f64,
+    /// Car-body velocity gain kb over the total damping gain kd + kv.
+    pub body_feedback: f64,
+}
 
 /// The gains of the on-board controller in force (identical for every vehicle of the train).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -23,41 +57,120 @@ pub struct Controller {
     pub kp: f64,
     /// Integral gain Ki (V m/A/s), Eq. 9.
     pub ki: f64,
-    /// Gap feedback kg (V/m); used by `gap-feedback` only.
-    pub kg: f64,
-    /// Gap-rate feedback kd (V s/m); used by `gap-feedback` only.
-    pub kd: f64,
+    /// The outer gains in force (derived from (Kp, Ki) for `ems`).
+    pub outer: OuterGains,
+    /// Coil amplifier limit V_max (V).
+    pub v_max: f64,
+    /// The `ems` rule, when that law is in force.
+    pub rule: Option<EmsRule>,
+    /// The levitation bandwidth omega_L (rad/s) the `ems` rule placed, else 0.
+    pub bandwidth: f64,
 }
 
 impl Controller {
     /// The controller configured by `p`.
     pub fn new(p: &Params) -> Controller {
-        Controller {
-            law: p.control.law,
+        let c = &p.control;
+        let rule = (c.law == ControlLaw::Ems).then_some(EmsRule {
+            omega_0: c.omega_0,
+            rate_blend: c.rate_blend,
+            body_feedback: c.body_feedback,
+        });
+        let mut controller = Controller {
+            law: c.law,
             kp: p.kp(),
-            ki: p.control.ki,
-            kg: p.control.kg,
-            kd: p.control.kd,
-        }
+            ki: c.ki,
+            outer: match c.law {
+                ControlLaw::Paper | ControlLaw::Ems => OuterGains::default(),
+                ControlLaw::GapFeedback => OuterGains {
+                    kg: c.kg,
+                    kd: c.kd,
+                    ..OuterGains::default()
+                },
+            },
+            v_max: c.v_max,
+            rule,
+            bandwidth: 0.0,
+        };
+        controller.set_pi(&Vehicle::new(p), controller.kp, controller.ki);
+        controller
     }
 
-    /// (kg, kd) as they enter the equations: zero for the `paper` law.
-    pub fn gap_gains(&self) -> (f64, f64) {
-        match self.law {
-            ControlLaw::Paper => (0.0, 0.0),
-            ControlLaw::GapFeedback => (self.kg, self.kd),
+    /// Set Kp, Ki and re-derive the `ems` outer gains from them (the other laws keep theirs).
+    pub fn set_pi(&mut self, vehicle: &Vehicle, kp: f64, ki: f64) {
+        self.kp = kp;
+        self.ki = ki;
+        if let Some(rule) = self.rule {
+            (self.outer, self.bandwidth) = ems_gains(vehicle, &rule, kp, ki);
         }
     }
 }
 
-/// One eigenvalue of the linearised vehicle (1/s).
+/// The `ems` rule: pole placement on the design model (the magnet m1 on its electromagnet over a
+/// rigid smooth guideway, the car body left out), whose closed loop in the velocity form is
+/// s^4 + a3 s^3 + a2 s^2 + a1 s + a0 with (c1 = 2 p0 / (gamma0 m1))
+///
+///   a3 = (R0 h0 + Kp + ka c1) / Gamma0,  a2 = (Ki + (kd + kv) c1) / Gamma0,
+///   a1 = (kg - R0 gamma0) c1 / Gamma0,   a0 = kI c1 / Gamma0.
+///
+/// The target is the critically damped double pair (s + omega_L)^4, omega_L =
+/// sqrt(omega_0 omega_e), omega_e = sqrt(Ki / Gamma0) the natural frequency of the paper's
+/// flux loop (Eq. 10). So the PI gains keep their meaning and their lever: Ki sets the
+/// levitation bandwidth (omega_L grows as Ki^(1/4)), Kp is compensated in a3. The damping gain
+/// is split into gap rate kd = (1 - b) k and magnet velocity kv = b k, and the car body gets
+/// kb = body_feedback k. Returns the gains and omega_L (rad/s).
+pub fn ems_gains(vehicle: &Vehicle, rule: &EmsRule, kp: f64, ki: f64) -> (OuterGains, f64) {
+    let v = vehicle;
+    let big_gamma = v.inductance;
+    let c1 = 2.0 * v.p0 / (v.gamma0 * v.m1);
+    let omega_e = (ki / big_gamma).sqrt();
+    let w = (rule.omega_0 * omega_e).sqrt();
+    let (a3, a2, a1, a0) = (4.0 * w, 6.0 * w * w, 4.0 * w.powi(3), w.powi(4));
+    let k_rate = (a2 * big_gamma - ki) / c1;
+    let gains = OuterGains {
+        kg: a1 * big_gamma / c1 + v.r0 * v.gamma0,
+        kd: (1.0 - rule.rate_blend) * k_rate,
+        kv: rule.rate_blend * k_rate,
+        ka: (a3 * big_gamma - v.r0 * v.h0 - kp) / c1,
+        kb: rule.body_feedback * k_rate,
+        ki_gap: a0 * big_gamma / c1,
+    };
+    (gains, w)
+}
+
+/// One root of the linearised vehicle.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct Eigenvalue {
+pub struct Root {
     /// Real part (1/s): growth rate when positive.
     pub re: f64,
     /// Imaginary part (rad/s).
     pub im: f64,
+    /// Damping ratio -re / |lambda| (1 for a stable real root; 0 for the zero root).
+    pub damping: f64,
+    /// Damped frequency |im| / (2 pi) (Hz).
+    pub frequency_hz: f64,
 }
+
+impl Root {
+    fn new(z: Complex<f64>) -> Root {
+        let norm = z.re.hypot(z.im);
+        Root {
+            re: z.re,
+            im: z.im,
+            damping: if norm > 0.0 { -z.re / norm } else { 0.0 },
+            frequency_hz: z.im.abs() / (2.0 * std::f64::consts::PI),
+        }
+    }
+
+    /// Whether this is an oscillatory root (a complex pair member).
+    pub fn is_oscillatory(&self) -> bool {
+        self.im.abs() > 1e-9
+    }
+}
+
+/// Oscillatory roots above this frequency (Hz) are levitation (magnet) modes; below it, the
+/// car-body mode on the suspension.
+pub const LEVITATION_MODE_HZ: f64 = 2.0;
 
 /// The linearised vehicle on a rigid, smooth guideway: states (y1, y2, e, y1', y2', e').
 #[derive(Debug, Clone, Serialize)]
@@ -68,32 +181,42 @@ pub struct StabilityReport {
     pub kp: f64,
     /// Ki used (V m/A/s).
     pub ki: f64,
-    /// kg used (V/m).
-    pub kg: f64,
-    /// kd used (V s/m).
-    pub kd: f64,
-    /// All six eigenvalues, largest real part first.
-    pub eigenvalues: Vec<Eigenvalue>,
-    /// Largest real part among the roots other than the structural zero root (1/s).
+    /// The outer gains used.
+    pub outer: OuterGains,
+    /// The `ems` levitation bandwidth omega_L (rad/s), 0 for the other laws.
+    pub bandwidth: f64,
+    /// All six roots, largest real part first.
+    pub roots: Vec<Root>,
+    /// Largest real part among the roots other than a structural zero root (1/s).
     pub max_real_part: f64,
-    /// Whether every root but the structural zero one has a negative real part.
+    /// Smallest damping ratio among the roots other than a structural zero root.
+    pub min_damping: f64,
+    /// Smallest damping ratio of the levitation modes (oscillatory, above 2 Hz); 1 if none.
+    pub levitation_damping: f64,
+    /// Smallest damping ratio of the car-body modes (oscillatory, up to 2 Hz); 1 if none.
+    pub body_damping: f64,
+    /// The car body's damping ratio on its passive suspension alone, cv / (2 sqrt(kv m2)).
+    pub passive_body_damping: f64,
+    /// Whether the law has the structural zero root (no gap stiffness at zero frequency:
+    /// `paper` and `gap-feedback`); it is excluded from the verdict.
+    pub structural_zero_root: bool,
+    /// Whether every root (but a structural zero root) has a negative real part.
     pub stable: bool,
 }
 
-/// Roots with |lambda| below this (1/s) are the structural zero root: the flux-only PI has no
-/// gap stiffness, so a uniform shift of the vehicle with e = 0 is neutral (`docs/model.md`).
+/// Roots with |lambda| below this (1/s) are the structural zero root of the laws without gap
+/// integral action: the flux-only PI has no gap stiffness at zero frequency (`docs/model.md`).
 pub const ZERO_ROOT: f64 = 1e-6;
 
-/// Eigenvalues of the linearised `maglev` vehicle with `controller` (Eq. 11-12 without the
-/// pseudo-forces, on a rigid guideway). Other vehicle models are passive and not analysed.
-pub fn stability(params: &Params, controller: &Controller) -> StabilityReport {
+/// The state matrix of the linearised `maglev` vehicle with `controller` (Eq. 11-12 without the
+/// pseudo-forces, on a rigid guideway), states (y1, y2, e, y1', y2', e').
+pub fn state_matrix(params: &Params, controller: &Controller) -> DMatrix<f64> {
     let mut vehicle = Vehicle::new(params);
     vehicle.model = VehicleModel::Maglev;
     let (m, c, k) = vehicle.matrices(controller);
     let to = |a: &[[f64; 3]; 3]| DMatrix::from_fn(3, 3, |i, j| a[i][j]);
-    let minv = to(&m)
-        .try_inverse()
-        .expect("the maglev mass matrix is triangular with m1, m2, Gamma0 > 0");
+    // The mass matrix is block triangular with m1, m2 and Gamma0 > 0 on the diagonal.
+    let minv = to(&m).try_inverse().unwrap_or_else(|| DMatrix::zeros(3, 3));
     let (mk, mc) = (&minv * to(&k), &minv * to(&c));
     let mut a = DMatrix::<f64>::zeros(6, 6);
     for i in 0..3 {
@@ -103,26 +226,50 @@ pub fn stability(params: &Params, controller: &Controller) -> StabilityReport {
             a[(i + 3, j + 3)] = -mc[(i, j)];
         }
     }
-    let mut eigenvalues: Vec<Eigenvalue> = a
+    a
+}
+
+/// Roots of the linearised `maglev` vehicle with `controller` and the verdict. Other vehicle
+/// models are passive and not analysed.
+pub fn stability(params: &Params, controller: &Controller) -> StabilityReport {
+    let a = state_matrix(params, controller);
+    let mut roots: Vec<Root> = a
         .complex_eigenvalues()
         .iter()
-        .map(|z: &Complex<f64>| Eigenvalue { re: z.re, im: z.im })
+        .map(|z| Root::new(*z))
         .collect();
-    eigenvalues.sort_by(|x, y| y.re.total_cmp(&x.re));
-    let max_real_part = eigenvalues
+    roots.sort_by(|x, y| y.re.total_cmp(&x.re).then(x.im.total_cmp(&y.im)));
+    let structural_zero_root = controller.outer.ki_gap == 0.0;
+    let counted: Vec<&Root> = roots
         .iter()
-        .filter(|z| z.re.hypot(z.im) > ZERO_ROOT)
+        .filter(|z| !(structural_zero_root && z.re.hypot(z.im) < ZERO_ROOT))
+        .collect();
+    let max_real_part = counted
+        .iter()
         .map(|z| z.re)
         .fold(f64::NEG_INFINITY, f64::max);
-    let (kg, kd) = controller.gap_gains();
+    let min_damping = counted.iter().map(|z| z.damping).fold(1.0, f64::min);
+    let osc = |lev: bool| {
+        counted
+            .iter()
+            .filter(|z| z.is_oscillatory() && (z.frequency_hz > LEVITATION_MODE_HZ) == lev)
+            .map(|z| z.damping)
+            .fold(1.0, f64::min)
+    };
+    let v = &params.vehicle;
     StabilityReport {
         law: controller.law,
         kp: controller.kp,
         ki: controller.ki,
-        kg,
-        kd,
-        eigenvalues,
+        outer: controller.outer,
+        bandwidth: controller.bandwidth,
+        levitation_damping: osc(true),
+        body_damping: osc(false),
+        passive_body_damping: v.cv / (2.0 * (v.kv * v.m2).sqrt()),
+        roots,
         max_real_part,
+        min_damping,
+        structural_zero_root,
         stable: max_real_part < 0.0,
     }
 }
@@ -151,7 +298,7 @@ mod tests {
         ] {
             let r = report(ControlLaw::Paper, ki, kp);
             assert!(!r.stable);
-            let top = r.eigenvalues[0];
+            let top = r.roots[0];
             assert!(top.im.abs() < 1e-9, "real root expected, got {top:?}");
             assert!(
                 (top.re - expected).abs() < 0.1,
@@ -168,6 +315,7 @@ mod tests {
             let ki = 0.25 * j as f64;
             let kp = kp_from_zeta(0.4, p.gamma0_inductance(), ki);
             let r = report(ControlLaw::GapFeedback, ki, Some(kp));
+            assert!(r.structural_zero_root);
             assert!(
                 r.stable && r.max_real_part < -0.5,
                 "Ki = {ki}: {}",
@@ -176,13 +324,39 @@ mod tests {
         }
     }
 
+    /// The `ems` rule places the design model's four roots at -omega_L exactly: checked on the
+    /// design model (car body removed: m2 -> tiny, kv, cv -> 0 leave the magnet alone).
+    #[test]
+    fn ems_rule_places_the_design_model_roots() {
+        let mut p = Params::resonance();
+        p.vehicle.kv = 1e-9;
+        p.vehicle.cv = 0.0;
+        p.control.body_feedback = 0.0;
+        let c = Controller::new(&p);
+        let r = stability(&p, &c);
+        // Six roots: the design model's quadruple root at -omega_L (split by round-off into a
+        // small cluster) and the decoupled car body's two roots at ~0.
+        let near: Vec<&Root> = r
+            .roots
+            .iter()
+            .filter(|z| (z.re + c.bandwidth).hypot(z.im) < 0.05 * c.bandwidth)
+            .collect();
+        assert_eq!(near.len(), 4, "{:?} vs -{}", r.roots, c.bandwidth);
+        assert!(
+            (c.bandwidth - (120.0 * (2.28 / p.gamma0_inductance()).sqrt()).sqrt()).abs() < 1e-9
+        );
+    }
+
     #[test]
     fn tr06_defaults_are_stable() {
         for (ki, kp) in [(6.0, 0.01), (6.0, 0.03), (7.0, 0.01)] {
             let mut p = Params::tr06();
             p.control.ki = ki;
             p.control.kp = Some(kp);
-            assert!(stability(&p, &Controller::new(&p)).stable);
+            for law in [ControlLaw::GapFeedback, ControlLaw::Ems] {
+                p.control.law = law;
+                assert!(stability(&p, &Controller::new(&p)).stable, "{law:?}");
+            }
             p.control.law = ControlLaw::Paper;
             assert!(!stability(&p, &Controller::new(&p)).stable);
         }

@@ -20,6 +20,7 @@
 // Numeric kernels index several flat arrays in lockstep; index loops read like the equations.
 #![allow(clippy::needless_range_loop)]
 
+pub mod comfort;
 pub mod control;
 pub mod guideway;
 pub mod irregularity;
@@ -29,6 +30,7 @@ pub mod simulation;
 pub mod solver;
 pub mod vehicle;
 
+pub use comfort::Comfort;
 pub use control::{stability, Controller, StabilityReport};
 pub use metrics::{History, Status, Summary};
 pub use params::{ConfigError, ControlLaw, IrregularityKind, Params, VehicleModel};

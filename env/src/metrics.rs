@@ -1,5 +1,6 @@
 //! What a run reports: the status, the response maxima of Section 5, and optional histories.
 
+use crate::comfort::Comfort;
 use serde::{Deserialize, Serialize};
 use std::io::Write;
 
@@ -64,6 +65,13 @@ pub struct Summary {
     pub a_v_max_first: f64,
     /// a_v,max of the last vehicle (m/s^2).
     pub a_v_max_last: f64,
+    /// Largest |coil voltage| of any vehicle over the run (V); `None` without a coil.
+    pub v_max_used: Option<f64>,
+    /// Share of vehicle-steps with the coil amplifier at its limit (0 without a coil).
+    pub saturated_fraction: f64,
+    /// Ride comfort (Sperling Wz, ISO 2631-1 a_w), when the history was recorded.
+    #[serde(flatten)]
+    pub comfort: Option<Comfort>,
     /// Set when status is not `ok`.
     pub failure: Option<Failure>,
 }

@@ -123,6 +123,11 @@ pub enum ControlLaw {
     Paper,
     /// The same PI plus gap feedback kg (h - h0) + kd dh/dt in the voltage.
     GapFeedback,
+    /// The default: the paper's PI on the flux error as the inner loop, plus what EMS
+    /// levitation controllers add (gap, gap rate, magnet absolute velocity and acceleration
+    /// from an accelerometer, car-body absolute velocity, and integral action on the gap), with
+    /// the outer gains placed from (Kp, Ki) by the rule of `docs/model.md` 5.3.
+    Ems,
 }
 
 impl ControlLaw {
@@ -131,6 +136,7 @@ impl ControlLaw {
         match self {
             ControlLaw::Paper => "paper",
             ControlLaw::GapFeedback => "gap-feedback",
+            ControlLaw::Ems => "ems",
         }
     }
 }
@@ -150,8 +156,20 @@ pub struct ControlParams {
     pub zeta: f64,
     /// Gap-feedback gain kg (V/m); ignored by the `paper` law.
     pub kg: f64,
-    /// Gap-rate feedback gain kd (V s/m); ignored by the `paper` law.
+    /// Gap-rate feedback gain kd (V s/m); used by `gap-feedback` only (`ems` derives its own).
     pub kd: f64,
+    /// Reference frequency omega_0 (rad/s) of the `ems` rule: the levitation bandwidth is
+    /// omega_L = sqrt(omega_0 omega_e), omega_e = sqrt(Ki / Gamma0) (`docs/model.md` 5.3).
+    pub omega_0: f64,
+    /// Share of the `ems` levitation damping taken from the magnet's absolute velocity
+    /// (integrated accelerometer) instead of the measured gap rate, in [0, 1].
+    pub rate_blend: f64,
+    /// `ems` car-body absolute-velocity gain as a multiple of the total levitation damping gain
+    /// (dimensionless; 0 switches the car-body feedback off).
+    pub body_feedback: f64,
+    /// Coil amplifier voltage limit V_max (V): the commanded voltage is clipped to
+    /// [-V_max, V_max], with anti-windup of every integrator (`docs/model.md` 5.6).
+    pub v_max: f64,
 }
 
 /// Kind of guideway irregularity.
@@ -235,7 +253,21 @@ pub const SECTION_KEYS: &[(&str, &[&str])] = &[
         &["model", "m1", "m2", "cv", "kv", "h0", "i0", "r0", "p0"],
     ),
     ("train", &["count", "spacing", "speed_kmh"]),
-    ("control", &["law", "ki", "kp", "zeta", "kg", "kd"]),
+    (
+        "control",
+        &[
+            "law",
+            "ki",
+            "kp",
+            "zeta",
+            "kg",
+            "kd",
+            "omega_0",
+            "rate_blend",
+            "body_feedback",
+            "v_max",
+        ],
+    ),
     (
         "irregularity",
         &[
@@ -286,6 +318,11 @@ fn default_solver() -> SolverParams {
     }
 }
 
+/// Default coil amplifier limit V_max (V): the 440 V DC link of an EMS levitation chopper (the
+/// Transrapid's on-board network voltage), i.e. 22 times the nominal R0 i0 = 20 V of Table 2
+/// (`docs/model.md` 5.6).
+pub const DEFAULT_V_MAX: f64 = 440.0;
+
 /// Gap-feedback gains by the documented rule kg = 5 R0 gamma0, kd = (1.5 s) R0 gamma0
 /// (`docs/model.md`): for Tables 1-2 this gives kg = 1.0e4 V/m and kd = 3.0e3 V s/m.
 pub fn gap_feedback_rule(r0: f64, i0: f64, h0: f64) -> (f64, f64) {
@@ -310,7 +347,8 @@ impl Params {
     }
 
     /// Section 5.2: Tables 1 and 2, 12 vehicles at the resonant speed 360 km/h, Kp = 0.24,
-    /// Ki = 2.28 (Kp from zeta = 0.4), gap-feedback law.
+    /// Ki = 2.28 (Kp from zeta = 0.4), `ems` law (omega_0 = 120 rad/s: a levitation bandwidth
+    /// of 29.9 rad/s at these gains).
     pub fn resonance() -> Params {
         let (kg, kd) = gap_feedback_rule(0.8, 25.0, 0.01);
         Params {
@@ -338,12 +376,16 @@ impl Params {
                 speed_kmh: 360.0,
             },
             control: ControlParams {
-                law: ControlLaw::GapFeedback,
+                law: ControlLaw::Ems,
                 ki: 2.28,
                 kp: None,
                 zeta: 0.4,
                 kg,
                 kd,
+                omega_0: 120.0,
+                rate_blend: 0.5,
+                body_feedback: 1.0,
+                v_max: DEFAULT_V_MAX,
             },
             irregularity: default_irregularity(),
             solver: default_solver(),
@@ -383,12 +425,19 @@ impl Params {
                 speed_kmh: 400.0,
             },
             control: ControlParams {
-                law: ControlLaw::GapFeedback,
+                law: ControlLaw::Ems,
                 ki: 6.0,
                 kp: Some(0.01),
                 zeta: 0.4,
                 kg,
                 kd,
+                omega_0: 60.0,
+                rate_blend: 0.5,
+                // The TR06 magnet (4000 kg) outweighs its car body (3700 kg): body-velocity
+                // feedback of the resonance preset's sign lowers the car-body damping below
+                // the passive 0.299; -0.5 raises it to 0.307 (`docs/model.md` 5.3).
+                body_feedback: -0.5,
+                v_max: DEFAULT_V_MAX,
             },
             irregularity: default_irregularity(),
             solver: default_solver(),
@@ -494,6 +543,10 @@ impl Params {
         range("control.zeta", c.zeta, 0.0, 100.0)?;
         range("control.kg", c.kg, 0.0, 1e9)?;
         range("control.kd", c.kd, 0.0, 1e9)?;
+        range("control.omega_0", c.omega_0, 1e-3, 1e4)?;
+        range("control.rate_blend", c.rate_blend, 0.0, 1.0)?;
+        range("control.body_feedback", c.body_feedback, -100.0, 100.0)?;
+        range("control.v_max", c.v_max, 1e-3, 1e12)?;
         let r = &self.irregularity;
         non_negative("irregularity.av", r.av)?;
         positive("irregularity.omega_r", r.omega_r)?;

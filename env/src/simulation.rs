@@ -12,7 +12,8 @@
 //! until the acceleration-equivalent norm of the corrections (Eq. 22, `docs/model.md`) is below
 //! the tolerance.
 
-use crate::control::Controller;
+use crate::comfort::Comfort;
+use crate::control::{Controller, OuterGains};
 use crate::guideway::Guideway;
 use crate::irregularity::Profile;
 use crate::metrics::{Failure, History, Status, Summary};
@@ -117,6 +118,18 @@ pub struct Simulation {
     k: Mat3,
     m_inv: Mat3,
     k_eq_inv: Mat3,
+    /// The matrices of a coil at its voltage limit (V' = 0), `docs/model.md` 5.6.
+    m_sat: Mat3,
+    c_sat: Mat3,
+    k_sat: Mat3,
+    m_inv_sat: Mat3,
+    k_eq_inv_sat: Mat3,
+    /// Amplifier state per vehicle: 0 linear, +1 / -1 held at +V_max / -V_max.
+    saturation: Vec<i8>,
+    /// Largest |V| over the committed steps (V).
+    v_max_used: f64,
+    /// Vehicle-steps with the amplifier at its limit.
+    saturated_steps: usize,
     beam_k_eq_inv: Vec<f64>,
     /// Committed modal state at t: q, q', q'' (flat, `modes` each).
     q: Vec<f64>,
@@ -176,6 +189,7 @@ impl Simulation {
             .iter()
             .map(|k| 1.0 / (nm.a0 * g.mass + nm.a1 * g.damping + k))
             .collect();
+        let (m_sat, c_sat, k_sat) = model.vehicle.saturated_matrices();
         let mut sim = Simulation {
             controller,
             m: [[0.0; 3]; 3],
@@ -183,6 +197,15 @@ impl Simulation {
             k: [[0.0; 3]; 3],
             m_inv: [[0.0; 3]; 3],
             k_eq_inv: [[0.0; 3]; 3],
+            m_inv_sat: inverse(&m_sat).unwrap_or([[0.0; 3]; 3]),
+            k_eq_inv_sat: inverse(&equivalent_stiffness(&nm, &m_sat, &c_sat, &k_sat))
+                .unwrap_or([[0.0; 3]; 3]),
+            m_sat,
+            c_sat,
+            k_sat,
+            saturation: vec![0; n],
+            v_max_used: 0.0,
+            saturated_steps: 0,
             beam_k_eq_inv,
             q: vec![0.0; modes],
             qd: vec![0.0; modes],
@@ -219,9 +242,30 @@ impl Simulation {
         };
         sim.rebuild_matrices();
         sim.update_contacts_committed();
+        sim.start_on_profile();
+        sim.update_contacts_committed();
         sim.refresh_vehicle_accelerations();
         sim.observe_gaps();
+        sim.observe_voltages();
         sim
+    }
+
+    /// Vehicles start in equilibrium on the irregularity under their start positions: each
+    /// mass sits at -r(x_k(0)) and moves along the profile with -v r'(x_k(0)), so the gap is h0
+    /// and its rate zero (no start-up transient). On a smooth guideway this is the rest state.
+    fn start_on_profile(&mut self) {
+        let dofs: &[usize] = match self.model.vehicle.model {
+            VehicleModel::Maglev => &[0, 1],
+            VehicleModel::SprungMass => &[1],
+            VehicleModel::MovingForce => &[],
+        };
+        for k in 0..self.model.count {
+            let c = self.contact[k];
+            for &i in dofs {
+                self.u[3 * k + i] = -c.r;
+                self.ud[3 * k + i] = -c.r_rate;
+            }
+        }
     }
 
     /// Record time histories from now on (one row per step, plus the current state).
@@ -262,8 +306,8 @@ impl Simulation {
         if kp == self.controller.kp && ki == self.controller.ki {
             return Ok(());
         }
-        self.controller.kp = kp;
-        self.controller.ki = ki;
+        let model = Arc::clone(&self.model);
+        self.controller.set_pi(&model.vehicle, kp, ki);
         self.rebuild_matrices();
         self.refresh_vehicle_accelerations();
         Ok(())
@@ -293,6 +337,7 @@ impl Simulation {
                 self.voltage[k] = new;
             }
         }
+        self.apply_amplifier_limit();
         self.refresh_vehicle_accelerations();
         Ok(())
     }
@@ -306,13 +351,7 @@ impl Simulation {
 
     fn rebuild_matrices(&mut self) {
         let (m, c, k) = self.model.vehicle.matrices(&self.controller);
-        let nm = self.model.newmark;
-        let mut k_eq = [[0.0; 3]; 3];
-        for i in 0..3 {
-            for j in 0..3 {
-                k_eq[i][j] = nm.a0 * m[i][j] + nm.a1 * c[i][j] + k[i][j];
-            }
-        }
+        let k_eq = equivalent_stiffness(&self.model.newmark, &m, &c, &k);
         self.m = m;
         self.c = c;
         self.k = k;
@@ -421,11 +460,17 @@ impl Simulation {
         &self.voltage
     }
 
-    /// Coil voltage V_k = R0 h gamma - Gamma0 gamma' (V), from Eq. 8 with gamma' = -e'.
+    /// Coil voltage V_k = R0 h gamma + Gamma0 gamma' = R0 h gamma - Gamma0 e' (V), Eq. 8 with
+    /// gamma = gamma0 - e; R0 i0 in static equilibrium.
     pub fn voltage(&self, k: usize) -> f64 {
         let v = &self.model.vehicle;
         let gamma = v.gamma0 - self.u[3 * k + 2];
-        v.r0 * self.gap(k) * gamma + v.inductance * self.ud[3 * k + 2]
+        v.r0 * self.gap(k) * gamma - v.inductance * self.ud[3 * k + 2]
+    }
+
+    /// Whether vehicle k's coil amplifier is at its voltage limit.
+    pub fn is_saturated(&self, k: usize) -> bool {
+        self.saturation[k] != 0
     }
 
     /// Advance up to `n` steps (fewer if the run ends); returns the status.
@@ -468,6 +513,16 @@ impl Simulation {
             a_v_max_per_vehicle: self.a_v_max.clone(),
             a_v_max_first: self.a_v_max[0],
             a_v_max_last: self.a_v_max[self.model.count - 1],
+            v_max_used: has_gap.then_some(self.v_max_used),
+            saturated_fraction: if has_gap && self.step_index > 0 {
+                self.saturated_steps as f64 / (self.step_index * self.model.count) as f64
+            } else {
+                0.0
+            },
+            comfort: self
+                .history
+                .as_ref()
+                .and_then(|h| Comfort::of_history(h, self.model.newmark.dt)),
             failure: self.failure.clone(),
         }
     }
@@ -521,6 +576,7 @@ impl Simulation {
         self.step_index += 1;
         self.update_contacts(&model, false);
         self.apply_support_kinks(&model);
+        self.apply_amplifier_limit();
         if !norm2.is_finite() {
             self.fail(
                 Status::LevitationLost,
@@ -556,7 +612,7 @@ impl Simulation {
     /// voltage step, e' jumps by -kd dh' / Gamma0 (`docs/model.md`, "Support kinks"). Without
     /// this impulse the velocity form would silently bias the voltage by kd dh'.
     fn apply_support_kinks(&mut self, model: &Model) {
-        let (_, kd) = self.controller.gap_gains();
+        let kd = self.controller.outer.kd;
         if kd == 0.0 || model.vehicle.model != VehicleModel::Maglev {
             return;
         }
@@ -571,6 +627,60 @@ impl Simulation {
         if changed {
             self.refresh_vehicle_accelerations();
         }
+    }
+
+    /// The coil amplifier (`docs/model.md` 5.6). A linear coil whose voltage passed the limit
+    /// is put back on it by a voltage step (e' jumps, current and gap stay continuous) and held
+    /// there: its e-row becomes the open coil, V' = 0, so every integrator of the velocity form
+    /// stops (anti-windup by clamping). It is released, bumplessly, when the law's own V' points
+    /// back inside the range. Re-derives the accelerations of the vehicles it changed.
+    fn apply_amplifier_limit(&mut self) {
+        if self.model.vehicle.model != VehicleModel::Maglev {
+            return;
+        }
+        let limit = self.controller.v_max;
+        let mut changed = false;
+        for k in 0..self.model.count {
+            let v = self.voltage(k);
+            let side = self.saturation[k];
+            if side == 0 {
+                if v.abs() > limit {
+                    self.saturation[k] = if v > 0.0 { 1 } else { -1 };
+                    self.step_voltage(k, limit.copysign(v) - v);
+                    changed = true;
+                }
+            } else {
+                let target = limit * f64::from(side);
+                if v != target {
+                    self.step_voltage(k, target - v);
+                    changed = true;
+                }
+                if self.law_voltage_rate(k) * f64::from(side) < 0.0 {
+                    self.saturation[k] = 0;
+                    changed = true;
+                }
+            }
+        }
+        if changed {
+            self.refresh_vehicle_accelerations();
+        }
+    }
+
+    /// The rate V' (V/s) that the control law would command for vehicle k at the committed
+    /// state: the e-row of the law's equations minus that of the open coil.
+    fn law_voltage_rate(&self, k: usize) -> f64 {
+        let model = &self.model;
+        let s = 3 * k..3 * k + 3;
+        let (u, ud, udd) = (&self.u[s.clone()], &self.ud[s.clone()], &self.udd[s]);
+        let f_law = self.pseudo_force(model, k, u, ud, false);
+        let f_open = self.pseudo_force(model, k, u, ud, true);
+        let mut rate = f_open[2] - f_law[2];
+        for j in 0..3 {
+            rate += (self.m[2][j] - self.m_sat[2][j]) * udd[j]
+                + (self.c[2][j] - self.c_sat[2][j]) * ud[j]
+                + (self.k[2][j] - self.k_sat[2][j]) * u[j];
+        }
+        rate
     }
 
     fn fail(&mut self, status: Status, vehicle: Option<usize>, reason: String) {
@@ -657,23 +767,28 @@ impl Simulation {
         }
     }
 
-    /// The pseudo-forces {f_vk} of Eq. 12e (as implemented, `docs/model.md`) for vehicle k at
-    /// displacement `u`, velocity `ud`.
+    /// The pseudo-forces {f_vk} of Eq. 12e (as implemented, `docs/model.md` 4-5) for vehicle k
+    /// at displacement `u`, velocity `ud`; `open` for a coil at its voltage limit (no law).
     #[inline]
-    fn pseudo_force(&self, model: &Model, k: usize, u: &[f64], ud: &[f64]) -> [f64; 3] {
+    fn pseudo_force(&self, model: &Model, k: usize, u: &[f64], ud: &[f64], open: bool) -> [f64; 3] {
         let v = &model.vehicle;
         let c = &self.contact[k];
         match v.model {
             VehicleModel::Maglev => {
                 let (y1, e) = (u[0], u[2]);
                 let (y1d, ed) = (ud[0], ud[2]);
-                let (kg, kd) = self.controller.gap_gains();
+                let none = OuterGains::default();
+                let g = if open { &none } else { &self.controller.outer };
                 let gap_dev = y1 - c.u + c.r;
                 let gap_rate = y1d - c.u_rate + c.r_rate;
                 let f1 = -v.p0 * (e / v.gamma0).powi(2);
-                let f3 = (v.r0 * v.gamma0 - kg) * (c.r_rate - c.u_rate)
-                    - kd * (c.r_acc - c.u_acc)
+                let mut f3 = (v.r0 * v.gamma0 - g.kg) * (c.r_rate - c.u_rate)
+                    - g.kd * (c.r_acc - c.u_acc)
                     - v.r0 * (gap_dev * ed + gap_rate * e);
+                if g.ki_gap != 0.0 || g.ka != 0.0 {
+                    f3 += -g.ki_gap * (c.r - c.u)
+                        + g.ka * 2.0 * v.p0 / (v.m1 * v.gamma0 * v.gamma0) * e * ed;
+                }
                 [f1, 0.0, f3]
             }
             VehicleModel::SprungMass => {
@@ -692,18 +807,24 @@ impl Simulation {
         let mut norm2 = 0.0;
         for k in 0..model.count {
             let s = 3 * k..3 * k + 3;
-            let f = self.pseudo_force(model, k, &self.u1[s.clone()], &self.ud1[s.clone()]);
+            let open = self.saturation[k] != 0;
+            let f = self.pseudo_force(model, k, &self.u1[s.clone()], &self.ud1[s.clone()], open);
+            let (m, c, kk, k_eq_inv) = if open {
+                (&self.m_sat, &self.c_sat, &self.k_sat, &self.k_eq_inv_sat)
+            } else {
+                (&self.m, &self.c, &self.k, &self.k_eq_inv)
+            };
             let (ma, cv, ku) = (
-                mul(&self.m, &self.udd1[s.clone()]),
-                mul(&self.c, &self.ud1[s.clone()]),
-                mul(&self.k, &self.u1[s]),
+                mul(m, &self.udd1[s.clone()]),
+                mul(c, &self.ud1[s.clone()]),
+                mul(kk, &self.u1[s]),
             );
             let unbalanced = [
                 f[0] - ma[0] - cv[0] - ku[0],
                 f[1] - ma[1] - cv[1] - ku[1],
                 f[2] - ma[2] - cv[2] - ku[2],
             ];
-            let delta = mul(&self.k_eq_inv, &unbalanced);
+            let delta = mul(k_eq_inv, &unbalanced);
             for (i, d) in delta.iter().enumerate() {
                 let j = 3 * k + i;
                 self.u1[j] += d;
@@ -757,15 +878,33 @@ impl Simulation {
         let model = Arc::clone(&self.model);
         for k in 0..model.count {
             let s = 3 * k..3 * k + 3;
-            let f = self.pseudo_force(&model, k, &self.u[s.clone()], &self.ud[s.clone()]);
-            let (cv, ku) = (mul(&self.c, &self.ud[s.clone()]), mul(&self.k, &self.u[s]));
+            let open = self.saturation[k] != 0;
+            let f = self.pseudo_force(&model, k, &self.u[s.clone()], &self.ud[s.clone()], open);
+            let (m_inv, c, kk) = if open {
+                (&self.m_inv_sat, &self.c_sat, &self.k_sat)
+            } else {
+                (&self.m_inv, &self.c, &self.k)
+            };
+            let (cv, ku) = (mul(c, &self.ud[s.clone()]), mul(kk, &self.u[s]));
             let rhs = [
                 f[0] - cv[0] - ku[0],
                 f[1] - cv[1] - ku[1],
                 f[2] - cv[2] - ku[2],
             ];
-            let a = mul(&self.m_inv, &rhs);
+            let a = mul(m_inv, &rhs);
             self.udd[3 * k..3 * k + 3].copy_from_slice(&a);
+        }
+    }
+
+    fn observe_voltages(&mut self) {
+        if self.model.vehicle.model != VehicleModel::Maglev {
+            return;
+        }
+        for k in 0..self.model.count {
+            self.v_max_used = self.v_max_used.max(self.voltage(k).abs());
+            if self.saturation[k] != 0 {
+                self.saturated_steps += 1;
+            }
         }
     }
 
@@ -807,6 +946,7 @@ impl Simulation {
                 self.gap_min = self.gap_min.min(h);
                 self.gap_max = self.gap_max.max(h);
             }
+            self.observe_voltages();
         }
     }
 
@@ -825,4 +965,15 @@ impl Simulation {
     pub fn law(&self) -> ControlLaw {
         self.controller.law
     }
+}
+
+/// K_eq = a0 [m_v] + a1 [c_v] + [k_v] (Eq. 20b).
+fn equivalent_stiffness(nm: &Newmark, m: &Mat3, c: &Mat3, k: &Mat3) -> Mat3 {
+    let mut k_eq = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            k_eq[i][j] = nm.a0 * m[i][j] + nm.a1 * c[i][j] + k[i][j];
+        }
+    }
+    k_eq
 }

@@ -8,7 +8,7 @@
 //! - `sprung-mass`: only y2 (the car body on kv, cv over the guideway surface);
 //! - `moving-force`: none (a constant force p0).
 
-use crate::control::Controller;
+use crate::control::{Controller, OuterGains};
 use crate::params::{Params, VehicleModel};
 
 /// A 3x3 matrix, row major.
@@ -97,27 +97,46 @@ impl Vehicle {
     /// control law's terms, and the linear part R0 h0 of the pseudo-force R0 h e' moved to the
     /// left (`docs/model.md`, "Vehicle equations as implemented").
     pub fn matrices(&self, control: &Controller) -> (Mat3, Mat3, Mat3) {
+        self.matrices_with(control.kp, control.ki, &control.outer)
+    }
+
+    /// The matrices of the coil at its voltage limit: V' = 0, no control terms
+    /// (`docs/model.md` 5.6).
+    pub fn saturated_matrices(&self) -> (Mat3, Mat3, Mat3) {
+        self.matrices_with(0.0, 0.0, &OuterGains::default())
+    }
+
+    /// The matrices with the PI gains (kp, ki) and the outer gains `g`. The e-row is the
+    /// differentiated coil equation with V' = Kp e' + Ki e + kg h' + kd h'' + kv y1'' + ka a1'
+    /// + kb y2'' + kI (h - h0), where a1' = [-cv (y1'' - y2'') - kv (y1' - y2')
+    /// + (2 p0 / gamma0) (1 - e / gamma0) e'] / m1 is the magnet row differentiated once.
+    fn matrices_with(&self, kp: f64, ki: f64, g: &OuterGains) -> (Mat3, Mat3, Mat3) {
         match self.model {
             VehicleModel::Maglev => {
-                let (kg, kd) = control.gap_gains();
+                let acc = g.ka / self.m1;
+                let force_per_flux = 2.0 * self.p0 / self.gamma0;
                 let m = [
                     [self.m1, 0.0, 0.0],
                     [0.0, self.m2, 0.0],
-                    [kd, 0.0, self.inductance],
+                    [
+                        g.kd + g.kv - acc * self.cv,
+                        g.kb + acc * self.cv,
+                        self.inductance,
+                    ],
                 ];
                 let c = [
                     [self.cv, -self.cv, 0.0],
                     [-self.cv, self.cv, 0.0],
                     [
-                        kg - self.r0 * self.gamma0,
-                        0.0,
-                        control.kp + self.r0 * self.h0,
+                        g.kg - self.r0 * self.gamma0 - acc * self.kv,
+                        acc * self.kv,
+                        kp + self.r0 * self.h0 + acc * force_per_flux,
                     ],
                 ];
                 let k = [
-                    [self.kv, -self.kv, -2.0 * self.p0 / self.gamma0],
+                    [self.kv, -self.kv, -force_per_flux],
                     [-self.kv, self.kv, 0.0],
-                    [0.0, 0.0, control.ki],
+                    [g.ki_gap, 0.0, ki],
                 ];
                 (m, c, k)
             }

@@ -51,7 +51,8 @@ pub fn run_passage(params: &Params, history: bool) -> Result<Simulation, CliErro
 /// Entry point of `trainer simulate`.
 pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
     let params = args.config.load()?;
-    let sim = run_passage(&params, args.history.is_some())?;
+    // The history feeds the ride-comfort indices (Sperling Wz, ISO 2631-1 a_w).
+    let sim = run_passage(&params, true)?;
     let summary = sim.summary();
     if let (Some(path), Some(h)) = (&args.history, sim.history()) {
         crate::io::write_atomically(path, |w| h.write_csv(w))
@@ -128,5 +129,20 @@ pub fn markdown(r: &SimulateReport) -> String {
         "| mean iterations per step | {:.3} |\n",
         s.mean_iterations
     ));
+    out.push_str(&format!(
+        "| largest coil voltage (V) | {} |\n| share of steps at the voltage limit | {:.4} |\n",
+        fmt_opt(s.v_max_used),
+        s.saturated_fraction
+    ));
+    if let Some(c) = &s.comfort {
+        out.push_str(&format!(
+            "| Sperling Wz worst / first / last | {:.3} / {:.3} / {:.3} |\n",
+            c.sperling_wz, c.sperling_wz_first, c.sperling_wz_last
+        ));
+        out.push_str(&format!(
+            "| ISO 2631-1 a_w worst / first / last (m/s^2) | {:.4} / {:.4} / {:.4} |\n",
+            c.iso2631_awk_rms, c.iso2631_awk_rms_first, c.iso2631_awk_rms_last
+        ));
+    }
     out
 }

@@ -26,18 +26,26 @@ pub fn run(args: &StabilityArgs) -> Result<(), CliError> {
         );
         return Ok(());
     }
+    let g = &report.outer;
     println!(
-        "law {}, Kp = {:.4}, Ki = {:.4}, kg = {:.1} V/m, kd = {:.1} V s/m: {}",
+        "law {}, Kp = {:.4}, Ki = {:.4}: {}",
         report.law.name(),
         report.kp,
         report.ki,
-        report.kg,
-        report.kd,
         if report.stable { "STABLE" } else { "UNSTABLE" }
     );
-    println!("\n| # | Re (1/s) | Im (rad/s) | note |\n|---|---|---|---|");
-    for (i, z) in report.eigenvalues.iter().enumerate() {
-        let note = if z.re.hypot(z.im) <= maglev_env::control::ZERO_ROOT {
+    println!(
+        "outer gains: kg = {:.1} V/m, kd = {:.1} V s/m, kv = {:.1} V s/m, ka = {:.2} V s^2/m, \
+         kb = {:.1} V s/m, kI = {:.1} V/(m s); levitation bandwidth {:.2} rad/s",
+        g.kg, g.kd, g.kv, g.ka, g.kb, g.ki_gap, report.bandwidth
+    );
+    println!(
+        "\n| # | Re (1/s) | Im (rad/s) | damping | f (Hz) | note |\n|---|---|---|---|---|---|"
+    );
+    for (i, z) in report.roots.iter().enumerate() {
+        let note = if report.structural_zero_root
+            && z.re.hypot(z.im) <= maglev_env::control::ZERO_ROOT
+        {
             "structural zero root (no gap stiffness in flux-only PI)"
         } else if z.re > 0.0 {
             if z.im.abs() < 1e-9 {
@@ -45,14 +53,31 @@ pub fn run(args: &StabilityArgs) -> Result<(), CliError> {
             } else {
                 "growing oscillation"
             }
+        } else if z.is_oscillatory() && z.frequency_hz > maglev_env::control::LEVITATION_MODE_HZ {
+            "levitation mode"
+        } else if z.is_oscillatory() {
+            "car-body mode"
         } else {
             ""
         };
-        println!("| {} | {:.4} | {:.4} | {} |", i + 1, z.re, z.im, note);
+        println!(
+            "| {} | {:.4} | {:.4} | {:.3} | {:.3} | {} |",
+            i + 1,
+            z.re,
+            z.im,
+            z.damping,
+            z.frequency_hz,
+            note
+        );
     }
     println!(
-        "\nmax real part (zero root excluded): {:.4} 1/s",
-        report.max_real_part
+        "\nmax real part: {:.4} 1/s; min damping {:.3}; levitation modes {:.3}; car body {:.3} \
+         (passive suspension {:.3})",
+        report.max_real_part,
+        report.min_damping,
+        report.levitation_damping,
+        report.body_damping,
+        report.passive_body_damping
     );
     Ok(())
 }

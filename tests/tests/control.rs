@@ -1,0 +1,237 @@
+//! The `ems` default law, the coil amplifier and ride comfort (issue "Levitation control that
+//! survives the paper's irregular guideway").
+//!
+//! Stability is checked on the linearised vehicle (an eigenvalue problem independent of the
+//! stepper); the amplifier and the irregular guideway in time-domain runs.
+
+use maglev_env::params::kp_from_zeta;
+use maglev_env::{stability, ControlLaw, Controller, IrregularityKind, Params, Simulation, Status};
+
+/// Every root in the left half plane (no zero root), every levitation mode damped at least 0.2,
+/// the car-body mode at least as much as by its passive suspension alone.
+fn assert_meets_stability_requirements(p: &Params) {
+    let r = stability(p, &Controller::new(p));
+    let tag = format!("Kp = {:.4}, Ki = {}", p.kp(), p.control.ki);
+    assert!(!r.structural_zero_root, "{tag}");
+    assert!(
+        r.stable && r.max_real_part < 0.0,
+        "{tag}: {}",
+        r.max_real_part
+    );
+    assert!(
+        r.roots.iter().all(|z| z.re.hypot(z.im) > 1e-3),
+        "{tag}: zero root"
+    );
+    assert!(
+        r.levitation_damping >= 0.2,
+        "{tag}: {}",
+        r.levitation_damping
+    );
+    assert!(
+        r.body_damping >= r.passive_body_damping,
+        "{tag}: {} < {}",
+        r.body_damping,
+        r.passive_body_damping
+    );
+}
+
+#[test]
+fn ems_is_stable_over_the_learning_grid_and_tr06() {
+    let base = Params::resonance();
+    assert_eq!(base.control.law, ControlLaw::Ems);
+    assert!(
+        (base.vehicle.cv / (2.0 * (base.vehicle.kv * base.vehicle.m2).sqrt()) - 0.137).abs() < 1e-3
+    );
+    for j in 1..=40 {
+        let mut p = base.clone();
+        p.control.ki = 0.25 * j as f64;
+        p.control.kp = Some(kp_from_zeta(0.4, p.gamma0_inductance(), p.control.ki));
+        assert_meets_stability_requirements(&p);
+    }
+    for (ki, kp) in [(6.0, 0.01), (6.0, 0.03), (7.0, 0.01)] {
+        let mut p = Params::tr06();
+        p.control.ki = ki;
+        p.control.kp = Some(kp);
+        assert_meets_stability_requirements(&p);
+    }
+}
+
+/// Eq. 8: V = R0 h gamma - Gamma0 e'. A +dV correction must raise `voltage()` by exactly dV.
+#[test]
+fn voltage_follows_eq8_sign() {
+    let mut sim = Simulation::from_params(&Params::resonance()).unwrap();
+    let p = sim.model().params.clone();
+    assert!(
+        (sim.voltage(0) - p.vehicle.r0 * p.vehicle.i0).abs() < 1e-12,
+        "R0 i0 at rest"
+    );
+    sim.advance(500);
+    let n = sim.model().count;
+    let before: Vec<f64> = (0..n).map(|k| sim.voltage(k)).collect();
+    sim.set_voltage_correction(&vec![7.5; n]).unwrap();
+    for k in 0..n {
+        let d = sim.voltage(k) - before[k];
+        assert!((d - 7.5).abs() < 1e-9, "vehicle {k}: {d}");
+    }
+}
+
+/// The amplifier: |V| never exceeds V_max, the limit is reached and left again, and a limit too
+/// low to hold the gap ends `levitation_lost` with finite outputs, never NaN.
+#[test]
+fn amplifier_limit_is_respected() {
+    let mut p = Params::resonance();
+    p.irregularity.kind = IrregularityKind::Psd;
+    p.irregularity.seed = 3;
+    p.control.v_max = 120.0;
+    let mut sim = Simulation::from_params(&p).unwrap();
+    let n = sim.model().count;
+    let (mut peak, mut entered, mut left) = (0.0f64, false, false);
+    let mut was = vec![false; n];
+    while !sim.is_done() {
+        sim.step();
+        for k in 0..n {
+            peak = peak.max(sim.voltage(k).abs());
+            let now = sim.is_saturated(k);
+            entered |= now && !was[k];
+            left |= was[k] && !now;
+            was[k] = now;
+        }
+    }
+    let s = sim.summary();
+    assert!(peak <= 120.0 + 1e-9, "{peak}");
+    assert!(entered && left, "the limit must be reached and released");
+    assert!(s.saturated_fraction > 0.0 && s.saturated_fraction < 0.5);
+    assert!((s.v_max_used.unwrap() - peak).abs() < 1e-9);
+    assert_eq!(s.status, Status::Ok, "{:?}", s.failure);
+
+    p.control.v_max = 21.0;
+    let s = maglev_env::simulate(&p).unwrap();
+    assert_eq!(s.status, Status::LevitationLost);
+    assert!(s.a_v_max.is_finite() && s.v_max_used.unwrap() <= 21.0 + 1e-9);
+}
+
+/// The limit lifted, `gap-feedback` is today's law: a_v,max at resonance 0.2054 m/s^2.
+#[test]
+fn gap_feedback_without_limit_is_unchanged() {
+    let mut p = Params::resonance();
+    p.control.law = ControlLaw::GapFeedback;
+    p.control.v_max = 1e6;
+    let s = maglev_env::simulate(&p).unwrap();
+    assert_eq!(
+        s.a_v_max.to_bits(),
+        0.205_400_356_769_625_56f64.to_bits(),
+        "{}",
+        s.a_v_max
+    );
+}
+
+/// Vehicles start in equilibrium on the profile: every gap is h0 and no gap rate at t = 0.
+#[test]
+fn vehicles_start_in_equilibrium_on_the_profile() {
+    let mut p = Params::resonance();
+    p.irregularity.kind = IrregularityKind::Psd;
+    let sim = Simulation::from_params(&p).unwrap();
+    for k in 0..sim.model().count {
+        assert!(
+            (sim.gap(k) - p.vehicle.h0).abs() < 1e-15,
+            "vehicle {k}: {}",
+            sim.gap(k)
+        );
+        let (u, ud, udd) = sim.vehicle_state(k);
+        assert!(
+            u[0] != 0.0 && ud[0] != 0.0,
+            "the profile is rough under vehicle {k}"
+        );
+        assert!(
+            udd[1].abs() < 1e-12,
+            "no start-up acceleration of the car body"
+        );
+    }
+}
+
+/// One run of the irregular-guideway grid: (status ok, smallest and largest gap over h0).
+fn irregular_run(preset: &str, kmh: f64, ki: f64, seed: u64, omega_r: f64) -> (Status, f64, f64) {
+    let mut p = Params::preset(preset).unwrap();
+    p.train.speed_kmh = kmh;
+    p.control.ki = ki;
+    p.irregularity.kind = IrregularityKind::Psd;
+    p.irregularity.seed = seed;
+    p.irregularity.omega_r = omega_r;
+    let s = maglev_env::simulate(&p).unwrap();
+    let h0 = p.vehicle.h0;
+    (
+        s.status,
+        s.gap_min.unwrap_or(0.0) / h0,
+        s.gap_max.unwrap_or(f64::INFINITY) / h0,
+    )
+}
+
+fn assert_within(preset: &str, kmh: f64, ki: f64, seed: u64, omega_r: f64) {
+    let (status, lo, hi) = irregular_run(preset, kmh, ki, seed, omega_r);
+    assert!(
+        status == Status::Ok && lo > 0.3 && hi < 1.7,
+        "{preset} {kmh} km/h Ki {ki} seed {seed} Omega_r {omega_r}: {status:?}, gap {lo:.3}..{hi:.3} h0"
+    );
+}
+
+/// The paper's guideway (printed Av, Omega_c; Omega_r printed and 0.0206): a sample of the
+/// grid where the requirement holds (`docs/model.md` 5.7 gives the whole grid).
+#[test]
+fn irregular_guideway_sample_keeps_the_gap() {
+    for omega_r in [2.06e-6, 0.0206] {
+        for (kmh, ki) in [
+            (100.0, 0.25),
+            (250.0, 0.25),
+            (250.0, 10.0),
+            (360.0, 2.28),
+            (450.0, 10.0),
+        ] {
+            assert_within("resonance", kmh, ki, 1, omega_r);
+        }
+        assert_within("tr06", 400.0, 6.0, 2, omega_r);
+    }
+    // README's promise: `trainer simulate --set irregularity.kind=psd` is ok at 360 km/h.
+    for seed in 0..8 {
+        assert_within("resonance", 360.0, 2.28, seed, 2.06e-6);
+    }
+}
+
+/// The whole grid of the issue: 100..600 km/h, Ki in {0.25, 2.28, 10} (TR06: its Ki = 6),
+/// five seeds, both Omega_r. Prints the worst gap per cell; asserts the region where the
+/// requirement is met today (`docs/model.md` 5.7) and that the rest is reported, not NaN.
+#[test]
+#[ignore = "slow: 720 passages on the irregular guideway (about 20 s in release)"]
+fn irregular_guideway_full_grid() {
+    let mut failures = 0;
+    for (preset, kis) in [("resonance", vec![0.25, 2.28, 10.0]), ("tr06", vec![6.0])] {
+        for omega_r in [2.06e-6, 0.0206] {
+            for kmh in (100..=600).step_by(50) {
+                let mut line = format!("{preset} Omega_r {omega_r:e} {kmh:>3} km/h:");
+                for &ki in &kis {
+                    let (mut lo, mut hi, mut all_ok) = (f64::INFINITY, 0.0f64, true);
+                    for seed in 1..=5 {
+                        let (status, l, h) = irregular_run(preset, kmh as f64, ki, seed, omega_r);
+                        all_ok &= status == Status::Ok && l > 0.3 && h < 1.7;
+                        assert!(l.is_finite() && h.is_finite() || status != Status::Ok);
+                        lo = lo.min(l);
+                        hi = hi.max(h);
+                    }
+                    let required = kmh <= 250 || (kmh <= 450 && (preset == "tr06" || ki >= 2.28));
+                    if required {
+                        assert!(
+                            all_ok,
+                            "{preset} {kmh} km/h Ki {ki} Omega_r {omega_r}: {lo:.3}..{hi:.3}"
+                        );
+                    }
+                    failures += usize::from(!all_ok);
+                    line += &format!(
+                        "  Ki {ki}: {lo:.2}..{hi:.2}{}",
+                        if all_ok { "" } else { " (out)" }
+                    );
+                }
+                println!("{line}");
+            }
+        }
+    }
+    println!("cells out of (0.3, 1.7) h0 or lost: {failures}");
+}
