@@ -208,7 +208,8 @@ mod tests {
         assert_eq!(rows.len(), 4);
         assert_eq!((rows[1].speed_kmh, rows[1].ki), (200.0, 5.0));
         assert!(rows.iter().all(|r| r.status == "ok"));
-        // Larger gains, smaller car-body acceleration at resonance.
-        assert!(rows[3].a_v_max < rows[2].a_v_max);
+        // Under `ems` a larger Ki stiffens the levitation (bandwidth ~ Ki^(1/4)): at resonance
+        // the car body follows the deflected guideway more closely (docs/model.md 5.3).
+        assert!(rows[3].a_v_max > rows[2].a_v_max);
     }
 }
