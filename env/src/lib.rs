@@ -25,6 +25,7 @@ pub mod guideway;
 pub mod irregularity;
 pub mod metrics;
 pub mod params;
+pub mod rl;
 pub mod simulation;
 pub mod solver;
 pub mod vehicle;

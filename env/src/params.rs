@@ -736,6 +736,75 @@ fn int_range(field: &str, x: usize, lo: usize, hi: usize) -> Result<(), ConfigEr
     }
 }
 
+/// Optional keys that an override may reset to "derived" (`None`).
+const DERIVED_KEYS: &[&str] = &["control.kp", "vehicle.p0", "solver.t_end"];
+
+/// Scales of the environment and overrides given as values (`rl` uses them).
+impl Params {
+    /// Reference mid-span deflection u_ref = p0 L^3 / (48 EI) (m): the static deflection of
+    /// the span under the load p0 at mid-span.
+    pub fn reference_deflection(&self) -> f64 {
+        self.p0() * self.guideway.length.powi(3) / (48.0 * self.guideway.ei)
+    }
+
+    /// Nominal coil voltage R0 i0 (V), Eq. 7 at the nominal gap and current.
+    pub fn nominal_voltage(&self) -> f64 {
+        self.vehicle.r0 * self.vehicle.i0
+    }
+
+    /// Damping ratio zeta = Kp / (2 sqrt(Gamma0 Ki)) of the gains (`kp` V m/A, `ki` V m/A/s):
+    /// the inverse of the rule below Eq. 10 ([`kp_from_zeta`]).
+    pub fn zeta_from_gains(&self, kp: f64, ki: f64) -> f64 {
+        kp / (2.0 * (self.gamma0_inductance() * ki).sqrt())
+    }
+
+    /// Apply `(section.key, value)` overrides given as values, in order, then validate. A
+    /// value `None` resets one of the optional keys (`control.kp`, `vehicle.p0`,
+    /// `solver.t_end`) to derived; tables and arrays are refused.
+    pub fn with_values(
+        &self,
+        values: &[(String, Option<toml::Value>)],
+    ) -> Result<Params, ConfigError> {
+        let Ok(toml::Value::Table(mut table)) = toml::Value::try_from(self) else {
+            return Err(ConfigError::new(
+                "params",
+                "?",
+                "a serialisable configuration",
+            ));
+        };
+        for (path, value) in values {
+            let (section, key) = path
+                .split_once('.')
+                .ok_or_else(|| ConfigError::new(path, "?", "section.key, e.g. train.speed_kmh"))?;
+            let keys = section_keys(section)?;
+            match value {
+                None if DERIVED_KEYS.contains(&path.as_str()) => {
+                    if let Some(toml::Value::Table(t)) = table.get_mut(section) {
+                        t.remove(key);
+                    }
+                }
+                None => {
+                    return Err(ConfigError::new(
+                        path,
+                        "None",
+                        format!(
+                            "a value; only {} may be None (derived)",
+                            DERIVED_KEYS.join(", ")
+                        ),
+                    ))
+                }
+                Some(v @ (toml::Value::Table(_) | toml::Value::Array(_))) => {
+                    return Err(ConfigError::new(path, v, "a number, a string or a bool"))
+                }
+                Some(v) => set_key(&mut table, section, keys, key, v.clone())?,
+            }
+        }
+        let params = Params::from_table(table)?;
+        params.validate()?;
+        Ok(params)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,0 +1,416 @@
+//! The environment in the shape of Gymnasium's functional environment: an immutable [`Env`]
+//! (what the options define) and a mutable [`Episode`] (the state), with `initial`,
+//! `transition`, `observation`, `reward` and `terminal`, and `step` composing them.
+
+use super::action::{check_action, gains_from_action, voltage_from_action, ActionError};
+use super::observation::{write_observation, ObservationScales, ObservationSpec};
+use super::options::{ActionMode, EnvOptions};
+use super::reward::{control_effort, RewardTerms, RewardWeights};
+use super::stats::{status_code, Stat, STATS};
+use crate::metrics::Status;
+use crate::params::{
+    kp_from_zeta, ConfigError, ControlLaw, IrregularityKind, Params, VehicleModel,
+};
+use crate::simulation::{Model, Simulation};
+use serde::Serialize;
+use std::sync::Arc;
+
+/// An error of the environment: bad options or episode start, or a bad action.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Error {
+    /// Invalid configuration (field, value, allowed).
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// An action that cannot be applied.
+    #[error(transparent)]
+    Action(#[from] ActionError),
+}
+
+/// What an environment is, derived once from its options (serialisable, for the bindings).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct EnvSpec {
+    /// Number of vehicles N.
+    pub count: usize,
+    /// Observation names and bounds (4 + 4 N channels).
+    pub observation: ObservationSpec,
+    /// Number of action components: 2 for `gains`, N for `voltage`.
+    pub act_dim: usize,
+    /// What the action sets.
+    pub action_mode: ActionMode,
+    /// Speed range (low, high) of the episodes (km/h); equal ends for a fixed speed.
+    pub speed_range: (f64, f64),
+    /// Whether each episode gets a fresh PSD irregularity realisation (seed at reset).
+    pub psd: bool,
+    /// Newmark steps per environment step.
+    pub substeps: usize,
+    /// Newmark time step dt (s).
+    pub dt: f64,
+    /// Control law in force.
+    pub law: ControlLaw,
+    /// Span L (m).
+    pub span_length: f64,
+    /// Nominal gap h0 (m).
+    pub h0: f64,
+    /// Reference deflection u_ref = p0 L^3 / (48 EI) (m).
+    pub u_ref: f64,
+    /// Nominal coil voltage R0 i0 (V).
+    pub nominal_voltage: f64,
+    /// Prescribed car-body acceleration a_rst (m/s^2).
+    pub a_rst: f64,
+    /// Bound of the voltage correction (V).
+    pub voltage_limit: f64,
+    /// Longest episode in environment steps over the speed range (at its low end).
+    pub max_episode_steps: usize,
+}
+
+/// How an episode starts: its speed and its irregularity seed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EpisodeStart {
+    /// Train speed v (km/h), normally drawn from [`EnvSpec::speed_range`].
+    pub speed_kmh: f64,
+    /// Seed of the PSD realisation (ignored without PSD irregularity).
+    pub seed: u64,
+}
+
+/// What one transition did: the input of [`Env::reward`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Transition {
+    /// Peak |car-body acceleration| A_t over vehicles and the completed Newmark steps (m/s^2).
+    pub peak_acceleration: f64,
+}
+
+/// The outcome of one [`Env::step`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Step {
+    /// reward_t.
+    pub reward: f64,
+    /// Its terms.
+    pub terms: RewardTerms,
+    /// Whether the episode is over (passage complete, levitation lost or not converged).
+    pub terminated: bool,
+}
+
+/// The environment: options, the base configuration and what follows from them. Immutable;
+/// one `Env` serves any number of [`Episode`]s.
+#[derive(Debug, Clone)]
+pub struct Env {
+    options: EnvOptions,
+    params: Params,
+    spec: EnvSpec,
+    weights: RewardWeights,
+    scales: ObservationScales,
+    model: Arc<Model>,
+}
+
+/// The state of one episode: the simulation and its bookkeeping.
+#[derive(Debug, Clone)]
+pub struct Episode {
+    model: Arc<Model>,
+    sim: Simulation,
+    ki: f64,
+    kp: f64,
+    zeta: f64,
+    volts: Vec<f64>,
+    terms: RewardTerms,
+    steps: usize,
+}
+
+impl Episode {
+    /// The simulation of the episode.
+    pub fn simulation(&self) -> &Simulation {
+        &self.sim
+    }
+
+    /// The configuration of the episode (its speed and irregularity seed).
+    pub fn params(&self) -> &Params {
+        &self.model.params
+    }
+
+    /// Environment steps taken.
+    pub fn steps(&self) -> usize {
+        self.steps
+    }
+
+    /// Coil voltages V_k (V).
+    pub fn voltages(&self) -> Vec<f64> {
+        (0..self.model.count).map(|k| self.sim.voltage(k)).collect()
+    }
+
+    fn reset_gains(&mut self) {
+        let c = self.sim.controller();
+        (self.ki, self.kp) = (c.ki, c.kp);
+        self.zeta = self.model.params.zeta_from_gains(c.kp, c.ki);
+    }
+}
+
+impl Env {
+    /// Validate `options` and derive the environment.
+    pub fn new(options: EnvOptions) -> Result<Env, ConfigError> {
+        let mut params = options.params()?;
+        let speed_range = options.speed_range(&params)?;
+        params.train.speed_kmh = speed_range.0;
+        params.validate()?;
+        let substeps = options.substeps(params.solver.dt)?;
+        options.validate_reward()?;
+        let count = params.train.count;
+        let spec = EnvSpec {
+            count,
+            observation: ObservationSpec::new(count),
+            act_dim: match options.action_mode {
+                ActionMode::Gains => 2,
+                ActionMode::Voltage => count,
+            },
+            action_mode: options.action_mode,
+            speed_range,
+            psd: params.irregularity.kind == IrregularityKind::Psd,
+            substeps,
+            dt: params.solver.dt,
+            law: params.control.law,
+            span_length: params.guideway.length,
+            h0: params.vehicle.h0,
+            u_ref: params.reference_deflection(),
+            nominal_voltage: params.nominal_voltage(),
+            a_rst: options.a_rst,
+            voltage_limit: options.voltage_limit,
+            max_episode_steps: params.steps().div_ceil(substeps),
+        };
+        let scales = ObservationScales {
+            u_ref: spec.u_ref,
+            a_rst: options.a_rst,
+            maglev: params.vehicle.model == VehicleModel::Maglev,
+        };
+        Ok(Env {
+            weights: RewardWeights::new(&options),
+            model: Arc::new(Model::new(&params)?),
+            options,
+            params,
+            spec,
+            scales,
+        })
+    }
+
+    /// The options, as validated.
+    pub fn options(&self) -> &EnvOptions {
+        &self.options
+    }
+
+    /// The base configuration (speed at the low end of the range).
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+
+    /// What the environment is.
+    pub fn spec(&self) -> &EnvSpec {
+        &self.spec
+    }
+
+    /// An episode at the base configuration, at rest at t = 0 (start it with [`Env::reset`]).
+    pub fn initial(&self) -> Episode {
+        let model = Arc::clone(&self.model);
+        let mut ep = Episode {
+            sim: Simulation::new(Arc::clone(&model)),
+            model,
+            ki: 0.0,
+            kp: 0.0,
+            zeta: 0.0,
+            volts: vec![0.0; self.spec.count],
+            terms: RewardTerms::default(),
+            steps: 0,
+        };
+        ep.reset_gains();
+        ep
+    }
+
+    /// Start a new episode in `ep` (its buffers and, at an unchanged speed without PSD, its
+    /// model are reused).
+    pub fn reset(&self, ep: &mut Episode, start: EpisodeStart) -> Result<(), ConfigError> {
+        let EpisodeStart { speed_kmh, seed } = start;
+        if !(speed_kmh.is_finite() && speed_kmh > 0.0) {
+            let (lo, hi) = self.spec.speed_range;
+            return Err(ConfigError::new(
+                "speed_kmh",
+                speed_kmh,
+                format!("a finite speed, configured range [{lo}, {hi}] km/h"),
+            ));
+        }
+        if self.spec.psd || speed_kmh != ep.model.params.train.speed_kmh {
+            let mut p = ep.model.params.clone();
+            p.train.speed_kmh = speed_kmh;
+            if self.spec.psd {
+                p.irregularity.seed = seed;
+            }
+            ep.model = Arc::new(Model::new(&p)?);
+        }
+        ep.sim = Simulation::new(Arc::clone(&ep.model));
+        ep.reset_gains();
+        ep.volts.iter_mut().for_each(|v| *v = 0.0);
+        ep.terms = RewardTerms::default();
+        ep.steps = 0;
+        Ok(())
+    }
+
+    fn apply_action(&self, ep: &mut Episode, action: &[f32]) -> Result<(), ConfigError> {
+        match self.spec.action_mode {
+            ActionMode::Gains => {
+                let (ki, zeta) = gains_from_action(action[0] as f64, action[1] as f64);
+                let kp = kp_from_zeta(zeta, ep.model.params.gamma0_inductance(), ki);
+                ep.zeta = zeta;
+                // Only a real change touches the simulation (bit-identical constant-gain runs).
+                if ki != ep.ki || kp != ep.kp {
+                    ep.sim.set_gains(kp, ki)?;
+                    (ep.ki, ep.kp) = (ki, kp);
+                }
+            }
+            ActionMode::Voltage => {
+                let mut changed = false;
+                for (v, a) in ep.volts.iter_mut().zip(action) {
+                    let new = voltage_from_action(*a as f64, self.spec.voltage_limit);
+                    if new != *v {
+                        *v = new;
+                        changed = true;
+                    }
+                }
+                if changed {
+                    ep.sim.set_voltage_correction(&ep.volts)?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Apply `action` (checked) and advance one control period, or until the run ends.
+    pub fn transition(&self, ep: &mut Episode, action: &[f32]) -> Result<Transition, Error> {
+        check_action(action, self.spec.act_dim)?;
+        self.apply_action(ep, action)?;
+        let mut peak = 0.0f64;
+        for _ in 0..self.spec.substeps {
+            if ep.sim.is_done() {
+                break;
+            }
+            if ep.sim.step() == Status::Ok {
+                for k in 0..self.spec.count {
+                    peak = peak.max(ep.sim.car_body_acceleration(k).abs());
+                }
+            }
+        }
+        ep.steps += 1;
+        Ok(Transition {
+            peak_acceleration: peak,
+        })
+    }
+
+    /// The reward terms of `transition`, which left the episode in `ep`.
+    pub fn reward(&self, ep: &Episode, transition: &Transition) -> RewardTerms {
+        let w = &self.weights;
+        if ep.sim.status() == Status::Ok {
+            let effort = if self.scales.maglev {
+                control_effort(
+                    (0..self.spec.count).map(|k| ep.sim.voltage(k)),
+                    self.spec.nominal_voltage,
+                )
+            } else {
+                0.0
+            };
+            RewardTerms::completed(w, transition.peak_acceleration, effort)
+        } else {
+            let remaining = ep.model.steps.saturating_sub(ep.sim.steps_taken());
+            RewardTerms::failing(w, remaining.div_ceil(self.spec.substeps))
+        }
+    }
+
+    /// Whether the episode is over: passage complete, levitation lost or not converged.
+    pub fn terminal(&self, ep: &Episode) -> bool {
+        ep.sim.is_done()
+    }
+
+    /// Write the observation (length 4 + 4 N) into `out`.
+    pub fn observation(&self, ep: &Episode, out: &mut [f32]) {
+        write_observation(&ep.sim, &self.scales, out);
+    }
+
+    /// One step: transition, reward, termination. Stepping a finished episode does nothing
+    /// (reward 0, terminated).
+    pub fn step(&self, ep: &mut Episode, action: &[f32]) -> Result<Step, Error> {
+        if self.terminal(ep) {
+            check_action(action, self.spec.act_dim)?;
+            return Ok(Step {
+                reward: 0.0,
+                terms: RewardTerms::default(),
+                terminated: true,
+            });
+        }
+        let transition = self.transition(ep, action)?;
+        let terms = self.reward(ep, &transition);
+        ep.terms = terms;
+        Ok(Step {
+            reward: terms.reward(),
+            terms,
+            terminated: self.terminal(ep),
+        })
+    }
+
+    /// Write the statistics (length [`STATS`], in [`Stat::ALL`] order) into `out`.
+    pub fn stats(&self, ep: &Episode, out: &mut [f64]) {
+        let s = ep.sim.summary();
+        let t = &ep.terms;
+        for (o, stat) in out[..STATS].iter_mut().zip(Stat::ALL) {
+            *o = match stat {
+                Stat::AVMax => s.a_v_max,
+                Stat::AGMax => s.a_g_max,
+                Stat::Ki => ep.ki,
+                Stat::Kp => ep.kp,
+                Stat::Zeta => ep.zeta,
+                Stat::Time => ep.sim.time(),
+                Stat::Status => status_code(ep.sim.status()) as f64,
+                Stat::SpeedKmh => ep.model.params.train.speed_kmh,
+                Stat::Steps => ep.steps as f64,
+                Stat::Cost => t.cost,
+                Stat::CostAcceleration => t.acceleration,
+                Stat::CostExceedance => t.exceedance,
+                Stat::CostEffort => t.effort,
+                Stat::Failure => t.failure,
+            };
+        }
+    }
+
+    /// What a side view of `ep` needs, sampled at `points` (>= 2) positions along the span.
+    pub fn side_view(&self, ep: &Episode, points: usize) -> SideView {
+        let sim = &ep.sim;
+        let m = &ep.model;
+        let points = points.max(2);
+        let x: Vec<f64> = (0..points)
+            .map(|j| m.guideway.length * j as f64 / (points - 1) as f64)
+            .collect();
+        let t = sim.time();
+        SideView {
+            deflection: x.iter().map(|&x| sim.deflection_at(x)).collect(),
+            x,
+            position: (0..m.count).map(|k| m.position(k, t)).collect(),
+            gap: (0..m.count)
+                .map(|k| {
+                    if self.scales.maglev {
+                        sim.gap(k)
+                    } else {
+                        m.vehicle.h0
+                    }
+                })
+                .collect(),
+            on_span: (0..m.count).map(|k| sim.on_span(k)).collect(),
+        }
+    }
+}
+
+/// A side view of the guideway and the train at the current time.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SideView {
+    /// Sample positions x along the span (m).
+    pub x: Vec<f64>,
+    /// Deflection u_d(x) there (m, positive downward).
+    pub deflection: Vec<f64>,
+    /// Position of each vehicle (m).
+    pub position: Vec<f64>,
+    /// Gap of each vehicle (m); h0 for models without a gap.
+    pub gap: Vec<f64>,
+    /// Whether each vehicle is on the span.
+    pub on_span: Vec<bool>,
+}

@@ -1,0 +1,352 @@
+//! The options of the environment `Maglev-v0`: one serde struct, the single list of options.
+//!
+//! A binding hands the caller's keyword arguments to serde as they are (`pythonize`, a TOML
+//! table, ...); [`EnvOptions::default`] gives every default and [`crate::rl::Env::new`]
+//! validates, so that an option is spelled here and in the caller's signature only.
+
+use crate::params::{ConfigError, ControlLaw, IrregularityKind, Params, PRESETS};
+use serde::de::{self, MapAccess, SeqAccess, Visitor};
+use serde::ser::SerializeMap;
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+use std::collections::BTreeMap;
+use std::fmt;
+
+/// What the action sets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ActionMode {
+    /// (Ki, zeta) for the whole train, Kp = 2 zeta sqrt(Gamma0 Ki) (Eq. 10).
+    Gains,
+    /// One voltage correction per vehicle (V), added to the control law's output.
+    Voltage,
+}
+
+/// The train speed of the episodes (km/h): fixed, or a `(low, high)` range sampled per episode.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SpeedOption {
+    /// Every episode at this speed v (km/h).
+    Fixed(f64),
+    /// Each episode at a speed drawn uniformly from [low, high] (km/h) by the caller.
+    Range(f64, f64),
+}
+
+impl SpeedOption {
+    /// The range (low, high) in km/h; equal ends for a fixed speed.
+    pub fn range(self) -> (f64, f64) {
+        match self {
+            SpeedOption::Fixed(v) => (v, v),
+            SpeedOption::Range(lo, hi) => (lo, hi),
+        }
+    }
+}
+
+impl Serialize for SpeedOption {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match *self {
+            SpeedOption::Fixed(v) => s.serialize_f64(v),
+            SpeedOption::Range(lo, hi) => (lo, hi).serialize(s),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for SpeedOption {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct SpeedVisitor;
+        impl<'de> Visitor<'de> for SpeedVisitor {
+            type Value = SpeedOption;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a speed in km/h or a (low, high) range")
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<SpeedOption, E> {
+                Ok(SpeedOption::Fixed(v))
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<SpeedOption, E> {
+                Ok(SpeedOption::Fixed(v as f64))
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<SpeedOption, E> {
+                Ok(SpeedOption::Fixed(v as f64))
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<SpeedOption, A::Error> {
+                let lo: f64 = seq
+                    .next_element()?
+                    .ok_or_else(|| de::Error::invalid_length(0, &self))?;
+                let hi: f64 = seq
+                    .next_element()?
+                    .ok_or_else(|| de::Error::invalid_length(1, &self))?;
+                if seq.next_element::<de::IgnoredAny>()?.is_some() {
+                    return Err(de::Error::invalid_length(3, &self));
+                }
+                Ok(SpeedOption::Range(lo, hi))
+            }
+        }
+        d.deserialize_any(SpeedVisitor)
+    }
+}
+
+/// One configuration override: a value, `None` (an optional key back to derived), or, under
+/// a section name, a table of values.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Override {
+    /// `{"train": {"count": 6}}`: the keys of one section.
+    Section(BTreeMap<String, Option<toml::Value>>),
+    /// `{"train.count": 6}`: one value.
+    Value(Option<toml::Value>),
+}
+
+/// Overrides of the configuration with the keys of the TOML file, flat (`{"train.count": 6}`)
+/// or nested (`{"train": {"count": 6}}`), applied in the order given.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Overrides(pub Vec<(String, Override)>);
+
+impl Overrides {
+    /// The `(section.key, value)` assignments, in order ([`Params::with_values`]).
+    pub fn assignments(&self) -> Result<Vec<(String, Option<toml::Value>)>, ConfigError> {
+        let mut out = Vec::new();
+        for (key, value) in &self.0 {
+            match (key.contains('.'), value) {
+                (true, Override::Value(v)) => out.push((key.clone(), v.clone())),
+                (false, Override::Section(entries)) => out.extend(
+                    entries
+                        .iter()
+                        .map(|(k, v)| (format!("{key}.{k}"), v.clone())),
+                ),
+                (true, Override::Section(_)) => {
+                    return Err(ConfigError::new(
+                        key,
+                        "a table",
+                        "a value: a nested table must be named by a section",
+                    ))
+                }
+                (false, Override::Value(v)) => {
+                    return Err(ConfigError::new(
+                        key,
+                        v.as_ref().map_or("None".to_string(), |v| v.to_string()),
+                        "\"section.key\" or a section table \
+                         (e.g. {\"train.count\": 6} or {\"train\": {\"count\": 6}})",
+                    ))
+                }
+            }
+        }
+        Ok(out)
+    }
+}
+
+impl Serialize for Overrides {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let mut map = s.serialize_map(Some(self.0.len()))?;
+        for (k, v) in &self.0 {
+            map.serialize_entry(k, v)?;
+        }
+        map.end()
+    }
+}
+
+impl<'de> Deserialize<'de> for Overrides {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct OverridesVisitor;
+        impl<'de> Visitor<'de> for OverridesVisitor {
+            type Value = Overrides;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a mapping like {\"train.count\": 6} or {\"train\": {\"count\": 6}}")
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Overrides, A::Error> {
+                let mut out = Vec::new();
+                while let Some(entry) = map.next_entry()? {
+                    out.push(entry);
+                }
+                Ok(Overrides(out))
+            }
+        }
+        d.deserialize_map(OverridesVisitor)
+    }
+}
+
+/// Every option of `Maglev-v0`, with its default (see the environment's documentation in
+/// `python/maglev_gym/env.py` for the formulas).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EnvOptions {
+    /// Preset name: one of [`PRESETS`].
+    pub preset: String,
+    /// Overrides of the preset (`None`: none).
+    pub config: Option<Overrides>,
+    /// Train speed v (km/h), fixed or a range; `None`: the configuration's.
+    pub speed_kmh: Option<SpeedOption>,
+    /// `psd`: a fresh irregularity realisation (Eq. 26) per episode; `none` or `None`: the
+    /// configuration's irregularity (smooth in every preset).
+    pub irregularity: Option<IrregularityKind>,
+    /// Control law; `None`: the configuration's.
+    pub law: Option<ControlLaw>,
+    /// Prescribed car-body acceleration a_rst (m/s^2).
+    pub a_rst: f64,
+    /// Simulated time per environment step (s), a whole multiple of the Newmark dt.
+    pub control_period: f64,
+    /// What the action sets.
+    pub action_mode: ActionMode,
+    /// Bound of the voltage correction of the `voltage` action (V).
+    pub voltage_limit: f64,
+    /// Weight w_acc of (A_t / a_rst)^2 in the cost.
+    pub w_acc: f64,
+    /// Weight w_exceed of max(0, A_t / a_rst - 1) in the cost.
+    pub w_exceed: f64,
+    /// Weight w_effort of the control effort E_t in the cost.
+    pub w_effort: f64,
+    /// Cap of the cost of one step.
+    pub cost_cap: f64,
+    /// Penalty of losing levitation (added to cost_cap times the remaining steps).
+    pub loss_penalty: f64,
+}
+
+impl Default for EnvOptions {
+    fn default() -> Self {
+        EnvOptions {
+            preset: PRESETS[0].to_string(),
+            config: None,
+            speed_kmh: None,
+            irregularity: Some(IrregularityKind::None),
+            law: None,
+            a_rst: 0.1,
+            control_period: 0.01,
+            action_mode: ActionMode::Gains,
+            voltage_limit: 5.0,
+            w_acc: 1.0,
+            w_exceed: 1.0,
+            w_effort: 0.1,
+            cost_cap: 10.0,
+            loss_penalty: 100.0,
+        }
+    }
+}
+
+/// `x` finite and in [lo, hi], else an error naming `field`.
+pub(crate) fn finite_in(field: &str, x: f64, lo: f64, hi: f64) -> Result<(), ConfigError> {
+    if x.is_finite() && x >= lo && x <= hi {
+        Ok(())
+    } else {
+        Err(ConfigError::new(
+            field,
+            x,
+            format!("a finite number in [{lo}, {hi}]"),
+        ))
+    }
+}
+
+impl EnvOptions {
+    /// The episode configuration: preset, overrides, law and irregularity, validated.
+    pub fn params(&self) -> Result<Params, ConfigError> {
+        let values = match &self.config {
+            Some(o) => o.assignments()?,
+            None => Vec::new(),
+        };
+        let mut p = Params::preset(&self.preset)?.with_values(&values)?;
+        if let Some(law) = self.law {
+            p.control.law = law;
+        }
+        if self.irregularity == Some(IrregularityKind::Psd) {
+            p.irregularity.kind = IrregularityKind::Psd;
+        }
+        p.validate()?;
+        Ok(p)
+    }
+
+    /// The speed range (low, high) in km/h, each end a valid `train.speed_kmh` of `base`.
+    pub fn speed_range(&self, base: &Params) -> Result<(f64, f64), ConfigError> {
+        let speed = base.train.speed_kmh;
+        let range = self.speed_kmh.map_or((speed, speed), SpeedOption::range);
+        for (name, v) in [("speed_kmh (low)", range.0), ("speed_kmh (high)", range.1)] {
+            let mut p = base.clone();
+            p.train.speed_kmh = v;
+            p.validate().map_err(|e| {
+                ConfigError::new(name, v, format!("a valid train.speed_kmh ({})", e.allowed))
+            })?;
+        }
+        if range.1 < range.0 {
+            return Err(ConfigError::new(
+                "speed_kmh",
+                format!("({}, {})", range.0, range.1),
+                "a (low, high) range with low <= high",
+            ));
+        }
+        Ok(range)
+    }
+
+    /// Newmark steps per environment step: control_period / dt, a whole number.
+    pub fn substeps(&self, dt: f64) -> Result<usize, ConfigError> {
+        let period = self.control_period;
+        finite_in("control_period", period, dt * 0.5, 10.0)?;
+        let substeps = (period / dt).round().max(1.0) as usize;
+        if ((substeps as f64) * dt - period).abs() > 1e-6 * period.max(dt) {
+            return Err(ConfigError::new(
+                "control_period",
+                period,
+                format!("a whole multiple of solver.dt = {dt} s"),
+            ));
+        }
+        Ok(substeps)
+    }
+
+    /// Check the reward options and the voltage bound.
+    pub fn validate_reward(&self) -> Result<(), ConfigError> {
+        finite_in("voltage_limit", self.voltage_limit, 0.0, 1e6)?;
+        finite_in("a_rst", self.a_rst, 1e-6, 1e3)?;
+        finite_in("w_acc", self.w_acc, 0.0, 1e9)?;
+        finite_in("w_exceed", self.w_exceed, 0.0, 1e9)?;
+        finite_in("w_effort", self.w_effort, 0.0, 1e9)?;
+        finite_in("cost_cap", self.cost_cap, 0.0, 1e9)?;
+        finite_in("loss_penalty", self.loss_penalty, 0.0, 1e12)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn toml_options(text: &str) -> EnvOptions {
+        toml::from_str(text).unwrap()
+    }
+
+    #[test]
+    fn defaults_and_toml_form() {
+        let o = toml_options("");
+        assert_eq!(o, EnvOptions::default());
+        let o = toml_options(
+            "speed_kmh = [100, 600]\naction_mode = \"voltage\"\nlaw = \"paper\"\n\
+             [config]\n\"train.count\" = 3\ncontrol = { ki = 5 }\n",
+        );
+        assert_eq!(o.speed_kmh, Some(SpeedOption::Range(100.0, 600.0)));
+        assert_eq!(o.action_mode, ActionMode::Voltage);
+        let p = o.params().unwrap();
+        assert_eq!((p.train.count, p.control.ki), (3, 5.0));
+        assert_eq!(p.control.law, ControlLaw::Paper);
+        assert!(toml::from_str::<EnvOptions>("w_acc = \"much\"").is_err());
+        assert!(toml::from_str::<EnvOptions>("speed = 3").is_err());
+    }
+
+    #[test]
+    fn bad_overrides_name_the_field() {
+        let bad = |text: &str| toml_options(text).params().unwrap_err().field;
+        assert_eq!(bad("[config]\n\"train.cout\" = 6"), "train.cout");
+        assert_eq!(bad("[config]\ncount = 6"), "count");
+        assert_eq!(bad("[config]\n\"train.count\" = [1, 2]"), "train.count");
+        assert_eq!(bad("[config]\ntrain = { count = 0 }"), "train.count");
+        assert_eq!(bad("[config]\n\"nosection.x\" = 1"), "section");
+        assert_eq!(bad("preset = \"nope\""), "preset");
+    }
+
+    #[test]
+    fn speed_and_period_checks() {
+        let o = EnvOptions {
+            speed_kmh: Some(SpeedOption::Range(600.0, 100.0)),
+            ..EnvOptions::default()
+        };
+        let p = o.params().unwrap();
+        assert_eq!(o.speed_range(&p).unwrap_err().field, "speed_kmh");
+        let o = EnvOptions {
+            control_period: 0.0105,
+            ..EnvOptions::default()
+        };
+        assert_eq!(o.substeps(1e-3).unwrap_err().field, "control_period");
+        assert_eq!(EnvOptions::default().substeps(1e-3).unwrap(), 10);
+    }
+}

@@ -1,0 +1,156 @@
+//! The reward, term by term.
+//!
+//! With A_t the peak |car-body acceleration| over all vehicles and all Newmark steps of the
+//! control period, r = A_t / a_rst, and E_t = mean_k ((V_k - R0 i0) / (R0 i0))^2:
+//!
+//! cost_t = w_acc r^2 + w_exceed max(0, r - 1) + w_effort E_t, reward_t = -min(cost_t, cost_cap);
+//!
+//! on the step that loses levitation (or fails to converge) the reward is
+//! -(loss_penalty + cost_cap * remaining steps), so that failing is worse than any passage.
+
+use super::options::EnvOptions;
+
+/// The weights of the reward (from [`EnvOptions`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RewardWeights {
+    /// Prescribed car-body acceleration a_rst (m/s^2).
+    pub a_rst: f64,
+    /// w_acc.
+    pub acc: f64,
+    /// w_exceed.
+    pub exceed: f64,
+    /// w_effort.
+    pub effort: f64,
+    /// cost_cap.
+    pub cost_cap: f64,
+    /// loss_penalty.
+    pub loss_penalty: f64,
+}
+
+impl RewardWeights {
+    /// The weights of `options`.
+    pub fn new(options: &EnvOptions) -> RewardWeights {
+        RewardWeights {
+            a_rst: options.a_rst,
+            acc: options.w_acc,
+            exceed: options.w_exceed,
+            effort: options.w_effort,
+            cost_cap: options.cost_cap,
+            loss_penalty: options.loss_penalty,
+        }
+    }
+}
+
+/// The terms of one step's reward, kept apart so that `info` can carry each.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct RewardTerms {
+    /// w_acc r^2.
+    pub acceleration: f64,
+    /// w_exceed max(0, r - 1).
+    pub exceedance: f64,
+    /// w_effort E_t.
+    pub effort: f64,
+    /// cost_t = min(sum of the terms, cost_cap); cost_cap on a failing step.
+    pub cost: f64,
+    /// loss_penalty + cost_cap * remaining steps on a failing step, else 0.
+    pub failure: f64,
+    /// Whether the step failed (levitation lost or not converged).
+    pub failed: bool,
+}
+
+impl RewardTerms {
+    /// The terms of a completed step with peak acceleration `peak` = A_t (m/s^2) and control
+    /// effort `effort` = E_t.
+    pub fn completed(w: &RewardWeights, peak: f64, effort: f64) -> RewardTerms {
+        let ratio = peak / w.a_rst;
+        let acceleration = w.acc * ratio * ratio;
+        let exceedance = w.exceed * (ratio - 1.0).max(0.0);
+        let effort = w.effort * effort;
+        let cost = acceleration + exceedance + effort;
+        RewardTerms {
+            acceleration,
+            exceedance,
+            effort,
+            cost: if cost.is_finite() {
+                cost.min(w.cost_cap)
+            } else {
+                w.cost_cap
+            },
+            failure: 0.0,
+            failed: false,
+        }
+    }
+
+    /// The terms of the step that failed with `remaining` environment steps left.
+    pub fn failing(w: &RewardWeights, remaining: usize) -> RewardTerms {
+        RewardTerms {
+            cost: w.cost_cap,
+            failure: w.loss_penalty + w.cost_cap * remaining as f64,
+            failed: true,
+            ..RewardTerms::default()
+        }
+    }
+
+    /// reward_t: -failure on a failing step, else -cost.
+    pub fn reward(&self) -> f64 {
+        if self.failed {
+            -self.failure
+        } else {
+            -self.cost
+        }
+    }
+}
+
+/// Control effort E_t = mean_k ((V_k - V0) / V0)^2 of the coil voltages `volts` (V) around
+/// the nominal voltage `v0` = R0 i0 (V); 0 for V0 <= 0.
+pub fn control_effort(volts: impl ExactSizeIterator<Item = f64>, v0: f64) -> f64 {
+    let n = volts.len();
+    if v0 <= 0.0 || n == 0 {
+        return 0.0;
+    }
+    let s = volts.fold(0.0, |s, v| {
+        let d = (v - v0) / v0;
+        s + d * d
+    });
+    s / n as f64
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn weights() -> RewardWeights {
+        RewardWeights::new(&EnvOptions::default())
+    }
+
+    #[test]
+    fn terms_add_up_and_cap() {
+        let w = weights();
+        let t = RewardTerms::completed(&w, 0.2, 0.5);
+        assert!((t.acceleration - 4.0).abs() < 1e-12);
+        assert!((t.exceedance - 1.0).abs() < 1e-12);
+        assert!((t.effort - 0.05).abs() < 1e-12);
+        assert!((t.reward() + 5.05).abs() < 1e-12);
+        let t = RewardTerms::completed(&w, 1.0, 0.0);
+        assert_eq!(t.cost, w.cost_cap);
+        assert_eq!(RewardTerms::completed(&w, f64::NAN, 0.0).cost, w.cost_cap);
+        let t = RewardTerms::completed(&w, 0.05, 0.0);
+        assert_eq!(t.exceedance, 0.0);
+    }
+
+    #[test]
+    fn failing_is_worse_than_any_passage() {
+        let w = weights();
+        let t = RewardTerms::failing(&w, 30);
+        assert_eq!(t.reward(), -(100.0 + 10.0 * 30.0));
+        assert_eq!(t.cost, w.cost_cap);
+        assert!(t.reward() < -w.cost_cap * 30.0);
+    }
+
+    #[test]
+    fn effort_is_relative_squared_deviation() {
+        assert_eq!(control_effort([20.0, 20.0].into_iter(), 20.0), 0.0);
+        assert!((control_effort([22.0, 18.0].into_iter(), 20.0) - 0.01).abs() < 1e-15);
+        assert_eq!(control_effort([5.0].into_iter(), 0.0), 0.0);
+    }
+}
