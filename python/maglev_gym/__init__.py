@@ -18,8 +18,8 @@ from typing import Any, Mapping, Optional
 import gymnasium
 
 from . import _core
-from ._config import STATUS_NAMES
-from ._core import KI_RANGE, PRESETS, ZETA_RANGE, gains_from_action
+from ._config import OPTIONS, STAT_NAMES, STATUS_NAMES
+from ._core import KI_RANGE, PRESETS, ZETA_RANGE, ConfigError, gains_from_action
 from .env import MaglevEnv
 from .vector import MaglevVectorEnv
 
@@ -30,8 +30,11 @@ ENV_ID = "Maglev-v0"
 __all__ = [
     "ENV_ID",
     "KI_RANGE",
+    "OPTIONS",
     "PRESETS",
+    "STAT_NAMES",
     "STATUS_NAMES",
+    "ConfigError",
     "ZETA_RANGE",
     "MaglevEnv",
     "MaglevVectorEnv",

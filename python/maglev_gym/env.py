@@ -9,39 +9,10 @@ import numpy as np
 from gymnasium import spaces
 
 from . import _core
-from ._config import (
-    N_STATS,
-    STAT_A_G_MAX,
-    STAT_A_V_MAX,
-    STAT_KI,
-    STAT_KP,
-    STAT_SPEED,
-    STAT_STATUS,
-    STAT_TIME,
-    STAT_ZETA,
-    STATUS_NAMES,
-    SpeedArg,
-    check_action_array,
-    core_kwargs,
-    draw_episode,
-)
+from ._config import SpeedArg, as_actions, draw_episode, pick_options, stats_info
 from .render import render_side_view
 
 __all__ = ["MaglevEnv"]
-
-
-def stats_info(row: list) -> dict:
-    """The ``info`` dict of one statistics row (a list of floats)."""
-    return {
-        "status": STATUS_NAMES[int(row[STAT_STATUS])],
-        "a_v_max": row[STAT_A_V_MAX],
-        "a_g_max": row[STAT_A_G_MAX],
-        "ki": row[STAT_KI],
-        "kp": row[STAT_KP],
-        "zeta": row[STAT_ZETA],
-        "time": row[STAT_TIME],
-        "speed_kmh": row[STAT_SPEED],
-    }
 
 
 class MaglevEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -126,10 +97,12 @@ class MaglevEnv(gym.Env[np.ndarray, np.ndarray]):
 
     The episode is *terminated* when the passage is complete (t >= t_end) or when levitation
     is lost (a gap leaves (0, 2 h0)) or the solver fails to converge. It is never truncated by
-    the environment itself. ``info`` carries ``status`` ("ok", "levitation_lost",
-    "not_converged"), ``a_v_max`` and ``a_g_max`` so far (m/s^2; at the end of the passage they
-    equal the core's summary), the gains in use ``ki``, ``kp``, ``zeta``, the simulated
-    ``time`` (s) and ``speed_kmh``.
+    the environment itself. ``info`` carries the statistics ``maglev_gym.STAT_NAMES``:
+    ``status`` ("ok", "levitation_lost", "not_converged"), ``a_v_max`` and ``a_g_max`` so far
+    (m/s^2; the core's summary), the gains in use ``ki``, ``kp``, ``zeta``, the simulated
+    ``time`` (s), ``speed_kmh``, the environment ``steps``, and the reward terms of the last
+    step: ``cost`` and its terms ``cost_acceleration`` (w_acc r^2), ``cost_exceedance``
+    (w_exceed max(0, r - 1)), ``cost_effort`` (w_effort E_t), and ``failure_penalty``.
 
     ## Arguments
 
@@ -144,17 +117,22 @@ class MaglevEnv(gym.Env[np.ndarray, np.ndarray]):
     * ``config``: overrides with the keys of the TOML configuration, flat
       (``{"train.count": 6}``) or nested (``{"train": {"count": 6}}``); ``None`` for the optional
       ``control.kp``, ``vehicle.p0``, ``solver.t_end`` means "derived". Bad keys or values raise
-      ``ValueError`` naming the field, the value and the allowed range.
+      ``maglev_gym.ConfigError`` (a ``ValueError``) with ``field``, ``value`` and ``allowed``.
     * ``speed_kmh``: ``None`` (the configuration's speed), a fixed speed, or a ``(low, high)``
       range sampled per episode (km/h).
-    * ``irregularity``: ``"none"`` (default) or ``"psd"``.
-    * ``law``: ``None`` (the configuration's, ``gap-feedback`` in every preset) or ``"paper"``.
+    * ``irregularity``: ``"none"`` (default: the configuration's, smooth in every preset) or
+      ``"psd"``.
+    * ``law``: ``None`` (the configuration's, ``gap-feedback`` in every preset) or a law name
+      (``"paper"``, ``"gap-feedback"``).
     * ``a_rst``: prescribed car-body acceleration (m/s^2), default 0.10.
     * ``control_period``: simulated seconds per environment step, a multiple of dt (default 0.01).
     * ``action_mode``: ``"gains"`` (default) or ``"voltage"``; ``voltage_limit`` (V, default 5).
     * ``w_acc``, ``w_exceed``, ``w_effort``, ``cost_cap``, ``loss_penalty``: reward weights.
     * ``render_mode``: ``None`` or ``"rgb_array"`` (a side view of the deflected guideway and
       the vehicles, deflections and gaps exaggerated).
+
+    The options are those of ``maglev_env::rl::EnvOptions`` (``maglev_gym.OPTIONS`` holds
+    their defaults); they are checked in Rust.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 100}
@@ -177,36 +155,22 @@ class MaglevEnv(gym.Env[np.ndarray, np.ndarray]):
         loss_penalty: float = 100.0,
         render_mode: Optional[str] = None,
     ) -> None:
-        kwargs = core_kwargs(
-            preset=preset,
-            config=config,
-            speed_kmh=speed_kmh,
-            irregularity=irregularity,
-            law=law,
-            a_rst=a_rst,
-            control_period=control_period,
-            action_mode=action_mode,
-            voltage_limit=voltage_limit,
-            w_acc=w_acc,
-            w_exceed=w_exceed,
-            w_effort=w_effort,
-            cost_cap=cost_cap,
-            loss_penalty=loss_penalty,
-        )
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode = {render_mode!r}: expected None or 'rgb_array'")
         self.render_mode = render_mode
-        self._core = _core.Core(1, **kwargs)
+        self._core = _core.Core(1, pick_options(locals()))
         core = self._core
-        low, high = core.obs_bounds()
+        spec = core.spec
+        obs = spec["observation"]
+        low, high = np.array(obs["low"], np.float32), np.array(obs["high"], np.float32)
         self.observation_space = spaces.Box(low=low, high=high, dtype=np.float32)
-        self.action_space = spaces.Box(-1.0, 1.0, shape=(core.act_dim,), dtype=np.float32)
-        self._act_shape: Tuple[int, ...] = (core.act_dim,)
-        self._obs = np.zeros(core.obs_dim, dtype=np.float32)
-        self._stats = np.zeros(N_STATS, dtype=np.float64)
-        self._speed_range: Tuple[float, float] = core.speed_range
-        self._psd: bool = core.psd
-        self.metadata = dict(self.metadata, render_fps=round(1.0 / (core.substeps * core.dt)))
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(spec["act_dim"],), dtype=np.float32)
+        self._spec = spec
+        self._act_shape: Tuple[int, ...] = (spec["act_dim"],)
+        self._obs = core.obs[0]
+        self._stats = core.stats[0]
+        self._speed_range: Tuple[float, float] = tuple(spec["speed_range"])
+        self.metadata = dict(self.metadata, render_fps=round(1.0 / (spec["substeps"] * spec["dt"])))
 
     # ------------------------------------------------------------------ properties
     @property
@@ -216,11 +180,11 @@ class MaglevEnv(gym.Env[np.ndarray, np.ndarray]):
 
     @property
     def num_vehicles(self) -> int:
-        return self._core.count
+        return self._spec["count"]
 
     @property
     def observation_names(self) -> list:
-        return self._core.obs_names
+        return list(self._spec["observation"]["names"])
 
     # ------------------------------------------------------------------ API
     def reset(
@@ -233,21 +197,15 @@ class MaglevEnv(gym.Env[np.ndarray, np.ndarray]):
             if unknown:
                 raise ValueError(f"reset options {sorted(unknown)}: only 'speed_kmh' is known")
             speed_option = options.get("speed_kmh")
-        speed, psd_seed = draw_episode(self.np_random, self._speed_range, self._psd, speed_option)
-        self._core.reset1(speed, psd_seed, self._obs, self._stats)
-        return self._obs.copy(), stats_info(self._stats.tolist())
+        speed, psd_seed = draw_episode(
+            self.np_random, self._speed_range, self._spec["psd"], speed_option
+        )
+        self._core.reset1(speed, psd_seed)
+        return self._obs.copy(), stats_info(self._stats)
 
     def step(self, action: np.ndarray) -> Tuple[np.ndarray, SupportsFloat, bool, bool, dict]:
-        a = action
-        if (
-            type(a) is not np.ndarray
-            or a.dtype != np.float32
-            or a.shape != self._act_shape
-            or not a.flags.c_contiguous
-        ):
-            a = check_action_array(a, self._act_shape)
-        reward, terminated = self._core.step1(a, self._obs, self._stats)
-        return self._obs.copy(), reward, terminated, False, stats_info(self._stats.tolist())
+        reward, terminated = self._core.step1(as_actions(action, self._act_shape))
+        return self._obs.copy(), reward, terminated, False, stats_info(self._stats)
 
     def render(self) -> Optional[np.ndarray]:  # type: ignore[override]
         if self.render_mode is None:

@@ -32,10 +32,13 @@ def render_side_view(core: "_core.Core", index: int = 0) -> np.ndarray:
     so that the reference deflection p0 L^3 / (48 EI) is 12 px; gaps are drawn as
     2 + 6 h / h0 px. Vehicles on the span are dark blue, off the span light blue, red once
     their gap has left (0, 2 h0)."""
-    xs, u, pos, gaps, on = core.render_data(index, WIDTH)
-    length = core.span_length
-    h0 = core.h0
-    u_scale = 12.0 / core.u_ref  # px per m of deflection
+    view = core.side_view(index, WIDTH)
+    xs, u, pos = (np.asarray(view[k], np.float64) for k in ("x", "deflection", "position"))
+    gaps, on = np.asarray(view["gap"], np.float64), np.asarray(view["on_span"], bool)
+    spec = core.spec
+    length = spec["span_length"]
+    h0 = spec["h0"]
+    u_scale = 12.0 / spec["u_ref"]  # px per m of deflection
     x_min, x_max = -0.35 * length, 1.35 * length
     px_per_m = WIDTH / (x_max - x_min)
 

@@ -30,15 +30,15 @@ from stable_baselines3.common.vec_env.base_vec_env import (
     VecEnvStepReturn,
 )
 
+from ._config import STAT_NAMES
 from .vector import MaglevVectorEnv
 
 __all__ = ["MaglevSB3VecEnv"]
 
-_INFO_KEYS = ("status", "a_v_max", "a_g_max", "ki", "kp", "zeta", "time", "speed_kmh")
-
 
 def _info_dicts(infos: dict, n: int) -> List[dict]:
-    cols = [(k, infos[k].tolist()) for k in _INFO_KEYS]
+    """One ``info`` dict per environment (as the single environment's) from batched infos."""
+    cols = [(k, infos[k].tolist()) for k in STAT_NAMES]
     return [{k: v[i] for k, v in cols} for i in range(n)]
 
 

@@ -13,33 +13,16 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from . import _core
-from ._config import (
-    N_STATS,
-    STAT_A_G_MAX,
-    STAT_A_V_MAX,
-    STAT_KI,
-    STAT_KP,
-    STAT_SPEED,
-    STAT_STATUS,
-    STAT_STEPS,
-    STAT_TIME,
-    STAT_ZETA,
-    STATUS_NAMES,
-    SpeedArg,
-    core_kwargs,
-    draw_episode,
-)
+from ._config import STAT_STEPS, as_actions, draw_episode, stats_info
 from .render import render_side_view
 
 __all__ = ["MaglevVectorEnv"]
-
-_STATUS = np.array(STATUS_NAMES, dtype=object)
 
 
 class MaglevVectorEnv(VectorEnv):
     """``num_envs`` independent ``Maglev-v0`` environments stepped together in Rust.
 
-    Takes the arguments of :class:`maglev_gym.env.MaglevEnv` plus ``num_envs``,
+    Takes the options of :class:`maglev_gym.env.MaglevEnv` (as keywords) plus ``num_envs``,
     ``autoreset_mode`` (``NEXT_STEP`` by default, ``SAME_STEP`` or ``DISABLED``, per Gymnasium
     1.x) and ``max_episode_steps`` (truncation; ``None`` by default since a passage ends by
     itself). ``reset(seed=s)`` seeds sub-environment i with ``s + i`` (or with ``seed[i]`` for a
@@ -49,9 +32,9 @@ class MaglevVectorEnv(VectorEnv):
     own generator. ``reset(options=...)`` accepts ``"reset_mask"`` (bool array) and
     ``"speed_kmh"`` (a speed or one per sub-environment).
 
-    ``infos`` hold numpy arrays (with the ``_key`` masks): ``status``, ``a_v_max``,
-    ``a_g_max``, ``ki``, ``kp``, ``zeta``, ``time``, ``speed_kmh``. Observations are written by
-    Rust into preallocated buffers; ``step`` returns copies.
+    ``infos`` hold numpy arrays (with the ``_key`` masks), one key per statistic
+    (``maglev_gym.STAT_NAMES``, as the single environment's ``info``). Observations are written
+    by Rust into the buffers the core owns; ``step`` returns copies.
     """
 
     metadata = {"render_modes": ["rgb_array"], "autoreset_mode": AutoresetMode.NEXT_STEP}
@@ -59,26 +42,12 @@ class MaglevVectorEnv(VectorEnv):
     def __init__(
         self,
         num_envs: int = 1,
-        preset: str = "resonance",
-        config: Optional[Mapping[str, Any]] = None,
-        speed_kmh: SpeedArg = None,
-        irregularity: Optional[str] = "none",
-        law: Optional[str] = None,
-        a_rst: float = 0.10,
-        control_period: float = 0.01,
-        action_mode: str = "gains",
-        voltage_limit: float = 5.0,
-        w_acc: float = 1.0,
-        w_exceed: float = 1.0,
-        w_effort: float = 0.1,
-        cost_cap: float = 10.0,
-        loss_penalty: float = 100.0,
+        *,
         render_mode: Optional[str] = None,
         autoreset_mode: Union[str, AutoresetMode] = AutoresetMode.NEXT_STEP,
         max_episode_steps: Optional[int] = None,
+        **options: Any,
     ) -> None:
-        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
-            raise ValueError(f"num_envs = {num_envs!r}: expected an integer >= 1")
         try:
             mode = (
                 autoreset_mode
@@ -98,53 +67,41 @@ class MaglevVectorEnv(VectorEnv):
             or max_episode_steps < 1
         ):
             raise ValueError(f"max_episode_steps = {max_episode_steps!r}: expected None or >= 1")
-        kwargs = core_kwargs(
-            preset=preset,
-            config=config,
-            speed_kmh=speed_kmh,
-            irregularity=irregularity,
-            law=law,
-            a_rst=a_rst,
-            control_period=control_period,
-            action_mode=action_mode,
-            voltage_limit=voltage_limit,
-            w_acc=w_acc,
-            w_exceed=w_exceed,
-            w_effort=w_effort,
-            cost_cap=cost_cap,
-            loss_penalty=loss_penalty,
-        )
-        n = int(num_envs)
+        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)):
+            raise ValueError(f"num_envs = {num_envs!r}: expected an integer >= 1")
+        self._core = _core.Core(int(num_envs), options)
+        core = self._core
+        spec = core.spec
+        n = core.num_envs
         self.num_envs = n
         self.render_mode = render_mode
         self.autoreset_mode = mode
         self.max_episode_steps = max_episode_steps
-        self._core = _core.Core(n, **kwargs)
-        core = self._core
         self.metadata = dict(
             self.metadata,
             autoreset_mode=mode,
-            render_fps=round(1.0 / (core.substeps * core.dt)),
+            render_fps=round(1.0 / (spec["substeps"] * spec["dt"])),
         )
-        low, high = core.obs_bounds()
+        obs = spec["observation"]
+        low, high = np.array(obs["low"], np.float32), np.array(obs["high"], np.float32)
         self.single_observation_space = spaces.Box(low=low, high=high, dtype=np.float32)
-        self.single_action_space = spaces.Box(-1.0, 1.0, shape=(core.act_dim,), dtype=np.float32)
+        self.single_action_space = spaces.Box(-1.0, 1.0, shape=(spec["act_dim"],), dtype=np.float32)
         self.observation_space = batch_space(self.single_observation_space, n)
         self.action_space = batch_space(self.single_action_space, n)
-        self._act_shape = (n, core.act_dim)
-        self._obs = np.zeros((n, core.obs_dim), dtype=np.float32)
-        self._rewards = np.zeros(n, dtype=np.float64)
-        self._terminated = np.zeros(n, dtype=np.bool_)
+        self._act_shape = (n, spec["act_dim"])
+        self._obs = core.obs
+        self._rewards = core.rewards
+        self._terminated = core.terminated
+        self._stats = core.stats
         self._truncated = np.zeros(n, dtype=np.bool_)
-        self._stats = np.zeros((n, N_STATS), dtype=np.float64)
         self._speeds = np.zeros(n, dtype=np.float64)
         self._seeds = np.zeros(n, dtype=np.uint64)
         self._autoreset = np.zeros(n, dtype=np.bool_)
         self._no_reset = np.zeros(n, dtype=np.bool_)
         self._all = np.ones(n, dtype=np.bool_)
         self._rngs: List[Optional[np.random.Generator]] = [None] * n
-        self._speed_range: Tuple[float, float] = core.speed_range
-        self._psd: bool = core.psd
+        self._speed_range: Tuple[float, float] = tuple(spec["speed_range"])
+        self._psd: bool = spec["psd"]
 
     # ------------------------------------------------------------------ helpers
     @property
@@ -164,22 +121,10 @@ class MaglevVectorEnv(VectorEnv):
             self._speeds[i], self._seeds[i] = draw_episode(rng, self._speed_range, self._psd, opt)
 
     def _infos(self, mask: Optional[np.ndarray] = None) -> dict:
-        st = self._stats
         m = self._all if mask is None else mask
-        info = {
-            "status": _STATUS[st[:, STAT_STATUS].astype(np.intp)],
-            "a_v_max": st[:, STAT_A_V_MAX].copy(),
-            "a_g_max": st[:, STAT_A_G_MAX].copy(),
-            "ki": st[:, STAT_KI].copy(),
-            "kp": st[:, STAT_KP].copy(),
-            "zeta": st[:, STAT_ZETA].copy(),
-            "time": st[:, STAT_TIME].copy(),
-            "speed_kmh": st[:, STAT_SPEED].copy(),
-        }
         out: dict = {}
-        for k, v in info.items():
+        for k, v in stats_info(self._stats).items():
             if mask is not None:
-                v = v.copy()
                 v[~m] = None if v.dtype == object else 0
             out[k] = v
             out[f"_{k}"] = m.copy()
@@ -227,7 +172,7 @@ class MaglevVectorEnv(VectorEnv):
             if seeds[i] is not None:
                 self._rngs[i], _ = seeding.np_random(seeds[i])
         self._draw(mask, speed_option)
-        self._core.reset(mask, self._speeds, self._seeds, self._obs, self._stats)
+        self._core.reset(mask, self._speeds, self._seeds)
         self._autoreset[mask] = False
         self._terminated[mask] = False
         self._truncated[mask] = False
@@ -236,28 +181,14 @@ class MaglevVectorEnv(VectorEnv):
     def step(
         self, actions: np.ndarray
     ) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict]:
-        a = actions
-        if (
-            type(a) is not np.ndarray
-            or a.dtype != np.float32
-            or a.shape != self._act_shape
-            or not a.flags.c_contiguous
-        ):
-            a = np.asarray(a)
-            if a.dtype.kind not in "fiu":
-                raise ValueError(f"actions have dtype {a.dtype}: expected float32 {self._act_shape}")
-            if a.shape != self._act_shape:
-                raise ValueError(f"actions have shape {a.shape}: expected {self._act_shape}")
-            a = np.ascontiguousarray(a, dtype=np.float32)
+        a = as_actions(actions, self._act_shape)
         mode = self.autoreset_mode
         if mode == AutoresetMode.NEXT_STEP and self._autoreset.any():
             mask = self._autoreset
             self._draw(mask)
         else:
             mask = self._no_reset
-        self._core.step(
-            a, mask, self._speeds, self._seeds, self._obs, self._rewards, self._terminated, self._stats
-        )
+        self._core.step(a, mask, self._speeds, self._seeds)
         if self.max_episode_steps is not None:
             np.logical_and(
                 self._stats[:, STAT_STEPS] >= self.max_episode_steps,
@@ -272,7 +203,7 @@ class MaglevVectorEnv(VectorEnv):
                 final_obs[i] = self._obs[i].copy()
             final_info = self._infos(done)
             self._draw(done)
-            self._core.reset(done, self._speeds, self._seeds, self._obs, self._stats)
+            self._core.reset(done, self._speeds, self._seeds)
             infos = self._infos()
             infos["final_obs"] = final_obs
             infos["_final_obs"] = done.copy()

@@ -1,157 +1,131 @@
-//! Python bindings of `maglev_env`: the private module `maglev_gym._core`.
-//!
-//! - [`simulate`] / [`params`]: one run of the core, the resolved configuration;
-//! - [`Core`]: a batch of environments (one for `MaglevEnv`, many for `MaglevVectorEnv`) that
-//!   resets and steps in Rust, writing into caller-owned numpy buffers, with the GIL released
-//!   and, for more than one environment, in parallel over the rayon pool.
+//! Python bindings of `maglev_env`: the private module `maglev_gym._core`. Marshalling only:
+//! the environment is `maglev_env::rl`; Python values cross by `pythonize` / `depythonize`;
+//! a [`Core`] owns its numpy buffers and steps with the GIL released, in parallel over the
+//! rayon pool for more than one environment.
 
-mod core;
-
-use crate::core::{ActionMode, EnvConfig, EnvCore, Weights, KI_RANGE, STATS, ZETA_RANGE};
-use maglev_env::{ConfigError, Params};
-use numpy::{
-    PyArray1, PyReadonlyArray1, PyReadonlyArray2, PyReadwriteArray1, PyReadwriteArray2,
-    PyUntypedArrayMethods,
-};
+use maglev_env::rl::{self, Env, EnvOptions, Episode, EpisodeStart, Overrides, STATS};
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyString};
+use pyo3::types::PyDict;
+use pythonize::{pythonize, Depythonizer};
 use rayon::prelude::*;
-use std::sync::Arc;
+use serde::de::DeserializeOwned;
+use serde::Serialize;
 
-fn value_error(e: ConfigError) -> PyErr {
-    PyValueError::new_err(e.to_string())
+pyo3::create_exception!(
+    maglev_gym,
+    ConfigError,
+    PyValueError,
+    "An invalid option or configuration: `field`, the `value` given, what is `allowed`."
+);
+
+/// Every error of the bindings, converted into a Python exception in one place.
+enum Error {
+    Config(maglev_env::ConfigError),
+    Action(rl::ActionError),
+    Py(PyErr),
 }
 
-/// Optional keys that `None` resets to "derived".
-const NULLABLE: &[&str] = &["control.kp", "vehicle.p0", "solver.t_end"];
-
-/// A Python value as a TOML literal for `section.key=value`.
-fn toml_literal(key: &str, v: &Bound<'_, PyAny>) -> PyResult<String> {
-    if v.is_instance_of::<PyBool>() {
-        return Ok(if v.extract::<bool>()? {
-            "true"
-        } else {
-            "false"
-        }
-        .to_string());
+impl From<maglev_env::ConfigError> for Error {
+    fn from(e: maglev_env::ConfigError) -> Self {
+        Error::Config(e)
     }
-    if v.is_instance_of::<PyString>() {
-        let s: String = v.extract()?;
-        return Ok(serde_json::to_string(&s).unwrap_or_else(|_| format!("{s:?}")));
-    }
-    if v.is_instance_of::<PyInt>() {
-        if let Ok(i) = v.extract::<i64>() {
-            return Ok(i.to_string());
-        }
-        return Err(PyValueError::new_err(format!(
-            "invalid configuration: {key} = {v}: an integer that fits in 64 bits"
-        )));
-    }
-    if v.is_instance_of::<PyFloat>() || v.hasattr("__float__")? && !v.hasattr("__index__")? {
-        if let Ok(x) = v.extract::<f64>() {
-            return Ok(if x.is_nan() {
-                "nan".to_string()
-            } else if x.is_infinite() {
-                if x > 0.0 { "inf" } else { "-inf" }.to_string()
-            } else {
-                format!("{x:?}")
-            });
-        }
-    }
-    if v.hasattr("__index__")? {
-        if let Ok(i) = v.extract::<i64>() {
-            return Ok(i.to_string());
-        }
-    }
-    Err(PyValueError::new_err(format!(
-        "invalid configuration: {key} = {}: a number, a string or a bool",
-        v.repr().map(|r| r.to_string()).unwrap_or_default()
-    )))
 }
 
-/// Flatten `{"train.count": 6}` or `{"train": {"count": 6}}` into `section.key=value` strings;
-/// also returns the optional keys set to `None`.
-fn flatten_overrides(
-    overrides: Option<&Bound<'_, PyDict>>,
-) -> PyResult<(Vec<String>, Vec<String>)> {
-    let mut sets = Vec::new();
-    let mut nulls = Vec::new();
-    let Some(d) = overrides else {
-        return Ok((sets, nulls));
+impl From<rl::Error> for Error {
+    fn from(e: rl::Error) -> Self {
+        match e {
+            rl::Error::Config(e) => Error::Config(e),
+            rl::Error::Action(e) => Error::Action(e),
+        }
+    }
+}
+
+impl From<PyErr> for Error {
+    fn from(e: PyErr) -> Self {
+        Error::Py(e)
+    }
+}
+
+impl From<numpy::AsSliceError> for Error {
+    fn from(e: numpy::AsSliceError) -> Self {
+        Error::Py(e.into())
+    }
+}
+
+impl From<pythonize::PythonizeError> for Error {
+    fn from(e: pythonize::PythonizeError) -> Self {
+        Error::Py(e.into())
+    }
+}
+
+impl From<Error> for PyErr {
+    fn from(e: Error) -> PyErr {
+        match e {
+            Error::Config(e) => Python::attach(|py| {
+                let err = ConfigError::new_err(e.to_string());
+                let value = err.value(py);
+                let set = [
+                    ("field", e.field),
+                    ("value", e.value),
+                    ("allowed", e.allowed),
+                ]
+                .into_iter()
+                .try_for_each(|(k, v)| value.setattr(k, v));
+                set.err().unwrap_or(err)
+            }),
+            Error::Action(e) => PyValueError::new_err(e.to_string()),
+            Error::Py(e) => e,
+        }
+    }
+}
+
+type Result<T> = std::result::Result<T, Error>;
+
+/// One environment's row of the buffers, with its index.
+type Row<'a> = (
+    usize,
+    (
+        (
+            ((&'a mut Episode, &'a mut [f32]), &'a mut [f64]),
+            &'a mut f64,
+        ),
+        &'a mut bool,
+    ),
+);
+
+/// `obj` as a `T`; a type error names the field by its path and shows the value given.
+fn from_py<T: DeserializeOwned>(obj: &Bound<'_, PyAny>, what: &str) -> Result<T> {
+    let mut de = Depythonizer::from_object(obj);
+    serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        let path = e.path().to_string();
+        let field = if path == "." { what.to_string() } else { path };
+        let first = field.split('.').next().unwrap_or_default().to_string();
+        let value = obj
+            .get_item(&first)
+            .unwrap_or_else(|_| obj.clone())
+            .repr()
+            .map_or_else(|_| "?".to_string(), |r| r.to_string());
+        Error::Config(maglev_env::ConfigError::new(
+            field,
+            value,
+            e.into_inner().to_string(),
+        ))
+    })
+}
+
+fn to_py<'py, T: Serialize>(py: Python<'py>, value: &T) -> Result<Bound<'py, PyAny>> {
+    Ok(pythonize(py, value)?)
+}
+
+/// The configuration `preset` with `overrides` (flat or nested keys of the TOML file).
+fn configure(preset: &str, overrides: Option<&Bound<'_, PyDict>>) -> Result<maglev_env::Params> {
+    let config: Option<Overrides> = match overrides {
+        Some(d) => Some(from_py(d.as_any(), "overrides")?),
+        None => None,
     };
-    let mut push = |key: String, v: &Bound<'_, PyAny>| -> PyResult<()> {
-        if v.is_none() {
-            if NULLABLE.contains(&key.as_str()) {
-                nulls.push(key);
-                return Ok(());
-            }
-            return Err(PyValueError::new_err(format!(
-                "invalid configuration: {key} = None: only {} may be None (derived)",
-                NULLABLE.join(", ")
-            )));
-        }
-        let lit = toml_literal(&key, v)?;
-        sets.push(format!("{key}={lit}"));
-        Ok(())
-    };
-    for (k, v) in d.iter() {
-        let key: String = k.extract().map_err(|_| {
-            PyValueError::new_err(format!(
-                "invalid configuration: key {}: keys must be strings like \"train.count\"",
-                k.repr().map(|r| r.to_string()).unwrap_or_default()
-            ))
-        })?;
-        if let Ok(inner) = v.downcast::<PyDict>() {
-            if key.contains('.') {
-                return Err(PyValueError::new_err(format!(
-                    "invalid configuration: {key}: a nested table must be named by a section"
-                )));
-            }
-            for (k2, v2) in inner.iter() {
-                let k2: String = k2.extract().map_err(|_| {
-                    PyValueError::new_err(format!(
-                        "invalid configuration: [{key}]: keys must be strings"
-                    ))
-                })?;
-                if v2.downcast::<PyDict>().is_ok() {
-                    return Err(PyValueError::new_err(format!(
-                        "invalid configuration: {key}.{k2}: tables nest one level only"
-                    )));
-                }
-                push(format!("{key}.{k2}"), &v2)?;
-            }
-        } else {
-            if !key.contains('.') {
-                return Err(PyValueError::new_err(format!(
-                    "invalid configuration: {key}: expected \"section.key\" or a section table \
-                     (e.g. {{\"train.count\": 6}} or {{\"train\": {{\"count\": 6}}}})"
-                )));
-            }
-            push(key, &v)?;
-        }
-    }
-    Ok((sets, nulls))
-}
-
-/// Resolve preset + overrides into validated Params.
-fn resolve(preset: &str, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<Params> {
-    let (sets, nulls) = flatten_overrides(overrides)?;
-    let mut p = Params::load(preset, None, &sets).map_err(value_error)?;
-    for key in &nulls {
-        match key.as_str() {
-            "control.kp" => p.control.kp = None,
-            "vehicle.p0" => p.vehicle.p0 = None,
-            "solver.t_end" => p.solver.t_end = None,
-            _ => {}
-        }
-    }
-    p.validate().map_err(value_error)?;
-    Ok(p)
-}
-
-fn json_to_py<'py>(py: Python<'py>, text: &str) -> PyResult<Bound<'py, PyAny>> {
-    py.import("json")?.call_method1("loads", (text,))
+    Ok(rl::configure(preset, config.as_ref())?)
 }
 
 /// Run the configuration (preset + overrides) to the end with constant gains, as
@@ -162,14 +136,10 @@ fn simulate<'py>(
     py: Python<'py>,
     preset: &str,
     overrides: Option<&Bound<'py, PyDict>>,
-) -> PyResult<Bound<'py, PyAny>> {
-    let p = resolve(preset, overrides)?;
-    let summary = py
-        .allow_threads(|| maglev_env::simulate(&p))
-        .map_err(value_error)?;
-    let text = serde_json::to_string(&summary)
-        .map_err(|e| PyValueError::new_err(format!("summary serialisation: {e}")))?;
-    json_to_py(py, &text)
+) -> Result<Bound<'py, PyAny>> {
+    let p = configure(preset, overrides)?;
+    let summary = py.detach(|| maglev_env::simulate(&p))?;
+    to_py(py, &summary)
 }
 
 /// The resolved configuration (preset + overrides) as a nested dict.
@@ -179,290 +149,219 @@ fn params<'py>(
     py: Python<'py>,
     preset: &str,
     overrides: Option<&Bound<'py, PyDict>>,
-) -> PyResult<Bound<'py, PyAny>> {
-    let p = resolve(preset, overrides)?;
-    let text = serde_json::to_string(&p)
-        .map_err(|e| PyValueError::new_err(format!("params serialisation: {e}")))?;
-    json_to_py(py, &text)
+) -> Result<Bound<'py, PyAny>> {
+    to_py(py, &configure(preset, overrides)?)
 }
 
 /// (Ki, zeta) of a `gains` action.
 #[pyfunction]
 fn gains_from_action(a0: f64, a1: f64) -> (f64, f64) {
-    core::gains_from_action(a0, a1)
+    rl::gains_from_action(a0, a1)
 }
 
-/// A batch of environments stepping in Rust.
+/// A batch of environments stepping in Rust, with its buffers: `obs` (num_envs, obs_dim)
+/// float32, `stats` (num_envs, len(STAT_NAMES)) float64, `rewards` float64 and `terminated`
+/// bool (num_envs), written by `reset*` and `step*`.
 #[pyclass(module = "maglev_gym._core")]
 struct Core {
-    cfg: Arc<EnvConfig>,
-    envs: Vec<EnvCore>,
+    env: Env,
+    episodes: Vec<Episode>,
+    obs: Py<PyArray2<f32>>,
+    stats: Py<PyArray2<f64>>,
+    rewards: Py<PyArray1<f64>>,
+    terminated: Py<PyArray1<bool>>,
 }
 
-fn check_len(name: &str, got: usize, want: usize) -> PyResult<()> {
+fn check_len(name: &str, got: usize, want: usize) -> Result<()> {
     if got != want {
-        return Err(PyValueError::new_err(format!(
-            "{name} has {got} elements, expected {want}"
-        )));
+        return Err(
+            PyValueError::new_err(format!("{name} has {got} elements, expected {want}")).into(),
+        );
     }
     Ok(())
 }
 
 impl Core {
-    fn check_index(&self, i: usize) -> PyResult<&EnvCore> {
-        self.envs.get(i).ok_or_else(|| {
+    fn episode(&self, i: usize) -> Result<&Episode> {
+        let n = self.episodes.len();
+        self.episodes.get(i).ok_or_else(|| {
             PyValueError::new_err(format!(
-                "environment index {i} out of range (num_envs = {})",
-                self.envs.len()
+                "environment index {i} out of range (num_envs = {n})"
             ))
+            .into()
         })
+    }
+
+    /// Reset (where `reset` is true) or step each environment, writing its rows.
+    fn run(
+        &mut self,
+        py: Python<'_>,
+        actions: Option<&[f32]>,
+        reset: &[bool],
+        speeds: &[f64],
+        seeds: &[u64],
+    ) -> Result<()> {
+        let n = self.episodes.len();
+        let (d, a) = (self.env.spec().observation.len(), self.env.spec().act_dim);
+        check_len("reset mask", reset.len(), n)?;
+        check_len("speeds", speeds.len(), n)?;
+        check_len("seeds", seeds.len(), n)?;
+        if let Some(actions) = actions {
+            check_len("actions", actions.len(), n * a)?;
+            for (i, row) in actions.chunks(a).enumerate().filter(|(i, _)| !reset[*i]) {
+                rl::action::check_action(row, a)
+                    .map_err(|e| PyValueError::new_err(format!("environment {i}: {e}")))?;
+            }
+        }
+        let mut obs = self.obs.bind(py).readwrite();
+        let mut stats = self.stats.bind(py).readwrite();
+        let mut rewards = self.rewards.bind(py).readwrite();
+        let mut terminated = self.terminated.bind(py).readwrite();
+        let (obs, stats) = (obs.as_slice_mut()?, stats.as_slice_mut()?);
+        let (rewards, terminated) = (rewards.as_slice_mut()?, terminated.as_slice_mut()?);
+        let env = &self.env;
+        let run = |(i, ((((ep, o), s), r), t)): Row<'_>| -> std::result::Result<(), rl::Error> {
+            match actions {
+                Some(actions) if !reset[i] => {
+                    let step = env.step(ep, &actions[i * a..(i + 1) * a])?;
+                    (*r, *t) = (step.reward, step.terminated);
+                }
+                None if !reset[i] => return Ok(()),
+                _ => {
+                    let start = EpisodeStart {
+                        speed_kmh: speeds[i],
+                        seed: seeds[i],
+                    };
+                    env.reset(ep, start)?;
+                    // A reset step (next-step autoreset) reports reward 0, not terminated;
+                    // a plain reset leaves the last step's reward and termination.
+                    if actions.is_some() {
+                        (*r, *t) = (0.0, false);
+                    }
+                }
+            }
+            env.observation(ep, o);
+            env.stats(ep, s);
+            Ok(())
+        };
+        let episodes = &mut self.episodes;
+        py.detach(|| {
+            if n == 1 {
+                let rows = episodes
+                    .iter_mut()
+                    .zip(obs.chunks_mut(d))
+                    .zip(stats.chunks_mut(STATS));
+                rows.zip(rewards.iter_mut())
+                    .zip(terminated.iter_mut())
+                    .enumerate()
+                    .try_for_each(run)
+            } else {
+                let rows = episodes.par_iter_mut().zip(obs.par_chunks_mut(d));
+                let rows = rows
+                    .zip(stats.par_chunks_mut(STATS))
+                    .zip(rewards.par_iter_mut());
+                rows.zip(terminated.par_iter_mut())
+                    .enumerate()
+                    .try_for_each(run)
+            }
+        })?;
+        Ok(())
     }
 }
 
 #[pymethods]
 impl Core {
+    /// `num_envs` environments with the options `options` (a dict; see `OPTIONS`).
     #[new]
-    #[pyo3(signature = (
-        num_envs, preset = "resonance", overrides = None, *, speed_range = None,
-        psd = false, control_period = 0.01, action_mode = "gains", voltage_limit = 5.0,
-        a_rst = 0.1, w_acc = 1.0, w_exceed = 1.0, w_effort = 0.1, cost_cap = 10.0,
-        loss_penalty = 100.0
-    ))]
-    #[allow(clippy::too_many_arguments)]
-    fn new(
-        num_envs: usize,
-        preset: &str,
-        overrides: Option<&Bound<'_, PyDict>>,
-        speed_range: Option<(f64, f64)>,
-        psd: bool,
-        control_period: f64,
-        action_mode: &str,
-        voltage_limit: f64,
-        a_rst: f64,
-        w_acc: f64,
-        w_exceed: f64,
-        w_effort: f64,
-        cost_cap: f64,
-        loss_penalty: f64,
-    ) -> PyResult<Core> {
+    fn new(py: Python<'_>, num_envs: i64, options: &Bound<'_, PyDict>) -> Result<Core> {
         if !(1..=65536).contains(&num_envs) {
-            return Err(PyValueError::new_err(format!(
-                "num_envs = {num_envs}: an integer in [1, 65536]"
-            )));
+            return Err(maglev_env::ConfigError::new(
+                "num_envs",
+                num_envs,
+                "an integer in [1, 65536]",
+            )
+            .into());
         }
-        let base = resolve(preset, overrides)?;
-        let mode = ActionMode::parse(action_mode).map_err(value_error)?;
-        let weights = Weights {
-            acc: w_acc,
-            exceed: w_exceed,
-            effort: w_effort,
-            cost_cap,
-            loss_penalty,
-        };
-        let cfg = EnvConfig::new(
-            base,
-            speed_range,
-            psd,
-            control_period,
-            mode,
-            voltage_limit,
-            a_rst,
-            weights,
-        )
-        .map_err(value_error)?;
-        let cfg = Arc::new(cfg);
-        let first = EnvCore::new(Arc::clone(&cfg)).map_err(value_error)?;
-        let envs = vec![first; num_envs];
-        Ok(Core { cfg, envs })
+        let n = num_envs as usize;
+        let env = Env::new(from_py::<EnvOptions>(options.as_any(), "options")?)?;
+        let d = env.spec().observation.len();
+        Ok(Core {
+            episodes: vec![env.initial(); n],
+            env,
+            obs: PyArray2::zeros(py, [n, d], false).unbind(),
+            stats: PyArray2::zeros(py, [n, STATS], false).unbind(),
+            rewards: PyArray1::zeros(py, n, false).unbind(),
+            terminated: PyArray1::zeros(py, n, false).unbind(),
+        })
     }
 
     #[getter]
     fn num_envs(&self) -> usize {
-        self.envs.len()
+        self.episodes.len()
+    }
+    /// What the environment is (dict: observation names and bounds, act_dim, speed_range...).
+    #[getter]
+    fn spec<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyAny>> {
+        to_py(py, self.env.spec())
+    }
+    /// The options in force (dict, every option).
+    #[getter]
+    fn options<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyAny>> {
+        to_py(py, self.env.options())
     }
     #[getter]
-    fn obs_dim(&self) -> usize {
-        self.cfg.obs_dim()
+    fn obs<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
+        self.obs.bind(py).clone()
     }
     #[getter]
-    fn act_dim(&self) -> usize {
-        self.cfg.act_dim()
+    fn stats<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        self.stats.bind(py).clone()
     }
     #[getter]
-    fn count(&self) -> usize {
-        self.cfg.count
+    fn rewards<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.rewards.bind(py).clone()
     }
     #[getter]
-    fn substeps(&self) -> usize {
-        self.cfg.substeps
-    }
-    #[getter]
-    fn dt(&self) -> f64 {
-        self.cfg.base.solver.dt
-    }
-    #[getter]
-    fn speed_range(&self) -> (f64, f64) {
-        self.cfg.speed_range
-    }
-    #[getter]
-    fn psd(&self) -> bool {
-        self.cfg.psd
-    }
-    #[getter]
-    fn action_mode(&self) -> &'static str {
-        match self.cfg.mode {
-            ActionMode::Gains => "gains",
-            ActionMode::Voltage => "voltage",
-        }
-    }
-    #[getter]
-    fn voltage_limit(&self) -> f64 {
-        self.cfg.voltage_limit
-    }
-    #[getter]
-    fn a_rst(&self) -> f64 {
-        self.cfg.a_rst
-    }
-    #[getter]
-    fn law(&self) -> &'static str {
-        self.cfg.base.control.law.name()
-    }
-    #[getter]
-    fn span_length(&self) -> f64 {
-        self.cfg.base.guideway.length
-    }
-    #[getter]
-    fn h0(&self) -> f64 {
-        self.cfg.base.vehicle.h0
-    }
-    #[getter]
-    fn u_ref(&self) -> f64 {
-        self.cfg.u_ref
-    }
-    #[getter]
-    fn obs_names(&self) -> Vec<String> {
-        self.cfg.obs_names()
+    fn terminated<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
+        self.terminated.bind(py).clone()
     }
 
-    /// Observation bounds (low, high) as float32 arrays.
-    fn obs_bounds<'py>(
-        &self,
-        py: Python<'py>,
-    ) -> (Bound<'py, PyArray1<f32>>, Bound<'py, PyArray1<f32>>) {
-        let (lo, hi) = self.cfg.bounds();
-        (PyArray1::from_vec(py, lo), PyArray1::from_vec(py, hi))
+    /// Reset environment 0 at `speed_kmh` with the PSD seed `seed`; writes row 0.
+    fn reset1(&mut self, py: Python<'_>, speed_kmh: f64, seed: u64) -> Result<()> {
+        self.run(py, None, &[true], &[speed_kmh], &[seed])
     }
 
-    /// Longest episode in environment steps over the speed range (an upper bound).
-    fn max_episode_steps(&self) -> usize {
-        let mut p = self.cfg.base.clone();
-        p.train.speed_kmh = self.cfg.speed_range.0;
-        p.steps().div_ceil(self.cfg.substeps)
-    }
-
-    /// The resolved configuration of environment `i`'s current episode (dict).
-    fn episode_params<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyAny>> {
-        let e = self.check_index(i)?;
-        let text = serde_json::to_string(e.params())
-            .map_err(|e| PyValueError::new_err(format!("params serialisation: {e}")))?;
-        json_to_py(py, &text)
-    }
-
-    /// Reset environment 0: speed (km/h) and PSD seed; writes obs and stats.
-    fn reset1(
-        &mut self,
-        speed_kmh: f64,
-        seed: u64,
-        mut obs: PyReadwriteArray1<'_, f32>,
-        mut stats: PyReadwriteArray1<'_, f64>,
-    ) -> PyResult<()> {
-        let d = self.cfg.obs_dim();
-        let obs = obs.as_slice_mut()?;
-        let stats = stats.as_slice_mut()?;
-        check_len("obs", obs.len(), d)?;
-        check_len("stats", stats.len(), STATS)?;
-        let env = &mut self.envs[0];
-        env.reset(speed_kmh, seed).map_err(value_error)?;
-        env.write_obs(obs);
-        env.write_stats(stats);
-        Ok(())
-    }
-
-    /// Step environment 0 with `action` (float32, act_dim); writes obs and stats, returns
+    /// Step environment 0 with `action` (float32, act_dim); writes row 0 and returns
     /// (reward, terminated).
-    fn step1(
-        &mut self,
-        action: PyReadonlyArray1<'_, f32>,
-        mut obs: PyReadwriteArray1<'_, f32>,
-        mut stats: PyReadwriteArray1<'_, f64>,
-    ) -> PyResult<(f64, bool)> {
-        let action = action.as_slice()?;
-        check_len("action", action.len(), self.cfg.act_dim())?;
-        EnvCore::check_action(action).map_err(PyValueError::new_err)?;
-        let obs = obs.as_slice_mut()?;
-        let stats = stats.as_slice_mut()?;
-        check_len("obs", obs.len(), self.cfg.obs_dim())?;
-        check_len("stats", stats.len(), STATS)?;
-        let env = &mut self.envs[0];
-        let out = env.step(action).map_err(value_error)?;
-        env.write_obs(obs);
-        env.write_stats(stats);
-        Ok((out.reward, out.terminated))
+    fn step1(&mut self, py: Python<'_>, action: PyReadonlyArray1<'_, f32>) -> Result<(f64, bool)> {
+        self.run(py, Some(action.as_slice()?), &[false], &[0.0], &[0])?;
+        let (r, t) = (
+            self.rewards.bind(py).readonly(),
+            self.terminated.bind(py).readonly(),
+        );
+        Ok((r.as_slice()?[0], t.as_slice()?[0]))
     }
 
-    /// Reset the environments where `mask` is true with their speed and seed; writes their
-    /// obs rows and stats rows (the others are left untouched).
+    /// Reset the environments where `mask` is true with their speed and seed (the others
+    /// are left untouched).
     fn reset(
         &mut self,
         py: Python<'_>,
         mask: PyReadonlyArray1<'_, bool>,
         speeds: PyReadonlyArray1<'_, f64>,
         seeds: PyReadonlyArray1<'_, u64>,
-        mut obs: PyReadwriteArray2<'_, f32>,
-        mut stats: PyReadwriteArray2<'_, f64>,
-    ) -> PyResult<()> {
-        let n = self.envs.len();
-        let d = self.cfg.obs_dim();
-        let (mask, speeds, seeds) = (mask.as_slice()?, speeds.as_slice()?, seeds.as_slice()?);
-        check_len("mask", mask.len(), n)?;
-        check_len("speeds", speeds.len(), n)?;
-        check_len("seeds", seeds.len(), n)?;
-        check_len("obs", obs.len(), n * d)?;
-        check_len("stats", stats.len(), n * STATS)?;
-        let obs = obs.as_slice_mut()?;
-        let stats = stats.as_slice_mut()?;
-        let envs = &mut self.envs;
-        type Item<'a> = (((&'a mut EnvCore, &'a mut [f32]), &'a mut [f64]), usize);
-        let run = |(((env, o), s), i): Item<'_>| {
-            if !mask[i] {
-                return Ok(());
-            }
-            env.reset(speeds[i], seeds[i])?;
-            env.write_obs(o);
-            env.write_stats(s);
-            Ok(())
-        };
-        let result: Result<(), ConfigError> = py.allow_threads(|| {
-            if n == 1 {
-                envs.iter_mut()
-                    .zip(obs.chunks_mut(d))
-                    .zip(stats.chunks_mut(STATS))
-                    .zip(0..n)
-                    .try_for_each(run)
-            } else {
-                envs.par_iter_mut()
-                    .zip(obs.par_chunks_mut(d))
-                    .zip(stats.par_chunks_mut(STATS))
-                    .zip(0..n)
-                    .try_for_each(run)
-            }
-        });
-        result.map_err(value_error)
+    ) -> Result<()> {
+        self.run(
+            py,
+            None,
+            mask.as_slice()?,
+            speeds.as_slice()?,
+            seeds.as_slice()?,
+        )
     }
 
-    /// Step every environment: those with `reset_mask` true are reset (speed, seed) instead
-    /// of stepped (reward 0, not terminated); writes obs, rewards, terminations and stats.
-    #[allow(clippy::too_many_arguments)]
+    /// Step every environment with its row of `actions`; those with `reset_mask` true are
+    /// reset (speed, seed) instead (reward 0, not terminated).
     fn step(
         &mut self,
         py: Python<'_>,
@@ -470,158 +369,53 @@ impl Core {
         reset_mask: PyReadonlyArray1<'_, bool>,
         speeds: PyReadonlyArray1<'_, f64>,
         seeds: PyReadonlyArray1<'_, u64>,
-        mut obs: PyReadwriteArray2<'_, f32>,
-        mut rewards: PyReadwriteArray1<'_, f64>,
-        mut terminated: PyReadwriteArray1<'_, bool>,
-        mut stats: PyReadwriteArray2<'_, f64>,
-    ) -> PyResult<()> {
-        let n = self.envs.len();
-        let d = self.cfg.obs_dim();
-        let a = self.cfg.act_dim();
-        if actions.shape() != [n, a] {
-            return Err(PyValueError::new_err(format!(
-                "actions have shape {:?}, expected ({n}, {a})",
-                actions.shape()
-            )));
-        }
-        let actions = actions.as_slice()?;
+    ) -> Result<()> {
         let (mask, speeds, seeds) = (
             reset_mask.as_slice()?,
             speeds.as_slice()?,
             seeds.as_slice()?,
         );
-        check_len("reset_mask", mask.len(), n)?;
-        check_len("speeds", speeds.len(), n)?;
-        check_len("seeds", seeds.len(), n)?;
-        check_len("obs", obs.len(), n * d)?;
-        check_len("rewards", rewards.len(), n)?;
-        check_len("terminated", terminated.len(), n)?;
-        check_len("stats", stats.len(), n * STATS)?;
-        for (i, row) in actions.chunks(a).enumerate() {
-            if !mask[i] {
-                EnvCore::check_action(row)
-                    .map_err(|m| PyValueError::new_err(format!("environment {i}: {m}")))?;
-            }
-        }
-        let obs = obs.as_slice_mut()?;
-        let rewards = rewards.as_slice_mut()?;
-        let terminated = terminated.as_slice_mut()?;
-        let stats = stats.as_slice_mut()?;
-        let envs = &mut self.envs;
-        type Item<'a> = (
-            (
-                (
-                    ((&'a mut EnvCore, &'a mut [f32]), &'a mut [f64]),
-                    &'a mut f64,
-                ),
-                &'a mut bool,
-            ),
-            usize,
-        );
-        let run = |(((((env, o), s), r), t), i): Item<'_>| -> Result<(), ConfigError> {
-            if mask[i] {
-                env.reset(speeds[i], seeds[i])?;
-                *r = 0.0;
-                *t = false;
-            } else {
-                let out = env.step(&actions[i * a..(i + 1) * a])?;
-                *r = out.reward;
-                *t = out.terminated;
-            }
-            env.write_obs(o);
-            env.write_stats(s);
-            Ok(())
-        };
-        let result: Result<(), ConfigError> = py.allow_threads(|| {
-            if n == 1 {
-                envs.iter_mut()
-                    .zip(obs.chunks_mut(d))
-                    .zip(stats.chunks_mut(STATS))
-                    .zip(rewards.iter_mut())
-                    .zip(terminated.iter_mut())
-                    .zip(0..n)
-                    .try_for_each(run)
-            } else {
-                envs.par_iter_mut()
-                    .zip(obs.par_chunks_mut(d))
-                    .zip(stats.par_chunks_mut(STATS))
-                    .zip(rewards.par_iter_mut())
-                    .zip(terminated.par_iter_mut())
-                    .zip(0..n)
-                    .try_for_each(run)
-            }
-        });
-        result.map_err(value_error)
+        self.run(py, Some(actions.as_slice()?), mask, speeds, seeds)
     }
 
     /// Summary of environment `i`'s episode so far (dict, as `simulate` returns).
-    fn summary<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyAny>> {
-        let e = self.check_index(i)?;
-        let text = serde_json::to_string(&e.simulation().summary())
-            .map_err(|e| PyValueError::new_err(format!("summary serialisation: {e}")))?;
-        json_to_py(py, &text)
+    fn summary<'py>(&self, py: Python<'py>, i: usize) -> Result<Bound<'py, PyAny>> {
+        to_py(py, &self.episode(i)?.simulation().summary())
+    }
+
+    /// The resolved configuration of environment `i`'s current episode (dict).
+    fn episode_params<'py>(&self, py: Python<'py>, i: usize) -> Result<Bound<'py, PyAny>> {
+        to_py(py, self.episode(i)?.params())
     }
 
     /// Coil voltages V_k (V) of environment `i`.
-    fn voltages<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        Ok(PyArray1::from_vec(py, self.check_index(i)?.voltages()))
+    fn voltages<'py>(&self, py: Python<'py>, i: usize) -> Result<Bound<'py, PyArray1<f64>>> {
+        Ok(PyArray1::from_vec(py, self.episode(i)?.voltages()))
     }
 
-    /// What a side view needs, for environment `i`: sample positions x (m) along the span,
-    /// the deflection u_d(x) there (m, positive downward), each vehicle's position (m), gap (m)
-    /// and on-span flag.
-    #[allow(clippy::type_complexity)]
-    fn render_data<'py>(
+    /// Side view of environment `i` sampled at `points` positions (dict: x, deflection,
+    /// position, gap, on_span).
+    fn side_view<'py>(
         &self,
         py: Python<'py>,
         i: usize,
         points: usize,
-    ) -> PyResult<(
-        Bound<'py, PyArray1<f64>>,
-        Bound<'py, PyArray1<f64>>,
-        Bound<'py, PyArray1<f64>>,
-        Bound<'py, PyArray1<f64>>,
-        Bound<'py, PyArray1<bool>>,
-    )> {
-        let e = self.check_index(i)?;
-        let sim = e.simulation();
-        let m = sim.model();
-        let length = m.guideway.length;
-        let points = points.max(2);
-        let xs: Vec<f64> = (0..points)
-            .map(|j| length * j as f64 / (points - 1) as f64)
-            .collect();
-        let u: Vec<f64> = xs.iter().map(|&x| sim.deflection_at(x)).collect();
-        let t = sim.time();
-        let pos: Vec<f64> = (0..m.count).map(|k| m.position(k, t)).collect();
-        let maglev = self.cfg.maglev;
-        let gaps: Vec<f64> = (0..m.count)
-            .map(|k| if maglev { sim.gap(k) } else { m.vehicle.h0 })
-            .collect();
-        let on: Vec<bool> = (0..m.count).map(|k| sim.on_span(k)).collect();
-        Ok((
-            PyArray1::from_vec(py, xs),
-            PyArray1::from_vec(py, u),
-            PyArray1::from_vec(py, pos),
-            PyArray1::from_vec(py, gaps),
-            PyArray1::from_vec(py, on),
-        ))
+    ) -> Result<Bound<'py, PyAny>> {
+        to_py(py, &self.env.side_view(self.episode(i)?, points))
     }
 }
 
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
-    m.add("KI_RANGE", KI_RANGE)?;
-    m.add("ZETA_RANGE", ZETA_RANGE)?;
-    m.add("STATS", STATS)?;
-    m.add(
-        "PRESETS",
-        maglev_env::params::PRESETS
-            .iter()
-            .map(|s| s.to_string())
-            .collect::<Vec<_>>(),
-    )?;
+    m.add("ConfigError", py.get_type::<ConfigError>())?;
+    m.add("KI_RANGE", rl::KI_RANGE)?;
+    m.add("ZETA_RANGE", rl::ZETA_RANGE)?;
+    m.add("PRESETS", maglev_env::params::PRESETS.to_vec())?;
+    m.add("STAT_NAMES", rl::stat_names())?;
+    m.add("STATUS_NAMES", rl::status_names())?;
+    m.add("OPTIONS", pythonize(py, &EnvOptions::default())?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(params, m)?)?;
     m.add_function(wrap_pyfunction!(gains_from_action, m)?)?;

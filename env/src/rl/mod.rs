@@ -29,7 +29,7 @@ pub mod stats;
 pub use action::{gains_from_action, ActionError, KI_RANGE, ZETA_RANGE};
 pub use env::{Env, EnvSpec, Episode, EpisodeStart, Error, SideView, Step, Transition};
 pub use observation::ObservationSpec;
-pub use options::{ActionMode, EnvOptions, Override, Overrides, SpeedOption};
+pub use options::{configure, ActionMode, EnvOptions, Override, Overrides, SpeedOption};
 pub use reward::{RewardTerms, RewardWeights};
 pub use stats::{stat_names, status_names, Stat, STATS, STATUSES};
 

@@ -232,14 +232,19 @@ pub(crate) fn finite_in(field: &str, x: f64, lo: f64, hi: f64) -> Result<(), Con
     }
 }
 
+/// The configuration `preset` with the overrides `config`, validated.
+pub fn configure(preset: &str, config: Option<&Overrides>) -> Result<Params, ConfigError> {
+    let values = match config {
+        Some(o) => o.assignments()?,
+        None => Vec::new(),
+    };
+    Params::preset(preset)?.with_values(&values)
+}
+
 impl EnvOptions {
     /// The episode configuration: preset, overrides, law and irregularity, validated.
     pub fn params(&self) -> Result<Params, ConfigError> {
-        let values = match &self.config {
-            Some(o) => o.assignments()?,
-            None => Vec::new(),
-        };
-        let mut p = Params::preset(&self.preset)?.with_values(&values)?;
+        let mut p = configure(&self.preset, self.config.as_ref())?;
         if let Some(law) = self.law {
             p.control.law = law;
         }
