@@ -736,6 +736,11 @@ fn int_range(field: &str, x: usize, lo: usize, hi: usize) -> Result<(), ConfigEr
     }
 }
 
+/// `x` finite and in [lo, hi], else an error naming `field` (the rule of [`Params::validate`]).
+pub(crate) fn finite_in(field: &str, x: f64, lo: f64, hi: f64) -> Result<(), ConfigError> {
+    range(field, x, lo, hi)
+}
+
 /// Optional keys that an override may reset to "derived" (`None`).
 const DERIVED_KEYS: &[&str] = &["control.kp", "vehicle.p0", "solver.t_end"];
 

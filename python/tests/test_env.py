@@ -1,3 +1,4 @@
+import inspect
 import math
 import warnings
 
@@ -287,3 +288,46 @@ def test_bad_reset_options():
         env.reset(options={"speed_kmh": float("nan")})
     with pytest.raises(ValueError, match="only 'speed_kmh'"):
         env.reset(options={"sped": 3})
+
+
+def test_config_error_carries_field_value_allowed():
+    with pytest.raises(maglev_gym.ConfigError) as e:
+        MaglevEnv(a_rst=-1.0)
+    assert isinstance(e.value, ValueError)
+    assert (e.value.field, e.value.value) == ("a_rst", "-1")
+    assert "finite number" in e.value.allowed and "a_rst" in str(e.value)
+    with pytest.raises(maglev_gym.ConfigError) as e:
+        MaglevEnv(action_mode="torque")
+    assert e.value.field == "action_mode" and e.value.value == "'torque'"
+    assert "gains" in e.value.allowed and "voltage" in e.value.allowed
+    with pytest.raises(maglev_gym.ConfigError) as e:
+        maglev_gym.simulate("resonance", {"train": {"count": 0}})
+    assert e.value.field == "train.count"
+
+
+def test_options_are_spelled_once():
+    """The signature's options are Rust's, with Rust's defaults."""
+    sig = inspect.signature(MaglevEnv.__init__).parameters
+    options = {k: p.default for k, p in sig.items() if k not in ("self", "render_mode")}
+    assert options == maglev_gym.OPTIONS
+    env = MaglevEnv(speed_kmh=300, config={"train.count": 2})
+    assert env.core.options["speed_kmh"] == 300.0
+    assert env.core.options["config"] == {"train.count": 2}
+
+
+def test_info_carries_the_reward_terms():
+    env = MaglevEnv()
+    _, info = env.reset(seed=0)
+    assert set(info) == set(maglev_gym.STAT_NAMES)
+    for t in range(60):
+        _, r, _, _, info = env.step(np.array([0.8, -0.9], np.float32))
+        terms = info["cost_acceleration"] + info["cost_exceedance"] + info["cost_effort"]
+        assert r == -info["cost"] == -min(terms, 10.0)
+        assert info["failure_penalty"] == 0.0 and info["steps"] == t + 1
+    env = MaglevEnv(law="paper")
+    env.reset(seed=0)
+    done = False
+    while not done:
+        _, r, done, _, info = env.step(np.zeros(2, np.float32))
+    assert info["status"] == "levitation_lost"
+    assert r == -info["failure_penalty"] and info["cost"] == 10.0

@@ -219,3 +219,14 @@ def test_vector_render():
     envs.reset(seed=0)
     frames = envs.render()
     assert len(frames) == 2 and frames[0].shape == (240, 640, 3)
+
+
+def test_vector_options_are_the_single_env_options():
+    envs = MaglevVectorEnv(2, speed_kmh=250.0, **SMALL)
+    single = MaglevEnv(speed_kmh=250.0, **SMALL)
+    assert envs.core.options == single.core.options
+    assert envs.core.spec == single.core.spec
+    with pytest.raises(maglev_gym.ConfigError, match="unknown field"):
+        MaglevVectorEnv(2, speed=250.0)
+    _, info = envs.reset(seed=0)
+    assert set(k for k in info if not k.startswith("_")) == set(maglev_gym.STAT_NAMES)

@@ -4,7 +4,7 @@
 //! table, ...); [`EnvOptions::default`] gives every default and [`crate::rl::Env::new`]
 //! validates, so that an option is spelled here and in the caller's signature only.
 
-use crate::params::{ConfigError, ControlLaw, IrregularityKind, Params, PRESETS};
+use crate::params::{finite_in, ConfigError, ControlLaw, IrregularityKind, Params, PRESETS};
 use serde::de::{self, MapAccess, SeqAccess, Visitor};
 use serde::ser::SerializeMap;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
@@ -216,19 +216,6 @@ impl Default for EnvOptions {
             cost_cap: 10.0,
             loss_penalty: 100.0,
         }
-    }
-}
-
-/// `x` finite and in [lo, hi], else an error naming `field`.
-pub(crate) fn finite_in(field: &str, x: f64, lo: f64, hi: f64) -> Result<(), ConfigError> {
-    if x.is_finite() && x >= lo && x <= hi {
-        Ok(())
-    } else {
-        Err(ConfigError::new(
-            field,
-            x,
-            format!("a finite number in [{lo}, {hi}]"),
-        ))
     }
 }
 
