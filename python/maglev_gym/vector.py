@@ -3,7 +3,7 @@ over the cores (rayon)."""
 
 from __future__ import annotations
 
-from typing import Any, List, Mapping, Optional, Sequence, Tuple, Union
+from typing import Any, List, Optional, Sequence, Tuple, Union
 
 import gymnasium as gym
 import numpy as np
