@@ -18,7 +18,7 @@ from typing import Any, Mapping, Optional
 import gymnasium
 
 from . import _core
-from ._config import OPTIONS, STAT_NAMES, STATUS_NAMES
+from ._config import OPTIONS, STAT_NAMES, STATUS_NAMES, plain
 from ._core import KI_RANGE, PRESETS, ZETA_RANGE, ConfigError, gains_from_action
 from .env import MaglevEnv
 from .vector import MaglevVectorEnv
@@ -48,12 +48,12 @@ __all__ = [
 def simulate(preset: str = "resonance", overrides: Optional[Mapping[str, Any]] = None) -> dict:
     """Run one passage with constant gains (``maglev_env::simulate``, as ``trainer simulate
     --json``): returns the summary dict (status, a_v_max, a_g_max, u_mid_max, gap_min, ...)."""
-    return _core.simulate(preset, dict(overrides) if overrides is not None else None)
+    return _core.simulate(preset, plain(overrides))
 
 
 def params(preset: str = "resonance", overrides: Optional[Mapping[str, Any]] = None) -> dict:
     """The resolved configuration (preset + overrides) as a nested dict."""
-    return _core.params(preset, dict(overrides) if overrides is not None else None)
+    return _core.params(preset, plain(overrides))
 
 
 def _register() -> None:

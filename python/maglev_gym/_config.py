@@ -27,9 +27,21 @@ STAT_STEPS: int = STAT_NAMES.index("steps")
 _STATUS = np.array(STATUS_NAMES, dtype=object)
 
 
+def plain(value: Any) -> Any:
+    """``value`` with numpy scalars and arrays (in dicts, lists and tuples too) as Python
+    numbers and lists, which is what the conversion to Rust reads."""
+    if isinstance(value, (np.generic, np.ndarray)):
+        return value.tolist()
+    if isinstance(value, Mapping):
+        return {k: plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return type(value)(plain(v) for v in value)
+    return value
+
+
 def pick_options(arguments: Mapping[str, Any]) -> Dict[str, Any]:
-    """The environment options among ``arguments`` (a signature's locals)."""
-    return {name: arguments[name] for name in OPTIONS if name in arguments}
+    """The environment options among ``arguments`` (a signature's locals), as plain values."""
+    return {name: plain(arguments[name]) for name in OPTIONS if name in arguments}
 
 
 def stats_info(stats: np.ndarray) -> dict:

@@ -13,7 +13,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from . import _core
-from ._config import STAT_STEPS, as_actions, draw_episode, stats_info
+from ._config import STAT_STEPS, as_actions, draw_episode, plain, stats_info
 from .render import render_side_view
 
 __all__ = ["MaglevVectorEnv"]
@@ -69,7 +69,7 @@ class MaglevVectorEnv(VectorEnv):
             raise ValueError(f"max_episode_steps = {max_episode_steps!r}: expected None or >= 1")
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)):
             raise ValueError(f"num_envs = {num_envs!r}: expected an integer >= 1")
-        self._core = _core.Core(int(num_envs), options)
+        self._core = _core.Core(int(num_envs), plain(options))
         core = self._core
         spec = core.spec
         n = core.num_envs

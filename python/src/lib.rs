@@ -101,10 +101,12 @@ fn from_py<T: DeserializeOwned>(obj: &Bound<'_, PyAny>, what: &str) -> Result<T>
     serde_path_to_error::deserialize(&mut de).map_err(|e| {
         let path = e.path().to_string();
         let field = if path == "." { what.to_string() } else { path };
-        let first = field.split('.').next().unwrap_or_default().to_string();
-        let value = obj
-            .get_item(&first)
-            .unwrap_or_else(|_| obj.clone())
+        let value = match e.path().iter().next() {
+            Some(serde_path_to_error::Segment::Map { key }) => obj.get_item(key).ok(),
+            _ => None,
+        };
+        let value = value
+            .unwrap_or_else(|| obj.clone())
             .repr()
             .map_or_else(|_| "?".to_string(), |r| r.to_string());
         Error::Config(maglev_env::ConfigError::new(

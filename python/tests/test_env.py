@@ -331,3 +331,11 @@ def test_info_carries_the_reward_terms():
         _, r, done, _, info = env.step(np.zeros(2, np.float32))
     assert info["status"] == "levitation_lost"
     assert r == -info["failure_penalty"] and info["cost"] == 10.0
+
+
+def test_numpy_values_are_accepted():
+    a = MaglevEnv(speed_kmh=np.array([200.0, 300.0]), config={"train.count": np.int64(3)})
+    b = MaglevEnv(speed_kmh=(200.0, 300.0), config={"train.count": 3})
+    assert a.core.options == b.core.options
+    ref = maglev_gym.simulate("resonance", {"train.count": 3, "control.ki": 4.0})
+    assert maglev_gym.simulate("resonance", {"train.count": np.int64(3), "control.ki": np.float32(4.0)}) == ref
