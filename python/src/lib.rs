@@ -183,6 +183,28 @@ fn check_len(name: &str, got: usize, want: usize) -> Result<()> {
     Ok(())
 }
 
+/// Step `ep` with `action`, or reset it at `start` without one, then write its observation
+/// `o` and statistics `s`; returns the step.
+fn advance(
+    env: &Env,
+    ep: &mut Episode,
+    action: Option<&[f32]>,
+    start: EpisodeStart,
+    o: &mut [f32],
+    s: &mut [f64],
+) -> std::result::Result<Option<rl::Step>, rl::Error> {
+    let step = match action {
+        Some(action) => Some(env.step(ep, action)?),
+        None => {
+            env.reset(ep, start)?;
+            None
+        }
+    };
+    env.observation(ep, o);
+    env.stats(ep, s);
+    Ok(step)
+}
+
 impl Core {
     fn episode(&self, i: usize) -> Result<&Episode> {
         let n = self.episodes.len();
@@ -223,27 +245,22 @@ impl Core {
         let (rewards, terminated) = (rewards.as_slice_mut()?, terminated.as_slice_mut()?);
         let env = &self.env;
         let run = |(i, ((((ep, o), s), r), t)): Row<'_>| -> std::result::Result<(), rl::Error> {
-            match actions {
-                Some(actions) if !reset[i] => {
-                    let step = env.step(ep, &actions[i * a..(i + 1) * a])?;
-                    (*r, *t) = (step.reward, step.terminated);
-                }
+            let action = match actions {
+                Some(actions) if !reset[i] => Some(&actions[i * a..(i + 1) * a]),
                 None if !reset[i] => return Ok(()),
-                _ => {
-                    let start = EpisodeStart {
-                        speed_kmh: speeds[i],
-                        seed: seeds[i],
-                    };
-                    env.reset(ep, start)?;
-                    // A reset step (next-step autoreset) reports reward 0, not terminated;
-                    // a plain reset leaves the last step's reward and termination.
-                    if actions.is_some() {
-                        (*r, *t) = (0.0, false);
-                    }
-                }
+                _ => None,
+            };
+            let start = EpisodeStart {
+                speed_kmh: speeds[i],
+                seed: seeds[i],
+            };
+            match advance(env, ep, action, start, o, s)? {
+                Some(step) => (*r, *t) = (step.reward, step.terminated),
+                // A reset step (next-step autoreset) reports reward 0, not terminated; a
+                // plain reset leaves the last step's reward and termination.
+                None if actions.is_some() => (*r, *t) = (0.0, false),
+                None => {}
             }
-            env.observation(ep, o);
-            env.stats(ep, s);
             Ok(())
         };
         let episodes = &mut self.episodes;
@@ -336,12 +353,19 @@ impl Core {
     /// Step environment 0 with `action` (float32, act_dim); writes row 0 and returns
     /// (reward, terminated).
     fn step1(&mut self, py: Python<'_>, action: PyReadonlyArray1<'_, f32>) -> Result<(f64, bool)> {
-        self.run(py, Some(action.as_slice()?), &[false], &[0.0], &[0])?;
-        let (r, t) = (
-            self.rewards.bind(py).readonly(),
-            self.terminated.bind(py).readonly(),
+        let action = action.as_slice()?;
+        let (mut obs, mut stats) = (
+            self.obs.bind(py).readwrite(),
+            self.stats.bind(py).readwrite(),
         );
-        Ok((r.as_slice()?[0], t.as_slice()?[0]))
+        let (o, s) = (obs.as_slice_mut()?, stats.as_slice_mut()?);
+        let (env, ep) = (&self.env, &mut self.episodes[0]);
+        let unused = EpisodeStart {
+            speed_kmh: 0.0,
+            seed: 0,
+        };
+        let step = py.detach(|| advance(env, ep, Some(action), unused, o, s))?;
+        Ok(step.map_or((0.0, true), |s| (s.reward, s.terminated)))
     }
 
     /// Reset the environments where `mask` is true with their speed and seed (the others
