@@ -4,7 +4,9 @@
 //! rayon pool for more than one environment.
 
 use maglev_env::rl::{self, Env, EnvOptions, Episode, EpisodeStart, Overrides, STATS};
-use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
+use numpy::{
+    PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
+};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -396,6 +398,12 @@ impl Core {
         speeds: PyReadonlyArray1<'_, f64>,
         seeds: PyReadonlyArray1<'_, u64>,
     ) -> Result<()> {
+        let want = [self.episodes.len(), self.env.spec().act_dim];
+        if actions.shape() != want {
+            let got = actions.shape();
+            let msg = format!("actions have shape {got:?}, expected {want:?}");
+            return Err(PyValueError::new_err(msg).into());
+        }
         let (mask, speeds, seeds) = (
             reset_mask.as_slice()?,
             speeds.as_slice()?,

@@ -9,8 +9,7 @@
 //!
 //! ```
 //! use maglev_env::rl::{Env, EnvOptions, EpisodeStart};
-//! let options = EnvOptions { speed_kmh: None, ..EnvOptions::default() };
-//! let env = Env::new(options).unwrap();
+//! let env = Env::new(EnvOptions::default()).unwrap();
 //! let mut episode = env.initial();
 //! env.reset(&mut episode, EpisodeStart { speed_kmh: 360.0, seed: 0 }).unwrap();
 //! let mut obs = vec![0.0f32; env.spec().observation.len()];
