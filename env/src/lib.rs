@@ -26,6 +26,7 @@ pub mod guideway;
 pub mod irregularity;
 pub mod metrics;
 pub mod params;
+pub mod rl;
 pub mod simulation;
 pub mod solver;
 pub mod vehicle;

@@ -18,8 +18,8 @@ from typing import Any, Mapping, Optional
 import gymnasium
 
 from . import _core
-from ._config import STATUS_NAMES
-from ._core import KI_RANGE, PRESETS, ZETA_RANGE, gains_from_action
+from ._config import OPTIONS, STAT_NAMES, STATUS_NAMES, plain
+from ._core import KI_RANGE, PRESETS, ZETA_RANGE, ConfigError, gains_from_action
 from .env import MaglevEnv
 from .vector import MaglevVectorEnv
 
@@ -30,8 +30,11 @@ ENV_ID = "Maglev-v0"
 __all__ = [
     "ENV_ID",
     "KI_RANGE",
+    "OPTIONS",
     "PRESETS",
+    "STAT_NAMES",
     "STATUS_NAMES",
+    "ConfigError",
     "ZETA_RANGE",
     "MaglevEnv",
     "MaglevVectorEnv",
@@ -45,12 +48,12 @@ __all__ = [
 def simulate(preset: str = "resonance", overrides: Optional[Mapping[str, Any]] = None) -> dict:
     """Run one passage with constant gains (``maglev_env::simulate``, as ``trainer simulate
     --json``): returns the summary dict (status, a_v_max, a_g_max, u_mid_max, gap_min, ...)."""
-    return _core.simulate(preset, dict(overrides) if overrides is not None else None)
+    return _core.simulate(preset, plain(overrides))
 
 
 def params(preset: str = "resonance", overrides: Optional[Mapping[str, Any]] = None) -> dict:
     """The resolved configuration (preset + overrides) as a nested dict."""
-    return _core.params(preset, dict(overrides) if overrides is not None else None)
+    return _core.params(preset, plain(overrides))
 
 
 def _register() -> None:
