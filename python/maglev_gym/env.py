@@ -28,8 +28,11 @@ class MaglevEnv(gym.Env[np.ndarray, np.ndarray]):
     (t_end = (L + N d) / v). The agent acts every ``control_period`` (10 ms of simulated time by
     default, i.e. 10 Newmark steps per environment step). The default ``resonance`` preset is
     Section 5.2 of the paper: 12 vehicles at d = 25 m over a 30 m span, 360 km/h (resonance),
-    with the ``gap-feedback`` control law (the paper's pure flux PI, ``law="paper"``, is open-loop
-    unstable and loses levitation after about 0.7 s).
+    with the ``ems`` control law: the paper's PI on the flux error as the inner loop plus gap,
+    gap-rate, accelerometer, car-body velocity and gap-integral feedback whose gains follow from
+    (Kp, Ki) by a pole-placement rule (``docs/model.md`` 5.3), through a coil amplifier limited
+    to 440 V. The paper's pure flux PI, ``law="paper"``, is open-loop unstable and loses
+    levitation after about 0.7 s.
 
     ## Action Space
 
@@ -121,9 +124,13 @@ class MaglevEnv(gym.Env[np.ndarray, np.ndarray]):
     * ``speed_kmh``: ``None`` (the configuration's speed), a fixed speed, or a ``(low, high)``
       range sampled per episode (km/h).
     * ``irregularity``: ``"none"`` (default: the configuration's, smooth in every preset) or
-      ``"psd"``.
-    * ``law``: ``None`` (the configuration's, ``gap-feedback`` in every preset) or a law name
-      (``"paper"``, ``"gap-feedback"``).
+      ``"psd"``: the paper's irregular guideway, a fresh realisation per episode of the PSD of
+      Eq. 26 as printed (Av = 1.5e-7 m rad, Omega_r = 2.06e-6 rad/m, Omega_c = 0.825 rad/m) over
+      wavelengths 1-100 m (sigma_r = 1.55 mm). Under the default law and gains the gap stays
+      within (0.3, 1.7) h0 up to 450 km/h (Ki >= 2.28; 250 km/h at Ki = 0.25); faster it can
+      leave that band or lose levitation (``docs/model.md`` 5.7).
+    * ``law``: ``None`` (the configuration's, ``ems`` in the ``resonance`` and ``tr06`` presets)
+      or a law name (``"ems"``, ``"paper"``, ``"gap-feedback"``).
     * ``a_rst``: prescribed car-body acceleration (m/s^2), default 0.10.
     * ``control_period``: simulated seconds per environment step, a multiple of dt (default 0.01).
     * ``action_mode``: ``"gains"`` (default) or ``"voltage"``; ``voltage_limit`` (V, default 5).

@@ -102,5 +102,5 @@ def test_public_api():
         assert hasattr(maglev_gym, name), name
     assert maglev_gym.PRESETS == ["resonance", "tr06", "biggs"]
     p = maglev_gym.params("resonance", {"train": {"count": 6}})
-    assert p["train"]["count"] == 6 and p["control"]["law"] == "gap-feedback"
+    assert p["train"]["count"] == 6 and p["control"]["law"] == "ems"
     assert maglev_gym.__version__ == "0.1.0"
