@@ -65,6 +65,9 @@ pub struct Controller {
     pub rule: Option<EmsRule>,
     /// The levitation bandwidth omega_L (rad/s) the `ems` rule placed, else 0.
     pub bandwidth: f64,
+    /// Cut-off wavelength lambda_c (m) of the `ems` rail filter; 0 when the law uses the
+    /// measured gap directly (`paper`, `gap-feedback`, or `ems` with the filter off).
+    pub track_wavelength: f64,
 }
 
 impl Controller {
@@ -91,9 +94,21 @@ impl Controller {
             v_max: c.v_max,
             rule,
             bandwidth: 0.0,
+            track_wavelength: if c.law == ControlLaw::Ems {
+                c.track_wavelength
+            } else {
+                0.0
+            },
         };
         controller.set_pi(&Vehicle::new(p), controller.kp, controller.ki);
         controller
+    }
+
+    /// The rail filter's natural frequency omega_f = 2 pi v / lambda_c (rad/s) at `speed`
+    /// (m/s), or `None` when the law uses the measured gap directly.
+    pub fn rail_filter_frequency(&self, speed: f64) -> Option<f64> {
+        (self.track_wavelength > 0.0)
+            .then(|| 2.0 * std::f64::consts::PI * speed / self.track_wavelength)
     }
 
     /// Set Kp, Ki and re-derive the `ems` outer gains from them (the other laws keep theirs).
@@ -132,7 +147,7 @@ pub fn ems_gains(vehicle: &Vehicle, rule: &EmsRule, kp: f64, ki: f64) -> (OuterG
         kd: (1.0 - rule.rate_blend) * k_rate,
         kv: rule.rate_blend * k_rate,
         ka: (a3 * big_gamma - v.r0 * v.h0 - kp) / c1,
-        kb: rule.body_feedback * k_rate,
+        kb: rule.body_feedback * a0 * big_gamma / c1,
         ki_gap: a0 * big_gamma / c1,
     };
     (gains, w)
@@ -342,9 +357,8 @@ mod tests {
             .filter(|z| (z.re + c.bandwidth).hypot(z.im) < 0.05 * c.bandwidth)
             .collect();
         assert_eq!(near.len(), 4, "{:?} vs -{}", r.roots, c.bandwidth);
-        assert!(
-            (c.bandwidth - (120.0 * (2.28 / p.gamma0_inductance()).sqrt()).sqrt()).abs() < 1e-9
-        );
+        let omega_e = (2.28 / p.gamma0_inductance()).sqrt();
+        assert!((c.bandwidth - (p.control.omega_0 * omega_e).sqrt()).abs() < 1e-9);
     }
 
     #[test]

@@ -164,9 +164,15 @@ pub struct ControlParams {
     /// Share of the `ems` levitation damping taken from the magnet's absolute velocity
     /// (integrated accelerometer) instead of the measured gap rate, in [0, 1].
     pub rate_blend: f64,
-    /// `ems` car-body absolute-velocity gain as a multiple of the total levitation damping gain
-    /// (dimensionless; 0 switches the car-body feedback off).
+    /// `ems` car-body feedback beta (s): the gap integrator integrates dh + beta y2', so the gap
+    /// set-point follows -beta times the car-body velocity and kv beta adds to the suspension
+    /// damping cv (beta = cv / kv doubles it); 0 switches it off.
     pub body_feedback: f64,
+    /// Cut-off wavelength lambda_c (m) of the `ems` rail filter: the law acts on the gap to a
+    /// rail position low-passed at omega_f = 2 pi v / lambda_c (second order, damping 1/sqrt 2),
+    /// so the magnet follows the long wavelengths and the gap absorbs the short ones
+    /// (`docs/model.md` 5.4); 0 switches the filter off.
+    pub track_wavelength: f64,
     /// Coil amplifier voltage limit V_max (V): the commanded voltage is clipped to
     /// [-V_max, V_max], with anti-windup of every integrator (`docs/model.md` 5.6).
     pub v_max: f64,
@@ -265,6 +271,7 @@ pub const SECTION_KEYS: &[(&str, &[&str])] = &[
             "omega_0",
             "rate_blend",
             "body_feedback",
+            "track_wavelength",
             "v_max",
         ],
     ),
@@ -382,9 +389,11 @@ impl Params {
                 zeta: 0.4,
                 kg,
                 kd,
-                omega_0: 120.0,
+                omega_0: 1000.0,
                 rate_blend: 0.5,
-                body_feedback: 1.0,
+                // 0.4 cv / kv: kv beta adds 40 % to the suspension damping (`docs/model.md` 5.3).
+                body_feedback: 0.02,
+                track_wavelength: 20.0,
                 v_max: DEFAULT_V_MAX,
             },
             irregularity: default_irregularity(),
@@ -433,10 +442,10 @@ impl Params {
                 kd,
                 omega_0: 60.0,
                 rate_blend: 0.5,
-                // The TR06 magnet (4000 kg) outweighs its car body (3700 kg): body-velocity
-                // feedback of the resonance preset's sign lowers the car-body damping below
-                // the passive 0.299; -0.5 raises it to 0.307 (`docs/model.md` 5.3).
-                body_feedback: -0.5,
+                // kv beta adds 16 % to the suspension damping (`docs/model.md` 5.3).
+                body_feedback: 0.02,
+                // The 8 mm gap cannot absorb the wavelengths a rail filter leaves: off.
+                track_wavelength: 0.0,
                 v_max: DEFAULT_V_MAX,
             },
             irregularity: default_irregularity(),
@@ -545,8 +554,9 @@ impl Params {
         range("control.kd", c.kd, 0.0, 1e9)?;
         range("control.omega_0", c.omega_0, 1e-3, 1e4)?;
         range("control.rate_blend", c.rate_blend, 0.0, 1.0)?;
-        range("control.body_feedback", c.body_feedback, -100.0, 100.0)?;
+        range("control.body_feedback", c.body_feedback, 0.0, 10.0)?;
         range("control.v_max", c.v_max, 1e-3, 1e12)?;
+        range("control.track_wavelength", c.track_wavelength, 0.0, 1e4)?;
         let r = &self.irregularity;
         non_negative("irregularity.av", r.av)?;
         positive("irregularity.omega_r", r.omega_r)?;

@@ -124,6 +124,12 @@ pub struct Simulation {
     k_sat: Mat3,
     m_inv_sat: Mat3,
     k_eq_inv_sat: Mat3,
+    /// Rail filter per vehicle (`docs/model.md` 5.4): the low-passed rail position rho_f
+    /// (m, positive down) and its rates, committed and trial.
+    rail: Vec<[f64; 3]>,
+    rail1: Vec<[f64; 3]>,
+    /// Rail filter constants (omega_f^2, 2 zeta_f omega_f, 1 / K_eq), when the filter is on.
+    rail_filter: Option<[f64; 3]>,
     /// Amplifier state per vehicle: 0 linear, +1 / -1 held at +V_max / -V_max.
     saturation: Vec<i8>,
     /// Largest |V| over the committed steps (V).
@@ -203,6 +209,9 @@ impl Simulation {
             m_sat,
             c_sat,
             k_sat,
+            rail: vec![[0.0; 3]; n],
+            rail1: vec![[0.0; 3]; n],
+            rail_filter: None,
             saturation: vec![0; n],
             v_max_used: 0.0,
             saturated_steps: 0,
@@ -241,6 +250,7 @@ impl Simulation {
             model,
         };
         sim.rebuild_matrices();
+        sim.rebuild_rail_filter();
         sim.update_contacts_committed();
         sim.start_on_profile();
         sim.update_contacts_committed();
@@ -254,6 +264,13 @@ impl Simulation {
     /// mass sits at -r(x_k(0)) and moves along the profile with -v r'(x_k(0)), so the gap is h0
     /// and its rate zero (no start-up transient). On a smooth guideway this is the rest state.
     fn start_on_profile(&mut self) {
+        for k in 0..self.model.count {
+            // The rail filter starts settled on the rail under the vehicle.
+            let c = self.contact[k];
+            let rate = c.u_rate - c.r_rate;
+            let damping = self.rail_filter.map_or(0.0, |f| f[1]);
+            self.rail[k] = [c.u - c.r, rate, -damping * rate];
+        }
         let dofs: &[usize] = match self.model.vehicle.model {
             VehicleModel::Maglev => &[0, 1],
             VehicleModel::SprungMass => &[1],
@@ -347,6 +364,41 @@ impl Simulation {
     /// accelerations afterwards.
     fn step_voltage(&mut self, k: usize, jump: f64) {
         self.ud[3 * k + 2] -= jump / self.model.vehicle.inductance;
+    }
+
+    /// The rail filter rho_f'' + 2 zeta_f omega_f rho_f' + omega_f^2 rho_f = omega_f^2 rho,
+    /// zeta_f = 1 / sqrt 2, integrated by the same Newmark rule (`docs/model.md` 5.4).
+    fn rebuild_rail_filter(&mut self) {
+        let nm = self.model.newmark;
+        self.rail_filter = self
+            .controller
+            .rail_filter_frequency(self.model.speed)
+            .filter(|_| self.model.vehicle.model == VehicleModel::Maglev)
+            .map(|w| {
+                let (stiffness, damping) = (w * w, std::f64::consts::SQRT_2 * w);
+                [
+                    stiffness,
+                    damping,
+                    1.0 / (nm.a0 + nm.a1 * damping + stiffness),
+                ]
+            });
+    }
+
+    /// Correct the trial rail filter of every vehicle to the rail under it (the filter is
+    /// linear and driven by the guideway only: one correction solves it exactly).
+    fn correct_rail_filter(&mut self) {
+        let Some([stiffness, damping, k_eq_inv]) = self.rail_filter else {
+            return;
+        };
+        let nm = self.model.newmark;
+        for (r, c) in self.rail1.iter_mut().zip(&self.contact) {
+            let rho = c.u - c.r;
+            let unbalanced = stiffness * rho - (r[2] + damping * r[1] + stiffness * r[0]);
+            let d = unbalanced * k_eq_inv;
+            r[0] += d;
+            r[1] += nm.a1 * d;
+            r[2] += nm.a0 * d;
+        }
     }
 
     fn rebuild_matrices(&mut self) {
@@ -550,12 +602,17 @@ impl Simulation {
             (self.u1[j], self.ud1[j], self.udd1[j]) =
                 nm.predict(self.u[j], self.ud[j], self.udd[j]);
         }
+        for (trial, r) in self.rail1.iter_mut().zip(&self.rail) {
+            let (a, b, c) = nm.predict(r[0], r[1], r[2]);
+            *trial = [a, b, c];
+        }
         let tol2 = model.params.solver.tolerance.powi(2);
         let mut converged = false;
         let mut norm2 = 0.0;
         for _ in 0..model.params.solver.max_iterations {
             self.iterations += 1;
             self.update_contacts(&model, true);
+            self.correct_rail_filter();
             norm2 = self.correct_vehicles(&model) + self.correct_guideway(&model);
             if !norm2.is_finite() {
                 break;
@@ -572,6 +629,7 @@ impl Simulation {
         std::mem::swap(&mut self.u, &mut self.u1);
         std::mem::swap(&mut self.ud, &mut self.ud1);
         std::mem::swap(&mut self.udd, &mut self.udd1);
+        std::mem::swap(&mut self.rail, &mut self.rail1);
         self.time = t1;
         self.step_index += 1;
         self.update_contacts(&model, false);
@@ -612,7 +670,12 @@ impl Simulation {
     /// voltage step, e' jumps by -kd dh' / Gamma0 (`docs/model.md`, "Support kinks"). Without
     /// this impulse the velocity form would silently bias the voltage by kd dh'.
     fn apply_support_kinks(&mut self, model: &Model) {
-        let kd = self.controller.outer.kd;
+        // The rail filter's rate is continuous: a filtered law sees no kink.
+        let kd = if self.rail_filter.is_some() {
+            0.0
+        } else {
+            self.controller.outer.kd
+        };
         if kd == 0.0 || model.vehicle.model != VehicleModel::Maglev {
             return;
         }
@@ -672,8 +735,8 @@ impl Simulation {
         let model = &self.model;
         let s = 3 * k..3 * k + 3;
         let (u, ud, udd) = (&self.u[s.clone()], &self.ud[s.clone()], &self.udd[s]);
-        let f_law = self.pseudo_force(model, k, u, ud, false);
-        let f_open = self.pseudo_force(model, k, u, ud, true);
+        let f_law = self.pseudo_force(model, k, (u, ud), false, false);
+        let f_open = self.pseudo_force(model, k, (u, ud), true, false);
         let mut rate = f_open[2] - f_law[2];
         for j in 0..3 {
             rate += (self.m[2][j] - self.m_sat[2][j]) * udd[j]
@@ -768,9 +831,17 @@ impl Simulation {
     }
 
     /// The pseudo-forces {f_vk} of Eq. 12e (as implemented, `docs/model.md` 4-5) for vehicle k
-    /// at displacement `u`, velocity `ud`; `open` for a coil at its voltage limit (no law).
+    /// at displacement `u`, velocity `ud`; `open` for a coil at its voltage limit (no law);
+    /// `trial` to read the trial rail filter.
     #[inline]
-    fn pseudo_force(&self, model: &Model, k: usize, u: &[f64], ud: &[f64], open: bool) -> [f64; 3] {
+    fn pseudo_force(
+        &self,
+        model: &Model,
+        k: usize,
+        (u, ud): (&[f64], &[f64]),
+        open: bool,
+        trial: bool,
+    ) -> [f64; 3] {
         let v = &model.vehicle;
         let c = &self.contact[k];
         match v.model {
@@ -782,12 +853,27 @@ impl Simulation {
                 let gap_dev = y1 - c.u + c.r;
                 let gap_rate = y1d - c.u_rate + c.r_rate;
                 let f1 = -v.p0 * (e / v.gamma0).powi(2);
-                let mut f3 = (v.r0 * v.gamma0 - g.kg) * (c.r_rate - c.u_rate)
-                    - g.kd * (c.r_acc - c.u_acc)
-                    - v.r0 * (gap_dev * ed + gap_rate * e);
-                if g.ki_gap != 0.0 || g.ka != 0.0 {
-                    f3 += -g.ki_gap * (c.r - c.u)
-                        + g.ka * 2.0 * v.p0 / (v.m1 * v.gamma0 * v.gamma0) * e * ed;
+                let coil = -v.r0 * (gap_dev * ed + gap_rate * e);
+                let mut f3 = match (&self.rail_filter, open) {
+                    // The law on the filtered rail rho_f: its terms kg rho_f' + kd rho_f''
+                    // + kI rho_f; the coil's own back-emf sees the true gap.
+                    (Some(_), false) => {
+                        let r = if trial { &self.rail1[k] } else { &self.rail[k] };
+                        v.r0 * v.gamma0 * (c.r_rate - c.u_rate)
+                            + g.kg * r[1]
+                            + g.kd * r[2]
+                            + g.ki_gap * r[0]
+                            + coil
+                    }
+                    _ => {
+                        (v.r0 * v.gamma0 - g.kg) * (c.r_rate - c.u_rate)
+                            - g.kd * (c.r_acc - c.u_acc)
+                            - g.ki_gap * (c.r - c.u)
+                            + coil
+                    }
+                };
+                if g.ka != 0.0 {
+                    f3 += g.ka * 2.0 * v.p0 / (v.m1 * v.gamma0 * v.gamma0) * e * ed;
                 }
                 [f1, 0.0, f3]
             }
@@ -808,7 +894,13 @@ impl Simulation {
         for k in 0..model.count {
             let s = 3 * k..3 * k + 3;
             let open = self.saturation[k] != 0;
-            let f = self.pseudo_force(model, k, &self.u1[s.clone()], &self.ud1[s.clone()], open);
+            let f = self.pseudo_force(
+                model,
+                k,
+                (&self.u1[s.clone()], &self.ud1[s.clone()]),
+                open,
+                true,
+            );
             let (m, c, kk, k_eq_inv) = if open {
                 (&self.m_sat, &self.c_sat, &self.k_sat, &self.k_eq_inv_sat)
             } else {
@@ -879,7 +971,13 @@ impl Simulation {
         for k in 0..model.count {
             let s = 3 * k..3 * k + 3;
             let open = self.saturation[k] != 0;
-            let f = self.pseudo_force(&model, k, &self.u[s.clone()], &self.ud[s.clone()], open);
+            let f = self.pseudo_force(
+                &model,
+                k,
+                (&self.u[s.clone()], &self.ud[s.clone()]),
+                open,
+                false,
+            );
             let (m_inv, c, kk) = if open {
                 (&self.m_inv_sat, &self.c_sat, &self.k_sat)
             } else {

@@ -118,18 +118,14 @@ impl Vehicle {
                 let m = [
                     [self.m1, 0.0, 0.0],
                     [0.0, self.m2, 0.0],
-                    [
-                        g.kd + g.kv - acc * self.cv,
-                        g.kb + acc * self.cv,
-                        self.inductance,
-                    ],
+                    [g.kd + g.kv - acc * self.cv, acc * self.cv, self.inductance],
                 ];
                 let c = [
                     [self.cv, -self.cv, 0.0],
                     [-self.cv, self.cv, 0.0],
                     [
                         g.kg - self.r0 * self.gamma0 - acc * self.kv,
-                        acc * self.kv,
+                        g.kb + acc * self.kv,
                         kp + self.r0 * self.h0 + acc * force_per_flux,
                     ],
                 ];

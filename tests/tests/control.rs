@@ -189,6 +189,7 @@ fn irregular_guideway_sample_keeps_the_gap() {
             assert_within("resonance", kmh, ki, 1, omega_r);
         }
         assert_within("tr06", 400.0, 6.0, 2, omega_r);
+        assert_within("tr06", 600.0 - 150.0, 10.0, 3, omega_r);
     }
     // README's promise: `trainer simulate --set irregularity.kind=psd` is ok at 360 km/h.
     for seed in 0..8 {
@@ -196,14 +197,17 @@ fn irregular_guideway_sample_keeps_the_gap() {
     }
 }
 
-/// The whole grid of the issue: 100..600 km/h, Ki in {0.25, 2.28, 10} (TR06: its Ki = 6),
+/// The whole grid of the issue: 100..600 km/h, Ki in {0.25, 2.28, 10} (TR06 also its Ki = 6),
 /// five seeds, both Omega_r. Prints the worst gap per cell; asserts the region where the
 /// requirement is met today (`docs/model.md` 5.7) and that the rest is reported, not NaN.
 #[test]
-#[ignore = "slow: 720 passages on the irregular guideway (about 20 s in release)"]
+#[ignore = "slow: 770 passages on the irregular guideway (about 10 s in release)"]
 fn irregular_guideway_full_grid() {
     let mut failures = 0;
-    for (preset, kis) in [("resonance", vec![0.25, 2.28, 10.0]), ("tr06", vec![6.0])] {
+    for (preset, kis) in [
+        ("resonance", vec![0.25, 2.28, 10.0]),
+        ("tr06", vec![0.25, 2.28, 6.0, 10.0]),
+    ] {
         for omega_r in [2.06e-6, 0.0206] {
             for kmh in (100..=600).step_by(50) {
                 let mut line = format!("{preset} Omega_r {omega_r:e} {kmh:>3} km/h:");
@@ -216,7 +220,12 @@ fn irregular_guideway_full_grid() {
                         lo = lo.min(l);
                         hi = hi.max(h);
                     }
-                    let required = kmh <= 250 || (kmh <= 450 && (preset == "tr06" || ki >= 2.28));
+                    // Met everywhere on `resonance`; on `tr06` (8 mm gap) to 250 km/h at
+                    // Ki = 0.25, 400 km/h from Ki = 2.28 and 450 km/h from Ki = 6.
+                    let required = preset == "resonance"
+                        || kmh <= 250
+                        || (kmh <= 400 && ki >= 2.28)
+                        || (kmh <= 450 && ki >= 6.0);
                     if required {
                         assert!(
                             all_ok,
