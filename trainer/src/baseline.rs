@@ -18,6 +18,9 @@ pub struct DatabaseBaseline {
     a_v: Vec<Vec<Option<f64>>>,
     /// `kp[i][j]`: the database `Kp` at `speeds[i]`, `kis[j]`.
     kp: Vec<Vec<Option<f64>>>,
+    /// The database `Kp` of the largest `Ki` (mean over its `ok` rows): the fallback when no
+    /// gain is available at a speed.
+    kp_of_largest_ki: f64,
 }
 
 fn distinct(values: impl Iterator<Item = f64>) -> Vec<f64> {
@@ -27,10 +30,9 @@ fn distinct(values: impl Iterator<Item = f64>) -> Vec<f64> {
     v
 }
 
+/// The index of `x` in the sorted `values` it was taken from.
 fn index_of(values: &[f64], x: f64) -> usize {
-    values
-        .binary_search_by(|v| v.total_cmp(&x))
-        .expect("value taken from the same rows")
+    values.partition_point(|v| v.total_cmp(&x).is_lt())
 }
 
 impl DatabaseBaseline {
@@ -64,7 +66,10 @@ impl DatabaseBaseline {
                 })
                 .collect()
         };
+        let ki_max = kis[kis.len() - 1];
+        let largest: Vec<f64> = ok.iter().filter(|r| r.ki == ki_max).map(|r| r.kp).collect();
         Ok(Self {
+            kp_of_largest_ki: largest.iter().sum::<f64>() / largest.len() as f64,
             speeds,
             kis,
             a_v: mean(a_v_sum),
@@ -127,13 +132,7 @@ impl DatabaseBaseline {
                 largest = Some((kp, self.kis[j]));
             }
         }
-        let (kp, ki) = largest.unwrap_or_else(|| {
-            let ki = self.kis[self.kis.len() - 1];
-            (
-                crate::nn::kp_from_ki(ki, crate::nn::ZETA, crate::nn::GAMMA0),
-                ki,
-            )
-        });
+        let (kp, ki) = largest.unwrap_or((self.kp_of_largest_ki, self.kis[self.kis.len() - 1]));
         GainChoice { kp, ki, met: false }
     }
 }
@@ -205,7 +204,7 @@ mod tests {
     #[test]
     fn failed_rows_are_skipped() {
         let (_, mut rows) = baseline();
-        rows[0].status = "levitation_lost".into();
+        rows[0].status = maglev_env::Status::LevitationLost;
         let b = DatabaseBaseline::from_rows(&rows).unwrap();
         assert_eq!(b.interpolated_a_v(rows[0].speed_kmh, 0), None);
         assert_eq!(b.interpolated_a_v(105.0, 0), None);

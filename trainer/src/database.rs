@@ -1,7 +1,8 @@
 //! The learning database of Section 5.3: a grid of speeds x integral gains, one closed-loop
 //! passage per point, in parallel (rayon), written atomically.
 
-use crate::nn::data::DatabaseRow;
+use crate::defaults;
+use crate::results::DatabaseRow;
 use indicatif::{ProgressBar, ProgressStyle};
 use maglev_env::irregularity::Profile;
 use maglev_env::params::kp_from_zeta;
@@ -25,9 +26,9 @@ impl Grid {
     /// The paper's grid: 100..600 km/h step 10 (51) x Ki 0.25..10 step 0.25 (40), zeta = 0.4.
     pub fn paper() -> Grid {
         Grid {
-            speeds: parse_range("100:600:10").unwrap_or_default(),
-            kis: parse_range("0.25:10:0.25").unwrap_or_default(),
-            zeta: 0.4,
+            speeds: parse_range(defaults::PAPER_SPEEDS).unwrap_or_default(),
+            kis: parse_range(defaults::PAPER_KIS).unwrap_or_default(),
+            zeta: defaults::ZETA,
         }
     }
 
@@ -160,7 +161,7 @@ pub fn run_grid(
                 a_g_max: summary.a_g_max,
                 kp,
                 ki,
-                status: summary.status.as_str().to_string(),
+                status: summary.status,
             })
         })
         .collect::<Result<Vec<_>, ConfigError>>();
@@ -186,6 +187,11 @@ mod tests {
 
     #[test]
     fn ranges_parse() {
+        let paper = Grid::paper();
+        assert_eq!(
+            (paper.speeds.len(), paper.kis.len(), paper.len()),
+            (51, 40, 2040)
+        );
         assert_eq!(parse_range("100:600:10").unwrap().len(), 51);
         let kis = parse_range("0.25:10:0.25").unwrap();
         assert_eq!(kis.len(), 40);
@@ -207,7 +213,7 @@ mod tests {
         let rows = run_grid(&Params::resonance(), &grid, &[None]).unwrap();
         assert_eq!(rows.len(), 4);
         assert_eq!((rows[1].speed_kmh, rows[1].ki), (200.0, 5.0));
-        assert!(rows.iter().all(|r| r.status == "ok"));
+        assert!(rows.iter().all(DatabaseRow::is_ok));
         // Larger gains, smaller car-body acceleration at resonance.
         assert!(rows[3].a_v_max < rows[2].a_v_max);
     }

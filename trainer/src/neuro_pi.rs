@@ -3,14 +3,11 @@
 
 use crate::baseline::DatabaseBaseline;
 use crate::database::{profile_for, progress, simulate_point};
-use crate::nn::GainModel;
-use maglev_env::params::kp_from_zeta;
+use crate::defaults::REFERENCE_GAINS;
+use crate::nn::{GainModel, KpRule};
+pub use crate::results::{CheckRow, Condition, NeuroPiRow};
 use maglev_env::{ConfigError, IrregularityKind, Params};
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
-
-/// The constant PI of Section 5.2 whose response feeds the networks: Kp = 0.24, Ki = 2.28.
-pub const REFERENCE_GAINS: (f64, f64) = (0.24, 2.28);
 
 /// Smallest integral gain a method may apply (V m/A/s): predictions are clipped to it.
 pub const KI_FLOOR: f64 = 1e-3;
@@ -29,37 +26,12 @@ pub enum Method<'a> {
 /// One evaluation case: a guideway condition at one speed.
 #[derive(Debug, Clone)]
 pub struct Case {
-    /// `training` (smooth guideway, grid speeds) or `unseen`.
-    pub condition: String,
+    /// The guideway condition.
+    pub condition: Condition,
     /// The configuration (irregularity included).
     pub params: Params,
     /// Speed (km/h).
     pub speed_kmh: f64,
-}
-
-/// One row of `results/neuro_pi.csv`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct NeuroPiRow {
-    /// Method name.
-    pub method: String,
-    /// `training` or `unseen`.
-    pub condition: String,
-    /// Prescribed acceleration a_rst (m/s^2).
-    pub a_rst: f64,
-    /// Speed (km/h).
-    pub speed_kmh: f64,
-    /// Gains applied.
-    pub kp: f64,
-    /// Gains applied.
-    pub ki: f64,
-    /// Achieved a_v,max (m/s^2).
-    pub a_v_max: f64,
-    /// Achieved a_g,max (m/s^2).
-    pub a_g_max: f64,
-    /// Run status.
-    pub status: String,
-    /// Irregularity seed (empty for the smooth guideway).
-    pub seed: Option<u64>,
 }
 
 /// The cases: grid speeds on the smooth guideway (`training`), then off-grid speeds on the smooth
@@ -77,13 +49,13 @@ pub fn cases(
     let mut out: Vec<Case> = speeds
         .iter()
         .map(|&v| Case {
-            condition: "training".into(),
+            condition: Condition::Training,
             params: smooth.clone(),
             speed_kmh: v,
         })
         .collect();
     out.extend(unseen_speeds.iter().map(|&v| Case {
-        condition: "unseen".into(),
+        condition: Condition::Unseen,
         params: smooth.clone(),
         speed_kmh: v,
     }));
@@ -93,7 +65,7 @@ pub fn cases(
         p.irregularity.seed = seed;
         p.irregularity.av = psd_av;
         out.extend(psd_speeds.iter().map(|&v| Case {
-            condition: "unseen".into(),
+            condition: Condition::Unseen,
             params: p.clone(),
             speed_kmh: v,
         }));
@@ -137,14 +109,14 @@ pub fn evaluate(
                     let s = simulate_point(&case.params, case.speed_kmh, kp, ki, &profile)?;
                     rows.push(NeuroPiRow {
                         method: name.clone(),
-                        condition: case.condition.clone(),
+                        condition: case.condition,
                         a_rst: target,
                         speed_kmh: case.speed_kmh,
                         kp,
                         ki,
                         a_v_max: s.a_v_max,
                         a_g_max: s.a_g_max,
-                        status: s.status.as_str().into(),
+                        status: s.status,
                         seed,
                     });
                 }
@@ -165,41 +137,20 @@ pub fn evaluate(
     rows.sort_by(|a, b| {
         (
             order(&a.method),
-            a.condition.as_str(),
+            a.condition,
             a.seed,
             a.a_rst.to_bits(),
             a.speed_kmh.to_bits(),
         )
             .cmp(&(
                 order(&b.method),
-                b.condition.as_str(),
+                b.condition,
                 b.seed,
                 b.a_rst.to_bits(),
                 b.speed_kmh.to_bits(),
             ))
     });
     Ok(rows)
-}
-
-/// One row of the Fig. 13-14 check.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct CheckRow {
-    /// Speed (km/h).
-    pub speed_kmh: f64,
-    /// The constant PI's Kp.
-    pub kp_target: f64,
-    /// The constant PI's Ki.
-    pub ki_target: f64,
-    /// Predicted Kp from the constant PI's (v, a_v,max, a_g,max).
-    pub kp_pred: f64,
-    /// Predicted Ki.
-    pub ki_pred: f64,
-    /// a_v,max under the constant PI (m/s^2).
-    pub a_v_target: f64,
-    /// a_v,max re-simulated with the predicted gains (m/s^2).
-    pub a_v_resim: f64,
-    /// Status of the re-simulation.
-    pub status: String,
 }
 
 /// Fig. 13-14: feed the constant PI's response to `model`, re-simulate with its gains.
@@ -226,30 +177,28 @@ pub fn reference_check(
                 ki_pred: ki,
                 a_v_target: reference.a_v_max,
                 a_v_resim: s.a_v_max,
-                status: s.status.as_str().into(),
+                status: s.status,
             })
         })
         .collect()
 }
 
-/// The standard method list: constant PI at the grid's low and high gains, the database
-/// baseline, then the given models.
+/// The standard method list: constant PI at the grid's low and high gains (Kp by `rule`), the
+/// database baseline, then the given models.
 pub fn methods<'a>(
-    base: &Params,
+    rule: KpRule,
     kis: (f64, f64),
-    zeta: f64,
     baseline: &'a DatabaseBaseline,
     models: &'a [NamedModel],
 ) -> Vec<(String, Method<'a>)> {
-    let g0 = base.gamma0_inductance();
     let mut out = vec![
         (
             "constant-pi-low".to_string(),
-            Method::Constant(kp_from_zeta(zeta, g0, kis.0), kis.0),
+            Method::Constant(rule.kp(kis.0), kis.0),
         ),
         (
             "constant-pi-high".to_string(),
-            Method::Constant(kp_from_zeta(zeta, g0, kis.1), kis.1),
+            Method::Constant(rule.kp(kis.1), kis.1),
         ),
         ("database-baseline".to_string(), Method::Model(baseline)),
     ];

@@ -5,9 +5,7 @@
 //! The module knows nothing about maglev data: [`crate::report`] turns the CSVs into
 //! [`Figure`]s and calls [`render_png`].
 
-use std::fs;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -401,59 +399,31 @@ fn draw_figure(tmp: &Path, fig: &Figure) -> Result<(), String> {
     root.present().map_err(|e| e.to_string())
 }
 
-static TMP_COUNTER: AtomicU64 = AtomicU64::new(0);
-
 /// Draw `fig` into the PNG file `path`, atomically: the image is written to a temporary
 /// `.png` in the same folder and renamed over `path` once complete.
 pub fn render_png(path: &Path, fig: &Figure) -> Result<(), PlotError> {
-    let io_err = |source| PlotError::Io {
-        path: path.to_path_buf(),
-        source,
-    };
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    fs::create_dir_all(dir).map_err(io_err)?;
-    let stem = path
-        .file_stem()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "figure".into());
     // The bitmap encoder picks the format from the extension, so the temp name ends in .png.
-    let tmp = dir.join(format!(
-        ".{stem}.tmp{}-{}.png",
-        std::process::id(),
-        TMP_COUNTER.fetch_add(1, Ordering::Relaxed)
-    ));
-    match draw_figure(&tmp, fig) {
-        Ok(()) => fs::rename(&tmp, path).map_err(|e| {
-            let _ = fs::remove_file(&tmp);
-            io_err(e)
-        }),
-        Err(message) => {
-            let _ = fs::remove_file(&tmp);
-            Err(PlotError::Draw {
+    crate::io::create_atomically(
+        path,
+        ".png",
+        |tmp| {
+            draw_figure(tmp, fig).map_err(|message| PlotError::Draw {
                 path: path.to_path_buf(),
                 message,
             })
-        }
-    }
+        },
+        |source| PlotError::Io {
+            path: path.to_path_buf(),
+            source,
+        },
+    )
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    fn temp_dir(name: &str) -> PathBuf {
-        let d = std::env::temp_dir().join(format!(
-            "maglev-plots-{name}-{}-{}",
-            std::process::id(),
-            TMP_COUNTER.fetch_add(1, Ordering::Relaxed)
-        ));
-        let _ = fs::remove_dir_all(&d);
-        fs::create_dir_all(&d).unwrap();
-        d
-    }
+    use std::fs;
 
     fn is_png(path: &Path) -> bool {
         fs::read(path).is_ok_and(|b| b.starts_with(b"\x89PNG\r\n\x1a\n"))
@@ -461,7 +431,8 @@ mod tests {
 
     #[test]
     fn renders_a_two_panel_figure_with_log_axis_and_leaves_no_temp_file() {
-        let dir = temp_dir("two");
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path();
         let path = dir.join("fig.png");
         let mut lin = Panel::new("linear", "speed (km/h)", "a (m/s²)");
         lin.series.push(Series::new(
@@ -487,23 +458,22 @@ mod tests {
         };
         render_png(&path, &fig).unwrap();
         assert!(is_png(&path));
-        let names: Vec<String> = fs::read_dir(&dir)
+        let names: Vec<String> = fs::read_dir(dir)
             .unwrap()
             .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
             .collect();
         assert_eq!(names, vec!["fig.png".to_string()]);
-        fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
     fn an_empty_panel_still_renders() {
-        let dir = temp_dir("empty");
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path();
         let path = dir.join("empty.png");
         let panel = Panel::new("nothing", "t (s)", "y (-)");
         assert!(!panel.has_data());
         render_png(&path, &Figure::single("empty", panel)).unwrap();
         assert!(is_png(&path));
-        fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

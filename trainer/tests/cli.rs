@@ -1,17 +1,9 @@
 //! End-to-end tests of the `trainer` binary.
 
-use std::path::PathBuf;
 use std::process::Command;
 
 fn trainer() -> Command {
     Command::new(env!("CARGO_BIN_EXE_trainer"))
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("maglev-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
 }
 
 #[test]
@@ -87,7 +79,8 @@ fn bad_input_exits_2_with_one_line() {
 
 #[test]
 fn config_file_and_history() {
-    let dir = temp_dir("history");
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
     let cfg = dir.join("run.toml");
     std::fs::write(
         &cfg,
@@ -120,7 +113,8 @@ fn config_file_and_history() {
 #[test]
 #[ignore = "slow: trains three networks (run by CI with --include-ignored)"]
 fn reproduce_runs_end_to_end_on_a_tiny_grid() {
-    let dir = temp_dir("reproduce");
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
     let (results, artifacts) = (dir.join("results"), dir.join("artifacts"));
     let reproduce = || {
         trainer()
@@ -185,5 +179,4 @@ fn reproduce_runs_end_to_end_on_a_tiny_grid() {
     // A malformed external table is bad input.
     std::fs::write(results.join("rl/policy.csv"), "method,a_rst\nrl-test,abc\n").unwrap();
     assert_eq!(reproduce().status.code(), Some(2));
-    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -1,10 +1,11 @@
 //! `trainer database`: the learning database of Section 5.3.
 
-use super::{CliError, ConfigArgs};
+use super::{CliError, ConfigArgs, Context};
 use crate::database::{parse_range, run_grid, DatabaseMeta, Grid};
-use crate::nn::data::write_database;
+use crate::defaults;
+use crate::results::{self, meta_path};
 use clap::{Args, ValueEnum};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 /// Guideway condition of the database runs.
@@ -23,31 +24,30 @@ pub struct DatabaseArgs {
     #[command(flatten)]
     pub config: ConfigArgs,
     /// Output CSV: speed_kmh, a_v_max, a_g_max, kp, ki, status.
-    #[arg(long, default_value = "results/database.csv")]
+    #[arg(long, default_value_os_t = results::default_database())]
     pub out: PathBuf,
     /// Speeds (km/h): start:stop:step or a,b,c.
-    #[arg(long, default_value = "100:600:10")]
+    #[arg(long, default_value = defaults::PAPER_SPEEDS)]
     pub speeds: String,
     /// Integral gains Ki: start:stop:step or a,b,c.
-    #[arg(long, default_value = "0.25:10:0.25")]
+    #[arg(long, default_value = defaults::PAPER_KIS)]
     pub kis: String,
     /// Damping ratio of the Kp rule Kp = 2 zeta sqrt(Gamma0 Ki).
-    #[arg(long, default_value_t = 0.4)]
+    #[arg(long, default_value_t = defaults::ZETA)]
     pub zeta: f64,
     /// Guideway irregularity of the runs.
     #[arg(long, value_enum, default_value_t = Irregularity::Config)]
     pub irregularity: Irregularity,
     /// Irregularity seeds (with `--irregularity psd`), e.g. `1,2,3`.
-    #[arg(long, value_delimiter = ',', default_value = "1")]
+    #[arg(long, value_delimiter = ',', default_values_t = defaults::DATABASE_SEEDS)]
     pub seeds: Vec<u64>,
 }
 
 impl DatabaseArgs {
     /// The grid and the seeds these arguments describe.
     pub fn grid(&self) -> Result<(Grid, Vec<Option<u64>>), CliError> {
-        let speeds =
-            parse_range(&self.speeds).map_err(|e| CliError::Input(format!("--speeds {e}")))?;
-        let kis = parse_range(&self.kis).map_err(|e| CliError::Input(format!("--kis {e}")))?;
+        let speeds = parse_range(&self.speeds).input(|| "--speeds")?;
+        let kis = parse_range(&self.kis).input(|| "--kis")?;
         if !(self.zeta.is_finite() && self.zeta >= 0.0) {
             return Err(CliError::Input(format!(
                 "--zeta {}: a finite number >= 0",
@@ -69,16 +69,6 @@ impl DatabaseArgs {
     }
 }
 
-/// Path of the metadata file beside a database.
-pub fn meta_path(out: &Path) -> PathBuf {
-    let mut name = out
-        .file_name()
-        .map(|n| n.to_os_string())
-        .unwrap_or_default();
-    name.push(".meta.json");
-    out.with_file_name(name)
-}
-
 /// Build and write the database; returns its metadata.
 pub fn build(args: &DatabaseArgs) -> Result<DatabaseMeta, CliError> {
     let params = args.config.load()?;
@@ -86,21 +76,14 @@ pub fn build(args: &DatabaseArgs) -> Result<DatabaseMeta, CliError> {
     let start = Instant::now();
     let rows = run_grid(&params, &grid, &seeds)?;
     let seconds = start.elapsed().as_secs_f64();
-    if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| CliError::Runtime(format!("cannot create {}: {e}", dir.display())))?;
-    }
-    write_database(&args.out, &rows).map_err(|e| CliError::Runtime(e.to_string()))?;
+    results::write_csv(&args.out, &rows)?;
     let meta = DatabaseMeta {
         params,
         grid,
         seeds,
     };
-    let text = serde_json::to_string_pretty(&meta).map_err(|e| CliError::Runtime(e.to_string()))?;
-    let meta_file = meta_path(&args.out);
-    crate::io::write_atomically(&meta_file, |w| w.write_all(text.as_bytes()))
-        .map_err(|e| CliError::Runtime(format!("cannot write {}: {e}", meta_file.display())))?;
-    let failed = rows.iter().filter(|r| r.status != "ok").count();
+    results::write_json(&meta_path(&args.out), &meta)?;
+    let failed = rows.iter().filter(|r| !r.is_ok()).count();
     eprintln!(
         "database: {} runs in {seconds:.2} s ({:.2} ms/run on {} threads), {failed} not ok -> {}",
         rows.len(),

@@ -8,6 +8,8 @@ pub mod simulate;
 pub mod stability;
 pub mod train;
 
+use crate::nn::ModelKind;
+use crate::results::FileError;
 use clap::{Args, Parser, Subcommand};
 use maglev_env::{ConfigError, Params};
 use std::path::PathBuf;
@@ -39,6 +41,35 @@ impl CliError {
 impl From<ConfigError> for CliError {
     fn from(e: ConfigError) -> Self {
         CliError::Input(e.to_string())
+    }
+}
+
+impl From<FileError> for CliError {
+    fn from(e: FileError) -> Self {
+        if e.is_input() {
+            CliError::Input(e.to_string())
+        } else {
+            CliError::Runtime(e.to_string())
+        }
+    }
+}
+
+/// anyhow-style context for a fallible step of a subcommand: the error becomes a one-line
+/// [`CliError`] `"{context}: {error}"` of the chosen exit class.
+pub trait Context<T> {
+    /// Bad input (exit 2), described by `context`.
+    fn input<S: Into<String>>(self, context: impl FnOnce() -> S) -> Result<T, CliError>;
+    /// A failure while running (exit 1), described by `context`.
+    fn runtime<S: Into<String>>(self, context: impl FnOnce() -> S) -> Result<T, CliError>;
+}
+
+impl<T, E: std::fmt::Display> Context<T> for Result<T, E> {
+    fn input<S: Into<String>>(self, context: impl FnOnce() -> S) -> Result<T, CliError> {
+        self.map_err(|e| CliError::Input(format!("{}: {e}", context().into())))
+    }
+
+    fn runtime<S: Into<String>>(self, context: impl FnOnce() -> S) -> Result<T, CliError> {
+        self.map_err(|e| CliError::Runtime(format!("{}: {e}", context().into())))
     }
 }
 
@@ -93,11 +124,11 @@ impl ConfigArgs {
     /// Load and validate the configuration.
     pub fn load(&self) -> Result<Params, CliError> {
         let text = match &self.config {
-            Some(path) => Some(std::fs::read_to_string(path).map_err(|e| {
-                CliError::Input(format!(
-                    "invalid configuration: --config {}: cannot read: {e}",
+            Some(path) => Some(std::fs::read_to_string(path).input(|| {
+                format!(
+                    "invalid configuration: --config {}: cannot read",
                     path.display()
-                ))
+                )
             })?),
             None => None,
         };
@@ -111,9 +142,9 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Simulate(args) => simulate::run(&args),
         Command::Stability(args) => stability::run(&args),
         Command::Database(args) => database::run(&args),
-        Command::Bpn(args) => train::train(train::ModelKind::Bpn, &args).map(|_| ()),
-        Command::Mlp(args) => train::train(train::ModelKind::Mlp, &args).map(|_| ()),
-        Command::Surrogate(args) => train::train(train::ModelKind::Surrogate, &args).map(|_| ()),
+        Command::Bpn(args) => train::train(ModelKind::Bpn, &args).map(|_| ()),
+        Command::Mlp(args) => train::train(ModelKind::Mlp, &args).map(|_| ()),
+        Command::Surrogate(args) => train::train(ModelKind::Surrogate, &args).map(|_| ()),
         Command::NeuroPi(args) => neuro_pi::run(&args),
         Command::Report(args) => report::run(&args),
         Command::Reproduce(args) => reproduce::run(&args),

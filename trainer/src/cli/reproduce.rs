@@ -1,12 +1,15 @@
 //! `trainer reproduce`: the main job. Database (reused when present and matching), BPN,
 //! alternatives, neuro-PI evaluation, report.
 
-use super::database::{meta_path, DatabaseArgs, Irregularity};
+use super::database::{DatabaseArgs, Irregularity};
 use super::neuro_pi::NeuroPiArgs;
 use super::report::ReportArgs;
-use super::train::{train, ModelKind, TrainArgs};
+use super::train::{train, TrainArgs};
 use super::{CliError, ConfigArgs};
 use crate::database::DatabaseMeta;
+use crate::defaults;
+use crate::nn::ModelKind;
+use crate::results::{self, meta_path, DATABASE_FILE, REPORT_FILE};
 use clap::Args;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -18,16 +21,16 @@ pub struct ReproduceArgs {
     #[command(flatten)]
     pub config: ConfigArgs,
     /// Results folder.
-    #[arg(long, default_value = "results")]
+    #[arg(long, default_value = results::RESULTS_DIR)]
     pub results: PathBuf,
     /// Models folder.
-    #[arg(long, default_value = "artifacts")]
+    #[arg(long, default_value = results::ARTIFACTS_DIR)]
     pub artifacts: PathBuf,
     /// Database speeds (km/h).
-    #[arg(long, default_value = "100:600:10")]
+    #[arg(long, default_value = defaults::PAPER_SPEEDS)]
     pub speeds: String,
     /// Database integral gains.
-    #[arg(long, default_value = "0.25:10:0.25")]
+    #[arg(long, default_value = defaults::PAPER_KIS)]
     pub kis: String,
     /// Learning cycles for every model (default: each model's own).
     #[arg(long)]
@@ -40,15 +43,15 @@ pub struct ReproduceArgs {
 /// Entry point of `trainer reproduce`.
 pub fn run(args: &ReproduceArgs) -> Result<(), CliError> {
     let start = Instant::now();
-    let database = args.results.join("database.csv");
+    let database = args.results.join(DATABASE_FILE);
     let db_args = DatabaseArgs {
         config: args.config.clone(),
         out: database.clone(),
         speeds: args.speeds.clone(),
         kis: args.kis.clone(),
-        zeta: 0.4,
+        zeta: defaults::ZETA,
         irregularity: Irregularity::Config,
-        seeds: vec![1],
+        seeds: defaults::DATABASE_SEEDS.to_vec(),
     };
     let (grid, seeds) = db_args.grid()?;
     let wanted = DatabaseMeta {
@@ -56,9 +59,7 @@ pub fn run(args: &ReproduceArgs) -> Result<(), CliError> {
         grid,
         seeds,
     };
-    let existing = std::fs::read_to_string(meta_path(&database))
-        .ok()
-        .and_then(|t| serde_json::from_str::<DatabaseMeta>(&t).ok());
+    let existing = results::read_json::<DatabaseMeta>(&meta_path(&database)).ok();
     if !args.force && database.exists() && existing.as_ref() == Some(&wanted) {
         eprintln!(
             "[1/5] database: reusing {} (same configuration and grid)",
@@ -78,23 +79,23 @@ pub fn run(args: &ReproduceArgs) -> Result<(), CliError> {
             database: database.clone(),
             out: Some(args.artifacts.join(kind.name())),
             epochs: args.epochs,
-            seed: 42,
+            seed: defaults::TRAIN_SEED,
         };
         train(*kind, &t)?;
     }
     eprintln!("[3/5] neuro-PI evaluation");
     let np = NeuroPiArgs {
         config: args.config.clone(),
-        a_rst: vec![0.05, 0.10, 0.15, 0.20],
+        a_rst: defaults::A_RST.to_vec(),
         models: Vec::new(),
         artifacts: args.artifacts.clone(),
         database: database.clone(),
         results: args.results.clone(),
         speeds: args.speeds.clone(),
-        unseen_speeds: "105,255,355,365,595".into(),
-        psd_speeds: "100:600:50".into(),
-        psd_seeds: vec![1001, 1002],
-        psd_av: 1.5e-9,
+        unseen_speeds: defaults::UNSEEN_SPEEDS.into(),
+        psd_speeds: defaults::PSD_SPEEDS.into(),
+        psd_seeds: defaults::PSD_SEEDS.to_vec(),
+        psd_av: defaults::PSD_AV,
         extra: Vec::new(),
     };
     super::neuro_pi::run(&np)?;
@@ -107,7 +108,7 @@ pub fn run(args: &ReproduceArgs) -> Result<(), CliError> {
     eprintln!(
         "[5/5] done in {:.1} s: {}",
         start.elapsed().as_secs_f64(),
-        args.results.join("REPORT.md").display()
+        args.results.join(REPORT_FILE).display()
     );
     Ok(())
 }

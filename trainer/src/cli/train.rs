@@ -1,50 +1,24 @@
 //! `trainer bpn | mlp | surrogate`: train a gain model on the learning database, score it on
 //! the paper's protocol and the honest one, and save weights, config and metrics.
 
-use super::CliError;
-use crate::cli::database::meta_path;
-use crate::database::DatabaseMeta;
-use crate::nn::bpn::{Bpn, BpnConfig};
+use super::{CliError, Context};
+use crate::defaults;
+use crate::nn::artifact::{Architecture, Trained};
+use crate::nn::bpn::{BpnArchitecture, BpnConfig};
 use crate::nn::data::{ok_rows, read_database, DatabaseRow};
-use crate::nn::metrics::{run_protocol, Protocol, ProtocolReport};
-use crate::nn::mlp::{Mlp, MlpConfig};
-use crate::nn::surrogate::{Surrogate, SurrogateConfig};
-use crate::nn::{GainModel, NnError};
-use clap::{Args, ValueEnum};
-use serde::Serialize;
+use crate::nn::metrics::{run_protocol, Protocol};
+use crate::nn::mlp::{MlpArchitecture, MlpConfig};
+use crate::nn::surrogate::{SurrogateArchitecture, SurrogateConfig};
+use crate::nn::{GainModel, KpRule, ModelKind, NnError};
+use crate::results::{self, Evaluation, EVALUATION_FILE};
+use clap::Args;
 use std::path::{Path, PathBuf};
-
-/// The model kinds trained by the `trainer` command.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum ModelKind {
-    /// The paper's back-propagation network 3:16:2 (Section 4, Eq. 23-25).
-    Bpn,
-    /// A modern MLP (GELU, Adam, mini-batches, standardised inputs).
-    Mlp,
-    /// Inverse-by-forward-model: a_v,max = f(v, a_g,max, Ki), smallest Ki meeting a_rst.
-    Surrogate,
-}
-
-impl ModelKind {
-    /// The folder name under the artifacts folder.
-    pub fn name(self) -> &'static str {
-        match self {
-            ModelKind::Bpn => "bpn",
-            ModelKind::Mlp => "mlp",
-            ModelKind::Surrogate => "surrogate",
-        }
-    }
-
-    /// All kinds.
-    pub const ALL: [ModelKind; 3] = [ModelKind::Bpn, ModelKind::Mlp, ModelKind::Surrogate];
-}
 
 /// Arguments shared by the three training commands.
 #[derive(Debug, Clone, Args)]
 pub struct TrainArgs {
     /// The learning database (from `trainer database`).
-    #[arg(long, default_value = "results/database.csv")]
+    #[arg(long, default_value_os_t = results::default_database())]
     pub database: PathBuf,
     /// Output folder (default: artifacts/<model>).
     #[arg(long)]
@@ -53,128 +27,86 @@ pub struct TrainArgs {
     #[arg(long)]
     pub epochs: Option<usize>,
     /// Seed of the initial weights, the noise and the shuffling.
-    #[arg(long, default_value_t = 42)]
+    #[arg(long, default_value_t = defaults::TRAIN_SEED)]
     pub seed: u64,
 }
 
-/// What `evaluation.json` holds beside the weights.
-#[derive(Debug, Serialize)]
-pub struct Evaluation {
-    /// Model kind.
-    pub model: ModelKind,
-    /// The database trained on.
-    pub database: String,
-    /// Paper protocol (train on all, test on a random 1020) and the honest one (held-out
-    /// speeds and gains).
-    pub protocols: Vec<ProtocolReport>,
-}
-
-fn nn_input(e: NnError) -> CliError {
-    match e {
-        NnError::Io { .. } | NnError::Record { .. } => CliError::Runtime(e.to_string()),
-        _ => CliError::Input(e.to_string()),
-    }
-}
-
-/// The Kp rule's (zeta, Gamma0) of the database, from its metadata (Table 2 values otherwise).
-fn kp_rule(database: &Path) -> (f64, f64) {
-    std::fs::read_to_string(meta_path(database))
-        .ok()
-        .and_then(|t| serde_json::from_str::<DatabaseMeta>(&t).ok())
-        .map(|m| (m.grid.zeta, m.params.gamma0_inductance()))
-        .unwrap_or_else(|| (0.4, maglev_env::Params::resonance().gamma0_inductance()))
-}
-
-/// The zeta of the database's Kp rule (0.4 when it has no metadata).
-pub fn database_zeta(database: &Path) -> f64 {
-    kp_rule(database).0
-}
-
-/// A trainer for `kind` with these arguments.
-fn trainer_for(
-    kind: ModelKind,
-    args: &TrainArgs,
-    rule: (f64, f64),
-) -> impl Fn(&[DatabaseRow]) -> Result<Box<dyn TrainedModel>, NnError> {
-    let (epochs, seed) = (args.epochs, args.seed);
-    move |rows: &[DatabaseRow]| -> Result<Box<dyn TrainedModel>, NnError> {
-        Ok(match kind {
-            ModelKind::Bpn => {
-                let c = BpnConfig::new().with_seed(seed);
-                let c = if let Some(e) = epochs {
-                    c.with_epochs(e)
-                } else {
-                    c
-                };
-                Box::new(Bpn::train(&c, rows)?)
-            }
-            ModelKind::Mlp => {
-                let c = MlpConfig::new().with_seed(seed);
-                let c = if let Some(e) = epochs {
-                    c.with_epochs(e)
-                } else {
-                    c
-                };
-                Box::new(Mlp::train(&c, rows)?)
-            }
-            ModelKind::Surrogate => {
-                let c = SurrogateConfig::new()
-                    .with_seed(seed)
-                    .with_zeta(rule.0)
-                    .with_gamma0(rule.1);
-                let c = if let Some(e) = epochs {
-                    c.with_epochs(e)
-                } else {
-                    c
-                };
-                Box::new(Surrogate::train(&c, rows)?)
-            }
-        })
-    }
-}
-
-/// A trained model that can also be saved.
-pub trait TrainedModel: GainModel {
-    /// Save into `dir`.
-    fn save_to(&self, dir: &Path) -> Result<(), NnError>;
-    /// As a plain gain model.
-    fn as_gain_model(self: Box<Self>) -> Box<dyn GainModel>;
-}
-
-macro_rules! trained {
-    ($t:ty) => {
-        impl TrainedModel for $t {
-            fn save_to(&self, dir: &Path) -> Result<(), NnError> {
-                self.save(dir)
-            }
-            fn as_gain_model(self: Box<Self>) -> Box<dyn GainModel> {
-                self
-            }
+impl From<NnError> for CliError {
+    fn from(e: NnError) -> Self {
+        if e.is_input() {
+            CliError::Input(e.to_string())
+        } else {
+            CliError::Runtime(e.to_string())
         }
-    };
+    }
 }
-trained!(Bpn);
-trained!(Mlp);
-trained!(Surrogate);
 
-/// Train `kind`: both protocols, then the final model on every `ok` row; save it.
+/// The hyper-parameters of a model trained by the command line: each model's defaults with the
+/// command's seed and epochs, and the database's Kp rule.
+pub trait CliConfig: Architecture {
+    /// The configuration for `args` and the database's Kp `rule`.
+    fn cli_config(args: &TrainArgs, rule: KpRule) -> Self::Config;
+}
+
+impl CliConfig for BpnArchitecture {
+    fn cli_config(args: &TrainArgs, _rule: KpRule) -> BpnConfig {
+        let c = BpnConfig::new().with_seed(args.seed);
+        match args.epochs {
+            Some(e) => c.with_epochs(e),
+            None => c,
+        }
+    }
+}
+
+impl CliConfig for MlpArchitecture {
+    fn cli_config(args: &TrainArgs, _rule: KpRule) -> MlpConfig {
+        let c = MlpConfig::new().with_seed(args.seed);
+        match args.epochs {
+            Some(e) => c.with_epochs(e),
+            None => c,
+        }
+    }
+}
+
+impl CliConfig for SurrogateArchitecture {
+    fn cli_config(args: &TrainArgs, rule: KpRule) -> SurrogateConfig {
+        SurrogateConfig::new()
+            .with_forward(MlpArchitecture::cli_config(args, rule))
+            .with_kp_rule(rule)
+    }
+}
+
+/// Train `kind`: both protocols, then the final model on every `ok` row; save it with its
+/// `evaluation.json`. Returns the model folder.
 pub fn train(kind: ModelKind, args: &TrainArgs) -> Result<PathBuf, CliError> {
+    match kind {
+        ModelKind::Bpn => train_as::<BpnArchitecture>(args),
+        ModelKind::Mlp => train_as::<MlpArchitecture>(args),
+        ModelKind::Surrogate => train_as::<SurrogateArchitecture>(args),
+    }
+}
+
+fn train_as<A: CliConfig + 'static>(args: &TrainArgs) -> Result<PathBuf, CliError>
+where
+    Trained<A>: GainModel,
+{
     if args.epochs == Some(0) {
         return Err(CliError::Input(
             "invalid argument: --epochs = 0: an integer >= 1".into(),
         ));
     }
-    let rows = read_database(&args.database).map_err(nn_input)?;
-    let rows = ok_rows(&rows);
-    let fit = trainer_for(kind, args, kp_rule(&args.database));
+    let name = A::KIND.name();
+    let rows = ok_rows(&read_database(&args.database)?);
+    let config = A::cli_config(args, KpRule::of_database(&args.database));
+    let fit = |r: &[DatabaseRow]| Trained::<A>::train(&config, r);
     let mut protocols = Vec::new();
     for protocol in [Protocol::paper(), Protocol::honest()] {
-        let report = run_protocol(&rows, &protocol, |r| fit(r).map(|m| m.as_gain_model()))
-            .map_err(nn_input)?;
+        let report = run_protocol(&rows, &protocol, |r| {
+            fit(r).map(|m| Box::new(m) as Box<dyn GainModel>)
+        })?;
         eprintln!(
-            "{} {:>6} protocol: rho_Kp = {:.4}, rho_Ki = {:.4} on {} test rows ({} train, {:.2} s)",
-            kind.name(),
-            report.protocol,
+            "{name} {:>6} protocol: rho_Kp = {:.4}, rho_Ki = {:.4} on {} test rows ({} train, {:.2} s)",
+            report.protocol.as_str(),
             report.rho_kp,
             report.rho_ki,
             report.n_test,
@@ -183,33 +115,37 @@ pub fn train(kind: ModelKind, args: &TrainArgs) -> Result<PathBuf, CliError> {
         );
         protocols.push(report);
     }
-    let model = fit(&rows).map_err(nn_input)?;
+    let model = fit(&rows)?;
     let out = args
         .out
         .clone()
-        .unwrap_or_else(|| Path::new("artifacts").join(kind.name()));
-    // Save into a fresh sibling folder, then swap it in: a crash never leaves half a model.
-    let staging = out.with_extension("staging");
-    let _ = std::fs::remove_dir_all(&staging);
-    std::fs::create_dir_all(&staging)
-        .map_err(|e| CliError::Runtime(format!("cannot create {}: {e}", staging.display())))?;
-    model
-        .save_to(&staging)
-        .map_err(|e| CliError::Runtime(e.to_string()))?;
+        .unwrap_or_else(|| Path::new(results::ARTIFACTS_DIR).join(name));
     let evaluation = Evaluation {
-        model: kind,
+        model: A::KIND,
         database: args.database.display().to_string(),
         protocols,
     };
-    let text =
-        serde_json::to_string_pretty(&evaluation).map_err(|e| CliError::Runtime(e.to_string()))?;
-    crate::io::write_atomically(&staging.join("evaluation.json"), |w| {
-        w.write_all(text.as_bytes())
-    })
-    .map_err(|e| CliError::Runtime(e.to_string()))?;
-    let _ = std::fs::remove_dir_all(&out);
-    std::fs::rename(&staging, &out)
-        .map_err(|e| CliError::Runtime(format!("cannot move model to {}: {e}", out.display())))?;
-    eprintln!("{} saved to {}", kind.name(), out.display());
+    save_folder(&out, |staging| {
+        model.save(staging)?;
+        Ok(results::write_json(
+            &staging.join(EVALUATION_FILE),
+            &evaluation,
+        )?)
+    })?;
+    eprintln!("{name} saved to {}", out.display());
     Ok(out)
+}
+
+/// Fill a fresh sibling folder of `out` with `fill`, then swap it in: a crash never leaves half
+/// a model.
+fn save_folder(
+    out: &Path,
+    fill: impl FnOnce(&Path) -> Result<(), NnError>,
+) -> Result<(), CliError> {
+    let staging = out.with_extension("staging");
+    let _ = std::fs::remove_dir_all(&staging);
+    std::fs::create_dir_all(&staging).runtime(|| format!("cannot create {}", staging.display()))?;
+    fill(&staging).map_err(|e| CliError::Runtime(e.to_string()))?;
+    let _ = std::fs::remove_dir_all(out);
+    std::fs::rename(&staging, out).runtime(|| format!("cannot move model to {}", out.display()))
 }

@@ -28,7 +28,6 @@
 //! 0.4 after 1000 cycles. In `batch` mode gradients come from burn's autodiff and the update
 //! rule is a small custom burn `Optimizer`.
 
-use std::path::Path;
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
@@ -42,19 +41,25 @@ use burn::optim::{
 use burn::tensor::activation::sigmoid;
 use burn::tensor::{Device, Tensor, TensorData};
 use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
 
+use super::artifact::{Architecture, Fit, ModelKind, Normalisers, Trained};
 use super::data::{DatabaseRow, NnError, Normaliser, Scaling};
-use super::{GainModel, TrainReport};
 
-/// The `kind` recorded in a BPN folder's `config.json`.
-pub const KIND: &str = "bpn";
+/// When the BPN's weights are updated (a "learning cycle" of Eq. 25).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum BpnUpdate {
+    /// The classical BPN: one update after each pattern, patterns in a seeded random order
+    /// every cycle.
+    Pattern,
+    /// One full-batch update per cycle through burn's autodiff.
+    Batch,
+}
 
-/// Hyper-parameters of the paper's BPN, plus the normalisers fitted by training.
+/// Hyper-parameters of the paper's BPN.
 #[derive(Config, Debug)]
 pub struct BpnConfig {
-    /// Model kind tag, always `bpn`.
-    #[config(default = "String::from(\"bpn\")")]
-    pub kind: String,
     /// Hidden sigmoid neurons (paper: 16).
     #[config(default = 16)]
     pub hidden: usize,
@@ -71,11 +76,9 @@ pub struct BpnConfig {
     /// Standard deviation of the Gaussian initial weights and biases.
     #[config(default = 0.5)]
     pub init_std: f64,
-    /// When the weights are updated: `pattern` (the classical BPN: one Eq. 25 update after each
-    /// pattern, patterns in a seeded random order every cycle; the default) or `batch` (one
-    /// full-batch update per cycle through burn's autodiff).
-    #[config(default = "String::from(\"pattern\")")]
-    pub update: String,
+    /// When the weights are updated (default: per pattern, the classical BPN).
+    #[config(default = "BpnUpdate::Pattern")]
+    pub update: BpnUpdate,
     /// Learning cycles `k` (paper: 1000).
     #[config(default = 1000)]
     pub epochs: usize,
@@ -88,10 +91,6 @@ pub struct BpnConfig {
     /// Range the targets are min-max scaled into (inside the sigmoid's open interval).
     #[config(default = "[0.1, 0.9]")]
     pub target_range: [f64; 2],
-    /// Input normaliser `(v, a_v_max, a_g_max)`, set by training.
-    pub input_norm: Option<Normaliser>,
-    /// Target normaliser `(Kp, Ki)`, set by training.
-    pub output_norm: Option<Normaliser>,
 }
 
 /// The 3:H:2 network: sigmoid hidden layer, sigmoid output layer.
@@ -159,7 +158,8 @@ impl Optimizer for NoisyMomentumSgd {
         let dims = updated.dims();
         let count: usize = dims.iter().product();
         let noise: Vec<f32> = {
-            let mut rng = self.rng.lock().expect("noise generator lock");
+            // A poisoned lock only means another step panicked; the generator is still valid.
+            let mut rng = self.rng.lock().unwrap_or_else(|e| e.into_inner());
             (0..count)
                 .map(|_| (self.noise * super::gaussian(&mut rng)) as f32)
                 .collect()
@@ -173,14 +173,13 @@ impl Optimizer for NoisyMomentumSgd {
     }
 }
 
-/// A trained (or loaded) BPN gain model.
+/// The BPN as an [`Architecture`]: fitted state are the min-max input and target
+/// normalisers.
 #[derive(Debug)]
-pub struct Bpn {
-    config: BpnConfig,
-    net: BpnNet,
-    device: Device,
-    report: Option<TrainReport>,
-}
+pub struct BpnArchitecture;
+
+/// A trained (or loaded) BPN gain model.
+pub type Bpn = Trained<BpnArchitecture>;
 
 fn inputs_of(rows: &[DatabaseRow]) -> Vec<[f64; 3]> {
     rows.iter()
@@ -323,9 +322,32 @@ fn pattern_fit(config: &BpnConfig, x: &[f32], y: &[f32], n: usize) -> (BpnNet, f
     (net, initial_loss, history)
 }
 
-impl Bpn {
-    /// Train on the `ok` rows of `rows` with `config` (its normalisers are fitted here).
-    pub fn train(config: &BpnConfig, rows: &[DatabaseRow]) -> Result<Self, NnError> {
+/// The pattern-averaged half-sum of squared errors of `net` on normalised buffers.
+fn half_sum_loss(net: &BpnNet, x: Vec<f32>, y: Vec<f32>, n: usize) -> f64 {
+    let device = super::device();
+    let (x, y) = (
+        super::tensor2(x, n, 3, &device),
+        super::tensor2(y, n, 2, &device),
+    );
+    let loss = (net.forward(x) - y)
+        .square()
+        .sum()
+        .mul_scalar(0.5 / n as f64);
+    f64::from(loss.into_scalar::<f32>())
+}
+
+impl Architecture for BpnArchitecture {
+    const KIND: ModelKind = ModelKind::Bpn;
+    type Config = BpnConfig;
+    type Fitted = Normalisers;
+    type Net = BpnNet;
+
+    fn init(config: &BpnConfig, device: &Device) -> BpnNet {
+        BpnNet::init(config, device)
+    }
+
+    /// Train on the `ok` rows of `rows` (the normalisers are fitted here).
+    fn fit(config: &BpnConfig, rows: &[DatabaseRow]) -> Result<Bpn, NnError> {
         let start = Instant::now();
         let rows = super::training_rows(rows)?;
         let n = rows.len();
@@ -333,148 +355,53 @@ impl Bpn {
         let [out_lo, out_hi] = config.target_range;
         let inputs = inputs_of(&rows);
         let targets = targets_of(&rows);
-        let input_norm = Normaliser::fit(
-            &inputs,
-            Scaling::MinMax {
-                lo: in_lo,
-                hi: in_hi,
-            },
-        )?;
-        let output_norm = Normaliser::fit(
-            &targets,
-            Scaling::MinMax {
-                lo: out_lo,
-                hi: out_hi,
-            },
-        )?;
-        let config = config
-            .clone()
-            .with_kind(KIND.into())
-            .with_input_norm(Some(input_norm.clone()))
-            .with_output_norm(Some(output_norm.clone()));
-
-        let x = input_norm.transform_flat(&inputs);
-        let y = output_norm.transform_flat(&targets);
-        let (net, mut initial_loss, history) = match config.update.as_str() {
-            "pattern" => pattern_fit(&config, &x, &y, n),
-            "batch" => batch_fit(&config, x.clone(), y.clone(), n),
-            other => {
-                return Err(NnError::InvalidInput(format!(
-                    "BPN update = {other:?}: expected \"pattern\" or \"batch\""
-                )))
-            }
+        let norms = Normalisers {
+            input: Normaliser::fit(
+                &inputs,
+                Scaling::MinMax {
+                    lo: in_lo,
+                    hi: in_hi,
+                },
+            )?,
+            output: Normaliser::fit(
+                &targets,
+                Scaling::MinMax {
+                    lo: out_lo,
+                    hi: out_hi,
+                },
+            )?,
         };
-        let half_over_n = 0.5 / n as f64;
-        let final_loss = {
-            let x = super::tensor2(input_norm.transform_flat(&inputs), n, 3, &super::device());
-            let y = super::tensor2(output_norm.transform_flat(&targets), n, 2, &super::device());
-            f64::from(
-                (net.forward(x) - y)
-                    .square()
-                    .sum()
-                    .mul_scalar(half_over_n)
-                    .into_scalar::<f32>(),
-            )
+        let x = norms.input.transform_flat(&inputs);
+        let y = norms.output.transform_flat(&targets);
+        let (net, initial_loss, loss_history) = match config.update {
+            BpnUpdate::Pattern => pattern_fit(config, &x, &y, n),
+            BpnUpdate::Batch => batch_fit(config, x.clone(), y.clone(), n),
         };
-        if config.epochs == 0 {
-            initial_loss = final_loss;
-        }
-        let report = TrainReport {
-            model: KIND.into(),
-            epochs: config.epochs,
-            n_train: n,
-            initial_loss,
+        let final_loss = half_sum_loss(&net, x, y, n);
+        let fit = Fit {
+            initial_loss: if config.epochs == 0 {
+                final_loss
+            } else {
+                initial_loss
+            },
             final_loss,
-            loss_history: history,
-            train_seconds: start.elapsed().as_secs_f64(),
+            loss_history,
         };
-        Ok(Self {
-            config,
-            net,
-            device: super::device(),
-            report: Some(report),
-        })
+        let report = fit.report(ModelKind::Bpn, n, start);
+        Ok(Trained::new(config.clone(), norms, net, report))
     }
 
-    /// The configuration (with fitted normalisers).
-    pub fn config(&self) -> &BpnConfig {
-        &self.config
-    }
-
-    /// The training report (`None` for a loaded model without `metrics.json`).
-    pub fn report(&self) -> Option<&TrainReport> {
-        self.report.as_ref()
-    }
-
-    /// Save `config.json`, `model.bpk` and `metrics.json` into `dir`.
-    pub fn save(&self, dir: impl AsRef<Path>) -> Result<(), NnError> {
-        super::save_parts(
-            dir.as_ref(),
-            &self.config,
-            self.net.clone(),
-            self.report.as_ref(),
-        )
-    }
-
-    /// Load a BPN saved by [`Bpn::save`]; a folder of another model kind is an
-    /// [`NnError::ModelMismatch`].
-    pub fn load(dir: impl AsRef<Path>) -> Result<Self, NnError> {
-        let (config, net, device, report) = super::load_trained(
-            dir.as_ref(),
-            KIND,
-            |c: &BpnConfig| c.input_norm.is_some() && c.output_norm.is_some(),
-            BpnNet::init,
-        )?;
-        Ok(Self {
-            config,
-            net,
-            device,
-            report,
-        })
-    }
-
-    fn norms(&self) -> (&Normaliser, &Normaliser) {
-        (
-            self.config.input_norm.as_ref().expect("trained BPN"),
-            self.config.output_norm.as_ref().expect("trained BPN"),
-        )
-    }
-}
-
-impl GainModel for Bpn {
-    fn name(&self) -> &str {
-        KIND
-    }
-
-    fn predict_gains(&self, speed_kmh: f64, a_v: f64, a_g: f64) -> (f64, f64) {
-        self.predict_batch(&[[speed_kmh, a_v, a_g]])[0]
-    }
-
-    fn predict_batch(&self, inputs: &[[f64; 3]]) -> Vec<(f64, f64)> {
-        if inputs.is_empty() {
-            return Vec::new();
-        }
-        let (input_norm, output_norm) = self.norms();
-        let x = super::tensor2(
-            input_norm.transform_flat(inputs),
-            inputs.len(),
-            3,
-            &self.device,
-        );
-        let y = super::to_vec(self.net.forward(x));
-        y.chunks(2)
-            .map(|o| {
-                let g = output_norm.inverse(o);
-                (g[0], g[1])
-            })
-            .collect()
+    fn predict(model: &Bpn, inputs: &[[f64; 3]]) -> Vec<(f64, f64)> {
+        model
+            .fitted()
+            .gains(inputs, model.device(), |x| model.net().forward(x))
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::nn::{grid, synthetic_database, test_dir};
+    use crate::nn::{grid, synthetic_database, GainModel};
 
     fn small_db() -> Vec<DatabaseRow> {
         let (speeds, kis) = grid(50.0, 1.0);
@@ -520,12 +447,13 @@ mod tests {
     fn save_then_load_gives_identical_predictions() {
         let rows = small_db();
         let bpn = Bpn::train(&BpnConfig::new().with_epochs(30), &rows).unwrap();
-        let dir = test_dir("bpn_save");
-        bpn.save(&dir).unwrap();
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path();
+        bpn.save(dir).unwrap();
         for file in ["config.json", "model.bpk", "metrics.json"] {
             assert!(dir.join(file).exists(), "{file}");
         }
-        let loaded = Bpn::load(&dir).unwrap();
+        let loaded = Bpn::load(dir).unwrap();
         let inputs: Vec<[f64; 3]> = rows
             .iter()
             .map(|r| [r.speed_kmh, r.a_v_max, r.a_g_max])
@@ -533,12 +461,13 @@ mod tests {
         assert_eq!(bpn.predict_batch(&inputs), loaded.predict_batch(&inputs));
         assert_eq!(loaded.report(), bpn.report());
 
-        let err = crate::nn::mlp::Mlp::load(&dir).unwrap_err();
+        assert_eq!(loaded.fitted(), bpn.fitted());
+        let err = crate::nn::mlp::Mlp::load(dir).unwrap_err();
         assert!(matches!(err, NnError::ModelMismatch { .. }), "{err}");
         let msg = err.to_string();
         assert!(msg.contains("bpn") && msg.contains("mlp"), "{msg}");
 
-        let any = crate::nn::load_gain_model(&dir).unwrap();
+        let any = crate::nn::load_gain_model(dir).unwrap();
         assert_eq!(any.name(), "bpn");
     }
 

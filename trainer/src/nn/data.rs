@@ -1,63 +1,26 @@
-//! The learning database (CSV), its error type and feature normalisation.
+//! The learning database's reader and writer, the error type of the gain models and feature
+//! normalisation.
 //!
-//! The database is a CSV file with the header
-//! `speed_kmh,a_v_max,a_g_max,kp,ki,status`; `status` is one of [`STATUS_OK`],
-//! [`STATUS_LEVITATION_LOST`] or [`STATUS_NOT_CONVERGED`] and only `ok` rows are used
-//! for learning.
+//! The database format is [`crate::results::DatabaseRow`]
+//! (`speed_kmh,a_v_max,a_g_max,kp,ki,status`); only `ok` rows are used for learning.
 
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-/// Status of a database row whose simulation finished normally.
-pub const STATUS_OK: &str = "ok";
-/// Status of a database row whose vehicle lost levitation (gap closed).
-pub const STATUS_LEVITATION_LOST: &str = "levitation_lost";
-/// Status of a database row whose incremental-iterative solver did not converge.
-pub const STATUS_NOT_CONVERGED: &str = "not_converged";
-
-/// The column names of the learning database, in file order.
-pub const COLUMNS: [&str; 6] = ["speed_kmh", "a_v_max", "a_g_max", "kp", "ki", "status"];
+pub use crate::results::DatabaseRow;
+use crate::results::FileError;
 
 /// Errors of the learning database, the normaliser and the neural gain models.
 ///
 /// Every message names the file, field or value at fault.
 #[derive(Debug, thiserror::Error)]
 pub enum NnError {
-    /// A file that should exist does not.
-    #[error("file not found: {path}")]
-    MissingFile {
-        /// The missing file.
-        path: PathBuf,
-    },
-    /// An I/O operation on a file failed.
-    #[error("I/O error on {path}: {source}")]
-    Io {
-        /// The file or folder involved.
-        path: PathBuf,
-        /// The underlying error.
-        source: std::io::Error,
-    },
-    /// The CSV could not be parsed (bad quoting, wrong number of fields, ...).
-    #[error("malformed CSV in {path} at line {line}: {message}")]
-    Csv {
-        /// The CSV file.
-        path: PathBuf,
-        /// 1-based line number (0 if unknown).
-        line: u64,
-        /// What went wrong.
-        message: String,
-    },
-    /// The CSV header lacks a required column.
-    #[error("{path}: missing column `{column}` (header must contain speed_kmh,a_v_max,a_g_max,kp,ki,status)")]
-    MissingColumn {
-        /// The CSV file.
-        path: PathBuf,
-        /// The absent column.
-        column: String,
-    },
-    /// A field holds a value that cannot be parsed or is not allowed.
-    #[error("{path} line {line}: invalid value `{value}` for field `{field}`")]
+    /// A file is missing, malformed or cannot be accessed.
+    #[error(transparent)]
+    File(#[from] FileError),
+    /// An `ok` row holds a non-finite number.
+    #[error("{path} line {line}: invalid value `{value}` for field `{field}` (a finite number in an `ok` row)")]
     InvalidValue {
         /// The CSV file.
         path: PathBuf,
@@ -65,7 +28,7 @@ pub enum NnError {
         line: u64,
         /// The column name.
         field: String,
-        /// The offending text.
+        /// The offending value.
         value: String,
     },
     /// The database holds no row with status `ok`.
@@ -83,16 +46,8 @@ pub enum NnError {
         dir: PathBuf,
         /// The kind the caller asked for.
         expected: String,
-        /// The kind recorded in `config.json` (or a description of what was found).
+        /// The kind recorded in `config.json`.
         found: String,
-    },
-    /// A JSON/config file could not be read or parsed.
-    #[error("bad config/metrics file {path}: {message}")]
-    Config {
-        /// The file.
-        path: PathBuf,
-        /// What went wrong.
-        message: String,
     },
     /// The burn weight record could not be written or read.
     #[error("bad weight record {path}: {message}")]
@@ -107,27 +62,14 @@ pub enum NnError {
     InvalidInput(String),
 }
 
-/// One row of the learning database.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct DatabaseRow {
-    /// Vehicle speed (km/h).
-    pub speed_kmh: f64,
-    /// Maximum car-body (vehicle) vertical acceleration (m/s^2).
-    pub a_v_max: f64,
-    /// Maximum guideway mid-span acceleration (m/s^2).
-    pub a_g_max: f64,
-    /// Proportional gain of the PI controller.
-    pub kp: f64,
-    /// Integral gain of the PI controller.
-    pub ki: f64,
-    /// `ok`, `levitation_lost` or `not_converged`.
-    pub status: String,
-}
-
-impl DatabaseRow {
-    /// Whether the row's simulation finished normally (status `ok`).
-    pub fn is_ok(&self) -> bool {
-        self.status == STATUS_OK
+impl NnError {
+    /// Whether the error is bad input (exit 2) rather than a failure while running.
+    pub fn is_input(&self) -> bool {
+        match self {
+            NnError::File(e) => e.is_input(),
+            NnError::Record { .. } => false,
+            _ => true,
+        }
     }
 }
 
@@ -136,99 +78,30 @@ pub fn ok_rows(rows: &[DatabaseRow]) -> Vec<DatabaseRow> {
     rows.iter().filter(|r| r.is_ok()).cloned().collect()
 }
 
-fn csv_error(path: &Path, err: &csv::Error) -> NnError {
-    let line = err.position().map(|p| p.line()).unwrap_or(0);
-    NnError::Csv {
-        path: path.to_path_buf(),
-        line,
-        message: err.to_string(),
-    }
-}
-
-/// The error for a file that cannot be opened: [`NnError::MissingFile`] when it does not exist.
-pub(crate) fn open_error(path: &Path, e: std::io::Error) -> NnError {
-    if e.kind() == std::io::ErrorKind::NotFound {
-        NnError::MissingFile {
-            path: path.to_path_buf(),
-        }
-    } else {
-        NnError::Io {
-            path: path.to_path_buf(),
-            source: e,
-        }
-    }
-}
-
 /// Read the learning database at `path`.
 ///
 /// All rows are returned (also the failed ones); errors are returned for a missing file,
-/// malformed CSV, a missing column, an unparsable number or status, and a database without
-/// any `ok` row.
+/// malformed CSV, a missing column, an unparsable number or status, a non-finite number in an
+/// `ok` row, and a database without any `ok` row.
 pub fn read_database(path: impl AsRef<Path>) -> Result<Vec<DatabaseRow>, NnError> {
     let path = path.as_ref();
-    let file = std::fs::File::open(path).map_err(|e| open_error(path, e))?;
-    let mut reader = csv::ReaderBuilder::new()
-        .has_headers(true)
-        .trim(csv::Trim::All)
-        .from_reader(file);
-    let headers = reader.headers().map_err(|e| csv_error(path, &e))?.clone();
-    let mut index = [0usize; 6];
-    for (slot, column) in index.iter_mut().zip(COLUMNS) {
-        *slot = headers
-            .iter()
-            .position(|h| h == column)
-            .ok_or_else(|| NnError::MissingColumn {
-                path: path.to_path_buf(),
-                column: column.to_string(),
-            })?;
-    }
-    let mut rows = Vec::new();
-    for record in reader.records() {
-        let record = record.map_err(|e| csv_error(path, &e))?;
-        let line = record.position().map(|p| p.line()).unwrap_or(0);
-        let field = |k: usize| record.get(index[k]).unwrap_or("");
-        let number = |k: usize| -> Result<f64, NnError> {
-            let text = field(k);
-            text.parse::<f64>().map_err(|_| NnError::InvalidValue {
-                path: path.to_path_buf(),
-                line,
-                field: COLUMNS[k].to_string(),
-                value: text.to_string(),
-            })
-        };
-        let status = field(5).to_string();
-        if ![STATUS_OK, STATUS_LEVITATION_LOST, STATUS_NOT_CONVERGED].contains(&status.as_str()) {
+    let rows: Vec<DatabaseRow> = crate::results::read_csv(path)?;
+    for (i, row) in rows.iter().enumerate().filter(|(_, r)| r.is_ok()) {
+        let fields = [
+            ("speed_kmh", row.speed_kmh),
+            ("a_v_max", row.a_v_max),
+            ("a_g_max", row.a_g_max),
+            ("kp", row.kp),
+            ("ki", row.ki),
+        ];
+        if let Some((field, value)) = fields.into_iter().find(|(_, v)| !v.is_finite()) {
             return Err(NnError::InvalidValue {
                 path: path.to_path_buf(),
-                line,
-                field: "status".to_string(),
-                value: status,
+                line: i as u64 + 2,
+                field: field.into(),
+                value: value.to_string(),
             });
         }
-        let row = DatabaseRow {
-            speed_kmh: number(0)?,
-            a_v_max: number(1)?,
-            a_g_max: number(2)?,
-            kp: number(3)?,
-            ki: number(4)?,
-            status,
-        };
-        if row.is_ok() {
-            for (k, v) in [row.speed_kmh, row.a_v_max, row.a_g_max, row.kp, row.ki]
-                .into_iter()
-                .enumerate()
-            {
-                if !v.is_finite() {
-                    return Err(NnError::InvalidValue {
-                        path: path.to_path_buf(),
-                        line,
-                        field: COLUMNS[k].to_string(),
-                        value: field(k).to_string(),
-                    });
-                }
-            }
-        }
-        rows.push(row);
     }
     if !rows.iter().any(DatabaseRow::is_ok) {
         return Err(NnError::NoOkRows {
@@ -239,40 +112,9 @@ pub fn read_database(path: impl AsRef<Path>) -> Result<Vec<DatabaseRow>, NnError
     Ok(rows)
 }
 
-/// Write `rows` to `path` atomically: a temporary file is written in the same folder, synced
-/// and then renamed over `path`, so readers never see a half-written database.
+/// Write `rows` to `path` atomically, so readers never see a half-written database.
 pub fn write_database(path: impl AsRef<Path>, rows: &[DatabaseRow]) -> Result<(), NnError> {
-    let path = path.as_ref();
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "database.csv".to_string());
-    let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
-    let io = |p: &Path| {
-        let p = p.to_path_buf();
-        move |source: std::io::Error| NnError::Io { path: p, source }
-    };
-    let result = (|| {
-        let file = std::fs::File::create(&tmp).map_err(io(&tmp))?;
-        let mut writer = csv::Writer::from_writer(file);
-        for row in rows {
-            writer.serialize(row).map_err(|e| csv_error(&tmp, &e))?;
-        }
-        let file = writer.into_inner().map_err(|e| NnError::Io {
-            path: tmp.clone(),
-            source: e.into_error(),
-        })?;
-        file.sync_all().map_err(io(&tmp))?;
-        std::fs::rename(&tmp, path).map_err(io(path))
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
+    Ok(crate::results::write_csv(path.as_ref(), rows)?)
 }
 
 /// How a [`Normaliser`] maps each feature.
@@ -408,9 +250,7 @@ impl Normaliser {
 mod tests {
     use super::*;
 
-    fn tmp_dir(tag: &str) -> PathBuf {
-        crate::nn::test_dir(tag)
-    }
+    use crate::results::Status;
 
     fn sample_rows() -> Vec<DatabaseRow> {
         vec![
@@ -420,7 +260,7 @@ mod tests {
                 a_g_max: 0.5,
                 kp: 0.08,
                 ki: 0.25,
-                status: "ok".into(),
+                status: Status::Ok,
             },
             DatabaseRow {
                 speed_kmh: 110.0,
@@ -428,15 +268,15 @@ mod tests {
                 a_g_max: 0.6,
                 kp: 0.08,
                 ki: 0.25,
-                status: "levitation_lost".into(),
+                status: Status::LevitationLost,
             },
         ]
     }
 
     #[test]
     fn write_then_read_round_trips() {
-        let dir = tmp_dir("db_roundtrip");
-        let path = dir.join("db.csv");
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("db.csv");
         write_database(&path, &sample_rows()).unwrap();
         let text = std::fs::read_to_string(&path).unwrap();
         assert!(text.starts_with("speed_kmh,a_v_max,a_g_max,kp,ki,status"));
@@ -446,20 +286,20 @@ mod tests {
         assert!(back[1].a_v_max.is_nan());
         assert_eq!(ok_rows(&back).len(), 1);
         // no temp file left behind
-        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1);
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
     }
 
     #[test]
     fn missing_file_error_names_the_path() {
         let err = read_database("/nonexistent/dir/db.csv").unwrap_err();
-        assert!(matches!(err, NnError::MissingFile { .. }));
+        assert!(matches!(err, NnError::File(FileError::Missing { .. })));
         assert!(err.to_string().contains("/nonexistent/dir/db.csv"), "{err}");
     }
 
     #[test]
     fn malformed_row_error_names_line_field_and_value() {
-        let dir = tmp_dir("db_malformed");
-        let path = dir.join("db.csv");
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("db.csv");
         std::fs::write(
             &path,
             "speed_kmh,a_v_max,a_g_max,kp,ki,status\n100,0.1,0.5,0.08,0.25,ok\n110,abc,0.5,0.08,0.25,ok\n",
@@ -468,7 +308,7 @@ mod tests {
         let err = read_database(&path).unwrap_err();
         let msg = err.to_string();
         assert!(
-            matches!(err, NnError::InvalidValue { line: 3, .. }),
+            matches!(err, NnError::File(FileError::Csv { line: Some(3), .. })),
             "{msg}"
         );
         assert!(
@@ -482,7 +322,7 @@ mod tests {
         )
         .unwrap();
         let err = read_database(&path).unwrap_err();
-        assert!(matches!(err, NnError::Csv { .. }), "{err}");
+        assert!(matches!(err, NnError::File(FileError::Csv { .. })), "{err}");
 
         std::fs::write(
             &path,
@@ -509,6 +349,18 @@ mod tests {
         .unwrap();
         let msg = read_database(&path).unwrap_err().to_string();
         assert!(msg.contains("status") && msg.contains("fine"), "{msg}");
+
+        // An empty number is NaN: allowed in a failed row, not in an ok one.
+        std::fs::write(
+            &path,
+            "speed_kmh,a_v_max,a_g_max,kp,ki,status\n100,0.1,0.5,0.08,0.25,ok\n110,,0.5,0.08,0.25,levitation_lost\n120,,0.5,0.08,0.25,ok\n",
+        )
+        .unwrap();
+        let err = read_database(&path).unwrap_err();
+        assert!(
+            matches!(&err, NnError::InvalidValue { line: 4, field, .. } if field == "a_v_max"),
+            "{err}"
+        );
     }
 
     #[test]

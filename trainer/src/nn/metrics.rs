@@ -14,6 +14,7 @@ use serde::{Deserialize, Serialize};
 
 use super::data::{ok_rows, DatabaseRow, NnError};
 use super::GainModel;
+pub use crate::results::{ProtocolName, ProtocolReport};
 
 /// Correlation coefficient of Eq. 27,
 /// `rho = sum (T_i - T̄)(P_i - P̄) / ((n - 1) sigma_T sigma_P)` with sample standard deviations.
@@ -122,11 +123,11 @@ impl Protocol {
         }
     }
 
-    /// Short name, `paper` or `honest`.
-    pub fn name(&self) -> &'static str {
+    /// The protocol's name.
+    pub fn name(&self) -> ProtocolName {
         match self {
-            Protocol::Paper { .. } => "paper",
-            Protocol::Honest { .. } => "honest",
+            Protocol::Paper { .. } => ProtocolName::Paper,
+            Protocol::Honest { .. } => ProtocolName::Honest,
         }
     }
 }
@@ -186,29 +187,6 @@ pub fn split(rows: &[DatabaseRow], protocol: &Protocol) -> Split {
     }
 }
 
-/// The outcome of one protocol run.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ProtocolReport {
-    /// `paper` or `honest`.
-    pub protocol: String,
-    /// Model kind.
-    pub model: String,
-    /// Eq. 27 correlation of `Kp` on the test rows.
-    pub rho_kp: f64,
-    /// Eq. 27 correlation of `Ki` on the test rows.
-    pub rho_ki: f64,
-    /// RMSE of `Kp` on the test rows.
-    pub rmse_kp: f64,
-    /// RMSE of `Ki` on the test rows.
-    pub rmse_ki: f64,
-    /// Training rows.
-    pub n_train: usize,
-    /// Test rows.
-    pub n_test: usize,
-    /// Wall-clock time of `train` (s).
-    pub train_seconds: f64,
-}
-
 /// Split `rows` by `protocol`, train a model with `train` on the training rows (timed) and
 /// score it on the test rows.
 pub fn run_protocol<F>(
@@ -223,7 +201,7 @@ where
     if split.test.is_empty() || split.train.is_empty() {
         return Err(NnError::InvalidInput(format!(
             "protocol {} leaves {} training and {} test rows",
-            protocol.name(),
+            protocol.name().as_str(),
             split.train.len(),
             split.test.len()
         )));
@@ -233,7 +211,7 @@ where
     let train_seconds = start.elapsed().as_secs_f64();
     let scores = evaluate(model.as_ref(), &split.test);
     Ok(ProtocolReport {
-        protocol: protocol.name().into(),
+        protocol: protocol.name(),
         model: model.name().into(),
         rho_kp: scores.rho_kp,
         rho_ki: scores.rho_ki,
@@ -292,7 +270,7 @@ mod tests {
                 // invert the synthetic a_v = 0.5/(1+ki) * peak(v)
                 let peak = 1.0 + 0.5 * (-((v - 360.0) / 30.0f64).powi(2)).exp();
                 let ki = 0.5 * peak / a_v - 1.0;
-                (crate::nn::kp_from_ki(ki, 0.4, 0.041), ki)
+                (crate::nn::KpRule::paper().kp(ki), ki)
             }
         }
         let (speeds, kis) = grid(50.0, 1.0);

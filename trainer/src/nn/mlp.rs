@@ -2,9 +2,8 @@
 //! `(Kp, Ki)`, GELU hidden layers (default 3 -> 64 -> 64 -> 2), MSE on standardised targets,
 //! Adam on seeded-shuffled mini-batches.
 //!
-//! [`MlpNet`] and [`train_regression`] are shared with the forward surrogate.
+//! [`MlpNet`], [`MlpConfig`] and [`fit_regression`] are shared with the forward surrogate.
 
-use std::path::Path;
 use std::time::Instant;
 
 use burn::config::Config;
@@ -15,11 +14,8 @@ use burn::tensor::activation::gelu;
 use burn::tensor::{Device, Tensor};
 use rand::seq::SliceRandom;
 
+use super::artifact::{Architecture, Fit, ModelKind, Normalisers, Trained};
 use super::data::{DatabaseRow, NnError, Normaliser, Scaling};
-use super::{GainModel, TrainReport};
-
-/// The `kind` recorded in an MLP folder's `config.json`.
-pub const KIND: &str = "mlp";
 
 /// A fully connected network with GELU between layers and a linear output.
 #[derive(Module, Debug)]
@@ -65,21 +61,35 @@ impl MlpNet {
     }
 }
 
-/// Optimisation settings of [`train_regression`].
-#[derive(Debug, Clone, PartialEq)]
-pub struct RegressionSettings {
-    /// Adam learning rate.
-    pub learning_rate: f64,
-    /// Mini-batch size.
-    pub batch_size: usize,
-    /// Passes over the data.
-    pub epochs: usize,
-    /// Seed of the shuffling.
-    pub seed: u64,
+/// Fit standardisers on `inputs` and `targets` and train an [`MlpNet`]
+/// `3 -> hidden -> D` on the standardised data (see [`train_regression`]).
+pub fn fit_regression<const D: usize>(
+    inputs: &[[f64; 3]],
+    targets: &[[f64; D]],
+    settings: &MlpConfig,
+) -> Result<(MlpNet, Normalisers, Fit), NnError> {
+    let norms = Normalisers {
+        input: Normaliser::fit(inputs, Scaling::Standard)?,
+        output: Normaliser::fit(targets, Scaling::Standard)?,
+    };
+    let x = norms.input.transform_flat(inputs);
+    let y = norms.output.transform_flat(targets);
+    let device = super::train_device();
+    let net = MlpNet::init(3, &settings.hidden, D, settings.seed, &device);
+    let initial_loss = mse(&net.valid(), &x, &y, 3, D);
+    let (net, loss_history) = train_regression(net, &x, &y, 3, D, settings, &device);
+    let final_loss = mse(&net, &x, &y, 3, D);
+    let fit = Fit {
+        initial_loss,
+        final_loss,
+        loss_history,
+    };
+    Ok((net, norms, fit))
 }
 
 /// Train `net` by Adam on the MSE between `net(x)` and `y` (row-major buffers of `n` rows of
-/// `d_in` / `d_out` normalised values), on seeded-shuffled mini-batches. Returns the trained
+/// `d_in` / `d_out` normalised values), on mini-batches shuffled with `settings.seed + 1`.
+/// Returns the trained
 /// network (in inference mode) and the per-epoch mean mini-batch loss.
 pub fn train_regression(
     net: MlpNet,
@@ -87,13 +97,13 @@ pub fn train_regression(
     y: &[f32],
     d_in: usize,
     d_out: usize,
-    settings: &RegressionSettings,
+    settings: &MlpConfig,
     device: &Device,
 ) -> (MlpNet, Vec<f64>) {
     let n = x.len() / d_in;
     let batch = settings.batch_size.clamp(1, n.max(1));
     let mut optim = AdamConfig::new().init();
-    let mut rng = super::rng(settings.seed);
+    let mut rng = super::rng(settings.seed.wrapping_add(1));
     let mut order: Vec<usize> = (0..n).collect();
     let mut net = net;
     let mut history = Vec::with_capacity(settings.epochs);
@@ -130,12 +140,10 @@ pub(crate) fn mse(net: &MlpNet, x: &[f32], y: &[f32], d_in: usize, d_out: usize)
     f64::from((net.forward(x) - y).square().mean().into_scalar::<f32>())
 }
 
-/// Hyper-parameters of the MLP gain model, plus the normalisers fitted by training.
+/// Hyper-parameters of the MLP gain model (and of the surrogate's forward MLP): architecture
+/// `3 -> hidden -> outputs` and Adam on mini-batches.
 #[derive(Config, Debug)]
 pub struct MlpConfig {
-    /// Model kind tag, always `mlp`.
-    #[config(default = "String::from(\"mlp\")")]
-    pub kind: String,
     /// Hidden layer widths.
     #[config(default = "vec![64, 64]")]
     pub hidden: Vec<usize>,
@@ -148,145 +156,53 @@ pub struct MlpConfig {
     /// Passes over the data.
     #[config(default = 200)]
     pub epochs: usize,
-    /// Seed of the initial weights and of the shuffling.
+    /// Seed of the initial weights; the shuffling uses `seed + 1`.
     #[config(default = 42)]
     pub seed: u64,
-    /// Input standardiser `(v, a_v_max, a_g_max)`, set by training.
-    pub input_norm: Option<Normaliser>,
-    /// Target standardiser `(Kp, Ki)`, set by training.
-    pub output_norm: Option<Normaliser>,
 }
+
+/// The MLP as an [`Architecture`]: fitted state are the input and target standardisers.
+#[derive(Debug)]
+pub struct MlpArchitecture;
 
 /// A trained (or loaded) MLP gain model.
-#[derive(Debug)]
-pub struct Mlp {
-    config: MlpConfig,
-    net: MlpNet,
-    device: Device,
-    report: Option<TrainReport>,
-}
+pub type Mlp = Trained<MlpArchitecture>;
 
-impl Mlp {
-    /// Train on the `ok` rows of `rows` with `config` (its normalisers are fitted here).
-    pub fn train(config: &MlpConfig, rows: &[DatabaseRow]) -> Result<Self, NnError> {
+impl Architecture for MlpArchitecture {
+    const KIND: ModelKind = ModelKind::Mlp;
+    type Config = MlpConfig;
+    type Fitted = Normalisers;
+    type Net = MlpNet;
+
+    fn init(config: &MlpConfig, device: &Device) -> MlpNet {
+        MlpNet::init(3, &config.hidden, 2, config.seed, device)
+    }
+
+    /// Train on the `ok` rows of `rows` (the standardisers are fitted here).
+    fn fit(config: &MlpConfig, rows: &[DatabaseRow]) -> Result<Mlp, NnError> {
         let start = Instant::now();
         let rows = super::training_rows(rows)?;
-        let n = rows.len();
         let inputs: Vec<[f64; 3]> = rows
             .iter()
             .map(|r| [r.speed_kmh, r.a_v_max, r.a_g_max])
             .collect();
         let targets: Vec<[f64; 2]> = rows.iter().map(|r| [r.kp, r.ki]).collect();
-        let input_norm = Normaliser::fit(&inputs, Scaling::Standard)?;
-        let output_norm = Normaliser::fit(&targets, Scaling::Standard)?;
-        let config = config
-            .clone()
-            .with_kind(KIND.into())
-            .with_input_norm(Some(input_norm.clone()))
-            .with_output_norm(Some(output_norm.clone()));
-        let x = input_norm.transform_flat(&inputs);
-        let y = output_norm.transform_flat(&targets);
-        let device = super::train_device();
-        let net = MlpNet::init(3, &config.hidden, 2, config.seed, &device);
-        let initial_loss = mse(&net.valid(), &x, &y, 3, 2);
-        let settings = RegressionSettings {
-            learning_rate: config.learning_rate,
-            batch_size: config.batch_size,
-            epochs: config.epochs,
-            seed: config.seed.wrapping_add(1),
-        };
-        let (net, history) = train_regression(net, &x, &y, 3, 2, &settings, &device);
-        let final_loss = mse(&net, &x, &y, 3, 2);
-        let report = TrainReport {
-            model: KIND.into(),
-            epochs: config.epochs,
-            n_train: n,
-            initial_loss,
-            final_loss,
-            loss_history: history,
-            train_seconds: start.elapsed().as_secs_f64(),
-        };
-        Ok(Self {
-            config,
-            net,
-            device: super::device(),
-            report: Some(report),
-        })
+        let (net, norms, fit) = fit_regression(&inputs, &targets, config)?;
+        let report = fit.report(ModelKind::Mlp, rows.len(), start);
+        Ok(Trained::new(config.clone(), norms, net, report))
     }
 
-    /// The configuration (with fitted normalisers).
-    pub fn config(&self) -> &MlpConfig {
-        &self.config
-    }
-
-    /// The training report (`None` for a loaded model without `metrics.json`).
-    pub fn report(&self) -> Option<&TrainReport> {
-        self.report.as_ref()
-    }
-
-    /// Save `config.json`, `model.bpk` and `metrics.json` into `dir`.
-    pub fn save(&self, dir: impl AsRef<Path>) -> Result<(), NnError> {
-        super::save_parts(
-            dir.as_ref(),
-            &self.config,
-            self.net.clone(),
-            self.report.as_ref(),
-        )
-    }
-
-    /// Load an MLP saved by [`Mlp::save`]; a folder of another model kind is an
-    /// [`NnError::ModelMismatch`].
-    pub fn load(dir: impl AsRef<Path>) -> Result<Self, NnError> {
-        let (config, net, device, report) = super::load_trained(
-            dir.as_ref(),
-            KIND,
-            |c: &MlpConfig| c.input_norm.is_some() && c.output_norm.is_some(),
-            |c, d| MlpNet::init(3, &c.hidden, 2, c.seed, d),
-        )?;
-        Ok(Self {
-            config,
-            net,
-            device,
-            report,
-        })
-    }
-}
-
-impl GainModel for Mlp {
-    fn name(&self) -> &str {
-        KIND
-    }
-
-    fn predict_gains(&self, speed_kmh: f64, a_v: f64, a_g: f64) -> (f64, f64) {
-        self.predict_batch(&[[speed_kmh, a_v, a_g]])[0]
-    }
-
-    fn predict_batch(&self, inputs: &[[f64; 3]]) -> Vec<(f64, f64)> {
-        if inputs.is_empty() {
-            return Vec::new();
-        }
-        let input_norm = self.config.input_norm.as_ref().expect("trained MLP");
-        let output_norm = self.config.output_norm.as_ref().expect("trained MLP");
-        let x = super::tensor2(
-            input_norm.transform_flat(inputs),
-            inputs.len(),
-            3,
-            &self.device,
-        );
-        super::to_vec(self.net.forward(x))
-            .chunks(2)
-            .map(|o| {
-                let g = output_norm.inverse(o);
-                (g[0], g[1])
-            })
-            .collect()
+    fn predict(model: &Mlp, inputs: &[[f64; 3]]) -> Vec<(f64, f64)> {
+        model
+            .fitted()
+            .gains(inputs, model.device(), |x| model.net().forward(x))
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::nn::{grid, synthetic_database, test_dir};
+    use crate::nn::{grid, synthetic_database, GainModel, NnError};
 
     fn small_db() -> Vec<DatabaseRow> {
         let (speeds, kis) = grid(50.0, 1.0);
@@ -312,16 +228,17 @@ mod tests {
     fn save_then_load_gives_identical_predictions_and_checks_kind() {
         let rows = small_db();
         let mlp = Mlp::train(&MlpConfig::new().with_epochs(3), &rows).unwrap();
-        let dir = test_dir("mlp_save");
-        mlp.save(&dir).unwrap();
-        let loaded = Mlp::load(&dir).unwrap();
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path();
+        mlp.save(dir).unwrap();
+        let loaded = Mlp::load(dir).unwrap();
         let inputs: Vec<[f64; 3]> = rows
             .iter()
             .map(|r| [r.speed_kmh, r.a_v_max, r.a_g_max])
             .collect();
         assert_eq!(mlp.predict_batch(&inputs), loaded.predict_batch(&inputs));
         assert_eq!(loaded.config().hidden, vec![64, 64]);
-        let err = crate::nn::bpn::Bpn::load(&dir).unwrap_err();
+        let err = crate::nn::bpn::Bpn::load(dir).unwrap_err();
         assert!(matches!(err, NnError::ModelMismatch { .. }), "{err}");
     }
 

@@ -2,19 +2,21 @@
 //!
 //! Three models map the operating point of a vehicle to PI gains `(Kp, Ki)`:
 //!
-//! - [`bpn::Bpn`]: the paper's 3:16:2 sigmoid back-propagation network, trained by full-batch
-//!   gradient descent with momentum (Eq. 23-25);
+//! - [`bpn::Bpn`]: the paper's 3:16:2 sigmoid back-propagation network (Eq. 23-25);
 //! - [`mlp::Mlp`]: a modern MLP (standardised data, GELU, Adam, mini-batches);
 //! - [`surrogate::Surrogate`]: a forward model `a_v_max = f(v, a_g_max, Ki)` inverted by a
 //!   monotone search for the smallest `Ki` meeting a prescribed acceleration.
 //!
-//! All implement [`GainModel`]. Inputs follow the paper: `(v, a_v, a_g)` where, for the
-//! neuro-PI use (Sec. 5.4), `a_v` is the restricted acceleration `a_rst`.
+//! Each is an [`artifact::Architecture`]; [`artifact::Trained`] holds the hyper-parameters,
+//! fitted state, weights and report of any of them and implements [`GainModel`]. Inputs follow
+//! the paper: `(v, a_v, a_g)` where, for the neuro-PI use (Sec. 5.4), `a_v` is the restricted
+//! acceleration `a_rst`.
 //!
 //! Tensors live on burn's NdArray CPU backend ([`device`], [`train_device`]); weights are
 //! initialised from seeded ChaCha generators on the host, so fixed seeds give identical
 //! results.
 
+pub mod artifact;
 pub mod bpn;
 pub mod data;
 pub mod metrics;
@@ -30,23 +32,43 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
+pub use artifact::{ModelKind, TrainReport, Trained};
 pub use data::{DatabaseRow, NnError, Normaliser, Scaling};
 
-/// Equivalent damping ratio of the neuro-PI controller used for the database (Sec. 5.3).
-pub const ZETA: f64 = 0.4;
-/// The plant constant `Gamma0` in `Kp = 2 zeta sqrt(Gamma0 Ki)`.
-pub const GAMMA0: f64 = 0.041;
+/// The Kp rule of the learning database, `Kp = 2 zeta sqrt(Gamma0 Ki)` (Eq. 10, Sec. 5.3).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct KpRule {
+    /// Equivalent damping ratio zeta.
+    pub zeta: f64,
+    /// The plant constant Gamma0 = 2 p0 (h0/i0)^2 (H m, from `Params::gamma0_inductance`).
+    pub gamma0: f64,
+}
 
-/// File name of a model's configuration (the burn `Config`, with normalisers).
-pub const CONFIG_FILE: &str = "config.json";
-/// File name of a model's weights (burn burnpack record).
-pub const WEIGHTS_FILE: &str = "model.bpk";
-/// File name of a model's training metrics.
-pub const METRICS_FILE: &str = "metrics.json";
+impl KpRule {
+    /// The paper's rule: zeta = 0.4 and the resonance preset's Gamma0 (0.04096).
+    pub fn paper() -> Self {
+        Self {
+            zeta: crate::defaults::ZETA,
+            gamma0: maglev_env::Params::resonance().gamma0_inductance(),
+        }
+    }
 
-/// `Kp = 2 zeta sqrt(Gamma0 Ki)`, the proportional gain paired with `ki` (Sec. 5.3).
-pub fn kp_from_ki(ki: f64, zeta: f64, gamma0: f64) -> f64 {
-    maglev_env::params::kp_from_zeta(zeta, gamma0, ki.max(0.0))
+    /// The rule a database was built with, from its metadata (the paper's without it).
+    pub fn of_database(database: &Path) -> Self {
+        crate::results::read_json::<crate::database::DatabaseMeta>(&crate::results::meta_path(
+            database,
+        ))
+        .map(|m| Self {
+            zeta: m.grid.zeta,
+            gamma0: m.params.gamma0_inductance(),
+        })
+        .unwrap_or_else(|_| Self::paper())
+    }
+
+    /// The proportional gain Kp (V m/A) paired with `ki` (V m/A/s; negative is taken as 0).
+    pub fn kp(&self, ki: f64) -> f64 {
+        maglev_env::params::kp_from_zeta(self.zeta, self.gamma0, ki.max(0.0))
+    }
 }
 
 /// The inference device: burn's NdArray CPU backend.
@@ -96,158 +118,14 @@ pub struct GainChoice {
     pub met: bool,
 }
 
-/// What a training run reports; saved as `metrics.json` beside the weights.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct TrainReport {
-    /// Model kind.
-    pub model: String,
-    /// Number of epochs (learning cycles) run.
-    pub epochs: usize,
-    /// Number of training patterns.
-    pub n_train: usize,
-    /// Loss before the first update (model's own loss definition).
-    pub initial_loss: f64,
-    /// Loss after the last epoch.
-    pub final_loss: f64,
-    /// Loss after each epoch.
-    pub loss_history: Vec<f64>,
-    /// Wall-clock training time (s).
-    pub train_seconds: f64,
-}
-
 /// Load any saved gain model, dispatching on the `kind` recorded in `dir/config.json`.
 pub fn load_gain_model(dir: impl AsRef<Path>) -> Result<Box<dyn GainModel>, NnError> {
     let dir = dir.as_ref();
-    match read_kind(dir)?.as_str() {
-        bpn::KIND => Ok(Box::new(bpn::Bpn::load(dir)?)),
-        mlp::KIND => Ok(Box::new(mlp::Mlp::load(dir)?)),
-        surrogate::KIND => Ok(Box::new(surrogate::Surrogate::load(dir)?)),
-        other => Err(NnError::ModelMismatch {
-            dir: dir.to_path_buf(),
-            expected: "bpn, mlp or surrogate".into(),
-            found: other.into(),
-        }),
-    }
-}
-
-/// The `kind` field of `dir/config.json`.
-pub fn read_kind(dir: &Path) -> Result<String, NnError> {
-    let path = dir.join(CONFIG_FILE);
-    let text = read_text(&path)?;
-    let value: serde_json::Value = serde_json::from_str(&text).map_err(|e| NnError::Config {
-        path: path.clone(),
-        message: e.to_string(),
-    })?;
-    value
-        .get("kind")
-        .and_then(|k| k.as_str())
-        .map(str::to_string)
-        .ok_or_else(|| NnError::Config {
-            path,
-            message: "no string field `kind`".into(),
-        })
-}
-
-fn read_text(path: &Path) -> Result<String, NnError> {
-    std::fs::read_to_string(path).map_err(|e| data::open_error(path, e))
-}
-
-/// Check that `dir` holds a model of kind `expected` and parse its config.
-pub(crate) fn load_config<C: burn::config::Config>(
-    dir: &Path,
-    expected: &str,
-) -> Result<C, NnError> {
-    let found = read_kind(dir)?;
-    if found != expected {
-        return Err(NnError::ModelMismatch {
-            dir: dir.to_path_buf(),
-            expected: expected.into(),
-            found,
-        });
-    }
-    let path = dir.join(CONFIG_FILE);
-    C::load(&path).map_err(|e| NnError::Config {
-        path,
-        message: e.to_string(),
+    Ok(match artifact::read_kind(dir)? {
+        ModelKind::Bpn => Box::new(bpn::Bpn::load(dir)?),
+        ModelKind::Mlp => Box::new(mlp::Mlp::load(dir)?),
+        ModelKind::Surrogate => Box::new(surrogate::Surrogate::load(dir)?),
     })
-}
-
-/// Write `config.json`, the weights and `metrics.json` into `dir` (created if needed).
-pub(crate) fn save_parts<C: burn::config::Config, M: burn::module::Module>(
-    dir: &Path,
-    config: &C,
-    module: M,
-    report: Option<&TrainReport>,
-) -> Result<(), NnError> {
-    std::fs::create_dir_all(dir).map_err(|e| NnError::Io {
-        path: dir.to_path_buf(),
-        source: e,
-    })?;
-    let path = dir.join(CONFIG_FILE);
-    config
-        .save(&path)
-        .map_err(|e| NnError::Io { path, source: e })?;
-    let path = dir.join(WEIGHTS_FILE);
-    module.save_file(&path).map_err(|e| NnError::Record {
-        path: path.clone(),
-        message: e.to_string(),
-    })?;
-    if let Some(report) = report {
-        let path = dir.join(METRICS_FILE);
-        let text = serde_json::to_string_pretty(report).map_err(|e| NnError::Config {
-            path: path.clone(),
-            message: e.to_string(),
-        })?;
-        std::fs::write(&path, text).map_err(|e| NnError::Io { path, source: e })?;
-    }
-    Ok(())
-}
-
-/// Load weights from `dir` into `module` (same architecture) and read `metrics.json` if any.
-/// Load a trained model of `kind` from `dir`: its config (which must carry fitted normalisers,
-/// `has_norms`), a module built by `init` from it, the weights into that module and the report.
-pub(crate) fn load_trained<C: burn::config::Config, M: burn::module::Module>(
-    dir: &Path,
-    kind: &str,
-    has_norms: impl Fn(&C) -> bool,
-    init: impl FnOnce(&C, &Device) -> M,
-) -> Result<(C, M, Device, Option<TrainReport>), NnError> {
-    let config: C = load_config(dir, kind)?;
-    if !has_norms(&config) {
-        return Err(NnError::Config {
-            path: dir.join(CONFIG_FILE),
-            message: format!("untrained {kind} config: no normalisers"),
-        });
-    }
-    let device = device();
-    let module = init(&config, &device);
-    let (net, report) = load_parts(dir, module)?;
-    Ok((config, net, device, report))
-}
-
-pub(crate) fn load_parts<M: burn::module::Module>(
-    dir: &Path,
-    module: M,
-) -> Result<(M, Option<TrainReport>), NnError> {
-    let path = dir.join(WEIGHTS_FILE);
-    if !path.exists() {
-        return Err(NnError::MissingFile { path });
-    }
-    let module = module.try_load_file(&path).map_err(|e| NnError::Record {
-        path: path.clone(),
-        message: e.to_string(),
-    })?;
-    let path = dir.join(METRICS_FILE);
-    let report = if path.exists() {
-        let text = read_text(&path)?;
-        Some(serde_json::from_str(&text).map_err(|e| NnError::Config {
-            path,
-            message: e.to_string(),
-        })?)
-    } else {
-        None
-    };
-    Ok((module, report))
 }
 
 /// A standard normal sample (Box-Muller) from `rng`.
@@ -268,13 +146,8 @@ pub(crate) fn tensor2(data: Vec<f32>, rows: usize, cols: usize, device: &Device)
 }
 
 /// The values of a tensor as `f64`.
-pub(crate) fn to_vec(t: Tensor<2>) -> Vec<f64> {
-    t.into_data()
-        .try_into_vec::<f32>()
-        .expect("float tensor holds f32")
-        .into_iter()
-        .map(f64::from)
-        .collect()
+pub(crate) fn to_vec<const D: usize>(t: Tensor<D>) -> Vec<f64> {
+    t.into_data().iter::<f32>().map(f64::from).collect()
 }
 
 /// A linear layer `[d_in -> d_out]` whose weights are `N(0, std^2)` and biases zero (or also
@@ -325,15 +198,7 @@ pub(crate) fn linear_parts(layer: &Linear) -> (Vec<f64>, Vec<f64>) {
     let b = layer
         .bias
         .as_ref()
-        .map(|b| {
-            b.val()
-                .into_data()
-                .try_into_vec::<f32>()
-                .expect("float tensor holds f32")
-                .into_iter()
-                .map(f64::from)
-                .collect()
-        })
+        .map(|b| to_vec(b.val()))
         .unwrap_or_default();
     (w, b)
 }
@@ -351,18 +216,6 @@ pub(crate) fn training_rows(rows: &[DatabaseRow]) -> Result<Vec<DatabaseRow>, Nn
     Ok(ok)
 }
 
-/// A fresh, empty folder for a test.
-#[cfg(test)]
-pub(crate) fn test_dir(tag: &str) -> std::path::PathBuf {
-    use std::sync::atomic::{AtomicUsize, Ordering};
-    static COUNTER: AtomicUsize = AtomicUsize::new(0);
-    let n = COUNTER.fetch_add(1, Ordering::SeqCst);
-    let dir = std::env::temp_dir().join(format!("maglev_nn_{tag}_{}_{n}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
 /// A synthetic learning database with a known structure: the vehicle acceleration falls with
 /// `Ki` and peaks at the 360 km/h resonance, the guideway acceleration depends on speed only.
 #[cfg(test)]
@@ -374,9 +227,9 @@ pub(crate) fn synthetic_database(speeds: &[f64], kis: &[f64]) -> Vec<DatabaseRow
                 speed_kmh: v,
                 a_v_max: synthetic_a_v(v, ki),
                 a_g_max: synthetic_a_g(v),
-                kp: kp_from_ki(ki, ZETA, GAMMA0),
+                kp: KpRule::paper().kp(ki),
                 ki,
-                status: data::STATUS_OK.into(),
+                status: maglev_env::Status::Ok,
             });
         }
     }
@@ -416,7 +269,10 @@ mod tests {
     #[test]
     fn kp_formula_matches_paper_extremes() {
         // Sec. 5.3: the largest gains are Kp = 0.51, Ki = 10.
-        assert!((kp_from_ki(10.0, ZETA, GAMMA0) - 0.512).abs() < 1e-3);
+        let rule = KpRule::paper();
+        assert!((rule.gamma0 - 0.04096).abs() < 1e-12, "{rule:?}");
+        assert!((rule.kp(10.0) - 0.512).abs() < 1e-12);
+        assert_eq!(rule.kp(-1.0), 0.0);
         let (speeds, kis) = grid(10.0, 0.25);
         assert_eq!(speeds.len(), 51);
         assert_eq!(kis.len(), 40);
@@ -433,8 +289,8 @@ mod tests {
 
     #[test]
     fn loading_an_unknown_folder_is_a_clear_error() {
-        let dir = test_dir("unknown");
-        let err = load_gain_model(&dir).err().unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let err = load_gain_model(dir.path()).err().unwrap();
         assert!(err.to_string().contains("config.json"), "{err}");
     }
 }

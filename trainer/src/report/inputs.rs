@@ -1,0 +1,162 @@
+//! What the report reads: the result files of the other `trainer` steps, through the public
+//! row types of [`crate::results`], and the Section 5.2 time histories.
+
+use std::path::{Path, PathBuf};
+
+use super::ReportError;
+use crate::defaults::{LOW_GAINS, REFERENCE_GAINS};
+use crate::nn::ModelKind;
+use crate::results::{
+    self, CheckRow, DatabaseRow, Evaluation, NeuroPiRow, DATABASE_FILE, EVALUATION_FILE,
+    FIG13_CHECK_FILE, HISTORIES_DIR, NEURO_PI_FILE,
+};
+
+/// A time history at the resonant speed: `t`, mid-span acceleration and each vehicle's `a_v`.
+#[derive(Debug, Clone)]
+pub struct History {
+    /// Time t (s).
+    pub t: Vec<f64>,
+    /// Mid-span guideway acceleration (m/s²).
+    pub a_mid: Vec<f64>,
+    /// `(vehicle number, a_v series in m/s²)`, ascending by number.
+    pub a_v: Vec<(usize, Vec<f64>)>,
+}
+
+/// The Section 5.2 histories the report draws: file name under `histories/` and gains.
+pub fn history_specs() -> [(&'static str, (f64, f64)); 2] {
+    [
+        ("resonance_low.csv", LOW_GAINS),
+        ("resonance_high.csv", REFERENCE_GAINS),
+    ]
+}
+
+/// The legend label of a constant PI pair.
+pub fn gains_label((kp, ki): (f64, f64)) -> String {
+    format!("Kp = {kp}, Ki = {ki}")
+}
+
+/// Everything the report reads; every input but the neuro-PI table may be missing.
+#[derive(Debug)]
+pub struct Inputs {
+    /// The results folder.
+    pub results: PathBuf,
+    /// The models folder.
+    pub artifacts: PathBuf,
+    /// `results/neuro_pi.csv`.
+    pub neuro: Vec<NeuroPiRow>,
+    /// `results/database.csv`.
+    pub database: Option<Vec<DatabaseRow>>,
+    /// `results/fig13_check.csv`.
+    pub check: Option<Vec<CheckRow>>,
+    /// `(label, history)` of the histories found.
+    pub histories: Vec<(String, History)>,
+    /// The history files not found (`histories/<file>`).
+    pub missing_histories: Vec<String>,
+    /// `artifacts/<model>/evaluation.json` of the models found.
+    pub evaluations: Vec<Evaluation>,
+    /// The evaluation files not found or without scores (`<model>/evaluation.json`, ...).
+    pub missing_evaluations: Vec<String>,
+}
+
+impl Inputs {
+    /// Read the inputs from `results` and `artifacts`.
+    pub fn read(results: &Path, artifacts: &Path) -> Result<Self, ReportError> {
+        let neuro_path = results.join(NEURO_PI_FILE);
+        if !neuro_path.is_file() {
+            return Err(ReportError::MissingInput { path: neuro_path });
+        }
+        let neuro = results::read_csv(&neuro_path)?;
+        let database = results::read_csv_optional(&results.join(DATABASE_FILE))?;
+        let check = results::read_csv_optional(&results.join(FIG13_CHECK_FILE))?;
+        let mut histories = Vec::new();
+        let mut missing_histories = Vec::new();
+        for (file, gains) in history_specs() {
+            let p = results.join(HISTORIES_DIR).join(file);
+            if p.is_file() {
+                histories.push((gains_label(gains), read_history(&p)?));
+            } else {
+                missing_histories.push(format!("{HISTORIES_DIR}/{file}"));
+            }
+        }
+        let mut evaluations = Vec::new();
+        let mut missing_evaluations = Vec::new();
+        for kind in ModelKind::ALL {
+            let p = artifacts.join(kind.name()).join(EVALUATION_FILE);
+            if !p.is_file() {
+                missing_evaluations.push(format!("{}/{EVALUATION_FILE}", kind.name()));
+                continue;
+            }
+            let e: Evaluation = results::read_json(&p)?;
+            if e.protocols.is_empty() {
+                missing_evaluations.push(format!(
+                    "{}/{EVALUATION_FILE} (no metric fields)",
+                    kind.name()
+                ));
+            }
+            evaluations.push(e);
+        }
+        Ok(Self {
+            results: results.to_path_buf(),
+            artifacts: artifacts.to_path_buf(),
+            neuro,
+            database,
+            check,
+            histories,
+            missing_histories,
+            evaluations,
+            missing_evaluations,
+        })
+    }
+}
+
+/// Read a history CSV (`t`, `a_mid`, `a_v_<n>` columns; others ignored).
+pub fn read_history(path: &Path) -> Result<History, ReportError> {
+    let format_err = |message: String| ReportError::Format {
+        path: path.to_path_buf(),
+        message,
+    };
+    let mut rdr = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_path(path)
+        .map_err(|e| format_err(e.to_string()))?;
+    let headers = rdr
+        .headers()
+        .map_err(|e| format_err(e.to_string()))?
+        .clone();
+    let col = |name: &str| headers.iter().position(|h| h == name);
+    let t_col = col("t").ok_or_else(|| format_err("no column `t`".into()))?;
+    let mid_col = col("a_mid").ok_or_else(|| format_err("no column `a_mid`".into()))?;
+    let mut vehicles: Vec<(usize, usize)> = headers
+        .iter()
+        .enumerate()
+        .filter_map(|(i, h)| Some((h.strip_prefix("a_v_")?.parse::<usize>().ok()?, i)))
+        .collect();
+    vehicles.sort_unstable();
+    let mut h = History {
+        t: Vec::new(),
+        a_mid: Vec::new(),
+        a_v: vehicles.iter().map(|&(n, _)| (n, Vec::new())).collect(),
+    };
+    for (row, record) in rdr.records().enumerate() {
+        let record = record.map_err(|e| format_err(e.to_string()))?;
+        let field = |i: usize| -> Result<f64, ReportError> {
+            let s = record.get(i).unwrap_or("").trim();
+            if s.is_empty() {
+                return Ok(f64::NAN);
+            }
+            s.parse::<f64>().map_err(|_| {
+                format_err(format!(
+                    "data row {}, column `{}`: not a number: {s:?}",
+                    row + 1,
+                    &headers[i]
+                ))
+            })
+        };
+        h.t.push(field(t_col)?);
+        h.a_mid.push(field(mid_col)?);
+        for (k, &(_, i)) in vehicles.iter().enumerate() {
+            h.a_v[k].1.push(field(i)?);
+        }
+    }
+    Ok(h)
+}

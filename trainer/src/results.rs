@@ -1,0 +1,528 @@
+//! Every file format the trainer writes and reads, written once: the learning database, the
+//! neuro-PI table (also the format of the external, e.g. RL, tables merged by `--extra`), the
+//! Fig. 13-14 check and a model's `evaluation.json`, as serde types with typed [`Status`] and [`Condition`]; the file
+//! names; and the CSV/JSON readers and writers (atomic writes, errors naming file, line, field
+//! and value).
+//!
+//! To add a column to a table, add a field to its row type; a column that older files lack
+//! takes `#[serde(default)]` (NaN for a float, see [`nan`]) so that they still read.
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Deserializer, Serialize};
+
+pub use maglev_env::Status;
+
+use crate::nn::ModelKind;
+
+/// The results folder of the `trainer` subcommands.
+pub const RESULTS_DIR: &str = "results";
+/// The models folder (`bpn/`, `mlp/`, `surrogate/`).
+pub const ARTIFACTS_DIR: &str = "artifacts";
+/// The learning database inside [`RESULTS_DIR`].
+pub const DATABASE_FILE: &str = "database.csv";
+/// Suffix of the metadata file beside a database (`database.csv.meta.json`).
+pub const META_SUFFIX: &str = ".meta.json";
+/// The neuro-PI table inside [`RESULTS_DIR`].
+pub const NEURO_PI_FILE: &str = "neuro_pi.csv";
+/// The Fig. 13-14 check inside [`RESULTS_DIR`].
+pub const FIG13_CHECK_FILE: &str = "fig13_check.csv";
+/// The report inside [`RESULTS_DIR`].
+pub const REPORT_FILE: &str = "REPORT.md";
+/// The folder of the Section 5.2 time histories inside [`RESULTS_DIR`].
+pub const HISTORIES_DIR: &str = "histories";
+/// The folder of external (RL) tables inside [`RESULTS_DIR`]; every `*.csv` there is merged.
+pub const EXTRA_DIR: &str = "rl";
+/// A model's protocol scores inside its artifacts folder.
+pub const EVALUATION_FILE: &str = "evaluation.json";
+
+/// The default database path, `results/database.csv`.
+pub fn default_database() -> PathBuf {
+    Path::new(RESULTS_DIR).join(DATABASE_FILE)
+}
+
+/// Path of the metadata file beside a database.
+pub fn meta_path(database: &Path) -> PathBuf {
+    let mut name = database
+        .file_name()
+        .map(|n| n.to_os_string())
+        .unwrap_or_default();
+    name.push(META_SUFFIX);
+    database.with_file_name(name)
+}
+
+/// The guideway condition of a neuro-PI case (a table without the column is `training`).
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum Condition {
+    /// The database's speeds on the smooth guideway.
+    #[default]
+    Training,
+    /// Off-grid speeds and guideway irregularities the database never used.
+    Unseen,
+}
+
+impl Condition {
+    /// Every condition, in report order.
+    pub const ALL: [Condition; 2] = [Condition::Training, Condition::Unseen];
+
+    /// The word used in CSV and the report.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Condition::Training => "training",
+            Condition::Unseen => "unseen",
+        }
+    }
+}
+
+impl fmt::Display for Condition {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// A float field read leniently: empty means NaN; `NaN`/`inf` parse; anything else is an
+/// error naming the text.
+pub fn lenient_f64<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    let s = String::deserialize(d)?;
+    let s = s.trim();
+    if s.is_empty() {
+        return Ok(f64::NAN);
+    }
+    s.parse::<f64>()
+        .map_err(|_| serde::de::Error::custom(format!("not a number: {s:?}")))
+}
+
+/// NaN, the `#[serde(default)]` of a float column that older files lack.
+pub fn nan() -> f64 {
+    f64::NAN
+}
+
+/// One row of the learning database (`database.csv`, Section 5.3).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DatabaseRow {
+    /// Vehicle speed v (km/h).
+    #[serde(deserialize_with = "lenient_f64")]
+    pub speed_kmh: f64,
+    /// Maximum car-body (vehicle) vertical acceleration a_v,max (m/s²).
+    #[serde(deserialize_with = "lenient_f64")]
+    pub a_v_max: f64,
+    /// Maximum guideway mid-span acceleration a_g,max (m/s²).
+    #[serde(deserialize_with = "lenient_f64")]
+    pub a_g_max: f64,
+    /// Proportional gain Kp of the PI controller (V m/A).
+    #[serde(deserialize_with = "lenient_f64")]
+    pub kp: f64,
+    /// Integral gain Ki of the PI controller (V m/A/s).
+    #[serde(deserialize_with = "lenient_f64")]
+    pub ki: f64,
+    /// How the run ended.
+    pub status: Status,
+}
+
+impl DatabaseRow {
+    /// Whether the row's simulation finished normally (status `ok`).
+    pub fn is_ok(&self) -> bool {
+        self.status == Status::Ok
+    }
+}
+
+/// One row of `results/neuro_pi.csv`: a method's gains for one case and `a_rst`, and the
+/// response of the closed-loop passage with them.
+///
+/// External tables (`--extra`, `results/rl/*.csv`, e.g. from
+/// `python -m maglev_gym.experiments evaluate`) are read as these rows too: a missing
+/// `condition` column is `training`, a missing `seed` empty, other columns are ignored.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct NeuroPiRow {
+    /// Method name.
+    pub method: String,
+    /// Guideway condition.
+    #[serde(default)]
+    pub condition: Condition,
+    /// Prescribed (restricted) acceleration a_rst (m/s²).
+    #[serde(deserialize_with = "lenient_f64")]
+    pub a_rst: f64,
+    /// Speed v (km/h).
+    #[serde(deserialize_with = "lenient_f64")]
+    pub speed_kmh: f64,
+    /// Proportional gain applied (V m/A).
+    #[serde(deserialize_with = "lenient_f64")]
+    pub kp: f64,
+    /// Integral gain applied (V m/A/s).
+    #[serde(deserialize_with = "lenient_f64")]
+    pub ki: f64,
+    /// Achieved a_v,max (m/s²).
+    #[serde(deserialize_with = "lenient_f64")]
+    pub a_v_max: f64,
+    /// Achieved a_g,max (m/s²).
+    #[serde(deserialize_with = "lenient_f64")]
+    pub a_g_max: f64,
+    /// Run status.
+    pub status: Status,
+    /// Irregularity seed (empty for the smooth guideway).
+    pub seed: Option<u64>,
+}
+
+impl NeuroPiRow {
+    /// Whether the run finished normally (status `ok`).
+    pub fn is_ok(&self) -> bool {
+        self.status == Status::Ok
+    }
+}
+
+/// One row of `results/fig13_check.csv`: the BPN fed with the response of the reference
+/// constant PI, and the passage re-simulated with its gains (Figs. 13-14).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CheckRow {
+    /// Speed v (km/h).
+    #[serde(deserialize_with = "lenient_f64")]
+    pub speed_kmh: f64,
+    /// The constant PI's Kp (V m/A).
+    #[serde(deserialize_with = "lenient_f64")]
+    pub kp_target: f64,
+    /// The constant PI's Ki (V m/A/s).
+    #[serde(deserialize_with = "lenient_f64")]
+    pub ki_target: f64,
+    /// Kp predicted from the constant PI's (v, a_v,max, a_g,max).
+    #[serde(deserialize_with = "lenient_f64")]
+    pub kp_pred: f64,
+    /// Ki predicted likewise.
+    #[serde(deserialize_with = "lenient_f64")]
+    pub ki_pred: f64,
+    /// a_v,max under the constant PI (m/s²).
+    #[serde(deserialize_with = "lenient_f64")]
+    pub a_v_target: f64,
+    /// a_v,max re-simulated with the predicted gains (m/s²).
+    #[serde(deserialize_with = "lenient_f64")]
+    pub a_v_resim: f64,
+    /// Status of the re-simulation.
+    pub status: Status,
+}
+
+impl CheckRow {
+    /// Whether the re-simulation finished normally (status `ok`).
+    pub fn is_ok(&self) -> bool {
+        self.status == Status::Ok
+    }
+}
+
+/// The evaluation protocols of a gain model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ProtocolName {
+    /// Train on all `ok` rows, test on a seeded random subset of them (fit only).
+    Paper,
+    /// Hold out whole speeds and gains.
+    Honest,
+}
+
+impl ProtocolName {
+    /// The word used in JSON and the report.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ProtocolName::Paper => "paper",
+            ProtocolName::Honest => "honest",
+        }
+    }
+}
+
+/// The outcome of one protocol run (an entry of `evaluation.json`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ProtocolReport {
+    /// The protocol.
+    pub protocol: ProtocolName,
+    /// Model kind (or another gain model's name, e.g. `baseline`).
+    pub model: String,
+    /// Eq. 27 correlation of `Kp` on the test rows.
+    pub rho_kp: f64,
+    /// Eq. 27 correlation of `Ki` on the test rows.
+    pub rho_ki: f64,
+    /// RMSE of `Kp` on the test rows (V m/A).
+    pub rmse_kp: f64,
+    /// RMSE of `Ki` on the test rows (V m/A/s).
+    pub rmse_ki: f64,
+    /// Training rows.
+    pub n_train: usize,
+    /// Test rows.
+    pub n_test: usize,
+    /// Wall-clock time of training (s).
+    pub train_seconds: f64,
+}
+
+impl ProtocolReport {
+    /// The metric columns of the report, `(name, value)` in table order.
+    pub fn metrics(&self) -> [(&'static str, f64); 7] {
+        [
+            ("rho_kp", self.rho_kp),
+            ("rho_ki", self.rho_ki),
+            ("rmse_kp", self.rmse_kp),
+            ("rmse_ki", self.rmse_ki),
+            ("n_train", self.n_train as f64),
+            ("n_test", self.n_test as f64),
+            ("train_seconds", self.train_seconds),
+        ]
+    }
+}
+
+/// `artifacts/<model>/evaluation.json`: the model's scores under both protocols.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Evaluation {
+    /// Model kind.
+    pub model: ModelKind,
+    /// The database trained on.
+    pub database: String,
+    /// Paper protocol (train on all, test on a random 1020) and the honest one (held-out
+    /// speeds and gains).
+    pub protocols: Vec<ProtocolReport>,
+}
+
+/// An error reading or writing a result file; every message names the file, and where it
+/// applies the line, field and value.
+#[derive(Debug, thiserror::Error)]
+pub enum FileError {
+    /// The file does not exist.
+    #[error("file not found: {path}")]
+    Missing {
+        /// The missing file.
+        path: PathBuf,
+    },
+    /// Reading or writing failed.
+    #[error("cannot access {path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// A CSV file is malformed (header, field count, or a value that does not parse).
+    #[error("malformed CSV {path}{}: {message}", line.map(|l| format!(" line {l}")).unwrap_or_default())]
+    Csv {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line, where known.
+        line: Option<u64>,
+        /// What is wrong (names the column and value when a value does not parse).
+        message: String,
+    },
+    /// A JSON file is malformed.
+    #[error("malformed JSON {path}: {message}")]
+    Json {
+        /// The file.
+        path: PathBuf,
+        /// serde_json's message.
+        message: String,
+    },
+}
+
+impl FileError {
+    /// The error for an I/O failure on `path` ([`FileError::Missing`] when it does not exist).
+    pub fn io(path: &Path, source: std::io::Error) -> Self {
+        if source.kind() == std::io::ErrorKind::NotFound {
+            FileError::Missing {
+                path: path.to_path_buf(),
+            }
+        } else {
+            FileError::Io {
+                path: path.to_path_buf(),
+                source,
+            }
+        }
+    }
+
+    /// Whether the error is bad input (a missing or malformed file) rather than an I/O failure.
+    pub fn is_input(&self) -> bool {
+        !matches!(self, FileError::Io { .. })
+    }
+
+    fn csv(path: &Path, e: csv::Error) -> Self {
+        FileError::Csv {
+            path: path.to_path_buf(),
+            line: e.position().map(|p| p.line()),
+            message: e.to_string(),
+        }
+    }
+
+    /// A row that does not deserialize: the message names the column when csv knows it, else
+    /// the column holding the value the message quotes.
+    fn row(
+        path: &Path,
+        headers: &csv::StringRecord,
+        record: &csv::StringRecord,
+        e: csv::Error,
+    ) -> Self {
+        let line = record.position().map(|p| p.line());
+        let csv::ErrorKind::Deserialize { err, .. } = e.kind() else {
+            return Self::csv(path, e);
+        };
+        let message = err.kind().to_string();
+        let column = err.field().map(|i| i as usize).or_else(|| {
+            record.iter().position(|v| {
+                !v.is_empty()
+                    && (message.contains(&format!("`{v}`")) || message.contains(&format!("{v:?}")))
+            })
+        });
+        let message = match column.and_then(|i| headers.get(i)) {
+            Some(h) => format!("column `{h}`: {message}"),
+            None => message,
+        };
+        FileError::Csv {
+            path: path.to_path_buf(),
+            line,
+            message,
+        }
+    }
+}
+
+/// Read every row of the CSV file `path` (header line, fields trimmed; extra columns ignored).
+pub fn read_csv<T: DeserializeOwned>(path: &Path) -> Result<Vec<T>, FileError> {
+    let file = std::fs::File::open(path).map_err(|e| FileError::io(path, e))?;
+    let mut reader = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_reader(file);
+    let headers = reader
+        .headers()
+        .map_err(|e| FileError::csv(path, e))?
+        .clone();
+    let mut rows = Vec::new();
+    for record in reader.records() {
+        let record = record.map_err(|e| FileError::csv(path, e))?;
+        let row = record
+            .deserialize(Some(&headers))
+            .map_err(|e| FileError::row(path, &headers, &record, e))?;
+        rows.push(row);
+    }
+    Ok(rows)
+}
+
+/// [`read_csv`] of a file that may be absent (`None` then).
+pub fn read_csv_optional<T: DeserializeOwned>(path: &Path) -> Result<Option<Vec<T>>, FileError> {
+    if path.is_file() {
+        read_csv(path).map(Some)
+    } else {
+        Ok(None)
+    }
+}
+
+/// Write `rows` (with a header line) to `path` atomically.
+pub fn write_csv<T: Serialize>(path: &Path, rows: &[T]) -> Result<(), FileError> {
+    crate::io::write_atomically(path, |w| {
+        let mut csv = csv::Writer::from_writer(w);
+        for r in rows {
+            csv.serialize(r).map_err(std::io::Error::other)?;
+        }
+        csv.flush()
+    })
+    .map_err(|source| FileError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// Read the JSON file `path` as a `T`.
+pub fn read_json<T: DeserializeOwned>(path: &Path) -> Result<T, FileError> {
+    let text = std::fs::read_to_string(path).map_err(|e| FileError::io(path, e))?;
+    serde_json::from_str(&text).map_err(|e| FileError::Json {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })
+}
+
+/// Write `value` as pretty JSON to `path` atomically.
+pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<(), FileError> {
+    let text = serde_json::to_string_pretty(value).map_err(|e| FileError::Json {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    crate::io::write_atomically(path, |w| w.write_all(text.as_bytes())).map_err(|source| {
+        FileError::Io {
+            path: path.to_path_buf(),
+            source,
+        }
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rows_round_trip_with_typed_status_and_condition() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join(NEURO_PI_FILE);
+        let rows = vec![NeuroPiRow {
+            method: "bpn".into(),
+            condition: Condition::Unseen,
+            a_rst: 0.1,
+            speed_kmh: 355.0,
+            kp: 0.2,
+            ki: 2.5,
+            a_v_max: f64::NAN,
+            a_g_max: 1.0,
+            status: Status::LevitationLost,
+            seed: Some(1001),
+        }];
+        write_csv(&path, &rows).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(
+            text.contains(",unseen,") && text.contains(",levitation_lost,1001"),
+            "{text}"
+        );
+        let back: Vec<NeuroPiRow> = read_csv(&path).unwrap();
+        assert_eq!(back[0].condition, Condition::Unseen);
+        assert_eq!(back[0].status, Status::LevitationLost);
+        assert!(back[0].a_v_max.is_nan() && !back[0].is_ok());
+    }
+
+    #[test]
+    fn a_bad_value_names_file_line_column_value_and_allowed() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("db.csv");
+        std::fs::write(
+            &path,
+            "speed_kmh,a_v_max,a_g_max,kp,ki,status\n100,0.1,0.5,0.08,0.25,ok\n110,0.1,,0.08,0.25,fine\n",
+        )
+        .unwrap();
+        let msg = read_csv::<DatabaseRow>(&path).unwrap_err().to_string();
+        for needle in [
+            "db.csv",
+            "line 3",
+            "column `status`",
+            "fine",
+            "levitation_lost",
+        ] {
+            assert!(msg.contains(needle), "{needle}: {msg}");
+        }
+        assert!(matches!(
+            read_csv::<DatabaseRow>(&dir.path().join("none.csv")),
+            Err(FileError::Missing { .. })
+        ));
+    }
+
+    #[test]
+    fn extra_rows_ignore_other_columns_and_count_as_training() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("policy.csv");
+        std::fs::write(
+            &path,
+            "method,a_rst,speed_kmh,kp,ki,a_v_max,a_g_max,status,mean_ki\nrl,0.1,360,0.3,3,0.08,2.1,ok,3\n",
+        )
+        .unwrap();
+        let rows: Vec<NeuroPiRow> = read_csv(&path).unwrap();
+        let row = &rows[0];
+        assert_eq!((row.condition, row.seed), (Condition::Training, None));
+        assert!(row.is_ok());
+    }
+
+    #[test]
+    fn meta_path_is_beside_the_database() {
+        assert_eq!(
+            meta_path(Path::new("results/database.csv")),
+            Path::new("results/database.csv.meta.json")
+        );
+    }
+}
