@@ -1,22 +1,25 @@
 //! End-to-end tests of the `trainer` binary.
 
-use std::process::Command;
+use std::process::{Command, Output};
 
 fn trainer() -> Command {
     Command::new(env!("CARGO_BIN_EXE_trainer"))
 }
 
-#[test]
-fn simulate_json_has_the_documented_fields() {
-    let out = trainer()
-        .args(["simulate", "--json", "--set", "train.speed_kmh=300"])
-        .output()
-        .unwrap();
+/// Run `trainer args` and check that it succeeded.
+fn run_ok(args: &[&str]) -> Output {
+    let out = trainer().args(args).output().unwrap();
     assert!(
         out.status.success(),
-        "{}",
+        "{args:?}: {}",
         String::from_utf8_lossy(&out.stderr)
     );
+    out
+}
+
+#[test]
+fn simulate_json_has_the_documented_fields() {
+    let out = run_ok(&["simulate", "--json", "--set", "train.speed_kmh=300"]);
     let v: serde_json::Value =
         serde_json::from_slice(&out.stdout).expect("stdout is one JSON object");
     for key in [
@@ -38,11 +41,7 @@ fn simulate_json_has_the_documented_fields() {
 
 #[test]
 fn simulate_reports_levitation_loss_for_the_paper_law() {
-    let out = trainer()
-        .args(["simulate", "--json", "--set", "control.law=paper"])
-        .output()
-        .unwrap();
-    assert!(out.status.success());
+    let out = run_ok(&["simulate", "--json", "--set", "control.law=paper"]);
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["status"], "levitation_lost");
     assert!(v["a_v_max"].as_f64().unwrap().is_finite());
@@ -78,6 +77,33 @@ fn bad_input_exits_2_with_one_line() {
 }
 
 #[test]
+fn a_bad_database_value_exits_2_naming_column_value_and_allowed() {
+    let tmp = tempfile::tempdir().unwrap();
+    let db = tmp.path().join("db.csv");
+    std::fs::write(
+        &db,
+        "speed_kmh,a_v_max,a_g_max,kp,ki,status\n100,0.1,0.5,0.08,0.25,fine\n",
+    )
+    .unwrap();
+    let out = trainer()
+        .args(["bpn", "--database", db.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    for needle in [
+        "db.csv",
+        "line 2",
+        "`status`",
+        "`fine`",
+        "`levitation_lost`",
+    ] {
+        assert!(err.contains(needle), "{needle}: {err}");
+    }
+}
+
+#[test]
 fn config_file_and_history() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path();
@@ -88,22 +114,14 @@ fn config_file_and_history() {
     )
     .unwrap();
     let hist = dir.join("h.csv");
-    let out = trainer()
-        .args([
-            "simulate",
-            "--json",
-            "--config",
-            cfg.to_str().unwrap(),
-            "--history",
-            hist.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    run_ok(&[
+        "simulate",
+        "--json",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--history",
+        hist.to_str().unwrap(),
+    ]);
     let text = std::fs::read_to_string(&hist).unwrap();
     let header = text.lines().next().unwrap();
     assert_eq!(header.split(',').count(), 3 + 3 * 3);

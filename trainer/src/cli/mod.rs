@@ -44,13 +44,20 @@ impl From<ConfigError> for CliError {
     }
 }
 
-impl From<FileError> for CliError {
-    fn from(e: FileError) -> Self {
-        if e.is_input() {
+impl CliError {
+    /// Bad input (exit 2) when `is_input`, else a failure while running (exit 1).
+    pub fn classify(is_input: bool, e: impl std::fmt::Display) -> Self {
+        if is_input {
             CliError::Input(e.to_string())
         } else {
             CliError::Runtime(e.to_string())
         }
+    }
+}
+
+impl From<FileError> for CliError {
+    fn from(e: FileError) -> Self {
+        CliError::classify(e.is_input(), e)
     }
 }
 
@@ -104,6 +111,18 @@ pub enum Command {
     Report(report::ReportArgs),
     /// The main job: database, BPN, alternatives, neuro-PI, report.
     Reproduce(reproduce::ReproduceArgs),
+}
+
+/// The results and models folders of the steps that read or write both.
+#[derive(Debug, Clone, Args)]
+pub struct Folders {
+    /// Results folder: database.csv, neuro_pi.csv, fig13_check.csv, histories/, rl/,
+    /// REPORT.md and the figures.
+    #[arg(long, default_value = crate::results::RESULTS_DIR)]
+    pub results: PathBuf,
+    /// Models folder: bpn/, mlp/, surrogate/.
+    #[arg(long, default_value = crate::results::ARTIFACTS_DIR)]
+    pub artifacts: PathBuf,
 }
 
 /// Where the configuration comes from: a preset, a TOML file, `--set` overrides.

@@ -1,6 +1,6 @@
 //! `trainer neuro-pi`: the Figs. 13-16 evaluation of every method, written under `results/`.
 
-use super::{CliError, ConfigArgs, Context};
+use super::{CliError, ConfigArgs, Context, Folders};
 use crate::baseline::DatabaseBaseline;
 use crate::benchmark;
 use crate::database::parse_range;
@@ -26,15 +26,13 @@ pub struct NeuroPiArgs {
     /// A model folder to evaluate (repeatable); default: every model under --artifacts.
     #[arg(long = "model")]
     pub models: Vec<PathBuf>,
-    /// Folder holding bpn/, mlp/, surrogate/.
-    #[arg(long, default_value = results::ARTIFACTS_DIR)]
-    pub artifacts: PathBuf,
     /// The learning database (for the baseline and the constant-PI gains).
     #[arg(long, default_value_os_t = results::default_database())]
     pub database: PathBuf,
-    /// Output folder for neuro_pi.csv, fig13_check.csv and the table.
-    #[arg(long, default_value = results::RESULTS_DIR)]
-    pub results: PathBuf,
+    /// The results folder (neuro_pi.csv and fig13_check.csv are written there) and the models
+    /// folder.
+    #[command(flatten)]
+    pub folders: Folders,
     /// Training-condition speeds (km/h).
     #[arg(long, default_value = defaults::PAPER_SPEEDS)]
     pub speeds: String,
@@ -62,7 +60,7 @@ pub struct NeuroPiArgs {
 /// The `--extra` tables and `<results>/rl/*.csv`, as neuro-PI rows of the training condition.
 fn extra_rows(args: &NeuroPiArgs) -> Result<Vec<NeuroPiRow>, CliError> {
     let mut files = args.extra.clone();
-    if let Ok(dir) = std::fs::read_dir(args.results.join(EXTRA_DIR)) {
+    if let Ok(dir) = std::fs::read_dir(args.folders.results.join(EXTRA_DIR)) {
         let mut found: Vec<PathBuf> = dir
             .filter_map(|e| e.ok().map(|e| e.path()))
             .filter(|p| p.extension().is_some_and(|x| x == "csv"))
@@ -83,7 +81,7 @@ fn load_models(args: &NeuroPiArgs) -> Result<Vec<NamedModel>, CliError> {
     let dirs: Vec<PathBuf> = if args.models.is_empty() {
         ModelKind::ALL
             .iter()
-            .map(|k| args.artifacts.join(k.name()))
+            .map(|k| args.folders.artifacts.join(k.name()))
             .filter(|d| d.join(CONFIG_FILE).exists())
             .collect()
     } else {
@@ -136,7 +134,7 @@ pub fn run(args: &NeuroPiArgs) -> Result<(), CliError> {
     );
     let mut table = evaluate(&cases, &methods, &args.a_rst)?;
     table.extend(extra_rows(args)?);
-    let out = args.results.join(NEURO_PI_FILE);
+    let out = args.folders.results.join(NEURO_PI_FILE);
     results::write_csv(&out, &table)?;
     eprintln!(
         "neuro-pi: {} methods x {} a_rst x {} cases = {} runs in {:.1} s -> {}",
@@ -151,7 +149,7 @@ pub fn run(args: &NeuroPiArgs) -> Result<(), CliError> {
         let mut smooth = base.clone();
         smooth.irregularity.kind = maglev_env::IrregularityKind::None;
         let check = reference_check(&smooth, &speeds, bpn.as_ref())?;
-        results::write_csv(&args.results.join(FIG13_CHECK_FILE), &check)?;
+        results::write_csv(&args.folders.results.join(FIG13_CHECK_FILE), &check)?;
     }
     print!("{}", benchmark::training_table(&table));
     Ok(())

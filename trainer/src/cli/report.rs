@@ -1,11 +1,10 @@
 //! `trainer report`: the resonance histories, then `results/REPORT.md` and the PNG figures.
 
-use super::{CliError, ConfigArgs, Context};
+use super::{CliError, ConfigArgs, Context, Folders};
 use crate::cli::simulate::run_passage;
 use crate::report::inputs::history_specs;
-use crate::results::{self, HISTORIES_DIR};
+use crate::results::HISTORIES_DIR;
 use clap::Args;
-use std::path::PathBuf;
 
 /// Arguments of `trainer report`.
 #[derive(Debug, Clone, Args)]
@@ -13,12 +12,9 @@ pub struct ReportArgs {
     /// Base configuration for the Section 5.2 histories.
     #[command(flatten)]
     pub config: ConfigArgs,
-    /// Folder with database.csv, neuro_pi.csv, fig13_check.csv; REPORT.md is written there.
-    #[arg(long, default_value = results::RESULTS_DIR)]
-    pub results: PathBuf,
-    /// Folder with the trained models.
-    #[arg(long, default_value = results::ARTIFACTS_DIR)]
-    pub artifacts: PathBuf,
+    /// The results folder (read; REPORT.md is written there) and the models folder.
+    #[command(flatten)]
+    pub folders: Folders,
 }
 
 /// Section 5.2's two constant PI pairs at the resonant speed: histories for Figs. 8-9.
@@ -29,7 +25,7 @@ pub fn write_histories(args: &ReportArgs) -> Result<(), CliError> {
         p.control.kp = Some(kp);
         p.control.ki = ki;
         let sim = run_passage(&p, true)?;
-        let path = args.results.join(HISTORIES_DIR).join(file);
+        let path = args.folders.results.join(HISTORIES_DIR).join(file);
         if let Some(h) = sim.history() {
             crate::io::write_atomically(&path, |w| h.write_csv(w))
                 .runtime(|| format!("cannot write {}", path.display()))?;
@@ -41,13 +37,14 @@ pub fn write_histories(args: &ReportArgs) -> Result<(), CliError> {
 /// Entry point of `trainer report`.
 pub fn run(args: &ReportArgs) -> Result<(), CliError> {
     write_histories(args)?;
-    let summary = crate::report::write_report(&args.results, &args.artifacts).map_err(|e| {
-        if e.is_input() {
-            CliError::Input(e.to_string())
-        } else {
-            CliError::Runtime(e.to_string())
-        }
-    })?;
+    let summary = crate::report::write_report(&args.folders.results, &args.folders.artifacts)
+        .map_err(|e| {
+            if e.is_input() {
+                CliError::Input(e.to_string())
+            } else {
+                CliError::Runtime(e.to_string())
+            }
+        })?;
     eprintln!(
         "report: {} figures, {} -> {}",
         summary.figures.len(),

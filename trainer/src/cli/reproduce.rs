@@ -5,13 +5,12 @@ use super::database::{DatabaseArgs, Irregularity};
 use super::neuro_pi::NeuroPiArgs;
 use super::report::ReportArgs;
 use super::train::{train, TrainArgs};
-use super::{CliError, ConfigArgs};
+use super::{CliError, ConfigArgs, Folders};
 use crate::database::DatabaseMeta;
 use crate::defaults;
 use crate::nn::ModelKind;
 use crate::results::{self, meta_path, DATABASE_FILE, REPORT_FILE};
 use clap::Args;
-use std::path::PathBuf;
 use std::time::Instant;
 
 /// Arguments of `trainer reproduce`.
@@ -20,12 +19,9 @@ pub struct ReproduceArgs {
     /// Base configuration (default: the resonance preset, Tables 1-2).
     #[command(flatten)]
     pub config: ConfigArgs,
-    /// Results folder.
-    #[arg(long, default_value = results::RESULTS_DIR)]
-    pub results: PathBuf,
-    /// Models folder.
-    #[arg(long, default_value = results::ARTIFACTS_DIR)]
-    pub artifacts: PathBuf,
+    /// The results and models folders.
+    #[command(flatten)]
+    pub folders: Folders,
     /// Database speeds (km/h).
     #[arg(long, default_value = defaults::PAPER_SPEEDS)]
     pub speeds: String,
@@ -43,7 +39,7 @@ pub struct ReproduceArgs {
 /// Entry point of `trainer reproduce`.
 pub fn run(args: &ReproduceArgs) -> Result<(), CliError> {
     let start = Instant::now();
-    let database = args.results.join(DATABASE_FILE);
+    let database = args.folders.results.join(DATABASE_FILE);
     let db_args = DatabaseArgs {
         config: args.config.clone(),
         out: database.clone(),
@@ -77,7 +73,7 @@ pub fn run(args: &ReproduceArgs) -> Result<(), CliError> {
         eprintln!("[2/5] training {} ({}/3)", kind.name(), i + 1);
         let t = TrainArgs {
             database: database.clone(),
-            out: Some(args.artifacts.join(kind.name())),
+            out: Some(args.folders.artifacts.join(kind.name())),
             epochs: args.epochs,
             seed: defaults::TRAIN_SEED,
         };
@@ -88,9 +84,8 @@ pub fn run(args: &ReproduceArgs) -> Result<(), CliError> {
         config: args.config.clone(),
         a_rst: defaults::A_RST.to_vec(),
         models: Vec::new(),
-        artifacts: args.artifacts.clone(),
         database: database.clone(),
-        results: args.results.clone(),
+        folders: args.folders.clone(),
         speeds: args.speeds.clone(),
         unseen_speeds: defaults::UNSEEN_SPEEDS.into(),
         psd_speeds: defaults::PSD_SPEEDS.into(),
@@ -102,13 +97,12 @@ pub fn run(args: &ReproduceArgs) -> Result<(), CliError> {
     eprintln!("[4/5] report");
     super::report::run(&ReportArgs {
         config: args.config.clone(),
-        results: args.results.clone(),
-        artifacts: args.artifacts.clone(),
+        folders: args.folders.clone(),
     })?;
     eprintln!(
         "[5/5] done in {:.1} s: {}",
         start.elapsed().as_secs_f64(),
-        args.results.join(REPORT_FILE).display()
+        args.folders.results.join(REPORT_FILE).display()
     );
     Ok(())
 }

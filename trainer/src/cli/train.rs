@@ -33,11 +33,7 @@ pub struct TrainArgs {
 
 impl From<NnError> for CliError {
     fn from(e: NnError) -> Self {
-        if e.is_input() {
-            CliError::Input(e.to_string())
-        } else {
-            CliError::Runtime(e.to_string())
-        }
+        CliError::classify(e.is_input(), e)
     }
 }
 

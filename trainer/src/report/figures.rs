@@ -312,14 +312,23 @@ fn fig14_figure(rows: &[CheckRow]) -> Figure {
     Figure::single("Fig. 14: a_v,max-v check of the trained neuro-PI", p)
 }
 
-fn method_rows<'a>(
-    rows: &'a [NeuroPiRow],
-    method: &'a str,
+/// `(speed, y(row))` of one method's training rows at `a_rst`, sorted by speed.
+fn method_points(
+    rows: &[NeuroPiRow],
+    method: &str,
     a_rst: f64,
-) -> impl Iterator<Item = &'a NeuroPiRow> + 'a {
-    rows.iter().filter(move |r| {
-        r.condition == Condition::Training && r.method == method && same_a_rst(r.a_rst, a_rst)
-    })
+    y: impl Fn(&NeuroPiRow) -> f64,
+) -> Vec<(f64, f64)> {
+    sorted(
+        rows.iter()
+            .filter(|r| {
+                r.condition == Condition::Training
+                    && r.method == method
+                    && same_a_rst(r.a_rst, a_rst)
+            })
+            .map(|r| (r.speed_kmh, y(r)))
+            .collect(),
+    )
 }
 
 fn fig15_figure(rows: &[NeuroPiRow], methods: &[String]) -> Figure {
@@ -335,11 +344,7 @@ fn fig15_figure(rows: &[NeuroPiRow], methods: &[String]) -> Figure {
                 format!("{gain} (-)"),
             );
             for (i, m) in methods.iter().enumerate() {
-                let pts = sorted(
-                    method_rows(rows, m, a_rst)
-                        .map(|r| (r.speed_kmh, get(r)))
-                        .collect(),
-                );
+                let pts = method_points(rows, m, a_rst, get);
                 p.series
                     .push(Series::new(m.clone(), pts, SeriesKind::LinePoints, i));
             }
@@ -365,10 +370,17 @@ fn fig16_figure(rows: &[NeuroPiRow], methods: &[String]) -> Figure {
         p.log_y = true;
         let (mut x0, mut x1) = (f64::INFINITY, f64::NEG_INFINITY);
         for (i, m) in methods.iter().enumerate() {
-            let pts = sorted(
-                method_rows(rows, m, a_rst)
-                    .map(|r| (r.speed_kmh, if r.is_ok() { r.a_v_max } else { f64::NAN }))
-                    .collect(),
+            let pts = method_points(
+                rows,
+                m,
+                a_rst,
+                |r| {
+                    if r.is_ok() {
+                        r.a_v_max
+                    } else {
+                        f64::NAN
+                    }
+                },
             );
             for &(x, _) in pts.iter().filter(|p| p.1.is_finite()) {
                 x0 = x0.min(x);
