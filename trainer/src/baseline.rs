@@ -210,4 +210,20 @@ mod tests {
         assert_eq!(b.interpolated_a_v(105.0, 0), None);
         assert!(DatabaseBaseline::from_rows(&rows[..0]).is_err());
     }
+
+    #[test]
+    fn without_any_gain_at_a_speed_the_largest_ki_and_its_database_kp_are_returned() {
+        // 100 km/h has only Ki = 1, 200 km/h only Ki = 2: at 150 km/h no Ki interpolates.
+        let row = |v: f64, ki: f64, kp: f64| DatabaseRow {
+            speed_kmh: v,
+            a_v_max: 0.1,
+            a_g_max: 0.5,
+            kp,
+            ki,
+            status: maglev_env::Status::Ok,
+        };
+        let b = DatabaseBaseline::from_rows(&[row(100.0, 1.0, 0.1), row(200.0, 2.0, 0.3)]).unwrap();
+        let c = b.choose(150.0, 1.0);
+        assert_eq!((c.kp, c.ki, c.met), (0.3, 2.0, false));
+    }
 }

@@ -471,6 +471,31 @@ mod tests {
         assert_eq!(any.name(), "bpn");
     }
 
+    #[test]
+    fn batch_update_trains_and_the_artifact_keeps_choices_apart_from_fitted_state() {
+        let rows = small_db();
+        let config = BpnConfig::new()
+            .with_update(BpnUpdate::Batch)
+            .with_epochs(50);
+        let bpn = Bpn::train(&config, &rows).unwrap();
+        let report = bpn.report().unwrap();
+        assert!(report.final_loss < report.initial_loss, "{report:?}");
+        let tmp = tempfile::tempdir().unwrap();
+        bpn.save(tmp.path()).unwrap();
+        let json: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(tmp.path().join(crate::nn::artifact::CONFIG_FILE)).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(json["kind"], "bpn");
+        assert_eq!(json["config"]["update"], "batch");
+        assert!(json["config"].get("input_norm").is_none(), "{json}");
+        assert_eq!(json["fitted"]["input"]["min"].as_array().unwrap().len(), 3);
+        // Weights missing: a clear error naming the file, not a panic.
+        std::fs::remove_file(tmp.path().join(crate::nn::artifact::WEIGHTS_FILE)).unwrap();
+        let err = Bpn::load(tmp.path()).unwrap_err();
+        assert!(err.to_string().contains("model.bpk"), "{err}");
+    }
+
     /// `cargo test --release -p maglev-trainer --lib nn::bpn -- --ignored --nocapture`
     #[test]
     #[ignore]

@@ -291,6 +291,14 @@ mod tests {
     fn loading_an_unknown_folder_is_a_clear_error() {
         let dir = tempfile::tempdir().unwrap();
         let err = load_gain_model(dir.path()).err().unwrap();
+        assert!(err.is_input());
+        assert!(err.to_string().contains("config.json"), "{err}");
+        std::fs::write(dir.path().join("config.json"), r#"{"kind":"svm"}"#).unwrap();
+        let err = load_gain_model(dir.path()).err().unwrap();
+        assert!(
+            err.to_string().contains("svm") && err.to_string().contains("surrogate"),
+            "{err}"
+        );
         assert!(err.to_string().contains("config.json"), "{err}");
     }
 }

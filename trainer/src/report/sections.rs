@@ -91,6 +91,16 @@ fn database_sentence(inputs: &Inputs) -> String {
     )
 }
 
+/// The standard a_rst values in words: `0.05, 0.10, 0.15 and 0.20`.
+fn a_rst_list() -> String {
+    let words: Vec<String> = A_RST.iter().map(|a| format!("{a:.2}")).collect();
+    match words.split_last() {
+        Some((last, [])) => last.clone(),
+        Some((last, rest)) => format!("{} and {last}", rest.join(", ")),
+        None => String::new(),
+    }
+}
+
 /// The title and the paragraph on what the report holds.
 fn introduction(inputs: &Inputs, _summary: &ReportSummary, s: &mut String) {
     md!(
@@ -107,13 +117,14 @@ fn introduction(inputs: &Inputs, _summary: &ReportSummary, s: &mut String) {
          neuro-PI benchmark in which each method picks gains per speed to hold the vehicle \
          acceleration under a preset a_rst. {}The benchmark compares {} methods ({}) on \
          the training condition ({} speeds, smooth guideway) and the unseen condition ({} \
-         off-grid speeds and guideway seeds the database never used), for a_rst = 0.05, 0.10, \
-         0.15 and 0.20 m/s^2: {} simulation runs in all.",
+         off-grid speeds and guideway seeds the database never used), for a_rst = {} m/s^2: \
+         {} simulation runs in all.",
         database_sentence(inputs),
         methods.len(),
         methods.join(", "),
         speeds(inputs, Condition::Training).len(),
         speeds(inputs, Condition::Unseen).len(),
+        a_rst_list(),
         inputs.neuro.len()
     );
     md!(s);

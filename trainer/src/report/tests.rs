@@ -129,6 +129,7 @@ fn full_report_writes_markdown_figures_and_right_numbers() {
 
     let md = fs::read_to_string(results.join(REPORT_FILE)).unwrap();
     assert!(md.starts_with("# "));
+    assert!(md.contains("for a_rst = 0.05, 0.10, 0.15 and 0.20 m/s^2: 64 simulation runs"));
     let names = [
         "fig08_mid_span_acceleration.png",
         "fig09_vehicle_acceleration.png",
