@@ -128,7 +128,8 @@ pub fn load_gain_model(dir: impl AsRef<Path>) -> Result<Box<dyn GainModel>, NnEr
     })
 }
 
-/// A standard normal sample (Box-Muller) from `rng`.
+/// A standard normal sample (Box-Muller) from `rng`. Kept by hand rather than rand_distr's
+/// ziggurat: every trained model's weights, and so the reported numbers, follow this stream.
 pub(crate) fn gaussian(rng: &mut ChaCha8Rng) -> f64 {
     let u1: f64 = rng.random::<f64>().max(f64::MIN_POSITIVE);
     let u2: f64 = rng.random::<f64>();

@@ -177,6 +177,17 @@ fn full_report_writes_markdown_figures_and_right_numbers() {
         "{md}"
     );
 
+    // The summary serialises.
+    serde_json::to_string(&s).unwrap();
+}
+
+#[test]
+fn full_report_tabulates_infeasibility_metrics_and_the_check() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (results, artifacts) = full_inputs(tmp.path());
+    let s = write_report(&results, &artifacts).unwrap();
+    let md = fs::read_to_string(results.join(REPORT_FILE)).unwrap();
+
     // Infeasible: 0.05 -> 200 (best ok 0.06) and 360 (0.12); 0.10 -> 360; 0.15 -> none.
     let inf = |a: f64| {
         s.infeasible
@@ -223,9 +234,6 @@ fn full_report_writes_markdown_figures_and_right_numbers() {
     assert!((f.max_abs_ki_error.unwrap() - 0.28).abs() < 1e-9);
     assert!((f.max_rel_a_v_error.unwrap() - 0.1).abs() < 1e-9);
     assert!((f.mean_rel_a_v_error.unwrap() - 0.075).abs() < 1e-9);
-
-    // The summary serialises.
-    serde_json::to_string(&s).unwrap();
 }
 
 #[test]
