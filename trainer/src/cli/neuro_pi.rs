@@ -89,7 +89,7 @@ fn load_models(args: &NeuroPiArgs) -> Result<Vec<NamedModel>, CliError> {
     };
     dirs.iter()
         .map(|d| {
-            let m = load_gain_model(d).input(|| "invalid input: --model")?;
+            let m = load_gain_model(d).input(|| "invalid input: model")?;
             Ok((m.name().to_string(), m))
         })
         .collect()
