@@ -18,6 +18,9 @@ pub struct DatabaseBaseline {
     a_v: Vec<Vec<Option<f64>>>,
     /// `kp[i][j]`: the database `Kp` at `speeds[i]`, `kis[j]`.
     kp: Vec<Vec<Option<f64>>>,
+    /// The database `Kp` of the largest `Ki` (mean over its `ok` rows): the fallback when no
+    /// gain is available at a speed.
+    kp_of_largest_ki: f64,
 }
 
 fn distinct(values: impl Iterator<Item = f64>) -> Vec<f64> {
@@ -27,10 +30,9 @@ fn distinct(values: impl Iterator<Item = f64>) -> Vec<f64> {
     v
 }
 
+/// The index of `x` in the sorted `values` it was taken from.
 fn index_of(values: &[f64], x: f64) -> usize {
-    values
-        .binary_search_by(|v| v.total_cmp(&x))
-        .expect("value taken from the same rows")
+    values.partition_point(|v| v.total_cmp(&x).is_lt())
 }
 
 impl DatabaseBaseline {
@@ -64,7 +66,10 @@ impl DatabaseBaseline {
                 })
                 .collect()
         };
+        let ki_max = kis[kis.len() - 1];
+        let largest: Vec<f64> = ok.iter().filter(|r| r.ki == ki_max).map(|r| r.kp).collect();
         Ok(Self {
+            kp_of_largest_ki: largest.iter().sum::<f64>() / largest.len() as f64,
             speeds,
             kis,
             a_v: mean(a_v_sum),
@@ -127,13 +132,7 @@ impl DatabaseBaseline {
                 largest = Some((kp, self.kis[j]));
             }
         }
-        let (kp, ki) = largest.unwrap_or_else(|| {
-            let ki = self.kis[self.kis.len() - 1];
-            (
-                crate::nn::kp_from_ki(ki, crate::nn::ZETA, crate::nn::GAMMA0),
-                ki,
-            )
-        });
+        let (kp, ki) = largest.unwrap_or((self.kp_of_largest_ki, self.kis[self.kis.len() - 1]));
         GainChoice { kp, ki, met: false }
     }
 }
@@ -205,10 +204,26 @@ mod tests {
     #[test]
     fn failed_rows_are_skipped() {
         let (_, mut rows) = baseline();
-        rows[0].status = "levitation_lost".into();
+        rows[0].status = maglev_env::Status::LevitationLost;
         let b = DatabaseBaseline::from_rows(&rows).unwrap();
         assert_eq!(b.interpolated_a_v(rows[0].speed_kmh, 0), None);
         assert_eq!(b.interpolated_a_v(105.0, 0), None);
         assert!(DatabaseBaseline::from_rows(&rows[..0]).is_err());
+    }
+
+    #[test]
+    fn without_any_gain_at_a_speed_the_largest_ki_and_its_database_kp_are_returned() {
+        // 100 km/h has only Ki = 1, 200 km/h only Ki = 2: at 150 km/h no Ki interpolates.
+        let row = |v: f64, ki: f64, kp: f64| DatabaseRow {
+            speed_kmh: v,
+            a_v_max: 0.1,
+            a_g_max: 0.5,
+            kp,
+            ki,
+            status: maglev_env::Status::Ok,
+        };
+        let b = DatabaseBaseline::from_rows(&[row(100.0, 1.0, 0.1), row(200.0, 2.0, 0.3)]).unwrap();
+        let c = b.choose(150.0, 1.0);
+        assert_eq!((c.kp, c.ki, c.met), (0.3, 2.0, false));
     }
 }

@@ -1,30 +1,25 @@
 //! End-to-end tests of the `trainer` binary.
 
-use std::path::PathBuf;
-use std::process::Command;
+use std::process::{Command, Output};
 
 fn trainer() -> Command {
     Command::new(env!("CARGO_BIN_EXE_trainer"))
 }
 
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("maglev-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+/// Run `trainer args` and check that it succeeded.
+fn run_ok(args: &[&str]) -> Output {
+    let out = trainer().args(args).output().unwrap();
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
 }
 
 #[test]
 fn simulate_json_has_the_documented_fields() {
-    let out = trainer()
-        .args(["simulate", "--json", "--set", "train.speed_kmh=300"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = run_ok(&["simulate", "--json", "--set", "train.speed_kmh=300"]);
     let v: serde_json::Value =
         serde_json::from_slice(&out.stdout).expect("stdout is one JSON object");
     for key in [
@@ -46,11 +41,7 @@ fn simulate_json_has_the_documented_fields() {
 
 #[test]
 fn simulate_reports_levitation_loss_for_the_paper_law() {
-    let out = trainer()
-        .args(["simulate", "--json", "--set", "control.law=paper"])
-        .output()
-        .unwrap();
-    assert!(out.status.success());
+    let out = run_ok(&["simulate", "--json", "--set", "control.law=paper"]);
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["status"], "levitation_lost");
     assert!(v["a_v_max"].as_f64().unwrap().is_finite());
@@ -86,8 +77,36 @@ fn bad_input_exits_2_with_one_line() {
 }
 
 #[test]
+fn a_bad_database_value_exits_2_naming_column_value_and_allowed() {
+    let tmp = tempfile::tempdir().unwrap();
+    let db = tmp.path().join("db.csv");
+    std::fs::write(
+        &db,
+        "speed_kmh,a_v_max,a_g_max,kp,ki,status\n100,0.1,0.5,0.08,0.25,fine\n",
+    )
+    .unwrap();
+    let out = trainer()
+        .args(["bpn", "--database", db.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    for needle in [
+        "db.csv",
+        "line 2",
+        "`status`",
+        "`fine`",
+        "`levitation_lost`",
+    ] {
+        assert!(err.contains(needle), "{needle}: {err}");
+    }
+}
+
+#[test]
 fn config_file_and_history() {
-    let dir = temp_dir("history");
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
     let cfg = dir.join("run.toml");
     std::fs::write(
         &cfg,
@@ -95,22 +114,14 @@ fn config_file_and_history() {
     )
     .unwrap();
     let hist = dir.join("h.csv");
-    let out = trainer()
-        .args([
-            "simulate",
-            "--json",
-            "--config",
-            cfg.to_str().unwrap(),
-            "--history",
-            hist.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    run_ok(&[
+        "simulate",
+        "--json",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--history",
+        hist.to_str().unwrap(),
+    ]);
     let text = std::fs::read_to_string(&hist).unwrap();
     let header = text.lines().next().unwrap();
     assert_eq!(header.split(',').count(), 3 + 3 * 3);
@@ -120,7 +131,8 @@ fn config_file_and_history() {
 #[test]
 #[ignore = "slow: trains three networks (run by CI with --include-ignored)"]
 fn reproduce_runs_end_to_end_on_a_tiny_grid() {
-    let dir = temp_dir("reproduce");
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
     let (results, artifacts) = (dir.join("results"), dir.join("artifacts"));
     let reproduce = || {
         trainer()
@@ -185,5 +197,4 @@ fn reproduce_runs_end_to_end_on_a_tiny_grid() {
     // A malformed external table is bad input.
     std::fs::write(results.join("rl/policy.csv"), "method,a_rst\nrl-test,abc\n").unwrap();
     assert_eq!(reproduce().status.code(), Some(2));
-    let _ = std::fs::remove_dir_all(&dir);
 }
