@@ -128,12 +128,9 @@ pub fn load_gain_model(dir: impl AsRef<Path>) -> Result<Box<dyn GainModel>, NnEr
     })
 }
 
-/// A standard normal sample (Box-Muller) from `rng`. Kept by hand rather than rand_distr's
-/// ziggurat: every trained model's weights, and so the reported numbers, follow this stream.
+/// A standard normal sample from `rng` (rand_distr's ziggurat).
 pub(crate) fn gaussian(rng: &mut ChaCha8Rng) -> f64 {
-    let u1: f64 = rng.random::<f64>().max(f64::MIN_POSITIVE);
-    let u2: f64 = rng.random::<f64>();
-    (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+    rng.sample(rand_distr::StandardNormal)
 }
 
 /// A seeded generator.
