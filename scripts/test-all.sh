@@ -10,8 +10,8 @@ cargo fmt --all -- --check
 echo "== cargo clippy (workspace default members, all targets)"
 cargo clippy --all-targets -- -D warnings
 
-echo "== cargo test (fast and slow tests)"
-cargo test --workspace -- --include-ignored
+echo "== cargo test --release (fast and slow tests; shares the build of the main command)"
+cargo test --release --workspace -- --include-ignored
 
 if [ -f python/pyproject.toml ]; then
   echo "== Python package maglev_gym in a fresh virtual environment"

@@ -25,9 +25,9 @@ pub const UNSEEN_SPEEDS: &str = "105,255,355,365,595";
 pub const PSD_SPEEDS: &str = "100:600:50";
 /// Irregularity seeds of the unseen PSD guideways (never used by the database).
 pub const PSD_SEEDS: [u64; 2] = [1001, 1002];
-/// Av (m rad) of the unseen PSD guideway; the printed 1.5e-7 loses levitation with the
-/// gap-feedback defaults (docs/model.md), so the default is 100x lower.
-pub const PSD_AV: f64 = 1.5e-9;
+/// Av (m rad) of the unseen PSD guideway: the paper's printed value (Eq. 26), which the
+/// default `ems` law survives at every speed of the grid (docs/model.md 5.7).
+pub const PSD_AV: f64 = 1.5e-7;
 
 /// Irregularity seeds of a PSD database.
 pub const DATABASE_SEEDS: [u64; 1] = [1];

@@ -14,6 +14,7 @@ pub mod cli;
 pub mod database;
 pub mod defaults;
 pub mod io;
+pub mod lever;
 pub mod neuro_pi;
 pub mod nn;
 pub mod plots;

@@ -31,6 +31,8 @@ pub const NEURO_PI_FILE: &str = "neuro_pi.csv";
 pub const FIG13_CHECK_FILE: &str = "fig13_check.csv";
 /// The report inside [`RESULTS_DIR`].
 pub const REPORT_FILE: &str = "REPORT.md";
+/// The lever of the PI gains at the resonant speed inside [`RESULTS_DIR`].
+pub const GAIN_LEVER_FILE: &str = "gain_lever.csv";
 /// The folder of the Section 5.2 time histories inside [`RESULTS_DIR`].
 pub const HISTORIES_DIR: &str = "histories";
 /// The folder of external (RL) tables inside [`RESULTS_DIR`]; every `*.csv` there is merged.
@@ -83,6 +85,48 @@ impl fmt::Display for Condition {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(self.as_str())
     }
+}
+
+/// The guideway of a gain-lever run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Guideway {
+    /// r(x) = 0.
+    Smooth,
+    /// The paper's irregularity (Eq. 26 as printed).
+    Irregular,
+}
+
+/// One row of `results/gain_lever.csv`: one constant PI pair at the resonant speed on the
+/// smooth or the irregular guideway (`crate::lever`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GainLeverRow {
+    /// Smooth or irregular.
+    pub guideway: Guideway,
+    /// Irregularity seed (0 on the smooth guideway).
+    pub seed: u64,
+    /// Speed v (km/h).
+    pub speed_kmh: f64,
+    /// Proportional gain Kp (V m/A).
+    pub kp: f64,
+    /// Integral gain Ki (V m/A/s).
+    pub ki: f64,
+    /// How the run ended.
+    pub status: Status,
+    /// a_v,max (m/s²).
+    pub a_v_max: f64,
+    /// Smallest gap over h0 (-).
+    pub gap_min_ratio: f64,
+    /// Largest gap over h0 (-).
+    pub gap_max_ratio: f64,
+    /// Largest |coil voltage| (V).
+    pub v_max_used: f64,
+    /// Share of vehicle-steps at the voltage limit (-).
+    pub saturated_fraction: f64,
+    /// Sperling Wz of the worst vehicle (-).
+    pub sperling_wz: f64,
+    /// ISO 2631-1 W_k-weighted RMS acceleration of the worst vehicle (m/s²).
+    pub iso2631_awk_rms: f64,
 }
 
 /// A float field read leniently: empty means NaN; `NaN`/`inf` parse; anything else is an

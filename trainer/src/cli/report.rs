@@ -2,8 +2,10 @@
 
 use super::{CliError, ConfigArgs, Context, Folders};
 use crate::cli::simulate::run_passage;
+use crate::defaults::PSD_SEEDS;
+use crate::lever::LEVER_KIS;
 use crate::report::inputs::history_specs;
-use crate::results::HISTORIES_DIR;
+use crate::results::{GAIN_LEVER_FILE, HISTORIES_DIR};
 use clap::Args;
 
 /// Arguments of `trainer report`.
@@ -34,9 +36,18 @@ pub fn write_histories(args: &ReportArgs) -> Result<(), CliError> {
     Ok(())
 }
 
+/// The lever of the PI gains at the configured speed (`crate::lever`), smooth and irregular.
+pub fn write_gain_lever(args: &ReportArgs) -> Result<(), CliError> {
+    let base = args.config.load()?;
+    let rows = crate::lever::gain_lever(&base, &LEVER_KIS, &PSD_SEEDS)?;
+    let path = args.folders.results.join(GAIN_LEVER_FILE);
+    crate::results::write_csv(&path, &rows).runtime(|| format!("cannot write {}", path.display()))
+}
+
 /// Entry point of `trainer report`.
 pub fn run(args: &ReportArgs) -> Result<(), CliError> {
     write_histories(args)?;
+    write_gain_lever(args)?;
     let summary = crate::report::write_report(&args.folders.results, &args.folders.artifacts)
         .map_err(|e| {
             if e.is_input() {

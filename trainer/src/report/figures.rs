@@ -34,7 +34,8 @@ impl Drawn {
 pub type FigureGroup = fn(&Inputs) -> Drawn;
 
 /// Every figure group, in report order.
-pub const FIGURES: [FigureGroup; 5] = [
+pub const FIGURES: [FigureGroup; 6] = [
+    super::lever::figure,
     resonance_histories,
     learning_database,
     fig12_note,

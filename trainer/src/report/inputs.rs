@@ -7,8 +7,8 @@ use super::ReportError;
 use crate::defaults::{LOW_GAINS, REFERENCE_GAINS};
 use crate::nn::ModelKind;
 use crate::results::{
-    self, CheckRow, DatabaseRow, Evaluation, NeuroPiRow, DATABASE_FILE, EVALUATION_FILE,
-    FIG13_CHECK_FILE, HISTORIES_DIR, NEURO_PI_FILE,
+    self, CheckRow, DatabaseRow, Evaluation, GainLeverRow, NeuroPiRow, DATABASE_FILE,
+    EVALUATION_FILE, FIG13_CHECK_FILE, GAIN_LEVER_FILE, HISTORIES_DIR, NEURO_PI_FILE,
 };
 
 /// A time history at the resonant speed: `t`, mid-span acceleration and each vehicle's `a_v`.
@@ -48,6 +48,8 @@ pub struct Inputs {
     pub database: Option<Vec<DatabaseRow>>,
     /// `results/fig13_check.csv`.
     pub check: Option<Vec<CheckRow>>,
+    /// `results/gain_lever.csv`.
+    pub gain_lever: Option<Vec<GainLeverRow>>,
     /// `(label, history)` of the histories found.
     pub histories: Vec<(String, History)>,
     /// The history files not found (`histories/<file>`).
@@ -68,6 +70,7 @@ impl Inputs {
         let neuro = results::read_csv(&neuro_path)?;
         let database = results::read_csv_optional(&results.join(DATABASE_FILE))?;
         let check = results::read_csv_optional(&results.join(FIG13_CHECK_FILE))?;
+        let gain_lever = results::read_csv_optional(&results.join(GAIN_LEVER_FILE))?;
         let mut histories = Vec::new();
         let mut missing_histories = Vec::new();
         for (file, gains) in history_specs() {
@@ -101,6 +104,7 @@ impl Inputs {
             neuro,
             database,
             check,
+            gain_lever,
             histories,
             missing_histories,
             evaluations,

@@ -16,6 +16,7 @@
 
 pub mod figures;
 pub mod inputs;
+mod lever;
 pub mod sections;
 pub mod tables;
 #[cfg(test)]

@@ -24,8 +24,9 @@ macro_rules! md {
 pub type Section = fn(&Inputs, &ReportSummary, &mut String);
 
 /// Every section, in report order.
-pub const SECTIONS: [Section; 6] = [
+pub const SECTIONS: [Section; 7] = [
     introduction,
+    super::lever::section,
     figures,
     benchmark,
     infeasibility,
@@ -35,7 +36,7 @@ pub const SECTIONS: [Section; 6] = [
 
 /// The notes of the sections whose inputs are missing, for the list of skipped items.
 pub fn skip_notes(inputs: &Inputs) -> Vec<String> {
-    let mut out = Vec::new();
+    let mut out: Vec<String> = super::lever::skip_note(inputs).into_iter().collect();
     if inputs.database.is_none() {
         out.push(format!("infeasibility section: missing {DATABASE_FILE}"));
     }
