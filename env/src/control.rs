@@ -7,10 +7,11 @@
 //! - `paper` (Eq. 9): V = Kp e + Ki int e dt, giving
 //!   Gamma0 e'' + Kp e' + Ki e = R0 gamma0 h' - R0 (h e' + h' e);
 //! - `gap-feedback`: V = Kp e + Ki int e dt + kg dh + kd h';
-//! - `ems` (the default): V = Kp e + Ki int e dt + kg dh + kd h' + kv y1' + ka y1'' + kb y2'
-//!   + kI int dh dt, with y1', y1'' the magnet's absolute velocity and acceleration (an
-//!   accelerometer), y2' the car body's absolute velocity, and the outer gains placed from
-//!   (Kp, Ki) by [`ems_gains`] (`docs/model.md` 5.3).
+//! - `ems` (the default): V = Kp e + Ki int e dt + kg dh_f + kd dh_f' + kv y1' + ka y1'' +
+//!   kI int (dh_f + beta y2') dt, with y1', y1'' the magnet's absolute velocity and
+//!   acceleration (an accelerometer), y2' the car body's absolute velocity, dh_f = y1 - rho_f
+//!   the gap to the low-passed rail position (`docs/model.md` 5.4), and the outer gains placed
+//!   from (Kp, Ki) by [`ems_gains`] (`docs/model.md` 5.3).
 //!
 //! The coil amplifier clips V to [-V_max, V_max] ([`Controller::v_max`]); the stepper handles
 //! the clipping (`docs/model.md` 5.6).
@@ -31,7 +32,8 @@ pub struct OuterGains {
     pub kv: f64,
     /// Magnet absolute-acceleration gain ka (V s^2/m) on y1'' (accelerometer).
     pub ka: f64,
-    /// Car-body absolute-velocity gain kb (V s/m) on y2'.
+    /// Car-body gain kb = kI beta (V/m) on the car body's displacement y2: the gap integrator
+    /// integrates dh + beta y2' (`control.body_feedback` = beta).
     pub kb: f64,
     /// Gap integral gain kI (V/(m s)) on int dh dt.
     pub ki_gap: f64,
@@ -44,7 +46,7 @@ pub struct EmsRule {
     pub omega_0: f64,
     /// Share of the damping gain on the magnet's absolute velocity, in [0, 1].
     pub rate_blend: f64,
-    /// Car-body velocity gain kb over the total damping gain kd + kv.
+    /// beta (s): the gap integrator integrates dh + beta y2'.
     pub body_feedback: f64,
 }
 
@@ -133,7 +135,7 @@ impl Controller {
 /// flux loop (Eq. 10). So the PI gains keep their meaning and their lever: Ki sets the
 /// levitation bandwidth (omega_L grows as Ki^(1/4)), Kp is compensated in a3. The damping gain
 /// is split into gap rate kd = (1 - b) k and magnet velocity kv = b k, and the car body gets
-/// kb = body_feedback k. Returns the gains and omega_L (rad/s).
+/// kb = beta kI (beta = `body_feedback`, s). Returns the gains and omega_L (rad/s).
 pub fn ems_gains(vehicle: &Vehicle, rule: &EmsRule, kp: f64, ki: f64) -> (OuterGains, f64) {
     let v = vehicle;
     let big_gamma = v.inductance;

@@ -107,9 +107,10 @@ impl Vehicle {
     }
 
     /// The matrices with the PI gains (kp, ki) and the outer gains `g`. The e-row is the
-    /// differentiated coil equation with V' = Kp e' + Ki e + kg h' + kd h'' + kv y1'' + ka a1'
-    /// + kb y2'' + kI (h - h0), where a1' = [-cv (y1'' - y2'') - kv (y1' - y2')
-    /// + (2 p0 / gamma0) (1 - e / gamma0) e'] / m1 is the magnet row differentiated once.
+    /// differentiated coil equation with the law's rate V' = Kp e' + Ki e + kg y1' + kd y1'' +
+    /// kv y1'' + ka a1' + kb y2' + kI y1 and the rail terms (in the pseudo-force), where the
+    /// magnet row differentiated once gives m1 a1' = -cv (y1'' - y2'') - kv (y1' - y2') +
+    /// (2 p0 / gamma0) (1 - e / gamma0) e' (`docs/model.md` 4-5).
     fn matrices_with(&self, kp: f64, ki: f64, g: &OuterGains) -> (Mat3, Mat3, Mat3) {
         match self.model {
             VehicleModel::Maglev => {

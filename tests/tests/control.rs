@@ -1,3 +1,4 @@
+#![allow(clippy::needless_range_loop)]
 //! The `ems` default law, the coil amplifier and ride comfort (issue "Levitation control that
 //! survives the paper's irregular guideway").
 //!

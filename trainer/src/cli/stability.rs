@@ -36,7 +36,7 @@ pub fn run(args: &StabilityArgs) -> Result<(), CliError> {
     );
     println!(
         "outer gains: kg = {:.1} V/m, kd = {:.1} V s/m, kv = {:.1} V s/m, ka = {:.2} V s^2/m, \
-         kb = {:.1} V s/m, kI = {:.1} V/(m s); levitation bandwidth {:.2} rad/s",
+         kb = {:.1} V/m, kI = {:.1} V/(m s); levitation bandwidth {:.2} rad/s",
         g.kg, g.kd, g.kv, g.ka, g.kb, g.ki_gap, report.bandwidth
     );
     println!(
