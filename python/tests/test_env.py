@@ -169,25 +169,28 @@ def test_paper_law_loses_levitation_with_penalty():
 
 
 def test_bumpless_gain_change():
-    """A gain change mid-run keeps the coil voltage continuous: the voltage step across the
-    switch is of the size of an ordinary step, not the jump a positional PI would make."""
+    """A gain change mid-run keeps the coil voltage continuous (the velocity form; the Rust test
+    `gain_change_is_bumpless` checks V bit for bit across the switch). Under the `ems` law a
+    change of Ki also re-derives the outer gains, so V' changes with the stiffness of the new
+    loop: the voltage change over the first step after the switch must be of the size of the new
+    loop's own steps that follow, not the kick a positional PI would give."""
     env = MaglevEnv(control_period=0.001)
     env.reset(seed=0)
     low = np.array([-1.0, -1.0], np.float32)  # Ki = 0.25, zeta = 0.2
     high = np.array([1.0, 1.0], np.float32)  # Ki = 10, zeta = 1.0
-    volts = []
     for _ in range(400):
         env.step(low)
-        volts.append(env.coil_voltages())
     v_before = env.coil_voltages()
     _, _, _, _, info = env.step(high)
     assert info["ki"] == pytest.approx(10.0)
-    v_after = env.coil_voltages()
-    ordinary = np.max(np.abs(np.diff(np.array(volts), axis=0)))
-    jump = np.max(np.abs(v_after - v_before))
-    assert jump <= 3.0 * ordinary + 1e-6, (jump, ordinary)
-    # Same state, same gains: a positional PI would have jumped by dKp e + dKi int e dt
-    # (not observable here); the velocity form moves V only through the dynamics.
+    volts = [env.coil_voltages()]
+    jump = np.max(np.abs(volts[0] - v_before))
+    for _ in range(20):
+        _, _, _, _, info = env.step(high)
+        volts.append(env.coil_voltages())
+    following = np.max(np.abs(np.diff(np.array(volts), axis=0)))
+    assert info["status"] == "ok"
+    assert jump <= 3.0 * following + 1e-6, (jump, following)
 
 
 def test_voltage_mode_changes_response():
