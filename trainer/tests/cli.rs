@@ -41,10 +41,17 @@ fn simulate_json_has_the_documented_fields() {
 
 #[test]
 fn simulate_reports_levitation_loss_for_the_paper_law() {
-    let out = run_ok(&["simulate", "--json", "--set", "control.law=paper"]);
+    let out = trainer()
+        .args(["simulate", "--json", "--set", "control.law=paper"])
+        .output()
+        .unwrap();
+    // A completed run that lost levitation exits 3 (not 2, bad input) and still prints JSON.
+    assert_eq!(out.status.code(), Some(3));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["status"], "levitation_lost");
     assert!(v["a_v_max"].as_f64().unwrap().is_finite());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("levitation_lost at t = 0.690 s (vehicle 1)"), "{err}");
 }
 
 #[test]

@@ -26,7 +26,15 @@ pub enum CliError {
     /// I/O or another runtime failure: exit code 1.
     #[error("{0}")]
     Runtime(String),
+    /// The command ran to its end but the simulated passage did not finish `ok` (levitation
+    /// lost, not converged): exit code [`EXIT_RUN_FAILED`]; the results were printed.
+    #[error("{0}")]
+    RunFailed(String),
 }
+
+/// Exit code of `trainer simulate` when the passage ended `levitation_lost` or `not_converged`
+/// (2 is bad input, 1 a runtime failure).
+pub const EXIT_RUN_FAILED: i32 = 3;
 
 impl CliError {
     /// The process exit code for this error.
@@ -34,6 +42,7 @@ impl CliError {
         match self {
             CliError::Input(_) => EXIT_USAGE,
             CliError::Runtime(_) => 1,
+            CliError::RunFailed(_) => EXIT_RUN_FAILED,
         }
     }
 }

@@ -6,7 +6,9 @@ use maglev_env::{Params, Simulation, Summary};
 use serde::Serialize;
 use std::path::PathBuf;
 
-/// Arguments of `trainer simulate`.
+/// Arguments of `trainer simulate`. Exit codes: 0 when the passage finished `ok`, 3 when it
+/// ended `levitation_lost` or `not_converged` (the results are printed all the same), 2 for bad
+/// input, 1 for a runtime failure.
 #[derive(Debug, Args)]
 pub struct SimulateArgs {
     /// Preset, config file and overrides.
@@ -78,7 +80,18 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
     } else {
         print!("{}", markdown(&report));
     }
-    Ok(())
+    match &summary.failure {
+        Some(f) if summary.status != maglev_env::Status::Ok => Err(CliError::RunFailed(format!(
+            "the passage ended {} at t = {:.3} s{}: {}",
+            summary.status.as_str(),
+            f.time,
+            f.vehicle
+                .map(|k| format!(" (vehicle {})", k + 1))
+                .unwrap_or_default(),
+            f.reason
+        ))),
+        _ => Ok(()),
+    }
 }
 
 fn fmt_opt(x: Option<f64>) -> String {
