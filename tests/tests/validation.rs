@@ -318,30 +318,41 @@ fn paper_qualitative_findings() {
     assert!(a_hi < a_lo, "{a_hi} vs {a_lo}");
 }
 
-/// Gains changing mid-run do not kick the voltage: the voltage change over the step after
-/// the change is of the size of the steps before it (bumpless transfer of the velocity form).
+/// Gains changing mid-run do not kick the voltage (bumpless transfer of the velocity form): V
+/// is bit for bit the same across the change, and the voltage change over the step after it is
+/// of the size of the steps of the new loop that follow (`ems` re-derives its outer gains from
+/// (Kp, Ki), so a stiffer loop moves V faster from then on; that is not a kick) and, for
+/// `gap-feedback`, of the steps before it.
 #[test]
 fn gain_change_is_bumpless() {
     let mut gap_feedback = Params::resonance();
     gap_feedback.control.law = ControlLaw::GapFeedback;
-    // `ems` re-derives its outer gains from (Kp, Ki): a moderate change of Ki moves the
-    // levitation bandwidth by 5 % (Ki^(1/4)); the voltage must stay continuous all the same.
-    for (p, kp, ki) in [(gap_feedback, 0.51, 10.0), (Params::resonance(), 0.27, 2.8)] {
+    for (p, kp, ki) in [
+        (gap_feedback, 0.51, 10.0),
+        (Params::resonance(), 0.27, 2.8),
+        (Params::resonance(), 0.51, 10.0),
+    ] {
         bumpless(&p, kp, ki);
     }
+}
+
+/// The largest |V change| of vehicle 0 over `n` steps.
+fn largest_voltage_step(sim: &mut Simulation, n: usize) -> f64 {
+    let mut largest = 0.0f64;
+    let mut v_prev = sim.voltage(0);
+    for _ in 0..n {
+        sim.step();
+        let v = sim.voltage(0);
+        largest = largest.max((v - v_prev).abs());
+        v_prev = v;
+    }
+    largest
 }
 
 fn bumpless(p: &Params, kp: f64, ki: f64) {
     let mut sim = Simulation::from_params(p).unwrap();
     sim.advance(1000);
-    let mut before = 0.0f64;
-    let mut v_prev = sim.voltage(0);
-    for _ in 0..20 {
-        sim.step();
-        let v = sim.voltage(0);
-        before = before.max((v - v_prev).abs());
-        v_prev = v;
-    }
+    let before = largest_voltage_step(&mut sim, 20);
     let v0 = sim.voltage(0);
     sim.set_gains(kp, ki).unwrap();
     assert_eq!(
@@ -351,12 +362,16 @@ fn bumpless(p: &Params, kp: f64, ki: f64) {
     );
     sim.step();
     let jump = (sim.voltage(0) - v0).abs();
-    // A new law changes V' (that is the point of a gain change), so the step after it moves V
-    // by dt times the new rate: allow 0.1 % of the nominal R0 i0 beside 5 typical steps.
-    let nominal = p.vehicle.r0 * p.vehicle.i0;
+    let after = largest_voltage_step(&mut sim, 20);
+    let typical = if p.control.law == ControlLaw::Ems {
+        after
+    } else {
+        before
+    };
     assert!(
-        jump < 5.0 * before.max(1e-6) + 1e-3 * nominal,
-        "jump {jump} vs typical step change {before}"
+        jump < 5.0 * typical.max(1e-6),
+        "{:?}: jump {jump} vs typical step change {typical} (before {before}, after {after})",
+        p.control.law
     );
 }
 

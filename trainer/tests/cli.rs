@@ -51,7 +51,10 @@ fn simulate_reports_levitation_loss_for_the_paper_law() {
     assert_eq!(v["status"], "levitation_lost");
     assert!(v["a_v_max"].as_f64().unwrap().is_finite());
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("levitation_lost at t = 0.690 s (vehicle 1)"), "{err}");
+    assert!(
+        err.contains("levitation_lost at t = 0.690 s (vehicle 1)"),
+        "{err}"
+    );
 }
 
 #[test]
