@@ -9,6 +9,11 @@
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
+mod load;
+mod validate;
+
+pub(crate) use validate::finite_in;
+
 /// Gravitational acceleration g (m/s^2), used for p0 = (m1 + m2) g (Eq. 2 and 6).
 pub const GRAVITY: f64 = 9.81;
 
@@ -520,183 +525,6 @@ impl Params {
     pub fn steps(&self) -> usize {
         (self.t_end() / self.solver.dt - 1e-9).ceil().max(1.0) as usize
     }
-
-    /// Check every field; the first violation is returned with its field, value and range.
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        let g = &self.guideway;
-        positive("guideway.length", g.length)?;
-        positive("guideway.ei", g.ei)?;
-        positive("guideway.mass", g.mass)?;
-        non_negative("guideway.damping", g.damping)?;
-        int_range("guideway.modes", g.modes, 1, 200)?;
-        let v = &self.vehicle;
-        positive("vehicle.m1", v.m1)?;
-        positive("vehicle.m2", v.m2)?;
-        non_negative("vehicle.cv", v.cv)?;
-        positive("vehicle.kv", v.kv)?;
-        range("vehicle.h0", v.h0, 1e-4, 1.0)?;
-        positive("vehicle.i0", v.i0)?;
-        non_negative("vehicle.r0", v.r0)?;
-        if let Some(p0) = v.p0 {
-            positive("vehicle.p0", p0)?;
-        }
-        let t = &self.train;
-        int_range("train.count", t.count, 1, 1000)?;
-        positive("train.spacing", t.spacing)?;
-        range("train.speed_kmh", t.speed_kmh, 1.0, 2000.0)?;
-        let c = &self.control;
-        range("control.ki", c.ki, 1e-6, 1e6)?;
-        if let Some(kp) = c.kp {
-            range("control.kp", kp, 0.0, 1e6)?;
-        }
-        range("control.zeta", c.zeta, 0.0, 100.0)?;
-        range("control.kg", c.kg, 0.0, 1e9)?;
-        range("control.kd", c.kd, 0.0, 1e9)?;
-        range("control.omega_0", c.omega_0, 1e-3, 1e4)?;
-        range("control.rate_blend", c.rate_blend, 0.0, 1.0)?;
-        range("control.body_feedback", c.body_feedback, 0.0, 10.0)?;
-        range("control.v_max", c.v_max, 1e-3, 1e12)?;
-        range("control.track_wavelength", c.track_wavelength, 0.0, 1e4)?;
-        let r = &self.irregularity;
-        non_negative("irregularity.av", r.av)?;
-        positive("irregularity.omega_r", r.omega_r)?;
-        positive("irregularity.omega_c", r.omega_c)?;
-        positive("irregularity.omega_min", r.omega_min)?;
-        if !(r.omega_max.is_finite() && r.omega_max > r.omega_min && r.omega_max <= 1e3) {
-            return Err(ConfigError::new(
-                "irregularity.omega_max",
-                r.omega_max,
-                format!("a finite number in ({}, 1000] rad/m", r.omega_min),
-            ));
-        }
-        int_range("irregularity.components", r.components, 1, 65536)?;
-        let s = &self.solver;
-        range("solver.dt", s.dt, 1e-7, 0.1)?;
-        range("solver.beta", s.beta, 1e-3, 0.5)?;
-        range("solver.gamma", s.gamma, 0.5, 1.0)?;
-        range("solver.tolerance", s.tolerance, 1e-14, 1e3)?;
-        int_range("solver.max_iterations", s.max_iterations, 1, 1000)?;
-        if let Some(t_end) = s.t_end {
-            range("solver.t_end", t_end, 1e-9, 1e6)?;
-        }
-        let steps = self.t_end() / s.dt;
-        if steps > 1e8 {
-            return Err(ConfigError::new(
-                "solver.dt",
-                s.dt,
-                format!(
-                    "at most 1e8 steps over t_end = {} s (dt >= {:e})",
-                    self.t_end(),
-                    self.t_end() / 1e8
-                ),
-            ));
-        }
-        Ok(())
-    }
-
-    /// Load a configuration: the preset, then the TOML text `file` (if any), then the
-    /// `section.key=value` overrides, then validation.
-    pub fn load(preset: &str, file: Option<&str>, sets: &[String]) -> Result<Params, ConfigError> {
-        Params::layered(&Params::preset(preset)?, file, sets)
-    }
-
-    /// `base`, then the TOML text `file`, then the overrides, then validation.
-    fn layered(base: &Params, file: Option<&str>, sets: &[String]) -> Result<Params, ConfigError> {
-        let mut table = match toml::Value::try_from(base) {
-            Ok(toml::Value::Table(t)) => t,
-            _ => {
-                return Err(ConfigError::new(
-                    "params",
-                    "?",
-                    "a serialisable configuration",
-                ))
-            }
-        };
-        if let Some(text) = file {
-            let parsed: toml::Table = text.parse().map_err(|e: toml::de::Error| {
-                ConfigError::new("config file", one_line(&e.to_string()), "valid TOML")
-            })?;
-            for (section, value) in parsed {
-                let keys = section_keys(&section)?;
-                let toml::Value::Table(entries) = value else {
-                    return Err(ConfigError::new(
-                        section.clone(),
-                        value,
-                        "a [section] table",
-                    ));
-                };
-                for (key, v) in entries {
-                    set_key(&mut table, &section, keys, &key, v)?;
-                }
-            }
-        }
-        for assignment in sets {
-            let (path, raw) = assignment.split_once('=').ok_or_else(|| {
-                ConfigError::new(
-                    "--set",
-                    assignment,
-                    "section.key=value, e.g. train.speed_kmh=300",
-                )
-            })?;
-            let (section, key) = path.trim().split_once('.').ok_or_else(|| {
-                ConfigError::new(
-                    "--set",
-                    assignment,
-                    "section.key=value, e.g. train.speed_kmh=300",
-                )
-            })?;
-            let keys = section_keys(section)?;
-            let raw = raw.trim();
-            let value = match format!("v = {raw}").parse::<toml::Table>() {
-                Ok(mut t) => t
-                    .remove("v")
-                    .unwrap_or(toml::Value::String(raw.to_string())),
-                Err(_) => toml::Value::String(raw.to_string()),
-            };
-            set_key(&mut table, section, keys, key, value)?;
-        }
-        let params = Params::from_table(table)?;
-        params.validate()?;
-        Ok(params)
-    }
-
-    /// Deserialize section by section so that type errors name the section and key.
-    fn from_table(mut table: toml::Table) -> Result<Params, ConfigError> {
-        fn take<T: serde::de::DeserializeOwned>(
-            table: &mut toml::Table,
-            section: &str,
-        ) -> Result<T, ConfigError> {
-            let value = table
-                .remove(section)
-                .unwrap_or(toml::Value::Table(toml::Table::new()));
-            value.clone().try_into().map_err(|e: toml::de::Error| {
-                let msg = one_line(&e.to_string());
-                ConfigError::new(
-                    section.to_string(),
-                    msg,
-                    "the documented type and values (see README)",
-                )
-            })
-        }
-        Ok(Params {
-            guideway: take(&mut table, "guideway")?,
-            vehicle: take(&mut table, "vehicle")?,
-            train: take(&mut table, "train")?,
-            control: take(&mut table, "control")?,
-            irregularity: take(&mut table, "irregularity")?,
-            solver: take(&mut table, "solver")?,
-        })
-    }
-
-    /// Parse with the default preset `resonance` and no overrides.
-    pub fn from_toml(text: &str) -> Result<Params, ConfigError> {
-        Params::load("resonance", Some(text), &[])
-    }
-
-    /// Apply `section.key=value` overrides to an existing configuration, then validate.
-    pub fn with_overrides(&self, sets: &[String]) -> Result<Params, ConfigError> {
-        Params::layered(self, None, sets)
-    }
 }
 
 /// Kp = 2 zeta sqrt(Gamma0 Ki), the proportional-damping rule below Eq. 10.
@@ -704,110 +532,7 @@ pub fn kp_from_zeta(zeta: f64, gamma0_inductance: f64, ki: f64) -> f64 {
     2.0 * zeta * (gamma0_inductance * ki).sqrt()
 }
 
-fn section_keys(section: &str) -> Result<&'static [&'static str], ConfigError> {
-    SECTION_KEYS
-        .iter()
-        .find(|(s, _)| *s == section)
-        .map(|(_, k)| *k)
-        .ok_or_else(|| {
-            let names: Vec<&str> = SECTION_KEYS.iter().map(|(s, _)| *s).collect();
-            ConfigError::new(
-                "section",
-                section,
-                format!("one of [{}]", names.join("], [")),
-            )
-        })
-}
-
-fn set_key(
-    table: &mut toml::Table,
-    section: &str,
-    keys: &[&str],
-    key: &str,
-    value: toml::Value,
-) -> Result<(), ConfigError> {
-    if !keys.contains(&key) {
-        return Err(ConfigError::new(
-            format!("{section}.{key}"),
-            value,
-            format!("an existing key of [{section}]: {}", keys.join(", ")),
-        ));
-    }
-    let entry = table
-        .entry(section.to_string())
-        .or_insert_with(|| toml::Value::Table(toml::Table::new()));
-    if let toml::Value::Table(t) = entry {
-        // Integers are accepted where a float is expected.
-        let value = match (t.get(key), value) {
-            (Some(toml::Value::Float(_)), toml::Value::Integer(i)) => toml::Value::Float(i as f64),
-            (None, toml::Value::Integer(i))
-                if !matches!(
-                    key,
-                    "modes" | "count" | "components" | "seed" | "max_iterations"
-                ) =>
-            {
-                toml::Value::Float(i as f64)
-            }
-            (_, v) => v,
-        };
-        t.insert(key.to_string(), value);
-    }
-    Ok(())
-}
-
-fn one_line(s: &str) -> String {
-    s.split_whitespace().collect::<Vec<_>>().join(" ")
-}
-
-fn positive(field: &str, x: f64) -> Result<(), ConfigError> {
-    if x.is_finite() && x > 0.0 {
-        Ok(())
-    } else {
-        Err(ConfigError::new(field, x, "a finite number > 0"))
-    }
-}
-
-fn non_negative(field: &str, x: f64) -> Result<(), ConfigError> {
-    if x.is_finite() && x >= 0.0 {
-        Ok(())
-    } else {
-        Err(ConfigError::new(field, x, "a finite number >= 0"))
-    }
-}
-
-fn range(field: &str, x: f64, lo: f64, hi: f64) -> Result<(), ConfigError> {
-    if x.is_finite() && x >= lo && x <= hi {
-        Ok(())
-    } else {
-        Err(ConfigError::new(
-            field,
-            x,
-            format!("a finite number in [{lo:e}, {hi:e}]"),
-        ))
-    }
-}
-
-fn int_range(field: &str, x: usize, lo: usize, hi: usize) -> Result<(), ConfigError> {
-    if (lo..=hi).contains(&x) {
-        Ok(())
-    } else {
-        Err(ConfigError::new(
-            field,
-            x,
-            format!("an integer in [{lo}, {hi}]"),
-        ))
-    }
-}
-
-/// `x` finite and in [lo, hi], else an error naming `field` (the rule of [`Params::validate`]).
-pub(crate) fn finite_in(field: &str, x: f64, lo: f64, hi: f64) -> Result<(), ConfigError> {
-    range(field, x, lo, hi)
-}
-
-/// Optional keys that an override may reset to "derived" (`None`).
-const DERIVED_KEYS: &[&str] = &["control.kp", "vehicle.p0", "solver.t_end"];
-
-/// Scales of the environment and overrides given as values (`rl` uses them).
+/// Scales of the environment (`rl` uses them).
 impl Params {
     /// Reference mid-span deflection u_ref = p0 L^3 / (48 EI) (m): the static deflection of
     /// the span under the load p0 at mid-span.
@@ -825,64 +550,11 @@ impl Params {
     pub fn zeta_from_gains(&self, kp: f64, ki: f64) -> f64 {
         kp / (2.0 * (self.gamma0_inductance() * ki).sqrt())
     }
-
-    /// Apply `(section.key, value)` overrides given as values, in order, then validate. A
-    /// value `None` resets one of the optional keys (`control.kp`, `vehicle.p0`,
-    /// `solver.t_end`) to derived; tables and arrays are refused.
-    pub fn with_values(
-        &self,
-        values: &[(String, Option<toml::Value>)],
-    ) -> Result<Params, ConfigError> {
-        let Ok(toml::Value::Table(mut table)) = toml::Value::try_from(self) else {
-            return Err(ConfigError::new(
-                "params",
-                "?",
-                "a serialisable configuration",
-            ));
-        };
-        for (path, value) in values {
-            let (section, key) = path
-                .split_once('.')
-                .ok_or_else(|| ConfigError::new(path, "?", "section.key, e.g. train.speed_kmh"))?;
-            let keys = section_keys(section)?;
-            match value {
-                None if DERIVED_KEYS.contains(&path.as_str()) => {
-                    if let Some(toml::Value::Table(t)) = table.get_mut(section) {
-                        t.remove(key);
-                    }
-                }
-                None => {
-                    return Err(ConfigError::new(
-                        path,
-                        "None",
-                        format!(
-                            "a value; only {} may be None (derived)",
-                            DERIVED_KEYS.join(", ")
-                        ),
-                    ))
-                }
-                Some(v @ (toml::Value::Table(_) | toml::Value::Array(_))) => {
-                    return Err(ConfigError::new(path, v, "a number, a string or a bool"))
-                }
-                Some(v) => set_key(&mut table, section, keys, key, v.clone())?,
-            }
-        }
-        let params = Params::from_table(table)?;
-        params.validate()?;
-        Ok(params)
-    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn presets_validate() {
-        for name in PRESETS {
-            Params::preset(name).unwrap().validate().unwrap();
-        }
-    }
 
     #[test]
     fn table_values_are_derived() {
@@ -891,46 +563,5 @@ mod tests {
         assert!((p.kp() - 0.24).abs() < 0.01);
         assert!((p.t_end() - (30.0 + 12.0 * 25.0) / 100.0).abs() < 1e-12);
         assert_eq!((p.control.kg, p.control.kd), (1.0e4, 3.0e3));
-    }
-
-    #[test]
-    fn layered_loading_and_errors() {
-        let p = Params::load(
-            "resonance",
-            Some("[train]\nspeed_kmh = 300\n"),
-            &["control.ki=5".into()],
-        )
-        .unwrap();
-        assert_eq!(p.train.speed_kmh, 300.0);
-        assert_eq!(p.control.ki, 5.0);
-        let p = Params::load("resonance", None, &["control.law=paper".into()]).unwrap();
-        assert_eq!(p.control.law, ControlLaw::Paper);
-        let e = Params::load("resonance", None, &["guideway.length=-1".into()]).unwrap_err();
-        assert_eq!(e.field, "guideway.length");
-        let e = Params::load("resonance", Some("[guideway]\nlenght = 3\n"), &[]).unwrap_err();
-        assert_eq!(e.field, "guideway.lenght");
-        let e = Params::load("resonance", Some("[gideway]\nlength = 3\n"), &[]).unwrap_err();
-        assert_eq!(e.field, "section");
-        let e = Params::load("resonance", None, &["guideway.length=\"abc\"".into()]).unwrap_err();
-        assert_eq!(e.field, "guideway");
-        let e = Params::load("nope", None, &[]).unwrap_err();
-        assert_eq!(e.field, "preset");
-        let e = Params::load("resonance", None, &["control.ki=0".into()]).unwrap_err();
-        assert_eq!(e.field, "control.ki");
-        let e = Params::load("resonance", None, &["guideway.modes=0".into()]).unwrap_err();
-        assert_eq!(e.field, "guideway.modes");
-        let e = Params::load("resonance", None, &["solver.dt=nan".into()]).unwrap_err();
-        assert_eq!(e.field, "solver.dt");
-    }
-
-    #[test]
-    fn overrides_keep_derived_options() {
-        let p = Params::resonance();
-        let q = p.with_overrides(&["control.ki=10".into()]).unwrap();
-        assert_eq!(q.control.kp, None);
-        assert!((q.kp() - 0.512).abs() < 2e-3);
-        assert_eq!(q.vehicle.p0, Some(1.28e5));
-        let t = Params::tr06().with_overrides(&[]).unwrap();
-        assert_eq!(t, Params::tr06());
     }
 }

@@ -1,0 +1,136 @@
+//! Validation: [`Params::validate`] and the range rules it applies to each field.
+
+use super::{ConfigError, Params};
+
+impl Params {
+    /// Check every field; the first violation is returned with its field, value and range.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let g = &self.guideway;
+        positive("guideway.length", g.length)?;
+        positive("guideway.ei", g.ei)?;
+        positive("guideway.mass", g.mass)?;
+        non_negative("guideway.damping", g.damping)?;
+        int_range("guideway.modes", g.modes, 1, 200)?;
+        let v = &self.vehicle;
+        positive("vehicle.m1", v.m1)?;
+        positive("vehicle.m2", v.m2)?;
+        non_negative("vehicle.cv", v.cv)?;
+        positive("vehicle.kv", v.kv)?;
+        range("vehicle.h0", v.h0, 1e-4, 1.0)?;
+        positive("vehicle.i0", v.i0)?;
+        non_negative("vehicle.r0", v.r0)?;
+        if let Some(p0) = v.p0 {
+            positive("vehicle.p0", p0)?;
+        }
+        let t = &self.train;
+        int_range("train.count", t.count, 1, 1000)?;
+        positive("train.spacing", t.spacing)?;
+        range("train.speed_kmh", t.speed_kmh, 1.0, 2000.0)?;
+        let c = &self.control;
+        range("control.ki", c.ki, 1e-6, 1e6)?;
+        if let Some(kp) = c.kp {
+            range("control.kp", kp, 0.0, 1e6)?;
+        }
+        range("control.zeta", c.zeta, 0.0, 100.0)?;
+        range("control.kg", c.kg, 0.0, 1e9)?;
+        range("control.kd", c.kd, 0.0, 1e9)?;
+        range("control.omega_0", c.omega_0, 1e-3, 1e4)?;
+        range("control.rate_blend", c.rate_blend, 0.0, 1.0)?;
+        range("control.body_feedback", c.body_feedback, 0.0, 10.0)?;
+        range("control.v_max", c.v_max, 1e-3, 1e12)?;
+        range("control.track_wavelength", c.track_wavelength, 0.0, 1e4)?;
+        let r = &self.irregularity;
+        non_negative("irregularity.av", r.av)?;
+        positive("irregularity.omega_r", r.omega_r)?;
+        positive("irregularity.omega_c", r.omega_c)?;
+        positive("irregularity.omega_min", r.omega_min)?;
+        if !(r.omega_max.is_finite() && r.omega_max > r.omega_min && r.omega_max <= 1e3) {
+            return Err(ConfigError::new(
+                "irregularity.omega_max",
+                r.omega_max,
+                format!("a finite number in ({}, 1000] rad/m", r.omega_min),
+            ));
+        }
+        int_range("irregularity.components", r.components, 1, 65536)?;
+        let s = &self.solver;
+        range("solver.dt", s.dt, 1e-7, 0.1)?;
+        range("solver.beta", s.beta, 1e-3, 0.5)?;
+        range("solver.gamma", s.gamma, 0.5, 1.0)?;
+        range("solver.tolerance", s.tolerance, 1e-14, 1e3)?;
+        int_range("solver.max_iterations", s.max_iterations, 1, 1000)?;
+        if let Some(t_end) = s.t_end {
+            range("solver.t_end", t_end, 1e-9, 1e6)?;
+        }
+        let steps = self.t_end() / s.dt;
+        if steps > 1e8 {
+            return Err(ConfigError::new(
+                "solver.dt",
+                s.dt,
+                format!(
+                    "at most 1e8 steps over t_end = {} s (dt >= {:e})",
+                    self.t_end(),
+                    self.t_end() / 1e8
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+fn positive(field: &str, x: f64) -> Result<(), ConfigError> {
+    if x.is_finite() && x > 0.0 {
+        Ok(())
+    } else {
+        Err(ConfigError::new(field, x, "a finite number > 0"))
+    }
+}
+
+fn non_negative(field: &str, x: f64) -> Result<(), ConfigError> {
+    if x.is_finite() && x >= 0.0 {
+        Ok(())
+    } else {
+        Err(ConfigError::new(field, x, "a finite number >= 0"))
+    }
+}
+
+fn range(field: &str, x: f64, lo: f64, hi: f64) -> Result<(), ConfigError> {
+    if x.is_finite() && x >= lo && x <= hi {
+        Ok(())
+    } else {
+        Err(ConfigError::new(
+            field,
+            x,
+            format!("a finite number in [{lo:e}, {hi:e}]"),
+        ))
+    }
+}
+
+fn int_range(field: &str, x: usize, lo: usize, hi: usize) -> Result<(), ConfigError> {
+    if (lo..=hi).contains(&x) {
+        Ok(())
+    } else {
+        Err(ConfigError::new(
+            field,
+            x,
+            format!("an integer in [{lo}, {hi}]"),
+        ))
+    }
+}
+
+/// `x` finite and in [lo, hi], else an error naming `field` (the rule of [`Params::validate`]).
+pub(crate) fn finite_in(field: &str, x: f64, lo: f64, hi: f64) -> Result<(), ConfigError> {
+    range(field, x, lo, hi)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::PRESETS;
+    use super::*;
+
+    #[test]
+    fn presets_validate() {
+        for name in PRESETS {
+            Params::preset(name).unwrap().validate().unwrap();
+        }
+    }
+}
