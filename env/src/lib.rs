@@ -17,6 +17,7 @@
 //!
 //! The derivation of every equation as implemented is in `docs/model.md`.
 
+#![warn(missing_docs)]
 // Numeric kernels index several flat arrays in lockstep; index loops read like the equations.
 #![allow(clippy::needless_range_loop)]
 

@@ -162,24 +162,13 @@ pub fn mul(a: &Mat3, x: &[f64]) -> [f64; 3] {
     ]
 }
 
-/// Inverse of a 3x3 matrix by cofactors; `None` when singular.
+/// Inverse of a 3x3 matrix (nalgebra's closed form for 3x3); `None` when singular or not
+/// finite.
 pub fn inverse(a: &Mat3) -> Option<Mat3> {
-    let c = |i: usize, j: usize| {
-        let (r0, r1) = ((i + 1) % 3, (i + 2) % 3);
-        let (c0, c1) = ((j + 1) % 3, (j + 2) % 3);
-        a[r0][c0] * a[r1][c1] - a[r0][c1] * a[r1][c0]
-    };
-    let det = a[0][0] * c(0, 0) + a[0][1] * c(0, 1) + a[0][2] * c(0, 2);
-    if !det.is_finite() || det.abs() < 1e-300 {
-        return None;
-    }
-    let mut inv = [[0.0; 3]; 3];
-    for (i, row) in inv.iter_mut().enumerate() {
-        for (j, x) in row.iter_mut().enumerate() {
-            *x = c(j, i) / det;
-        }
-    }
-    Some(inv)
+    let m = nalgebra::Matrix3::from_fn(|i, j| a[i][j]);
+    let inv = m.try_inverse()?;
+    let out: Mat3 = std::array::from_fn(|i| std::array::from_fn(|j| inv[(i, j)]));
+    out.iter().flatten().all(|x| x.is_finite()).then_some(out)
 }
 
 #[cfg(test)]

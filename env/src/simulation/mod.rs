@@ -209,6 +209,7 @@ impl Simulation {
             k: [[0.0; 3]; 3],
             m_inv: [[0.0; 3]; 3],
             k_eq_inv: [[0.0; 3]; 3],
+            // Validated masses and Gamma0 > 0 make the open-coil matrices regular.
             m_inv_sat: inverse(&m_sat).unwrap_or([[0.0; 3]; 3]),
             k_eq_inv_sat: inverse(&equivalent_stiffness(&nm, &m_sat, &c_sat, &k_sat))
                 .unwrap_or([[0.0; 3]; 3]),
@@ -255,7 +256,9 @@ impl Simulation {
             history: None,
             model,
         };
-        sim.rebuild_matrices();
+        if let Err(e) = sim.rebuild_matrices() {
+            sim.fail(Status::NotConverged, None, e.to_string());
+        }
         sim.rebuild_rail_filter();
         sim.update_contacts_committed();
         sim.start_on_profile();
@@ -305,21 +308,34 @@ impl Simulation {
             return Ok(());
         }
         let model = Arc::clone(&self.model);
+        let previous = self.controller;
         self.controller.set_pi(&model.vehicle, kp, ki);
-        self.rebuild_matrices();
+        if let Err(e) = self.rebuild_matrices() {
+            self.controller = previous;
+            // The previous gains were regular: restoring them cannot fail.
+            let _ = self.rebuild_matrices();
+            return Err(e);
+        }
         self.refresh_vehicle_accelerations();
         Ok(())
     }
 
-    fn rebuild_matrices(&mut self) {
+    /// The law's matrices and their inverses; an error (and nothing changed) when [m_v] or
+    /// K_eq is singular for the gains in force.
+    fn rebuild_matrices(&mut self) -> Result<(), ConfigError> {
         let (m, c, k) = self.model.vehicle.matrices(&self.controller);
         let k_eq = equivalent_stiffness(&self.model.newmark, &m, &c, &k);
-        self.m = m;
-        self.c = c;
-        self.k = k;
-        // Validated parameters make both matrices regular (masses and Gamma0 > 0).
-        self.m_inv = inverse(&m).unwrap_or([[0.0; 3]; 3]);
-        self.k_eq_inv = inverse(&k_eq).unwrap_or([[0.0; 3]; 3]);
+        let singular = || {
+            ConfigError::new(
+                "control",
+                format!("Kp = {}, Ki = {}", self.controller.kp, self.controller.ki),
+                "gains for which the vehicle's mass matrix and equivalent stiffness are regular",
+            )
+        };
+        let m_inv = inverse(&m).ok_or_else(singular)?;
+        let k_eq_inv = inverse(&k_eq).ok_or_else(singular)?;
+        (self.m, self.c, self.k, self.m_inv, self.k_eq_inv) = (m, c, k, m_inv, k_eq_inv);
+        Ok(())
     }
 
     /// Simulated time t (s).
