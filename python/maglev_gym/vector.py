@@ -120,6 +120,26 @@ class MaglevVectorEnv(VectorEnv):
                 opt = speed_option if np.ndim(speed_option) == 0 else speed_option[i]
             self._speeds[i], self._seeds[i] = draw_episode(rng, self._speed_range, self._psd, opt)
 
+    def _snapshot(self, mask: np.ndarray) -> list:
+        """What `_draw(mask)` changes: each masked sub-env's generator state, speed and seed."""
+        return [
+            (
+                i,
+                None if self._rngs[i] is None else self._rngs[i].bit_generator.state,
+                self._speeds[i],
+                self._seeds[i],
+            )
+            for i in np.flatnonzero(mask)
+        ]
+
+    def _restore(self, saved: list) -> None:
+        for i, state, speed, seed in saved:
+            if state is None:
+                self._rngs[i] = None
+            else:
+                self._rngs[i].bit_generator.state = state
+            self._speeds[i], self._seeds[i] = speed, seed
+
     def _infos(self, mask: Optional[np.ndarray] = None) -> dict:
         m = self._all if mask is None else mask
         out: dict = {}
@@ -183,12 +203,21 @@ class MaglevVectorEnv(VectorEnv):
     ) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict]:
         a = as_actions(actions, self._act_shape)
         mode = self.autoreset_mode
+        saved = None
         if mode == AutoresetMode.NEXT_STEP and self._autoreset.any():
             mask = self._autoreset
+            saved = self._snapshot(mask)
             self._draw(mask)
         else:
             mask = self._no_reset
-        self._core.step(a, mask, self._speeds, self._seeds)
+        try:
+            self._core.step(a, mask, self._speeds, self._seeds)
+        except Exception:
+            # A refused step (a bad action) has no side effect: the episode draws of the
+            # sub-envs due to reset are undone, so a retry draws the same speeds and seeds.
+            if saved is not None:
+                self._restore(saved)
+            raise
         if self.max_episode_steps is not None:
             np.logical_and(
                 self._stats[:, STAT_STEPS] >= self.max_episode_steps,

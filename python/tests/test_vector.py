@@ -230,3 +230,27 @@ def test_vector_options_are_the_single_env_options():
         MaglevVectorEnv(2, speed=250.0)
     _, info = envs.reset(seed=0)
     assert set(k for k in info if not k.startswith("_")) == set(maglev_gym.STAT_NAMES)
+
+
+def test_refused_step_has_no_side_effect():
+    """A step refused for one sub-env's bad action leaves no trace: a sub-env due to autoreset
+    draws the same speed and seed on the retry as it would have without the refusal."""
+    kw = dict(law="paper", speed_kmh=(100, 600), config={"train.count": 2})
+    a, b = MaglevVectorEnv(2, **kw), MaglevVectorEnv(2, **kw)
+    a.reset(seed=3)
+    b.reset(seed=3)
+    zero = np.zeros((2, 2), np.float32)
+    for _ in range(2000):
+        _, _, term_a, _, _ = a.step(zero)
+        b.step(zero)
+        if term_a.any() and not term_a.all():
+            break
+    assert term_a.any() and not term_a.all(), "one sub-env must be due to reset, not both"
+    bad = zero.copy()
+    bad[np.flatnonzero(~term_a)[0]] = np.nan
+    with pytest.raises(ValueError, match="not finite"):
+        a.step(bad)
+    obs_a, rew_a, _, _, info_a = a.step(zero)
+    obs_b, rew_b, _, _, info_b = b.step(zero)
+    assert np.array_equal(obs_a, obs_b) and np.array_equal(rew_a, rew_b)
+    assert np.array_equal(info_a["speed_kmh"], info_b["speed_kmh"])
