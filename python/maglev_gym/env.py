@@ -197,12 +197,19 @@ class MaglevEnv(gym.Env[np.ndarray, np.ndarray]):
     def reset(
         self, *, seed: Optional[int] = None, options: Optional[dict] = None
     ) -> Tuple[np.ndarray, dict]:
+        if isinstance(seed, np.integer):
+            seed = int(seed)
         super().reset(seed=seed)
         speed_option = None
+        if options is not None and not isinstance(options, dict):
+            raise ValueError(
+                f"reset options {options!r}: a dict such as {{'speed_kmh': 300.0}} or None"
+            )
         if options:
             unknown = set(options) - {"speed_kmh"}
             if unknown:
-                raise ValueError(f"reset options {sorted(unknown)}: only 'speed_kmh' is known")
+                names = sorted(map(repr, unknown))
+                raise ValueError(f"reset options {names}: only 'speed_kmh' is known")
             speed_option = options.get("speed_kmh")
         speed, psd_seed = draw_episode(
             self.np_random, self._speed_range, self._spec["psd"], speed_option

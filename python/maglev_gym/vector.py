@@ -122,22 +122,20 @@ class MaglevVectorEnv(VectorEnv):
 
     def _snapshot(self, mask: np.ndarray) -> list:
         """What `_draw(mask)` changes: each masked sub-env's generator state, speed and seed."""
-        return [
-            (
-                i,
-                None if self._rngs[i] is None else self._rngs[i].bit_generator.state,
-                self._speeds[i],
-                self._seeds[i],
-            )
-            for i in np.flatnonzero(mask)
-        ]
+        saved = []
+        for i in np.flatnonzero(mask):
+            rng = self._rngs[i]
+            state = None if rng is None else rng.bit_generator.state
+            saved.append((i, state, self._speeds[i], self._seeds[i]))
+        return saved
 
     def _restore(self, saved: list) -> None:
         for i, state, speed, seed in saved:
-            if state is None:
+            rng = self._rngs[i]
+            if state is None or rng is None:
                 self._rngs[i] = None
             else:
-                self._rngs[i].bit_generator.state = state
+                rng.bit_generator.state = state
             self._speeds[i], self._seeds[i] = speed, seed
 
     def _infos(self, mask: Optional[np.ndarray] = None) -> dict:

@@ -159,8 +159,12 @@ fn params<'py>(
 
 /// (Ki, zeta) of a `gains` action.
 #[pyfunction]
-fn gains_from_action(a0: f64, a1: f64) -> (f64, f64) {
-    rl::gains_from_action(a0, a1)
+fn gains_from_action(a0: f64, a1: f64) -> PyResult<(f64, f64)> {
+    if !(a0.is_finite() && a1.is_finite()) {
+        let msg = format!("action ({a0}, {a1}) is not finite: both components must be numbers");
+        return Err(PyValueError::new_err(msg));
+    }
+    Ok(rl::gains_from_action(a0, a1))
 }
 
 /// A batch of environments stepping in Rust, with its buffers: `obs` (num_envs, obs_dim)

@@ -342,3 +342,18 @@ def test_numpy_values_are_accepted():
     assert a.core.options == b.core.options
     ref = maglev_gym.simulate("resonance", {"train.count": 3, "control.ki": 4.0})
     assert maglev_gym.simulate("resonance", {"train.count": np.int64(3), "control.ki": np.float32(4.0)}) == ref
+
+
+def test_small_argument_errors_are_clear():
+    """gains_from_action refuses non-finite input; reset options must be a dict of known keys;
+    numpy integer seeds are accepted and equal their int."""
+    with pytest.raises(ValueError, match="not finite"):
+        maglev_gym.gains_from_action(float("nan"), 0.0)
+    env = MaglevEnv()
+    with pytest.raises(ValueError, match="a dict"):
+        env.reset(options=[1, "a"])
+    with pytest.raises(ValueError, match="only 'speed_kmh'"):
+        env.reset(options={1: 2, "a": 3})
+    a, _ = env.reset(seed=np.int64(3))
+    b, _ = MaglevEnv().reset(seed=3)
+    assert np.array_equal(a, b)
