@@ -76,6 +76,79 @@ impl Guideway {
     pub fn mid_span(&self, modal: &[f64]) -> f64 {
         modal.iter().zip(&self.mid_shape).map(|(a, s)| a * s).sum()
     }
+
+    /// Deflection u_d(x) = sum_n q_n sin(n pi x / L) (m) at any x (Eq. 13); 0 off the span.
+    /// The same Chebyshev recurrence as [`Guideway::shapes_at`], without buffers.
+    pub fn deflection_at(&self, q: &[f64], x: f64) -> f64 {
+        if !(0.0..=self.length).contains(&x) {
+            return 0.0;
+        }
+        let (s1, c1) = (PI * x / self.length).sin_cos();
+        let (mut s_prev, mut s) = (0.0, s1);
+        let mut sum = 0.0;
+        for qn in q {
+            sum += qn * s;
+            (s_prev, s) = (s, 2.0 * c1 * s - s_prev);
+        }
+        sum
+    }
+
+    /// The guideway kinematics along a point moving at `speed` v (m/s), from the modal state
+    /// (q, q', q'') and the mode shapes `shape` and slopes `slope` at the point
+    /// ([`Guideway::shapes_at`]): [u_d, du_d/dt + v du_d/dx, d2u_d/dt2 + 2 v d2u_d/dxdt +
+    /// v^2 d2u_d/dx2] (m, m/s, m/s^2), the total derivatives along the vehicle.
+    #[inline]
+    pub fn kinematics(
+        &self,
+        (q, qd, qdd): (&[f64], &[f64], &[f64]),
+        shape: &[f64],
+        slope: &[f64],
+        speed: f64,
+    ) -> [f64; 3] {
+        let (mut uu, mut ut, mut ux, mut utt, mut uxt, mut uxx) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        let n = self.wavenumber.len();
+        let (q, qd, qdd, phi, dphi) = (&q[..n], &qd[..n], &qdd[..n], &shape[..n], &slope[..n]);
+        for i in 0..n {
+            let kn = self.wavenumber[i];
+            uu += q[i] * phi[i];
+            ut += qd[i] * phi[i];
+            ux += q[i] * dphi[i];
+            utt += qdd[i] * phi[i];
+            uxt += qd[i] * dphi[i];
+            uxx -= q[i] * kn * kn * phi[i];
+        }
+        [
+            uu,
+            ut + speed * ux,
+            utt + 2.0 * speed * uxt + speed * speed * uxx,
+        ]
+    }
+}
+
+/// The rail under one vehicle: the guideway kinematics along the moving point and the
+/// irregularity r there (all positive downward).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Contact {
+    /// u_d(x_k) (m).
+    pub u: f64,
+    /// Total rate du_d/dt + v du_d/dx (m/s).
+    pub u_rate: f64,
+    /// Total second derivative along the moving point (m/s^2).
+    pub u_acc: f64,
+    /// r(x_k) (m), Eq. 26.
+    pub r: f64,
+    /// v r'(x_k) (m/s).
+    pub r_rate: f64,
+    /// v^2 r''(x_k) (m/s^2).
+    pub r_acc: f64,
+}
+
+impl Contact {
+    /// The rail position under the vehicle rho = u_d - r (m, positive down) and its rate (m/s).
+    #[inline]
+    pub fn rail(&self) -> (f64, f64) {
+        (self.u - self.r, self.u_rate - self.r_rate)
+    }
 }
 
 #[cfg(test)]
@@ -91,6 +164,20 @@ mod tests {
         assert!((f1 - 4.0).abs() < 0.01, "f1 = {f1}");
         let v_res_kmh = f1 * p.train.spacing * 3.6;
         assert!((v_res_kmh - 360.0).abs() < 1.0, "v_res = {v_res_kmh}");
+    }
+
+    #[test]
+    fn deflection_matches_direct_sum() {
+        let g = Guideway::new(&Params::resonance().guideway);
+        let q: Vec<f64> = (0..16).map(|n| 1e-3 / (1.0 + n as f64).powi(2)).collect();
+        for &x in &[0.0, 3.7, 15.0, 29.99, 30.0] {
+            let direct: f64 = (0..16)
+                .map(|n| q[n] * ((n + 1) as f64 * PI * x / 30.0).sin())
+                .sum();
+            assert!((g.deflection_at(&q, x) - direct).abs() < 1e-17, "x = {x}");
+        }
+        assert_eq!(g.deflection_at(&q, -0.1), 0.0);
+        assert_eq!(g.deflection_at(&q, 30.1), 0.0);
     }
 
     #[test]

@@ -36,7 +36,7 @@ pub use comfort::Comfort;
 pub use control::{stability, Controller, StabilityReport};
 pub use metrics::{History, Status, Summary};
 pub use params::{ConfigError, ControlLaw, IrregularityKind, Params, VehicleModel};
-pub use simulation::{Model, Simulation};
+pub use simulation::{Maxima, Model, Outcome, Simulation, State};
 
 /// Run `params` to the end and summarise (validation errors are returned, never panics).
 pub fn simulate(params: &Params) -> Result<Summary, ConfigError> {

@@ -9,10 +9,23 @@
 //! - `moving-force`: none (a constant force p0).
 
 use crate::control::{Controller, OuterGains};
+use crate::guideway::Contact;
 use crate::params::{Params, VehicleModel};
 
 /// A 3x3 matrix, row major.
 pub type Mat3 = [[f64; 3]; 3];
+
+/// One vehicle's degrees of freedom u = (y1 (m), y2 (m), e (A/m)), positive downward from
+/// static equilibrium (Eq. 4, 9), with their first and second time derivatives.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Dofs {
+    /// (y1, y2, e) (m, m, A/m).
+    pub u: [f64; 3],
+    /// (y1', y2', e') (m/s, m/s, A/(m s)).
+    pub ud: [f64; 3],
+    /// (y1'', y2'', e'') (m/s^2, m/s^2, A/(m s^2)).
+    pub udd: [f64; 3],
+}
 
 /// Constants of one (identical) vehicle, derived from the configuration.
 #[derive(Debug, Clone)]
@@ -79,8 +92,8 @@ impl Vehicle {
     #[inline]
     pub fn guideway_force(
         &self,
-        state: &[f64],
-        rate: &[f64],
+        state: &[f64; 3],
+        rate: &[f64; 3],
         surface: f64,
         surface_rate: f64,
     ) -> f64 {
@@ -90,6 +103,58 @@ impl Vehicle {
                 self.p0 + self.kv * (state[1] - surface) + self.cv * (rate[1] - surface_rate)
             }
             VehicleModel::MovingForce => self.p0,
+        }
+    }
+
+    /// The pseudo-forces {f_vk} of Eq. 12e (as implemented, `docs/model.md` 4-5): the nonlinear
+    /// and rail-driven right-hand side of vehicle k's equations at displacement `u` and velocity
+    /// `ud` over the rail `c`. `g` are the outer gains in force (all zero for a coil at its
+    /// voltage limit, whose e-row is the open coil); `filtered` is the rail filter's state
+    /// (rho_f, rho_f', rho_f'') when the law acts on the filtered rail (`docs/model.md` 5.4),
+    /// `None` for the measured gap and for an open coil.
+    #[inline]
+    pub fn pseudo_force(
+        &self,
+        (u, ud): (&[f64; 3], &[f64; 3]),
+        c: &Contact,
+        g: &OuterGains,
+        filtered: Option<&[f64; 3]>,
+    ) -> [f64; 3] {
+        match self.model {
+            VehicleModel::Maglev => {
+                let (y1, e) = (u[0], u[2]);
+                let (y1d, ed) = (ud[0], ud[2]);
+                let gap_dev = y1 - c.u + c.r;
+                let gap_rate = y1d - c.u_rate + c.r_rate;
+                let f1 = -self.p0 * (e / self.gamma0).powi(2);
+                let coil = -self.r0 * (gap_dev * ed + gap_rate * e);
+                let mut f3 = match filtered {
+                    // The law on the filtered rail rho_f: its terms kg rho_f' + kd rho_f''
+                    // + kI rho_f; the coil's own back-emf sees the true gap.
+                    Some(r) => {
+                        self.r0 * self.gamma0 * (c.r_rate - c.u_rate)
+                            + g.kg * r[1]
+                            + g.kd * r[2]
+                            + g.ki_gap * r[0]
+                            + coil
+                    }
+                    None => {
+                        (self.r0 * self.gamma0 - g.kg) * (c.r_rate - c.u_rate)
+                            - g.kd * (c.r_acc - c.u_acc)
+                            - g.ki_gap * (c.r - c.u)
+                            + coil
+                    }
+                };
+                if g.ka != 0.0 {
+                    f3 += g.ka * 2.0 * self.p0 / (self.m1 * self.gamma0 * self.gamma0) * e * ed;
+                }
+                [f1, 0.0, f3]
+            }
+            VehicleModel::SprungMass => {
+                let (w, w_rate) = (c.u - c.r, c.u_rate - c.r_rate);
+                [0.0, self.kv * w + self.cv * w_rate, 0.0]
+            }
+            VehicleModel::MovingForce => [0.0; 3],
         }
     }
 
@@ -154,7 +219,7 @@ pub fn identity() -> Mat3 {
 
 /// y = A x.
 #[inline]
-pub fn mul(a: &Mat3, x: &[f64]) -> [f64; 3] {
+pub fn mul(a: &Mat3, x: &[f64; 3]) -> [f64; 3] {
     [
         a[0][0] * x[0] + a[0][1] * x[1] + a[0][2] * x[2],
         a[1][0] * x[0] + a[1][1] * x[1] + a[1][2] * x[2],

@@ -105,7 +105,6 @@ pub struct Env {
 /// The state of one episode: the simulation and its bookkeeping.
 #[derive(Debug, Clone)]
 pub struct Episode {
-    model: Arc<Model>,
     sim: Simulation,
     ki: f64,
     kp: f64,
@@ -123,7 +122,7 @@ impl Episode {
 
     /// The configuration of the episode (its speed and irregularity seed).
     pub fn params(&self) -> &Params {
-        &self.model.params
+        &self.sim.model().params
     }
 
     /// Environment steps taken.
@@ -133,13 +132,15 @@ impl Episode {
 
     /// Coil voltages V_k (V).
     pub fn voltages(&self) -> Vec<f64> {
-        (0..self.model.count).map(|k| self.sim.voltage(k)).collect()
+        (0..self.sim.model().count)
+            .map(|k| self.sim.voltage(k))
+            .collect()
     }
 
     fn reset_gains(&mut self) {
         let c = self.sim.controller();
         (self.ki, self.kp) = (c.ki, c.kp);
-        self.zeta = self.model.params.zeta_from_gains(c.kp, c.ki);
+        self.zeta = self.sim.model().params.zeta_from_gains(c.kp, c.ki);
     }
 }
 
@@ -206,10 +207,8 @@ impl Env {
 
     /// An episode at the base configuration, at rest at t = 0 (start it with [`Env::reset`]).
     pub fn initial(&self) -> Episode {
-        let model = Arc::clone(&self.model);
         let mut ep = Episode {
-            sim: Simulation::new(Arc::clone(&model)),
-            model,
+            sim: Simulation::new(Arc::clone(&self.model)),
             ki: 0.0,
             kp: 0.0,
             zeta: 0.0,
@@ -233,15 +232,7 @@ impl Env {
                 format!("a finite speed, configured range [{lo}, {hi}] km/h"),
             ));
         }
-        if self.spec.psd || speed_kmh != ep.model.params.train.speed_kmh {
-            let mut p = ep.model.params.clone();
-            p.train.speed_kmh = speed_kmh;
-            if self.spec.psd {
-                p.irregularity.seed = seed;
-            }
-            ep.model = Arc::new(Model::new(&p)?);
-        }
-        ep.sim = Simulation::new(Arc::clone(&ep.model));
+        ep.sim.reset(speed_kmh, seed)?;
         ep.reset_gains();
         ep.volts.iter_mut().for_each(|v| *v = 0.0);
         ep.terms = RewardTerms::default();
@@ -253,7 +244,7 @@ impl Env {
         match self.spec.action_mode {
             ActionMode::Gains => {
                 let (ki, zeta) = gains_from_action(action[0] as f64, action[1] as f64);
-                let kp = kp_from_zeta(zeta, ep.model.params.gamma0_inductance(), ki);
+                let kp = kp_from_zeta(zeta, ep.sim.model().params.gamma0_inductance(), ki);
                 ep.zeta = zeta;
                 // Only a real change touches the simulation (bit-identical constant-gain runs).
                 if ki != ep.ki || kp != ep.kp {
@@ -287,7 +278,7 @@ impl Env {
             if ep.sim.is_done() {
                 break;
             }
-            if ep.sim.step() == Status::Ok {
+            if ep.sim.step().status() == Status::Ok {
                 for k in 0..self.spec.count {
                     peak = peak.max(ep.sim.car_body_acceleration(k).abs());
                 }
@@ -313,7 +304,7 @@ impl Env {
             };
             RewardTerms::completed(w, transition.peak_acceleration, effort)
         } else {
-            let remaining = ep.model.steps.saturating_sub(ep.sim.steps_taken());
+            let remaining = ep.sim.model().steps.saturating_sub(ep.sim.steps_taken());
             RewardTerms::failing(w, remaining.div_ceil(self.spec.substeps))
         }
     }
@@ -362,7 +353,7 @@ impl Env {
                 Stat::Zeta => ep.zeta,
                 Stat::Time => ep.sim.time(),
                 Stat::Status => status_code(ep.sim.status()) as f64,
-                Stat::SpeedKmh => ep.model.params.train.speed_kmh,
+                Stat::SpeedKmh => ep.sim.model().params.train.speed_kmh,
                 Stat::Steps => ep.steps as f64,
                 Stat::Cost => t.cost,
                 Stat::CostAcceleration => t.acceleration,
@@ -376,7 +367,7 @@ impl Env {
     /// What a side view of `ep` needs, sampled at `points` (>= 2) positions along the span.
     pub fn side_view(&self, ep: &Episode, points: usize) -> SideView {
         let sim = &ep.sim;
-        let m = &ep.model;
+        let m = ep.sim.model();
         let points = points.max(2);
         let x: Vec<f64> = (0..points)
             .map(|j| m.guideway.length * j as f64 / (points - 1) as f64)

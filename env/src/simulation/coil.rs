@@ -11,10 +11,10 @@ impl Simulation {
     pub(super) fn start_on_profile(&mut self) {
         for k in 0..self.model.count {
             // The rail filter starts settled on the rail under the vehicle.
-            let c = self.contact[k];
+            let c = self.work.contact[k];
             let rate = c.u_rate - c.r_rate;
             let damping = self.rail_filter.map_or(0.0, |f| f[1]);
-            self.rail[k] = [c.u - c.r, rate, -damping * rate];
+            self.state.rail[k] = [c.u - c.r, rate, -damping * rate];
         }
         let dofs: &[usize] = match self.model.vehicle.model {
             VehicleModel::Maglev => &[0, 1],
@@ -22,10 +22,11 @@ impl Simulation {
             VehicleModel::MovingForce => &[],
         };
         for k in 0..self.model.count {
-            let c = self.contact[k];
+            let c = self.work.contact[k];
+            let d = &mut self.state.vehicles[k];
             for &i in dofs {
-                self.u[3 * k + i] = -c.r;
-                self.ud[3 * k + i] = -c.r_rate;
+                d.u[i] = -c.r;
+                d.ud[i] = -c.r_rate;
             }
         }
     }
@@ -48,10 +49,10 @@ impl Simulation {
             return Ok(());
         }
         for (k, &new) in volts.iter().enumerate() {
-            let jump = new - self.voltage[k];
+            let jump = new - self.state.voltage[k];
             if jump != 0.0 {
                 self.step_voltage(k, jump);
-                self.voltage[k] = new;
+                self.state.voltage[k] = new;
             }
         }
         self.apply_amplifier_limit();
@@ -63,7 +64,7 @@ impl Simulation {
     /// rate jumps, e' -= jump / Gamma0 (`docs/model.md` 5.3). The caller re-derives the
     /// accelerations afterwards.
     pub(super) fn step_voltage(&mut self, k: usize, jump: f64) {
-        self.ud[3 * k + 2] -= jump / self.model.vehicle.inductance;
+        self.state.vehicles[k].ud[2] -= jump / self.model.vehicle.inductance;
     }
 
     /// The rail filter rho_f'' + 2 zeta_f omega_f rho_f' + omega_f^2 rho_f = omega_f^2 rho,
@@ -91,7 +92,7 @@ impl Simulation {
             return;
         };
         let nm = self.model.newmark;
-        for (r, c) in self.rail1.iter_mut().zip(&self.contact) {
+        for (r, c) in self.work.rail.iter_mut().zip(&self.work.contact) {
             let rho = c.u - c.r;
             let unbalanced = stiffness * rho - (r[2] + damping * r[1] + stiffness * r[0]);
             let d = unbalanced * k_eq_inv;
@@ -118,8 +119,9 @@ impl Simulation {
         }
         let mut changed = false;
         for k in 0..model.count {
-            if self.on_span[k] != self.was_on_span[k] {
-                let gap_rate_jump = -(self.contact[k].u_rate - self.u_rate_old[k]);
+            let w = &self.work;
+            if w.on_span[k] != w.was_on_span[k] {
+                let gap_rate_jump = -(w.contact[k].u_rate - w.u_rate_old[k]);
                 self.step_voltage(k, kd * gap_rate_jump);
                 changed = true;
             }
@@ -142,10 +144,10 @@ impl Simulation {
         let mut changed = false;
         for k in 0..self.model.count {
             let v = self.voltage(k);
-            let side = self.saturation[k];
+            let side = self.state.saturation[k];
             if side == 0 {
                 if v.abs() > limit {
-                    self.saturation[k] = if v > 0.0 { 1 } else { -1 };
+                    self.state.saturation[k] = if v > 0.0 { 1 } else { -1 };
                     self.step_voltage(k, limit.copysign(v) - v);
                     changed = true;
                 }
@@ -156,7 +158,7 @@ impl Simulation {
                     changed = true;
                 }
                 if self.law_voltage_rate(k) * f64::from(side) < 0.0 {
-                    self.saturation[k] = 0;
+                    self.state.saturation[k] = 0;
                     changed = true;
                 }
             }
@@ -169,16 +171,15 @@ impl Simulation {
     /// The rate V' (V/s) that the control law would command for vehicle k at the committed
     /// state: the e-row of the law's equations minus that of the open coil.
     pub(super) fn law_voltage_rate(&self, k: usize) -> f64 {
-        let model = &self.model;
-        let s = 3 * k..3 * k + 3;
-        let (u, ud, udd) = (&self.u[s.clone()], &self.ud[s.clone()], &self.udd[s]);
-        let f_law = self.pseudo_force(model, k, (u, ud), false, false);
-        let f_open = self.pseudo_force(model, k, (u, ud), true, false);
+        let d = &self.state.vehicles[k];
+        let f_law = self.committed_pseudo_force(k, false);
+        let f_open = self.committed_pseudo_force(k, true);
+        let (law, open) = (&self.law, &self.law_sat);
         let mut rate = f_open[2] - f_law[2];
         for j in 0..3 {
-            rate += (self.m[2][j] - self.m_sat[2][j]) * udd[j]
-                + (self.c[2][j] - self.c_sat[2][j]) * ud[j]
-                + (self.k[2][j] - self.k_sat[2][j]) * u[j];
+            rate += (law.m[2][j] - open.m[2][j]) * d.udd[j]
+                + (law.c[2][j] - open.c[2][j]) * d.ud[j]
+                + (law.k[2][j] - open.k[2][j]) * d.u[j];
         }
         rate
     }

@@ -19,14 +19,19 @@ use crate::irregularity::Profile;
 use crate::metrics::{Failure, History, Status, Summary};
 use crate::params::{ConfigError, ControlLaw, IrregularityKind, Params, VehicleModel};
 use crate::solver::Newmark;
-use crate::vehicle::{inverse, Mat3, Vehicle};
+use crate::vehicle::{Dofs, Vehicle};
 use std::sync::Arc;
 
 mod coil;
 mod iteration;
 mod observe;
+mod state;
+mod workspace;
 
-use iteration::equivalent_stiffness;
+pub use observe::Maxima;
+use observe::Observer;
+pub use state::{ModalState, State};
+use workspace::{LawMatrices, Workspace};
 
 /// The constants of one run, built once from validated [`Params`].
 #[derive(Debug, Clone)]
@@ -97,90 +102,55 @@ impl Model {
     }
 }
 
-/// Guideway and irregularity kinematics under one vehicle (all along the moving point).
-#[derive(Debug, Clone, Copy, Default)]
-struct Contact {
-    /// u_d(x_k) (m).
-    u: f64,
-    /// Total rate du_d/dt + v du_d/dx (m/s).
-    u_rate: f64,
-    /// Total second derivative along the moving point (m/s^2).
-    u_acc: f64,
-    /// r(x_k) (m).
-    r: f64,
-    /// v r'(x_k) (m/s).
-    r_rate: f64,
-    /// v^2 r''(x_k) (m/s^2).
-    r_acc: f64,
+/// What one [`Simulation::step`] did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Outcome {
+    /// Advanced by dt; the passage goes on.
+    Advanced,
+    /// The passage is complete (t >= t_end) without failure; stepping further does nothing.
+    Complete,
+    /// Levitation was lost (a gap left (0, 2 h0), or a state became non-finite).
+    LevitationLost,
+    /// The iteration did not converge within `solver.max_iterations`.
+    NotConverged,
 }
 
-/// State, scratch and stepper of one run.
+impl Outcome {
+    /// The run's status after this outcome.
+    pub fn status(self) -> Status {
+        match self {
+            Outcome::Advanced | Outcome::Complete => Status::Ok,
+            Outcome::LevitationLost => Status::LevitationLost,
+            Outcome::NotConverged => Status::NotConverged,
+        }
+    }
+
+    /// Whether the run can take another step.
+    pub fn is_running(self) -> bool {
+        self == Outcome::Advanced
+    }
+}
+
+/// One run: the model (constants), the controller in force, the committed [`State`], the step
+/// workspace and the observers. [`Simulation::step`] allocates nothing;
+/// [`Simulation::reset`] starts over and reuses every buffer.
 #[derive(Debug, Clone)]
 pub struct Simulation {
     model: Arc<Model>,
     controller: Controller,
-    m: Mat3,
-    c: Mat3,
-    k: Mat3,
-    m_inv: Mat3,
-    k_eq_inv: Mat3,
-    /// The matrices of a coil at its voltage limit (V' = 0), `docs/model.md` 5.6.
-    m_sat: Mat3,
-    c_sat: Mat3,
-    k_sat: Mat3,
-    m_inv_sat: Mat3,
-    k_eq_inv_sat: Mat3,
-    /// Rail filter per vehicle (`docs/model.md` 5.4): the low-passed rail position rho_f
-    /// (m, positive down) and its rates, committed and trial.
-    rail: Vec<[f64; 3]>,
-    rail1: Vec<[f64; 3]>,
+    /// The law's matrices, and those of a coil at its voltage limit (V' = 0, `docs/model.md`
+    /// 5.6).
+    law: LawMatrices,
+    law_sat: LawMatrices,
     /// Rail filter constants (omega_f^2, 2 zeta_f omega_f, 1 / K_eq), when the filter is on.
     rail_filter: Option<[f64; 3]>,
-    /// Amplifier state per vehicle: 0 linear, +1 / -1 held at +V_max / -V_max.
-    saturation: Vec<i8>,
-    /// Largest |V| over the committed steps (V).
-    v_max_used: f64,
-    /// Vehicle-steps with the amplifier at its limit.
-    saturated_steps: usize,
+    /// 1 / K_n,eq per mode (Eq. 20a).
     beam_k_eq_inv: Vec<f64>,
-    /// Committed modal state at t: q, q', q'' (flat, `modes` each).
-    q: Vec<f64>,
-    qd: Vec<f64>,
-    qdd: Vec<f64>,
-    /// Trial modal state at t + dt.
-    q1: Vec<f64>,
-    qd1: Vec<f64>,
-    qdd1: Vec<f64>,
-    /// Committed vehicle state (3 per vehicle: y1, y2, e).
-    u: Vec<f64>,
-    ud: Vec<f64>,
-    udd: Vec<f64>,
-    /// Trial vehicle state.
-    u1: Vec<f64>,
-    ud1: Vec<f64>,
-    udd1: Vec<f64>,
-    /// Mode shapes and slopes under each vehicle (flat, `modes` per vehicle).
-    shape: Vec<f64>,
-    slope: Vec<f64>,
-    on_span: Vec<bool>,
-    /// On-span flags and total guideway rate under each vehicle at the committed time t.
-    was_on_span: Vec<bool>,
-    u_rate_old: Vec<f64>,
-    contact: Vec<Contact>,
-    force: Vec<f64>,
-    /// Voltage correction per vehicle (V), added to the control law's output.
-    voltage: Vec<f64>,
-    time: f64,
-    step_index: usize,
-    iterations: usize,
+    state: State,
+    work: Workspace,
+    observer: Observer,
     status: Status,
     failure: Option<Failure>,
-    a_v_max: Vec<f64>,
-    a_g_max: f64,
-    u_mid_max: f64,
-    gap_min: f64,
-    gap_max: f64,
-    history: Option<History>,
 }
 
 impl Simulation {
@@ -193,100 +163,108 @@ impl Simulation {
     pub fn new(model: Arc<Model>) -> Simulation {
         let modes = model.guideway.modes();
         let n = model.count;
-        let controller = Controller::new(&model.params);
-        let g = &model.guideway;
-        let nm = model.newmark;
-        let beam_k_eq_inv = g
-            .stiffness
-            .iter()
-            .map(|k| 1.0 / (nm.a0 * g.mass + nm.a1 * g.damping + k))
-            .collect();
-        let (m_sat, c_sat, k_sat) = model.vehicle.saturated_matrices();
         let mut sim = Simulation {
-            controller,
-            m: [[0.0; 3]; 3],
-            c: [[0.0; 3]; 3],
-            k: [[0.0; 3]; 3],
-            m_inv: [[0.0; 3]; 3],
-            k_eq_inv: [[0.0; 3]; 3],
+            controller: Controller::new(&model.params),
+            law: LawMatrices::default(),
             // Validated masses and Gamma0 > 0 make the open-coil matrices regular.
-            m_inv_sat: inverse(&m_sat).unwrap_or([[0.0; 3]; 3]),
-            k_eq_inv_sat: inverse(&equivalent_stiffness(&nm, &m_sat, &c_sat, &k_sat))
-                .unwrap_or([[0.0; 3]; 3]),
-            m_sat,
-            c_sat,
-            k_sat,
-            rail: vec![[0.0; 3]; n],
-            rail1: vec![[0.0; 3]; n],
+            law_sat: LawMatrices::new(&model.newmark, model.vehicle.saturated_matrices())
+                .unwrap_or_default(),
             rail_filter: None,
-            saturation: vec![0; n],
-            v_max_used: 0.0,
-            saturated_steps: 0,
-            beam_k_eq_inv,
-            q: vec![0.0; modes],
-            qd: vec![0.0; modes],
-            qdd: vec![0.0; modes],
-            q1: vec![0.0; modes],
-            qd1: vec![0.0; modes],
-            qdd1: vec![0.0; modes],
-            u: vec![0.0; 3 * n],
-            ud: vec![0.0; 3 * n],
-            udd: vec![0.0; 3 * n],
-            u1: vec![0.0; 3 * n],
-            ud1: vec![0.0; 3 * n],
-            udd1: vec![0.0; 3 * n],
-            shape: vec![0.0; modes * n],
-            slope: vec![0.0; modes * n],
-            on_span: vec![false; n],
-            was_on_span: vec![false; n],
-            u_rate_old: vec![0.0; n],
-            contact: vec![Contact::default(); n],
-            force: vec![0.0; n],
-            voltage: vec![0.0; n],
-            time: 0.0,
-            step_index: 0,
-            iterations: 0,
+            beam_k_eq_inv: Vec::with_capacity(modes),
+            state: State::new(modes, n),
+            work: Workspace::new(modes, n),
+            observer: Observer::new(n),
             status: Status::Ok,
             failure: None,
-            a_v_max: vec![0.0; n],
-            a_g_max: 0.0,
-            u_mid_max: 0.0,
-            gap_min: f64::INFINITY,
-            gap_max: f64::NEG_INFINITY,
-            history: None,
             model,
         };
-        if let Err(e) = sim.rebuild_matrices() {
-            sim.fail(Status::NotConverged, None, e.to_string());
-        }
-        sim.rebuild_rail_filter();
-        sim.update_contacts_committed();
-        sim.start_on_profile();
-        sim.update_contacts_committed();
-        sim.refresh_vehicle_accelerations();
-        sim.observe_gaps();
-        sim.observe_voltages();
+        sim.start();
         sim
+    }
+
+    /// Start over at t = 0 on `model`'s configuration: state, observers, controller (the
+    /// configured gains) and status. Buffers are reused when the sizes are unchanged.
+    fn start(&mut self) {
+        let model = Arc::clone(&self.model);
+        let (modes, n) = (model.guideway.modes(), model.count);
+        if self.state.modal.q.len() != modes || self.state.vehicles.len() != n {
+            self.state = State::new(modes, n);
+            self.work = Workspace::new(modes, n);
+            self.observer.a_v_max = vec![0.0; n];
+        }
+        self.state.reset();
+        self.observer.reset();
+        self.controller = Controller::new(&model.params);
+        let (g, nm) = (&model.guideway, model.newmark);
+        self.beam_k_eq_inv.clear();
+        self.beam_k_eq_inv.extend(
+            g.stiffness
+                .iter()
+                .map(|k| 1.0 / (nm.a0 * g.mass + nm.a1 * g.damping + k)),
+        );
+        self.law_sat =
+            LawMatrices::new(&nm, model.vehicle.saturated_matrices()).unwrap_or_default();
+        self.status = Status::Ok;
+        self.failure = None;
+        if let Err(e) = self.rebuild_matrices() {
+            self.fail(Status::NotConverged, None, e.to_string());
+        }
+        self.rebuild_rail_filter();
+        self.update_contacts_committed();
+        self.start_on_profile();
+        self.update_contacts_committed();
+        self.refresh_vehicle_accelerations();
+        self.observe_gaps();
+        self.observe_voltages();
+        self.record_row();
+    }
+
+    /// Start a new passage at `speed_kmh` (km/h) and, on an irregular guideway, with the
+    /// profile of `seed`, at t = 0 with the configured gains; a history being recorded starts
+    /// over. Every buffer of the simulation is reused; the model is rebuilt only when the speed
+    /// or the profile changes (in place when this simulation is its only owner).
+    pub fn reset(&mut self, speed_kmh: f64, seed: u64) -> Result<(), ConfigError> {
+        let p = &self.model.params;
+        let psd = p.irregularity.kind == IrregularityKind::Psd;
+        if speed_kmh != p.train.speed_kmh || (psd && seed != p.irregularity.seed) {
+            let mut params = p.clone();
+            params.train.speed_kmh = speed_kmh;
+            if psd {
+                params.irregularity.seed = seed;
+            }
+            self.model = Arc::new(Model::new(&params)?);
+        }
+        self.start();
+        Ok(())
     }
 
     /// Record time histories from now on (one row per step, plus the current state).
     pub fn record_history(&mut self) {
-        let mut h = History {
+        self.observer.history = Some(History {
             vehicles: self.model.count,
             data: Vec::with_capacity((self.model.steps + 1) * (3 + 3 * self.model.count)),
-        };
-        self.push_history_row(&mut h);
-        self.history = Some(h);
+        });
+        self.record_row();
     }
 
     /// The recorded histories, if [`Simulation::record_history`] was called.
     pub fn history(&self) -> Option<&History> {
-        self.history.as_ref()
+        self.observer.history.as_ref()
     }
 
     /// The model being simulated.
     pub fn model(&self) -> &Arc<Model> {
         &self.model
+    }
+
+    /// The committed state.
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+
+    /// The running extremes and counters (a small copy; [`Simulation::summary`] has the rest).
+    pub fn maxima(&self) -> Maxima {
+        self.observer.maxima
     }
 
     /// The controller gains in force.
@@ -307,13 +285,11 @@ impl Simulation {
         if kp == self.controller.kp && ki == self.controller.ki {
             return Ok(());
         }
-        let model = Arc::clone(&self.model);
         let previous = self.controller;
-        self.controller.set_pi(&model.vehicle, kp, ki);
+        self.controller.set_pi(&self.model.vehicle, kp, ki);
         if let Err(e) = self.rebuild_matrices() {
+            // The previous gains were regular and their matrices are still in force.
             self.controller = previous;
-            // The previous gains were regular: restoring them cannot fail.
-            let _ = self.rebuild_matrices();
             return Err(e);
         }
         self.refresh_vehicle_accelerations();
@@ -323,29 +299,18 @@ impl Simulation {
     /// The law's matrices and their inverses; an error (and nothing changed) when [m_v] or
     /// K_eq is singular for the gains in force.
     fn rebuild_matrices(&mut self) -> Result<(), ConfigError> {
-        let (m, c, k) = self.model.vehicle.matrices(&self.controller);
-        let k_eq = equivalent_stiffness(&self.model.newmark, &m, &c, &k);
-        let singular = || {
-            ConfigError::new(
-                "control",
-                format!("Kp = {}, Ki = {}", self.controller.kp, self.controller.ki),
-                "gains for which the vehicle's mass matrix and equivalent stiffness are regular",
-            )
-        };
-        let m_inv = inverse(&m).ok_or_else(singular)?;
-        let k_eq_inv = inverse(&k_eq).ok_or_else(singular)?;
-        (self.m, self.c, self.k, self.m_inv, self.k_eq_inv) = (m, c, k, m_inv, k_eq_inv);
+        self.law = LawMatrices::of_law(&self.model.newmark, &self.model.vehicle, &self.controller)?;
         Ok(())
     }
 
     /// Simulated time t (s).
     pub fn time(&self) -> f64 {
-        self.time
+        self.state.time
     }
 
     /// Steps taken so far.
     pub fn steps_taken(&self) -> usize {
-        self.step_index
+        self.state.steps
     }
 
     /// Current status.
@@ -355,61 +320,63 @@ impl Simulation {
 
     /// Whether the run is over: failed, or the passage complete (t >= t_end).
     pub fn is_done(&self) -> bool {
-        self.status != Status::Ok || self.step_index >= self.model.steps
+        self.status != Status::Ok || self.state.steps >= self.model.steps
     }
 
     /// Whether the passage is complete without failure.
     pub fn is_complete(&self) -> bool {
-        self.status == Status::Ok && self.step_index >= self.model.steps
+        self.status == Status::Ok && self.state.steps >= self.model.steps
+    }
+
+    /// The outcome of the run so far, as [`Simulation::step`] would report it now.
+    pub fn outcome(&self) -> Outcome {
+        match self.status {
+            Status::LevitationLost => Outcome::LevitationLost,
+            Status::NotConverged => Outcome::NotConverged,
+            Status::Ok if self.state.steps >= self.model.steps => Outcome::Complete,
+            Status::Ok => Outcome::Advanced,
+        }
     }
 
     /// Position of the first vehicle v t (m).
     pub fn lead_position(&self) -> f64 {
-        self.model.speed * self.time
+        self.model.speed * self.state.time
     }
 
     /// Mid-span deflection u_d(L/2) (m), positive downward.
     pub fn mid_span_deflection(&self) -> f64 {
-        self.model.guideway.mid_span(&self.q)
+        self.model.guideway.mid_span(&self.state.modal.q)
     }
 
     /// Mid-span acceleration (m/s^2).
     pub fn mid_span_acceleration(&self) -> f64 {
-        self.model.guideway.mid_span(&self.qdd)
+        self.model.guideway.mid_span(&self.state.modal.qdd)
     }
 
     /// Modal coordinates q_n (m).
     pub fn modal_displacement(&self) -> &[f64] {
-        &self.q
+        &self.state.modal.q
     }
 
-    /// Guideway deflection u_d(x) (m) at any x in [0, L] by Eq. 13.
+    /// Guideway deflection u_d(x) (m) at any x in [0, L] by Eq. 13 (0 off the span).
     pub fn deflection_at(&self, x: f64) -> f64 {
-        if !(0.0..=self.model.guideway.length).contains(&x) {
-            return 0.0;
-        }
-        let kx = std::f64::consts::PI * x / self.model.guideway.length;
-        self.q
-            .iter()
-            .enumerate()
-            .map(|(n, q)| q * ((n + 1) as f64 * kx).sin())
-            .sum()
+        self.model.guideway.deflection_at(&self.state.modal.q, x)
     }
 
     /// Levitation gap h_k = h0 + y1 - u_d(x_k) + r(x_k) (m) of vehicle k.
     pub fn gap(&self, k: usize) -> f64 {
-        let c = &self.contact[k];
-        self.model.vehicle.h0 + self.u[3 * k] - c.u + c.r
+        let c = &self.work.contact[k];
+        self.model.vehicle.h0 + self.state.vehicles[k].u[0] - c.u + c.r
     }
 
     /// Car-body acceleration y2'' (m/s^2) of vehicle k, positive downward.
     pub fn car_body_acceleration(&self, k: usize) -> f64 {
-        self.udd[3 * k + 1]
+        self.state.vehicles[k].udd[1]
     }
 
     /// Flux error e = gamma0 - i/h (A/m) of vehicle k, Eq. 9.
     pub fn flux_error(&self, k: usize) -> f64 {
-        self.u[3 * k + 2]
+        self.state.vehicles[k].u[2]
     }
 
     /// Coil current i = h gamma = h (gamma0 - e) (A) of vehicle k.
@@ -419,85 +386,86 @@ impl Simulation {
 
     /// Whether vehicle k is on the span.
     pub fn on_span(&self, k: usize) -> bool {
-        self.on_span[k]
+        self.work.on_span[k]
     }
 
     /// Magnet force on the guideway G_k (N) of vehicle k (p0 for the moving force).
     pub fn guideway_force(&self, k: usize) -> f64 {
-        self.force[k]
+        self.work.force[k]
     }
 
     /// Vehicle state (y1, y2, e) of vehicle k and its rates.
     pub fn vehicle_state(&self, k: usize) -> ([f64; 3], [f64; 3], [f64; 3]) {
-        let s = |v: &[f64]| [v[3 * k], v[3 * k + 1], v[3 * k + 2]];
-        (s(&self.u), s(&self.ud), s(&self.udd))
+        let Dofs { u, ud, udd } = self.state.vehicles[k];
+        (u, ud, udd)
     }
 
     /// The voltage corrections in force (V).
     pub fn voltage_correction(&self) -> &[f64] {
-        &self.voltage
+        &self.state.voltage
     }
 
     /// Coil voltage V_k = R0 h gamma + Gamma0 gamma' = R0 h gamma - Gamma0 e' (V), Eq. 8 with
     /// gamma = gamma0 - e; R0 i0 in static equilibrium.
     pub fn voltage(&self, k: usize) -> f64 {
         let v = &self.model.vehicle;
-        let gamma = v.gamma0 - self.u[3 * k + 2];
-        v.r0 * self.gap(k) * gamma - v.inductance * self.ud[3 * k + 2]
+        let d = &self.state.vehicles[k];
+        let gamma = v.gamma0 - d.u[2];
+        v.r0 * self.gap(k) * gamma - v.inductance * d.ud[2]
     }
 
     /// Whether vehicle k's coil amplifier is at its voltage limit.
     pub fn is_saturated(&self, k: usize) -> bool {
-        self.saturation[k] != 0
+        self.state.saturation[k] != 0
     }
 
     /// Advance up to `n` steps (fewer if the run ends); returns the status.
     pub fn advance(&mut self, n: usize) -> Status {
         for _ in 0..n {
-            if self.is_done() {
+            if !self.step().is_running() {
                 break;
             }
-            self.step();
         }
         self.status
     }
 
     /// Run to the end of the passage (or the first failure) and summarise.
     pub fn run_to_end(&mut self) -> Summary {
-        while !self.is_done() {
-            self.step();
-        }
+        while self.step().is_running() {}
         self.summary()
     }
 
     /// The metrics so far.
     pub fn summary(&self) -> Summary {
         let has_gap = self.model.vehicle.model == VehicleModel::Maglev;
-        let a_v_max = self.a_v_max.iter().copied().fold(0.0, f64::max);
+        let m = &self.observer.maxima;
+        let steps = self.state.steps;
+        let a_v_max = &self.observer.a_v_max;
         Summary {
             status: self.status,
-            a_v_max,
-            a_g_max: self.a_g_max,
-            u_mid_max: self.u_mid_max,
-            gap_min: has_gap.then_some(self.gap_min).filter(|x| x.is_finite()),
-            gap_max: has_gap.then_some(self.gap_max).filter(|x| x.is_finite()),
-            t_end: self.time,
-            steps: self.step_index,
-            mean_iterations: if self.step_index > 0 {
-                self.iterations as f64 / self.step_index as f64
+            a_v_max: m.a_v_max,
+            a_g_max: m.a_g_max,
+            u_mid_max: m.u_mid_max,
+            gap_min: has_gap.then_some(m.gap_min).filter(|x| x.is_finite()),
+            gap_max: has_gap.then_some(m.gap_max).filter(|x| x.is_finite()),
+            t_end: self.state.time,
+            steps,
+            mean_iterations: if steps > 0 {
+                m.iterations as f64 / steps as f64
             } else {
                 0.0
             },
-            a_v_max_per_vehicle: self.a_v_max.clone(),
-            a_v_max_first: self.a_v_max[0],
-            a_v_max_last: self.a_v_max[self.model.count - 1],
-            v_max_used: has_gap.then_some(self.v_max_used),
-            saturated_fraction: if has_gap && self.step_index > 0 {
-                self.saturated_steps as f64 / (self.step_index * self.model.count) as f64
+            a_v_max_per_vehicle: a_v_max.clone(),
+            a_v_max_first: a_v_max[0],
+            a_v_max_last: a_v_max[self.model.count - 1],
+            v_max_used: has_gap.then_some(m.v_max_used),
+            saturated_fraction: if has_gap && steps > 0 {
+                m.saturated_steps as f64 / (steps * self.model.count) as f64
             } else {
                 0.0
             },
             comfort: self
+                .observer
                 .history
                 .as_ref()
                 .and_then(|h| Comfort::of_history(h, self.model.newmark.dt)),
@@ -505,30 +473,31 @@ impl Simulation {
         }
     }
 
-    /// One Newmark step t -> t + dt by the incremental-iterative scheme. Does nothing once the
-    /// run has failed. Allocation-free.
-    pub fn step(&mut self) -> Status {
-        if self.status != Status::Ok {
-            return self.status;
+    /// One Newmark step t -> t + dt by the incremental-iterative scheme; does nothing once the
+    /// run has failed or is complete. Allocation-free.
+    pub fn step(&mut self) -> Outcome {
+        if self.is_done() {
+            return self.outcome();
         }
         let model = Arc::clone(&self.model);
         let nm = model.newmark;
-        let t1 = (self.step_index + 1) as f64 * nm.dt;
+        let t1 = (self.state.steps + 1) as f64 * nm.dt;
         for k in 0..model.count {
-            self.was_on_span[k] = self.on_span[k];
-            self.u_rate_old[k] = self.contact[k].u_rate;
+            self.work.was_on_span[k] = self.work.on_span[k];
+            self.work.u_rate_old[k] = self.work.contact[k].u_rate;
         }
         self.locate_vehicles(&model, t1);
         // Predictor with zero increment (the i = 1 branch of Eq. 21).
-        for n in 0..self.q.len() {
-            (self.q1[n], self.qd1[n], self.qdd1[n]) =
-                nm.predict(self.q[n], self.qd[n], self.qdd[n]);
+        let (m, t) = (&self.state.modal, &mut self.work.modal);
+        for n in 0..m.q.len() {
+            (t.q[n], t.qd[n], t.qdd[n]) = nm.predict(m.q[n], m.qd[n], m.qdd[n]);
         }
-        for j in 0..self.u.len() {
-            (self.u1[j], self.ud1[j], self.udd1[j]) =
-                nm.predict(self.u[j], self.ud[j], self.udd[j]);
+        for (trial, d) in self.work.vehicles.iter_mut().zip(&self.state.vehicles) {
+            for i in 0..3 {
+                (trial.u[i], trial.ud[i], trial.udd[i]) = nm.predict(d.u[i], d.ud[i], d.udd[i]);
+            }
         }
-        for (trial, r) in self.rail1.iter_mut().zip(&self.rail) {
+        for (trial, r) in self.work.rail.iter_mut().zip(&self.state.rail) {
             let (a, b, c) = nm.predict(r[0], r[1], r[2]);
             *trial = [a, b, c];
         }
@@ -536,7 +505,7 @@ impl Simulation {
         let mut converged = false;
         let mut norm2 = 0.0;
         for _ in 0..model.params.solver.max_iterations {
-            self.iterations += 1;
+            self.observer.maxima.iterations += 1;
             self.update_contacts(&model, true);
             self.correct_rail_filter();
             norm2 = self.correct_vehicles(&model) + self.correct_guideway(&model);
@@ -549,15 +518,11 @@ impl Simulation {
             }
         }
         // Commit t + dt.
-        std::mem::swap(&mut self.q, &mut self.q1);
-        std::mem::swap(&mut self.qd, &mut self.qd1);
-        std::mem::swap(&mut self.qdd, &mut self.qdd1);
-        std::mem::swap(&mut self.u, &mut self.u1);
-        std::mem::swap(&mut self.ud, &mut self.ud1);
-        std::mem::swap(&mut self.udd, &mut self.udd1);
-        std::mem::swap(&mut self.rail, &mut self.rail1);
-        self.time = t1;
-        self.step_index += 1;
+        std::mem::swap(&mut self.state.modal, &mut self.work.modal);
+        std::mem::swap(&mut self.state.vehicles, &mut self.work.vehicles);
+        std::mem::swap(&mut self.state.rail, &mut self.work.rail);
+        self.state.time = t1;
+        self.state.steps += 1;
         self.update_contacts(&model, false);
         self.apply_support_kinks(&model);
         self.apply_amplifier_limit();
@@ -582,18 +547,14 @@ impl Simulation {
         if self.status == Status::Ok {
             self.observe(&model);
         }
-        if self.history.is_some() {
-            let mut h = self.history.take().unwrap_or_default();
-            self.push_history_row(&mut h);
-            self.history = Some(h);
-        }
-        self.status
+        self.record_row();
+        self.outcome()
     }
 
     fn fail(&mut self, status: Status, vehicle: Option<usize>, reason: String) {
         self.status = status;
         self.failure = Some(Failure {
-            time: self.time,
+            time: self.state.time,
             vehicle,
             reason,
         });
@@ -602,5 +563,71 @@ impl Simulation {
     /// The law in force.
     pub fn law(&self) -> ControlLaw {
         self.controller.law
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A reset simulation is indistinguishable from a fresh one: same state after the reset,
+    /// and the same run to the end, bit for bit (smooth and irregular guideway, after gain and
+    /// voltage changes and a recorded history).
+    #[test]
+    fn reset_equals_a_fresh_simulation() {
+        let mut p = Params::resonance();
+        p.irregularity.kind = IrregularityKind::Psd;
+        p.irregularity.av = 1.5e-9;
+        let mut sim = Simulation::from_params(&p).unwrap();
+        sim.record_history();
+        sim.advance(700);
+        sim.set_gains(0.4, 6.0).unwrap();
+        sim.set_voltage_correction(&[5.0; 12]).unwrap();
+        sim.advance(300);
+        for (speed, seed) in [(300.0, 5), (300.0, 5), (360.0, 0)] {
+            sim.reset(speed, seed).unwrap();
+            let mut q = p.clone();
+            (q.train.speed_kmh, q.irregularity.seed) = (speed, seed);
+            let mut fresh = Simulation::from_params(&q).unwrap();
+            fresh.record_history();
+            assert_eq!(sim.state(), fresh.state());
+            assert_eq!(sim.maxima(), fresh.maxima());
+            let (a, b) = (sim.run_to_end(), fresh.run_to_end());
+            assert_eq!(a, b, "{speed} km/h, seed {seed}");
+            assert_eq!(sim.history().unwrap().data, fresh.history().unwrap().data);
+        }
+        let e = sim.reset(-3.0, 0).unwrap_err();
+        assert!(e.to_string().contains("speed_kmh"), "{e}");
+    }
+
+    /// step() says what happened: advanced until the last step, then complete, and nothing
+    /// more happens; a failure is reported as such and sticks.
+    #[test]
+    fn step_reports_its_outcome() {
+        let mut p = Params::resonance();
+        p.solver.t_end = Some(0.05);
+        let mut sim = Simulation::from_params(&p).unwrap();
+        let steps = sim.model().steps;
+        for i in 1..steps {
+            assert_eq!(sim.step(), Outcome::Advanced, "step {i}");
+        }
+        assert_eq!(sim.step(), Outcome::Complete);
+        let state = sim.state().clone();
+        assert_eq!(sim.step(), Outcome::Complete);
+        assert_eq!(sim.state(), &state, "a complete run does not move");
+        assert_eq!(sim.steps_taken(), steps);
+
+        p.control.law = ControlLaw::Paper;
+        p.solver.t_end = None;
+        let mut sim = Simulation::from_params(&p).unwrap();
+        let mut outcome = Outcome::Advanced;
+        while outcome == Outcome::Advanced {
+            outcome = sim.step();
+        }
+        assert_eq!(outcome, Outcome::LevitationLost);
+        assert_eq!(outcome.status(), sim.status());
+        let t = sim.time();
+        assert_eq!(sim.step(), Outcome::LevitationLost);
+        assert_eq!(sim.time(), t);
     }
 }

@@ -1,9 +1,73 @@
-//! Observation after each committed step: running maxima, levitation check, amplifier use
-//! and history rows.
+//! Observers of the committed steps: the running extremes (a small `Copy` record and the
+//! per-vehicle maxima), the levitation check, the amplifier use, and the history recorder.
 
 use super::{Model, Simulation};
 use crate::metrics::{History, Status};
 use crate::params::VehicleModel;
+
+/// Running extremes and counters of a run so far.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Maxima {
+    /// Largest car-body acceleration |y2''| over all vehicles (m/s^2), a_v,max.
+    pub a_v_max: f64,
+    /// Largest mid-span acceleration |u_d''(L/2)| (m/s^2), a_g,max.
+    pub a_g_max: f64,
+    /// Largest mid-span deflection |u_d(L/2)| (m).
+    pub u_mid_max: f64,
+    /// Smallest gap h over all vehicles (m); +inf before any gap.
+    pub gap_min: f64,
+    /// Largest gap h over all vehicles (m); -inf before any gap.
+    pub gap_max: f64,
+    /// Largest |V| over the committed states (V).
+    pub v_max_used: f64,
+    /// Vehicle-steps with the amplifier at its limit.
+    pub saturated_steps: usize,
+    /// Iterations of the incremental-iterative scheme summed over the steps.
+    pub iterations: usize,
+}
+
+impl Default for Maxima {
+    fn default() -> Maxima {
+        Maxima {
+            a_v_max: 0.0,
+            a_g_max: 0.0,
+            u_mid_max: 0.0,
+            gap_min: f64::INFINITY,
+            gap_max: f64::NEG_INFINITY,
+            v_max_used: 0.0,
+            saturated_steps: 0,
+            iterations: 0,
+        }
+    }
+}
+
+/// What the observers keep: the extremes, the per-vehicle a_v,max, the optional history.
+#[derive(Debug, Clone, Default)]
+pub(super) struct Observer {
+    pub maxima: Maxima,
+    /// Largest |y2''| of each vehicle (m/s^2).
+    pub a_v_max: Vec<f64>,
+    pub history: Option<History>,
+}
+
+impl Observer {
+    pub fn new(n: usize) -> Observer {
+        Observer {
+            maxima: Maxima::default(),
+            a_v_max: vec![0.0; n],
+            history: None,
+        }
+    }
+
+    /// Forget everything observed, keeping the buffers (a recording history stays on, empty).
+    pub fn reset(&mut self) {
+        self.maxima = Maxima::default();
+        self.a_v_max.iter_mut().for_each(|a| *a = 0.0);
+        if let Some(h) = &mut self.history {
+            h.data.clear();
+        }
+    }
+}
 
 impl Simulation {
     pub(super) fn observe_voltages(&mut self) {
@@ -11,9 +75,10 @@ impl Simulation {
             return;
         }
         for k in 0..self.model.count {
-            self.v_max_used = self.v_max_used.max(self.voltage(k).abs());
-            if self.saturation[k] != 0 {
-                self.saturated_steps += 1;
+            self.observer.maxima.v_max_used =
+                self.observer.maxima.v_max_used.max(self.voltage(k).abs());
+            if self.state.saturation[k] != 0 {
+                self.observer.maxima.saturated_steps += 1;
             }
         }
     }
@@ -24,22 +89,26 @@ impl Simulation {
         }
         for k in 0..self.model.count {
             let h = self.gap(k);
-            self.gap_min = self.gap_min.min(h);
-            self.gap_max = self.gap_max.max(h);
+            let m = &mut self.observer.maxima;
+            m.gap_min = m.gap_min.min(h);
+            m.gap_max = m.gap_max.max(h);
         }
     }
 
     /// Update the running maxima and check levitation.
     pub(super) fn observe(&mut self, model: &Model) {
-        for k in 0..model.count {
-            let a = self.udd[3 * k + 1].abs();
-            if a > self.a_v_max[k] {
-                self.a_v_max[k] = a;
+        let obs = &mut self.observer;
+        for (peak, d) in obs.a_v_max.iter_mut().zip(&self.state.vehicles) {
+            let a = d.udd[1].abs();
+            if a > *peak {
+                *peak = a;
             }
+            obs.maxima.a_v_max = obs.maxima.a_v_max.max(a);
         }
         let g = &model.guideway;
-        self.a_g_max = self.a_g_max.max(g.mid_span(&self.qdd).abs());
-        self.u_mid_max = self.u_mid_max.max(g.mid_span(&self.q).abs());
+        let m = &mut obs.maxima;
+        m.a_g_max = m.a_g_max.max(g.mid_span(&self.state.modal.qdd).abs());
+        m.u_mid_max = m.u_mid_max.max(g.mid_span(&self.state.modal.q).abs());
         if model.vehicle.model == VehicleModel::Maglev {
             let h0 = model.vehicle.h0;
             for k in 0..model.count {
@@ -53,15 +122,20 @@ impl Simulation {
                     self.fail(Status::LevitationLost, Some(k), reason);
                     return;
                 }
-                self.gap_min = self.gap_min.min(h);
-                self.gap_max = self.gap_max.max(h);
+                let m = &mut self.observer.maxima;
+                m.gap_min = m.gap_min.min(h);
+                m.gap_max = m.gap_max.max(h);
             }
             self.observe_voltages();
         }
     }
 
-    pub(super) fn push_history_row(&self, h: &mut History) {
-        h.data.push(self.time);
+    /// Append the current row (t, u_mid, a_mid, then gap, y2'', e per vehicle) to the history.
+    pub(super) fn record_row(&mut self) {
+        let Some(mut h) = self.observer.history.take() else {
+            return;
+        };
+        h.data.push(self.state.time);
         h.data.push(self.mid_span_deflection());
         h.data.push(self.mid_span_acceleration());
         for k in 0..self.model.count {
@@ -69,5 +143,6 @@ impl Simulation {
             h.data.push(self.car_body_acceleration(k));
             h.data.push(self.flux_error(k));
         }
+        self.observer.history = Some(h);
     }
 }

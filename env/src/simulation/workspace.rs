@@ -1,0 +1,97 @@
+//! Scratch of a step: the trial state at t + dt, the rail under each vehicle, the forces on
+//! the guideway, and the law's matrices with their inverses. Nothing here outlives a step except
+//! what the next step recomputes; it is sized once and reused (also across [`super::Simulation::reset`]).
+
+use super::iteration::equivalent_stiffness;
+use super::state::ModalState;
+use crate::control::Controller;
+use crate::guideway::Contact;
+use crate::params::ConfigError;
+use crate::solver::Newmark;
+use crate::vehicle::{inverse, Dofs, Mat3, Vehicle};
+
+/// [m_v], [c_v], [k_v] of a law (Eq. 12a-d), [m_v]^-1 and K_eq^-1 = (a0 [m_v] + a1 [c_v] +
+/// [k_v])^-1 (Eq. 20b).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub(super) struct LawMatrices {
+    pub m: Mat3,
+    pub c: Mat3,
+    pub k: Mat3,
+    pub m_inv: Mat3,
+    pub k_eq_inv: Mat3,
+}
+
+impl LawMatrices {
+    /// The matrices (m, c, k) and their inverses; `None` when [m_v] or K_eq is singular.
+    pub fn new(nm: &Newmark, (m, c, k): (Mat3, Mat3, Mat3)) -> Option<LawMatrices> {
+        let k_eq = equivalent_stiffness(nm, &m, &c, &k);
+        Some(LawMatrices {
+            m,
+            c,
+            k,
+            m_inv: inverse(&m)?,
+            k_eq_inv: inverse(&k_eq)?,
+        })
+    }
+
+    /// The law in force for `controller`; an error naming the gains when singular.
+    pub fn of_law(
+        nm: &Newmark,
+        vehicle: &Vehicle,
+        controller: &Controller,
+    ) -> Result<LawMatrices, ConfigError> {
+        LawMatrices::new(nm, vehicle.matrices(controller)).ok_or_else(|| {
+            ConfigError::new(
+                "control",
+                format!("Kp = {}, Ki = {}", controller.kp, controller.ki),
+                "gains for which the vehicle's mass matrix and equivalent stiffness are regular",
+            )
+        })
+    }
+}
+
+/// The per-step scratch of a [`super::Simulation`].
+#[derive(Debug, Clone)]
+pub(super) struct Workspace {
+    /// Trial modal state at t + dt.
+    pub modal: ModalState,
+    /// Trial vehicle states at t + dt.
+    pub vehicles: Vec<Dofs>,
+    /// Trial rail filters at t + dt.
+    pub rail: Vec<[f64; 3]>,
+    /// Mode shapes and slopes under each vehicle (flat, `modes` per vehicle; valid for the
+    /// vehicles on the span).
+    pub shape: Vec<f64>,
+    pub slope: Vec<f64>,
+    /// Whether each vehicle is on the span at the time located last.
+    pub on_span: Vec<bool>,
+    /// The vehicles on the span, in increasing order.
+    pub on_span_list: Vec<usize>,
+    /// On-span flags and total guideway rate under each vehicle at the committed time t (for
+    /// the support kinks).
+    pub was_on_span: Vec<bool>,
+    pub u_rate_old: Vec<f64>,
+    /// The rail under each vehicle.
+    pub contact: Vec<Contact>,
+    /// Force of each vehicle on the guideway F_k (N).
+    pub force: Vec<f64>,
+}
+
+impl Workspace {
+    /// Sized for `modes` modes and `n` vehicles.
+    pub fn new(modes: usize, n: usize) -> Workspace {
+        Workspace {
+            modal: ModalState::new(modes),
+            vehicles: vec![Dofs::default(); n],
+            rail: vec![[0.0; 3]; n],
+            shape: vec![0.0; modes * n],
+            slope: vec![0.0; modes * n],
+            on_span: vec![false; n],
+            on_span_list: Vec::with_capacity(n),
+            was_on_span: vec![false; n],
+            u_rate_old: vec![0.0; n],
+            contact: vec![Contact::default(); n],
+            force: vec![0.0; n],
+        }
+    }
+}
