@@ -49,6 +49,14 @@ impl Newmark {
         let a_new = -self.a2 * v - self.a3 * a;
         (u, v + self.a6 * a + self.a7 * a_new, a_new)
     }
+
+    /// The predictor with a displacement increment `d` guessed: the zero-increment trial
+    /// corrected by d as the iteration would (u += d, v += a1 d, a += a0 d, Eq. 19-20).
+    #[inline]
+    pub fn predict_with(&self, u: f64, v: f64, a: f64, d: f64) -> (f64, f64, f64) {
+        let (u1, v1, a1) = self.predict(u, v, a);
+        (u1 + d, v1 + self.a1 * d, a1 + self.a0 * d)
+    }
 }
 
 #[cfg(test)]

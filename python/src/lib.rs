@@ -285,8 +285,11 @@ impl Core {
                 let rows = rows
                     .zip(stats.par_chunks_mut(STATS))
                     .zip(rewards.par_iter_mut());
+                // One contiguous chunk of environments per worker thread, not a task per env.
+                let chunk = n.div_ceil(rayon::current_num_threads().max(1));
                 rows.zip(terminated.par_iter_mut())
                     .enumerate()
+                    .with_min_len(chunk)
                     .try_for_each(run)
             }
         })?;

@@ -1,15 +1,26 @@
 //! The stepping loop allocates nothing: a counting global allocator around 3000 steps.
+//! Allocations are counted per thread (the test harness allocates on its own threads while a
+//! test runs).
 
 use maglev_env::{Params, Simulation};
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 struct Counting;
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+thread_local! {
+    /// Allocations made by this thread (const-initialised: reading it never allocates).
+    static THREAD_ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+/// Allocations made so far by the calling thread.
+fn allocations() -> usize {
+    THREAD_ALLOCATIONS.with(Cell::get)
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        let _ = THREAD_ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
@@ -20,24 +31,20 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
-/// The counter is global: the tests of this file run one at a time.
-static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
-
 #[test]
 fn stepping_allocates_nothing() {
-    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let mut p = Params::resonance();
     p.irregularity.kind = maglev_env::IrregularityKind::Psd;
     p.irregularity.av = 1.5e-9;
     let mut sim = Simulation::from_params(&p).unwrap();
     sim.step();
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let before = allocations();
     for _ in 0..3000 {
         sim.step();
     }
     sim.set_gains(0.3, 3.0).unwrap();
     sim.advance(100);
-    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    let after = allocations();
     assert_eq!(
         after - before,
         0,
@@ -50,14 +57,13 @@ fn stepping_allocates_nothing() {
 /// Starting a new passage at the same speed on a smooth guideway reuses every buffer.
 #[test]
 fn reset_allocates_nothing() {
-    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let mut sim = Simulation::from_params(&Params::resonance()).unwrap();
     sim.advance(500);
     sim.set_gains(0.3, 3.0).unwrap();
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let before = allocations();
     sim.reset(360.0, 0).unwrap();
     sim.advance(100);
     sim.reset(360.0, 0).unwrap();
-    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    let after = allocations();
     assert_eq!(after - before, 0, "{} allocations in reset", after - before);
 }

@@ -111,17 +111,25 @@ fn amplifier_limit_is_respected() {
     assert!(s.a_v_max.is_finite() && s.v_max_used.unwrap() <= 21.0 + 1e-9);
 }
 
-/// The limit lifted, `gap-feedback` is today's law: a_v,max at resonance 0.2054 m/s^2.
+/// The limit lifted, `gap-feedback` is the earlier default law: at resonance it asks for about
+/// 204 V, under the 440 V limit, so the limit never acts and the run is bit-identical with and
+/// without it; a_v,max is the value pinned before the amplifier existed (0.20540035676962556
+/// m/s^2, with the zero-increment predictor), within 1e-7 relative: the extrapolating predictor
+/// (docs/model.md 7) moves results only within the solver tolerance.
 #[test]
 fn gap_feedback_without_limit_is_unchanged() {
     let mut p = Params::resonance();
     p.control.law = ControlLaw::GapFeedback;
+    let limited = maglev_env::simulate(&p).unwrap();
     p.control.v_max = 1e6;
     let s = maglev_env::simulate(&p).unwrap();
-    assert_eq!(
-        s.a_v_max.to_bits(),
-        0.205_400_356_769_625_56f64.to_bits(),
-        "{}",
+    assert!(s.v_max_used.unwrap() < 440.0, "{:?}", s.v_max_used);
+    assert_eq!(s.a_v_max.to_bits(), limited.a_v_max.to_bits());
+    assert_eq!(s.saturated_fraction, 0.0);
+    let pinned = 0.205_400_356_769_625_56f64;
+    assert!(
+        (s.a_v_max / pinned - 1.0).abs() < 1e-7,
+        "{} vs {pinned}",
         s.a_v_max
     );
 }

@@ -342,7 +342,7 @@ impl Env {
 
     /// Write the statistics (length [`STATS`], in [`Stat::ALL`] order) into `out`.
     pub fn stats(&self, ep: &Episode, out: &mut [f64]) {
-        let s = ep.sim.summary();
+        let s = ep.sim.maxima();
         let t = &ep.terms;
         for (o, stat) in out[..STATS].iter_mut().zip(Stat::ALL) {
             *o = match stat {

@@ -30,7 +30,7 @@ mod workspace;
 
 pub use observe::Maxima;
 use observe::Observer;
-pub use state::{ModalState, State};
+pub use state::{Increments, ModalState, State};
 use workspace::{LawMatrices, Workspace};
 
 /// The constants of one run, built once from validated [`Params`].
@@ -487,14 +487,25 @@ impl Simulation {
             self.work.u_rate_old[k] = self.work.contact[k].u_rate;
         }
         self.locate_vehicles(&model, t1);
-        // Predictor with zero increment (the i = 1 branch of Eq. 21).
+        // Predictor (Eq. 16-17) with the increment extrapolated from the last two steps
+        // (`docs/model.md`, "Predictor"); the iteration then corrects it (Eq. 19-22).
         let (m, t) = (&self.state.modal, &mut self.work.modal);
-        for n in 0..m.q.len() {
-            (t.q[n], t.qd[n], t.qdd[n]) = nm.predict(m.q[n], m.qd[n], m.qdd[n]);
+        for (n, inc) in self.state.increments.modes.iter().enumerate() {
+            (t.q[n], t.qd[n], t.qdd[n]) =
+                nm.predict_with(m.q[n], m.qd[n], m.qdd[n], Increments::extrapolate(*inc));
         }
-        for (trial, d) in self.work.vehicles.iter_mut().zip(&self.state.vehicles) {
+        let increments = &self.state.increments.vehicles;
+        for ((trial, d), inc) in self
+            .work
+            .vehicles
+            .iter_mut()
+            .zip(&self.state.vehicles)
+            .zip(increments)
+        {
             for i in 0..3 {
-                (trial.u[i], trial.ud[i], trial.udd[i]) = nm.predict(d.u[i], d.ud[i], d.udd[i]);
+                let guess = Increments::extrapolate([inc[0][i], inc[1][i]]);
+                (trial.u[i], trial.ud[i], trial.udd[i]) =
+                    nm.predict_with(d.u[i], d.ud[i], d.udd[i], guess);
             }
         }
         for (trial, r) in self.work.rail.iter_mut().zip(&self.state.rail) {
@@ -517,7 +528,20 @@ impl Simulation {
                 break;
             }
         }
-        // Commit t + dt.
+        // Commit t + dt, remembering the increments for the next prediction.
+        let inc = &mut self.state.increments;
+        for ((i, new), old) in inc
+            .vehicles
+            .iter_mut()
+            .zip(&self.work.vehicles)
+            .zip(&self.state.vehicles)
+        {
+            i[1] = i[0];
+            i[0] = std::array::from_fn(|j| new.u[j] - old.u[j]);
+        }
+        for (n, i) in inc.modes.iter_mut().enumerate() {
+            *i = [self.work.modal.q[n] - self.state.modal.q[n], i[0]];
+        }
         std::mem::swap(&mut self.state.modal, &mut self.work.modal);
         std::mem::swap(&mut self.state.vehicles, &mut self.work.vehicles);
         std::mem::swap(&mut self.state.rail, &mut self.work.rail);

@@ -38,6 +38,39 @@ impl ModalState {
     }
 }
 
+/// The predictor's memory: the displacement increments of the last two steps (m; A/m for e),
+/// from which the next step's increment is extrapolated linearly, d = 2 d_n - d_(n-1)
+/// (`docs/model.md`, "Predictor").
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Increments {
+    /// Per vehicle: [last, before last] increments of (y1, y2, e).
+    pub vehicles: Vec<[[f64; 3]; 2]>,
+    /// Per mode: [last, before last] increments of q_n.
+    pub modes: Vec<[f64; 2]>,
+}
+
+impl Increments {
+    /// No history (the first step predicts a zero increment).
+    pub fn new(modes: usize, vehicles: usize) -> Increments {
+        Increments {
+            vehicles: vec![[[0.0; 3]; 2]; vehicles],
+            modes: vec![[0.0; 2]; modes],
+        }
+    }
+
+    /// Forget the history, keeping the buffers.
+    pub fn reset(&mut self) {
+        self.vehicles.iter_mut().for_each(|v| *v = [[0.0; 3]; 2]);
+        self.modes.iter_mut().for_each(|m| *m = [0.0; 2]);
+    }
+
+    /// The extrapolated increment 2 d_n - d_(n-1).
+    #[inline]
+    pub fn extrapolate([last, before]: [f64; 2]) -> f64 {
+        2.0 * last - before
+    }
+}
+
 /// Everything that evolves during a run, at the committed time t. Cloning it (with the
 /// [`crate::Simulation`] that owns it) continues the run bit for bit.
 #[derive(Debug, Clone, PartialEq)]
@@ -58,6 +91,8 @@ pub struct State {
     pub saturation: Vec<i8>,
     /// Voltage correction per vehicle (V), added to the control law's output.
     pub voltage: Vec<f64>,
+    /// The predictor's memory.
+    pub increments: Increments,
 }
 
 impl State {
@@ -71,6 +106,7 @@ impl State {
             rail: vec![[0.0; 3]; vehicles],
             saturation: vec![0; vehicles],
             voltage: vec![0.0; vehicles],
+            increments: Increments::new(modes, vehicles),
         }
     }
 
@@ -83,5 +119,6 @@ impl State {
         self.rail.iter_mut().for_each(|r| *r = [0.0; 3]);
         self.saturation.iter_mut().for_each(|s| *s = 0);
         self.voltage.iter_mut().for_each(|v| *v = 0.0);
+        self.increments.reset();
     }
 }
