@@ -18,6 +18,8 @@ use rustfft::FftPlanner;
 use std::f64::consts::PI;
 
 /// The smallest 2^a 3^b 5^c >= n (a length rustfft transforms fast).
+// `usize::is_multiple_of` needs Rust 1.87; the project supports 1.80.
+#[allow(clippy::manual_is_multiple_of)]
 fn fft_size(n: usize) -> usize {
     let smooth = |mut k: usize| {
         for f in [2, 3, 5] {
@@ -73,6 +75,7 @@ impl Profile {
     /// every grid point (and two more give r', r'' with C_j i Omega_j and -C_j Omega_j^2). N is
     /// the smallest 2^a 3^b 5^c with at least 16 points per shortest wavelength; the series is
     /// N-periodic in i, so a stretch longer than one period 2 pi / dOmega wraps around.
+    #[allow(clippy::manual_is_multiple_of)] // Rust 1.80 (see `fft_size`)
     pub fn generate(p: &IrregularityParams, x_from: f64, x_to: f64) -> Profile {
         let m = p.components;
         let d_omega = (p.omega_max - p.omega_min) / m as f64;
