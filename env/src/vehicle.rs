@@ -52,6 +52,11 @@ pub struct Vehicle {
     pub gamma0: f64,
     /// Coil inductance factor Gamma0 = 2 K0 = 2 p0 (h0/i0)^2 (H m), Eq. 7.
     pub inductance: f64,
+    /// 1 / gamma0 (m/A), precomputed: the hot loop multiplies instead of dividing.
+    pub inv_gamma0: f64,
+    /// 2 p0 / (m1 gamma0^2) (m^2/(A^2 s^2)): the magnet acceleration per unit e e' in the
+    /// accelerometer term ka a1' of the `ems` law.
+    pub flux_acceleration: f64,
 }
 
 impl Vehicle {
@@ -70,6 +75,8 @@ impl Vehicle {
             p0: p.p0(),
             gamma0: v.i0 / v.h0,
             inductance: p.gamma0_inductance(),
+            inv_gamma0: v.h0 / v.i0,
+            flux_acceleration: 2.0 * p.p0() / (v.m1 * (v.i0 / v.h0).powi(2)),
         }
     }
 
@@ -81,7 +88,7 @@ impl Vehicle {
     /// Electromagnetic force G = K0 gamma^2 = p0 (1 - e/gamma0)^2 (N), Eq. 5.
     #[inline]
     pub fn magnet_force(&self, flux_error: f64) -> f64 {
-        let ratio = 1.0 - flux_error / self.gamma0;
+        let ratio = 1.0 - flux_error * self.inv_gamma0;
         self.p0 * ratio * ratio
     }
 
@@ -126,7 +133,7 @@ impl Vehicle {
                 let (y1d, ed) = (ud[0], ud[2]);
                 let gap_dev = y1 - c.u + c.r;
                 let gap_rate = y1d - c.u_rate + c.r_rate;
-                let f1 = -self.p0 * (e / self.gamma0).powi(2);
+                let f1 = -self.p0 * (e * self.inv_gamma0).powi(2);
                 let coil = -self.r0 * (gap_dev * ed + gap_rate * e);
                 let mut f3 = match filtered {
                     // The law on the filtered rail rho_f: its terms kg rho_f' + kd rho_f''
@@ -146,7 +153,7 @@ impl Vehicle {
                     }
                 };
                 if g.ka != 0.0 {
-                    f3 += g.ka * 2.0 * self.p0 / (self.m1 * self.gamma0 * self.gamma0) * e * ed;
+                    f3 += g.ka * self.flux_acceleration * e * ed;
                 }
                 [f1, 0.0, f3]
             }

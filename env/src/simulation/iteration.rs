@@ -106,10 +106,14 @@ impl Simulation {
     }
 
     /// Equilibrium check and correction of every vehicle; returns its part of the squared
-    /// acceleration-equivalent norm.
-    pub(super) fn correct_vehicles(&mut self, model: &Model) -> f64 {
+    /// acceleration-equivalent norm. In the first iteration the unbalanced force is
+    /// f - ([m_v] u'' + [c_v] u' + [k_v] u) at the trial state (Eq. 21c-d). A correction
+    /// du = K_eq^-1 (f - L) makes the linear part L equal to that f (L grows by K_eq du), so in
+    /// later iterations the unbalance is f(new) - f(previous), with no matrix products
+    /// (`docs/model.md` 7; the same equations, rounded differently).
+    pub(super) fn correct_vehicles(&mut self, model: &Model, first: bool) -> f64 {
         let nm = model.newmark;
-        let e_to_length = model.vehicle.h0 / model.vehicle.gamma0;
+        let e_to_length = model.vehicle.h0 * model.vehicle.inv_gamma0;
         let mut norm2 = 0.0;
         for k in 0..model.count {
             let open = self.state.saturation[k] != 0;
@@ -119,12 +123,18 @@ impl Simulation {
                 .vehicle
                 .pseudo_force((&d.u, &d.ud), &self.work.contact[k], g, filtered);
             let law = if open { &self.law_sat } else { &self.law };
-            let (ma, cv, ku) = (mul(&law.m, &d.udd), mul(&law.c, &d.ud), mul(&law.k, &d.u));
-            let unbalanced = [
-                f[0] - ma[0] - cv[0] - ku[0],
-                f[1] - ma[1] - cv[1] - ku[1],
-                f[2] - ma[2] - cv[2] - ku[2],
-            ];
+            let unbalanced = if first {
+                let (ma, cv, ku) = (mul(&law.m, &d.udd), mul(&law.c, &d.ud), mul(&law.k, &d.u));
+                [
+                    f[0] - ma[0] - cv[0] - ku[0],
+                    f[1] - ma[1] - cv[1] - ku[1],
+                    f[2] - ma[2] - cv[2] - ku[2],
+                ]
+            } else {
+                let before = &self.work.pseudo_force[k];
+                [f[0] - before[0], f[1] - before[1], f[2] - before[2]]
+            };
+            self.work.pseudo_force[k] = f;
             let delta = mul(&law.k_eq_inv, &unbalanced);
             let d = &mut self.work.vehicles[k];
             for (i, x) in delta.iter().enumerate() {
@@ -149,19 +159,27 @@ impl Simulation {
         let modes = g.modes();
         let scale = 2.0 / g.length;
         let w = &mut self.work;
+        // p_n summed vehicle by vehicle (in increasing k, as a sum per mode would), so that
+        // the loops over the modes are flat.
+        let load = &mut w.load[..modes];
+        load.iter_mut().for_each(|p| *p = 0.0);
+        for &k in &w.on_span_list {
+            let f = w.force[k];
+            for (p, phi) in load.iter_mut().zip(&w.shape[k * modes..(k + 1) * modes]) {
+                *p += f * phi;
+            }
+        }
+        let t = &mut w.modal;
+        let (q, qd, qdd) = (&mut t.q[..modes], &mut t.qd[..modes], &mut t.qdd[..modes]);
+        let (stiffness, k_eq_inv) = (&g.stiffness[..modes], &self.beam_k_eq_inv[..modes]);
         let mut norm2 = 0.0;
         for n in 0..modes {
-            let mut p = 0.0;
-            for &k in &w.on_span_list {
-                p += w.force[k] * w.shape[k * modes + n];
-            }
-            let t = &mut w.modal;
             let unbalanced =
-                scale * p - (g.mass * t.qdd[n] + g.damping * t.qd[n] + g.stiffness[n] * t.q[n]);
-            let d = unbalanced * self.beam_k_eq_inv[n];
-            t.q[n] += d;
-            t.qd[n] += nm.a1 * d;
-            t.qdd[n] += nm.a0 * d;
+                scale * load[n] - (g.mass * qdd[n] + g.damping * qd[n] + stiffness[n] * q[n]);
+            let d = unbalanced * k_eq_inv[n];
+            q[n] += d;
+            qd[n] += nm.a1 * d;
+            qdd[n] += nm.a0 * d;
             norm2 += (nm.a0 * d).powi(2);
         }
         norm2

@@ -515,11 +515,11 @@ impl Simulation {
         let tol2 = model.params.solver.tolerance.powi(2);
         let mut converged = false;
         let mut norm2 = 0.0;
-        for _ in 0..model.params.solver.max_iterations {
+        for iteration in 0..model.params.solver.max_iterations {
             self.observer.maxima.iterations += 1;
             self.update_contacts(&model, true);
             self.correct_rail_filter();
-            norm2 = self.correct_vehicles(&model) + self.correct_guideway(&model);
+            norm2 = self.correct_vehicles(&model, iteration == 0) + self.correct_guideway(&model);
             if !norm2.is_finite() {
                 break;
             }

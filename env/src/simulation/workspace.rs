@@ -75,6 +75,10 @@ pub(super) struct Workspace {
     pub contact: Vec<Contact>,
     /// Force of each vehicle on the guideway F_k (N).
     pub force: Vec<f64>,
+    /// The modal loads p_n of Eq. 15 (N/m).
+    pub load: Vec<f64>,
+    /// The pseudo-force of each vehicle at its last correction in this step.
+    pub pseudo_force: Vec<[f64; 3]>,
 }
 
 impl Workspace {
@@ -92,6 +96,8 @@ impl Workspace {
             u_rate_old: vec![0.0; n],
             contact: vec![Contact::default(); n],
             force: vec![0.0; n],
+            load: vec![0.0; modes],
+            pseudo_force: vec![[0.0; 3]; n],
         }
     }
 }
