@@ -1,0 +1,706 @@
+#!/usr/bin/env python3
+"""The NumPy yardstick: the Rust stepper's scheme, vectorised in NumPy, timed beside the Rust core.
+
+    python benchmarks/numpy_reference.py [--law ems|gap-feedback|paper|all] [--set key=value]...
+                                         [--repeat 3] [--rust-repeat 50] [--tolerance 1e-6]
+                                         [--quick] [--json OUT]
+
+One passage of the configuration (default: the ``resonance`` preset, Section 5.2: 360 km/h,
+16 modes, 12 vehicles, dt = 1 ms, 3300 steps) is run twice in the same process:
+
+- by :class:`NumpyPassage` below: the same equations (``docs/model.md`` 2-5, 7), the same
+  incremental-iterative Newmark scheme (predictor with zero increment, Gauss-Seidel iteration
+  of rail filter, vehicles and guideway modes, the acceleration-equivalent convergence norm,
+  then support kinks, the coil amplifier limit and the observers), vectorised over vehicles and
+  modes: every operation of a step acts on all vehicles (3 x N arrays) or all modes at once;
+  the only Python loops are over steps and iterations, which are sequential by nature;
+- by the Rust core through ``maglev_gym.simulate(...)``, repeated (it includes building the
+  model from the configuration, about 1 % of a passage).
+
+It prints both times per passage, their ratio (issue 9's target: Rust at least 400x faster),
+and the agreement of a_v,max (first and last vehicle, and over all), a_g,max, u_mid,max, the gap
+range and the largest coil voltage. The schemes are the same, so they agree to round-off
+(about 1e-12 relative); the script exits with status 1 when any figure differs by more than
+``--tolerance`` (relative, default 1e-6), or when status, step count or iteration count differ.
+
+Where the gains come from: the configuration (the preset with the overrides) is read from the
+Rust core (``maglev_gym.params``); the derived constants (p0, Gamma0, Kp from zeta, the ``ems``
+outer gains of the pole-placement rule, the rail filter, the vehicle matrices, their Newmark
+equivalent stiffness and its inverse) are **re-derived here** from the documented formulas
+(``docs/model.md`` 4, 5.3-5.4; ``env/src/control.rs`` ``ems_gains``; ``env/src/vehicle.rs``
+``matrices_with``): the package does not expose the derived gains, so the agreement also checks
+the derivation.
+
+Scope: the ``maglev`` vehicle model on the smooth guideway (``irregularity.kind = "none"``) with
+any of the three laws, the voltage limit included. The PSD profile (ChaCha8 phases) and the
+other vehicle models are not reimplemented; the script refuses them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+import statistics
+import sys
+import time
+from typing import Any, Dict, List, Mapping, Optional
+
+import numpy as np
+
+GRAVITY = 9.81  # maglev_env::params::GRAVITY
+
+#: Figures compared between the two implementations.
+COMPARED = (
+    "a_v_max_first",
+    "a_v_max_last",
+    "a_v_max",
+    "a_g_max",
+    "u_mid_max",
+    "gap_min",
+    "gap_max",
+    "v_max_used",
+)
+
+
+def _inverse(a: np.ndarray) -> np.ndarray:
+    inv = np.linalg.inv(a)
+    if not np.all(np.isfinite(inv)):
+        raise ValueError("singular matrix")
+    return inv
+
+
+class NumpyPassage:
+    """One run of the Rust stepper's scheme in NumPy (``env/src/simulation``).
+
+    ``config`` is the nested configuration dict of ``maglev_gym.params(preset, overrides)``.
+    State layout: modal state ``Q[w, n]`` (w = displacement, velocity, acceleration; n = mode),
+    vehicle state ``U[w, dof, k]`` (dof = y1, y2, e; k = vehicle), rail filter ``R[w, k]``;
+    the trial state of a step is ``Q1``, ``U1``, ``R1``.
+    """
+
+    def __init__(self, config: Mapping[str, Any]):
+        g, veh, tr = config["guideway"], config["vehicle"], config["train"]
+        ctl, irr, sol = config["control"], config["irregularity"], config["solver"]
+        if veh["model"] != "maglev":
+            raise NotImplementedError("the NumPy reference implements vehicle.model = maglev only")
+        if irr["kind"] != "none":
+            raise NotImplementedError("the NumPy reference implements the smooth guideway only")
+
+        # Guideway (docs/model.md 2; guideway.rs).
+        self.length = float(g["length"])
+        self.mass = float(g["mass"])
+        self.damping = float(g["damping"])
+        modes = int(g["modes"])
+        self.modes = modes
+        n = np.arange(1, modes + 1, dtype=float)
+        self.wavenumber = n * math.pi / self.length
+        kn = self.wavenumber
+        self.stiffness = float(g["ei"]) * ((kn * kn) * (kn * kn))
+        self.mid_shape = np.sin(n * math.pi / 2.0)
+
+        # Newmark constants (solver.rs).
+        dt, beta, gamma = float(sol["dt"]), float(sol["beta"]), float(sol["gamma"])
+        self.dt = dt
+        self.a0 = 1.0 / (beta * dt * dt)
+        self.a1 = gamma / (beta * dt)
+        self.a2 = 1.0 / (beta * dt)
+        self.a3 = 1.0 / (2.0 * beta) - 1.0
+        self.a6 = (1.0 - gamma) * dt
+        self.a7 = gamma * dt
+        self.coef = np.array([1.0, self.a1, self.a0])
+        self.beam_k_eq_inv = 1.0 / (self.a0 * self.mass + self.a1 * self.damping + self.stiffness)
+        self.tol2 = float(sol["tolerance"]) ** 2
+        self.max_iterations = int(sol["max_iterations"])
+
+        # Train (params/mod.rs: speed, t_end, steps).
+        self.count = int(tr["count"])
+        self.spacing = float(tr["spacing"])
+        self.speed = float(tr["speed_kmh"]) / 3.6
+        t_end = sol.get("t_end")
+        if t_end is None:
+            t_end = (self.length + self.count * self.spacing) / self.speed
+        self.steps = max(1, math.ceil(float(t_end) / dt - 1e-9))
+        self.offsets = np.arange(self.count, dtype=float) * self.spacing
+
+        # Vehicle (vehicle.rs, params p0 and Gamma0).
+        self.m1, self.m2 = float(veh["m1"]), float(veh["m2"])
+        self.cv, self.kv = float(veh["cv"]), float(veh["kv"])
+        self.h0, self.i0, self.r0 = float(veh["h0"]), float(veh["i0"]), float(veh["r0"])
+        p0 = veh.get("p0")
+        self.p0 = float(p0) if p0 is not None else (self.m1 + self.m2) * GRAVITY
+        self.gamma0 = self.i0 / self.h0
+        self.inductance = 2.0 * self.p0 * (self.h0 / self.i0) ** 2
+        self.e_to_length = self.h0 / self.gamma0
+
+        # Control law (control.rs).
+        self.law = ctl["law"]
+        ki = float(ctl["ki"])
+        kp = ctl.get("kp")
+        kp = float(kp) if kp is not None else 2.0 * float(ctl["zeta"]) * math.sqrt(self.inductance * ki)
+        self.kp, self.ki = kp, ki
+        self.v_limit = float(ctl["v_max"])
+        if self.law == "ems":
+            self.outer = self.ems_gains(ctl, kp, ki)
+            wavelength = float(ctl["track_wavelength"])
+        elif self.law == "gap-feedback":
+            self.outer = dict(kg=float(ctl["kg"]), kd=float(ctl["kd"]), kv=0.0, ka=0.0, kb=0.0, ki_gap=0.0)
+            wavelength = 0.0
+        elif self.law == "paper":
+            self.outer = dict(kg=0.0, kd=0.0, kv=0.0, ka=0.0, kb=0.0, ki_gap=0.0)
+            wavelength = 0.0
+        else:
+            raise ValueError(f"unknown control law {self.law!r}")
+        # Rail filter (docs/model.md 5.4; coil.rs rebuild_rail_filter).
+        if wavelength > 0.0:
+            w = 2.0 * math.pi * self.speed / wavelength
+            self.rail_filter = (w * w, math.sqrt(2.0) * w)
+            self.rail_k_eq_inv = 1.0 / (self.a0 + self.a1 * self.rail_filter[1] + self.rail_filter[0])
+        else:
+            self.rail_filter = None
+
+        # Matrices of the law and of the open coil (saturated), [K | C | M] rows for A @ X.
+        self.law_mats = self._matrices(kp, ki, self.outer)
+        zero = dict(kg=0.0, kd=0.0, kv=0.0, ka=0.0, kb=0.0, ki_gap=0.0)
+        self.sat_mats = self._matrices(0.0, 0.0, zero)
+        self.ka_coef = self.outer["ka"] * 2.0 * self.p0 / (self.m1 * self.gamma0 * self.gamma0)
+        # e-row difference law - open coil, over X = (u, u', u'') (coil.rs law_voltage_rate).
+        self.law_row_diff = self.law_mats["A"][2] - self.sat_mats["A"][2]
+
+        self._reset()
+
+    # -- derived constants ----------------------------------------------------------------
+
+    def ems_gains(self, ctl: Mapping[str, Any], kp: float, ki: float) -> Dict[str, float]:
+        """The ``ems`` pole-placement rule (docs/model.md 5.3, control.rs ``ems_gains``)."""
+        big_gamma = self.inductance
+        c1 = 2.0 * self.p0 / (self.gamma0 * self.m1)
+        omega_e = math.sqrt(ki / big_gamma)
+        w = math.sqrt(float(ctl["omega_0"]) * omega_e)
+        self.bandwidth = w
+        a3, a2, a1, a0 = 4.0 * w, 6.0 * w * w, 4.0 * (w * w * w), (w * w) * (w * w)
+        k_rate = (a2 * big_gamma - ki) / c1
+        blend, body = float(ctl["rate_blend"]), float(ctl["body_feedback"])
+        return dict(
+            kg=a1 * big_gamma / c1 + self.r0 * self.gamma0,
+            kd=(1.0 - blend) * k_rate,
+            kv=blend * k_rate,
+            ka=(a3 * big_gamma - self.r0 * self.h0 - kp) / c1,
+            kb=body * a0 * big_gamma / c1,
+            ki_gap=a0 * big_gamma / c1,
+        )
+
+    def _matrices(self, kp: float, ki: float, g: Mapping[str, float]) -> Dict[str, np.ndarray]:
+        """[m_v], [c_v], [k_v] of docs/model.md 4 (vehicle.rs ``matrices_with``), the inverse
+        of [m_v] and of K_eq = a0 [m_v] + a1 [c_v] + [k_v], and A = [k_v | c_v | m_v]."""
+        acc = g["ka"] / self.m1
+        fpf = 2.0 * self.p0 / self.gamma0
+        m = np.array(
+            [
+                [self.m1, 0.0, 0.0],
+                [0.0, self.m2, 0.0],
+                [g["kd"] + g["kv"] - acc * self.cv, acc * self.cv, self.inductance],
+            ]
+        )
+        c = np.array(
+            [
+                [self.cv, -self.cv, 0.0],
+                [-self.cv, self.cv, 0.0],
+                [
+                    g["kg"] - self.r0 * self.gamma0 - acc * self.kv,
+                    g["kb"] + acc * self.kv,
+                    kp + self.r0 * self.h0 + acc * fpf,
+                ],
+            ]
+        )
+        k = np.array([[self.kv, -self.kv, -fpf], [-self.kv, self.kv, 0.0], [g["ki_gap"], 0.0, ki]])
+        k_eq = self.a0 * m + self.a1 * c + k
+        return dict(
+            m=m,
+            c=c,
+            k=k,
+            A=np.hstack([k, c, m]),
+            CK=np.hstack([k, c]),
+            m_inv=_inverse(m),
+            k_eq_inv=_inverse(k_eq),
+        )
+
+    # -- state ----------------------------------------------------------------------------
+
+    def _reset(self) -> None:
+        n, modes = self.count, self.modes
+        self.Q = np.zeros((3, modes))
+        self.Q1 = np.zeros((3, modes))
+        self.U = np.zeros((3, 3, n))
+        self.U1 = np.zeros((3, 3, n))
+        self.R = np.zeros((3, n))
+        self.R1 = np.zeros((3, n))
+        # Contact matrix: (u, u_rate, u_acc) under every vehicle = C @ (q, q', q'') (3N x 3 modes).
+        self.C = np.zeros((3 * n, 3 * modes))
+        self.on_span = np.zeros(n, dtype=bool)
+        self.contact = np.zeros(3 * n)  # committed u, u_rate, u_acc (rows of N)
+        self.saturation = np.zeros(n, dtype=np.int8)
+        self._set_gains_per_vehicle()
+        self.time = 0.0
+        self.step_index = 0
+        self.iterations = 0
+        self.status = "ok"
+        self.failure: Optional[Dict[str, Any]] = None
+        self.a_v_max = np.zeros(n)
+        self.a_g_max = 0.0
+        self.u_mid_max = 0.0
+        # Start at rest in static equilibrium (the smooth guideway): every gap h0, V = R0 i0.
+        self._locate(0.0)
+        self.contact = self.C @ self.Q.reshape(-1)
+        self._refresh_accelerations()
+        gap = self._gap()
+        self.gap_min = float(gap.min())
+        self.gap_max = float(gap.max())
+        self.v_max_used = float(np.abs(self._voltage(gap)).max())
+        self.saturated_steps = 0
+
+    def _set_gains_per_vehicle(self) -> None:
+        """Gains and matrices per vehicle: scalars and shared matrices while every coil is
+        linear; per-vehicle arrays (zero gains, open-coil matrices where saturated) else."""
+        if not self.saturation.any():
+            self.any_saturated = False
+            o = self.outer
+            self.g_kg, self.g_kd, self.g_ki, self.g_ka = o["kg"], o["kd"], o["ki_gap"], self.ka_coef
+            return
+        self.any_saturated = True
+        linear = (self.saturation == 0).astype(float)
+        o = self.outer
+        self.g_kg = o["kg"] * linear
+        self.g_kd = o["kd"] * linear
+        self.g_ki = o["ki_gap"] * linear
+        self.g_ka = self.ka_coef * linear
+        sel = (self.saturation != 0)[:, None, None]
+        law, sat = self.law_mats, self.sat_mats
+        self.v_A = np.where(sel, sat["A"], law["A"])
+        self.v_CK = np.where(sel, sat["CK"], law["CK"])
+        self.v_k_eq_inv = np.where(sel, sat["k_eq_inv"], law["k_eq_inv"])
+        self.v_m_inv = np.where(sel, sat["m_inv"], law["m_inv"])
+
+    # -- the step -------------------------------------------------------------------------
+
+    def _locate(self, t: float) -> None:
+        """Positions, on-span flags, mode shapes and slopes under every vehicle at t, written
+        into the contact matrix C (iteration.rs ``locate_vehicles``)."""
+        n, modes, v = self.count, self.modes, self.speed
+        x = self.speed * t - self.offsets
+        on = (x >= 0.0) & (x <= self.length)
+        self.on_span = on
+        theta = np.outer(math.pi * x / self.length, np.arange(1, modes + 1))
+        phi = np.sin(theta) * on[:, None]
+        dphi = (np.cos(theta) * self.wavenumber) * on[:, None]
+        c = self.C
+        c[:n, :modes] = phi
+        c[n : 2 * n, :modes] = v * dphi
+        c[n : 2 * n, modes : 2 * modes] = phi
+        c[2 * n :, :modes] = (-v * v) * (phi * (self.wavenumber * self.wavenumber))
+        c[2 * n :, modes : 2 * modes] = (2.0 * v) * dphi
+        c[2 * n :, 2 * modes :] = phi
+        self.phi = phi
+
+    def _predict(self, s: np.ndarray, d: np.ndarray) -> None:
+        """Newmark predictor with zero increment, rows (u, u', u'') (solver.rs ``predict``)."""
+        a_new = -self.a2 * s[1] - self.a3 * s[2]
+        d[0] = s[0]
+        d[1] = s[1] + self.a6 * s[2] + self.a7 * a_new
+        d[2] = a_new
+
+    def _pseudo_force(self, u: np.ndarray, rail: np.ndarray, contact: np.ndarray) -> np.ndarray:
+        """{f_v} of docs/model.md 4 for every vehicle (iteration.rs ``pseudo_force``), 3 x N;
+        zero law gains where a coil is saturated."""
+        n = self.count
+        cu, cur, cua = contact[:n], contact[n : 2 * n], contact[2 * n :]
+        y1, e = u[0, 0], u[0, 2]
+        y1d, ed = u[1, 0], u[1, 2]
+        gap_dev = y1 - cu
+        gap_rate = y1d - cur
+        ratio = e / self.gamma0
+        f = np.empty((3, n))
+        f[0] = -self.p0 * (ratio * ratio)
+        f[1] = 0.0
+        coil = -self.r0 * (gap_dev * ed + gap_rate * e)
+        r0g0 = self.r0 * self.gamma0
+        if self.rail_filter is not None:
+            f3 = r0g0 * (-cur) + self.g_kg * rail[1] + self.g_kd * rail[2] + self.g_ki * rail[0] + coil
+        else:
+            f3 = (r0g0 - self.g_kg) * (-cur) - self.g_kd * (-cua) - self.g_ki * (-cu) + coil
+        f[2] = f3 + (self.g_ka * e) * ed
+        return f
+
+    def _correct_vehicles(self) -> float:
+        """Unbalanced force and Newmark correction of every vehicle (iteration.rs
+        ``correct_vehicles``); the magnet forces at the corrected state; returns the squared
+        acceleration-equivalent norm of the corrections."""
+        u1 = self.U1
+        f = self._pseudo_force(u1, self.R1, self.contact)
+        x = u1.reshape(9, self.count)
+        if self.any_saturated:
+            unbalanced = f - np.einsum("kij,jk->ik", self.v_A, x)
+            delta = np.einsum("kij,jk->ik", self.v_k_eq_inv, unbalanced)
+        else:
+            unbalanced = f - self.law_mats["A"] @ x
+            delta = self.law_mats["k_eq_inv"] @ unbalanced
+        u1 += self.coef[:, None, None] * delta
+        delta[2] *= self.e_to_length
+        scaled = (self.a0 * delta).reshape(-1)
+        ratio = 1.0 - u1[0, 2] / self.gamma0
+        self.force = self.p0 * (ratio * ratio)
+        return float(scaled @ scaled)
+
+    def _correct_guideway(self) -> float:
+        """Unbalanced modal force and correction of every mode (``correct_guideway``)."""
+        q1 = self.Q1
+        p = (2.0 / self.length) * (self.force @ self.phi)
+        unbalanced = p - (self.mass * q1[2] + self.damping * q1[1] + self.stiffness * q1[0])
+        d = unbalanced * self.beam_k_eq_inv
+        q1 += self.coef[:, None] * d
+        d *= self.a0
+        return float(d @ d)
+
+    def _correct_rail_filter(self) -> None:
+        stiffness, damping = self.rail_filter
+        r1 = self.R1
+        rho = self.contact[: self.count]
+        d = (stiffness * rho - (r1[2] + damping * r1[1] + stiffness * r1[0])) * self.rail_k_eq_inv
+        r1 += self.coef[:, None] * d
+
+    def _refresh_accelerations(self) -> None:
+        """u'' = [m_v]^-1 (f - [c_v] u' - [k_v] u) at the committed state, every vehicle."""
+        u = self.U
+        f = self._pseudo_force(u, self.R, self.contact)
+        x = u[:2].reshape(6, self.count)
+        if self.any_saturated:
+            rhs = f - np.einsum("kij,jk->ik", self.v_CK, x)
+            u[2] = np.einsum("kij,jk->ik", self.v_m_inv, rhs)
+        else:
+            u[2] = self.law_mats["m_inv"] @ (f - self.law_mats["CK"] @ x)
+
+    def _gap(self) -> np.ndarray:
+        return self.h0 + self.U[0, 0] - self.contact[: self.count]
+
+    def _voltage(self, gap: np.ndarray) -> np.ndarray:
+        """V = R0 h gamma - Gamma0 e' (docs/model.md 5.5)."""
+        return self.r0 * gap * (self.gamma0 - self.U[0, 2]) - self.inductance * self.U[1, 2]
+
+    def _apply_support_kinks(self, was_on: np.ndarray, u_rate_old: np.ndarray) -> bool:
+        """docs/model.md 5.8: e' jumps by -kd [h'] / Gamma0 where a vehicle crossed a support."""
+        kd = 0.0 if self.rail_filter is not None else self.outer["kd"]
+        if kd == 0.0:
+            return False
+        crossed = self.on_span != was_on
+        if not crossed.any():
+            return False
+        n = self.count
+        jump = -(self.contact[n : 2 * n] - u_rate_old)
+        self.U[1, 2] -= np.where(crossed, kd * jump / self.inductance, 0.0)
+        self._refresh_accelerations()
+        return True
+
+    def _apply_amplifier_limit(self, voltage: np.ndarray) -> bool:
+        """docs/model.md 5.6 (coil.rs ``apply_amplifier_limit``), vectorised over vehicles."""
+        limit = self.v_limit
+        side = self.saturation
+        if not side.any() and not (np.abs(voltage) > limit).any():
+            return False
+        linear = side == 0
+        enter = linear & (np.abs(voltage) > limit)
+        target = limit * side.astype(float)
+        held_step = ~linear & (voltage != target)
+        jump = np.where(enter, np.copysign(limit, voltage) - voltage, np.where(held_step, target - voltage, 0.0))
+        stepped = enter | held_step
+        self.U[1, 2] -= np.where(stepped, jump / self.inductance, 0.0)
+        new_side = side.copy()
+        new_side[enter] = np.where(voltage[enter] > 0.0, 1, -1)
+        release = np.zeros_like(enter)
+        if (~linear).any():
+            rate = self._law_voltage_rate()
+            release = ~linear & (rate * side < 0.0)
+            new_side[release] = 0
+        if not (stepped.any() or release.any()):
+            return False
+        self.saturation = new_side
+        self._set_gains_per_vehicle()
+        self._refresh_accelerations()
+        return True
+
+    def _law_voltage_rate(self) -> np.ndarray:
+        """V' the law would command at the committed state: the law's e-row minus the open
+        coil's (coil.rs ``law_voltage_rate``)."""
+        saved = (self.g_kg, self.g_kd, self.g_ki, self.g_ka)
+        o = self.outer
+        self.g_kg, self.g_kd, self.g_ki, self.g_ka = o["kg"], o["kd"], o["ki_gap"], self.ka_coef
+        f_law = self._pseudo_force(self.U, self.R, self.contact)[2]
+        self.g_kg, self.g_kd, self.g_ki, self.g_ka = 0.0, 0.0, 0.0, 0.0
+        f_open = self._pseudo_force(self.U, self.R, self.contact)[2]
+        self.g_kg, self.g_kd, self.g_ki, self.g_ka = saved
+        return f_open - f_law + self.law_row_diff @ self.U.reshape(9, self.count)
+
+    def _fail(self, status: str, vehicle: Optional[int], reason: str) -> None:
+        self.status = status
+        self.failure = dict(time=self.time, vehicle=vehicle, reason=reason)
+
+    def step(self) -> None:
+        """One Newmark step t -> t + dt (simulation/mod.rs ``Simulation::step``)."""
+        if self.status != "ok":
+            return
+        n = self.count
+        t1 = (self.step_index + 1) * self.dt
+        was_on = self.on_span
+        u_rate_old = self.contact[n : 2 * n].copy()
+        self._locate(t1)
+        self._predict(self.Q, self.Q1)
+        self._predict(self.U.reshape(3, 3 * n), self.U1.reshape(3, 3 * n))
+        self._predict(self.R, self.R1)
+        q1flat = self.Q1.reshape(-1)
+        converged = False
+        norm2 = 0.0
+        for _ in range(self.max_iterations):
+            self.iterations += 1
+            self.contact = self.C @ q1flat
+            if self.rail_filter is not None:
+                self._correct_rail_filter()
+            norm2 = self._correct_vehicles() + self._correct_guideway()
+            if not math.isfinite(norm2):
+                break
+            if norm2 <= self.tol2:
+                converged = True
+                break
+        # Commit t + dt.
+        self.Q, self.Q1 = self.Q1, self.Q
+        self.U, self.U1 = self.U1, self.U
+        self.R, self.R1 = self.R1, self.R
+        self.time = t1
+        self.step_index += 1
+        self.contact = self.C @ self.Q.reshape(-1)
+        self._apply_support_kinks(was_on, u_rate_old)
+        gap = self._gap()
+        voltage = self._voltage(gap)
+        if self._apply_amplifier_limit(voltage):
+            voltage = self._voltage(gap)
+        if not math.isfinite(norm2):
+            self._fail("levitation_lost", None, "a state became non-finite")
+        elif not converged:
+            self._fail(
+                "not_converged",
+                None,
+                f"unbalance {math.sqrt(norm2):.3e} m/s^2 above tolerance after {self.max_iterations} iterations",
+            )
+        if self.status == "ok":
+            self._observe(gap, voltage)
+
+    def _observe(self, gap: np.ndarray, voltage: np.ndarray) -> None:
+        """Running maxima and the levitation check (observe.rs ``observe``)."""
+        np.maximum(self.a_v_max, np.abs(self.U[2, 1]), out=self.a_v_max)
+        self.a_g_max = max(self.a_g_max, abs(float(self.mid_shape @ self.Q[2])))
+        self.u_mid_max = max(self.u_mid_max, abs(float(self.mid_shape @ self.Q[0])))
+        bad = ~((gap > 0.0) & (gap < 2.0 * self.h0))
+        if bad.any():
+            k = int(np.argmax(bad))
+            if k > 0:
+                self.gap_min = min(self.gap_min, float(gap[:k].min()))
+                self.gap_max = max(self.gap_max, float(gap[:k].max()))
+            h = float(gap[k])
+            reason = f"gap {h:.5f} m left (0, {2 * self.h0:.5f}) m" if math.isfinite(h) else "gap became non-finite"
+            self._fail("levitation_lost", k, reason)
+            return
+        self.gap_min = min(self.gap_min, float(gap.min()))
+        self.gap_max = max(self.gap_max, float(gap.max()))
+        self.v_max_used = max(self.v_max_used, float(np.abs(voltage).max()))
+        self.saturated_steps += int(np.count_nonzero(self.saturation))
+
+    def run(self) -> Dict[str, Any]:
+        """Run to the end of the passage (or the first failure); the summary as ``simulate``."""
+        while self.status == "ok" and self.step_index < self.steps:
+            self.step()
+        return self.summary()
+
+    def summary(self) -> Dict[str, Any]:
+        steps = self.step_index
+        return dict(
+            status=self.status,
+            a_v_max=float(self.a_v_max.max()),
+            a_g_max=self.a_g_max,
+            u_mid_max=self.u_mid_max,
+            gap_min=self.gap_min,
+            gap_max=self.gap_max,
+            t_end=self.time,
+            steps=steps,
+            mean_iterations=self.iterations / steps if steps else 0.0,
+            a_v_max_per_vehicle=self.a_v_max.tolist(),
+            a_v_max_first=float(self.a_v_max[0]),
+            a_v_max_last=float(self.a_v_max[-1]),
+            v_max_used=self.v_max_used,
+            saturated_fraction=self.saturated_steps / (steps * self.count) if steps else 0.0,
+            failure=self.failure,
+        )
+
+
+# -- comparison and timing ------------------------------------------------------------------
+
+
+def compare(numpy_summary: Mapping[str, Any], rust_summary: Mapping[str, Any], tolerance: float) -> Dict[str, Any]:
+    """Relative differences of the :data:`COMPARED` figures and whether they all agree within
+    ``tolerance`` with equal status, step count and iteration count."""
+    rows = []
+    ok = True
+    for key in COMPARED:
+        a, b = numpy_summary.get(key), rust_summary.get(key)
+        if a is None or b is None:
+            rows.append(dict(figure=key, numpy=a, rust=b, rel_diff=None))
+            ok = ok and a is None and b is None
+            continue
+        rel = abs(a - b) / max(abs(b), 1e-300)
+        rows.append(dict(figure=key, numpy=a, rust=b, rel_diff=rel))
+        ok = ok and rel <= tolerance
+    same = {
+        "status": numpy_summary["status"] == rust_summary["status"],
+        "steps": numpy_summary["steps"] == rust_summary["steps"],
+        "iterations": round(numpy_summary["mean_iterations"] * numpy_summary["steps"])
+        == round(rust_summary["mean_iterations"] * rust_summary["steps"]),
+    }
+    ok = ok and all(same.values())
+    worst = max((r["rel_diff"] for r in rows if r["rel_diff"] is not None), default=0.0)
+    return dict(rows=rows, same=same, worst_rel_diff=worst, agree=ok, tolerance=tolerance)
+
+
+def time_numpy(config: Mapping[str, Any], repeat: int) -> tuple:
+    times, summary = [], None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        summary = NumpyPassage(config).run()
+        times.append(time.perf_counter() - t0)
+    return times, summary
+
+
+def time_rust(preset: str, overrides: Mapping[str, Any], repeat: int) -> tuple:
+    import maglev_gym
+
+    summary = maglev_gym.simulate(preset, overrides)  # warm-up
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        maglev_gym.simulate(preset, overrides)
+        times.append(time.perf_counter() - t0)
+    return times, summary
+
+
+def parse_value(text: str) -> Any:
+    for cast in (int, float):
+        try:
+            return cast(text)
+        except ValueError:
+            pass
+    return text
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--preset", default="resonance")
+    p.add_argument(
+        "--law",
+        default="all",
+        choices=["ems", "gap-feedback", "paper", "all"],
+        help="control law (all: ems, then gap-feedback; default all)",
+    )
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override, e.g. train.count=6")
+    p.add_argument("--repeat", type=int, default=3, help="NumPy passages per law (median reported)")
+    p.add_argument("--rust-repeat", type=int, default=50, help="Rust passages per law (median reported)")
+    p.add_argument("--tolerance", type=float, default=1e-6, help="largest relative difference accepted")
+    p.add_argument("--quick", action="store_true", help="one NumPy passage and 10 Rust passages per law")
+    p.add_argument("--json", default=None, help="also write the results as JSON")
+    args = p.parse_args(argv)
+    if args.quick:
+        args.repeat, args.rust_repeat = 1, 10
+
+    import maglev_gym
+
+    base: Dict[str, Any] = {}
+    for item in args.set:
+        key, sep, value = item.partition("=")
+        if not sep:
+            p.error(f"--set {item!r}: expected KEY=VALUE")
+        base[key] = parse_value(value)
+    laws = ["ems", "gap-feedback"] if args.law == "all" else [args.law]
+    load = os.getloadavg()
+    print(
+        f"# NumPy yardstick vs Rust core, preset {args.preset}, {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, "
+        f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+        f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}, numpy {np.__version__}"
+    )
+    results = []
+    all_agree = True
+    for law in laws:
+        overrides = dict(base)
+        overrides.setdefault("control.law", law)
+        config = maglev_gym.params(args.preset, overrides)
+        np_times, np_summary = time_numpy(config, args.repeat)
+        rs_times, rs_summary = time_rust(args.preset, overrides, args.rust_repeat)
+        np_ms = statistics.median(np_times) * 1e3
+        rs_ms = statistics.median(rs_times) * 1e3
+        cmp = compare(np_summary, rs_summary, args.tolerance)
+        all_agree = all_agree and cmp["agree"]
+        steps = rs_summary["steps"]
+        g, tr = config["guideway"], config["train"]
+        print(
+            f"\n## law {law}: {tr['count']} vehicles, {g['modes']} modes, {tr['speed_kmh']} km/h, "
+            f"{steps} steps, {rs_summary['mean_iterations']:.3f} iterations per step (Rust), "
+            f"{np_summary['mean_iterations']:.3f} (NumPy)"
+        )
+        print("| implementation | ms per passage (median) | min | runs | us per step |")
+        print("|---|---|---|---|---|")
+        print(
+            f"| NumPy {np.__version__} (vectorised) | {np_ms:.1f} | {min(np_times) * 1e3:.1f} | "
+            f"{len(np_times)} | {np_ms * 1e3 / steps:.1f} |"
+        )
+        print(
+            f"| Rust (maglev_gym.simulate) | {rs_ms:.3f} | {min(rs_times) * 1e3:.3f} | "
+            f"{len(rs_times)} | {rs_ms * 1e3 / steps:.3f} |"
+        )
+        ratio = np_ms / rs_ms
+        print(
+            f"\nratio NumPy / Rust: {ratio:.0f}x (issue 9 target: >= 400x; "
+            f"{'met' if ratio >= 400 else 'not met'}; min/min {min(np_times) / min(rs_times):.0f}x)"
+        )
+        print("\n| figure | NumPy | Rust | relative difference |")
+        print("|---|---|---|---|")
+        for r in cmp["rows"]:
+            rel = "-" if r["rel_diff"] is None else f"{r['rel_diff']:.2e}"
+            fmt = lambda v: "-" if v is None else f"{v:.9g}"  # noqa: E731
+            print(f"| {r['figure']} | {fmt(r['numpy'])} | {fmt(r['rust'])} | {rel} |")
+        print(
+            f"status {np_summary['status']} / {rs_summary['status']}, same status/steps/iterations: "
+            f"{cmp['same']}; worst relative difference {cmp['worst_rel_diff']:.2e} "
+            f"(tolerance {args.tolerance:g}): {'AGREE' if cmp['agree'] else 'DISAGREE'}"
+        )
+        results.append(
+            dict(
+                law=law,
+                overrides=overrides,
+                steps=steps,
+                numpy_ms=np_ms,
+                numpy_times_s=np_times,
+                rust_ms=rs_ms,
+                rust_times_s=rs_times,
+                ratio=ratio,
+                comparison=cmp,
+                numpy_mean_iterations=np_summary["mean_iterations"],
+                rust_mean_iterations=rs_summary["mean_iterations"],
+            )
+        )
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(dict(preset=args.preset, load_average=load, results=results), fh, indent=2)
+    if not all_agree:
+        print("error: the NumPy reference and the Rust core disagree", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
