@@ -21,7 +21,8 @@ It prints both times per passage, their ratio (issue 9's target: Rust at least 4
 and the agreement of a_v,max (first and last vehicle, and over all), a_g,max, u_mid,max, the gap
 range and the largest coil voltage. The schemes are the same, so they agree to round-off
 (about 1e-12 relative); the script exits with status 1 when any figure differs by more than
-``--tolerance`` (relative, default 1e-6), or when status, step count or iteration count differ.
+``--tolerance`` (relative, default 1e-6), or when status, step count, iteration count or the
+failure (time and vehicle) differ.
 
 Where the gains come from: the configuration (the preset with the overrides) is read from the
 Rust core (``maglev_gym.params``); the derived constants (p0, Gamma0, Kp from zeta, the ``ems``
@@ -62,6 +63,7 @@ COMPARED = (
     "gap_min",
     "gap_max",
     "v_max_used",
+    "saturated_fraction",
 )
 
 
@@ -72,13 +74,28 @@ def _inverse(a: np.ndarray) -> np.ndarray:
     return inv
 
 
+# Rows of the per-vehicle work array Z (15 x N): the pseudo-force, then the state S[w, j] in
+# row 3 + 4 w + j, w = 0, 1, 2 (displacement, velocity, acceleration), j = 0, 1, 2, 3
+# (y1, y2, e, the rail filter rho_f).
+F1, F3 = 0, 2
+Y1, E, RHO = 3, 5, 6
+Y1D, ED, RHOD = 7, 9, 10
+Y2DD, RHODD = 12, 14
+
+
+def _row(w: int, j: int) -> int:
+    return 3 + 4 * w + j
+
+
 class NumpyPassage:
     """One run of the Rust stepper's scheme in NumPy (``env/src/simulation``).
 
     ``config`` is the nested configuration dict of ``maglev_gym.params(preset, overrides)``.
-    State layout: modal state ``Q[w, n]`` (w = displacement, velocity, acceleration; n = mode),
-    vehicle state ``U[w, dof, k]`` (dof = y1, y2, e; k = vehicle), rail filter ``R[w, k]``;
-    the trial state of a step is ``Q1``, ``U1``, ``R1``.
+    State: the modal state ``Q[w, n]`` (w = displacement, velocity, acceleration; n = mode) and,
+    for the vehicles, one work array ``Z`` (15 x N, rows above) that holds the pseudo-force
+    and the state, so that a vehicle's whole Newmark correction (unbalanced force, K_eq^-1,
+    the increments of u, u', u'' and the scaled norm terms) is one matrix product with a
+    precomputed 15 x 15 matrix. The trial state of a step is ``Q1``, ``Z1``.
     """
 
     def __init__(self, config: Mapping[str, Any]):
@@ -95,11 +112,11 @@ class NumpyPassage:
         self.damping = float(g["damping"])
         modes = int(g["modes"])
         self.modes = modes
-        n = np.arange(1, modes + 1, dtype=float)
-        self.wavenumber = n * math.pi / self.length
+        self.mode_numbers = np.arange(1, modes + 1, dtype=float)
+        self.wavenumber = self.mode_numbers * math.pi / self.length
         kn = self.wavenumber
         self.stiffness = float(g["ei"]) * ((kn * kn) * (kn * kn))
-        self.mid_shape = np.sin(n * math.pi / 2.0)
+        self.mid_shape = np.sin(self.mode_numbers * math.pi / 2.0)
 
         # Newmark constants (solver.rs).
         dt, beta, gamma = float(sol["dt"]), float(sol["beta"]), float(sol["gamma"])
@@ -111,7 +128,12 @@ class NumpyPassage:
         self.a6 = (1.0 - gamma) * dt
         self.a7 = gamma * dt
         self.coef = np.array([1.0, self.a1, self.a0])
+        self.coef_col = self.coef[:, None]
         self.beam_k_eq_inv = 1.0 / (self.a0 * self.mass + self.a1 * self.damping + self.stiffness)
+        # Modal internal force m q'' + c q' + k_n q divided by K_n,eq, as rows over (q, q', q'').
+        self.beam_internal = np.vstack(
+            [self.stiffness, np.full(modes, self.damping), np.full(modes, self.mass)]
+        ) * self.beam_k_eq_inv
         self.tol2 = float(sol["tolerance"]) ** 2
         self.max_iterations = int(sol["max_iterations"])
 
@@ -119,6 +141,8 @@ class NumpyPassage:
         self.count = int(tr["count"])
         self.spacing = float(tr["spacing"])
         self.speed = float(tr["speed_kmh"]) / 3.6
+        # -v^2 kn^2: the mode-shape factor of v^2 u_xx in the total guideway acceleration.
+        self.acc_shape = (-self.speed * self.speed) * (self.wavenumber * self.wavenumber)
         t_end = sol.get("t_end")
         if t_end is None:
             t_end = (self.length + self.count * self.spacing) / self.speed
@@ -134,6 +158,9 @@ class NumpyPassage:
         self.gamma0 = self.i0 / self.h0
         self.inductance = 2.0 * self.p0 * (self.h0 / self.i0) ** 2
         self.e_to_length = self.h0 / self.gamma0
+        self.r0g0 = self.r0 * self.gamma0
+        # Modal load per unit magnet-force factor, divided by K_n,eq: (2/L) p0 / K_n,eq.
+        self.load_scale = (2.0 / self.length) * self.p0 * self.beam_k_eq_inv
 
         # Control law (control.rs).
         self.law = ctl["law"]
@@ -142,33 +169,36 @@ class NumpyPassage:
         kp = float(kp) if kp is not None else 2.0 * float(ctl["zeta"]) * math.sqrt(self.inductance * ki)
         self.kp, self.ki = kp, ki
         self.v_limit = float(ctl["v_max"])
+        zero = dict(kg=0.0, kd=0.0, kv=0.0, ka=0.0, kb=0.0, ki_gap=0.0)
         if self.law == "ems":
             self.outer = self.ems_gains(ctl, kp, ki)
             wavelength = float(ctl["track_wavelength"])
         elif self.law == "gap-feedback":
-            self.outer = dict(kg=float(ctl["kg"]), kd=float(ctl["kd"]), kv=0.0, ka=0.0, kb=0.0, ki_gap=0.0)
+            self.outer = dict(zero, kg=float(ctl["kg"]), kd=float(ctl["kd"]))
             wavelength = 0.0
         elif self.law == "paper":
-            self.outer = dict(kg=0.0, kd=0.0, kv=0.0, ka=0.0, kb=0.0, ki_gap=0.0)
+            self.outer = dict(zero)
             wavelength = 0.0
         else:
             raise ValueError(f"unknown control law {self.law!r}")
         # Rail filter (docs/model.md 5.4; coil.rs rebuild_rail_filter).
-        if wavelength > 0.0:
+        self.filtered = wavelength > 0.0
+        if self.filtered:
             w = 2.0 * math.pi * self.speed / wavelength
-            self.rail_filter = (w * w, math.sqrt(2.0) * w)
-            self.rail_k_eq_inv = 1.0 / (self.a0 + self.a1 * self.rail_filter[1] + self.rail_filter[0])
-        else:
-            self.rail_filter = None
-
-        # Matrices of the law and of the open coil (saturated), [K | C | M] rows for A @ X.
-        self.law_mats = self._matrices(kp, ki, self.outer)
-        zero = dict(kg=0.0, kd=0.0, kv=0.0, ka=0.0, kb=0.0, ki_gap=0.0)
-        self.sat_mats = self._matrices(0.0, 0.0, zero)
+            stiffness, damping = w * w, math.sqrt(2.0) * w
+            k_eq_inv = 1.0 / (self.a0 + self.a1 * damping + stiffness)
+            # correction = k_eq_inv (stiffness rho - (rho_f'' + damping rho_f' + stiffness rho_f))
+            self.rail_drive = k_eq_inv * stiffness
+            self.rail_internal = k_eq_inv * np.array([stiffness, damping, 1.0])
+            self.rail_damping = damping
+        # The magnet-acceleration pseudo-force coefficient ka 2 p0 / (m1 gamma0^2).
         self.ka_coef = self.outer["ka"] * 2.0 * self.p0 / (self.m1 * self.gamma0 * self.gamma0)
-        # e-row difference law - open coil, over X = (u, u', u'') (coil.rs law_voltage_rate).
-        self.law_row_diff = self.law_mats["A"][2] - self.sat_mats["A"][2]
 
+        # Matrices of the law and of the open coil (saturated, docs/model.md 5.6).
+        self.law_mats = self._matrices(kp, ki, self.outer, self.filtered)
+        self.sat_mats = self._matrices(0.0, 0.0, zero, False)
+        # e-row difference law - open coil over (u, u', u'') (coil.rs law_voltage_rate).
+        self.law_row_diff = self.law_mats["A"][2] - self.sat_mats["A"][2]
         self._reset()
 
     # -- derived constants ----------------------------------------------------------------
@@ -192,9 +222,12 @@ class NumpyPassage:
             ki_gap=a0 * big_gamma / c1,
         )
 
-    def _matrices(self, kp: float, ki: float, g: Mapping[str, float]) -> Dict[str, np.ndarray]:
-        """[m_v], [c_v], [k_v] of docs/model.md 4 (vehicle.rs ``matrices_with``), the inverse
-        of [m_v] and of K_eq = a0 [m_v] + a1 [c_v] + [k_v], and A = [k_v | c_v | m_v]."""
+    def _matrices(self, kp: float, ki: float, g: Mapping[str, float], filtered: bool) -> Dict[str, np.ndarray]:
+        """[m_v], [c_v], [k_v] of docs/model.md 4 (vehicle.rs ``matrices_with``), A = [k | c | m],
+        the inverse of [m_v], and the fused correction matrix W (15 x 15) of one vehicle:
+        W @ Z gives the increments of the 12 state rows (Newmark: du, a1 du, a0 du with
+        du = K_eq^-1 (f - A x + rail terms)) and the 3 acceleration-scaled corrections of the
+        convergence norm (docs/model.md 7.3)."""
         acc = g["ka"] / self.m1
         fpf = 2.0 * self.p0 / self.gamma0
         m = np.array(
@@ -216,16 +249,24 @@ class NumpyPassage:
             ]
         )
         k = np.array([[self.kv, -self.kv, -fpf], [-self.kv, self.kv, 0.0], [g["ki_gap"], 0.0, ki]])
-        k_eq = self.a0 * m + self.a1 * c + k
-        return dict(
-            m=m,
-            c=c,
-            k=k,
-            A=np.hstack([k, c, m]),
-            CK=np.hstack([k, c]),
-            m_inv=_inverse(m),
-            k_eq_inv=_inverse(k_eq),
-        )
+        k_eq_inv = _inverse(self.a0 * m + self.a1 * c + k)
+        # Unbalanced force = M_f @ Z: the pseudo-force rows, minus A x, plus (filtered law) the
+        # law's rail terms kI rho_f + kg rho_f' + kd rho_f'' in the e-row.
+        m_f = np.zeros((3, 15))
+        m_f[:, :3] = np.eye(3)
+        for w, mat in enumerate((k, c, m)):
+            for j in range(3):
+                m_f[:, _row(w, j)] = -mat[:, j]
+        if filtered:
+            m_f[2, RHO], m_f[2, RHOD], m_f[2, RHODD] = g["ki_gap"], g["kg"], g["kd"]
+        delta = k_eq_inv @ m_f
+        fused = np.zeros((15, 15))
+        for w in range(3):
+            for j in range(3):
+                fused[_row(w, j) - 3] = self.coef[w] * delta[j]
+        scale = self.a0 * np.array([1.0, 1.0, self.e_to_length])
+        fused[12:] = scale[:, None] * delta
+        return dict(m=m, c=c, k=k, A=np.hstack([k, c, m]), CK=np.hstack([k, c]), m_inv=_inverse(m), W=fused)
 
     # -- state ----------------------------------------------------------------------------
 
@@ -233,14 +274,14 @@ class NumpyPassage:
         n, modes = self.count, self.modes
         self.Q = np.zeros((3, modes))
         self.Q1 = np.zeros((3, modes))
-        self.U = np.zeros((3, 3, n))
-        self.U1 = np.zeros((3, 3, n))
-        self.R = np.zeros((3, n))
-        self.R1 = np.zeros((3, n))
-        # Contact matrix: (u, u_rate, u_acc) under every vehicle = C @ (q, q', q'') (3N x 3 modes).
-        self.C = np.zeros((3 * n, 3 * modes))
+        self.Z = np.zeros((15, n))
+        self.Z1 = np.zeros((15, n))
+        # Contact matrix: (u, u_rate, u_acc, lin) under every vehicle = C @ (q, q', q'') (4N x 3
+        # modes), filled each step by _locate (docs/model.md 3: u = phi q, u_rate = phi q'
+        # + v dphi q, u_acc = phi q'' + 2 v dphi q' - v^2 kn^2 phi q); lin is the part of the
+        # e-row pseudo-force linear in the guideway kinematics.
+        self.C = np.zeros((4 * n, 3 * modes))
         self.on_span = np.zeros(n, dtype=bool)
-        self.contact = np.zeros(3 * n)  # committed u, u_rate, u_acc (rows of N)
         self.saturation = np.zeros(n, dtype=np.int8)
         self._set_gains_per_vehicle()
         self.time = 0.0
@@ -263,24 +304,19 @@ class NumpyPassage:
 
     def _set_gains_per_vehicle(self) -> None:
         """Gains and matrices per vehicle: scalars and shared matrices while every coil is
-        linear; per-vehicle arrays (zero gains, open-coil matrices where saturated) else."""
+        linear; per-vehicle arrays (zero law gains, open-coil matrices where saturated) else."""
+        o = self.outer
         if not self.saturation.any():
             self.any_saturated = False
-            o = self.outer
-            self.g_kg, self.g_kd, self.g_ki, self.g_ka = o["kg"], o["kd"], o["ki_gap"], self.ka_coef
+            self.gains = (o["kg"], o["kd"], o["ki_gap"], self.ka_coef)
             return
         self.any_saturated = True
         linear = (self.saturation == 0).astype(float)
-        o = self.outer
-        self.g_kg = o["kg"] * linear
-        self.g_kd = o["kd"] * linear
-        self.g_ki = o["ki_gap"] * linear
-        self.g_ka = self.ka_coef * linear
+        self.gains = (o["kg"] * linear, o["kd"] * linear, o["ki_gap"] * linear, self.ka_coef * linear)
         sel = (self.saturation != 0)[:, None, None]
         law, sat = self.law_mats, self.sat_mats
-        self.v_A = np.where(sel, sat["A"], law["A"])
+        self.v_W = np.where(sel, sat["W"], law["W"])
         self.v_CK = np.where(sel, sat["CK"], law["CK"])
-        self.v_k_eq_inv = np.where(sel, sat["k_eq_inv"], law["k_eq_inv"])
         self.v_m_inv = np.where(sel, sat["m_inv"], law["m_inv"])
 
     # -- the step -------------------------------------------------------------------------
@@ -288,21 +324,33 @@ class NumpyPassage:
     def _locate(self, t: float) -> None:
         """Positions, on-span flags, mode shapes and slopes under every vehicle at t, written
         into the contact matrix C (iteration.rs ``locate_vehicles``)."""
-        n, modes, v = self.count, self.modes, self.speed
+        n, modes = self.count, self.modes
         x = self.speed * t - self.offsets
         on = (x >= 0.0) & (x <= self.length)
         self.on_span = on
-        theta = np.outer(math.pi * x / self.length, np.arange(1, modes + 1))
-        phi = np.sin(theta) * on[:, None]
-        dphi = (np.cos(theta) * self.wavenumber) * on[:, None]
+        theta = np.multiply.outer(math.pi * x / self.length, self.mode_numbers)
+        phi = np.sin(theta)
+        phi *= on[:, None]
+        dphi = np.cos(theta)
+        dphi *= self.wavenumber * on[:, None]
         c = self.C
+        rate, acc = c[n : 2 * n], c[2 * n : 3 * n]
         c[:n, :modes] = phi
-        c[n : 2 * n, :modes] = v * dphi
-        c[n : 2 * n, modes : 2 * modes] = phi
-        c[2 * n :, :modes] = (-v * v) * (phi * (self.wavenumber * self.wavenumber))
-        c[2 * n :, modes : 2 * modes] = (2.0 * v) * dphi
-        c[2 * n :, 2 * modes :] = phi
-        self.phi = phi
+        rate[:, :modes] = self.speed * dphi
+        rate[:, modes : 2 * modes] = phi
+        acc[:, :modes] = phi * self.acc_shape
+        acc[:, modes : 2 * modes] = (2.0 * self.speed) * dphi
+        acc[:, 2 * modes :] = phi
+        # The law's pseudo-force terms linear in the kinematics (iteration.rs pseudo_force):
+        # filtered, R0 gamma0 (r' - u'); else (R0 gamma0 - kg)(r' - u') - kd (r'' - u'')
+        # - kI (r - u), with the gains per vehicle (zero where saturated).
+        if self.filtered:
+            np.multiply(rate, -self.r0g0, out=c[3 * n :])
+        else:
+            kg, kd, ki_gap, _ = self.gains
+            col = (lambda a: a[:, None]) if self.any_saturated else (lambda a: a)
+            c[3 * n :] = (-(self.r0g0 - col(kg))) * rate + col(kd) * acc + col(ki_gap) * c[:n]
+        self.load = phi * self.load_scale
 
     def _predict(self, s: np.ndarray, d: np.ndarray) -> None:
         """Newmark predictor with zero increment, rows (u, u', u'') (solver.rs ``predict``)."""
@@ -311,86 +359,87 @@ class NumpyPassage:
         d[1] = s[1] + self.a6 * s[2] + self.a7 * a_new
         d[2] = a_new
 
-    def _pseudo_force(self, u: np.ndarray, rail: np.ndarray, contact: np.ndarray) -> np.ndarray:
-        """{f_v} of docs/model.md 4 for every vehicle (iteration.rs ``pseudo_force``), 3 x N;
-        zero law gains where a coil is saturated."""
-        n = self.count
-        cu, cur, cua = contact[:n], contact[n : 2 * n], contact[2 * n :]
-        y1, e = u[0, 0], u[0, 2]
-        y1d, ed = u[1, 0], u[1, 2]
-        gap_dev = y1 - cu
-        gap_rate = y1d - cur
-        ratio = e / self.gamma0
-        f = np.empty((3, n))
-        f[0] = -self.p0 * (ratio * ratio)
-        f[1] = 0.0
-        coil = -self.r0 * (gap_dev * ed + gap_rate * e)
-        r0g0 = self.r0 * self.gamma0
-        if self.rail_filter is not None:
-            f3 = r0g0 * (-cur) + self.g_kg * rail[1] + self.g_kd * rail[2] + self.g_ki * rail[0] + coil
+    def _iterate(self) -> float:
+        """One iteration of the partitioned scheme on the trial state (Simulation::step's
+        loop body): guideway kinematics, rail filter, vehicles, guideway modes; returns the
+        squared acceleration-equivalent norm of the corrections (docs/model.md 7)."""
+        n, z, q1 = self.count, self.Z1, self.Q1
+        contact = self.C @ q1.reshape(-1)
+        self.contact = contact
+        cu = contact[:n]
+        if self.filtered:
+            # rho_f'' + 2 zeta omega_f rho_f' + omega_f^2 rho_f = omega_f^2 rho, rho = u_d - r.
+            d = self.rail_drive * cu - self.rail_internal @ z[RHO::4]
+            z[RHO::4] += self.coef_col * d
+        # Pseudo-force (iteration.rs pseudo_force) into rows F1, F3.
+        e, ed = z[E], z[ED]
+        np.multiply(e, e, out=z[F1])
+        z[F1] *= -self.p0 / (self.gamma0 * self.gamma0)
+        gap_dev = z[Y1] - cu
+        gap_rate = z[Y1D] - contact[n : 2 * n]
+        # coil = -R0 ((h - h0) e' + h' e); ka term ka (2 p0 / (m1 gamma0^2)) e e'.
+        f3 = z[F3]
+        np.multiply(self.gains[3] * e - self.r0 * gap_dev, ed, out=f3)
+        f3 -= self.r0 * (gap_rate * e)
+        f3 += contact[3 * n :]
+        # Vehicle corrections: unbalanced force, K_eq^-1, increments, norm terms (one product).
+        if self.any_saturated:
+            out = np.einsum("kij,jk->ik", self.v_W, z)
         else:
-            f3 = (r0g0 - self.g_kg) * (-cur) - self.g_kd * (-cua) - self.g_ki * (-cu) + coil
-        f[2] = f3 + (self.g_ka * e) * ed
+            out = self.law_mats["W"] @ z
+        z[3:] += out[:12]
+        s = out[12:].reshape(-1)
+        norm2 = s @ s
+        # Magnet forces at the corrected state, their modal loads and the mode corrections.
+        ratio = 1.0 - z[E] / self.gamma0
+        ratio *= ratio
+        d = ratio @ self.load - (self.beam_internal * q1).sum(axis=0)
+        q1 += self.coef_col * d
+        d *= self.a0
+        return float(norm2 + d @ d)
+
+    def _pseudo_force(self, gains: tuple) -> np.ndarray:
+        """{f_v} of docs/model.md 4 at the committed state with the law gains ``gains`` (kg, kd,
+        kI, ka coefficient), written out term by term (iteration.rs ``pseudo_force``)."""
+        n, z, c = self.count, self.Z, self.contact
+        kg, kd, ki_gap, ka = gains
+        cu, cur, cua = c[:n], c[n : 2 * n], c[2 * n : 3 * n]
+        e, ed = z[E], z[ED]
+        coil = -self.r0 * ((z[Y1] - cu) * ed + (z[Y1D] - cur) * e)
+        if self.filtered:
+            f3 = self.r0g0 * (-cur) + kg * z[RHOD] + kd * z[RHODD] + ki_gap * z[RHO] + coil
+        else:
+            f3 = (self.r0g0 - kg) * (-cur) - kd * (-cua) - ki_gap * (-cu) + coil
+        f = np.zeros((3, n))
+        f[0] = -self.p0 * (e / self.gamma0) ** 2
+        f[2] = f3 + (ka * e) * ed
         return f
 
-    def _correct_vehicles(self) -> float:
-        """Unbalanced force and Newmark correction of every vehicle (iteration.rs
-        ``correct_vehicles``); the magnet forces at the corrected state; returns the squared
-        acceleration-equivalent norm of the corrections."""
-        u1 = self.U1
-        f = self._pseudo_force(u1, self.R1, self.contact)
-        x = u1.reshape(9, self.count)
-        if self.any_saturated:
-            unbalanced = f - np.einsum("kij,jk->ik", self.v_A, x)
-            delta = np.einsum("kij,jk->ik", self.v_k_eq_inv, unbalanced)
-        else:
-            unbalanced = f - self.law_mats["A"] @ x
-            delta = self.law_mats["k_eq_inv"] @ unbalanced
-        u1 += self.coef[:, None, None] * delta
-        delta[2] *= self.e_to_length
-        scaled = (self.a0 * delta).reshape(-1)
-        ratio = 1.0 - u1[0, 2] / self.gamma0
-        self.force = self.p0 * (ratio * ratio)
-        return float(scaled @ scaled)
-
-    def _correct_guideway(self) -> float:
-        """Unbalanced modal force and correction of every mode (``correct_guideway``)."""
-        q1 = self.Q1
-        p = (2.0 / self.length) * (self.force @ self.phi)
-        unbalanced = p - (self.mass * q1[2] + self.damping * q1[1] + self.stiffness * q1[0])
-        d = unbalanced * self.beam_k_eq_inv
-        q1 += self.coef[:, None] * d
-        d *= self.a0
-        return float(d @ d)
-
-    def _correct_rail_filter(self) -> None:
-        stiffness, damping = self.rail_filter
-        r1 = self.R1
-        rho = self.contact[: self.count]
-        d = (stiffness * rho - (r1[2] + damping * r1[1] + stiffness * r1[0])) * self.rail_k_eq_inv
-        r1 += self.coef[:, None] * d
+    def _state(self, rows: int) -> np.ndarray:
+        """(u; u'; u'') of the committed state, the first ``rows`` // 3 of them, (rows x N)."""
+        z = self.Z
+        return np.vstack([z[_row(w, 0) : _row(w, 3)] for w in range(rows // 3)])
 
     def _refresh_accelerations(self) -> None:
         """u'' = [m_v]^-1 (f - [c_v] u' - [k_v] u) at the committed state, every vehicle."""
-        u = self.U
-        f = self._pseudo_force(u, self.R, self.contact)
-        x = u[:2].reshape(6, self.count)
+        f = self._pseudo_force(self.gains)
+        x = self._state(6)
         if self.any_saturated:
-            rhs = f - np.einsum("kij,jk->ik", self.v_CK, x)
-            u[2] = np.einsum("kij,jk->ik", self.v_m_inv, rhs)
+            acc = np.einsum("kij,jk->ik", self.v_m_inv, f - np.einsum("kij,jk->ik", self.v_CK, x))
         else:
-            u[2] = self.law_mats["m_inv"] @ (f - self.law_mats["CK"] @ x)
+            acc = self.law_mats["m_inv"] @ (f - self.law_mats["CK"] @ x)
+        self.Z[_row(2, 0) : _row(2, 3)] = acc
 
     def _gap(self) -> np.ndarray:
-        return self.h0 + self.U[0, 0] - self.contact[: self.count]
+        return self.h0 + self.Z[Y1] - self.contact[: self.count]
 
     def _voltage(self, gap: np.ndarray) -> np.ndarray:
         """V = R0 h gamma - Gamma0 e' (docs/model.md 5.5)."""
-        return self.r0 * gap * (self.gamma0 - self.U[0, 2]) - self.inductance * self.U[1, 2]
+        return self.r0 * gap * (self.gamma0 - self.Z[E]) - self.inductance * self.Z[ED]
 
     def _apply_support_kinks(self, was_on: np.ndarray, u_rate_old: np.ndarray) -> bool:
         """docs/model.md 5.8: e' jumps by -kd [h'] / Gamma0 where a vehicle crossed a support."""
-        kd = 0.0 if self.rail_filter is not None else self.outer["kd"]
+        kd = 0.0 if self.filtered else self.outer["kd"]
         if kd == 0.0:
             return False
         crossed = self.on_span != was_on
@@ -398,7 +447,7 @@ class NumpyPassage:
             return False
         n = self.count
         jump = -(self.contact[n : 2 * n] - u_rate_old)
-        self.U[1, 2] -= np.where(crossed, kd * jump / self.inductance, 0.0)
+        self.Z[ED] -= np.where(crossed, kd * jump / self.inductance, 0.0)
         self._refresh_accelerations()
         return True
 
@@ -414,7 +463,7 @@ class NumpyPassage:
         held_step = ~linear & (voltage != target)
         jump = np.where(enter, np.copysign(limit, voltage) - voltage, np.where(held_step, target - voltage, 0.0))
         stepped = enter | held_step
-        self.U[1, 2] -= np.where(stepped, jump / self.inductance, 0.0)
+        self.Z[ED] -= np.where(stepped, jump / self.inductance, 0.0)
         new_side = side.copy()
         new_side[enter] = np.where(voltage[enter] > 0.0, 1, -1)
         release = np.zeros_like(enter)
@@ -432,14 +481,10 @@ class NumpyPassage:
     def _law_voltage_rate(self) -> np.ndarray:
         """V' the law would command at the committed state: the law's e-row minus the open
         coil's (coil.rs ``law_voltage_rate``)."""
-        saved = (self.g_kg, self.g_kd, self.g_ki, self.g_ka)
         o = self.outer
-        self.g_kg, self.g_kd, self.g_ki, self.g_ka = o["kg"], o["kd"], o["ki_gap"], self.ka_coef
-        f_law = self._pseudo_force(self.U, self.R, self.contact)[2]
-        self.g_kg, self.g_kd, self.g_ki, self.g_ka = 0.0, 0.0, 0.0, 0.0
-        f_open = self._pseudo_force(self.U, self.R, self.contact)[2]
-        self.g_kg, self.g_kd, self.g_ki, self.g_ka = saved
-        return f_open - f_law + self.law_row_diff @ self.U.reshape(9, self.count)
+        f_law = self._pseudo_force((o["kg"], o["kd"], o["ki_gap"], self.ka_coef))[2]
+        f_open = self._pseudo_force((0.0, 0.0, 0.0, 0.0))[2]
+        return f_open - f_law + self.law_row_diff @ self._state(9)
 
     def _fail(self, status: str, vehicle: Optional[int], reason: str) -> None:
         self.status = status
@@ -452,20 +497,15 @@ class NumpyPassage:
         n = self.count
         t1 = (self.step_index + 1) * self.dt
         was_on = self.on_span
-        u_rate_old = self.contact[n : 2 * n].copy()
+        u_rate_old = self.contact[n : 2 * n]
         self._locate(t1)
         self._predict(self.Q, self.Q1)
-        self._predict(self.U.reshape(3, 3 * n), self.U1.reshape(3, 3 * n))
-        self._predict(self.R, self.R1)
-        q1flat = self.Q1.reshape(-1)
+        self._predict(self.Z[3:].reshape(3, 4 * n), self.Z1[3:].reshape(3, 4 * n))
         converged = False
         norm2 = 0.0
         for _ in range(self.max_iterations):
             self.iterations += 1
-            self.contact = self.C @ q1flat
-            if self.rail_filter is not None:
-                self._correct_rail_filter()
-            norm2 = self._correct_vehicles() + self._correct_guideway()
+            norm2 = self._iterate()
             if not math.isfinite(norm2):
                 break
             if norm2 <= self.tol2:
@@ -473,8 +513,7 @@ class NumpyPassage:
                 break
         # Commit t + dt.
         self.Q, self.Q1 = self.Q1, self.Q
-        self.U, self.U1 = self.U1, self.U
-        self.R, self.R1 = self.R1, self.R
+        self.Z, self.Z1 = self.Z1, self.Z
         self.time = t1
         self.step_index += 1
         self.contact = self.C @ self.Q.reshape(-1)
@@ -496,7 +535,7 @@ class NumpyPassage:
 
     def _observe(self, gap: np.ndarray, voltage: np.ndarray) -> None:
         """Running maxima and the levitation check (observe.rs ``observe``)."""
-        np.maximum(self.a_v_max, np.abs(self.U[2, 1]), out=self.a_v_max)
+        np.maximum(self.a_v_max, np.abs(self.Z[Y2DD]), out=self.a_v_max)
         self.a_g_max = max(self.a_g_max, abs(float(self.mid_shape @ self.Q[2])))
         self.u_mid_max = max(self.u_mid_max, abs(float(self.mid_shape @ self.Q[0])))
         bad = ~((gap > 0.0) & (gap < 2.0 * self.h0))
@@ -544,9 +583,14 @@ class NumpyPassage:
 # -- comparison and timing ------------------------------------------------------------------
 
 
+def _failure_key(summary: Mapping[str, Any]) -> Optional[tuple]:
+    f = summary.get("failure")
+    return None if f is None else (round(f["time"] / 1e-9), f["vehicle"])
+
+
 def compare(numpy_summary: Mapping[str, Any], rust_summary: Mapping[str, Any], tolerance: float) -> Dict[str, Any]:
     """Relative differences of the :data:`COMPARED` figures and whether they all agree within
-    ``tolerance`` with equal status, step count and iteration count."""
+    ``tolerance`` with equal status, step count, iteration count and failure (time, vehicle)."""
     rows = []
     ok = True
     for key in COMPARED:
@@ -563,31 +607,34 @@ def compare(numpy_summary: Mapping[str, Any], rust_summary: Mapping[str, Any], t
         "steps": numpy_summary["steps"] == rust_summary["steps"],
         "iterations": round(numpy_summary["mean_iterations"] * numpy_summary["steps"])
         == round(rust_summary["mean_iterations"] * rust_summary["steps"]),
+        "failure": _failure_key(numpy_summary) == _failure_key(rust_summary),
     }
     ok = ok and all(same.values())
     worst = max((r["rel_diff"] for r in rows if r["rel_diff"] is not None), default=0.0)
     return dict(rows=rows, same=same, worst_rel_diff=worst, agree=ok, tolerance=tolerance)
 
 
-def time_numpy(config: Mapping[str, Any], repeat: int) -> tuple:
-    times, summary = [], None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        summary = NumpyPassage(config).run()
-        times.append(time.perf_counter() - t0)
-    return times, summary
-
-
-def time_rust(preset: str, overrides: Mapping[str, Any], repeat: int) -> tuple:
+def time_both(preset: str, overrides: Mapping[str, Any], config: Mapping[str, Any], repeat: int, rust_repeat: int) -> tuple:
+    """Interleaved timing, so that both see the same load of a shared machine: ``repeat``
+    rounds of one NumPy passage and ``rust_repeat / repeat`` Rust passages
+    (``maglev_gym.simulate``, after one warm-up). Returns (numpy times, numpy summary, Rust
+    times, Rust summary) in seconds."""
     import maglev_gym
 
-    summary = maglev_gym.simulate(preset, overrides)  # warm-up
-    times = []
+    rust_summary = maglev_gym.simulate(preset, overrides)  # warm-up
+    per_round = max(1, math.ceil(rust_repeat / repeat))
+    np_times: List[float] = []
+    rs_times: List[float] = []
+    np_summary: Dict[str, Any] = {}
     for _ in range(repeat):
         t0 = time.perf_counter()
-        maglev_gym.simulate(preset, overrides)
-        times.append(time.perf_counter() - t0)
-    return times, summary
+        np_summary = NumpyPassage(config).run()
+        np_times.append(time.perf_counter() - t0)
+        for _ in range(per_round):
+            t0 = time.perf_counter()
+            maglev_gym.simulate(preset, overrides)
+            rs_times.append(time.perf_counter() - t0)
+    return np_times, np_summary, rs_times, rust_summary
 
 
 def parse_value(text: str) -> Any:
@@ -609,8 +656,8 @@ def main(argv: Optional[List[str]] = None) -> int:
         help="control law (all: ems, then gap-feedback; default all)",
     )
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override, e.g. train.count=6")
-    p.add_argument("--repeat", type=int, default=3, help="NumPy passages per law (median reported)")
-    p.add_argument("--rust-repeat", type=int, default=50, help="Rust passages per law (median reported)")
+    p.add_argument("--repeat", type=int, default=3, help="NumPy passages per law (best and median reported)")
+    p.add_argument("--rust-repeat", type=int, default=50, help="Rust passages per law, interleaved with the NumPy ones")
     p.add_argument("--tolerance", type=float, default=1e-6, help="largest relative difference accepted")
     p.add_argument("--quick", action="store_true", help="one NumPy passage and 10 Rust passages per law")
     p.add_argument("--json", default=None, help="also write the results as JSON")
@@ -639,10 +686,11 @@ def main(argv: Optional[List[str]] = None) -> int:
         overrides = dict(base)
         overrides.setdefault("control.law", law)
         config = maglev_gym.params(args.preset, overrides)
-        np_times, np_summary = time_numpy(config, args.repeat)
-        rs_times, rs_summary = time_rust(args.preset, overrides, args.rust_repeat)
-        np_ms = statistics.median(np_times) * 1e3
-        rs_ms = statistics.median(rs_times) * 1e3
+        np_times, np_summary, rs_times, rs_summary = time_both(
+            args.preset, overrides, config, args.repeat, args.rust_repeat
+        )
+        np_ms, rs_ms = min(np_times) * 1e3, min(rs_times) * 1e3
+        np_med, rs_med = statistics.median(np_times) * 1e3, statistics.median(rs_times) * 1e3
         cmp = compare(np_summary, rs_summary, args.tolerance)
         all_agree = all_agree and cmp["agree"]
         steps = rs_summary["steps"]
@@ -652,20 +700,20 @@ def main(argv: Optional[List[str]] = None) -> int:
             f"{steps} steps, {rs_summary['mean_iterations']:.3f} iterations per step (Rust), "
             f"{np_summary['mean_iterations']:.3f} (NumPy)"
         )
-        print("| implementation | ms per passage (median) | min | runs | us per step |")
+        print("| implementation | ms per passage (best) | median | runs | us per step (best) |")
         print("|---|---|---|---|---|")
         print(
-            f"| NumPy {np.__version__} (vectorised) | {np_ms:.1f} | {min(np_times) * 1e3:.1f} | "
+            f"| NumPy {np.__version__} (vectorised) | {np_ms:.1f} | {np_med:.1f} | "
             f"{len(np_times)} | {np_ms * 1e3 / steps:.1f} |"
         )
         print(
-            f"| Rust (maglev_gym.simulate) | {rs_ms:.3f} | {min(rs_times) * 1e3:.3f} | "
+            f"| Rust (maglev_gym.simulate) | {rs_ms:.3f} | {rs_med:.3f} | "
             f"{len(rs_times)} | {rs_ms * 1e3 / steps:.3f} |"
         )
         ratio = np_ms / rs_ms
         print(
-            f"\nratio NumPy / Rust: {ratio:.0f}x (issue 9 target: >= 400x; "
-            f"{'met' if ratio >= 400 else 'not met'}; min/min {min(np_times) / min(rs_times):.0f}x)"
+            f"\nratio NumPy / Rust (best / best): {ratio:.0f}x (issue 9 target: >= 400x: "
+            f"{'met' if ratio >= 400 else 'not met'}); median / median {np_med / rs_med:.0f}x"
         )
         print("\n| figure | NumPy | Rust | relative difference |")
         print("|---|---|---|---|")
@@ -684,8 +732,10 @@ def main(argv: Optional[List[str]] = None) -> int:
                 overrides=overrides,
                 steps=steps,
                 numpy_ms=np_ms,
+                numpy_median_ms=np_med,
                 numpy_times_s=np_times,
                 rust_ms=rs_ms,
+                rust_median_ms=rs_med,
                 rust_times_s=rs_times,
                 ratio=ratio,
                 comparison=cmp,
