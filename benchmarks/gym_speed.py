@@ -1,17 +1,32 @@
 #!/usr/bin/env python3
-"""Speed of the Maglev-v0 Gymnasium environments, with Gymnasium's CartPole as the yardstick.
+"""Speed of the Maglev-v0 Gymnasium environments and the Rust core, each beside its yardstick
+measured in the same run, in one table with issue 9's targets.
 
     python benchmarks/gym_speed.py [--seconds 3] [--num-envs 64] [--json OUT]
+                                   [--quick] [--no-numpy] [--no-reset] [--criterion DIR]
 
 Measures, in one run on this machine:
-- CartPole-v1 through ``gymnasium.make`` (steps/s);
+- CartPole-v1 through ``gymnasium.make`` with random actions (steps/s): the yardstick of the
+  environment rows;
 - Maglev-v0 through ``gymnasium.make`` (the single environment with Gymnasium's default
-  wrappers), zero-cost constant actions and random actions (steps/s);
+  wrappers), a constant action and random actions (each random action changes the gains);
 - the native vector environment (``make_vec(..., vectorization_mode="vector_entry_point")``,
-  64 environments, next-step autoreset), env-steps/s;
-- Gymnasium's SyncVectorEnv over the single environment, for comparison.
+  ``--num-envs`` environments, next-step autoreset), constant and random actions, env-steps/s;
+- Gymnasium's SyncVectorEnv over the single environment, for comparison;
+- one Section 5.2 passage through ``maglev_gym.simulate`` (ms, best of runs) beside the NumPy
+  implementation of the same scheme (``benchmarks/numpy_reference.py``, agreement checked;
+  ``--no-numpy`` skips it);
+- ``env.reset`` with ``irregularity="psd"`` (a new profile per episode: distinct seeds) beside
+  the reset on the smooth guideway (``--no-reset`` skips both);
+- the criterion figures of the last ``cargo bench -p maglev-benchmarks`` run, when its
+  ``criterion/`` folder is found (``--criterion DIR``; default ``$CARGO_TARGET_DIR/criterion`` or
+  ``target/criterion``), with the date of that run: they are not measured by this script.
 Each environment step of Maglev-v0 is one control period (10 ms = 10 Newmark steps by default).
-Targets from the issue: single >= 30,000 steps/s, vector (64) >= 60,000 env-steps/s.
+
+Targets (issue 9): Maglev-v0 random >= 60k steps/s and >= 0.4x CartPole-v1; the native vector
+env of 64, random actions, >= 200k env-steps/s on 2 cores and >= 1.3x CartPole-v1; a passage
+<= 2.0 ms on one core (criterion) and >= 400x the NumPy speed; a psd reset < 1 ms. The
+2040-run database (<= 3 s) is timed by ``bash benchmarks/trainer_speed.sh``.
 """
 
 from __future__ import annotations
@@ -20,12 +35,17 @@ import argparse
 import json
 import os
 import platform
+import sys
 import time
+from pathlib import Path
+from typing import Any, Dict, List, Optional
 
 import gymnasium as gym
 import numpy as np
 
 import maglev_gym  # noqa: F401  (registers Maglev-v0)
+
+HERE = Path(__file__).resolve().parent
 
 
 def bench_single(env_id: str, seconds: float, action_fn, **kwargs) -> float:
@@ -78,25 +98,194 @@ def bench_vector(envs, seconds: float, random_actions: bool) -> float:
     return steps / (now - t0)
 
 
+def bench_reset(seconds: float, irregularity: str) -> Dict[str, float]:
+    """ms per ``env.reset(seed=i)`` with a new seed each time (a new profile for ``psd``):
+    best and mean over at least 5 resets and ``seconds`` s."""
+    env = gym.make("Maglev-v0", irregularity=irregularity)
+    env.reset(seed=10_000)  # warm-up
+    times: List[float] = []
+    start = time.perf_counter()
+    seed = 0
+    while len(times) < 5 or time.perf_counter() - start < seconds:
+        t0 = time.perf_counter()
+        env.reset(seed=seed)
+        times.append(time.perf_counter() - t0)
+        seed += 1
+    env.close()
+    return dict(best_ms=min(times) * 1e3, mean_ms=float(np.mean(times)) * 1e3, resets=len(times))
+
+
+def bench_passage(seconds: float, numpy_repeat: int) -> Dict[str, Any]:
+    """The Section 5.2 passage by ``maglev_gym.simulate`` beside the NumPy implementation of the
+    same scheme (``numpy_reference.py``), interleaved; best of runs; agreement checked."""
+    sys.path.insert(0, str(HERE))
+    import numpy_reference as ref
+
+    config = maglev_gym.params("resonance", {})
+    rust_repeat = max(10, int(seconds / 0.005))
+    np_times, np_summary, rs_times, rs_summary = ref.time_both("resonance", {}, config, numpy_repeat, rust_repeat)
+    cmp = ref.compare(np_summary, rs_summary, 1e-6)
+    return dict(
+        rust_ms=min(rs_times) * 1e3,
+        numpy_ms=min(np_times) * 1e3,
+        rust_runs=len(rs_times),
+        numpy_runs=len(np_times),
+        agree=cmp["agree"],
+        worst_rel_diff=cmp["worst_rel_diff"],
+    )
+
+
+def rust_passage_only(seconds: float) -> float:
+    maglev_gym.simulate("resonance")
+    best = float("inf")
+    start = time.perf_counter()
+    runs = 0
+    while runs < 10 or time.perf_counter() - start < seconds:
+        t0 = time.perf_counter()
+        maglev_gym.simulate("resonance")
+        best = min(best, time.perf_counter() - t0)
+        runs += 1
+    return best * 1e3
+
+
+def read_criterion(folder: Optional[str]) -> List[Dict[str, Any]]:
+    """The criterion estimates of the passage benchmarks under ``folder`` (if any)."""
+    candidates = [folder] if folder else []
+    if not folder:
+        if os.environ.get("CARGO_TARGET_DIR"):
+            candidates.append(os.path.join(os.environ["CARGO_TARGET_DIR"], "criterion"))
+        candidates.append(str(HERE.parent / "target" / "criterion"))
+    rows = []
+    for c in candidates:
+        base = Path(c)
+        if not base.is_dir():
+            continue
+        for est in sorted(base.glob("*/new/estimates.json")):
+            data = json.loads(est.read_text())
+            rows.append(
+                dict(
+                    name=est.parent.parent.name,
+                    median_ms=data["median"]["point_estimate"] / 1e6,
+                    date=time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime(est.stat().st_mtime)),
+                    path=str(est),
+                )
+            )
+        if rows:
+            break
+    return rows
+
+
+def fmt_rate(x: float) -> str:
+    return f"{x / 1e3:,.1f}k"
+
+
+def table(results: Dict[str, Any], num_envs: int) -> str:
+    cp = results["cartpole_make_steps_per_s"]
+    rows = []
+
+    def env_row(name, key, target_abs=None, target_ratio=None, unit="steps/s"):
+        x = results[key]
+        ratio = x / cp
+        met = []
+        if target_abs is not None:
+            met.append(x >= target_abs)
+        if target_ratio is not None:
+            met.append(ratio >= target_ratio)
+        rows.append(
+            [
+                name,
+                f"{fmt_rate(x)} {unit}",
+                f"CartPole-v1 {fmt_rate(cp)} steps/s",
+                f"{ratio:.2f}x",
+                f">= {target_ratio}x" if target_ratio is not None else "-",
+                f">= {fmt_rate(target_abs)}" if target_abs is not None else "-",
+                ("yes" if all(met) else "no") if met else "-",
+            ]
+        )
+
+    rows.append(["CartPole-v1, gymnasium.make, random actions", f"{fmt_rate(cp)} steps/s", "(yardstick)", "1x", "-", "-", "-"])
+    env_row("Maglev-v0, gymnasium.make, constant action", "maglev_make_steps_per_s_constant_action")
+    env_row("Maglev-v0, gymnasium.make, random actions", "maglev_make_steps_per_s_random_action", 60e3, 0.4)
+    is64 = num_envs == 64
+    env_row(
+        f"native vector env ({num_envs}), constant action",
+        "maglev_vector_env_steps_per_s_constant_action",
+        unit="env-steps/s",
+    )
+    env_row(
+        f"native vector env ({num_envs}), random actions",
+        "maglev_vector_env_steps_per_s_random_action",
+        200e3 if is64 else None,
+        1.3 if is64 else None,
+        unit="env-steps/s",
+    )
+    env_row(f"SyncVectorEnv ({num_envs}), random actions", "maglev_sync_vector_env_steps_per_s", unit="env-steps/s")
+    if "passage_rust_ms" in results:
+        rs = results["passage_rust_ms"]
+        if "passage_numpy_ms" in results:
+            npm = results["passage_numpy_ms"]
+            ratio = npm / rs
+            agree = "agree" if results["passage_agree"] else "DISAGREE"
+            rows.append(
+                [
+                    "Section 5.2 passage, maglev_gym.simulate (best)",
+                    f"{rs:.2f} ms",
+                    f"NumPy, same scheme {npm:.0f} ms ({agree}, {results['passage_worst_rel_diff']:.0e})",
+                    f"{ratio:.0f}x",
+                    ">= 400x",
+                    "<= 2.0 ms (criterion)",
+                    "yes" if (ratio >= 400 and rs <= 2.0) else "no",
+                ]
+            )
+        else:
+            rows.append(
+                ["Section 5.2 passage, maglev_gym.simulate (best)", f"{rs:.2f} ms", "-", "-", "-", "<= 2.0 ms (criterion)", "yes" if rs <= 2.0 else "no"]
+            )
+    if "reset_psd_best_ms" in results:
+        psd, smooth = results["reset_psd_best_ms"], results["reset_smooth_best_ms"]
+        rows.append(
+            [
+                'env.reset, irregularity="psd", new seed (best / mean)',
+                f"{psd:.3f} / {results['reset_psd_mean_ms']:.3f} ms",
+                f"smooth reset {smooth:.3f} / {results['reset_smooth_mean_ms']:.3f} ms",
+                f"{psd / smooth:.0f}x",
+                "-",
+                "< 1 ms",
+                "yes" if results["reset_psd_mean_ms"] < 1.0 else "no",
+            ]
+        )
+    for c in results.get("criterion", []):
+        target = "<= 2.0 ms" if c["name"] == "section_5_2_passage_ems" else "-"
+        met = ("yes" if c["median_ms"] <= 2.0 else "no") if target != "-" else "-"
+        rows.append([f"criterion {c['name']} (median, run of {c['date']})", f"{c['median_ms']:.3f} ms", "-", "-", "-", target, met])
+    head = ["figure", "measured", "yardstick (same run)", "ratio", "target ratio", "target", "met"]
+    out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    out += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(out)
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--seconds", type=float, default=3.0, help="duration of each measurement")
     p.add_argument("--num-envs", type=int, default=64)
     p.add_argument("--json", default=None, help="also write the figures as JSON")
+    p.add_argument("--quick", action="store_true", help="1 s per measurement, one NumPy passage")
+    p.add_argument("--no-numpy", action="store_true", help="skip the NumPy yardstick of the passage")
+    p.add_argument("--no-reset", action="store_true", help="skip the reset timings")
+    p.add_argument("--criterion", default=None, help="criterion folder of a cargo bench run to include")
     args = p.parse_args()
-    s = args.seconds
+    s = 1.0 if args.quick and args.seconds == 3.0 else args.seconds
     zero2 = np.zeros(2, dtype=np.float32)
-    results = {
+    load = os.getloadavg()
+    results: Dict[str, Any] = {
         "machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores",
         "python": platform.python_version(),
         "gymnasium": gym.__version__,
+        "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+        "load_average_start": [round(x, 2) for x in load],
     }
-    results["cartpole_make_steps_per_s"] = bench_single(
-        "CartPole-v1", s, lambda e: e.action_space.sample()
-    )
-    results["maglev_make_steps_per_s_constant_action"] = bench_single(
-        "Maglev-v0", s, lambda e: zero2
-    )
+    results["cartpole_make_steps_per_s"] = bench_single("CartPole-v1", s, lambda e: e.action_space.sample())
+    results["maglev_make_steps_per_s_constant_action"] = bench_single("Maglev-v0", s, lambda e: zero2)
     results["maglev_make_steps_per_s_random_action"] = bench_single(
         "Maglev-v0", s, lambda e: e.action_space.sample()
     )
@@ -116,9 +305,23 @@ def main() -> None:
         random_actions=True,
     )
     results["num_envs"] = args.num_envs
-    width = max(len(k) for k in results)
-    for k, v in results.items():
-        print(f"{k:<{width}}  {v:>12,.0f}" if isinstance(v, float) else f"{k:<{width}}  {v}")
+    if args.no_numpy:
+        results["passage_rust_ms"] = rust_passage_only(s)
+    else:
+        passage = bench_passage(s, 1 if args.quick else 3)
+        results.update({f"passage_{k}": v for k, v in passage.items()})
+    if not args.no_reset:
+        for kind in ("psd", "smooth"):
+            r = bench_reset(min(s, 2.0), "psd" if kind == "psd" else "none")
+            results.update({f"reset_{kind}_{k}": v for k, v in r.items()})
+    results["criterion"] = read_criterion(args.criterion)
+    load = os.getloadavg()
+    results["load_average_end"] = [round(x, 2) for x in load]
+    print(
+        f"# Speed, {results['date']}, {results['machine']}, Python {results['python']}, gymnasium "
+        f"{results['gymnasium']}, load average {results['load_average_start']} -> {results['load_average_end']}"
+    )
+    print(table(results, args.num_envs))
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(results, fh, indent=2)

@@ -18,12 +18,14 @@ the package gets:
    (``gym.make_vec("Maglev-v0", num_envs=n, vectorization_mode="vector_entry_point")``, default
    options, random actions from a pool of 16 batches, next-step autoreset), env-steps/s.
 
-Each point is the best of repeated runs (at least ``--min-time`` s of runs, at least 2 runs:
-the best is the least disturbed on a shared machine). The exponent b of y = a x^b is the
+Each point is the best of repeated runs: ``--rounds`` passes over each sweep (a burst of load
+on a shared machine then hits one pass, not one point), each point timed for at least
+``--min-time / --rounds`` s and 2 runs per pass (``--env-seconds / --rounds`` for the vector
+env); the best is the least disturbed. The exponent b of y = a x^b is the
 least-squares slope of log y on log x over the sweep. The Markdown table goes to stdout (and
 ``--out-md``), the three-panel log-log figure to ``--out-png`` (matplotlib). ``--quick``
-(about 20 s) thins the sweeps and shortens every measurement; the default run takes about
-1-2 minutes on 2 cores.
+(about 10 s) thins the sweeps and measures each point once, briefly; the default run takes
+about 1.5 minutes on 2 cores.
 """
 
 from __future__ import annotations
@@ -71,28 +73,38 @@ def best_time(fn, min_time: float, min_runs: int = 2, max_runs: int = 200) -> tu
     return min(times), len(times), result
 
 
-def sweep_passages(key: str, values: Sequence[int], base: Dict[str, Any], min_time: float) -> List[Dict[str, Any]]:
+def sweep_passages(key: str, values: Sequence[int], min_time: float, rounds: int) -> List[Dict[str, Any]]:
+    """One passage of ``resonance`` with ``key`` = each of ``values``: ``rounds`` passes over
+    the sweep (so that a burst of load on a shared machine hits one pass, not one point), each
+    point timed for ``min_time / rounds`` s per pass; the best time over all passes."""
     import maglev_gym
 
+    best = {v: math.inf for v in values}
+    runs = {v: 0 for v in values}
+    summaries: Dict[int, Dict[str, Any]] = {}
+    for _ in range(rounds):
+        for v in values:
+            overrides = {key: v}
+            t, n, summary = best_time(lambda: maglev_gym.simulate("resonance", overrides), min_time / rounds)
+            best[v], runs[v], summaries[v] = min(best[v], t), runs[v] + n, summary
     rows = []
     for v in values:
-        overrides = dict(base, **{key: v})
-        best, runs, summary = best_time(lambda: maglev_gym.simulate("resonance", overrides), min_time)
+        summary = summaries[v]
         if summary["status"] != "ok":
             print(f"warning: {key} = {v}: status {summary['status']}", file=sys.stderr)
         steps = summary["steps"]
         rows.append(
             dict(
                 x=v,
-                ms=best * 1e3,
-                us_per_step=best * 1e6 / steps,
+                ms=best[v] * 1e3,
+                us_per_step=best[v] * 1e6 / steps,
                 steps=steps,
                 iterations=summary["mean_iterations"],
-                runs=runs,
+                runs=runs[v],
                 status=summary["status"],
             )
         )
-        print(f"  {key} = {v}: {best * 1e3:.3f} ms ({steps} steps, {runs} runs)", file=sys.stderr)
+        print(f"  {key} = {v}: {best[v] * 1e3:.3f} ms ({steps} steps, {runs[v]} runs)", file=sys.stderr)
     return rows
 
 
@@ -116,7 +128,6 @@ def vector_throughput(num_envs: int, seconds: float) -> Dict[str, Any]:
         envs.step(pool[i % 16])
     best = math.inf
     blocks = 0
-    total_steps = 0
     start = time.perf_counter()
     i = 0
     while blocks < 2 or time.perf_counter() - start < seconds:
@@ -124,28 +135,33 @@ def vector_throughput(num_envs: int, seconds: float) -> Dict[str, Any]:
         for _ in range(calls):
             envs.step(pool[i % 16])
             i += 1
-        dt = time.perf_counter() - t0
-        best = min(best, dt / (calls * num_envs))
+        best = min(best, (time.perf_counter() - t0) / (calls * num_envs))
         blocks += 1
-        total_steps += calls * num_envs
-    elapsed = time.perf_counter() - start
     envs.close()
     return dict(
         x=num_envs,
         env_steps_per_s=1.0 / best,
-        mean_env_steps_per_s=total_steps / elapsed,
         us_per_env_step=best * 1e6,
         build_reset_ms=build * 1e3,
         blocks=blocks,
     )
 
 
-def sweep_vector(values: Sequence[int], seconds: float) -> List[Dict[str, Any]]:
-    rows = []
-    for n in values:
-        row = vector_throughput(n, seconds)
-        rows.append(row)
-        print(f"  num_envs = {n}: {row['env_steps_per_s']:,.0f} env-steps/s", file=sys.stderr)
+def sweep_vector(values: Sequence[int], seconds: float, rounds: int) -> List[Dict[str, Any]]:
+    """:func:`vector_throughput` for each size, ``rounds`` passes of ``seconds / rounds`` s;
+    the best per size."""
+    best: Dict[int, Dict[str, Any]] = {}
+    for _ in range(rounds):
+        for n in values:
+            row = vector_throughput(n, seconds / rounds)
+            if n not in best or row["env_steps_per_s"] > best[n]["env_steps_per_s"]:
+                blocks = row["blocks"] + (best[n]["blocks"] if n in best else 0)
+                best[n] = dict(row, blocks=blocks)
+            elif n in best:
+                best[n]["blocks"] += row["blocks"]
+    rows = [best[n] for n in values]
+    for r in rows:
+        print(f"  num_envs = {r['x']}: {r['env_steps_per_s']:,.0f} env-steps/s", file=sys.stderr)
     return rows
 
 
@@ -154,7 +170,8 @@ def markdown(results: Dict[str, Any]) -> str:
     out = [
         f"Scaling of the Rust core ({m['date']}, {m['machine']}, load average at start "
         f"{m['load_start']}, at end {m['load_end']}; maglev_gym {m['maglev_gym']}, "
-        f"best of repeated runs; `python benchmarks/scaling.py{' --quick' if m['quick'] else ''}`).",
+        f"best of repeated runs in {m['rounds']} pass(es); "
+        f"`python benchmarks/scaling.py{' --quick' if m['quick'] else ''}`).",
         "",
     ]
     v = results["vehicles"]
@@ -184,6 +201,7 @@ def markdown(results: Dict[str, Any]) -> str:
     out += [f"| **fitted exponent** | | **{fm['exponent']:.2f}** | **{fm['exponent']:.2f}** |", ""]
     ve, fe = results["vector"], results["fits"]["vector_throughput"]
     fc = results["fits"]["vector_cost"]
+    f64 = results["fits"]["vector_throughput_from_64"]
     out += [
         "**Native vector env throughput against its size** (`Maglev-v0` defaults, random actions, "
         f"next-step autoreset; {m['cores']} cores):",
@@ -197,6 +215,7 @@ def markdown(results: Dict[str, Any]) -> str:
     ]
     out += [
         f"| **fitted exponent** | **{fe['exponent']:.2f}** | **{fc['exponent']:.2f}** | |",
+        f"| **fitted exponent, sizes >= 64** | **{f64['exponent']:.2f}** | | |",
         "",
         "Exponents are least-squares slopes of log y on log x over each sweep (largest deviation "
         f"of a point from the fitted line: vehicles {fv['max_dev']:.0%}, modes {fm['max_dev']:.0%}, "
@@ -267,12 +286,13 @@ def parse_list(text: Optional[str], default: List[int]) -> List[int]:
 
 def main(argv: Optional[List[str]] = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--quick", action="store_true", help="thin sweeps, short measurements (about 20 s)")
+    p.add_argument("--quick", action="store_true", help="thin sweeps, one short pass (about 10 s)")
     p.add_argument("--vehicles", default=None, help="comma-separated vehicle counts")
     p.add_argument("--modes", default=None, help="comma-separated mode counts")
     p.add_argument("--num-envs", default=None, help="comma-separated vector env sizes")
-    p.add_argument("--min-time", type=float, default=None, help="seconds of runs per passage point (default 0.3)")
-    p.add_argument("--env-seconds", type=float, default=None, help="seconds per vector env point (default 0.6)")
+    p.add_argument("--min-time", type=float, default=None, help="seconds of runs per passage point (default 1.2)")
+    p.add_argument("--env-seconds", type=float, default=None, help="seconds per vector env point (default 2.4)")
+    p.add_argument("--rounds", type=int, default=None, help="passes over each sweep, best kept (default 3)")
     p.add_argument("--out-md", default=None, help="also write the Markdown table here")
     p.add_argument("--out-png", default=None, help="write the three-panel figure here")
     p.add_argument("--json", default=None, help="also write the raw figures as JSON")
@@ -280,8 +300,9 @@ def main(argv: Optional[List[str]] = None) -> int:
     vehicles = parse_list(args.vehicles, QUICK_VEHICLES if args.quick else DEFAULT_VEHICLES)
     modes = parse_list(args.modes, QUICK_MODES if args.quick else DEFAULT_MODES)
     num_envs = parse_list(args.num_envs, QUICK_NUM_ENVS if args.quick else DEFAULT_NUM_ENVS)
-    min_time = args.min_time if args.min_time is not None else (0.1 if args.quick else 0.3)
-    env_seconds = args.env_seconds if args.env_seconds is not None else (0.25 if args.quick else 0.6)
+    min_time = args.min_time if args.min_time is not None else (0.15 if args.quick else 1.2)
+    env_seconds = args.env_seconds if args.env_seconds is not None else (0.3 if args.quick else 2.4)
+    rounds = max(1, args.rounds if args.rounds is not None else (1 if args.quick else 3))
 
     import maglev_gym
 
@@ -294,13 +315,14 @@ def main(argv: Optional[List[str]] = None) -> int:
         load_start=f"{load[0]:.2f} {load[1]:.2f} {load[2]:.2f}",
         maglev_gym=maglev_gym.__version__,
         quick=args.quick,
+        rounds=rounds,
     )
     print("vehicles sweep", file=sys.stderr)
-    v_rows = sweep_passages("train.count", vehicles, {}, min_time)
+    v_rows = sweep_passages("train.count", vehicles, min_time, rounds)
     print("modes sweep", file=sys.stderr)
-    m_rows = sweep_passages("guideway.modes", modes, {}, min_time)
+    m_rows = sweep_passages("guideway.modes", modes, min_time, rounds)
     print("vector env sweep", file=sys.stderr)
-    e_rows = sweep_vector(num_envs, env_seconds)
+    e_rows = sweep_vector(num_envs, env_seconds, rounds)
     load = os.getloadavg()
     meta["load_end"] = f"{load[0]:.2f} {load[1]:.2f} {load[2]:.2f}"
     meta["seconds"] = time.perf_counter() - t_start
@@ -319,6 +341,9 @@ def main(argv: Optional[List[str]] = None) -> int:
             modes_passage=fit_exponent(xs(m_rows), [r["ms"] for r in m_rows]),
             vector_throughput=fit_exponent(xs(e_rows), [r["env_steps_per_s"] for r in e_rows]),
             vector_cost=fit_exponent(xs(e_rows), [r["us_per_env_step"] for r in e_rows]),
+            vector_throughput_from_64=fit_exponent(
+                [r["x"] for r in e_rows if r["x"] >= 64], [r["env_steps_per_s"] for r in e_rows if r["x"] >= 64]
+            ),
         ),
     )
     md = markdown(results)
