@@ -13,9 +13,9 @@ Measures, in one run on this machine:
 - the native vector environment (``make_vec(..., vectorization_mode="vector_entry_point")``,
   ``--num-envs`` environments, next-step autoreset), constant and random actions, env-steps/s;
 - Gymnasium's SyncVectorEnv over the single environment, for comparison;
-- one Section 5.2 passage through ``maglev_gym.simulate`` (ms, best of runs) beside the NumPy
-  implementation of the same scheme (``benchmarks/numpy_reference.py``, agreement checked;
-  ``--no-numpy`` skips it);
+- one Section 5.2 passage through ``maglev_gym.simulate`` beside the NumPy implementation of
+  the same scheme (``benchmarks/numpy_reference.py``: interleaved rounds of one NumPy passage
+  and a Rust batch as long, best round, agreement checked; ``--no-numpy`` times Rust alone);
 - ``env.reset`` with ``irregularity="psd"`` (a new profile per episode: distinct seeds) beside
   the reset on the smooth guideway (``--no-reset`` skips both);
 - the criterion figures of the last ``cargo bench -p maglev-benchmarks`` run, when its
@@ -115,21 +115,21 @@ def bench_reset(seconds: float, irregularity: str) -> Dict[str, float]:
     return dict(best_ms=min(times) * 1e3, mean_ms=float(np.mean(times)) * 1e3, resets=len(times))
 
 
-def bench_passage(seconds: float, numpy_repeat: int) -> Dict[str, Any]:
+def bench_passage(numpy_repeat: int) -> Dict[str, Any]:
     """The Section 5.2 passage by ``maglev_gym.simulate`` beside the NumPy implementation of the
-    same scheme (``numpy_reference.py``), interleaved; best of runs; agreement checked."""
+    same scheme (``numpy_reference.py``): ``numpy_repeat`` rounds of one NumPy passage and a
+    Rust batch as long, best round of each; agreement checked."""
     sys.path.insert(0, str(HERE))
     import numpy_reference as ref
 
     config = maglev_gym.params("resonance", {})
-    rust_repeat = max(10, int(seconds / 0.005))
-    np_times, np_summary, rs_times, rs_summary = ref.time_both("resonance", {}, config, numpy_repeat, rust_repeat)
-    cmp = ref.compare(np_summary, rs_summary, 1e-6)
+    t = ref.time_both("resonance", {}, config, numpy_repeat, 10)
+    cmp = ref.compare(t["numpy_summary"], t["rust_summary"], 1e-6)
     return dict(
-        rust_ms=min(rs_times) * 1e3,
-        numpy_ms=min(np_times) * 1e3,
-        rust_runs=len(rs_times),
-        numpy_runs=len(np_times),
+        rust_ms=min(t["rust_times"]) * 1e3,
+        numpy_ms=min(t["numpy_times"]) * 1e3,
+        rust_runs=sum(t["rust_batches"]),
+        numpy_runs=len(t["numpy_times"]),
         agree=cmp["agree"],
         worst_rel_diff=cmp["worst_rel_diff"],
     )
@@ -228,7 +228,7 @@ def table(results: Dict[str, Any], num_envs: int) -> str:
             agree = "agree" if results["passage_agree"] else "DISAGREE"
             rows.append(
                 [
-                    "Section 5.2 passage, maglev_gym.simulate (best)",
+                    "Section 5.2 passage, maglev_gym.simulate (best round)",
                     f"{rs:.2f} ms",
                     f"NumPy, same scheme {npm:.0f} ms ({agree}, {results['passage_worst_rel_diff']:.0e})",
                     f"{ratio:.0f}x",
@@ -308,7 +308,7 @@ def main() -> None:
     if args.no_numpy:
         results["passage_rust_ms"] = rust_passage_only(s)
     else:
-        passage = bench_passage(s, 1 if args.quick else 3)
+        passage = bench_passage(1 if args.quick else 3)
         results.update({f"passage_{k}": v for k, v in passage.items()})
     if not args.no_reset:
         for kind in ("psd", "smooth"):

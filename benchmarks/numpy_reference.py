@@ -14,8 +14,10 @@ One passage of the configuration (default: the ``resonance`` preset, Section 5.2
   then support kinks, the coil amplifier limit and the observers), vectorised over vehicles and
   modes: every operation of a step acts on all vehicles (3 x N arrays) or all modes at once;
   the only Python loops are over steps and iterations, which are sequential by nature;
-- by the Rust core through ``maglev_gym.simulate(...)``, repeated (it includes building the
-  model from the configuration, about 1 % of a passage).
+- by the Rust core through ``maglev_gym.simulate(...)``, in batches that last as long as one
+  NumPy passage, interleaved with the NumPy passages, so that both are timed over spans of the
+  same length on a shared machine (``simulate`` includes building the model from the
+  configuration, about 1 % of a passage).
 
 It prints both times per passage, their ratio (issue 9's target: Rust at least 400x faster),
 and the agreement of a_v,max (first and last vehicle, and over all), a_g,max, u_mid,max, the gap
@@ -614,27 +616,42 @@ def compare(numpy_summary: Mapping[str, Any], rust_summary: Mapping[str, Any], t
     return dict(rows=rows, same=same, worst_rel_diff=worst, agree=ok, tolerance=tolerance)
 
 
-def time_both(preset: str, overrides: Mapping[str, Any], config: Mapping[str, Any], repeat: int, rust_repeat: int) -> tuple:
-    """Interleaved timing, so that both see the same load of a shared machine: ``repeat``
-    rounds of one NumPy passage and ``rust_repeat / repeat`` Rust passages
-    (``maglev_gym.simulate``, after one warm-up). Returns (numpy times, numpy summary, Rust
-    times, Rust summary) in seconds."""
+def time_both(
+    preset: str, overrides: Mapping[str, Any], config: Mapping[str, Any], repeat: int, rust_repeat: int
+) -> Dict[str, Any]:
+    """Interleaved timing in ``repeat`` rounds, each one NumPy passage and then one batch of
+    Rust passages (``maglev_gym.simulate``) that lasts about as long (at least ``rust_repeat``
+    passages): both implementations are timed over spans of the same length, so that the load of
+    a shared machine weighs on both alike. Returns (NumPy seconds per passage per round, NumPy
+    summary, Rust seconds per passage per round (batch mean), Rust summary)."""
     import maglev_gym
 
     rust_summary = maglev_gym.simulate(preset, overrides)  # warm-up
-    per_round = max(1, math.ceil(rust_repeat / repeat))
+    t0 = time.perf_counter()
+    for _ in range(3):
+        maglev_gym.simulate(preset, overrides)
+    rust_single = (time.perf_counter() - t0) / 3
     np_times: List[float] = []
     rs_times: List[float] = []
+    batches: List[int] = []
     np_summary: Dict[str, Any] = {}
     for _ in range(repeat):
         t0 = time.perf_counter()
         np_summary = NumpyPassage(config).run()
         np_times.append(time.perf_counter() - t0)
-        for _ in range(per_round):
-            t0 = time.perf_counter()
+        batch = max(rust_repeat, math.ceil(np_times[-1] / rust_single))
+        t0 = time.perf_counter()
+        for _ in range(batch):
             maglev_gym.simulate(preset, overrides)
-            rs_times.append(time.perf_counter() - t0)
-    return np_times, np_summary, rs_times, rust_summary
+        rs_times.append((time.perf_counter() - t0) / batch)
+        batches.append(batch)
+    return dict(
+        numpy_times=np_times,
+        numpy_summary=np_summary,
+        rust_times=rs_times,
+        rust_batches=batches,
+        rust_summary=rust_summary,
+    )
 
 
 def parse_value(text: str) -> Any:
@@ -656,14 +673,16 @@ def main(argv: Optional[List[str]] = None) -> int:
         help="control law (all: ems, then gap-feedback; default all)",
     )
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override, e.g. train.count=6")
-    p.add_argument("--repeat", type=int, default=3, help="NumPy passages per law (best and median reported)")
-    p.add_argument("--rust-repeat", type=int, default=50, help="Rust passages per law, interleaved with the NumPy ones")
+    p.add_argument("--repeat", type=int, default=3, help="rounds per law: one NumPy passage, one Rust batch each")
+    p.add_argument(
+        "--rust-repeat", type=int, default=10, help="at least this many Rust passages per round (a batch lasts as long as a NumPy passage)"
+    )
     p.add_argument("--tolerance", type=float, default=1e-6, help="largest relative difference accepted")
-    p.add_argument("--quick", action="store_true", help="one NumPy passage and 10 Rust passages per law")
+    p.add_argument("--quick", action="store_true", help="one round per law")
     p.add_argument("--json", default=None, help="also write the results as JSON")
     args = p.parse_args(argv)
     if args.quick:
-        args.repeat, args.rust_repeat = 1, 10
+        args.repeat = 1
 
     import maglev_gym
 
@@ -686,9 +705,9 @@ def main(argv: Optional[List[str]] = None) -> int:
         overrides = dict(base)
         overrides.setdefault("control.law", law)
         config = maglev_gym.params(args.preset, overrides)
-        np_times, np_summary, rs_times, rs_summary = time_both(
-            args.preset, overrides, config, args.repeat, args.rust_repeat
-        )
+        timing = time_both(args.preset, overrides, config, args.repeat, args.rust_repeat)
+        np_times, np_summary = timing["numpy_times"], timing["numpy_summary"]
+        rs_times, rs_summary = timing["rust_times"], timing["rust_summary"]
         np_ms, rs_ms = min(np_times) * 1e3, min(rs_times) * 1e3
         np_med, rs_med = statistics.median(np_times) * 1e3, statistics.median(rs_times) * 1e3
         cmp = compare(np_summary, rs_summary, args.tolerance)
@@ -700,15 +719,15 @@ def main(argv: Optional[List[str]] = None) -> int:
             f"{steps} steps, {rs_summary['mean_iterations']:.3f} iterations per step (Rust), "
             f"{np_summary['mean_iterations']:.3f} (NumPy)"
         )
-        print("| implementation | ms per passage (best) | median | runs | us per step (best) |")
+        print("| implementation | ms per passage (best round) | median round | rounds x passages | us per step (best) |")
         print("|---|---|---|---|---|")
         print(
             f"| NumPy {np.__version__} (vectorised) | {np_ms:.1f} | {np_med:.1f} | "
-            f"{len(np_times)} | {np_ms * 1e3 / steps:.1f} |"
+            f"{len(np_times)} x 1 | {np_ms * 1e3 / steps:.1f} |"
         )
         print(
             f"| Rust (maglev_gym.simulate) | {rs_ms:.3f} | {rs_med:.3f} | "
-            f"{len(rs_times)} | {rs_ms * 1e3 / steps:.3f} |"
+            f"{len(rs_times)} x {min(timing['rust_batches'])}-{max(timing['rust_batches'])} | {rs_ms * 1e3 / steps:.3f} |"
         )
         ratio = np_ms / rs_ms
         print(
@@ -737,6 +756,7 @@ def main(argv: Optional[List[str]] = None) -> int:
                 rust_ms=rs_ms,
                 rust_median_ms=rs_med,
                 rust_times_s=rs_times,
+                rust_batches=timing["rust_batches"],
                 ratio=ratio,
                 comparison=cmp,
                 numpy_mean_iterations=np_summary["mean_iterations"],
