@@ -22,6 +22,11 @@ Measures, in one run on this machine:
   ``criterion/`` folder is found (``--criterion DIR``; default ``$CARGO_TARGET_DIR/criterion`` or
   ``target/criterion``), with the date of that run: they are not measured by this script.
 Each environment step of Maglev-v0 is one control period (10 ms = 10 Newmark steps by default).
+Every figure is taken in wall-clock time and in CPU time of the process (``time.process_time``);
+the ratios are given for both: on a shared machine the load of other processes inflates wall
+time but hardly CPU time (the vector env's rayon threads count in CPU time, so its CPU rate is
+per core-second). The ``--json`` keys of earlier versions keep their (wall-clock) meaning; the
+CPU figures have the same keys with ``_cpu``.
 
 Targets (issue 9): Maglev-v0 random >= 60k steps/s and >= 0.4x CartPole-v1; the native vector
 env of 64, random actions, >= 200k env-steps/s on 2 cores and >= 1.3x CartPole-v1; a passage
@@ -58,7 +63,7 @@ def bench_single(env_id: str, seconds: float, action_fn, **kwargs) -> float:
         if term or trunc:
             env.reset()
     steps = 0
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     deadline = t0 + seconds
     while True:
         for _ in range(1000):
@@ -69,8 +74,9 @@ def bench_single(env_id: str, seconds: float, action_fn, **kwargs) -> float:
         now = time.perf_counter()
         if now >= deadline:
             break
+    cpu = time.process_time() - c0
     env.close()
-    return steps / (now - t0)
+    return steps / (now - t0), steps / cpu
 
 
 def bench_vector(envs, seconds: float, random_actions: bool) -> float:
@@ -83,7 +89,7 @@ def bench_vector(envs, seconds: float, random_actions: bool) -> float:
     for _ in range(20):
         envs.step(zero)
     steps = 0
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     deadline = t0 + seconds
     i = 0
     while True:
@@ -94,8 +100,9 @@ def bench_vector(envs, seconds: float, random_actions: bool) -> float:
         now = time.perf_counter()
         if now >= deadline:
             break
+    cpu = time.process_time() - c0
     envs.close()
-    return steps / (now - t0)
+    return steps / (now - t0), steps / cpu
 
 
 def bench_reset(seconds: float, irregularity: str) -> Dict[str, float]:
@@ -105,14 +112,21 @@ def bench_reset(seconds: float, irregularity: str) -> Dict[str, float]:
     env.reset(seed=10_000)  # warm-up
     times: List[float] = []
     start = time.perf_counter()
+    c0 = time.process_time()
     seed = 0
     while len(times) < 5 or time.perf_counter() - start < seconds:
         t0 = time.perf_counter()
         env.reset(seed=seed)
         times.append(time.perf_counter() - t0)
         seed += 1
+    cpu = time.process_time() - c0
     env.close()
-    return dict(best_ms=min(times) * 1e3, mean_ms=float(np.mean(times)) * 1e3, resets=len(times))
+    return dict(
+        best_ms=min(times) * 1e3,
+        mean_ms=float(np.mean(times)) * 1e3,
+        cpu_mean_ms=cpu / len(times) * 1e3,
+        resets=len(times),
+    )
 
 
 def bench_passage(numpy_repeat: int) -> Dict[str, Any]:
@@ -128,6 +142,8 @@ def bench_passage(numpy_repeat: int) -> Dict[str, Any]:
     return dict(
         rust_ms=min(t["rust_times"]) * 1e3,
         numpy_ms=min(t["numpy_times"]) * 1e3,
+        rust_cpu_ms=min(t["rust_cpu"]) * 1e3,
+        numpy_cpu_ms=min(t["numpy_cpu"]) * 1e3,
         rust_runs=sum(t["rust_batches"]),
         numpy_runs=len(t["numpy_times"]),
         agree=cmp["agree"],
@@ -180,11 +196,14 @@ def fmt_rate(x: float) -> str:
 
 
 def table(results: Dict[str, Any], num_envs: int) -> str:
-    cp = results["cartpole_make_steps_per_s"]
+    """One Markdown table: every figure beside its yardstick of the same run, the ratio in wall
+    time and in CPU time of the process (``time.process_time``), and issue 9's targets. "met"
+    is judged on wall-clock figures, as the targets are stated (for an idle machine)."""
+    cp, cp_cpu = results["cartpole_make_steps_per_s"], results["cartpole_make_steps_per_s_cpu"]
     rows = []
 
     def env_row(name, key, target_abs=None, target_ratio=None, unit="steps/s"):
-        x = results[key]
+        x, x_cpu = results[key], results[key + "_cpu"]
         ratio = x / cp
         met = []
         if target_abs is not None:
@@ -194,16 +213,28 @@ def table(results: Dict[str, Any], num_envs: int) -> str:
         rows.append(
             [
                 name,
-                f"{fmt_rate(x)} {unit}",
-                f"CartPole-v1 {fmt_rate(cp)} steps/s",
+                f"{fmt_rate(x)} {unit} ({fmt_rate(x_cpu)} per CPU-s)",
+                f"CartPole-v1 {fmt_rate(cp)} steps/s ({fmt_rate(cp_cpu)} per CPU-s)",
                 f"{ratio:.2f}x",
+                f"{x_cpu / cp_cpu:.2f}x",
                 f">= {target_ratio}x" if target_ratio is not None else "-",
                 f">= {fmt_rate(target_abs)}" if target_abs is not None else "-",
                 ("yes" if all(met) else "no") if met else "-",
             ]
         )
 
-    rows.append(["CartPole-v1, gymnasium.make, random actions", f"{fmt_rate(cp)} steps/s", "(yardstick)", "1x", "-", "-", "-"])
+    rows.append(
+        [
+            "CartPole-v1, gymnasium.make, random actions",
+            f"{fmt_rate(cp)} steps/s ({fmt_rate(cp_cpu)} per CPU-s)",
+            "(yardstick)",
+            "1x",
+            "1x",
+            "-",
+            "-",
+            "-",
+        ]
+    )
     env_row("Maglev-v0, gymnasium.make, constant action", "maglev_make_steps_per_s_constant_action")
     env_row("Maglev-v0, gymnasium.make, random actions", "maglev_make_steps_per_s_random_action", 60e3, 0.4)
     is64 = num_envs == 64
@@ -220,45 +251,48 @@ def table(results: Dict[str, Any], num_envs: int) -> str:
         unit="env-steps/s",
     )
     env_row(f"SyncVectorEnv ({num_envs}), random actions", "maglev_sync_vector_env_steps_per_s", unit="env-steps/s")
-    if "passage_rust_ms" in results:
-        rs = results["passage_rust_ms"]
-        if "passage_numpy_ms" in results:
-            npm = results["passage_numpy_ms"]
-            ratio = npm / rs
-            agree = "agree" if results["passage_agree"] else "DISAGREE"
-            rows.append(
-                [
-                    "Section 5.2 passage, maglev_gym.simulate (best round)",
-                    f"{rs:.2f} ms",
-                    f"NumPy, same scheme {npm:.0f} ms ({agree}, {results['passage_worst_rel_diff']:.0e})",
-                    f"{ratio:.0f}x",
-                    ">= 400x",
-                    "<= 2.0 ms (criterion)",
-                    "yes" if (ratio >= 400 and rs <= 2.0) else "no",
-                ]
-            )
-        else:
-            rows.append(
-                ["Section 5.2 passage, maglev_gym.simulate (best)", f"{rs:.2f} ms", "-", "-", "-", "<= 2.0 ms (criterion)", "yes" if rs <= 2.0 else "no"]
-            )
-    if "reset_psd_best_ms" in results:
-        psd, smooth = results["reset_psd_best_ms"], results["reset_smooth_best_ms"]
+    if "passage_numpy_ms" in results:
+        rs, rs_c = results["passage_rust_ms"], results["passage_rust_cpu_ms"]
+        npm, np_c = results["passage_numpy_ms"], results["passage_numpy_cpu_ms"]
+        agree = "agree" if results["passage_agree"] else "DISAGREE"
         rows.append(
             [
-                'env.reset, irregularity="psd", new seed (best / mean)',
-                f"{psd:.3f} / {results['reset_psd_mean_ms']:.3f} ms",
-                f"smooth reset {smooth:.3f} / {results['reset_smooth_mean_ms']:.3f} ms",
+                "Section 5.2 passage, maglev_gym.simulate (best round)",
+                f"{rs:.2f} ms (CPU {rs_c:.2f} ms)",
+                f"NumPy, same scheme, {npm:.0f} ms (CPU {np_c:.0f} ms; {agree}, {results['passage_worst_rel_diff']:.0e})",
+                f"{npm / rs:.0f}x",
+                f"{np_c / rs_c:.0f}x",
+                ">= 400x",
+                "<= 2.0 ms (criterion)",
+                "yes" if (npm / rs >= 400 and rs <= 2.0) else "no",
+            ]
+        )
+    elif "passage_rust_ms" in results:
+        rs = results["passage_rust_ms"]
+        rows.append(
+            ["Section 5.2 passage, maglev_gym.simulate (best)", f"{rs:.2f} ms", "-", "-", "-", "-", "<= 2.0 ms (criterion)", "yes" if rs <= 2.0 else "no"]
+        )
+    if "reset_psd_best_ms" in results:
+        psd, smooth = results["reset_psd_mean_ms"], results["reset_smooth_mean_ms"]
+        rows.append(
+            [
+                'env.reset, irregularity="psd", new seed each (mean; best)',
+                f"{psd:.3f} ms (CPU {results['reset_psd_cpu_mean_ms']:.3f}; best {results['reset_psd_best_ms']:.3f})",
+                f"smooth reset {smooth:.3f} ms (CPU {results['reset_smooth_cpu_mean_ms']:.3f})",
                 f"{psd / smooth:.0f}x",
+                f"{results['reset_psd_cpu_mean_ms'] / results['reset_smooth_cpu_mean_ms']:.0f}x",
                 "-",
                 "< 1 ms",
-                "yes" if results["reset_psd_mean_ms"] < 1.0 else "no",
+                "yes" if psd < 1.0 else "no",
             ]
         )
     for c in results.get("criterion", []):
         target = "<= 2.0 ms" if c["name"] == "section_5_2_passage_ems" else "-"
         met = ("yes" if c["median_ms"] <= 2.0 else "no") if target != "-" else "-"
-        rows.append([f"criterion {c['name']} (median, run of {c['date']})", f"{c['median_ms']:.3f} ms", "-", "-", "-", target, met])
-    head = ["figure", "measured", "yardstick (same run)", "ratio", "target ratio", "target", "met"]
+        rows.append(
+            [f"criterion {c['name']} (median, its run of {c['date']})", f"{c['median_ms']:.3f} ms", "-", "-", "-", "-", target, met]
+        )
+    head = ["figure", "measured", "yardstick (same run)", "ratio", "ratio (CPU time)", "target ratio", "target", "met"]
     out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     out += ["| " + " | ".join(r) + " |" for r in rows]
     return "\n".join(out)
@@ -284,26 +318,22 @@ def main() -> None:
         "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
         "load_average_start": [round(x, 2) for x in load],
     }
-    results["cartpole_make_steps_per_s"] = bench_single("CartPole-v1", s, lambda e: e.action_space.sample())
-    results["maglev_make_steps_per_s_constant_action"] = bench_single("Maglev-v0", s, lambda e: zero2)
-    results["maglev_make_steps_per_s_random_action"] = bench_single(
-        "Maglev-v0", s, lambda e: e.action_space.sample()
+    def put(key: str, rates: tuple) -> None:
+        results[key], results[key + "_cpu"] = rates
+
+    put("cartpole_make_steps_per_s", bench_single("CartPole-v1", s, lambda e: e.action_space.sample()))
+    put("maglev_make_steps_per_s_constant_action", bench_single("Maglev-v0", s, lambda e: zero2))
+    put(
+        "maglev_make_steps_per_s_random_action",
+        bench_single("Maglev-v0", s, lambda e: e.action_space.sample()),
     )
-    results["maglev_vector_env_steps_per_s_constant_action"] = bench_vector(
-        gym.make_vec("Maglev-v0", num_envs=args.num_envs, vectorization_mode="vector_entry_point"),
-        s,
-        random_actions=False,
-    )
-    results["maglev_vector_env_steps_per_s_random_action"] = bench_vector(
-        gym.make_vec("Maglev-v0", num_envs=args.num_envs, vectorization_mode="vector_entry_point"),
-        s,
-        random_actions=True,
-    )
-    results["maglev_sync_vector_env_steps_per_s"] = bench_vector(
-        gym.make_vec("Maglev-v0", num_envs=args.num_envs, vectorization_mode="sync"),
-        s,
-        random_actions=True,
-    )
+
+    def vec(mode: str):
+        return gym.make_vec("Maglev-v0", num_envs=args.num_envs, vectorization_mode=mode)
+
+    put("maglev_vector_env_steps_per_s_constant_action", bench_vector(vec("vector_entry_point"), s, False))
+    put("maglev_vector_env_steps_per_s_random_action", bench_vector(vec("vector_entry_point"), s, True))
+    put("maglev_sync_vector_env_steps_per_s", bench_vector(vec("sync"), s, True))
     results["num_envs"] = args.num_envs
     if args.no_numpy:
         results["passage_rust_ms"] = rust_passage_only(s)

@@ -19,7 +19,9 @@ One passage of the configuration (default: the ``resonance`` preset, Section 5.2
   same length on a shared machine (``simulate`` includes building the model from the
   configuration, about 1 % of a passage).
 
-It prints both times per passage, their ratio (issue 9's target: Rust at least 400x faster),
+It prints both times per passage, CPU time of the process (``time.process_time``: what other
+processes on a shared machine do not inflate) and wall time, their ratio (issue 9's target:
+Rust at least 400x faster; judged on CPU time),
 and the agreement of a_v,max (first and last vehicle, and over all), a_g,max, u_mid,max, the gap
 range and the largest coil voltage. The schemes are the same, so they agree to round-off
 (about 1e-12 relative); the script exits with status 1 when any figure differs by more than
@@ -632,23 +634,29 @@ def time_both(
         maglev_gym.simulate(preset, overrides)
     rust_single = (time.perf_counter() - t0) / 3
     np_times: List[float] = []
+    np_cpu: List[float] = []
     rs_times: List[float] = []
+    rs_cpu: List[float] = []
     batches: List[int] = []
     np_summary: Dict[str, Any] = {}
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         np_summary = NumpyPassage(config).run()
         np_times.append(time.perf_counter() - t0)
+        np_cpu.append(time.process_time() - c0)
         batch = max(rust_repeat, math.ceil(np_times[-1] / rust_single))
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         for _ in range(batch):
             maglev_gym.simulate(preset, overrides)
         rs_times.append((time.perf_counter() - t0) / batch)
+        rs_cpu.append((time.process_time() - c0) / batch)
         batches.append(batch)
     return dict(
         numpy_times=np_times,
+        numpy_cpu=np_cpu,
         numpy_summary=np_summary,
         rust_times=rs_times,
+        rust_cpu=rs_cpu,
         rust_batches=batches,
         rust_summary=rust_summary,
     )
@@ -719,20 +727,26 @@ def main(argv: Optional[List[str]] = None) -> int:
             f"{steps} steps, {rs_summary['mean_iterations']:.3f} iterations per step (Rust), "
             f"{np_summary['mean_iterations']:.3f} (NumPy)"
         )
-        print("| implementation | ms per passage (best round) | median round | rounds x passages | us per step (best) |")
-        print("|---|---|---|---|---|")
+        np_c, rs_c = min(timing["numpy_cpu"]) * 1e3, min(timing["rust_cpu"]) * 1e3
+        b = timing["rust_batches"]
         print(
-            f"| NumPy {np.__version__} (vectorised) | {np_ms:.1f} | {np_med:.1f} | "
-            f"{len(np_times)} x 1 | {np_ms * 1e3 / steps:.1f} |"
+            "| implementation | CPU ms per passage (best round) | wall ms (best round) | wall ms (median round) "
+            "| rounds x passages | CPU us per step |"
+        )
+        print("|---|---|---|---|---|---|")
+        print(
+            f"| NumPy {np.__version__} (vectorised) | {np_c:.1f} | {np_ms:.1f} | {np_med:.1f} | "
+            f"{len(np_times)} x 1 | {np_c * 1e3 / steps:.1f} |"
         )
         print(
-            f"| Rust (maglev_gym.simulate) | {rs_ms:.3f} | {rs_med:.3f} | "
-            f"{len(rs_times)} x {min(timing['rust_batches'])}-{max(timing['rust_batches'])} | {rs_ms * 1e3 / steps:.3f} |"
+            f"| Rust (maglev_gym.simulate) | {rs_c:.3f} | {rs_ms:.3f} | {rs_med:.3f} | "
+            f"{len(rs_times)} x {min(b)}-{max(b)} | {rs_c * 1e3 / steps:.3f} |"
         )
-        ratio = np_ms / rs_ms
+        ratio = np_c / rs_c
         print(
-            f"\nratio NumPy / Rust (best / best): {ratio:.0f}x (issue 9 target: >= 400x: "
-            f"{'met' if ratio >= 400 else 'not met'}); median / median {np_med / rs_med:.0f}x"
+            f"\nratio NumPy / Rust: {ratio:.0f}x in CPU time (issue 9 target: >= 400x: "
+            f"{'met' if ratio >= 400 else 'not met'}); wall time {np_ms / rs_ms:.0f}x best round, "
+            f"{np_med / rs_med:.0f}x median round"
         )
         print("\n| figure | NumPy | Rust | relative difference |")
         print("|---|---|---|---|")
@@ -757,7 +771,10 @@ def main(argv: Optional[List[str]] = None) -> int:
                 rust_median_ms=rs_med,
                 rust_times_s=rs_times,
                 rust_batches=timing["rust_batches"],
-                ratio=ratio,
+                ratio_cpu=ratio,
+                ratio_wall_best=np_ms / rs_ms,
+                numpy_cpu_ms=np_c,
+                rust_cpu_ms=rs_c,
                 comparison=cmp,
                 numpy_mean_iterations=np_summary["mean_iterations"],
                 rust_mean_iterations=rs_summary["mean_iterations"],

@@ -21,7 +21,11 @@ the package gets:
 Each point is the best of repeated runs: ``--rounds`` passes over each sweep (a burst of load
 on a shared machine then hits one pass, not one point), each point timed for at least
 ``--min-time / --rounds`` s and 2 runs per pass (``--env-seconds / --rounds`` for the vector
-env); the best is the least disturbed. The exponent b of y = a x^b is the
+env); the best is the least disturbed. Passage costs are CPU time of the process
+(``time.process_time``; ``simulate`` runs on the calling thread), which other processes on a
+shared machine do not inflate, with the wall time beside it; the vector env is reported in
+wall-clock env-steps/s (its rayon threads share the cores) and in env-steps per CPU-second.
+The exponent b of y = a x^b is the
 least-squares slope of log y on log x over the sweep. The Markdown table goes to stdout (and
 ``--out-md``), the three-panel log-log figure to ``--out-png`` (matplotlib). ``--quick``
 (about 10 s) thins the sweeps and measures each point once, briefly; the default run takes
@@ -61,16 +65,19 @@ def fit_exponent(x: Sequence[float], y: Sequence[float]) -> Dict[str, float]:
 
 
 def best_time(fn, min_time: float, min_runs: int = 2, max_runs: int = 200) -> tuple:
-    """Best wall time (s) of ``fn()`` over runs lasting at least ``min_time`` s in total, after
-    one warm-up run; returns (best, runs, last result)."""
+    """Best wall time and best CPU time (s, ``time.process_time``: not inflated by other
+    processes on a shared machine) of ``fn()`` over runs lasting at least ``min_time`` s in
+    total, after one warm-up run; returns (best wall, best CPU, runs, last result)."""
     result = fn()
-    times: List[float] = []
+    wall: List[float] = []
+    cpu: List[float] = []
     start = time.perf_counter()
-    while len(times) < max_runs and (len(times) < min_runs or time.perf_counter() - start < min_time):
-        t0 = time.perf_counter()
+    while len(wall) < max_runs and (len(wall) < min_runs or time.perf_counter() - start < min_time):
+        t0, c0 = time.perf_counter(), time.process_time()
         result = fn()
-        times.append(time.perf_counter() - t0)
-    return min(times), len(times), result
+        wall.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
+    return min(wall), min(cpu), len(wall), result
 
 
 def sweep_passages(key: str, values: Sequence[int], min_time: float, rounds: int) -> List[Dict[str, Any]]:
@@ -80,13 +87,15 @@ def sweep_passages(key: str, values: Sequence[int], min_time: float, rounds: int
     import maglev_gym
 
     best = {v: math.inf for v in values}
+    best_cpu = {v: math.inf for v in values}
     runs = {v: 0 for v in values}
     summaries: Dict[int, Dict[str, Any]] = {}
     for _ in range(rounds):
         for v in values:
             overrides = {key: v}
-            t, n, summary = best_time(lambda: maglev_gym.simulate("resonance", overrides), min_time / rounds)
-            best[v], runs[v], summaries[v] = min(best[v], t), runs[v] + n, summary
+            t, c, n, summary = best_time(lambda: maglev_gym.simulate("resonance", overrides), min_time / rounds)
+            best[v], best_cpu[v] = min(best[v], t), min(best_cpu[v], c)
+            runs[v], summaries[v] = runs[v] + n, summary
     rows = []
     for v in values:
         summary = summaries[v]
@@ -96,15 +105,19 @@ def sweep_passages(key: str, values: Sequence[int], min_time: float, rounds: int
         rows.append(
             dict(
                 x=v,
-                ms=best[v] * 1e3,
-                us_per_step=best[v] * 1e6 / steps,
+                ms=best_cpu[v] * 1e3,
+                wall_ms=best[v] * 1e3,
+                us_per_step=best_cpu[v] * 1e6 / steps,
                 steps=steps,
                 iterations=summary["mean_iterations"],
                 runs=runs[v],
                 status=summary["status"],
             )
         )
-        print(f"  {key} = {v}: {best[v] * 1e3:.3f} ms ({steps} steps, {runs[v]} runs)", file=sys.stderr)
+        print(
+            f"  {key} = {v}: CPU {best_cpu[v] * 1e3:.3f} ms, wall {best[v] * 1e3:.3f} ms ({steps} steps, {runs[v]} runs)",
+            file=sys.stderr,
+        )
     return rows
 
 
@@ -127,21 +140,25 @@ def vector_throughput(num_envs: int, seconds: float) -> Dict[str, Any]:
     for i in range(max(2, calls // 4)):
         envs.step(pool[i % 16])
     best = math.inf
+    best_cpu = math.inf
     blocks = 0
     start = time.perf_counter()
     i = 0
     while blocks < 2 or time.perf_counter() - start < seconds:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         for _ in range(calls):
             envs.step(pool[i % 16])
             i += 1
         best = min(best, (time.perf_counter() - t0) / (calls * num_envs))
+        best_cpu = min(best_cpu, (time.process_time() - c0) / (calls * num_envs))
         blocks += 1
     envs.close()
     return dict(
         x=num_envs,
         env_steps_per_s=1.0 / best,
+        env_steps_per_cpu_s=1.0 / best_cpu,
         us_per_env_step=best * 1e6,
+        cpu_us_per_env_step=best_cpu * 1e6,
         build_reset_ms=build * 1e3,
         blocks=blocks,
     )
@@ -154,14 +171,22 @@ def sweep_vector(values: Sequence[int], seconds: float, rounds: int) -> List[Dic
     for _ in range(rounds):
         for n in values:
             row = vector_throughput(n, seconds / rounds)
-            if n not in best or row["env_steps_per_s"] > best[n]["env_steps_per_s"]:
-                blocks = row["blocks"] + (best[n]["blocks"] if n in best else 0)
-                best[n] = dict(row, blocks=blocks)
-            elif n in best:
-                best[n]["blocks"] += row["blocks"]
+            if n not in best:
+                best[n] = row
+                continue
+            b = best[n]
+            for k in ("env_steps_per_s", "env_steps_per_cpu_s"):
+                b[k] = max(b[k], row[k])
+            for k in ("us_per_env_step", "cpu_us_per_env_step", "build_reset_ms"):
+                b[k] = min(b[k], row[k])
+            b["blocks"] += row["blocks"]
     rows = [best[n] for n in values]
     for r in rows:
-        print(f"  num_envs = {r['x']}: {r['env_steps_per_s']:,.0f} env-steps/s", file=sys.stderr)
+        print(
+            f"  num_envs = {r['x']}: {r['env_steps_per_s']:,.0f} env-steps/s wall, "
+            f"{r['env_steps_per_cpu_s']:,.0f} per CPU-s",
+            file=sys.stderr,
+        )
     return rows
 
 
@@ -176,46 +201,56 @@ def markdown(results: Dict[str, Any]) -> str:
     ]
     v = results["vehicles"]
     fv, fs = results["fits"]["vehicles_passage"], results["fits"]["vehicles_step"]
+    fw = results["fits"]["vehicles_wall"]
     out += [
+        "Passage costs are CPU time of the process (`time.process_time`, best of runs), which the "
+        "load of other processes does not inflate; the best wall time is given beside it.",
+        "",
         "**Passage cost against the number of vehicles** (`resonance`: 360 km/h, 16 modes, "
         "d = 25 m, dt = 1 ms; t_end = (L + N d) / v grows with N):",
         "",
-        "| vehicles | steps | iterations per step | ms per passage | us per Newmark step |",
-        "|---:|---:|---:|---:|---:|",
+        "| vehicles | steps | iterations per step | CPU ms per passage | CPU us per Newmark step | wall ms per passage |",
+        "|---:|---:|---:|---:|---:|---:|",
     ]
     out += [
-        f"| {r['x']} | {r['steps']} | {r['iterations']:.2f} | {r['ms']:.3f} | {r['us_per_step']:.3f} |" for r in v
+        f"| {r['x']} | {r['steps']} | {r['iterations']:.2f} | {r['ms']:.3f} | {r['us_per_step']:.3f} | {r['wall_ms']:.3f} |"
+        for r in v
     ]
     out += [
-        f"| **fitted exponent** | | | **{fv['exponent']:.2f}** | **{fs['exponent']:.2f}** |",
+        f"| **fitted exponent** | | | **{fv['exponent']:.2f}** | **{fs['exponent']:.2f}** | {fw['exponent']:.2f} |",
         "",
     ]
     md, fm = results["modes"], results["fits"]["modes_passage"]
+    fmw = results["fits"]["modes_wall"]
     out += [
         "**Passage cost against the number of guideway modes** (12 vehicles, 3300 steps):",
         "",
-        "| modes | iterations per step | ms per passage | us per Newmark step |",
-        "|---:|---:|---:|---:|",
+        "| modes | iterations per step | CPU ms per passage | CPU us per Newmark step | wall ms per passage |",
+        "|---:|---:|---:|---:|---:|",
     ]
-    out += [f"| {r['x']} | {r['iterations']:.2f} | {r['ms']:.3f} | {r['us_per_step']:.3f} |" for r in md]
-    out += [f"| **fitted exponent** | | **{fm['exponent']:.2f}** | **{fm['exponent']:.2f}** |", ""]
+    out += [
+        f"| {r['x']} | {r['iterations']:.2f} | {r['ms']:.3f} | {r['us_per_step']:.3f} | {r['wall_ms']:.3f} |" for r in md
+    ]
+    out += [f"| **fitted exponent** | | **{fm['exponent']:.2f}** | **{fm['exponent']:.2f}** | {fmw['exponent']:.2f} |", ""]
     ve, fe = results["vector"], results["fits"]["vector_throughput"]
-    fc = results["fits"]["vector_cost"]
+    fc = results["fits"]["vector_cpu"]
     f64 = results["fits"]["vector_throughput_from_64"]
     out += [
         "**Native vector env throughput against its size** (`Maglev-v0` defaults, random actions, "
-        f"next-step autoreset; {m['cores']} cores):",
+        f"next-step autoreset, rayon over {m['cores']} cores; wall-clock env-steps/s, and env-steps "
+        "per CPU-second of the process):",
         "",
-        "| envs | env-steps/s | us per env-step | build + reset (ms) |",
-        "|---:|---:|---:|---:|",
+        "| envs | env-steps/s (wall) | us per env-step (wall) | env-steps per CPU-s | build + reset (ms) |",
+        "|---:|---:|---:|---:|---:|",
     ]
     out += [
-        f"| {r['x']} | {r['env_steps_per_s']:,.0f} | {r['us_per_env_step']:.2f} | {r['build_reset_ms']:.1f} |"
+        f"| {r['x']} | {r['env_steps_per_s']:,.0f} | {r['us_per_env_step']:.2f} | {r['env_steps_per_cpu_s']:,.0f} "
+        f"| {r['build_reset_ms']:.1f} |"
         for r in ve
     ]
     out += [
-        f"| **fitted exponent** | **{fe['exponent']:.2f}** | **{fc['exponent']:.2f}** | |",
-        f"| **fitted exponent, sizes >= 64** | **{f64['exponent']:.2f}** | | |",
+        f"| **fitted exponent** | **{fe['exponent']:.2f}** | {-fe['exponent']:.2f} | **{fc['exponent']:.2f}** | |",
+        f"| **fitted exponent, sizes >= 64** | **{f64['exponent']:.2f}** | | | |",
         "",
         "Exponents are least-squares slopes of log y on log x over each sweep (largest deviation "
         f"of a point from the fitted line: vehicles {fv['max_dev']:.0%}, modes {fm['max_dev']:.0%}, "
@@ -233,14 +268,14 @@ def figure(results: Dict[str, Any], path: str) -> None:
 
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.6))
     panels = [
-        ("vehicles", "ms", "vehicles_passage", "vehicles N", "ms per passage", "passage cost vs vehicles"),
-        ("modes", "ms", "modes_passage", "guideway modes", "ms per passage", "passage cost vs modes (12 vehicles)"),
+        ("vehicles", "ms", "vehicles_passage", "vehicles N", "CPU ms per passage", "passage cost vs vehicles"),
+        ("modes", "ms", "modes_passage", "guideway modes", "CPU ms per passage", "passage cost vs modes (12 vehicles)"),
         (
             "vector",
             "env_steps_per_s",
             "vector_throughput",
             "vector env size",
-            "env-steps/s",
+            "env-steps/s (wall)",
             f"native vector env throughput ({results['meta']['cores']} cores)",
         ),
     ]
@@ -250,6 +285,9 @@ def figure(results: Dict[str, Any], path: str) -> None:
         y = np.array([r[col] for r in rows], float)
         f = results["fits"][fit_key]
         ax.loglog(x, y, "o", color="C0", label="measured (best of runs)")
+        if key == "vector":
+            yc = np.array([r["env_steps_per_cpu_s"] for r in rows])
+            ax.loglog(x, yc, "^", color="C3", ms=4, label="env-steps per CPU-second")
         xs = np.geomspace(x.min(), x.max(), 50)
         ax.loglog(xs, f["prefactor"] * xs ** f["exponent"], "-", color="C1", label=f"fit: exponent {f['exponent']:.2f}")
         if key == "vehicles":
@@ -340,7 +378,9 @@ def main(argv: Optional[List[str]] = None) -> int:
             vehicles_step=fit_exponent(xs(v_rows), [r["us_per_step"] for r in v_rows]),
             modes_passage=fit_exponent(xs(m_rows), [r["ms"] for r in m_rows]),
             vector_throughput=fit_exponent(xs(e_rows), [r["env_steps_per_s"] for r in e_rows]),
-            vector_cost=fit_exponent(xs(e_rows), [r["us_per_env_step"] for r in e_rows]),
+            vehicles_wall=fit_exponent(xs(v_rows), [r["wall_ms"] for r in v_rows]),
+            modes_wall=fit_exponent(xs(m_rows), [r["wall_ms"] for r in m_rows]),
+            vector_cpu=fit_exponent(xs(e_rows), [r["env_steps_per_cpu_s"] for r in e_rows]),
             vector_throughput_from_64=fit_exponent(
                 [r["x"] for r in e_rows if r["x"] >= 64], [r["env_steps_per_s"] for r in e_rows if r["x"] >= 64]
             ),
