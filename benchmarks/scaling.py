@@ -64,6 +64,14 @@ def fit_exponent(x: Sequence[float], y: Sequence[float]) -> Dict[str, float]:
     return dict(exponent=float(b), prefactor=float(math.exp(log_a)), max_dev=float(np.abs(dev).max()))
 
 
+def fit_affine(x: Sequence[float], y: Sequence[float]) -> Dict[str, float]:
+    """Least-squares y = c0 + c1 x (for planning: a fixed cost plus a cost per unit)."""
+    if len(x) < 2:
+        return dict(c0=float("nan"), c1=float("nan"))
+    c1, c0 = np.polyfit(np.asarray(x, float), np.asarray(y, float), 1)
+    return dict(c0=float(c0), c1=float(c1))
+
+
 def best_time(fn, min_time: float, min_runs: int = 2, max_runs: int = 200) -> tuple:
     """Best wall time and best CPU time (s, ``time.process_time``: not inflated by other
     processes on a shared machine) of ``fn()`` over runs lasting at least ``min_time`` s in
@@ -202,6 +210,7 @@ def markdown(results: Dict[str, Any]) -> str:
     v = results["vehicles"]
     fv, fs = results["fits"]["vehicles_passage"], results["fits"]["vehicles_step"]
     fw = results["fits"]["vehicles_wall"]
+    va = results["fits"]["vehicles_step_affine"]
     out += [
         "Passage costs are CPU time of the process (`time.process_time`, best of runs), which the "
         "load of other processes does not inflate; the best wall time is given beside it.",
@@ -219,9 +228,13 @@ def markdown(results: Dict[str, Any]) -> str:
     out += [
         f"| **fitted exponent** | | | **{fv['exponent']:.2f}** | **{fs['exponent']:.2f}** | {fw['exponent']:.2f} |",
         "",
+        f"For planning, the cost per Newmark step is about {va['c0']:.2f} us + {va['c1']:.3f} us per vehicle "
+        "(least squares), and a passage of N vehicles takes (L + N d) / (v dt) steps.",
+        "",
     ]
     md, fm = results["modes"], results["fits"]["modes_passage"]
     fmw = results["fits"]["modes_wall"]
+    ma = results["fits"]["modes_affine"]
     out += [
         "**Passage cost against the number of guideway modes** (12 vehicles, 3300 steps):",
         "",
@@ -231,7 +244,12 @@ def markdown(results: Dict[str, Any]) -> str:
     out += [
         f"| {r['x']} | {r['iterations']:.2f} | {r['ms']:.3f} | {r['us_per_step']:.3f} | {r['wall_ms']:.3f} |" for r in md
     ]
-    out += [f"| **fitted exponent** | | **{fm['exponent']:.2f}** | **{fm['exponent']:.2f}** | {fmw['exponent']:.2f} |", ""]
+    out += [
+        f"| **fitted exponent** | | **{fm['exponent']:.2f}** | **{fm['exponent']:.2f}** | {fmw['exponent']:.2f} |",
+        "",
+        f"For planning: about {ma['c0']:.2f} ms + {ma['c1']:.3f} ms per mode for this passage (least squares).",
+        "",
+    ]
     ve, fe = results["vector"], results["fits"]["vector_throughput"]
     fc = results["fits"]["vector_cpu"]
     f64 = results["fits"]["vector_throughput_from_64"]
@@ -285,11 +303,25 @@ def figure(results: Dict[str, Any], path: str) -> None:
         y = np.array([r[col] for r in rows], float)
         f = results["fits"][fit_key]
         ax.loglog(x, y, "o", color="C0", label="measured (best of runs)")
+        xs = np.geomspace(x.min(), x.max(), 50)
         if key == "vector":
             yc = np.array([r["env_steps_per_cpu_s"] for r in rows])
+            fcpu = results["fits"]["vector_cpu"]
             ax.loglog(x, yc, "^", color="C3", ms=4, label="env-steps per CPU-second")
-        xs = np.geomspace(x.min(), x.max(), 50)
-        ax.loglog(xs, f["prefactor"] * xs ** f["exponent"], "-", color="C1", label=f"fit: exponent {f['exponent']:.2f}")
+            ax.loglog(
+                xs,
+                fcpu["prefactor"] * xs ** fcpu["exponent"],
+                ":",
+                color="C3",
+                label=f"per CPU-s fit: exponent {fcpu['exponent']:.2f}",
+            )
+        ax.loglog(
+            xs,
+            f["prefactor"] * xs ** f["exponent"],
+            "-",
+            color="C1",
+            label=f"{'wall fit' if key == 'vector' else 'fit'}: exponent {f['exponent']:.2f}",
+        )
         if key == "vehicles":
             ys = np.array([r["us_per_step"] for r in rows]) * 1e-3 * rows[0]["steps"]
             fs = results["fits"]["vehicles_step"]
@@ -378,6 +410,8 @@ def main(argv: Optional[List[str]] = None) -> int:
             vehicles_step=fit_exponent(xs(v_rows), [r["us_per_step"] for r in v_rows]),
             modes_passage=fit_exponent(xs(m_rows), [r["ms"] for r in m_rows]),
             vector_throughput=fit_exponent(xs(e_rows), [r["env_steps_per_s"] for r in e_rows]),
+            vehicles_step_affine=fit_affine(xs(v_rows), [r["us_per_step"] for r in v_rows]),
+            modes_affine=fit_affine(xs(m_rows), [r["ms"] for r in m_rows]),
             vehicles_wall=fit_exponent(xs(v_rows), [r["wall_ms"] for r in v_rows]),
             modes_wall=fit_exponent(xs(m_rows), [r["wall_ms"] for r in m_rows]),
             vector_cpu=fit_exponent(xs(e_rows), [r["env_steps_per_cpu_s"] for r in e_rows]),
