@@ -540,10 +540,12 @@ class NumpyPassage:
     def _observe(self, gap: np.ndarray, voltage: np.ndarray) -> None:
         """Running maxima and the levitation check (observe.rs ``observe``)."""
         np.maximum(self.a_v_max, np.abs(self.Z[Y2DD]), out=self.a_v_max)
-        self.a_g_max = max(self.a_g_max, abs(float(self.mid_shape @ self.Q[2])))
-        self.u_mid_max = max(self.u_mid_max, abs(float(self.mid_shape @ self.Q[0])))
-        bad = ~((gap > 0.0) & (gap < 2.0 * self.h0))
-        if bad.any():
+        u_mid, a_mid = (self.Q[::2] @ self.mid_shape).tolist()
+        self.a_g_max = max(self.a_g_max, abs(a_mid))
+        self.u_mid_max = max(self.u_mid_max, abs(u_mid))
+        low, high = float(gap.min()), float(gap.max())
+        if not (low > 0.0 and high < 2.0 * self.h0):
+            bad = ~((gap > 0.0) & (gap < 2.0 * self.h0))
             k = int(np.argmax(bad))
             if k > 0:
                 self.gap_min = min(self.gap_min, float(gap[:k].min()))
@@ -552,10 +554,11 @@ class NumpyPassage:
             reason = f"gap {h:.5f} m left (0, {2 * self.h0:.5f}) m" if math.isfinite(h) else "gap became non-finite"
             self._fail("levitation_lost", k, reason)
             return
-        self.gap_min = min(self.gap_min, float(gap.min()))
-        self.gap_max = max(self.gap_max, float(gap.max()))
+        self.gap_min = min(self.gap_min, low)
+        self.gap_max = max(self.gap_max, high)
         self.v_max_used = max(self.v_max_used, float(np.abs(voltage).max()))
-        self.saturated_steps += int(np.count_nonzero(self.saturation))
+        if self.any_saturated:
+            self.saturated_steps += int(np.count_nonzero(self.saturation))
 
     def run(self) -> Dict[str, Any]:
         """Run to the end of the passage (or the first failure); the summary as ``simulate``."""
