@@ -28,8 +28,8 @@ wall-clock env-steps/s (its rayon threads share the cores) and in env-steps per 
 The exponent b of y = a x^b is the
 least-squares slope of log y on log x over the sweep. The Markdown table goes to stdout (and
 ``--out-md``), the three-panel log-log figure to ``--out-png`` (matplotlib). ``--quick``
-(about 10 s) thins the sweeps and measures each point once, briefly; the default run takes
-about 1.5 minutes on 2 cores.
+(about 5 s) thins the sweeps and measures each point once, briefly; the default run takes
+about 1 minute on 2 cores.
 """
 
 from __future__ import annotations
@@ -356,7 +356,7 @@ def parse_list(text: Optional[str], default: List[int]) -> List[int]:
 
 def main(argv: Optional[List[str]] = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--quick", action="store_true", help="thin sweeps, one short pass (about 10 s)")
+    p.add_argument("--quick", action="store_true", help="thin sweeps, one short pass (about 5 s)")
     p.add_argument("--vehicles", default=None, help="comma-separated vehicle counts")
     p.add_argument("--modes", default=None, help="comma-separated mode counts")
     p.add_argument("--num-envs", default=None, help="comma-separated vector env sizes")
