@@ -151,17 +151,19 @@ def bench_passage(numpy_repeat: int) -> Dict[str, Any]:
     )
 
 
-def rust_passage_only(seconds: float) -> float:
+def rust_passage_only(seconds: float) -> tuple:
+    """Best wall and best CPU ms of one ``resonance`` passage through ``maglev_gym.simulate``."""
     maglev_gym.simulate("resonance")
-    best = float("inf")
+    best, best_cpu = float("inf"), float("inf")
     start = time.perf_counter()
     runs = 0
     while runs < 10 or time.perf_counter() - start < seconds:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         maglev_gym.simulate("resonance")
         best = min(best, time.perf_counter() - t0)
+        best_cpu = min(best_cpu, time.process_time() - c0)
         runs += 1
-    return best * 1e3
+    return best * 1e3, best_cpu * 1e3
 
 
 def read_criterion(folder: Optional[str]) -> List[Dict[str, Any]]:
@@ -270,7 +272,16 @@ def table(results: Dict[str, Any], num_envs: int) -> str:
     elif "passage_rust_ms" in results:
         rs = results["passage_rust_ms"]
         rows.append(
-            ["Section 5.2 passage, maglev_gym.simulate (best)", f"{rs:.2f} ms", "-", "-", "-", "-", "<= 2.0 ms (criterion)", "yes" if rs <= 2.0 else "no"]
+            [
+                "Section 5.2 passage, maglev_gym.simulate (best)",
+                f"{rs:.2f} ms (CPU {results['passage_rust_cpu_ms']:.2f} ms)",
+                "-",
+                "-",
+                "-",
+                "-",
+                "<= 2.0 ms (criterion)",
+                "yes" if rs <= 2.0 else "no",
+            ]
         )
     if "reset_psd_best_ms" in results:
         psd, smooth = results["reset_psd_mean_ms"], results["reset_smooth_mean_ms"]
@@ -336,7 +347,7 @@ def main() -> None:
     put("maglev_sync_vector_env_steps_per_s", bench_vector(vec("sync"), s, True))
     results["num_envs"] = args.num_envs
     if args.no_numpy:
-        results["passage_rust_ms"] = rust_passage_only(s)
+        results["passage_rust_ms"], results["passage_rust_cpu_ms"] = rust_passage_only(s)
     else:
         passage = bench_passage(1 if args.quick else 3)
         results.update({f"passage_{k}": v for k, v in passage.items()})
