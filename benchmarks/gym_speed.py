@@ -238,7 +238,12 @@ def table(results: Dict[str, Any], num_envs: int) -> str:
         ]
     )
     env_row("Maglev-v0, gymnasium.make, constant action", "maglev_make_steps_per_s_constant_action")
-    env_row("Maglev-v0, gymnasium.make, random actions", "maglev_make_steps_per_s_random_action", 60e3, 0.4)
+    env_row(
+        "Maglev-v0, gymnasium.make, random actions",
+        "maglev_make_steps_per_s_random_action",
+        60e3,
+        0.4,
+    )
     is64 = num_envs == 64
     env_row(
         f"native vector env ({num_envs}), constant action",
@@ -252,7 +257,11 @@ def table(results: Dict[str, Any], num_envs: int) -> str:
         1.3 if is64 else None,
         unit="env-steps/s",
     )
-    env_row(f"SyncVectorEnv ({num_envs}), random actions", "maglev_sync_vector_env_steps_per_s", unit="env-steps/s")
+    env_row(
+        f"SyncVectorEnv ({num_envs}), random actions",
+        "maglev_sync_vector_env_steps_per_s",
+        unit="env-steps/s",
+    )
     if "passage_numpy_ms" in results:
         rs, rs_c = results["passage_rust_ms"], results["passage_rust_cpu_ms"]
         npm, np_c = results["passage_numpy_ms"], results["passage_numpy_cpu_ms"]
@@ -301,9 +310,27 @@ def table(results: Dict[str, Any], num_envs: int) -> str:
         target = "<= 2.0 ms" if c["name"] == "section_5_2_passage_ems" else "-"
         met = ("yes" if c["median_ms"] <= 2.0 else "no") if target != "-" else "-"
         rows.append(
-            [f"criterion {c['name']} (median, its run of {c['date']})", f"{c['median_ms']:.3f} ms", "-", "-", "-", "-", target, met]
+            [
+                f"criterion {c['name']} (median, its run of {c['date']})",
+                f"{c['median_ms']:.3f} ms",
+                "-",
+                "-",
+                "-",
+                "-",
+                target,
+                met,
+            ]
         )
-    head = ["figure", "measured", "yardstick (same run)", "ratio", "ratio (CPU time)", "target ratio", "target", "met"]
+    head = [
+        "figure",
+        "measured",
+        "yardstick (same run)",
+        "ratio",
+        "ratio (CPU time)",
+        "target ratio",
+        "target",
+        "met",
+    ]
     out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     out += ["| " + " | ".join(r) + " |" for r in rows]
     return "\n".join(out)
@@ -315,9 +342,13 @@ def main() -> None:
     p.add_argument("--num-envs", type=int, default=64)
     p.add_argument("--json", default=None, help="also write the figures as JSON")
     p.add_argument("--quick", action="store_true", help="1 s per measurement, one NumPy passage")
-    p.add_argument("--no-numpy", action="store_true", help="skip the NumPy yardstick of the passage")
+    p.add_argument(
+        "--no-numpy", action="store_true", help="skip the NumPy yardstick of the passage"
+    )
     p.add_argument("--no-reset", action="store_true", help="skip the reset timings")
-    p.add_argument("--criterion", default=None, help="criterion folder of a cargo bench run to include")
+    p.add_argument(
+        "--criterion", default=None, help="criterion folder of a cargo bench run to include"
+    )
     args = p.parse_args()
     s = 1.0 if args.quick and args.seconds == 3.0 else args.seconds
     zero2 = np.zeros(2, dtype=np.float32)
@@ -329,10 +360,14 @@ def main() -> None:
         "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
         "load_average_start": [round(x, 2) for x in load],
     }
+
     def put(key: str, rates: tuple) -> None:
         results[key], results[key + "_cpu"] = rates
 
-    put("cartpole_make_steps_per_s", bench_single("CartPole-v1", s, lambda e: e.action_space.sample()))
+    put(
+        "cartpole_make_steps_per_s",
+        bench_single("CartPole-v1", s, lambda e: e.action_space.sample()),
+    )
     put("maglev_make_steps_per_s_constant_action", bench_single("Maglev-v0", s, lambda e: zero2))
     put(
         "maglev_make_steps_per_s_random_action",
@@ -342,8 +377,14 @@ def main() -> None:
     def vec(mode: str):
         return gym.make_vec("Maglev-v0", num_envs=args.num_envs, vectorization_mode=mode)
 
-    put("maglev_vector_env_steps_per_s_constant_action", bench_vector(vec("vector_entry_point"), s, False))
-    put("maglev_vector_env_steps_per_s_random_action", bench_vector(vec("vector_entry_point"), s, True))
+    put(
+        "maglev_vector_env_steps_per_s_constant_action",
+        bench_vector(vec("vector_entry_point"), s, False),
+    )
+    put(
+        "maglev_vector_env_steps_per_s_random_action",
+        bench_vector(vec("vector_entry_point"), s, True),
+    )
     put("maglev_sync_vector_env_steps_per_s", bench_vector(vec("sync"), s, True))
     results["num_envs"] = args.num_envs
     if args.no_numpy:

@@ -135,9 +135,10 @@ class NumpyPassage:
         self.coef_col = self.coef[:, None]
         self.beam_k_eq_inv = 1.0 / (self.a0 * self.mass + self.a1 * self.damping + self.stiffness)
         # Modal internal force m q'' + c q' + k_n q divided by K_n,eq, as rows over (q, q', q'').
-        self.beam_internal = np.vstack(
-            [self.stiffness, np.full(modes, self.damping), np.full(modes, self.mass)]
-        ) * self.beam_k_eq_inv
+        self.beam_internal = (
+            np.vstack([self.stiffness, np.full(modes, self.damping), np.full(modes, self.mass)])
+            * self.beam_k_eq_inv
+        )
         self.tol2 = float(sol["tolerance"]) ** 2
         self.max_iterations = int(sol["max_iterations"])
 
@@ -170,7 +171,11 @@ class NumpyPassage:
         self.law = ctl["law"]
         ki = float(ctl["ki"])
         kp = ctl.get("kp")
-        kp = float(kp) if kp is not None else 2.0 * float(ctl["zeta"]) * math.sqrt(self.inductance * ki)
+        kp = (
+            float(kp)
+            if kp is not None
+            else 2.0 * float(ctl["zeta"]) * math.sqrt(self.inductance * ki)
+        )
         self.kp, self.ki = kp, ki
         self.v_limit = float(ctl["v_max"])
         zero = dict(kg=0.0, kd=0.0, kv=0.0, ka=0.0, kb=0.0, ki_gap=0.0)
@@ -226,7 +231,9 @@ class NumpyPassage:
             ki_gap=a0 * big_gamma / c1,
         )
 
-    def _matrices(self, kp: float, ki: float, g: Mapping[str, float], filtered: bool) -> Dict[str, np.ndarray]:
+    def _matrices(
+        self, kp: float, ki: float, g: Mapping[str, float], filtered: bool
+    ) -> Dict[str, np.ndarray]:
         """[m_v], [c_v], [k_v] of docs/model.md 4 (vehicle.rs ``matrices_with``), A = [k | c | m],
         the inverse of [m_v], and the fused correction matrix W (15 x 15) of one vehicle:
         W @ Z gives the increments of the 12 state rows (Newmark: du, a1 du, a0 du with
@@ -270,7 +277,9 @@ class NumpyPassage:
                 fused[_row(w, j) - 3] = self.coef[w] * delta[j]
         scale = self.a0 * np.array([1.0, 1.0, self.e_to_length])
         fused[12:] = scale[:, None] * delta
-        return dict(m=m, c=c, k=k, A=np.hstack([k, c, m]), CK=np.hstack([k, c]), m_inv=_inverse(m), W=fused)
+        return dict(
+            m=m, c=c, k=k, A=np.hstack([k, c, m]), CK=np.hstack([k, c]), m_inv=_inverse(m), W=fused
+        )
 
     # -- state ----------------------------------------------------------------------------
 
@@ -316,7 +325,12 @@ class NumpyPassage:
             return
         self.any_saturated = True
         linear = (self.saturation == 0).astype(float)
-        self.gains = (o["kg"] * linear, o["kd"] * linear, o["ki_gap"] * linear, self.ka_coef * linear)
+        self.gains = (
+            o["kg"] * linear,
+            o["kd"] * linear,
+            o["ki_gap"] * linear,
+            self.ka_coef * linear,
+        )
         sel = (self.saturation != 0)[:, None, None]
         law, sat = self.law_mats, self.sat_mats
         self.v_W = np.where(sel, sat["W"], law["W"])
@@ -465,7 +479,9 @@ class NumpyPassage:
         enter = linear & (np.abs(voltage) > limit)
         target = limit * side.astype(float)
         held_step = ~linear & (voltage != target)
-        jump = np.where(enter, np.copysign(limit, voltage) - voltage, np.where(held_step, target - voltage, 0.0))
+        jump = np.where(
+            enter, np.copysign(limit, voltage) - voltage, np.where(held_step, target - voltage, 0.0)
+        )
         stepped = enter | held_step
         self.Z[ED] -= np.where(stepped, jump / self.inductance, 0.0)
         new_side = side.copy()
@@ -551,7 +567,11 @@ class NumpyPassage:
                 self.gap_min = min(self.gap_min, float(gap[:k].min()))
                 self.gap_max = max(self.gap_max, float(gap[:k].max()))
             h = float(gap[k])
-            reason = f"gap {h:.5f} m left (0, {2 * self.h0:.5f}) m" if math.isfinite(h) else "gap became non-finite"
+            reason = (
+                f"gap {h:.5f} m left (0, {2 * self.h0:.5f}) m"
+                if math.isfinite(h)
+                else "gap became non-finite"
+            )
             self._fail("levitation_lost", k, reason)
             return
         self.gap_min = min(self.gap_min, low)
@@ -595,7 +615,9 @@ def _failure_key(summary: Mapping[str, Any]) -> Optional[tuple]:
     return None if f is None else (round(f["time"] / 1e-9), f["vehicle"])
 
 
-def compare(numpy_summary: Mapping[str, Any], rust_summary: Mapping[str, Any], tolerance: float) -> Dict[str, Any]:
+def compare(
+    numpy_summary: Mapping[str, Any], rust_summary: Mapping[str, Any], tolerance: float
+) -> Dict[str, Any]:
     """Relative differences of the :data:`COMPARED` figures and whether they all agree within
     ``tolerance`` with equal status, step count, iteration count and failure (time, vehicle)."""
     rows = []
@@ -622,7 +644,11 @@ def compare(numpy_summary: Mapping[str, Any], rust_summary: Mapping[str, Any], t
 
 
 def time_both(
-    preset: str, overrides: Mapping[str, Any], config: Mapping[str, Any], repeat: int, rust_repeat: int
+    preset: str,
+    overrides: Mapping[str, Any],
+    config: Mapping[str, Any],
+    repeat: int,
+    rust_repeat: int,
 ) -> Dict[str, Any]:
     """Interleaved timing in ``repeat`` rounds, each one NumPy passage and then one batch of
     Rust passages (``maglev_gym.simulate``) that lasts about as long (at least ``rust_repeat``
@@ -683,12 +709,28 @@ def main(argv: Optional[List[str]] = None) -> int:
         choices=["ems", "gap-feedback", "paper", "all"],
         help="control law (all: ems, then gap-feedback; default all)",
     )
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override, e.g. train.count=6")
-    p.add_argument("--repeat", type=int, default=3, help="rounds per law: one NumPy passage, one Rust batch each")
     p.add_argument(
-        "--rust-repeat", type=int, default=10, help="at least this many Rust passages per round (a batch lasts as long as a NumPy passage)"
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override, e.g. train.count=6",
     )
-    p.add_argument("--tolerance", type=float, default=1e-6, help="largest relative difference accepted")
+    p.add_argument(
+        "--repeat",
+        type=int,
+        default=3,
+        help="rounds per law: one NumPy passage, one Rust batch each",
+    )
+    p.add_argument(
+        "--rust-repeat",
+        type=int,
+        default=10,
+        help="at least this many Rust passages per round (a batch lasts as long as a NumPy passage)",
+    )
+    p.add_argument(
+        "--tolerance", type=float, default=1e-6, help="largest relative difference accepted"
+    )
     p.add_argument("--quick", action="store_true", help="one round per law")
     p.add_argument("--json", default=None, help="also write the results as JSON")
     args = p.parse_args(argv)

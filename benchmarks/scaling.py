@@ -61,7 +61,9 @@ def fit_exponent(x: Sequence[float], y: Sequence[float]) -> Dict[str, float]:
         return dict(exponent=float("nan"), prefactor=float("nan"), max_dev=float("nan"))
     b, log_a = np.polyfit(lx, ly, 1)
     dev = np.exp(ly - (log_a + b * lx)) - 1.0
-    return dict(exponent=float(b), prefactor=float(math.exp(log_a)), max_dev=float(np.abs(dev).max()))
+    return dict(
+        exponent=float(b), prefactor=float(math.exp(log_a)), max_dev=float(np.abs(dev).max())
+    )
 
 
 def fit_affine(x: Sequence[float], y: Sequence[float]) -> Dict[str, float]:
@@ -88,7 +90,9 @@ def best_time(fn, min_time: float, min_runs: int = 2, max_runs: int = 200) -> tu
     return min(wall), min(cpu), len(wall), result
 
 
-def sweep_passages(key: str, values: Sequence[int], min_time: float, rounds: int) -> List[Dict[str, Any]]:
+def sweep_passages(
+    key: str, values: Sequence[int], min_time: float, rounds: int
+) -> List[Dict[str, Any]]:
     """One passage of ``resonance`` with ``key`` = each of ``values``: ``rounds`` passes over
     the sweep (so that a burst of load on a shared machine hits one pass, not one point), each
     point timed for ``min_time / rounds`` s per pass; the best time over all passes."""
@@ -101,7 +105,9 @@ def sweep_passages(key: str, values: Sequence[int], min_time: float, rounds: int
     for _ in range(rounds):
         for v in values:
             overrides = {key: v}
-            t, c, n, summary = best_time(lambda: maglev_gym.simulate("resonance", overrides), min_time / rounds)
+            t, c, n, summary = best_time(
+                lambda: maglev_gym.simulate("resonance", overrides), min_time / rounds
+            )
             best[v], best_cpu[v] = min(best[v], t), min(best_cpu[v], c)
             runs[v], summaries[v] = runs[v] + n, summary
     rows = []
@@ -242,7 +248,8 @@ def markdown(results: Dict[str, Any]) -> str:
         "|---:|---:|---:|---:|---:|",
     ]
     out += [
-        f"| {r['x']} | {r['iterations']:.2f} | {r['ms']:.3f} | {r['us_per_step']:.3f} | {r['wall_ms']:.3f} |" for r in md
+        f"| {r['x']} | {r['iterations']:.2f} | {r['ms']:.3f} | {r['us_per_step']:.3f} | {r['wall_ms']:.3f} |"
+        for r in md
     ]
     out += [
         f"| **fitted exponent** | | **{fm['exponent']:.2f}** | **{fm['exponent']:.2f}** | {fmw['exponent']:.2f} |",
@@ -286,8 +293,22 @@ def figure(results: Dict[str, Any], path: str) -> None:
 
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.6))
     panels = [
-        ("vehicles", "ms", "vehicles_passage", "vehicles N", "CPU ms per passage", "passage cost vs vehicles"),
-        ("modes", "ms", "modes_passage", "guideway modes", "CPU ms per passage", "passage cost vs modes (12 vehicles)"),
+        (
+            "vehicles",
+            "ms",
+            "vehicles_passage",
+            "vehicles N",
+            "CPU ms per passage",
+            "passage cost vs vehicles",
+        ),
+        (
+            "modes",
+            "ms",
+            "modes_passage",
+            "guideway modes",
+            "CPU ms per passage",
+            "passage cost vs modes (12 vehicles)",
+        ),
         (
             "vector",
             "env_steps_per_s",
@@ -325,7 +346,14 @@ def figure(results: Dict[str, Any], path: str) -> None:
         if key == "vehicles":
             ys = np.array([r["us_per_step"] for r in rows]) * 1e-3 * rows[0]["steps"]
             fs = results["fits"]["vehicles_step"]
-            ax.loglog(x, ys, "s", color="C2", ms=4, label=f"cost per step (scaled: x {rows[0]['steps']} steps)")
+            ax.loglog(
+                x,
+                ys,
+                "s",
+                color="C2",
+                ms=4,
+                label=f"cost per step (scaled: x {rows[0]['steps']} steps)",
+            )
             ax.loglog(
                 xs,
                 fs["prefactor"] * xs ** fs["exponent"] * 1e-3 * rows[0]["steps"],
@@ -342,7 +370,9 @@ def figure(results: Dict[str, Any], path: str) -> None:
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=8)
     m = results["meta"]
-    fig.suptitle(f"maglev_gym scaling, {m['date']}, {m['machine']}, load {m['load_start']}", fontsize=10)
+    fig.suptitle(
+        f"maglev_gym scaling, {m['date']}, {m['machine']}, load {m['load_start']}", fontsize=10
+    )
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -360,9 +390,18 @@ def main(argv: Optional[List[str]] = None) -> int:
     p.add_argument("--vehicles", default=None, help="comma-separated vehicle counts")
     p.add_argument("--modes", default=None, help="comma-separated mode counts")
     p.add_argument("--num-envs", default=None, help="comma-separated vector env sizes")
-    p.add_argument("--min-time", type=float, default=None, help="seconds of runs per passage point (default 1.2)")
-    p.add_argument("--env-seconds", type=float, default=None, help="seconds per vector env point (default 2.4)")
-    p.add_argument("--rounds", type=int, default=None, help="passes over each sweep, best kept (default 3)")
+    p.add_argument(
+        "--min-time",
+        type=float,
+        default=None,
+        help="seconds of runs per passage point (default 1.2)",
+    )
+    p.add_argument(
+        "--env-seconds", type=float, default=None, help="seconds per vector env point (default 2.4)"
+    )
+    p.add_argument(
+        "--rounds", type=int, default=None, help="passes over each sweep, best kept (default 3)"
+    )
     p.add_argument("--out-md", default=None, help="also write the Markdown table here")
     p.add_argument("--out-png", default=None, help="write the three-panel figure here")
     p.add_argument("--json", default=None, help="also write the raw figures as JSON")
@@ -416,7 +455,8 @@ def main(argv: Optional[List[str]] = None) -> int:
             modes_wall=fit_exponent(xs(m_rows), [r["wall_ms"] for r in m_rows]),
             vector_cpu=fit_exponent(xs(e_rows), [r["env_steps_per_cpu_s"] for r in e_rows]),
             vector_throughput_from_64=fit_exponent(
-                [r["x"] for r in e_rows if r["x"] >= 64], [r["env_steps_per_s"] for r in e_rows if r["x"] >= 64]
+                [r["x"] for r in e_rows if r["x"] >= 64],
+                [r["env_steps_per_s"] for r in e_rows if r["x"] >= 64],
             ),
         ),
     )

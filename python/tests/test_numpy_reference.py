@@ -34,9 +34,15 @@ SHORT = {"train.count": 3, "solver.t_end": 0.45}  # vehicle 0 enters at 0 and le
         ({}, "ems with the rail filter"),
         ({"control.law": "gap-feedback"}, "gap-feedback: support kinks on entry and exit"),
         ({"control.v_max": 25.0}, "ems at the voltage limit"),
-        ({"control.law": "gap-feedback", "control.v_max": 60.0}, "gap-feedback at the voltage limit"),
+        (
+            {"control.law": "gap-feedback", "control.v_max": 60.0},
+            "gap-feedback at the voltage limit",
+        ),
         ({"control.track_wavelength": 0.0}, "ems without the rail filter"),
-        ({"guideway.modes": 5, "train.speed_kmh": 250.0, "control.ki": 8.0}, "other modes, speed, gains"),
+        (
+            {"guideway.modes": 5, "train.speed_kmh": 250.0, "control.ki": 8.0},
+            "other modes, speed, gains",
+        ),
     ],
 )
 def test_short_passage_agrees_with_rust(ref, overrides, what):
@@ -46,7 +52,9 @@ def test_short_passage_agrees_with_rust(ref, overrides, what):
     cmp = ref.compare(numpy_summary, rust_summary, 1e-9)
     assert cmp["agree"], (what, cmp)
     assert numpy_summary["status"] == "ok"
-    assert numpy_summary["a_v_max_per_vehicle"] == pytest.approx(rust_summary["a_v_max_per_vehicle"], rel=1e-9)
+    assert numpy_summary["a_v_max_per_vehicle"] == pytest.approx(
+        rust_summary["a_v_max_per_vehicle"], rel=1e-9
+    )
     if "control.v_max" in overrides:
         assert rust_summary["saturated_fraction"] > 0.0  # the limit path was exercised
 
@@ -66,7 +74,9 @@ def test_a_different_scheme_is_flagged(ref):
     terms of the guideway kinematics under the vehicles (v du/dx, 2 v u_xt, v^2 u_xx),
     disagrees beyond 1e-6."""
     rust_summary = maglev_gym.simulate("resonance", SHORT)
-    other_gain = ref.NumpyPassage(maglev_gym.params("resonance", {**SHORT, "control.ki": 2.3})).run()
+    other_gain = ref.NumpyPassage(
+        maglev_gym.params("resonance", {**SHORT, "control.ki": 2.3})
+    ).run()
     assert not ref.compare(other_gain, rust_summary, 1e-6)["agree"]
 
     class NoConvectiveRate(ref.NumpyPassage):
@@ -90,7 +100,18 @@ def test_refuses_what_it_does_not_implement(ref):
 
 
 def test_script_exit_status(ref, capsys):
-    args = ["--law", "ems", "--set", "train.count=2", "--set", "solver.t_end=0.2", "--repeat", "1", "--rust-repeat", "2"]
+    args = [
+        "--law",
+        "ems",
+        "--set",
+        "train.count=2",
+        "--set",
+        "solver.t_end=0.2",
+        "--repeat",
+        "1",
+        "--rust-repeat",
+        "2",
+    ]
     assert ref.main(args) == 0
     out = capsys.readouterr().out
     assert "AGREE" in out and "ratio NumPy / Rust" in out
