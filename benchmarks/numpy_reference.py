@@ -9,7 +9,7 @@ One passage of the configuration (default: the ``resonance`` preset, Section 5.2
 16 modes, 12 vehicles, dt = 1 ms, 3300 steps) is run twice in the same process:
 
 - by :class:`NumpyPassage` below: the same equations (``docs/model.md`` 2-5, 7), the same
-  incremental-iterative Newmark scheme (predictor with zero increment, Gauss-Seidel iteration
+  incremental-iterative Newmark scheme (predictor with an extrapolated increment, Gauss-Seidel iteration
   of rail filter, vehicles and guideway modes, the acceleration-equivalent convergence norm,
   then support kinks, the coil amplifier limit and the observers), vectorised over vehicles and
   modes: every operation of a step acts on all vehicles (3 x N arrays) or all modes at once;
@@ -300,6 +300,9 @@ class NumpyPassage:
         self.time = 0.0
         self.step_index = 0
         self.iterations = 0
+        # The predictor's memory: the last two steps' increments of q and of (y1, y2, e).
+        self.inc_q = np.zeros((2, modes))
+        self.inc_u = np.zeros((2, 3, n))
         self.status = "ok"
         self.failure: Optional[Dict[str, Any]] = None
         self.a_v_max = np.zeros(n)
@@ -521,6 +524,17 @@ class NumpyPassage:
         self._locate(t1)
         self._predict(self.Q, self.Q1)
         self._predict(self.Z[3:].reshape(3, 4 * n), self.Z1[3:].reshape(3, 4 * n))
+        # The increment guessed by linear extrapolation of the last two steps' increments,
+        # d = 2 d_n - d_(n-1), for the modes and the vehicle dofs y1, y2, e (not the rail
+        # filter), applied as a correction would (solver.rs ``predict_with``, docs/model.md 7).
+        guess_q = 2.0 * self.inc_q[0] - self.inc_q[1]
+        self.Q1[0] += guess_q
+        self.Q1[1] += self.a1 * guess_q
+        self.Q1[2] += self.a0 * guess_q
+        guess_u = 2.0 * self.inc_u[0] - self.inc_u[1]
+        self.Z1[_row(0, 0) : _row(0, 3)] += guess_u
+        self.Z1[_row(1, 0) : _row(1, 3)] += self.a1 * guess_u
+        self.Z1[_row(2, 0) : _row(2, 3)] += self.a0 * guess_u
         converged = False
         norm2 = 0.0
         for _ in range(self.max_iterations):
@@ -531,7 +545,11 @@ class NumpyPassage:
             if norm2 <= self.tol2:
                 converged = True
                 break
-        # Commit t + dt.
+        # Commit t + dt, remembering the increments.
+        self.inc_q = np.stack([self.Q1[0] - self.Q[0], self.inc_q[0]])
+        self.inc_u = np.stack(
+            [self.Z1[_row(0, 0) : _row(0, 3)] - self.Z[_row(0, 0) : _row(0, 3)], self.inc_u[0]]
+        )
         self.Q, self.Q1 = self.Q1, self.Q
         self.Z, self.Z1 = self.Z1, self.Z
         self.time = t1
