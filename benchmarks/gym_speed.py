@@ -364,14 +364,26 @@ def main() -> None:
     def put(key: str, rates: tuple) -> None:
         results[key], results[key + "_cpu"] = rates
 
+    # Random actions come from a pool drawn beforehand with action_space.sample() (cycled), for
+    # CartPole and Maglev-v0 alike: gymnasium's Box.sample() alone costs about 18 us per call
+    # on this machine (Discrete.sample() 1.5 us), more than a Maglev-v0 step, so sampling in the
+    # loop would time the sampler, not the environment. Every action still differs from the
+    # last, so every Maglev-v0 step changes the gains.
+    def pooled(env_id: str):
+        space = gym.make(env_id).action_space
+        space.seed(0)
+        pool = [space.sample() for _ in range(1021)]
+        counter = iter(range(1 << 62))
+        return lambda e: pool[next(counter) % len(pool)]
+
     put(
         "cartpole_make_steps_per_s",
-        bench_single("CartPole-v1", s, lambda e: e.action_space.sample()),
+        bench_single("CartPole-v1", s, pooled("CartPole-v1")),
     )
     put("maglev_make_steps_per_s_constant_action", bench_single("Maglev-v0", s, lambda e: zero2))
     put(
         "maglev_make_steps_per_s_random_action",
-        bench_single("Maglev-v0", s, lambda e: e.action_space.sample()),
+        bench_single("Maglev-v0", s, pooled("Maglev-v0")),
     )
 
     def vec(mode: str):

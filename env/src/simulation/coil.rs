@@ -135,7 +135,8 @@ impl Simulation {
     /// is put back on it by a voltage step (e' jumps, current and gap stay continuous) and held
     /// there: its e-row becomes the open coil, V' = 0, so every integrator of the velocity form
     /// stops (anti-windup by clamping). It is released, bumplessly, when the law's own V' points
-    /// back inside the range. Re-derives the accelerations of the vehicles it changed.
+    /// back inside the range. Re-derives the accelerations of the vehicles it changed, and
+    /// leaves every coil voltage in the workspace for the observers.
     pub(super) fn apply_amplifier_limit(&mut self) {
         if self.model.vehicle.model != VehicleModel::Maglev {
             return;
@@ -144,17 +145,20 @@ impl Simulation {
         let mut changed = false;
         for k in 0..self.model.count {
             let v = self.voltage(k);
+            self.work.volts[k] = v;
             let side = self.state.saturation[k];
             if side == 0 {
                 if v.abs() > limit {
                     self.state.saturation[k] = if v > 0.0 { 1 } else { -1 };
                     self.step_voltage(k, limit.copysign(v) - v);
+                    self.work.volts[k] = self.voltage(k);
                     changed = true;
                 }
             } else {
                 let target = limit * f64::from(side);
                 if v != target {
                     self.step_voltage(k, target - v);
+                    self.work.volts[k] = self.voltage(k);
                     changed = true;
                 }
                 if self.law_voltage_rate(k) * f64::from(side) < 0.0 {

@@ -215,6 +215,9 @@ impl Simulation {
         self.update_contacts_committed();
         self.refresh_vehicle_accelerations();
         self.observe_gaps();
+        for k in 0..n {
+            self.work.volts[k] = self.voltage(k);
+        }
         self.observe_voltages();
         self.record_row();
     }

@@ -70,15 +70,17 @@ impl Observer {
 }
 
 impl Simulation {
+    /// The coil voltages' extremes and the amplifier's use, from the voltages that
+    /// [`Simulation::apply_amplifier_limit`] left in the workspace.
     pub(super) fn observe_voltages(&mut self) {
         if self.model.vehicle.model != VehicleModel::Maglev {
             return;
         }
-        for k in 0..self.model.count {
-            self.observer.maxima.v_max_used =
-                self.observer.maxima.v_max_used.max(self.voltage(k).abs());
-            if self.state.saturation[k] != 0 {
-                self.observer.maxima.saturated_steps += 1;
+        let m = &mut self.observer.maxima;
+        for (v, side) in self.work.volts.iter().zip(&self.state.saturation) {
+            m.v_max_used = m.v_max_used.max(v.abs());
+            if *side != 0 {
+                m.saturated_steps += 1;
             }
         }
     }

@@ -75,6 +75,8 @@ pub(super) struct Workspace {
     pub contact: Vec<Contact>,
     /// Force of each vehicle on the guideway F_k (N).
     pub force: Vec<f64>,
+    /// Coil voltage of each vehicle at the committed state (V), after the amplifier limit.
+    pub volts: Vec<f64>,
     /// The modal loads p_n of Eq. 15 (N/m).
     pub load: Vec<f64>,
     /// The pseudo-force of each vehicle at its last correction in this step.
@@ -96,6 +98,7 @@ impl Workspace {
             u_rate_old: vec![0.0; n],
             contact: vec![Contact::default(); n],
             force: vec![0.0; n],
+            volts: vec![0.0; n],
             load: vec![0.0; modes],
             pseudo_force: vec![[0.0; 3]; n],
         }
