@@ -30,6 +30,7 @@ pub mod params;
 pub mod rl;
 pub mod simulation;
 pub mod solver;
+pub mod study;
 pub mod vehicle;
 
 pub use comfort::Comfort;

@@ -4,6 +4,7 @@
 //! rayon pool for more than one environment.
 
 use maglev_env::rl::{self, Env, EnvOptions, Episode, EpisodeStart, Overrides, STATS};
+use maglev_env::study;
 use numpy::{
     PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
 };
@@ -144,6 +145,38 @@ fn simulate<'py>(
     let p = configure(preset, overrides)?;
     let summary = py.detach(|| maglev_env::simulate(&p))?;
     to_py(py, &summary)
+}
+
+/// Run a batch of passages of `preset`, passage `i` with the overrides `overrides[i]` (flat or
+/// nested keys), each to the end with constant gains: one dict per passage, the fields of
+/// `maglev_env::study::StudyRow`, in order. Every passage is configured first (a bad one
+/// raises ConfigError before anything runs), then they run with the GIL released, in
+/// parallel over the rayon pool when `parallel` (rows are the same either way).
+#[pyfunction]
+#[pyo3(signature = (preset, overrides, parallel = true))]
+fn simulate_batch<'py>(
+    py: Python<'py>,
+    preset: &str,
+    overrides: &Bound<'py, PyAny>,
+    parallel: bool,
+) -> Result<Bound<'py, PyAny>> {
+    let batch: Vec<Overrides> = from_py(overrides, "overrides")?;
+    let params = batch
+        .iter()
+        .enumerate()
+        .map(|(i, o)| study::configure(preset, o, i))
+        .collect::<std::result::Result<Vec<_>, _>>()?;
+    let rows = py.detach(|| {
+        if parallel {
+            params
+                .par_iter()
+                .map(study::run)
+                .collect::<std::result::Result<Vec<_>, _>>()
+        } else {
+            params.iter().map(study::run).collect()
+        }
+    })?;
+    to_py(py, &rows)
 }
 
 /// The resolved configuration (preset + overrides) as a nested dict.
@@ -455,6 +488,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("STATUS_NAMES", rl::status_names())?;
     m.add("OPTIONS", pythonize(py, &EnvOptions::default())?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate_batch, m)?)?;
     m.add_function(wrap_pyfunction!(params, m)?)?;
     m.add_function(wrap_pyfunction!(gains_from_action, m)?)?;
     m.add_class::<Core>()?;
