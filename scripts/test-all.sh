@@ -20,7 +20,7 @@ if [ -f python/pyproject.toml ]; then
   # shellcheck disable=SC1091
   . "$VENV/bin/activate"
   python -m pip install --quiet --upgrade pip
-  python -m pip install --quiet "./python[test]"
+  python -m pip install --quiet "./python[test,ray]"
   # From the repository root, so that the installed package (with _core) is imported, not the
   # source folder python/maglev_gym.
   python -m pytest -q python/tests

@@ -1,6 +1,6 @@
 """Type stub of the native module ``maglev_gym._core`` (checked against it by the tests)."""
 
-from typing import Any, Dict, List, Mapping, Optional, Tuple
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 import numpy.typing as npt
@@ -19,6 +19,7 @@ __all__ = [
     "gains_from_action",
     "params",
     "simulate",
+    "simulate_batch",
 ]
 __version__: str
 KI_RANGE: Tuple[float, float]
@@ -38,6 +39,9 @@ class ConfigError(ValueError):
 def simulate(
     preset: str = "resonance", overrides: Optional[Mapping[str, Any]] = None
 ) -> Dict[str, Any]: ...
+def simulate_batch(
+    preset: str, overrides: Sequence[Mapping[str, Any]], parallel: bool = True
+) -> List[Dict[str, Any]]: ...
 def params(
     preset: str = "resonance", overrides: Optional[Mapping[str, Any]] = None
 ) -> Dict[str, Any]: ...
