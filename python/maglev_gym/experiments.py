@@ -15,6 +15,19 @@ neuro-PI rows of the lead's report), ``evaluation.md`` (a Markdown table
 ``speed_kmh | a_v_max | a_g_max | status | mean_ki`` beside the fixed-gain PI of the
 configuration) and prints a summary. TensorBoard logging only with ``--tensorboard DIR``.
 Requires the ``rl`` extra (stable-baselines3; tqdm and rich for the progress bar).
+
+RLlib PPO on Ray (the ``ray`` extra), the new API stack, with several env runners (Ray actors),
+each stepping ``--num-envs`` environments of the native vector env ``MaglevVectorEnv``
+(RLlib's ``gym_env_vectorize_mode="vector_entry_point"``: ``gymnasium.make_vec`` of the
+registered id builds it, no Python loop over sub-environments)::
+
+    python -m maglev_gym.experiments train --algo rllib-ppo --iterations 50 --num-env-runners 2 \
+        --num-envs 8 --out runs/rllib-ppo [--ray-address ADDRESS]
+    python -m maglev_gym.experiments evaluate --policy runs/rllib-ppo
+
+It saves an RLlib checkpoint (``OUT/checkpoint``, every ``--checkpoint-every`` iterations and at
+the end; ``OUT/experiment.json`` as for SB3); ``evaluate`` loads the RLModule of the checkpoint
+(no Ray needed) and writes the same ``evaluation.csv`` (method ``rl-rllib-ppo``).
 """
 
 from __future__ import annotations
@@ -32,7 +45,9 @@ import numpy as np
 from . import simulate
 from .vector import MaglevVectorEnv
 
-ALGOS = ("ppo", "sac")
+SB3_ALGOS = ("ppo", "sac")
+RLLIB_ALGOS = ("rllib-ppo",)
+ALGOS = SB3_ALGOS + RLLIB_ALGOS
 CSV_COLUMNS = ["method", "a_rst", "speed_kmh", "kp", "ki", "a_v_max", "a_g_max", "status", "mean_ki"]
 
 
@@ -51,7 +66,184 @@ def _has_progress_bar() -> bool:
     return True
 
 
+def _env_kwargs(args: argparse.Namespace) -> Dict[str, Any]:
+    env_kwargs: Dict[str, Any] = dict(
+        preset=args.preset,
+        speed_kmh=(args.speed_min, args.speed_max),
+        a_rst=args.a_rst,
+        irregularity=args.irregularity,
+        control_period=args.control_period,
+    )
+    if args.law:
+        env_kwargs["law"] = args.law
+    return env_kwargs
+
+
+def rllib_ppo_config(
+    env_kwargs: Dict[str, Any],
+    num_env_runners: int = 2,
+    num_envs_per_env_runner: int = 8,
+    train_batch_size: int = 4096,
+    minibatch_size: int = 512,
+    num_epochs: int = 10,
+    seed: int = 0,
+) -> Any:
+    """The RLlib PPO configuration for Maglev-v0 (new API stack): ``num_env_runners`` env
+    runners, each with the native vector env of ``num_envs_per_env_runner`` environments
+    (``vector_entry_point``), a 64x64 policy as the SB3 runs, torch, one local learner."""
+    from ray.rllib.algorithms.ppo import PPOConfig
+    from ray.rllib.core.rl_module.default_model_config import DefaultModelConfig
+
+    return (
+        PPOConfig()
+        .api_stack(enable_rl_module_and_learner=True, enable_env_runner_and_connector_v2=True)
+        .framework("torch")
+        # "maglev_gym:Maglev-v0": each env runner imports maglev_gym, which registers the id
+        # with its native vector entry point.
+        .environment("maglev_gym:Maglev-v0", env_config=dict(env_kwargs))
+        .env_runners(
+            num_env_runners=num_env_runners,
+            num_envs_per_env_runner=num_envs_per_env_runner,
+            gym_env_vectorize_mode="vector_entry_point",
+            num_cpus_per_env_runner=1,
+        )
+        .learners(num_learners=0)
+        .training(
+            train_batch_size_per_learner=train_batch_size,
+            minibatch_size=min(minibatch_size, train_batch_size),
+            num_epochs=num_epochs,
+            lr=3e-4,
+            gamma=0.99,
+        )
+        .rl_module(model_config=DefaultModelConfig(fcnet_hiddens=[64, 64], vf_share_layers=False))
+        .debugging(seed=seed)
+    )
+
+
+def train_rllib(args: argparse.Namespace) -> Dict[str, Any]:
+    """Train RLlib PPO on a local Ray (or ``--ray-address``); saves checkpoints and
+    ``experiment.json``."""
+    import ray
+    from ray.rllib.utils.metrics import (
+        ENV_RUNNER_RESULTS,
+        EPISODE_RETURN_MEAN,
+        NUM_ENV_STEPS_SAMPLED_LIFETIME,
+    )
+
+    out = Path(args.out).resolve()
+    out.mkdir(parents=True, exist_ok=True)
+    env_kwargs = _env_kwargs(args)
+    runners = args.num_env_runners
+    num_envs = args.num_envs or 8
+    batch = args.train_batch or 4096
+    started_ray = False
+    if not ray.is_initialized():
+        # One rayon thread per vector env: the env runners hold 1 CPU each.
+        ray.init(
+            address=args.ray_address,
+            include_dashboard=False,
+            runtime_env={"env_vars": {"RAYON_NUM_THREADS": "1"}},
+        )
+        started_ray = True
+    config = rllib_ppo_config(env_kwargs, runners, num_envs, batch, seed=args.seed)
+    algo = config.build_algo() if hasattr(config, "build_algo") else config.build()
+    # What each remote env runner steps (the native vector env, not a Python loop).
+    env_classes = algo.env_runner_group.foreach_env_runner(
+        lambda runner: type(runner.env.unwrapped).__name__, local_env_runner=False
+    )
+    checkpoint = out / "checkpoint"
+    t0 = time.perf_counter()
+    iterations, steps, ret = 0, 0, None
+    try:
+        while True:
+            result = algo.train()
+            iterations += 1
+            env_results = result.get(ENV_RUNNER_RESULTS, {})
+            steps = int(env_results.get(NUM_ENV_STEPS_SAMPLED_LIFETIME, result.get(NUM_ENV_STEPS_SAMPLED_LIFETIME, 0)))
+            r = env_results.get(EPISODE_RETURN_MEAN)
+            ret = float(r) if r is not None and np.isfinite(r) else ret
+            if not args.no_progress:
+                print(
+                    f"iteration {iterations}: {steps} env steps, {time.perf_counter() - t0:.1f} s, "
+                    f"mean episode return {ret}",
+                    file=sys.stderr,
+                    flush=True,
+                )
+            done = (args.iterations and iterations >= args.iterations) or (
+                not args.iterations and steps >= args.timesteps
+            )
+            if done or (args.checkpoint_every and iterations % args.checkpoint_every == 0):
+                algo.save_to_path(str(checkpoint))
+            if done:
+                break
+    finally:
+        algo.stop()
+        if started_ray:
+            ray.shutdown()
+    elapsed = time.perf_counter() - t0
+    meta = dict(
+        algo=args.algo,
+        method=f"rl-{args.algo}",
+        timesteps=steps,
+        iterations=iterations,
+        seed=args.seed,
+        num_env_runners=runners,
+        num_envs=num_envs,
+        vectorize_mode="vector_entry_point",
+        env_runner_envs=list(env_classes),
+        train_batch_size=batch,
+        a_rst=args.a_rst,
+        env_kwargs=env_kwargs,
+        checkpoint=str(checkpoint),
+        train_seconds=round(elapsed, 2),
+        steps_per_second=round(steps / max(elapsed, 1e-9), 1),
+        last_episodes_mean_reward=ret,
+    )
+    (out / "experiment.json").write_text(json.dumps(meta, indent=2) + "\n")
+    print(
+        f"trained {args.algo} for {iterations} iterations, {steps} steps in {elapsed:.1f} s "
+        f"({meta['steps_per_second']} steps/s, {runners} env runners x {num_envs} envs); mean "
+        f"episode return {ret}; checkpoint {checkpoint}"
+    )
+    return meta
+
+
+class RLlibPolicy:
+    """The RLModule of an RLlib checkpoint with SB3's ``predict(obs, deterministic)``, so
+    that :func:`evaluate_policy_over_speeds` runs it as it runs SB3 models. Needs torch, not a
+    running Ray."""
+
+    def __init__(self, module: Any) -> None:
+        self.module = module
+
+    @classmethod
+    def load(cls, checkpoint: Path) -> "RLlibPolicy":
+        from ray.rllib.core import (
+            COMPONENT_LEARNER,
+            COMPONENT_LEARNER_GROUP,
+            COMPONENT_RL_MODULE,
+            DEFAULT_MODULE_ID,
+        )
+        from ray.rllib.core.rl_module.rl_module import RLModule
+
+        path = Path(checkpoint) / COMPONENT_LEARNER_GROUP / COMPONENT_LEARNER / COMPONENT_RL_MODULE / DEFAULT_MODULE_ID
+        return cls(RLModule.from_checkpoint(str(path)))
+
+    def predict(self, obs: np.ndarray, deterministic: bool = True) -> Any:
+        import torch
+
+        with torch.no_grad():
+            out = self.module.forward_inference({"obs": torch.as_tensor(np.asarray(obs, dtype=np.float32))})
+            dist = self.module.get_inference_action_dist_cls().from_logits(out["action_dist_inputs"])
+            if deterministic:
+                dist = dist.to_deterministic()
+            action = dist.sample().cpu().numpy()
+        return np.clip(action, -1.0, 1.0).astype(np.float32), None
+
+
 def train(args: argparse.Namespace) -> Dict[str, Any]:
+    if args.algo in RLLIB_ALGOS:
+        return train_rllib(args)
     from stable_baselines3.common.vec_env import VecMonitor
 
     from .sb3 import MaglevSB3VecEnv
@@ -168,7 +360,13 @@ def evaluate_policy_over_speeds(
 def evaluate(args: argparse.Namespace) -> List[Dict[str, Any]]:
     policy = Path(args.policy)
     meta = json.loads((policy / "experiment.json").read_text())
-    model = _algo_class(meta["algo"]).load(policy / "model", device="cpu")
+    if meta["algo"] in RLLIB_ALGOS:
+        checkpoint = policy / "checkpoint"
+        if not checkpoint.is_dir() and meta.get("checkpoint"):
+            checkpoint = Path(meta["checkpoint"])
+        model: Any = RLlibPolicy.load(checkpoint)
+    else:
+        model = _algo_class(meta["algo"]).load(policy / "model", device="cpu")
     lo, hi, step = args.speeds
     speeds = list(np.arange(lo, hi + 0.5 * step, step, dtype=float))
     env_kwargs = dict(meta["env_kwargs"])
@@ -233,13 +431,13 @@ def evaluate(args: argparse.Namespace) -> List[Dict[str, Any]]:
 def main(argv: Optional[Sequence[str]] = None) -> int:
     p = argparse.ArgumentParser(prog="python -m maglev_gym.experiments", description=__doc__.split("\n")[0])
     sub = p.add_subparsers(dest="command", required=True)
-    t = sub.add_parser("train", help="train a policy with stable-baselines3")
+    t = sub.add_parser("train", help="train a policy with stable-baselines3 or RLlib (rllib-ppo)")
     t.add_argument("--algo", choices=ALGOS, default="ppo")
     t.add_argument("--timesteps", type=int, default=100_000)
     t.add_argument("--a-rst", type=float, default=0.10, help="prescribed acceleration (m/s^2)")
     t.add_argument("--out", required=True, help="output directory")
     t.add_argument("--seed", type=int, default=0)
-    t.add_argument("--num-envs", type=int, default=None, help="default 8 (ppo) / 4 (sac)")
+    t.add_argument("--num-envs", type=int, default=None, help="default 8 (ppo, rllib-ppo: per env runner) / 4 (sac)")
     t.add_argument("--preset", default="resonance")
     t.add_argument("--law", default=None, choices=["ems", "gap-feedback", "paper"])
     t.add_argument("--irregularity", default="none", choices=["none", "psd"])
@@ -248,6 +446,12 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     t.add_argument("--control-period", type=float, default=0.01)
     t.add_argument("--tensorboard", default=None, help="TensorBoard log directory (off by default)")
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
+    r = t.add_argument_group("rllib-ppo (the ray extra)")
+    r.add_argument("--iterations", type=int, default=None, help="training iterations (default: until --timesteps)")
+    r.add_argument("--num-env-runners", type=int, default=2, help="env runners (Ray actors, 1 CPU each)")
+    r.add_argument("--train-batch", type=int, default=None, help="env steps per iteration (default 4096)")
+    r.add_argument("--checkpoint-every", type=int, default=10, help="save a checkpoint every N iterations")
+    r.add_argument("--ray-address", default=None, help="a running Ray cluster (default: start a local one)")
     e = sub.add_parser("evaluate", help="evaluate a trained policy over speeds")
     e.add_argument("--policy", required=True, help="directory written by train")
     e.add_argument("--out", default=None, help="CSV path (default POLICY/evaluation.csv)")
@@ -258,6 +462,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     if args.command == "train":
         if args.timesteps < 1:
             p.error("--timesteps must be >= 1")
+        if args.algo in RLLIB_ALGOS:
+            for name in ("iterations", "num_env_runners", "train_batch", "num_envs"):
+                value = getattr(args, name)
+                if value is not None and value < (0 if name == "num_env_runners" else 1):
+                    p.error(f"--{name.replace('_', '-')} {value}: must be >= {0 if name == 'num_env_runners' else 1}")
         train(args)
     else:
         evaluate(args)

@@ -111,8 +111,11 @@ def test_rllib_ppo_trains_checkpoints_and_evaluates(local_ray, tmp_path):
     assert meta["algo"] == "rllib-ppo" and meta["method"] == "rl-rllib-ppo"
     assert meta["iterations"] == 2 and meta["timesteps"] >= 800
     assert meta["num_env_runners"] == 2 and meta["vectorize_mode"] == "vector_entry_point"
+    # Each of the two env runners steps the native vector env.
+    assert meta["env_runner_envs"] == ["MaglevVectorEnv", "MaglevVectorEnv"]
     checkpoint = out / "checkpoint"
-    assert (checkpoint / "algorithm_state.pkl").is_file() or any(checkpoint.iterdir())
+    assert (checkpoint / "rllib_checkpoint.json").is_file()
+    assert (checkpoint / "learner_group" / "learner" / "rl_module" / "default_policy").is_dir()
     assert experiments(["evaluate", "--policy", str(out), "--speeds", "400", "600", "200"]) == 0
     with (out / "evaluation.csv").open() as fh:
         rows = list(csv.DictReader(fh))
