@@ -17,10 +17,14 @@
 //! assert_eq!((row.status.as_str(), row.ki), ("ok", 2.28));
 //! ```
 
-use crate::metrics::Status;
-use crate::params::{ConfigError, Params};
+use crate::irregularity::Profile;
+use crate::metrics::{Status, Summary};
+use crate::params::{ConfigError, IrregularityKind, Params};
 use crate::rl::{self, Overrides};
+use crate::simulation::{Model, Simulation};
 use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+use std::sync::Arc;
 
 /// The results of one passage: the gains in force, then the [`crate::Summary`] flattened
 /// (scalars only; the failure, when there is one, as three columns).
@@ -75,12 +79,52 @@ pub fn configure(preset: &str, overrides: &Overrides, index: usize) -> Result<Pa
         })
 }
 
-/// Run the configuration to the end with constant gains. A passage that loses levitation or
-/// does not converge is a row with its status, never an error.
+/// Run the configuration to the end with constant gains, as [`crate::simulate`]. A passage
+/// that loses levitation or does not converge is a row with its status, never an error.
 pub fn run(params: &Params) -> Result<StudyRow, ConfigError> {
-    let s = crate::simulate(params)?;
+    Ok(row(params, &crate::simulate(params)?))
+}
+
+/// The irregularity profile of each passage of a batch, drawn once per realisation: passages
+/// with the same `[irregularity]` and the same start of track share one profile, drawn over
+/// the longest stretch any of them visits. A profile is a grid from the start of track on,
+/// each sample the same whatever the grid's length, and a passage reads only the samples of
+/// its own stretch ([`Model::track_range`]), so [`run_on`] with these gives what
+/// [`crate::simulate`] gives, bit for bit (checked by the tests), at a fraction of the cost
+/// (drawing a PSD profile costs several passages' worth of time).
+pub fn profiles(params: &[Params]) -> Vec<Arc<Profile>> {
+    let smooth = Arc::new(Profile::smooth());
+    let mut out = vec![Arc::clone(&smooth); params.len()];
+    // (realisation, start of track) -> (end of track, passages)
+    let mut groups: HashMap<String, (usize, f64, f64, Vec<usize>)> = HashMap::new();
+    for (i, p) in params.iter().enumerate() {
+        if p.irregularity.kind != IrregularityKind::Psd {
+            continue;
+        }
+        let (from, to) = Model::track_range(p);
+        let key = format!("{:?} {}", p.irregularity, from.to_bits());
+        let g = groups.entry(key).or_insert((i, from, to, Vec::new()));
+        g.2 = g.2.max(to);
+        g.3.push(i);
+    }
+    for (first, from, to, members) in groups.into_values() {
+        let profile = Arc::new(Profile::generate(&params[first].irregularity, from, to));
+        for i in members {
+            out[i] = Arc::clone(&profile);
+        }
+    }
+    out
+}
+
+/// As [`run`] on a given irregularity profile (one of [`profiles`]).
+pub fn run_on(params: &Params, profile: &Arc<Profile>) -> Result<StudyRow, ConfigError> {
+    let model = Model::with_profile(params, Arc::clone(profile))?;
+    Ok(row(params, &Simulation::new(Arc::new(model)).run_to_end()))
+}
+
+fn row(params: &Params, s: &Summary) -> StudyRow {
     let failure = s.failure.as_ref();
-    Ok(StudyRow {
+    StudyRow {
         kp: params.kp(),
         ki: params.control.ki,
         status: s.status,
@@ -99,7 +143,7 @@ pub fn run(params: &Params) -> Result<StudyRow, ConfigError> {
         failure_time: failure.map(|f| f.time),
         failure_vehicle: failure.and_then(|f| f.vehicle),
         failure_reason: failure.map(|f| f.reason.clone()),
-    })
+    }
 }
 
 #[cfg(test)]
@@ -128,6 +172,27 @@ mod tests {
         );
         assert_eq!(row.kp, p.kp());
         assert!(row.failure_reason.is_none() && row.status == Status::Ok);
+    }
+
+    #[test]
+    fn shared_profiles_give_the_rows_of_simulate() {
+        let mut batch = Vec::new();
+        for (seed, speed) in [(1, 150.0), (1, 600.0), (2, 360.0), (1, 360.0)] {
+            let o = set(&[
+                ("train.count", toml::Value::Integer(3)),
+                ("irregularity.kind", toml::Value::String("psd".into())),
+                ("irregularity.seed", toml::Value::Integer(seed)),
+                ("train.speed_kmh", toml::Value::Float(speed)),
+            ]);
+            batch.push(configure("resonance", &o, 0).unwrap());
+        }
+        batch.push(configure("resonance", &Overrides::default(), 0).unwrap());
+        let profiles = profiles(&batch);
+        assert!(Arc::ptr_eq(&profiles[0], &profiles[1]) && Arc::ptr_eq(&profiles[0], &profiles[3]));
+        assert!(!Arc::ptr_eq(&profiles[0], &profiles[2]) && profiles[4].is_smooth());
+        for (p, profile) in batch.iter().zip(&profiles) {
+            assert_eq!(run_on(p, profile).unwrap(), run(p).unwrap());
+        }
     }
 
     #[test]

@@ -468,7 +468,7 @@ class _Sink:
             self.chunk_size = chunk_size
             buf = io.StringIO()
             csv.writer(buf, lineterminator="\n").writerow(study.columns)
-            self.csv = open(out, "wb")
+            self.csv: Any = open(out, "wb")
             self.csv.write(buf.getvalue().encode())
             self._sync(self.csv)
             self.log = open(self.progress_path, "w")

@@ -151,7 +151,8 @@ fn simulate<'py>(
 /// nested keys), each to the end with constant gains: one dict per passage, the fields of
 /// `maglev_env::study::StudyRow`, in order. Every passage is configured first (a bad one
 /// raises ConfigError before anything runs), then they run with the GIL released, in
-/// parallel over the rayon pool when `parallel` (rows are the same either way).
+/// parallel over the rayon pool when `parallel` (rows are the same either way); passages on
+/// the same PSD realisation share its profile (`maglev_env::study::profiles`).
 #[pyfunction]
 #[pyo3(signature = (preset, overrides, parallel = true))]
 fn simulate_batch<'py>(
@@ -167,13 +168,16 @@ fn simulate_batch<'py>(
         .map(|(i, o)| study::configure(preset, o, i))
         .collect::<std::result::Result<Vec<_>, _>>()?;
     let rows = py.detach(|| {
+        let profiles = study::profiles(&params);
         if parallel {
             params
                 .par_iter()
-                .map(study::run)
+                .zip(profiles.par_iter())
+                .map(|(p, profile)| study::run_on(p, profile))
                 .collect::<std::result::Result<Vec<_>, _>>()
         } else {
-            params.iter().map(study::run).collect()
+            let jobs = params.iter().zip(&profiles);
+            jobs.map(|(p, profile)| study::run_on(p, profile)).collect()
         }
     })?;
     to_py(py, &rows)

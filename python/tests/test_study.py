@@ -88,6 +88,29 @@ def test_rows_are_simulate_and_identical_in_any_chunking(tmp_path):
         assert repr(float(row["u_mid_max"])) == row["u_mid_max"]
 
 
+def test_psd_passages_share_a_profile_and_give_the_rows_of_simulate(tmp_path):
+    """Passages on one PSD realisation share its profile inside a batch; rows are those of
+    single `simulate` calls, in any chunking."""
+    s = parse_study({
+        "overrides": {"train.count": 3, "irregularity.kind": "psd", "irregularity.av": 1.5e-7},
+        "sweep": {"irregularity.seed": [1, 2], "train.speed_kmh": [120.0, 360.0, 600.0], "control.ki": [0.5, 10.0]},
+    })
+    texts = []
+    for size in (1, 5, 12):
+        out = tmp_path / f"psd{size}.csv"
+        run_study(s, out, chunk_size=size, progress=False)
+        texts.append(out.read_bytes())
+    assert texts[0] == texts[1] == texts[2]
+    rows = read(tmp_path / "psd12.csv")
+    for i, row in enumerate(rows):
+        ref = maglev_gym.simulate("resonance", s.overrides_of(i))
+        assert (float(row["a_v_max"]), float(row["a_g_max"]), float(row["gap_min"])) == (
+            ref["a_v_max"], ref["a_g_max"], ref["gap_min"]
+        ), i
+    # Different seeds, different guideways.
+    assert rows[0]["a_v_max"] != rows[6]["a_v_max"]
+
+
 def test_a_divergent_passage_is_a_row_with_its_status(tmp_path):
     s = parse_study({"overrides": {"train.count": 3}, "sweep": {"control.law": ["ems", "paper"]}})
     run_study(s, tmp_path / "d.csv", progress=False)
