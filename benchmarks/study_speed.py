@@ -119,6 +119,11 @@ def main() -> None:
         print(f"chunk size for overhead < 1 % of compute: >= {amortise} passages (one passage {1e3 * one:.2f} ms)")
     finally:
         ray.shutdown()
+    # The local runner once more, after Ray: on a shared machine the load drifts.
+    r = run_study(study, tmp / "local2.csv", chunk_size=128, progress=False)
+    assert (tmp / "local2.csv").read_bytes() == reference
+    out["local_passages_per_s_after"] = round(n / r.seconds, 1)
+    print(f"local runner again, after Ray: {n / r.seconds:.1f} passages/s")
     if args.json:
         Path(args.json).write_text(json.dumps(out, indent=2) + "\n")
 
