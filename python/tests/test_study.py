@@ -300,3 +300,11 @@ def test_database_study_agrees_with_trainer_database_row_for_row(database_study,
 def test_study_is_a_plain_value():
     s = parse_study(SMALL)
     assert Study.from_dict(s.to_dict()) == s
+
+
+def test_progress_is_a_plain_line_without_tqdm(tmp_path, monkeypatch, capsys):
+    monkeypatch.setitem(sys.modules, "tqdm", None)  # import tqdm raises ImportError
+    s = parse_study(SMALL)
+    run_study(s, tmp_path / "p.csv", chunk_size=6, progress=True)
+    err = capsys.readouterr().err
+    assert "12/12 passages (100.0 %)" in err, err
