@@ -656,7 +656,11 @@ def run_study(
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m maglev_gym.study", description=__doc__.split("\n")[0])
+    p = argparse.ArgumentParser(
+        prog="python -m maglev_gym.study",
+        description=" ".join((__doc__ or "").split("\n\n")[0].split()),
+        epilog="The study file's format: python -c 'import maglev_gym.study; help(maglev_gym.study)'.",
+    )
     p.add_argument("study", help="study file (TOML)")
     p.add_argument("--out", required=True, help="output CSV (its progress is kept in OUT.progress)")
     p.add_argument("--ray", action="store_true", help="run the chunks as Ray tasks (a local Ray unless --ray-address)")
