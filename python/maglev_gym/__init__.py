@@ -19,7 +19,14 @@ import gymnasium
 
 from . import _core
 from ._config import OPTIONS, STAT_NAMES, STATUS_NAMES, plain
-from ._core import KI_RANGE, PRESETS, ZETA_RANGE, ConfigError, gains_from_action
+from ._core import (
+    KI_RANGE,
+    PRESETS,
+    ZETA_RANGE,
+    ConfigError,
+    MemoryLimitError,
+    gains_from_action,
+)
 from .env import MaglevEnv
 from .vector import MaglevVectorEnv
 
@@ -35,10 +42,12 @@ __all__ = [
     "STAT_NAMES",
     "STATUS_NAMES",
     "ConfigError",
+    "MemoryLimitError",
     "ZETA_RANGE",
     "MaglevEnv",
     "MaglevVectorEnv",
     "gains_from_action",
+    "memory_estimate",
     "params",
     "simulate",
     "__version__",
@@ -54,6 +63,15 @@ def simulate(preset: str = "resonance", overrides: Optional[Mapping[str, Any]] =
 def params(preset: str = "resonance", overrides: Optional[Mapping[str, Any]] = None) -> dict:
     """The resolved configuration (preset + overrides) as a nested dict."""
     return _core.params(preset, plain(overrides))
+
+
+def memory_estimate(num_envs: int = 1, **options: Any) -> dict:
+    """The memory (bytes) that ``num_envs`` environments with ``options`` (the keywords of
+    :class:`MaglevEnv`) need, estimated before anything is allocated: ``episode`` and
+    ``buffers`` per environment, ``shared``, ``total``, and ``limit``, the bound beyond which
+    the constructors raise :class:`MemoryLimitError` (``MAGLEV_GYM_MAX_MEMORY``, default
+    8 GiB)."""
+    return _core.Core.memory_estimate(int(num_envs), plain(options))
 
 
 def _register() -> None:

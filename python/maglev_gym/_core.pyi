@@ -10,6 +10,7 @@ __all__ = [
     "ConfigError",
     "Core",
     "KI_RANGE",
+    "MemoryLimitError",
     "OPTIONS",
     "PRESETS",
     "STATUS_NAMES",
@@ -34,6 +35,10 @@ class ConfigError(ValueError):
     field: str
     value: str
     allowed: str
+
+class MemoryLimitError(ConfigError, MemoryError):
+    """The estimated memory of the environments exceeds the bound (MAGLEV_GYM_MAX_MEMORY,
+    default 8 GiB): a ConfigError (field 'memory') and a MemoryError."""
 
 def simulate(
     preset: str = "resonance", overrides: Optional[Mapping[str, Any]] = None
@@ -79,3 +84,10 @@ class Core:
     def episode_params(self, i: int) -> Dict[str, Any]: ...
     def voltages(self, i: int) -> npt.NDArray[np.float64]: ...
     def side_view(self, i: int, points: int) -> Dict[str, Any]: ...
+    @staticmethod
+    def memory_estimate(num_envs: int, options: Mapping[str, Any]) -> Dict[str, int]: ...
+    def __copy__(self) -> "Core": ...
+    def __deepcopy__(self, _memo: Any) -> "Core": ...
+    def __getnewargs__(self) -> Tuple[int, Dict[str, Any]]: ...
+    def __getstate__(self) -> Dict[str, Any]: ...
+    def __setstate__(self, state: Dict[str, Any]) -> None: ...

@@ -244,3 +244,18 @@ class MaglevEnv(gym.Env[np.ndarray, np.ndarray]):
 
     def close(self) -> None:
         pass
+
+    # ------------------------------------------------------------------ copy and pickle
+    # The core's buffers are shared with numpy views (``_obs``, ``_stats``): a copy gets views
+    # of its own core's buffers. ``copy.deepcopy`` clones the Rust state; ``pickle`` replays the
+    # episode from its record (``maglev_gym._core.Core``). The numpy generator travels as is.
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        for view in ("_obs", "_stats"):
+            state.pop(view, None)
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._obs = self._core.obs[0]
+        self._stats = self._core.stats[0]

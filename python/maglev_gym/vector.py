@@ -257,3 +257,20 @@ class MaglevVectorEnv(VectorEnv):
 
     def close_extras(self, **kwargs: Any) -> None:
         pass
+
+    # ------------------------------------------------------------------ copy and pickle
+    # As MaglevEnv: the views of the core's buffers are re-taken from the copied core; the
+    # generators, speeds, seeds and autoreset flags are copied with the rest of the dict.
+    _VIEWS = ("_obs", "_rewards", "_terminated", "_stats")
+
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        for view in self._VIEWS:
+            state.pop(view, None)
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        core = self._core
+        self._obs, self._rewards = core.obs, core.rewards
+        self._terminated, self._stats = core.terminated, core.stats

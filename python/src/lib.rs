@@ -3,13 +3,15 @@
 //! a [`Core`] owns its numpy buffers and steps with the GIL released, in parallel over the
 //! rayon pool for more than one environment.
 
-use maglev_env::rl::{self, Env, EnvOptions, Episode, EpisodeStart, Overrides, STATS};
+use maglev_env::rl::{
+    self, Env, EnvOptions, EpisodeStart, MemoryEstimate, Overrides, Record, Recorded, STATS,
+};
 use numpy::{
     PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
 };
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyMemoryError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyList, PyTuple};
 use pythonize::{pythonize, Depythonizer};
 use rayon::prelude::*;
 use serde::de::DeserializeOwned;
@@ -22,9 +24,15 @@ pyo3::create_exception!(
     "An invalid option or configuration: `field`, the `value` given, what is `allowed`."
 );
 
+/// The environment variable that bounds the memory of a `Core` (bytes, or with K, M, G, T).
+const MEMORY_VARIABLE: &str = "MAGLEV_GYM_MAX_MEMORY";
+
 /// Every error of the bindings, converted into a Python exception in one place.
 enum Error {
     Config(maglev_env::ConfigError),
+    /// A configuration whose estimated memory exceeds the bound: `MemoryLimitError`, both a
+    /// `ConfigError` and a `MemoryError`.
+    Memory(maglev_env::ConfigError),
     Action(rl::ActionError),
     Py(PyErr),
 }
@@ -62,20 +70,34 @@ impl From<pythonize::PythonizeError> for Error {
     }
 }
 
+/// `e` as the Python exception `err` with the attributes `field`, `value` and `allowed`.
+fn with_fields(py: Python<'_>, err: PyErr, e: maglev_env::ConfigError) -> PyErr {
+    let value = err.value(py);
+    let set = [
+        ("field", e.field),
+        ("value", e.value),
+        ("allowed", e.allowed),
+    ]
+    .into_iter()
+    .try_for_each(|(k, v)| value.setattr(k, v));
+    set.err().unwrap_or(err)
+}
+
 impl From<Error> for PyErr {
     fn from(e: Error) -> PyErr {
         match e {
-            Error::Config(e) => Python::attach(|py| {
-                let err = ConfigError::new_err(e.to_string());
-                let value = err.value(py);
-                let set = [
-                    ("field", e.field),
-                    ("value", e.value),
-                    ("allowed", e.allowed),
-                ]
-                .into_iter()
-                .try_for_each(|(k, v)| value.setattr(k, v));
-                set.err().unwrap_or(err)
+            Error::Config(e) => {
+                Python::attach(|py| with_fields(py, ConfigError::new_err(e.to_string()), e))
+            }
+            Error::Memory(e) => Python::attach(|py| {
+                let message = e.to_string();
+                let err = py
+                    .import("maglev_gym._core")
+                    .and_then(|m| m.getattr("MemoryLimitError"))
+                    .and_then(|t| t.call1((message.clone(),)))
+                    .map(PyErr::from_value)
+                    .unwrap_or_else(|_| PyMemoryError::new_err(message));
+                with_fields(py, err, e)
             }),
             Error::Action(e) => PyValueError::new_err(e.to_string()),
             Error::Py(e) => e,
@@ -90,7 +112,7 @@ type Row<'a> = (
     usize,
     (
         (
-            ((&'a mut Episode, &'a mut [f32]), &'a mut [f64]),
+            ((&'a mut Recorded, &'a mut [f32]), &'a mut [f64]),
             &'a mut f64,
         ),
         &'a mut bool,
@@ -170,10 +192,14 @@ fn gains_from_action(a0: f64, a1: f64) -> PyResult<(f64, f64)> {
 /// A batch of environments stepping in Rust, with its buffers: `obs` (num_envs, obs_dim)
 /// float32, `stats` (num_envs, len(STAT_NAMES)) float64, `rewards` float64 and `terminated`
 /// bool (num_envs), written by `reset*` and `step*`.
+///
+/// `copy.deepcopy` clones the Rust state; pickling keeps the options and each episode's replay
+/// record (`maglev_env::rl::Record`: its start and the actions since) and replays them on
+/// unpickling, bit for bit (checked against the pickled observations and statistics).
 #[pyclass(module = "maglev_gym._core")]
 struct Core {
     env: Env,
-    episodes: Vec<Episode>,
+    episodes: Vec<Recorded>,
     obs: Py<PyArray2<f32>>,
     stats: Py<PyArray2<f64>>,
     rewards: Py<PyArray1<f64>>,
@@ -193,28 +219,56 @@ fn check_len(name: &str, got: usize, want: usize) -> Result<()> {
 /// `o` and statistics `s`; returns the step.
 fn advance(
     env: &Env,
-    ep: &mut Episode,
+    ep: &mut Recorded,
     action: Option<&[f32]>,
     start: EpisodeStart,
     o: &mut [f32],
     s: &mut [f64],
 ) -> std::result::Result<Option<rl::Step>, rl::Error> {
     let step = match action {
-        Some(action) => Some(env.step(ep, action)?),
+        Some(action) => Some(ep.step(env, action)?),
         None => {
-            env.reset(ep, start)?;
+            ep.reset(env, start)?;
             None
         }
     };
-    env.observation(ep, o);
-    env.stats(ep, s);
+    env.observation(ep.episode(), o);
+    env.stats(ep.episode(), s);
     Ok(step)
 }
 
+/// The bound of a Core's memory: `MAGLEV_GYM_MAX_MEMORY` when set, else
+/// [`rl::memory::DEFAULT_LIMIT`]; with the words that say where it comes from.
+fn memory_limit() -> Result<(u64, String)> {
+    match std::env::var(MEMORY_VARIABLE) {
+        Ok(text) => Ok((
+            rl::memory::parse_bytes(MEMORY_VARIABLE, &text)?,
+            format!("set by {MEMORY_VARIABLE}"),
+        )),
+        Err(_) => Ok((
+            rl::memory::DEFAULT_LIMIT,
+            format!("the default; set {MEMORY_VARIABLE}, e.g. to 32G, to change it"),
+        )),
+    }
+}
+
+/// A copy of the (num_envs, width) array `a`.
+fn copy2<T: numpy::Element + Copy>(py: Python<'_>, a: &Py<PyArray2<T>>) -> Py<PyArray2<T>> {
+    PyArray2::from_array(py, &a.bind(py).readonly().as_array()).unbind()
+}
+
+/// A copy of the (num_envs,) array `a`.
+fn copy1<T: numpy::Element + Copy>(py: Python<'_>, a: &Py<PyArray1<T>>) -> Py<PyArray1<T>> {
+    PyArray1::from_array(py, &a.bind(py).readonly().as_array()).unbind()
+}
+
+/// Version of the pickled state of a Core.
+const STATE_FORMAT: u32 = 1;
+
 impl Core {
-    fn episode(&self, i: usize) -> Result<&Episode> {
+    fn episode(&self, i: usize) -> Result<&rl::Episode> {
         let n = self.episodes.len();
-        self.episodes.get(i).ok_or_else(|| {
+        self.episodes.get(i).map(Recorded::episode).ok_or_else(|| {
             PyValueError::new_err(format!(
                 "environment index {i} out of range (num_envs = {n})"
             ))
@@ -308,10 +362,15 @@ impl Core {
             .into());
         }
         let n = num_envs as usize;
-        let env = Env::new(from_py::<EnvOptions>(options.as_any(), "options")?)?;
+        let options = from_py::<EnvOptions>(options.as_any(), "options")?;
+        let (limit, setting) = memory_limit()?;
+        MemoryEstimate::new(&options, n)?
+            .check(limit, &setting)
+            .map_err(Error::Memory)?;
+        let env = Env::new(options)?;
         let d = env.spec().observation.len();
         Ok(Core {
-            episodes: vec![env.initial(); n],
+            episodes: vec![Recorded::new(&env); n],
             env,
             obs: PyArray2::zeros(py, [n, d], false).unbind(),
             stats: PyArray2::zeros(py, [n, STATS], false).unbind(),
@@ -441,6 +500,158 @@ impl Core {
     ) -> Result<Bound<'py, PyAny>> {
         to_py(py, &self.env.side_view(self.episode(i)?, points))
     }
+
+    /// The memory estimate of `num_envs` environments with `options` (dict: num_envs,
+    /// episode, buffers, shared, total in bytes, and `limit`, the bound in force), computed
+    /// without building anything.
+    #[staticmethod]
+    fn memory_estimate<'py>(
+        py: Python<'py>,
+        num_envs: usize,
+        options: &Bound<'py, PyDict>,
+    ) -> Result<Bound<'py, PyAny>> {
+        let options = from_py::<EnvOptions>(options.as_any(), "options")?;
+        let e = MemoryEstimate::new(&options, num_envs)?;
+        let out = PyDict::new(py);
+        out.set_item("num_envs", e.num_envs)?;
+        out.set_item("episode", e.episode)?;
+        out.set_item("buffers", e.buffers)?;
+        out.set_item("shared", e.shared)?;
+        out.set_item("total", e.total())?;
+        out.set_item("limit", memory_limit()?.0)?;
+        Ok(out.into_any())
+    }
+
+    /// A copy sharing nothing: the Rust state cloned, the buffers copied.
+    fn __copy__(&self, py: Python<'_>) -> Core {
+        Core {
+            env: self.env.clone(),
+            episodes: self.episodes.clone(),
+            obs: copy2(py, &self.obs),
+            stats: copy2(py, &self.stats),
+            rewards: copy1(py, &self.rewards),
+            terminated: copy1(py, &self.terminated),
+        }
+    }
+
+    fn __deepcopy__(&self, py: Python<'_>, _memo: &Bound<'_, PyAny>) -> Core {
+        self.__copy__(py)
+    }
+
+    /// The arguments of `Core(num_envs, options)` that rebuild the environments (pickle).
+    fn __getnewargs__<'py>(&self, py: Python<'py>) -> Result<(usize, Bound<'py, PyAny>)> {
+        Ok((self.episodes.len(), to_py(py, self.env.options())?))
+    }
+
+    /// The pickled state: a dict of the format version, each episode's replay record
+    /// (start (speed, seed) or None, the actions as float32 array) and copies of the buffers.
+    fn __getstate__<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyDict>> {
+        let records = PyList::empty(py);
+        for r in &self.episodes {
+            let record = r.record();
+            let actions = PyArray1::from_slice(py, &record.actions);
+            records.append((record.start, actions))?;
+        }
+        let state = PyDict::new(py);
+        state.set_item("format", STATE_FORMAT)?;
+        state.set_item("records", records)?;
+        state.set_item("obs", copy2(py, &self.obs))?;
+        state.set_item("stats", copy2(py, &self.stats))?;
+        state.set_item("rewards", copy1(py, &self.rewards))?;
+        state.set_item("terminated", copy1(py, &self.terminated))?;
+        Ok(state)
+    }
+
+    /// Restore a pickled state: replay each record (in parallel, GIL released), check that
+    /// the replayed episodes give the pickled observations and statistics bit for bit, and
+    /// restore the buffers.
+    fn __setstate__(&mut self, py: Python<'_>, state: &Bound<'_, PyDict>) -> Result<()> {
+        let bad = |what: &str| -> Error {
+            PyValueError::new_err(format!("not a pickled maglev_gym Core state: {what}")).into()
+        };
+        let item = |key: &str| -> Result<Bound<'_, PyAny>> {
+            state
+                .get_item(key)?
+                .ok_or_else(|| bad(&format!("no {key:?}")))
+        };
+        let format: u32 = item("format")?.extract().map_err(|_| bad("format"))?;
+        if format != STATE_FORMAT {
+            return Err(bad(&format!(
+                "format {format}, this build reads {STATE_FORMAT}"
+            )));
+        }
+        let n = self.episodes.len();
+        let list = item("records")?;
+        let list = list.cast::<PyList>().map_err(|_| bad("records"))?;
+        if list.len() != n {
+            return Err(bad(&format!("{} records for {n} environments", list.len())));
+        }
+        let mut records = Vec::with_capacity(n);
+        for entry in list.iter() {
+            let entry = entry.cast_into::<PyTuple>().map_err(|_| bad("a record"))?;
+            let (start, actions): (Option<(f64, u64)>, PyReadonlyArray1<'_, f32>) =
+                entry.extract().map_err(|_| bad("a record"))?;
+            let actions = actions.as_slice()?.to_vec();
+            records.push(Record { start, actions });
+        }
+        let obs = item("obs")?;
+        let obs = obs.cast::<PyArray2<f32>>().map_err(|_| bad("obs"))?;
+        let stats = item("stats")?;
+        let stats = stats.cast::<PyArray2<f64>>().map_err(|_| bad("stats"))?;
+        let rewards = item("rewards")?;
+        let rewards = rewards
+            .cast::<PyArray1<f64>>()
+            .map_err(|_| bad("rewards"))?;
+        let terminated = item("terminated")?;
+        let terminated = terminated
+            .cast::<PyArray1<bool>>()
+            .map_err(|_| bad("terminated"))?;
+        let d = self.env.spec().observation.len();
+        if obs.shape() != [n, d] || stats.shape() != [n, STATS] {
+            return Err(bad("buffer shapes"));
+        }
+        if rewards.shape() != [n] || terminated.shape() != [n] {
+            return Err(bad("buffer shapes"));
+        }
+        let env = &self.env;
+        let episodes = py.detach(|| {
+            records
+                .par_iter()
+                .map(|r| Recorded::replay(env, r))
+                .collect::<std::result::Result<Vec<_>, _>>()
+        })?;
+        let (want_obs, want_stats) = (obs.readonly(), stats.readonly());
+        let (want_obs, want_stats) = (want_obs.as_slice()?, want_stats.as_slice()?);
+        let (mut o, mut s) = (vec![0.0f32; d], vec![0.0f64; STATS]);
+        for (i, (ep, r)) in episodes.iter().zip(&records).enumerate() {
+            if r.start.is_none() && r.actions.is_empty() {
+                continue; // never reset nor stepped: its rows were never written
+            }
+            env.observation(ep.episode(), &mut o);
+            env.stats(ep.episode(), &mut s);
+            let same_obs = o
+                .iter()
+                .zip(&want_obs[i * d..(i + 1) * d])
+                .all(|(a, b)| a.to_bits() == b.to_bits());
+            let same_stats = s
+                .iter()
+                .zip(&want_stats[i * STATS..(i + 1) * STATS])
+                .all(|(a, b)| a.to_bits() == b.to_bits());
+            if !(same_obs && same_stats) {
+                let msg = format!(
+                    "environment {i}: the replayed episode does not reproduce the pickled \
+                     observation and statistics (pickled by another version of maglev_gym?)"
+                );
+                return Err(PyValueError::new_err(msg).into());
+            }
+        }
+        self.episodes = episodes;
+        self.obs = copy2(py, &obs.clone().unbind());
+        self.stats = copy2(py, &stats.clone().unbind());
+        self.rewards = copy1(py, &rewards.clone().unbind());
+        self.terminated = copy1(py, &terminated.clone().unbind());
+        Ok(())
+    }
 }
 
 #[pymodule]
@@ -448,6 +659,21 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("ConfigError", py.get_type::<ConfigError>())?;
+    // A configuration too large for the memory bound is both a ConfigError (a ValueError with
+    // field, value, allowed) and a MemoryError.
+    let bases = (py.get_type::<ConfigError>(), py.get_type::<PyMemoryError>());
+    let namespace = PyDict::new(py);
+    namespace.set_item("__module__", "maglev_gym._core")?;
+    namespace.set_item(
+        "__doc__",
+        "The estimated memory of the environments exceeds the bound (MAGLEV_GYM_MAX_MEMORY, \
+         default 8 GiB): a ConfigError (field 'memory') and a MemoryError.",
+    )?;
+    let memory_error =
+        py.import("builtins")?
+            .getattr("type")?
+            .call1(("MemoryLimitError", bases, namespace))?;
+    m.add("MemoryLimitError", memory_error)?;
     m.add("KI_RANGE", rl::KI_RANGE)?;
     m.add("ZETA_RANGE", rl::ZETA_RANGE)?;
     m.add("PRESETS", maglev_env::params::PRESETS.to_vec())?;

@@ -62,7 +62,8 @@ def test_stub_matches_module():
     assert sorted(_core.__all__) == sorted(public)
     for cls, members in classes.items():
         real = {n for n in vars(getattr(_core, cls)) if not n.startswith("_")}
-        assert members - {"__new__"} == real, (cls, members ^ real)
+        members = {n for n in members if not n.startswith("_")}
+        assert members == real, (cls, members ^ real)
 
 
 def test_stub_signatures_match_text_signatures():

@@ -6,6 +6,8 @@
 //! [`Env::initial`] and [`Env::reset`], advanced by [`Env::transition`], read by
 //! [`Env::observation`], [`Env::reward`] (its [`RewardTerms`] apart) and [`Env::terminal`];
 //! [`Env::step`] composes them. [`Env::stats`] writes what `info` carries ([`Stat`]).
+//! [`Recorded`] keeps beside an episode the [`Record`] that replays it bit for bit (copies and
+//! pickles in the bindings); [`MemoryEstimate`] sizes a batch before it is allocated.
 //!
 //! ```
 //! use maglev_env::rl::{Env, EnvOptions, EpisodeStart};
@@ -20,16 +22,20 @@
 
 pub mod action;
 pub mod env;
+pub mod memory;
 pub mod observation;
 pub mod options;
 pub mod reward;
+pub mod snapshot;
 pub mod stats;
 
 pub use action::{gains_from_action, ActionError, KI_RANGE, ZETA_RANGE};
 pub use env::{Env, EnvSpec, Episode, EpisodeStart, Error, SideView, Step, Transition};
+pub use memory::MemoryEstimate;
 pub use observation::ObservationSpec;
 pub use options::{configure, ActionMode, EnvOptions, Override, Overrides, SpeedOption};
 pub use reward::{RewardTerms, RewardWeights};
+pub use snapshot::{Record, Recorded};
 pub use stats::{stat_names, status_names, Stat, STATS, STATUSES};
 
 #[cfg(test)]
