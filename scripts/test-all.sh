@@ -4,6 +4,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
+echo "== every #[ignore] has a reason"
+python3 scripts/check_tests.py ignores
+
 echo "== cargo fmt --check"
 cargo fmt --all -- --check
 
@@ -11,7 +14,8 @@ echo "== cargo clippy (workspace default members, all targets)"
 cargo clippy --all-targets -- -D warnings
 
 echo "== cargo test --release (fast and slow tests; shares the build of the main command)"
-cargo test --release --workspace -- --include-ignored
+mkdir -p target
+cargo test --release --workspace -- --include-ignored 2>&1 | tee target/rust-tests.log
 
 if [ -f python/pyproject.toml ]; then
   echo "== Python package maglev_gym in a fresh virtual environment"
@@ -23,6 +27,10 @@ if [ -f python/pyproject.toml ]; then
   python -m pip install --quiet "./python[test]"
   # From the repository root, so that the installed package (with _core) is imported, not the
   # source folder python/maglev_gym.
-  python -m pytest -q python/tests
+  python -m pytest -q python/tests 2>&1 | tee target/pytest.log
+  deactivate
+
+  echo "== the test counts did not drop (tests/test-count-floor.txt)"
+  python3 scripts/check_tests.py counts --rust target/rust-tests.log --pytest target/pytest.log
 fi
 echo "== all tests passed"

@@ -189,11 +189,34 @@ mod tests {
         assert!(inverse(&[[1.0, 2.0, 3.0], [2.0, 4.0, 6.0], [0.0, 0.0, 1.0]]).is_none());
     }
 
+    /// The magnet force against two things it is not defined from: the weight it carries
+    /// (Table 1 of the paper: m1 = 3000 kg, m2 = 10000 kg, g = 9.81 m/s^2, written here as
+    /// numbers: 127.5 kN, which Table 1 prints as p0 = 1.28e5 N, three significant figures,
+    /// hence the 0.5 % tolerance) and the principle of virtual work on the coil that the coil equation uses:
+    /// with the inductance L(h) = Gamma0 / h, the co-energy W'(i, h) = L(h) i^2 / 2 gives the
+    /// attraction G = dW'/d(-h) at constant current. A factor 2 between Gamma0 and K0, a wrong
+    /// sign or a wrong power of the flux ratio in `magnet_force` would fail it.
     #[test]
     fn static_equilibrium_force() {
         let v = Vehicle::new(&Params::resonance());
-        assert_eq!(v.magnet_force(0.0), v.p0);
-        assert!((v.k0() * v.gamma0.powi(2) - v.p0).abs() < 1e-6);
-        assert!((v.inductance - 2.0 * v.k0()).abs() < 1e-15);
+        let weight = (3000.0 + 10000.0) * 9.81;
+        let g0 = v.magnet_force(0.0);
+        assert!(
+            (g0 - weight).abs() <= 5e-3 * weight,
+            "{g0} N against the weight {weight} N"
+        );
+        let coenergy = |i: f64, h: f64| 0.5 * (v.inductance / h) * i * i;
+        for e in [0.0, 0.05 * v.gamma0, -0.2 * v.gamma0, 0.5 * v.gamma0] {
+            let i = v.h0 * (v.gamma0 - e);
+            // Central difference, step 1e-6 h0: truncation error ~1e-12 relative, rounding
+            // ~1e-16 / 1e-6 = 1e-10 relative; tolerance 1e-8 relative.
+            let dh = 1e-6 * v.h0;
+            let g = (coenergy(i, v.h0 - dh) - coenergy(i, v.h0 + dh)) / (2.0 * dh);
+            let f = v.magnet_force(e);
+            assert!(
+                (g - f).abs() <= 1e-8 * f,
+                "e = {e}: virtual work {g} N, force {f} N"
+            );
+        }
     }
 }

@@ -318,11 +318,12 @@ fn paper_qualitative_findings() {
     assert!(a_hi < a_lo, "{a_hi} vs {a_lo}");
 }
 
-/// Gains changing mid-run do not kick the voltage (bumpless transfer of the velocity form): V
-/// is bit for bit the same across the change, and the voltage change over the step after it is
-/// of the size of the steps of the new loop that follow (`ems` re-derives its outer gains from
-/// (Kp, Ki), so a stiffer loop moves V faster from then on; that is not a kick) and, for
-/// `gap-feedback`, of the steps before it.
+/// Gains changing mid-run do not kick the voltage (bumpless transfer of the velocity form): the
+/// voltage change over the step after the change is of the size of the steps of the new loop
+/// that follow (`ems` re-derives its outer gains from (Kp, Ki), so a stiffer loop moves V faster
+/// from then on; that is not a kick) and, for `gap-feedback`, of the steps before it. Against a
+/// twin that keeps the old gains, the change must show over that step and 100 steps later (else
+/// the check above would pass for a gain change that does nothing).
 #[test]
 fn gain_change_is_bumpless() {
     let mut gap_feedback = Params::resonance();
@@ -354,15 +355,16 @@ fn bumpless(p: &Params, kp: f64, ki: f64) {
     sim.advance(1000);
     let before = largest_voltage_step(&mut sim, 20);
     let v0 = sim.voltage(0);
+    let mut twin = sim.clone();
     sim.set_gains(kp, ki).unwrap();
-    assert_eq!(
-        sim.voltage(0).to_bits(),
-        v0.to_bits(),
-        "a gain change alone must not move V"
-    );
     sim.step();
+    twin.step();
     let jump = (sim.voltage(0) - v0).abs();
+    let first = (sim.voltage(0) - twin.voltage(0)).abs();
     let after = largest_voltage_step(&mut sim, 20);
+    sim.advance(80);
+    twin.advance(100);
+    let later = (sim.voltage(0) - twin.voltage(0)).abs();
     let typical = if p.control.law == ControlLaw::Ems {
         after
     } else {
@@ -373,23 +375,45 @@ fn bumpless(p: &Params, kp: f64, ki: f64) {
         "{:?}: jump {jump} vs typical step change {typical} (before {before}, after {after})",
         p.control.law
     );
+    assert!(
+        first > 0.0 && later > 1e-6,
+        "{:?}: the new gains change V by {first} over the first step, {later} 100 steps later",
+        p.control.law
+    );
 }
 
-/// A voltage correction changes the coil current continuously (inductance), not by a jump.
+/// A voltage correction dV changes the coil current through the inductance, continuously and
+/// in its own direction: the coil equation V = R0 i + Gamma0 d(i/h)/dt makes the flux rate jump
+/// by dV / Gamma0, so one step later the current differs from that of a twin without the
+/// correction by h dV dt / Gamma0 (1.22 mA for 50 V at h = 10 mm, dt = 0.1 ms, Gamma0 =
+/// 0.041 H m). What else moves it is first order in dt relative to that: the resistance (time
+/// constant Gamma0 / (R0 h) = 5 s), the loop's own reaction within the step (the `ems` outer
+/// loop's gap-rate and accelerometer terms take 15 % off at dt = 1 ms, hence the 0.1 ms step
+/// here) and the gap's change (second order). Measured: 1.7 % under `ems`, 0.04 % under
+/// `gap-feedback` and `paper`; the tolerance is 3 %, where the earlier check allowed 0.5 A (40x
+/// the effect at dt = 1 ms) of either sign.
 #[test]
 fn voltage_correction_keeps_current_continuous() {
-    let mut sim = Simulation::from_params(&Params::resonance()).unwrap();
-    sim.advance(200);
-    let i0 = sim.current(0);
-    let n = sim.model().count;
-    sim.set_voltage_correction(&vec![50.0; n]).unwrap();
-    assert_eq!(sim.current(0).to_bits(), i0.to_bits());
-    sim.step();
-    assert!(
-        (sim.current(0) - i0).abs() < 0.5,
-        "current moved by {}",
-        sim.current(0) - i0
-    );
-    assert!(sim.set_voltage_correction(&[1.0]).is_err());
-    assert!(sim.set_voltage_correction(&vec![f64::NAN; n]).is_err());
+    for law in [ControlLaw::Ems, ControlLaw::GapFeedback, ControlLaw::Paper] {
+        let mut p = Params::resonance();
+        p.control.law = law;
+        p.solver.dt = 1e-4;
+        let mut sim = Simulation::from_params(&p).unwrap();
+        sim.advance(2000);
+        let mut twin = sim.clone();
+        let n = sim.model().count;
+        let (dv, dt, gamma0) = (50.0, p.solver.dt, p.gamma0_inductance());
+        let h = sim.gap(0);
+        sim.set_voltage_correction(&vec![dv; n]).unwrap();
+        sim.step();
+        twin.step();
+        let di = sim.current(0) - twin.current(0);
+        let expected = h * dv * dt / gamma0;
+        assert!(
+            (di - expected).abs() <= 0.03 * expected,
+            "{law:?}: current moved by {di} A, the coil equation gives {expected} A"
+        );
+        assert!(sim.set_voltage_correction(&[1.0]).is_err());
+        assert!(sim.set_voltage_correction(&vec![f64::NAN; n]).is_err());
+    }
 }
