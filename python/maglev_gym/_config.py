@@ -94,4 +94,14 @@ def as_actions(actions: Any, shape: Tuple[int, ...]) -> np.ndarray:
         raise ValueError(f"action has dtype {a.dtype}: expected real numbers (float32) of shape {shape}")
     if a.shape != shape:
         raise ValueError(f"action has shape {a.shape}: expected {shape}")
-    return np.ascontiguousarray(a, dtype=np.float32)
+    with np.errstate(over="ignore"):
+        out = np.ascontiguousarray(a, dtype=np.float32)
+    if a.dtype.kind == "f" and a.dtype != np.float32:
+        beyond = np.isfinite(a) & ~np.isfinite(out)
+        if beyond.any():
+            index = tuple(int(i) for i in np.argwhere(beyond)[0])
+            raise ValueError(
+                f"action{list(index)} = {float(a[index])!r} is beyond the float32 range "
+                f"(|x| <= {float(np.finfo(np.float32).max):.4g}): actions are float32"
+            )
+    return out

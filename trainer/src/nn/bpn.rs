@@ -403,6 +403,9 @@ mod tests {
     use super::*;
     use crate::nn::{grid, synthetic_database, GainModel};
 
+    /// What the 1000-epoch run must bring the loss down to, as a fraction of its start.
+    const LOSS_FRACTION: f64 = 0.5;
+
     fn small_db() -> Vec<DatabaseRow> {
         let (speeds, kis) = grid(50.0, 1.0);
         synthetic_database(&speeds, &kis)
@@ -496,18 +499,40 @@ mod tests {
         assert!(err.to_string().contains("model.bpk"), "{err}");
     }
 
+    /// The paper's training run (1000 epochs over the 2040-row grid of Section 5.3, here the
+    /// synthetic database whose a_v = 0.5 / (1 + Ki) peak(v) inverts exactly): the loss falls
+    /// to a small fraction of its start, never rises above it, and the fitted Ki follows a_v
+    /// the right way round at every speed checked.
     /// `cargo test --release -p maglev-trainer --lib nn::bpn -- --ignored --nocapture`
     #[test]
-    #[ignore]
-    fn time_1000_epochs_on_the_paper_grid() {
+    #[ignore = "slow: 1000 BPN epochs on the 2040-row paper grid"]
+    fn trains_1000_epochs_on_the_paper_grid() {
         let (speeds, kis) = grid(10.0, 0.25);
         let rows = synthetic_database(&speeds, &kis);
         assert_eq!(rows.len(), 2040);
         let bpn = Bpn::train(&BpnConfig::new(), &rows).unwrap();
         let report = bpn.report().unwrap();
-        println!(
+        eprintln!(
             "BPN 1000 epochs on {} rows: {:.2} s, loss {:.5} -> {:.5}",
             report.n_train, report.train_seconds, report.initial_loss, report.final_loss
         );
+        assert_eq!((report.epochs, report.loss_history.len()), (1000, 1000));
+        assert_eq!(report.n_train, 2040);
+        assert!(report.train_seconds.is_finite() && report.train_seconds > 0.0);
+        assert!(report.loss_history.iter().all(|l| l.is_finite()));
+        assert!(
+            report.final_loss < LOSS_FRACTION * report.initial_loss,
+            "{} -> {}",
+            report.initial_loss,
+            report.final_loss
+        );
+        let start = report.loss_history[0];
+        assert!(report.loss_history.iter().all(|&l| l <= start));
+        for v in [150.0, 300.0, 360.0, 450.0, 550.0] {
+            let lo = bpn.predict_gains(v, crate::nn::synthetic_a_v(v, 8.0), 0.5);
+            let hi = bpn.predict_gains(v, crate::nn::synthetic_a_v(v, 1.0), 0.5);
+            eprintln!("{v} km/h: Ki {} at a_v(Ki = 1), {} at a_v(Ki = 8)", hi.1, lo.1);
+            assert!(lo.1 > hi.1, "{v} km/h: {lo:?} {hi:?}");
+        }
     }
 }

@@ -228,6 +228,9 @@ mod tests {
     use super::*;
     use crate::nn::{grid, synthetic_database};
 
+    /// The Eq. 27 correlation of Ki that every model must reach on the paper's protocol.
+    const PAPER_RHO_KI: f64 = 0.9;
+
     #[test]
     fn correlation_of_identical_is_one_and_of_reversed_is_minus_one() {
         let a = [0.1, 0.5, 0.2, 0.9, 1.3];
@@ -284,34 +287,57 @@ mod tests {
         assert_eq!(report.n_train + report.n_test, rows.len());
     }
 
-    /// `cargo test -p maglev-trainer --lib nn::metrics -- --ignored --nocapture`
+    /// Both protocols for every model on the 2040-row synthetic paper grid: each report
+    /// counts every `ok` row once (train + test), scores finite correlations in [-1, 1] and a
+    /// finite RMSE, every model and the database baseline learn Ki well on the paper's
+    /// protocol (whose test rows were seen in training), and that protocol never scores a
+    /// model's Ki worse than the honest one, which tests on held-out speeds and gains only.
+    /// `cargo test --release -p maglev-trainer --lib nn::metrics -- --ignored --nocapture`
     #[test]
-    #[ignore]
-    fn print_both_protocols_for_all_models_on_the_paper_grid() {
+    #[ignore = "slow: trains three models and the baseline under both protocols on 2040 rows"]
+    fn both_protocols_for_all_models_on_the_paper_grid() {
         use crate::baseline::DatabaseBaseline;
         use crate::nn::bpn::{Bpn, BpnConfig};
         use crate::nn::mlp::{Mlp, MlpConfig};
         use crate::nn::surrogate::{Surrogate, SurrogateConfig};
         let (speeds, kis) = grid(10.0, 0.25);
         let rows = synthetic_database(&speeds, &kis);
-        for protocol in [Protocol::paper(), Protocol::honest()] {
-            let reports = [
-                run_protocol(&rows, &protocol, |r| {
+        let run = |protocol: &Protocol| -> Vec<ProtocolReport> {
+            vec![
+                run_protocol(&rows, protocol, |r| {
                     Ok(Box::new(Bpn::train(&BpnConfig::new(), r)?))
                 }),
-                run_protocol(&rows, &protocol, |r| {
+                run_protocol(&rows, protocol, |r| {
                     Ok(Box::new(Mlp::train(&MlpConfig::new(), r)?))
                 }),
-                run_protocol(&rows, &protocol, |r| {
+                run_protocol(&rows, protocol, |r| {
                     Ok(Box::new(Surrogate::train(&SurrogateConfig::new(), r)?))
                 }),
-                run_protocol(&rows, &protocol, |r| {
+                run_protocol(&rows, protocol, |r| {
                     Ok(Box::new(DatabaseBaseline::from_rows(r)?))
                 }),
-            ];
-            for r in reports {
-                println!("{}", serde_json::to_string(&r.unwrap()).unwrap());
+            ]
+            .into_iter()
+            .map(Result::unwrap)
+            .collect()
+        };
+        let (paper, honest) = (run(&Protocol::paper()), run(&Protocol::honest()));
+        for (p, h) in paper.iter().zip(&honest) {
+            eprintln!("{}", serde_json::to_string(p).unwrap());
+            eprintln!("{}", serde_json::to_string(h).unwrap());
+            assert_eq!(p.model, h.model);
+            for r in [p, h] {
+                assert!(r.n_train > 0 && r.n_test > 0, "{r:?}");
+                for rho in [r.rho_kp, r.rho_ki] {
+                    assert!((-1.0..=1.0).contains(&rho), "{r:?}");
+                }
+                assert!(r.rmse_kp.is_finite() && r.rmse_ki.is_finite(), "{r:?}");
             }
+            assert_eq!(h.n_train + h.n_test, rows.len(), "{h:?}");
+            assert_eq!(p.n_train, rows.len(), "{p:?}");
+            assert!(p.rho_ki > PAPER_RHO_KI, "{}: {p:?}", p.model);
+            assert!(p.rho_ki >= h.rho_ki - 1e-9, "{}: {p:?} vs {h:?}", p.model);
         }
+    }
     }
 }
