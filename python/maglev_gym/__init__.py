@@ -13,6 +13,7 @@ Importing the package registers ``Maglev-v0`` (with a native ``vector_entry_poin
 
 from __future__ import annotations
 
+import operator
 from typing import Any, Mapping, Optional
 
 import gymnasium
@@ -71,7 +72,13 @@ def memory_estimate(num_envs: int = 1, **options: Any) -> dict:
     ``buffers`` per environment, ``shared``, ``total``, and ``limit``, the bound beyond which
     the constructors raise :class:`MemoryLimitError` (``MAGLEV_GYM_MAX_MEMORY``, default
     8 GiB)."""
-    return _core.Core.memory_estimate(int(num_envs), plain(options))
+    try:
+        n = None if isinstance(num_envs, bool) else operator.index(num_envs)
+    except TypeError:
+        n = None
+    if n is None or n < 1:
+        raise ValueError(f"num_envs = {num_envs!r}: expected an integer >= 1")
+    return _core.Core.memory_estimate(n, plain(options))
 
 
 def _register() -> None:

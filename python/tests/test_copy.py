@@ -200,3 +200,13 @@ def test_memory_bound_follows_the_environment_variable(monkeypatch):
     assert e.value.field == "MAGLEV_GYM_MAX_MEMORY" and "'lots'" not in e.value.allowed
     monkeypatch.setenv("MAGLEV_GYM_MAX_MEMORY", "64G")
     assert maglev_gym.memory_estimate()["limit"] == 64 << 30
+
+
+def test_memory_estimate_arguments():
+    assert maglev_gym.memory_estimate(np.int64(2))["num_envs"] == 2
+    for bad in (0, -1, True, 2.5, "3"):
+        with pytest.raises(ValueError, match="num_envs"):
+            maglev_gym.memory_estimate(bad)
+    with pytest.raises(ConfigError) as e:
+        maglev_gym.memory_estimate(2, a_rst=-1.0)
+    assert e.value.field == "a_rst"

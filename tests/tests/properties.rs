@@ -426,7 +426,7 @@ fn any_finite_actions_keep_observations_finite_and_in_the_space() {
 /// The TOML loader as a fuzz target: 200,000 texts (arbitrary, configuration-shaped and
 /// garbled), loading only (no run).
 #[test]
-#[ignore = "slow: 200,000 TOML texts through the loader (about 10 s in release)"]
+#[ignore = "slow: 200,000 TOML texts through the loader (about 6 s in release)"]
 fn fuzz_the_toml_loader() {
     runner(200_000)
         .run(&any_text(), |text| {

@@ -154,7 +154,7 @@ fn soak(options: EnvOptions, steps: usize, seed: u64) -> Tally {
 }
 
 #[test]
-#[ignore = "slow: 10^6 environment steps (about 30 s in release on 2 cores)"]
+#[ignore = "slow: 10^6 environment steps (about 20 s of CPU in release, two threads)"]
 fn a_million_random_steps_stay_finite_and_in_the_space() {
     let t = Instant::now();
     let laws = [ControlLaw::Paper, ControlLaw::GapFeedback, ControlLaw::Ems];

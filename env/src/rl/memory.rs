@@ -61,6 +61,7 @@ impl MemoryEstimate {
         };
         let (slow, fast) = (at(lo), at(hi));
         let substeps = options.substeps(base.solver.dt)?;
+        options.validate_reward()?;
         let count = base.train.count as u64;
         let modes = base.guideway.modes as u64;
         let model = model_bytes(&slow).max(model_bytes(&fast));

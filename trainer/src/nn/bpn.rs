@@ -403,8 +403,9 @@ mod tests {
     use super::*;
     use crate::nn::{grid, synthetic_database, GainModel};
 
-    /// What the 1000-epoch run must bring the loss down to, as a fraction of its start.
-    const LOSS_FRACTION: f64 = 0.5;
+    /// What the 1000-epoch run must bring the loss down to, as a fraction of its start
+    /// (measured: 0.12184 -> 0.00003, 2.5e-4; the training is seeded, so the same every run).
+    const LOSS_FRACTION: f64 = 1e-3;
 
     fn small_db() -> Vec<DatabaseRow> {
         let (speeds, kis) = grid(50.0, 1.0);
@@ -501,8 +502,8 @@ mod tests {
 
     /// The paper's training run (1000 epochs over the 2040-row grid of Section 5.3, here the
     /// synthetic database whose a_v = 0.5 / (1 + Ki) peak(v) inverts exactly): the loss falls
-    /// to a small fraction of its start, never rises above it, and the fitted Ki follows a_v
-    /// the right way round at every speed checked.
+    /// to a small fraction of its start and stays there, and the fitted Ki follows a_v the
+    /// right way round at every speed checked.
     /// `cargo test --release -p maglev-trainer --lib nn::bpn -- --ignored --nocapture`
     #[test]
     #[ignore = "slow: 1000 BPN epochs on the 2040-row paper grid"]
@@ -526,12 +527,19 @@ mod tests {
             report.initial_loss,
             report.final_loss
         );
-        let start = report.loss_history[0];
-        assert!(report.loss_history.iter().all(|&l| l <= start));
+        // No late divergence: the last 100 epochs stay below 1 % of the initial loss.
+        let tail = &report.loss_history[900..];
+        assert!(
+            tail.iter().all(|&l| l < 0.01 * report.initial_loss),
+            "{tail:?}"
+        );
         for v in [150.0, 300.0, 360.0, 450.0, 550.0] {
             let lo = bpn.predict_gains(v, crate::nn::synthetic_a_v(v, 8.0), 0.5);
             let hi = bpn.predict_gains(v, crate::nn::synthetic_a_v(v, 1.0), 0.5);
-            eprintln!("{v} km/h: Ki {} at a_v(Ki = 1), {} at a_v(Ki = 8)", hi.1, lo.1);
+            eprintln!(
+                "{v} km/h: Ki {} at a_v(Ki = 1), {} at a_v(Ki = 8)",
+                hi.1, lo.1
+            );
             assert!(lo.1 > hi.1, "{v} km/h: {lo:?} {hi:?}");
         }
     }

@@ -228,8 +228,9 @@ mod tests {
     use super::*;
     use crate::nn::{grid, synthetic_database};
 
-    /// The Eq. 27 correlation of Ki that every model must reach on the paper's protocol.
-    const PAPER_RHO_KI: f64 = 0.9;
+    /// The Eq. 27 correlation of Ki that every model must reach on the synthetic grid under
+    /// either protocol (measured: 0.9996-1.0 on the paper's, 0.9991-0.9998 on the honest one).
+    const RHO_KI: f64 = 0.995;
 
     #[test]
     fn correlation_of_identical_is_one_and_of_reversed_is_minus_one() {
@@ -289,9 +290,9 @@ mod tests {
 
     /// Both protocols for every model on the 2040-row synthetic paper grid: each report
     /// counts every `ok` row once (train + test), scores finite correlations in [-1, 1] and a
-    /// finite RMSE, every model and the database baseline learn Ki well on the paper's
-    /// protocol (whose test rows were seen in training), and that protocol never scores a
-    /// model's Ki worse than the honest one, which tests on held-out speeds and gains only.
+    /// finite RMSE, every model and the database baseline learn Ki well (the synthetic a_v
+    /// inverts exactly), and the paper's protocol (whose test rows were seen in training) never
+    /// scores a model's Ki worse than the honest one, which tests on held-out speeds and gains.
     /// `cargo test --release -p maglev-trainer --lib nn::metrics -- --ignored --nocapture`
     #[test]
     #[ignore = "slow: trains three models and the baseline under both protocols on 2040 rows"]
@@ -335,9 +336,8 @@ mod tests {
             }
             assert_eq!(h.n_train + h.n_test, rows.len(), "{h:?}");
             assert_eq!(p.n_train, rows.len(), "{p:?}");
-            assert!(p.rho_ki > PAPER_RHO_KI, "{}: {p:?}", p.model);
+            assert!(p.rho_ki > RHO_KI && h.rho_ki > RHO_KI, "{p:?} {h:?}");
             assert!(p.rho_ki >= h.rho_ki - 1e-9, "{}: {p:?} vs {h:?}", p.model);
         }
-    }
     }
 }
