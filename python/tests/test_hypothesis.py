@@ -84,6 +84,9 @@ def in_space(space, obs):
     return obs.dtype == np.float32 and np.isfinite(obs).all() and space.contains(obs)
 
 
+# gymnasium.make warns about a render_mode it does not know before the env refuses it.
+@pytest.mark.filterwarnings("ignore:.*render_mode:UserWarning")
+@pytest.mark.filterwarnings("ignore:.*rendering:UserWarning")
 @settings(max_examples=300, **SETTINGS)
 @given(kwargs)
 def test_any_make_arguments_build_an_env_or_raise_value_error(kw):
@@ -175,11 +178,12 @@ def test_any_vector_actions_step_or_raise_without_effect(actions, warmup):
     for _ in range(warmup):
         envs.step(good)
         twin.step(good)
-    ok = (
-        isinstance(actions, np.ndarray)
-        and actions.shape == (3, 2)
-        and np.isfinite(actions.astype(np.float32)).all()
-    )
+    with np.errstate(over="ignore", invalid="ignore"):
+        ok = (
+            isinstance(actions, np.ndarray)
+            and actions.shape == (3, 2)
+            and np.isfinite(actions.astype(np.float32)).all()
+        )
     if ok:
         obs = envs.step(actions)[0]
         assert np.isfinite(obs).all() and envs.observation_space.contains(obs)
