@@ -1,4 +1,5 @@
-//! The stepping loop allocates nothing: a counting global allocator around 3000 steps.
+//! The stepping loop allocates nothing: a counting global allocator around 3000 steps, and
+//! around 300 environment steps of a recorded RL episode.
 
 use maglev_env::{Params, Simulation};
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -41,4 +42,48 @@ fn stepping_allocates_nothing() {
         after - before
     );
     assert_eq!(sim.status(), maglev_env::Status::Ok);
+
+    // The RL step of a recorded episode (the bindings' path, replay record included): after
+    // the reset, which reserves the record for the whole passage, stepping allocates nothing
+    // either, with changing voltage corrections and with a constant gain action.
+    use maglev_env::rl::{ActionMode, Env, EnvOptions, EpisodeStart, Recorded};
+    for mode in [ActionMode::Voltage, ActionMode::Gains] {
+        let env = Env::new(EnvOptions {
+            action_mode: mode,
+            ..EnvOptions::default()
+        })
+        .unwrap();
+        let a = env.spec().act_dim;
+        let mut ep = Recorded::new(&env);
+        let start = EpisodeStart {
+            speed_kmh: 360.0,
+            seed: 0,
+        };
+        ep.reset(&env, start).unwrap();
+        let mut obs = vec![0.0f32; env.spec().observation.len()];
+        let actions: Vec<Vec<f32>> = (0..4)
+            .map(|j| {
+                let x = if mode == ActionMode::Voltage {
+                    0.1 * j as f32
+                } else {
+                    0.3
+                };
+                vec![x; a]
+            })
+            .collect();
+        ep.step(&env, &actions[0]).unwrap();
+        let before = ALLOCATIONS.load(Ordering::SeqCst);
+        for t in 0..300 {
+            ep.step(&env, &actions[t % 4]).unwrap();
+            env.observation(ep.episode(), &mut obs);
+        }
+        let after = ALLOCATIONS.load(Ordering::SeqCst);
+        assert_eq!(
+            after - before,
+            0,
+            "{mode:?}: {} allocations",
+            after - before
+        );
+        assert_eq!(ep.record().steps(a), 301);
+    }
 }
