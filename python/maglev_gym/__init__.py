@@ -13,13 +13,21 @@ Importing the package registers ``Maglev-v0`` (with a native ``vector_entry_poin
 
 from __future__ import annotations
 
+import operator
 from typing import Any, Mapping, Optional
 
 import gymnasium
 
 from . import _core
 from ._config import OPTIONS, STAT_NAMES, STATUS_NAMES, plain
-from ._core import KI_RANGE, PRESETS, ZETA_RANGE, ConfigError, gains_from_action
+from ._core import (
+    KI_RANGE,
+    PRESETS,
+    ZETA_RANGE,
+    ConfigError,
+    MemoryLimitError,
+    gains_from_action,
+)
 from .env import MaglevEnv
 from .vector import MaglevVectorEnv
 
@@ -35,10 +43,12 @@ __all__ = [
     "STAT_NAMES",
     "STATUS_NAMES",
     "ConfigError",
+    "MemoryLimitError",
     "ZETA_RANGE",
     "MaglevEnv",
     "MaglevVectorEnv",
     "gains_from_action",
+    "memory_estimate",
     "params",
     "simulate",
     "__version__",
@@ -54,6 +64,21 @@ def simulate(preset: str = "resonance", overrides: Optional[Mapping[str, Any]] =
 def params(preset: str = "resonance", overrides: Optional[Mapping[str, Any]] = None) -> dict:
     """The resolved configuration (preset + overrides) as a nested dict."""
     return _core.params(preset, plain(overrides))
+
+
+def memory_estimate(num_envs: int = 1, **options: Any) -> dict:
+    """The memory (bytes) that ``num_envs`` environments with ``options`` (the keywords of
+    :class:`MaglevEnv`) need, estimated before anything is allocated: ``episode`` and
+    ``buffers`` per environment, ``shared``, ``total``, and ``limit``, the bound beyond which
+    the constructors raise :class:`MemoryLimitError` (``MAGLEV_GYM_MAX_MEMORY``, default
+    8 GiB)."""
+    try:
+        n = None if isinstance(num_envs, bool) else operator.index(num_envs)
+    except TypeError:
+        n = None
+    if n is None or n < 1:
+        raise ValueError(f"num_envs = {num_envs!r}: expected an integer >= 1")
+    return _core.Core.memory_estimate(n, plain(options))
 
 
 def _register() -> None:
