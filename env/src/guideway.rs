@@ -20,20 +20,42 @@ pub struct Guideway {
     pub stiffness: Vec<f64>,
     /// Wavenumbers n pi / L (1/m).
     pub wavenumber: Vec<f64>,
-    /// sin(n pi / 2): mode shapes at mid-span.
+    /// sin(n pi / 2), the mode shapes at mid-span, for the modes up to
+    /// [`Guideway::mid_span_cutoff_hz`]; 0 for the modes above it (see [`Guideway::mid_span`]).
     pub mid_shape: Vec<f64>,
+}
+
+/// The frequency up to which the mid-span response is summed:
+/// max(30 Hz, 1.5 f1, f3), the Eurocode rule for bridge-deck accelerations (EN 1990 Annex A2,
+/// A2.4.4.2.1), with f3 = 9 f1 for the simply supported beam. `docs/model.md` 7.1.
+pub fn mid_span_cutoff_hz(fundamental_hz: f64) -> f64 {
+    30.0f64.max(1.5 * fundamental_hz).max(9.0 * fundamental_hz)
 }
 
 impl Guideway {
     /// Precompute the modal constants of `p`.
     pub fn new(p: &GuidewayParams) -> Guideway {
         let wavenumber: Vec<f64> = (1..=p.modes).map(|n| n as f64 * PI / p.length).collect();
+        let stiffness: Vec<f64> = wavenumber.iter().map(|k| p.ei * k.powi(4)).collect();
+        let hz = |k: f64| (k / p.mass).sqrt() / (2.0 * PI);
+        // Relative slack so that the third mode itself (f3 = 9 f1 exactly) is kept.
+        let cutoff = mid_span_cutoff_hz(hz(p.ei * (PI / p.length).powi(4))) * (1.0 + 1e-9);
+        let mid_shape = (1..=p.modes)
+            .zip(&stiffness)
+            .map(|(n, &k)| {
+                if hz(k) <= cutoff {
+                    (n as f64 * PI / 2.0).sin()
+                } else {
+                    0.0
+                }
+            })
+            .collect();
         Guideway {
             length: p.length,
             mass: p.mass,
             damping: p.damping,
-            stiffness: wavenumber.iter().map(|k| p.ei * k.powi(4)).collect(),
-            mid_shape: (1..=p.modes).map(|n| (n as f64 * PI / 2.0).sin()).collect(),
+            stiffness,
+            mid_shape,
             wavenumber,
         }
     }
@@ -72,7 +94,16 @@ impl Guideway {
         }
     }
 
-    /// Mid-span value of a modal field: sum_n a_n sin(n pi/2).
+    /// The frequency up to which [`Guideway::mid_span`] sums the modes (Hz).
+    pub fn mid_span_cutoff(&self) -> f64 {
+        mid_span_cutoff_hz(self.fundamental_hz())
+    }
+
+    /// Mid-span value of a modal field: sum_n a_n sin(n pi/2) over the modes up to
+    /// [`Guideway::mid_span_cutoff`] (all modes still act on the vehicles). This is how
+    /// a_g (mid-span acceleration) and the mid-span deflection are reported: above the cutoff
+    /// the point-load acceleration series is neither converged in the number of modes nor
+    /// resolved by dt = 1 ms (`docs/model.md` 7.1); the deflection changes by < 0.1 %.
     pub fn mid_span(&self, modal: &[f64]) -> f64 {
         modal.iter().zip(&self.mid_shape).map(|(a, s)| a * s).sum()
     }
@@ -104,6 +135,112 @@ mod tests {
                 assert!((s[n] - (k * x).sin()).abs() < 1e-12);
                 assert!((d[n] - k * (k * x).cos()).abs() < 1e-11);
             }
+        }
+    }
+
+    /// Exact mid-span acceleration at time `t` of `count` constant forces `f` at spacing `d`
+    /// and speed `v` crossing the damped beam, summed over the modes `ns` (closed form per
+    /// mode: the steady sinusoidal response plus the free vibration started at entry, then free
+    /// damped vibration from the state at exit).
+    #[allow(clippy::too_many_arguments)]
+    fn exact_mid_acc(
+        g: &Guideway,
+        ns: &[usize],
+        f: f64,
+        count: usize,
+        d: f64,
+        v: f64,
+        t: f64,
+    ) -> f64 {
+        let (l, m) = (g.length, g.mass);
+        let s = g.damping / (2.0 * m);
+        let mut acc = 0.0;
+        for &n in ns {
+            let w = g.omega(n);
+            let big_w = n as f64 * PI * v / l;
+            let wd = (w * w - s * s).sqrt();
+            let a = 2.0 * f / (m * l);
+            let den = (w * w - big_w * big_w).powi(2) + (2.0 * s * big_w).powi(2);
+            let (cp, cq) = (
+                a * (w * w - big_w * big_w) / den,
+                -a * 2.0 * s * big_w / den,
+            );
+            // Free damped vibration from (q0, qd0) after time tt.
+            let free = |q0: f64, qd0: f64, tt: f64| {
+                let (c1, c2) = (q0, (qd0 + s * q0) / wd);
+                let e = (-s * tt).exp();
+                let (sn, cs) = (wd * tt).sin_cos();
+                (
+                    e * (c1 * cs + c2 * sn),
+                    e * ((-s * c1 + wd * c2) * cs + (-s * c2 - wd * c1) * sn),
+                )
+            };
+            let forced = |tt: f64| {
+                let (sn, cs) = (big_w * tt).sin_cos();
+                let (qp, qpd) = (cp * sn + cq * cs, big_w * (cp * cs - cq * sn));
+                let (qh, qhd) = free(-cq, -big_w * cp, tt);
+                (qp + qh, qpd + qhd, a * sn)
+            };
+            let (mut q, mut qd, mut load) = (0.0, 0.0, 0.0);
+            let on_span = l / v;
+            for k in 0..count {
+                let tau = t - k as f64 * d / v;
+                if tau < 0.0 {
+                    continue;
+                }
+                let (qk, qdk, pk) = if tau <= on_span {
+                    forced(tau)
+                } else {
+                    let (qe, qde, _) = forced(on_span);
+                    let (qf, qdf) = free(qe, qde, tau - on_span);
+                    (qf, qdf, 0.0)
+                };
+                q += qk;
+                qd += qdk;
+                load += pk;
+            }
+            acc += (n as f64 * PI / 2.0).sin() * (load - 2.0 * s * qd - w * w * q);
+        }
+        acc
+    }
+
+    /// docs/model.md 7.1: twelve constant forces crossing the resonance span at 360 km/h. The
+    /// reported a_g,max (modes up to max(30 Hz, 1.5 f1, f3) = 36.05 Hz: modes 1-3) matches the
+    /// exact modal solution of those modes within 1 % with 16 and 64 modes at dt = 1 ms and
+    /// with 16 modes at dt = 0.25 ms (measured 0.3 %: the Newmark period error of mode 3,
+    /// (w3 dt)^2 / 12 = 0.4 %, is the budget). Summed over every mode it would not be: the
+    /// exact 16-mode value is 14 % higher and the 1 ms Newmark one 8.5 % higher again, with
+    /// modes 7 and 13 shifted from 196 and 677 Hz to 176 and 360 Hz by the period error.
+    #[test]
+    fn reported_mid_span_acceleration_is_resolved_and_converged() {
+        let mut p = Params::resonance();
+        p.vehicle.model = crate::params::VehicleModel::MovingForce;
+        let g = Guideway::new(&p.guideway);
+        assert!((g.mid_span_cutoff() - 9.0 * g.fundamental_hz()).abs() < 1e-9);
+        let kept: Vec<usize> = (1..=16).filter(|&n| g.mid_shape[n - 1] != 0.0).collect();
+        assert_eq!(kept, vec![1, 2, 3]);
+        let (f, n, d, v) = (p.p0(), p.train.count, p.train.spacing, p.speed());
+        let t_end = (p.guideway.length + n as f64 * d) / v;
+        let exact_max = |ns: &[usize], dt: f64| {
+            let steps = (t_end / dt).round() as usize;
+            (0..=steps)
+                .map(|i| exact_mid_acc(&g, ns, f, n, d, v, i as f64 * dt).abs())
+                .fold(0.0, f64::max)
+        };
+        let all: Vec<usize> = (1..=16).collect();
+        let (cut, full) = (exact_max(&[1, 2, 3], 1e-4), exact_max(&all, 1e-4));
+        assert!(full > 1.1 * cut, "full {full} vs cut {cut}");
+        for (modes, dt) in [(16, 1e-3), (64, 1e-3), (16, 2.5e-4)] {
+            let mut q = p.clone();
+            q.guideway.modes = modes;
+            q.solver.dt = dt;
+            let s = crate::Simulation::from_params(&q).unwrap().run_to_end();
+            let exact = exact_max(&[1, 2, 3], dt);
+            assert!(
+                (s.a_g_max - exact).abs() < 0.01 * exact,
+                "{modes} modes, dt {dt}: a_g,max {} vs exact {exact}",
+                s.a_g_max
+            );
         }
     }
 }
