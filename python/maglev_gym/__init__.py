@@ -13,11 +13,25 @@ Importing the package registers ``Maglev-v0`` (with a native ``vector_entry_poin
 
 from __future__ import annotations
 
+from pathlib import Path as _Path
 from typing import Any, Mapping, Optional
 
-import gymnasium
+try:
+    from . import _core
+except ImportError as _err:
+    # Without the compiled extension beside this file, this is the source folder python/ (which
+    # shadows the installed package when Python runs from inside python/), not an install.
+    _here = _Path(__file__).resolve().parent
+    if any(_here.glob("_core*.so")) or any(_here.glob("_core*.pyd")):
+        raise
+    raise ImportError(
+        f"maglev_gym: the compiled core maglev_gym._core is not in {_here}, so this is the "
+        "source folder, not the installed package (the folder shadows the install when "
+        "Python runs from inside python/). Run Python from another folder, for example the "
+        "repository root, or install the package first: pip install ./python"
+    ) from _err
 
-from . import _core
+import gymnasium
 from ._config import OPTIONS, STAT_NAMES, STATUS_NAMES, plain
 from ._core import KI_RANGE, PRESETS, ZETA_RANGE, ConfigError, gains_from_action
 from .env import MaglevEnv

@@ -36,7 +36,22 @@ ALGOS = ("ppo", "sac")
 CSV_COLUMNS = ["method", "a_rst", "speed_kmh", "kp", "ki", "a_v_max", "a_g_max", "status", "mean_ki"]
 
 
+RL_EXTRA_HINT = (
+    "the experiments need the rl extra (stable-baselines3, tqdm, rich): "
+    "pip install 'maglev_gym[rl]' (from a clone of the repository: pip install './python[rl]')"
+)
+
+
+def _require_rl() -> None:
+    """Exit with the install command when stable-baselines3 (the ``rl`` extra) is missing."""
+    try:
+        import stable_baselines3  # noqa: F401
+    except ImportError as err:
+        raise SystemExit(f"error: {RL_EXTRA_HINT}; missing: {err.name or err}") from None
+
+
 def _algo_class(name: str) -> Any:
+    _require_rl()
     from stable_baselines3 import PPO, SAC
 
     return {"ppo": PPO, "sac": SAC}[name]
@@ -52,6 +67,7 @@ def _has_progress_bar() -> bool:
 
 
 def train(args: argparse.Namespace) -> Dict[str, Any]:
+    _require_rl()
     from stable_baselines3.common.vec_env import VecMonitor
 
     from .sb3 import MaglevSB3VecEnv

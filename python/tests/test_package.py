@@ -104,3 +104,35 @@ def test_public_api():
     p = maglev_gym.params("resonance", {"train": {"count": 6}})
     assert p["train"]["count"] == 6 and p["control"]["law"] == "ems"
     assert maglev_gym.__version__ == "0.1.0"
+
+
+def test_importing_from_the_source_folder_says_what_to_do():
+    # Inside python/ the source folder maglev_gym (without the compiled _core) shadows the
+    # installed package: the error says so and what to do, not "circular import".
+    src = Path(__file__).resolve().parents[1]
+    out = subprocess.run([sys.executable, "-c", "import maglev_gym"], cwd=src,
+                         capture_output=True, text=True)
+    assert out.returncode != 0
+    last = out.stderr.strip().splitlines()[-1]
+    assert last.startswith("ImportError: maglev_gym: the compiled core"), out.stderr
+    assert "source folder" in last and "pip install ./python" in last, last
+    assert "circular import" not in last
+
+
+def test_experiments_without_the_rl_extra_name_the_extra():
+    # stable-baselines3 made unimportable (None in sys.modules): the CLI names the extra.
+    code = (
+        "import sys, runpy\n"
+        "sys.modules['stable_baselines3'] = None\n"
+        "sys.argv = ['experiments', 'train', '--timesteps', '10', '--out', sys.argv[1]]\n"
+        "runpy.run_module('maglev_gym.experiments', run_name='__main__')\n"
+    )
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        out = subprocess.run([sys.executable, "-c", code, str(Path(tmp) / "run")],
+                             capture_output=True, text=True)
+    assert out.returncode == 1, out.stderr
+    assert "Traceback" not in out.stderr, out.stderr
+    assert "pip install 'maglev_gym[rl]'" in out.stderr, out.stderr
+    assert "stable_baselines3" in out.stderr, out.stderr
