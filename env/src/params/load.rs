@@ -24,7 +24,18 @@ impl Params {
         };
         if let Some(text) = file {
             let parsed: toml::Table = text.parse().map_err(|e: toml::de::Error| {
-                ConfigError::new("config file", one_line(&e.to_string()), "valid TOML")
+                // The parser's message points at the line with a caret: keep its lines.
+                let msg = e.to_string();
+                let at = msg
+                    .lines()
+                    .next()
+                    .and_then(|l| l.split_once(" at "))
+                    .map_or("?".to_string(), |(_, at)| at.trim().to_string());
+                ConfigError::new(
+                    "config file",
+                    at,
+                    format!("valid TOML:\n{}", msg.trim_end()),
+                )
             })?;
             for (section, value) in parsed {
                 let keys = section_keys(&section)?;
@@ -79,14 +90,10 @@ impl Params {
             let value = table
                 .remove(section)
                 .unwrap_or(toml::Value::Table(toml::Table::new()));
-            value.clone().try_into().map_err(|e: toml::de::Error| {
-                let msg = one_line(&e.to_string());
-                ConfigError::new(
-                    section.to_string(),
-                    msg,
-                    "the documented type and values (see README)",
-                )
-            })
+            value
+                .clone()
+                .try_into()
+                .map_err(|e: toml::de::Error| type_error(section, &value, &e))
         }
         Ok(Params {
             guideway: take(&mut table, "guideway")?,
@@ -206,6 +213,43 @@ fn set_key(
     Ok(())
 }
 
+/// A section that does not deserialize: name `section.key` and its value when serde says
+/// which key (`... in `key``), and say what type is expected in words.
+fn type_error(section: &str, value: &toml::Value, e: &toml::de::Error) -> ConfigError {
+    let msg = one_line(&e.to_string());
+    let key = msg
+        .rsplit_once(" in `")
+        .and_then(|(_, k)| k.strip_suffix('`'))
+        .map(str::to_string);
+    let given = key
+        .as_deref()
+        .and_then(|k| value.get(k))
+        .map_or_else(|| "?".to_string(), |v| v.to_string());
+    let allowed = match msg.split_once("expected ") {
+        Some((_, want)) => {
+            let want = want.split(" in `").next().unwrap_or(want).trim();
+            let words = match want {
+                "f64" | "f32" => "a number".to_string(),
+                "usize" | "u64" | "u32" | "u16" | "u8" => "a non-negative integer".to_string(),
+                "a boolean" | "bool" => "true or false".to_string(),
+                other => other.to_string(),
+            };
+            match msg
+                .strip_prefix("invalid type: ")
+                .and_then(|m| m.split_once(", expected"))
+            {
+                Some((found, _)) => format!("{words}, not {found}"),
+                None => words,
+            }
+        }
+        None => format!("the documented type and values (see README): {msg}"),
+    };
+    match key {
+        Some(k) => ConfigError::new(format!("{section}.{k}"), given, allowed),
+        None => ConfigError::new(section.to_string(), msg, allowed),
+    }
+}
+
 fn one_line(s: &str) -> String {
     s.split_whitespace().collect::<Vec<_>>().join(" ")
 }
@@ -237,7 +281,25 @@ mod tests {
         let e = Params::load("resonance", Some("[gideway]\nlength = 3\n"), &[]).unwrap_err();
         assert_eq!(e.field, "section");
         let e = Params::load("resonance", None, &["guideway.length=\"abc\"".into()]).unwrap_err();
-        assert_eq!(e.field, "guideway");
+        assert_eq!(e.field, "guideway.length");
+        assert_eq!(e.value, "\"abc\"");
+        assert_eq!(e.allowed, "a number, not string \"abc\"");
+        let e = Params::load("resonance", None, &["guideway.modes=2.5".into()]).unwrap_err();
+        assert_eq!(e.field, "guideway.modes");
+        assert!(e.allowed.starts_with("a non-negative integer"), "{e}");
+        let e = Params::load("resonance", Some("[train]\nspeed_kmh = \n"), &[]).unwrap_err();
+        assert_eq!(
+            (e.field.as_str(), e.value.as_str()),
+            ("config file", "line 2, column 13")
+        );
+        let lines: Vec<&str> = e.allowed.lines().collect();
+        assert!(lines.len() >= 4, "{e}");
+        assert!(
+            lines
+                .iter()
+                .any(|l| l.trim_start().starts_with("2 | speed_kmh =")),
+            "{e}"
+        );
         let e = Params::load("nope", None, &[]).unwrap_err();
         assert_eq!(e.field, "preset");
         let e = Params::load("resonance", None, &["control.ki=0".into()]).unwrap_err();

@@ -67,7 +67,7 @@ impl Params {
                 "solver.dt",
                 s.dt,
                 format!(
-                    "at most 1e8 steps over t_end = {} s (dt >= {:e})",
+                    "at most 100000000 steps over t_end = {} s (dt >= {})",
                     self.t_end(),
                     self.t_end() / 1e8
                 ),
@@ -100,7 +100,8 @@ fn range(field: &str, x: f64, lo: f64, hi: f64) -> Result<(), ConfigError> {
         Err(ConfigError::new(
             field,
             x,
-            format!("a finite number in [{lo:e}, {hi:e}]"),
+            // Plain notation (`[1, 2000]`, `[0.0000001, 0.1]`), never `[1e0, 2e3]`.
+            format!("a finite number in [{lo}, {hi}]"),
         ))
     }
 }
@@ -126,6 +127,17 @@ pub(crate) fn finite_in(field: &str, x: f64, lo: f64, hi: f64) -> Result<(), Con
 mod tests {
     use super::super::PRESETS;
     use super::*;
+
+    #[test]
+    fn ranges_print_in_plain_notation() {
+        let e = range("train.speed_kmh", 1e6, 1.0, 2000.0).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "invalid configuration: train.speed_kmh = 1000000: a finite number in [1, 2000]"
+        );
+        let e = range("solver.dt", 5.0, 1e-7, 0.1).unwrap_err();
+        assert!(e.allowed.ends_with("[0.0000001, 0.1]"), "{e}");
+    }
 
     #[test]
     fn presets_validate() {
