@@ -167,6 +167,64 @@ impl Figure {
     }
 }
 
+/// Merge the series of a panel whose drawable points are identical into one, labelled
+/// `"a = b"`, so that no series is drawn hidden under another (the legend says they agree).
+pub fn merge_identical(series: Vec<Series>) -> Vec<Series> {
+    let mut out: Vec<Series> = Vec::new();
+    for s in series {
+        let key = |s: &Series| -> Vec<(u64, u64)> {
+            s.points
+                .iter()
+                .filter(|p| p.0.is_finite() && p.1.is_finite())
+                .map(|p| (p.0.to_bits(), p.1.to_bits()))
+                .collect()
+        };
+        let k = key(&s);
+        match out.iter_mut().find(|o| !k.is_empty() && key(o) == k) {
+            Some(o) => o.label = format!("{} = {}", o.label, s.label),
+            None => out.push(s),
+        }
+    }
+    out
+}
+
+/// Check that every series of `fig` is drawn: each panel has data, each series has a drawable
+/// point, and no two series of a panel have identical drawable points (identical ones must be
+/// merged by [`merge_identical`], whose label says so). Returns what is wrong.
+pub fn check_series_drawn(fig: &Figure) -> Result<(), String> {
+    for p in &fig.panels {
+        if !p.has_data() {
+            return Err(format!("{}: panel `{}` has no data", fig.title, p.title));
+        }
+        let keys: Vec<Vec<(u64, u64)>> = p
+            .series
+            .iter()
+            .map(|s| {
+                s.points
+                    .iter()
+                    .filter(|&&q| drawable(q, p.log_y))
+                    .map(|q| (q.0.to_bits(), q.1.to_bits()))
+                    .collect()
+            })
+            .collect();
+        for (i, s) in p.series.iter().enumerate() {
+            if keys[i].is_empty() {
+                return Err(format!(
+                    "{}: series `{}` of `{}` has no drawable point",
+                    fig.title, s.label, p.title
+                ));
+            }
+            if let Some(j) = (0..i).find(|&j| keys[j] == keys[i]) {
+                return Err(format!(
+                    "{}: series `{}` of `{}` is identical to `{}`",
+                    fig.title, s.label, p.title, p.series[j].label
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
 fn drawable((x, y): (f64, f64), log_y: bool) -> bool {
     x.is_finite() && y.is_finite() && (!log_y || y > 0.0)
 }
@@ -194,6 +252,15 @@ fn axis_range(values: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
         let d = 0.05 * (hi - lo);
         (lo - d, hi + d)
     }
+}
+
+/// A tick label of an axis spanning `span`: a value within 1e-9 of the span from zero is
+/// rounding noise of the tick arithmetic and reads `0` (not `-2.8e-17`).
+fn tick_on(v: f64, span: f64) -> String {
+    if v.abs() <= 1e-9 * span.abs() {
+        return "0".into();
+    }
+    tick(&v)
 }
 
 /// A tick label with about three significant digits and no trailing zeros.
@@ -312,49 +379,93 @@ fn draw_panel<DB: DrawingBackend>(
         .x_label_area_size(45)
         .y_label_area_size(70);
 
+    // Marker shapes by series index: filled circle, hollow triangle, hollow square, cross,
+    // hollow circle, filled triangle (then again), so that series drawn on top of each other
+    // stay apart; the legend shows the same shape.
+    macro_rules! markers {
+        ($chart:ident, $pts:expr, $shape:expr, $color:expr, $label:expr) => {{
+            let (c, hollow) = ($color, $color.stroke_width(1));
+            macro_rules! arm {
+                ($el:expr) => {{
+                    let anno = $chart
+                        .draw_series($pts.into_iter().map(|q| EmptyElement::at(q) + $el))
+                        .map_err(es)?;
+                    if let Some(l) = $label {
+                        anno.label(l)
+                            .legend(move |(x, y)| EmptyElement::at((x + 10, y)) + $el);
+                    }
+                }};
+            }
+            match $shape % 6 {
+                0 => arm!(Circle::new((0, 0), 3, c.filled())),
+                1 => arm!(PathElement::new(
+                    vec![(0, -5), (-4, 3), (4, 3), (0, -5)],
+                    hollow
+                )),
+                2 => arm!(Rectangle::new([(-4, -4), (4, 4)], hollow)),
+                3 => arm!(Cross::new((0, 0), 4, c.stroke_width(2))),
+                4 => arm!(Circle::new((0, 0), 5, hollow)),
+                _ => arm!(TriangleMarker::new((0, 0), 5, c.filled())),
+            }
+        }};
+    }
+
     macro_rules! body {
         ($chart:ident) => {{
             $chart
                 .configure_mesh()
                 .x_desc(panel.x_label.as_str())
                 .y_desc(panel.y_label.as_str())
-                .x_label_formatter(&tick)
-                .y_label_formatter(&tick)
+                .x_label_formatter(&|v: &f64| tick_on(*v, x1 - x0))
+                .y_label_formatter(&|v: &f64| tick_on(*v, y1 - y0))
                 .y_labels(10)
                 .label_style(("sans-serif", 13))
                 .axis_desc_style(("sans-serif", 15))
                 .draw()
                 .map_err(es)?;
             let mut labelled = false;
-            for s in &panel.series {
-                let color = s.color.map_or(BLACK, |i| PALETTE[i % PALETTE.len()]);
-                let line = color.stroke_width(2);
+            let n_series = panel.series.len();
+            // Pixels across the plotting area: a series with more points than half of them is
+            // dense and drawn 1 px wide (thick polylines grow miter spikes at every zigzag,
+            // which plotters draws beyond the axes).
+            let width_px = f64::from(area.dim_in_pixel().0).max(1.0);
+            for (i, s) in panel.series.iter().enumerate() {
+                let color = s.color.map_or(BLACK, |c| PALETTE[c % PALETTE.len()]);
+                let dense = s.points.len() as f64 > 0.5 * width_px;
+                // Earlier series are drawn wider, so a later one on top leaves them visible.
+                let w = if dense {
+                    1
+                } else {
+                    1 + (n_series - 1 - i).min(3) as u32
+                };
+                let line = color.stroke_width(w);
+                let shape = s.color.unwrap_or(0);
                 for (k, p) in segments(s, log_y).into_iter().enumerate() {
-                    let anno = match s.kind {
-                        SeriesKind::Line => {
-                            $chart.draw_series(LineSeries::new(p, line)).map_err(es)?
+                    let label = (k == 0 && !s.label.is_empty()).then_some(s.label.as_str());
+                    labelled |= label.is_some();
+                    match s.kind {
+                        SeriesKind::Line | SeriesKind::Dashed => {
+                            let anno = if s.kind == SeriesKind::Line {
+                                $chart.draw_series(LineSeries::new(p, line)).map_err(es)?
+                            } else {
+                                $chart
+                                    .draw_series(DashedLineSeries::new(p, 8, 5, line))
+                                    .map_err(es)?
+                            };
+                            if let Some(l) = label {
+                                anno.label(l).legend(move |(x, y)| {
+                                    PathElement::new(vec![(x, y), (x + 20, y)], line)
+                                });
+                            }
                         }
-                        SeriesKind::LinePoints => $chart
-                            .draw_series(LineSeries::new(p, line).point_size(3))
-                            .map_err(es)?,
-                        SeriesKind::Dashed => $chart
-                            .draw_series(DashedLineSeries::new(p, 8, 5, line))
-                            .map_err(es)?,
-                        SeriesKind::Points => $chart
-                            .draw_series(p.into_iter().map(|q| Circle::new(q, 3, color.filled())))
-                            .map_err(es)?,
-                    };
-                    if k > 0 || s.label.is_empty() {
-                        continue;
-                    }
-                    labelled = true;
-                    if s.kind == SeriesKind::Points {
-                        anno.label(s.label.as_str())
-                            .legend(move |(x, y)| Circle::new((x + 10, y), 3, color.filled()));
-                    } else {
-                        anno.label(s.label.as_str()).legend(move |(x, y)| {
-                            PathElement::new(vec![(x, y), (x + 20, y)], line)
-                        });
+                        SeriesKind::LinePoints | SeriesKind::Points => {
+                            if s.kind == SeriesKind::LinePoints {
+                                $chart
+                                    .draw_series(LineSeries::new(p.clone(), line))
+                                    .map_err(es)?;
+                            }
+                            markers!($chart, p, shape, color, label);
+                        }
                     }
                 }
             }
@@ -485,6 +596,52 @@ mod tests {
         assert_eq!(tick(&-0.125), "-0.125");
         assert_eq!(tick(&0.0), "0");
         assert_eq!(tick(&2e-5), "2.0e-5");
+    }
+
+    #[test]
+    fn rounding_noise_at_zero_reads_zero() {
+        assert_eq!(tick_on(-2.8e-17, 0.16), "0");
+        assert_eq!(tick_on(6.9e-18, 0.16), "0");
+        assert_eq!(tick_on(0.02, 0.16), "0.02");
+        assert_eq!(tick_on(2e-5, 1e-4), "2.0e-5");
+    }
+
+    #[test]
+    fn the_series_check_catches_empty_and_identical_series() {
+        let pts = vec![(0.0, 1.0), (1.0, 2.0)];
+        let mut p = Panel::new("p", "x", "y");
+        p.series
+            .push(Series::new("a", pts.clone(), SeriesKind::Line, 0));
+        p.series.push(Series::new(
+            "b",
+            vec![(0.0, 1.0), (1.0, 3.0)],
+            SeriesKind::Line,
+            1,
+        ));
+        assert!(check_series_drawn(&Figure::single("ok", p.clone())).is_ok());
+        let mut twin = p.clone();
+        twin.series
+            .push(Series::new("c", pts.clone(), SeriesKind::Line, 2));
+        let err = check_series_drawn(&Figure::single("twin", twin.clone())).unwrap_err();
+        assert!(err.contains("`c`") && err.contains("`a`"), "{err}");
+        twin.series = merge_identical(twin.series);
+        assert_eq!(twin.series.len(), 2);
+        assert_eq!(twin.series[0].label, "a = c");
+        assert!(check_series_drawn(&Figure::single("merged", twin)).is_ok());
+        let mut empty = p.clone();
+        empty.series.push(Series::new(
+            "nan",
+            vec![(0.0, f64::NAN)],
+            SeriesKind::Line,
+            3,
+        ));
+        let err = check_series_drawn(&Figure::single("empty", empty)).unwrap_err();
+        assert!(err.contains("`nan`"), "{err}");
+        let mut log = p;
+        log.log_y = true;
+        log.series
+            .push(Series::new("neg", vec![(0.0, -1.0)], SeriesKind::Line, 3));
+        assert!(check_series_drawn(&Figure::single("log", log)).is_err());
     }
 
     #[test]

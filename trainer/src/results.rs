@@ -329,8 +329,8 @@ pub struct Evaluation {
 /// applies the line, field and value.
 #[derive(Debug, thiserror::Error)]
 pub enum FileError {
-    /// The file does not exist.
-    #[error("file not found: {path}")]
+    /// The file does not exist; the message names the command that writes it.
+    #[error("file not found: {path}{}", next_step(path))]
     Missing {
         /// The missing file.
         path: PathBuf,
@@ -361,6 +361,36 @@ pub enum FileError {
         /// serde_json's message.
         message: String,
     },
+}
+
+/// The command that writes the result file `path`, as `"trainer <step>"` (`None` for a file
+/// no step writes).
+pub fn made_by(path: &Path) -> Option<String> {
+    let name = path.file_name()?.to_str()?;
+    let parent = path
+        .parent()
+        .and_then(|p| p.file_name())
+        .and_then(|p| p.to_str())
+        .unwrap_or("");
+    let model = crate::nn::ModelKind::ALL
+        .iter()
+        .find(|k| k.name() == parent)
+        .map(|k| format!("trainer {}", k.name()));
+    match name {
+        DATABASE_FILE => Some("trainer database".into()),
+        NEURO_PI_FILE | FIG13_CHECK_FILE => Some("trainer neuro-pi".into()),
+        GAIN_LEVER_FILE => Some("trainer report".into()),
+        _ if parent == HISTORIES_DIR => Some("trainer report".into()),
+        _ => model,
+    }
+}
+
+/// `"; make it with `trainer <step>` (or run every step: `trainer reproduce`)"` for a file a
+/// step writes, else nothing.
+pub fn next_step(path: &Path) -> String {
+    made_by(path).map_or_else(String::new, |cmd| {
+        format!(" (make it with `{cmd}`, or run every step with `trainer reproduce`)")
+    })
 }
 
 impl FileError {

@@ -208,3 +208,62 @@ fn reproduce_runs_end_to_end_on_a_tiny_grid() {
     std::fs::write(results.join("rl/policy.csv"), "method,a_rst\nrl-test,abc\n").unwrap();
     assert_eq!(reproduce().status.code(), Some(2));
 }
+
+/// In an empty folder every step that lacks its input says which command makes it, exits 2,
+/// and writes nothing (`trainer report` used to write `results/histories/` first).
+#[test]
+fn missing_inputs_name_the_command_that_makes_them_and_nothing_is_written() {
+    for (args, needle) in [
+        (vec!["bpn"], "make it with `trainer database`"),
+        (vec!["mlp"], "make it with `trainer database`"),
+        (vec!["neuro-pi"], "make it with `trainer database`"),
+        (vec!["report"], "make it with `trainer neuro-pi`"),
+    ] {
+        let tmp = tempfile::tempdir().unwrap();
+        let out = trainer()
+            .args(&args)
+            .current_dir(tmp.path())
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert!(err.contains("trainer reproduce"), "{args:?}: {err}");
+        let left: Vec<_> = std::fs::read_dir(tmp.path()).unwrap().collect();
+        assert!(left.is_empty(), "{args:?} wrote {left:?}");
+    }
+}
+
+/// Configuration errors: a type error names `section.key`, ranges are in plain notation, and
+/// a TOML syntax error keeps the parser's lines (with the caret under the fault).
+#[test]
+fn configuration_errors_name_the_key_in_plain_numbers_and_keep_toml_lines() {
+    let err = |args: &[&str]| {
+        let out = trainer().args(args).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        String::from_utf8_lossy(&out.stderr).into_owned()
+    };
+    let e = err(&["simulate", "--set", "train.speed_kmh=\"abc\""]);
+    assert!(
+        e.contains("train.speed_kmh = \"abc\": a number, not string \"abc\""),
+        "{e}"
+    );
+    let e = err(&["simulate", "--set", "train.speed_kmh=1e6"]);
+    assert!(
+        e.contains("train.speed_kmh = 1000000: a finite number in [1, 2000]"),
+        "{e}"
+    );
+    let e = err(&["simulate", "--set", "solver.dt=5"]);
+    assert!(e.contains("[0.0000001, 0.1]") && !e.contains("e-7"), "{e}");
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("bad.toml");
+    std::fs::write(&file, "[train]\nspeed_kmh = \n").unwrap();
+    let e = err(&["simulate", "--config", file.to_str().unwrap()]);
+    assert!(e.contains("config file = line 2, column 13"), "{e}");
+    assert!(e.lines().count() >= 4, "{e}");
+    assert!(
+        e.lines()
+            .any(|l| l.trim_start().starts_with("2 | speed_kmh =")),
+        "{e}"
+    );
+}

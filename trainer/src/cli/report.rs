@@ -5,7 +5,7 @@ use crate::cli::simulate::run_passage;
 use crate::defaults::PSD_SEEDS;
 use crate::lever::LEVER_KIS;
 use crate::report::inputs::history_specs;
-use crate::results::{GAIN_LEVER_FILE, HISTORIES_DIR};
+use crate::results::{GAIN_LEVER_FILE, HISTORIES_DIR, NEURO_PI_FILE};
 use clap::Args;
 
 /// Arguments of `trainer report`.
@@ -44,8 +44,16 @@ pub fn write_gain_lever(args: &ReportArgs) -> Result<(), CliError> {
     crate::results::write_csv(&path, &rows).runtime(|| format!("cannot write {}", path.display()))
 }
 
-/// Entry point of `trainer report`.
+/// Entry point of `trainer report`. The inputs are checked before anything is written: the
+/// configuration and the one required input, `neuro_pi.csv`.
 pub fn run(args: &ReportArgs) -> Result<(), CliError> {
+    args.config.load()?;
+    let neuro = args.folders.results.join(NEURO_PI_FILE);
+    if !neuro.is_file() {
+        return Err(CliError::Input(
+            crate::report::ReportError::MissingInput { path: neuro }.to_string(),
+        ));
+    }
     write_histories(args)?;
     write_gain_lever(args)?;
     let summary = crate::report::write_report(&args.folders.results, &args.folders.artifacts)
@@ -56,11 +64,50 @@ pub fn run(args: &ReportArgs) -> Result<(), CliError> {
                 CliError::Runtime(e.to_string())
             }
         })?;
-    eprintln!(
-        "report: {} figures, {} -> {}",
-        summary.figures.len(),
-        summary.skipped.len(),
-        summary.report.display()
-    );
+    eprintln!("{}", summary_line(&summary));
     Ok(())
+}
+
+/// The closing line of `trainer report`: what was written and what was skipped.
+pub fn summary_line(summary: &crate::report::ReportSummary) -> String {
+    let skipped = match summary.skipped.len() {
+        0 => String::new(),
+        1 => "; 1 figure or section skipped (its reason is in the report)".to_string(),
+        n => format!("; {n} figures or sections skipped (their reasons are in the report)"),
+    };
+    format!(
+        "report: wrote {} and {} figures{skipped}",
+        summary.report.display(),
+        summary.figures.len(),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::report::ReportSummary;
+    use std::path::PathBuf;
+
+    #[test]
+    fn the_closing_line_says_what_was_written_and_skipped() {
+        let mut s = ReportSummary {
+            report: PathBuf::from("results/REPORT.md"),
+            figures: vec![PathBuf::from("a.png"); 8],
+            skipped: vec!["fig12: not reproduced".into()],
+            benchmark: Vec::new(),
+            infeasible: Vec::new(),
+            metrics: Vec::new(),
+            fig13: None,
+        };
+        assert_eq!(
+            summary_line(&s),
+            "report: wrote results/REPORT.md and 8 figures; 1 figure or section skipped \
+             (its reason is in the report)"
+        );
+        s.skipped.clear();
+        assert_eq!(
+            summary_line(&s),
+            "report: wrote results/REPORT.md and 8 figures"
+        );
+    }
 }

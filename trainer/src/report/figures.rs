@@ -5,9 +5,9 @@
 //! function and add it to [`FIGURES`]; the report embeds whatever is drawn, in list order.
 
 use super::inputs::{History, Inputs};
-use crate::benchmark::{methods, same_a_rst};
+use crate::benchmark::{methods, same_a_rst, summarise};
 use crate::defaults::{FIGURE_A_RST, REFERENCE_GAINS};
-use crate::plots::{Figure, Panel, Series, SeriesKind, DEFAULT_SIZE};
+use crate::plots::{merge_identical, Figure, Panel, Series, SeriesKind, DEFAULT_SIZE};
 use crate::results::{
     CheckRow, Condition, DatabaseRow, NeuroPiRow, DATABASE_FILE, FIG13_CHECK_FILE,
 };
@@ -34,13 +34,14 @@ impl Drawn {
 pub type FigureGroup = fn(&Inputs) -> Drawn;
 
 /// Every figure group, in report order.
-pub const FIGURES: [FigureGroup; 6] = [
+pub const FIGURES: [FigureGroup; 7] = [
     super::lever::figure,
     resonance_histories,
     learning_database,
     fig12_note,
     reference_check,
     methods_vs_speed,
+    methods_vs_a_rst,
 ];
 
 /// Figs. 8-9: the Section 5.2 histories at the resonant speed.
@@ -131,6 +132,65 @@ fn methods_vs_speed(inputs: &Inputs) -> Drawn {
     }
 }
 
+/// Fig. 17 (not in the paper): the benchmark's own axis, the worst a_v,max of each method
+/// against the prescribed a_rst, on the training speeds and on the unseen conditions.
+fn methods_vs_a_rst(inputs: &Inputs) -> Drawn {
+    const FILE: &str = "fig17_a_v_vs_a_rst.png";
+    let rows = summarise(&inputs.neuro);
+    let mut panels = Vec::new();
+    for cond in [Condition::Training, Condition::Unseen] {
+        let here: Vec<_> = rows.iter().filter(|r| r.condition == cond).collect();
+        if here.iter().all(|r| r.worst_ratio.is_none()) {
+            continue;
+        }
+        let mut p = Panel::new(
+            format!("{} (worst over speeds, status ok)", cond.as_str()),
+            "prescribed acceleration a_rst (m/s²)",
+            "worst vehicle acceleration a_v,max (m/s², log scale)",
+        );
+        p.log_y = true;
+        let mut series = Vec::new();
+        let names = methods(&inputs.neuro);
+        for (i, m) in names.iter().enumerate() {
+            let pts = sorted(
+                here.iter()
+                    .filter(|r| &r.method == m)
+                    .map(|r| (r.a_rst, r.worst_ratio.map_or(f64::NAN, |q| q * r.a_rst)))
+                    .collect(),
+            );
+            series.push(Series::new(m.clone(), pts, SeriesKind::LinePoints, i));
+        }
+        p.series = merge_identical(series);
+        let a: Vec<f64> = here.iter().map(|r| r.a_rst).collect();
+        let (a0, a1) = (
+            a.iter().copied().fold(f64::INFINITY, f64::min),
+            a.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        );
+        p.series.push(Series {
+            label: "a_v,max = a_rst (met on and below)".into(),
+            points: vec![(a0, a0), (a1, a1)],
+            kind: SeriesKind::Dashed,
+            color: None,
+        });
+        panels.push(p);
+    }
+    if panels.is_empty() {
+        return Drawn::skip_all(&[FILE], "neuro_pi.csv has no ok runs");
+    }
+    Drawn {
+        figures: vec![(
+            FILE,
+            Figure {
+                title: "Fig. 17: worst a_v,max against the prescribed a_rst, per method".into(),
+                grid: (1, panels.len()),
+                panels,
+                size: (1200, 600),
+            },
+        )],
+        skipped: Vec::new(),
+    }
+}
+
 const SPEED: &str = "speed v (km/h)";
 
 fn sorted(mut pts: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
@@ -138,19 +198,62 @@ fn sorted(mut pts: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
     pts
 }
 
+/// Fig. 8: the mid-span acceleration under the reference gains and, below, how much the other
+/// gain pair changes it (the two curves would lie on top of each other: the gains barely move
+/// the guideway).
 fn fig08(histories: &[(String, History)]) -> Figure {
-    let mut panel = Panel::new(
-        "Mid-span acceleration of the guideway at 360 km/h",
-        "time t (s)",
+    let t_label = "time t (s)";
+    let series = |h: &History| -> Vec<(f64, f64)> {
+        h.t.iter().copied().zip(h.a_mid.iter().copied()).collect()
+    };
+    // The reference gains (the last history) on top; the others as differences from them.
+    let Some((ref_label, reference)) = histories.last() else {
+        return Figure::single(
+            "Fig. 8: resonant response of the guideway",
+            Panel::new("no history", t_label, "a_mid (m/s²)"),
+        );
+    };
+    let mut top = Panel::new(
+        format!("mid-span acceleration at 360 km/h, {ref_label} (modes up to max(30 Hz, f3))"),
+        t_label,
         "mid-span acceleration a_mid (m/s²)",
     );
-    for (i, (label, h)) in histories.iter().enumerate() {
-        let pts = h.t.iter().copied().zip(h.a_mid.iter().copied()).collect();
-        panel
-            .series
-            .push(Series::new(label.clone(), pts, SeriesKind::Line, i));
+    top.series.push(Series::new(
+        ref_label.clone(),
+        series(reference),
+        SeriesKind::Line,
+        0,
+    ));
+    let mut panels = vec![top];
+    let others = &histories[..histories.len() - 1];
+    if !others.is_empty() {
+        let mut diff = Panel::new(
+            format!("the other gains minus {ref_label}"),
+            t_label,
+            "difference in a_mid (m/s²)",
+        );
+        for (i, (label, h)) in others.iter().enumerate() {
+            let pts =
+                h.t.iter()
+                    .zip(&h.a_mid)
+                    .zip(&reference.a_mid)
+                    .map(|((&t, &a), &b)| (t, a - b))
+                    .collect();
+            diff.series.push(Series::new(
+                format!("{label} minus {ref_label}"),
+                pts,
+                SeriesKind::Line,
+                i + 1,
+            ));
+        }
+        panels.push(diff);
     }
-    Figure::single("Fig. 8: resonant response of the guideway", panel)
+    Figure {
+        title: "Fig. 8: resonant response of the guideway".into(),
+        grid: (panels.len(), 1),
+        panels,
+        size: DEFAULT_SIZE,
+    }
 }
 
 fn fig09(histories: &[(String, History)]) -> Figure {
@@ -206,46 +309,118 @@ fn pick_kis(db: &[DatabaseRow]) -> Vec<f64> {
     out
 }
 
-fn fig_database(db: &[DatabaseRow], a_g: bool) -> Figure {
-    let (title, y, name) = if a_g {
-        (
-            "Fig. 10: database a_g,max vs speed (gaps: runs not ok)",
-            "max mid-span acceleration a_g,max (m/s²)",
-            "a_g,max",
-        )
-    } else {
-        (
-            "Fig. 11: database a_v,max vs speed (gaps: runs not ok)",
-            "max vehicle acceleration a_v,max (m/s², log scale)",
-            "a_v,max",
-        )
-    };
-    let mut panel = Panel::new(
-        format!("{name} of the learning database (status ok), by integral gain"),
-        SPEED,
-        y,
-    );
-    panel.log_y = !a_g;
-    for (i, ki) in pick_kis(db).into_iter().enumerate() {
-        let rows = db.iter().filter(|r| r.ki == ki);
-        let kp = db.iter().find(|r| r.ki == ki).map_or(f64::NAN, |r| r.kp);
-        let pts = sorted(
-            rows.map(|r| {
+/// `(speed, value)` of the `ok` runs at `ki` (NaN for the others: a gap in the line).
+fn database_points(db: &[DatabaseRow], ki: f64, a_g: bool) -> Vec<(f64, f64)> {
+    sorted(
+        db.iter()
+            .filter(|r| r.ki == ki)
+            .map(|r| {
                 let y = if a_g { r.a_g_max } else { r.a_v_max };
                 (r.speed_kmh, if r.is_ok() { y } else { f64::NAN })
             })
             .collect(),
-        );
-        let label = if kp.is_finite() {
+    )
+}
+
+/// The largest relative spread (max - min) / max of a_g,max over every Ki of the database at
+/// each speed (`ok` runs), in %.
+fn a_g_spread(db: &[DatabaseRow]) -> Vec<(f64, f64)> {
+    let mut speeds: Vec<f64> = db.iter().map(|r| r.speed_kmh).collect();
+    speeds.sort_by(f64::total_cmp);
+    speeds.dedup();
+    speeds
+        .into_iter()
+        .map(|v| {
+            let (lo, hi) = db
+                .iter()
+                .filter(|r| r.speed_kmh == v && r.is_ok() && r.a_g_max.is_finite())
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), r| {
+                    (lo.min(r.a_g_max), hi.max(r.a_g_max))
+                });
+            let spread = if hi > 0.0 && hi.is_finite() {
+                100.0 * (hi - lo) / hi
+            } else {
+                f64::NAN
+            };
+            (v, spread)
+        })
+        .collect()
+}
+
+fn fig_database(db: &[DatabaseRow], a_g: bool) -> Figure {
+    let kis = pick_kis(db);
+    let label = |ki: f64| {
+        let kp = db.iter().find(|r| r.ki == ki).map_or(f64::NAN, |r| r.kp);
+        if kp.is_finite() {
             format!("Ki = {ki} (Kp = {kp:.3})")
         } else {
             format!("Ki = {ki}")
+        }
+    };
+    if a_g {
+        // a_g,max hardly depends on the gains: one curve, and the spread over all Ki below
+        // (five curves would lie on top of each other).
+        let ki = kis
+            .iter()
+            .copied()
+            .min_by(|a, b| (a - 2.5).abs().total_cmp(&(b - 2.5).abs()))
+            .unwrap_or(f64::NAN);
+        let mut top = Panel::new(
+            format!(
+                "a_g,max of the learning database (status ok), {}",
+                label(ki)
+            ),
+            SPEED,
+            "max mid-span acceleration a_g,max (m/s²)",
+        );
+        top.series.push(Series::new(
+            label(ki),
+            database_points(db, ki, true),
+            SeriesKind::LinePoints,
+            0,
+        ));
+        let mut spread = Panel::new(
+            "spread of a_g,max over every Ki of the database at each speed",
+            SPEED,
+            "(max - min) / max over Ki (%)",
+        );
+        spread.series.push(Series::new(
+            "spread over Ki",
+            a_g_spread(db),
+            SeriesKind::LinePoints,
+            1,
+        ));
+        return Figure {
+            title: "Fig. 10: database a_g,max vs speed (the same for every Ki; gaps: runs not ok)"
+                .into(),
+            panels: vec![top, spread],
+            grid: (2, 1),
+            size: DEFAULT_SIZE,
         };
-        panel
-            .series
-            .push(Series::new(label, pts, SeriesKind::LinePoints, i));
     }
-    Figure::single(title, panel)
+    let mut panel = Panel::new(
+        "a_v,max of the learning database (status ok), by integral gain",
+        SPEED,
+        "max vehicle acceleration a_v,max (m/s², log scale)",
+    );
+    panel.log_y = true;
+    let series = kis
+        .into_iter()
+        .enumerate()
+        .map(|(i, ki)| {
+            Series::new(
+                label(ki),
+                database_points(db, ki, false),
+                SeriesKind::LinePoints,
+                i,
+            )
+        })
+        .collect();
+    panel.series = merge_identical(series);
+    Figure::single(
+        "Fig. 11: database a_v,max vs speed (gaps: runs not ok)",
+        panel,
+    )
 }
 
 fn fig13_figure(rows: &[CheckRow]) -> Figure {
@@ -344,11 +519,15 @@ fn fig15_figure(rows: &[NeuroPiRow], methods: &[String]) -> Figure {
                 SPEED,
                 format!("{gain} (-)"),
             );
-            for (i, m) in methods.iter().enumerate() {
-                let pts = method_points(rows, m, a_rst, get);
-                p.series
-                    .push(Series::new(m.clone(), pts, SeriesKind::LinePoints, i));
-            }
+            let series = methods
+                .iter()
+                .enumerate()
+                .map(|(i, m)| {
+                    let pts = method_points(rows, m, a_rst, get);
+                    Series::new(m.clone(), pts, SeriesKind::LinePoints, i)
+                })
+                .collect();
+            p.series = merge_identical(series);
             panels.push(p);
         }
     }
@@ -370,6 +549,7 @@ fn fig16_figure(rows: &[NeuroPiRow], methods: &[String]) -> Figure {
         );
         p.log_y = true;
         let (mut x0, mut x1) = (f64::INFINITY, f64::NEG_INFINITY);
+        let mut series = Vec::new();
         for (i, m) in methods.iter().enumerate() {
             let pts = method_points(
                 rows,
@@ -387,9 +567,9 @@ fn fig16_figure(rows: &[NeuroPiRow], methods: &[String]) -> Figure {
                 x0 = x0.min(x);
                 x1 = x1.max(x);
             }
-            p.series
-                .push(Series::new(m.clone(), pts, SeriesKind::LinePoints, i));
+            series.push(Series::new(m.clone(), pts, SeriesKind::LinePoints, i));
         }
+        p.series = merge_identical(series);
         if x0 <= x1 {
             p.series.push(Series::hline(
                 format!("a_rst = {a_rst:.2} m/s²"),

@@ -36,7 +36,7 @@ use tables::{Fig13Summary, InfeasibleSpeeds, MetricsRow};
 #[derive(Debug, thiserror::Error)]
 pub enum ReportError {
     /// The one required input, `results/neuro_pi.csv`, is missing.
-    #[error("required input {path} is missing")]
+    #[error("required input {path} is missing{}", crate::results::next_step(path))]
     MissingInput {
         /// The missing file.
         path: PathBuf,

@@ -139,6 +139,7 @@ fn full_report_writes_markdown_figures_and_right_numbers() {
         "fig14_a_v_check.png",
         "fig15_gains_vs_speed.png",
         "fig16_a_v_vs_speed.png",
+        "fig17_a_v_vs_a_rst.png",
     ];
     assert_eq!(s.figures.len(), names.len());
     for n in names {
@@ -257,7 +258,8 @@ fn missing_optional_inputs_are_reported_not_errors() {
             "fig08_mid_span_acceleration.png",
             "fig09_vehicle_acceleration.png",
             "fig15_gains_vs_speed.png",
-            "fig16_a_v_vs_speed.png"
+            "fig16_a_v_vs_speed.png",
+            "fig17_a_v_vs_a_rst.png"
         ]
     );
     for needle in [
@@ -332,4 +334,80 @@ fn malformed_csv_error_names_the_file() {
     let err = write_report(&results, &artifacts).unwrap_err();
     assert!(err.to_string().contains("neuro_pi.csv"), "{err}");
     assert!(err.is_input());
+}
+
+/// Every figure drawn from the full inputs draws all its series: no empty panel, no series
+/// without a drawable point, no two identical series in a panel (identical ones are merged
+/// and the legend says `a = b`). The fixture's two histories are identical, so Fig. 8 shows
+/// their difference (all zero) rather than one curve hidden under the other.
+#[test]
+fn every_figure_draws_all_its_series() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (results, artifacts) = full_inputs(tmp.path());
+    fs::write(results.join("gain_lever.csv"), gain_lever_csv()).unwrap();
+    let inputs = Inputs::read(&results, &artifacts).unwrap();
+    let mut names = Vec::new();
+    for group in figures::FIGURES {
+        for (name, fig) in group(&inputs).figures {
+            plots::check_series_drawn(&fig).unwrap_or_else(|e| panic!("{name}: {e}"));
+            names.push(name);
+        }
+    }
+    for want in [
+        "fig08_mid_span_acceleration.png",
+        "fig10_database_a_g.png",
+        "fig16_a_v_vs_speed.png",
+        "fig17_a_v_vs_a_rst.png",
+        "fig_gain_lever.png",
+    ] {
+        assert!(names.contains(&want), "{want} not drawn: {names:?}");
+    }
+}
+
+/// Two methods with the same a_v,max at every speed are drawn once, labelled `a = b`.
+#[test]
+fn identical_methods_are_merged_and_labelled() {
+    let mut csv = neuro_pi();
+    for line in neuro_pi()
+        .lines()
+        .skip(1)
+        .filter(|l| l.starts_with("good,"))
+    {
+        csv.push_str(&line.replacen("good,", "twin,", 1));
+        csv.push('\n');
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let results = tmp.path().join("results");
+    write(&results.join("neuro_pi.csv"), &csv);
+    let inputs = Inputs::read(&results, &tmp.path().join("artifacts")).unwrap();
+    let fig16 = figures::FIGURES
+        .iter()
+        .flat_map(|g| g(&inputs).figures)
+        .find(|(n, _)| *n == "fig16_a_v_vs_speed.png")
+        .unwrap()
+        .1;
+    plots::check_series_drawn(&fig16).unwrap();
+    let labels: Vec<&str> = fig16.panels[0]
+        .series
+        .iter()
+        .map(|s| s.label.as_str())
+        .collect();
+    assert!(labels.contains(&"good = twin"), "{labels:?}");
+}
+
+fn gain_lever_csv() -> String {
+    let mut s = String::from(
+        "guideway,seed,speed_kmh,kp,ki,status,a_v_max,gap_min_ratio,gap_max_ratio,\
+         v_max_used,saturated_fraction,sperling_wz,iso2631_awk_rms\n",
+    );
+    for (i, ki) in [0.25, 2.28, 10.0].into_iter().enumerate() {
+        let a = 0.1 - 0.01 * i as f64;
+        let _ = writeln!(s, "smooth,0,360,0.2,{ki},ok,{a},0.8,1.2,50,0,1,0.01");
+        let _ = writeln!(
+            s,
+            "irregular,1,360,0.2,{ki},ok,{},0.6,1.4,80,0,2,0.02",
+            2.0 * a
+        );
+    }
+    s
 }
