@@ -57,6 +57,28 @@ fn simulate_reports_levitation_loss_for_the_paper_law() {
     );
 }
 
+/// The table of a failed run does not contradict its failure row: the gap row covers the
+/// steps before the failing one and says so.
+#[test]
+fn a_failed_run_labels_its_gap_row() {
+    let out = trainer()
+        .args(["simulate", "--set", "control.law=paper"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(3));
+    let table = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        table.contains("| failure | t = 0.690 s (vehicle 1): gap -0.00002 m left"),
+        "{table}"
+    );
+    assert!(
+        table.contains("| gap min / max before the failing step (m) | 0.000028 /"),
+        "{table}"
+    );
+    let ok = run_ok(&["simulate"]);
+    assert!(String::from_utf8_lossy(&ok.stdout).contains("| gap min / max (m) | 0.007640 /"));
+}
+
 #[test]
 fn bad_input_exits_2_with_one_line() {
     for args in [

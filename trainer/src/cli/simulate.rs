@@ -129,8 +129,15 @@ pub fn markdown(r: &SimulateReport) -> String {
     ));
     out.push_str(&format!("| a_g,max (m/s^2) | {:.6} |\n", s.a_g_max));
     out.push_str(&format!("| u_mid,max (m) | {:.6} |\n", s.u_mid_max));
+    // After a failure the maxima cover the accepted steps only; the failing step's gap is in
+    // the failure row, so the label says which steps the row covers.
+    let gap_label = if s.failure.is_some() {
+        "gap min / max before the failing step (m)"
+    } else {
+        "gap min / max (m)"
+    };
     out.push_str(&format!(
-        "| gap min / max (m) | {} / {} |\n",
+        "| {gap_label} | {} / {} |\n",
         fmt_opt(s.gap_min),
         fmt_opt(s.gap_max)
     ));
