@@ -310,6 +310,20 @@ fn legend_corner(
     y: (f64, f64),
     log_y: bool,
 ) -> SeriesLabelPosition {
+    corners(pts, x, y, log_y)
+        .into_iter()
+        .min_by_key(|c| c.1)
+        .map_or(SeriesLabelPosition::UpperRight, |c| c.0)
+}
+
+/// The four legend corners (upper ones first) with the number of points in each (a corner is
+/// the outer 40 % of the axes in x and in y).
+fn corners(
+    pts: &[(f64, f64)],
+    x: (f64, f64),
+    y: (f64, f64),
+    log_y: bool,
+) -> [(SeriesLabelPosition, usize); 4] {
     let ny = |v: f64| {
         if log_y {
             (v.ln() - y.0.ln()) / (y.1.ln() - y.0.ln())
@@ -326,14 +340,24 @@ fn legend_corner(
             .count()
     };
     [
-        (SeriesLabelPosition::UpperRight, true, true),
-        (SeriesLabelPosition::UpperLeft, false, true),
-        (SeriesLabelPosition::LowerRight, true, false),
-        (SeriesLabelPosition::LowerLeft, false, false),
+        (SeriesLabelPosition::UpperRight, count(true, true)),
+        (SeriesLabelPosition::UpperLeft, count(false, true)),
+        (SeriesLabelPosition::LowerRight, count(true, false)),
+        (SeriesLabelPosition::LowerLeft, count(false, false)),
     ]
-    .into_iter()
-    .min_by_key(|&(_, r, u)| count(r, u))
-    .map_or(SeriesLabelPosition::UpperRight, |c| c.0)
+}
+
+/// The top of the y range raised so that a legend of `labels` entries fits above the data in
+/// a plot `plot_px` pixels high (when every corner holds data). Returns the new top.
+fn headroom(y: (f64, f64), log_y: bool, labels: usize, plot_px: f64) -> f64 {
+    let legend_px = 18.0 * labels as f64 + 16.0;
+    let frac = (legend_px / plot_px.max(1.0)).clamp(0.05, 0.6);
+    let f = frac / (1.0 - frac);
+    if log_y {
+        y.1 * (y.1 / y.0).powf(f)
+    } else {
+        y.1 + f * (y.1 - y.0)
+    }
 }
 
 /// The drawable runs of a series: lines break at non-drawable points (a NaN marks a gap);
@@ -366,7 +390,21 @@ fn draw_panel<DB: DrawingBackend>(
     };
     let all: Vec<(f64, f64)> = panel.series.iter().flat_map(pts).collect();
     let (x0, x1) = axis_range(all.iter().map(|p| p.0), false);
-    let (y0, y1) = axis_range(all.iter().map(|p| p.1), log_y);
+    let (y0, mut y1) = axis_range(all.iter().map(|p| p.1), log_y);
+    let labels = panel.series.iter().filter(|s| !s.label.is_empty()).count();
+    let mut legend_at = legend_corner(&all, (x0, x1), (y0, y1), log_y);
+    if labels > 0
+        && corners(&all, (x0, x1), (y0, y1), log_y)
+            .iter()
+            .all(|c| c.1 > 0)
+    {
+        // Every corner holds data: make room above it, so the legend hides no series. The
+        // plot is the panel less its caption, x-label area and margins (about 100 px).
+        let plot_px = f64::from(area.dim_in_pixel().1) - 100.0;
+        y1 = headroom((y0, y1), log_y, labels, plot_px);
+        let [right, left, ..] = corners(&all, (x0, x1), (y0, y1), log_y);
+        legend_at = if left.1 < right.1 { left.0 } else { right.0 };
+    }
     let title = if all.is_empty() {
         format!("{} (no data)", panel.title)
     } else {
@@ -472,7 +510,7 @@ fn draw_panel<DB: DrawingBackend>(
             if labelled {
                 $chart
                     .configure_series_labels()
-                    .position(legend_corner(&all, (x0, x1), (y0, y1), log_y))
+                    .position(legend_at.clone())
                     .background_style(WHITE.mix(0.85))
                     .border_style(BLACK)
                     .label_font(("sans-serif", 13))
@@ -671,6 +709,15 @@ mod tests {
         );
         let dots = Series::new("p", pts, SeriesKind::Points, 0);
         assert_eq!(segments(&dots, false).len(), 1);
+    }
+
+    #[test]
+    fn headroom_fits_the_legend_above_the_data() {
+        // 6 entries (124 px) in a 400 px plot: the data keeps the lower 69 %.
+        let top = headroom((0.0, 1.0), false, 6, 400.0);
+        assert!((1.0 / top - (1.0 - 124.0 / 400.0)).abs() < 1e-12, "{top}");
+        let top = headroom((0.01, 1.0), true, 1, 400.0);
+        assert!(top > 1.0 && top < 10.0, "{top}");
     }
 
     #[test]
