@@ -351,9 +351,12 @@ impl Simulation {
         self.model.guideway.mid_span(&self.state.modal.q)
     }
 
-    /// Mid-span acceleration (m/s^2).
+    /// Reported mid-span acceleration a_g (m/s^2): the modes up to the cut-off of
+    /// [`crate::guideway::Guideway::mid_span_acceleration`].
     pub fn mid_span_acceleration(&self) -> f64 {
-        self.model.guideway.mid_span(&self.state.modal.qdd)
+        self.model
+            .guideway
+            .mid_span_acceleration(&self.state.modal.qdd)
     }
 
     /// Modal coordinates q_n (m).

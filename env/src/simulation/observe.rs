@@ -109,7 +109,9 @@ impl Simulation {
         }
         let g = &model.guideway;
         let m = &mut obs.maxima;
-        m.a_g_max = m.a_g_max.max(g.mid_span(&self.state.modal.qdd).abs());
+        m.a_g_max = m
+            .a_g_max
+            .max(g.mid_span_acceleration(&self.state.modal.qdd).abs());
         m.u_mid_max = m.u_mid_max.max(g.mid_span(&self.state.modal.q).abs());
         if model.vehicle.model == VehicleModel::Maglev {
             let h0 = model.vehicle.h0;
