@@ -121,6 +121,13 @@ class NumpyPassage:
         kn = self.wavenumber
         self.stiffness = float(g["ei"]) * ((kn * kn) * (kn * kn))
         self.mid_shape = np.sin(self.mode_numbers * math.pi / 2.0)
+        # The reported mid-span acceleration a_g sums the modes up to max(30 Hz, 1.5 f1, f3),
+        # f3 = 9 f1 (guideway.rs ``mid_span_acceleration``, docs/model.md 7.1); the deflection
+        # keeps every mode.
+        hz = np.sqrt(self.stiffness / self.mass) / (2.0 * math.pi)
+        f1 = math.sqrt(float(g["ei"]) * (math.pi / self.length) ** 4 / self.mass) / (2.0 * math.pi)
+        cutoff = max(30.0, 1.5 * f1, 9.0 * f1) * (1.0 + 1e-9)
+        self.mid_shape_resolved = np.where(hz <= cutoff, self.mid_shape, 0.0)
 
         # Newmark constants (solver.rs).
         dt, beta, gamma = float(sol["dt"]), float(sol["beta"]), float(sol["gamma"])
@@ -574,7 +581,8 @@ class NumpyPassage:
     def _observe(self, gap: np.ndarray, voltage: np.ndarray) -> None:
         """Running maxima and the levitation check (observe.rs ``observe``)."""
         np.maximum(self.a_v_max, np.abs(self.Z[Y2DD]), out=self.a_v_max)
-        u_mid, a_mid = (self.Q[::2] @ self.mid_shape).tolist()
+        u_mid = float(self.Q[0] @ self.mid_shape)
+        a_mid = float(self.Q[2] @ self.mid_shape_resolved)
         self.a_g_max = max(self.a_g_max, abs(a_mid))
         self.u_mid_max = max(self.u_mid_max, abs(u_mid))
         low, high = float(gap.min()), float(gap.max())
