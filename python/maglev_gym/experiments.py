@@ -266,15 +266,7 @@ def train(args: argparse.Namespace) -> Dict[str, Any]:
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    env_kwargs: Dict[str, Any] = dict(
-        preset=args.preset,
-        speed_kmh=(args.speed_min, args.speed_max),
-        a_rst=args.a_rst,
-        irregularity=args.irregularity,
-        control_period=args.control_period,
-    )
-    if args.law:
-        env_kwargs["law"] = args.law
+    env_kwargs = _env_kwargs(args)
     num_envs = args.num_envs or (8 if args.algo == "ppo" else 4)
     venv = VecMonitor(MaglevSB3VecEnv(num_envs, **env_kwargs))
     venv.seed(args.seed)
