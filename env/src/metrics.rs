@@ -69,6 +69,13 @@ pub struct Summary {
     pub v_max_used: Option<f64>,
     /// Share of vehicle-steps with the coil amplifier at its limit (0 without a coil).
     pub saturated_fraction: f64,
+    /// Electrical energy delivered to the magnets, sum over vehicles of int V_k i_k dt (J), by the
+    /// trapezoidal rule over the committed states; `None` without a coil. At rest each magnet
+    /// takes R0 i0^2 (W).
+    pub energy_j: Option<f64>,
+    /// RMS over vehicles and committed states of the coil voltage's deviation V_k - R0 i0 from
+    /// its static value (V); `None` without a coil.
+    pub v_rms_dev: Option<f64>,
     /// Ride comfort (Sperling Wz, ISO 2631-1 a_w), when the history was recorded.
     #[serde(flatten)]
     pub comfort: Option<Comfort>,

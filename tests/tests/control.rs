@@ -134,6 +134,89 @@ fn gap_feedback_without_limit_is_unchanged() {
     );
 }
 
+/// The magnets' electrical energy sum_k int V_k i_k dt equals, by the coil equation
+/// V = R0 i + Gamma0 gamma' (Eq. 7-8, gamma = i / h), the resistive loss int R0 i^2 dt plus the
+/// flux work Gamma0 int i dgamma. The second is computed here independently of the stepper's
+/// voltage, from the recorded gaps and flux errors alone (i = h (gamma0 - e)), by the
+/// trapezoidal rule; both sides carry an O(dt^2) quadrature error, within 1e-3 of the energy
+/// (measured 1.2e-6 smooth, 5.8e-5 on the PSD guideway with the amplifier reached). Checked on the smooth guideway, on the PSD guideway with the amplifier
+/// reached, and with voltage corrections stepping the coil every 10 ms. At rest a magnet takes
+/// R0 i0^2, and the voltage deviates from R0 i0 by nothing.
+#[test]
+fn magnet_energy_balances_the_coil_equation() {
+    let base = Params::resonance();
+    let fresh = Simulation::from_params(&base).unwrap().summary();
+    assert_eq!(fresh.energy_j, Some(0.0));
+    assert!(fresh.v_rms_dev.unwrap() < 1e-9, "{:?}", fresh.v_rms_dev);
+    let (r0, i0, n) = (base.vehicle.r0, base.vehicle.i0, base.train.count as f64);
+    let mut one = Simulation::from_params(&base).unwrap();
+    one.step();
+    let e1 = one.summary().energy_j.unwrap();
+    let rest = n * r0 * i0 * i0 * base.solver.dt;
+    assert!(
+        (e1 / rest - 1.0).abs() < 1e-3,
+        "first step {e1} J vs {rest} J at rest"
+    );
+
+    let mut psd = base.clone();
+    psd.irregularity.kind = IrregularityKind::Psd;
+    psd.control.v_max = 120.0;
+    for (what, p, volts) in [
+        ("smooth", base.clone(), false),
+        ("psd, amplifier at 120 V", psd, false),
+        ("voltage corrections", base.clone(), true),
+    ] {
+        let mut sim = Simulation::from_params(&p).unwrap();
+        sim.record_history();
+        let mut x = 0.0f64;
+        while !sim.is_done() {
+            sim.advance(10);
+            if volts {
+                x += 0.7;
+                let v: Vec<f64> = (0..12).map(|k| 25.0 * (x + k as f64).sin()).collect();
+                sim.set_voltage_correction(&v).unwrap();
+            }
+        }
+        let s = sim.summary();
+        assert_eq!(s.status, Status::Ok, "{what}: {:?}", s.failure);
+        let h = sim.history().unwrap();
+        let v = &sim.model().vehicle;
+        let t = h.column("t").unwrap();
+        let mut balance = 0.0;
+        for k in 1..=sim.model().count {
+            let gap = h.column(&format!("gap_{k}")).unwrap();
+            let e = h.column(&format!("flux_error_{k}")).unwrap();
+            let gamma: Vec<f64> = e.iter().map(|e| v.gamma0 - e).collect();
+            let i: Vec<f64> = gap.iter().zip(&gamma).map(|(h, g)| h * g).collect();
+            for j in 1..t.len() {
+                let dt = t[j] - t[j - 1];
+                balance += 0.5 * dt * v.r0 * (i[j] * i[j] + i[j - 1] * i[j - 1])
+                    + v.inductance * 0.5 * (i[j] + i[j - 1]) * (gamma[j] - gamma[j - 1]);
+            }
+        }
+        let energy = s.energy_j.unwrap();
+        assert!(
+            (energy / balance - 1.0).abs() < 1e-3,
+            "{what}: energy {energy} J vs coil balance {balance} J"
+        );
+        let passage = n * r0 * i0 * i0 * s.t_end;
+        assert!(
+            energy > 0.5 * passage && energy < 2.0 * passage,
+            "{what}: {energy} J"
+        );
+        assert!(s.v_rms_dev.unwrap() > 0.0);
+        eprintln!(
+            "{what}: energy {energy:.3} J, coil balance {balance:.3} J ({:.2e}), at rest {passage:.3} J, v_rms_dev {:.3} V",
+            energy / balance - 1.0,
+            s.v_rms_dev.unwrap()
+        );
+    }
+    let mut mf = base.clone();
+    mf.vehicle.model = maglev_env::VehicleModel::MovingForce;
+    let s = maglev_env::simulate(&mf).unwrap();
+    assert_eq!((s.energy_j, s.v_rms_dev), (None, None));
+}
+
 /// Vehicles start in equilibrium on the profile: every gap is h0 and no gap rate at t = 0.
 #[test]
 fn vehicles_start_in_equilibrium_on_the_profile() {

@@ -218,7 +218,7 @@ impl Simulation {
         for k in 0..n {
             self.work.volts[k] = self.voltage(k);
         }
-        self.observe_voltages();
+        self.observe_voltages(true);
         self.record_row();
     }
 
@@ -470,6 +470,9 @@ impl Simulation {
             } else {
                 0.0
             },
+            energy_j: has_gap.then_some(m.energy),
+            v_rms_dev: (has_gap && m.voltage_samples > 0)
+                .then(|| (m.voltage_deviation_sq / m.voltage_samples as f64).sqrt()),
             comfort: self
                 .observer
                 .history

@@ -22,6 +22,14 @@ pub struct Maxima {
     pub v_max_used: f64,
     /// Vehicle-steps with the amplifier at its limit.
     pub saturated_steps: usize,
+    /// Electrical energy delivered to the magnets so far, sum_k int V_k i_k dt (J, trapezoid).
+    pub energy: f64,
+    /// Total magnet power sum_k V_k i_k at the last committed state (W).
+    pub power: f64,
+    /// Sum over vehicles and committed states of (V_k - R0 i0)^2 (V^2), and the count of terms.
+    pub voltage_deviation_sq: f64,
+    /// Number of (vehicle, state) voltage samples in `voltage_deviation_sq`.
+    pub voltage_samples: usize,
     /// Iterations of the incremental-iterative scheme summed over the steps.
     pub iterations: usize,
 }
@@ -36,6 +44,10 @@ impl Default for Maxima {
             gap_max: f64::NEG_INFINITY,
             v_max_used: 0.0,
             saturated_steps: 0,
+            energy: 0.0,
+            power: 0.0,
+            voltage_deviation_sq: 0.0,
+            voltage_samples: 0,
             iterations: 0,
         }
     }
@@ -70,19 +82,33 @@ impl Observer {
 }
 
 impl Simulation {
-    /// The coil voltages' extremes and the amplifier's use, from the voltages that
-    /// [`Simulation::apply_amplifier_limit`] left in the workspace.
-    pub(super) fn observe_voltages(&mut self) {
+    /// The coil voltages' extremes, the amplifier's use and the electrical energy, from the
+    /// voltages that [`Simulation::apply_amplifier_limit`] left in the workspace. `first` at
+    /// t = 0 (no energy interval yet).
+    pub(super) fn observe_voltages(&mut self, first: bool) {
         if self.model.vehicle.model != VehicleModel::Maglev {
             return;
         }
-        let m = &mut self.observer.maxima;
-        for (v, side) in self.work.volts.iter().zip(&self.state.saturation) {
-            m.v_max_used = m.v_max_used.max(v.abs());
-            if *side != 0 {
+        let v = &self.model.vehicle;
+        let nominal = v.r0 * v.i0;
+        let mut power = 0.0;
+        for k in 0..self.model.count {
+            let volts = self.work.volts[k];
+            let current = self.gap(k) * (v.gamma0 - self.state.vehicles[k].u[2]);
+            power += volts * current;
+            let m = &mut self.observer.maxima;
+            m.v_max_used = m.v_max_used.max(volts.abs());
+            m.voltage_deviation_sq += (volts - nominal).powi(2);
+            if self.state.saturation[k] != 0 {
                 m.saturated_steps += 1;
             }
         }
+        let m = &mut self.observer.maxima;
+        m.voltage_samples += self.model.count;
+        if !first {
+            m.energy += 0.5 * self.model.newmark.dt * (m.power + power);
+        }
+        m.power = power;
     }
 
     pub(super) fn observe_gaps(&mut self) {
@@ -130,7 +156,7 @@ impl Simulation {
                 m.gap_min = m.gap_min.min(h);
                 m.gap_max = m.gap_max.max(h);
             }
-            self.observe_voltages();
+            self.observe_voltages(false);
         }
     }
 

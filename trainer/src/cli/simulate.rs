@@ -154,6 +154,11 @@ pub fn markdown(r: &SimulateReport) -> String {
         fmt_opt(s.v_max_used),
         s.saturated_fraction
     ));
+    out.push_str(&format!(
+        "| magnet energy (J) | {} |\n| RMS coil-voltage deviation from R0 i0 (V) | {} |\n",
+        fmt_opt(s.energy_j),
+        fmt_opt(s.v_rms_dev)
+    ));
     if let Some(c) = &s.comfort {
         out.push_str(&format!(
             "| Sperling Wz worst / first / last | {:.3} / {:.3} / {:.3} |\n",
