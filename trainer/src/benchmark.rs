@@ -187,6 +187,12 @@ mod tests {
             a_g_max: 1.0,
             status,
             seed: None,
+            energy_j: None,
+            v_rms_dev: None,
+            saturated_fraction: None,
+            gap_min_ratio: None,
+            sperling_wz: None,
+            iso2631_awk_rms: None,
         }
     }
 

@@ -93,12 +93,37 @@ pub fn simulate_point(
     ki: f64,
     profile: &Arc<Profile>,
 ) -> Result<Summary, ConfigError> {
+    Ok(point_simulation(base, speed_kmh, kp, ki, profile)?.run_to_end())
+}
+
+/// The simulation of `base` at `speed_kmh` with constant gains (kp, ki) on `profile`, at t = 0.
+fn point_simulation(
+    base: &Params,
+    speed_kmh: f64,
+    kp: f64,
+    ki: f64,
+    profile: &Arc<Profile>,
+) -> Result<Simulation, ConfigError> {
     let mut p = base.clone();
     p.train.speed_kmh = speed_kmh;
     p.control.ki = ki;
     p.control.kp = Some(kp);
     let model = Model::with_profile(&p, Arc::clone(profile))?;
-    Ok(Simulation::new(Arc::new(model)).run_to_end())
+    Ok(Simulation::new(Arc::new(model)))
+}
+
+/// As [`simulate_point`], recording the history so that the summary carries the ride comfort
+/// (Sperling Wz, ISO 2631-1 a_w).
+pub fn simulate_point_recorded(
+    base: &Params,
+    speed_kmh: f64,
+    kp: f64,
+    ki: f64,
+    profile: &Arc<Profile>,
+) -> Result<Summary, ConfigError> {
+    let mut sim = point_simulation(base, speed_kmh, kp, ki, profile)?;
+    sim.record_history();
+    Ok(sim.run_to_end())
 }
 
 /// The irregularity profile of `base` (smooth unless `irregularity.kind = psd`), generated once

@@ -2,10 +2,10 @@
 //! a closed-loop passage with them, and the achieved a_v,max; plus the Fig. 13-14 check.
 
 use crate::baseline::DatabaseBaseline;
-use crate::database::{profile_for, progress, simulate_point};
+use crate::database::{profile_for, progress, simulate_point, simulate_point_recorded};
 use crate::defaults::REFERENCE_GAINS;
 use crate::nn::{GainModel, KpRule};
-pub use crate::results::{CheckRow, Condition, NeuroPiRow};
+pub use crate::results::{CheckRow, Condition, Effort, NeuroPiRow};
 use maglev_env::{ConfigError, IrregularityKind, Params};
 use rayon::prelude::*;
 
@@ -106,19 +106,30 @@ pub fn evaluate(
                             KI_FLOOR
                         },
                     );
-                    let s = simulate_point(&case.params, case.speed_kmh, kp, ki, &profile)?;
-                    rows.push(NeuroPiRow {
-                        method: name.clone(),
-                        condition: case.condition,
-                        a_rst: target,
-                        speed_kmh: case.speed_kmh,
-                        kp,
-                        ki,
-                        a_v_max: s.a_v_max,
-                        a_g_max: s.a_g_max,
-                        status: s.status,
-                        seed,
-                    });
+                    let s =
+                        simulate_point_recorded(&case.params, case.speed_kmh, kp, ki, &profile)?;
+                    let effort = Effort::of(&s, case.params.vehicle.h0);
+                    rows.push(
+                        NeuroPiRow {
+                            method: name.clone(),
+                            condition: case.condition,
+                            a_rst: target,
+                            speed_kmh: case.speed_kmh,
+                            kp,
+                            ki,
+                            a_v_max: s.a_v_max,
+                            a_g_max: s.a_g_max,
+                            status: s.status,
+                            seed,
+                            energy_j: None,
+                            v_rms_dev: None,
+                            saturated_fraction: None,
+                            gap_min_ratio: None,
+                            sperling_wz: None,
+                            iso2631_awk_rms: None,
+                        }
+                        .with_effort(effort),
+                    );
                 }
             }
             bar.inc(1);

@@ -210,12 +210,75 @@ pub struct NeuroPiRow {
     pub status: Status,
     /// Irregularity seed (empty for the smooth guideway).
     pub seed: Option<u64>,
+    /// The magnets' electrical energy over the passage, sum of int V i dt (J); empty when not
+    /// measured (tables from elsewhere) or without a coil.
+    #[serde(default)]
+    pub energy_j: Option<f64>,
+    /// RMS deviation of the coil voltage from R0 i0 (V).
+    #[serde(default)]
+    pub v_rms_dev: Option<f64>,
+    /// Share of vehicle-steps with the amplifier at its voltage limit.
+    #[serde(default)]
+    pub saturated_fraction: Option<f64>,
+    /// Smallest gap over h0 (-).
+    #[serde(default)]
+    pub gap_min_ratio: Option<f64>,
+    /// Sperling ride index Wz of the worst car body (-).
+    #[serde(default)]
+    pub sperling_wz: Option<f64>,
+    /// ISO 2631-1 W_k-weighted RMS acceleration of the worst car body (m/s²).
+    #[serde(default)]
+    pub iso2631_awk_rms: Option<f64>,
+}
+
+/// The effort, margin and comfort columns of a [`NeuroPiRow`], from a run's summary.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Effort {
+    /// `energy_j`.
+    pub energy_j: Option<f64>,
+    /// `v_rms_dev`.
+    pub v_rms_dev: Option<f64>,
+    /// `saturated_fraction`.
+    pub saturated_fraction: Option<f64>,
+    /// `gap_min_ratio`.
+    pub gap_min_ratio: Option<f64>,
+    /// `sperling_wz`.
+    pub sperling_wz: Option<f64>,
+    /// `iso2631_awk_rms`.
+    pub iso2631_awk_rms: Option<f64>,
+}
+
+impl Effort {
+    /// The columns of summary `s` of a run with nominal gap `h0` (m).
+    pub fn of(s: &maglev_env::Summary, h0: f64) -> Effort {
+        Effort {
+            energy_j: s.energy_j,
+            v_rms_dev: s.v_rms_dev,
+            saturated_fraction: s.v_max_used.map(|_| s.saturated_fraction),
+            gap_min_ratio: s.gap_min.map(|g| g / h0),
+            sperling_wz: s.comfort.map(|c| c.sperling_wz),
+            iso2631_awk_rms: s.comfort.map(|c| c.iso2631_awk_rms),
+        }
+    }
 }
 
 impl NeuroPiRow {
     /// Whether the run finished normally (status `ok`).
     pub fn is_ok(&self) -> bool {
         self.status == Status::Ok
+    }
+
+    /// This row with the effort columns set to `e`.
+    pub fn with_effort(self, e: Effort) -> NeuroPiRow {
+        NeuroPiRow {
+            energy_j: e.energy_j,
+            v_rms_dev: e.v_rms_dev,
+            saturated_fraction: e.saturated_fraction,
+            gap_min_ratio: e.gap_min_ratio,
+            sperling_wz: e.sperling_wz,
+            iso2631_awk_rms: e.iso2631_awk_rms,
+            ..self
+        }
     }
 }
 
@@ -539,6 +602,12 @@ mod tests {
             a_g_max: 1.0,
             status: Status::LevitationLost,
             seed: Some(1001),
+            energy_j: Some(19732.5),
+            v_rms_dev: Some(6.73),
+            saturated_fraction: Some(0.0),
+            gap_min_ratio: Some(0.76),
+            sperling_wz: None,
+            iso2631_awk_rms: None,
         }];
         write_csv(&path, &rows).unwrap();
         let text = std::fs::read_to_string(&path).unwrap();
@@ -550,6 +619,14 @@ mod tests {
         assert_eq!(back[0].condition, Condition::Unseen);
         assert_eq!(back[0].status, Status::LevitationLost);
         assert!(back[0].a_v_max.is_nan() && !back[0].is_ok());
+        assert_eq!(
+            (back[0].energy_j, back[0].gap_min_ratio, back[0].sperling_wz),
+            (Some(19732.5), Some(0.76), None)
+        );
+        assert!(text.starts_with(
+            "method,condition,a_rst,speed_kmh,kp,ki,a_v_max,a_g_max,status,seed,energy_j,\
+             v_rms_dev,saturated_fraction,gap_min_ratio,sperling_wz,iso2631_awk_rms"
+        ));
     }
 
     #[test]
