@@ -9,7 +9,9 @@ Evaluate it over 100..600 km/h (step 10), one deterministic passage per speed::
     python -m maglev_gym.experiments evaluate --policy runs/ppo
 
 ``evaluate`` writes ``evaluation.csv`` with the columns
-``method,a_rst,speed_kmh,kp,ki,a_v_max,a_g_max,status,mean_ki`` (method ``rl-ppo`` / ``rl-sac``;
+``method,a_rst,speed_kmh,kp,ki,a_v_max,a_g_max,status,mean_ki`` and the effort columns
+``energy_j,v_rms_dev,saturated_fraction,gap_min_ratio,sperling_wz,iso2631_awk_rms`` of the
+trainer's ``neuro_pi.csv`` (the comfort indices empty: the RL env keeps no history) (method ``rl-ppo`` / ``rl-sac``;
 ``kp``/``ki`` are the episode means of the scheduled gains, so the rows sit beside the
 neuro-PI rows of the lead's report), ``evaluation.md`` (a Markdown table
 ``speed_kmh | a_v_max | a_g_max | status | mean_ki`` beside the fixed-gain PI of the
@@ -49,6 +51,18 @@ SB3_ALGOS = ("ppo", "sac")
 RLLIB_ALGOS = ("rllib-ppo",)
 ALGOS = SB3_ALGOS + RLLIB_ALGOS
 CSV_COLUMNS = ["method", "a_rst", "speed_kmh", "kp", "ki", "a_v_max", "a_g_max", "status", "mean_ki"]
+# The control effort and margins of each evaluated passage (the columns of the trainer's
+# neuro_pi.csv; the comfort indices need a recorded history, which the RL env does not keep,
+# so they are left empty).
+EFFORT_COLUMNS = [
+    "energy_j",
+    "v_rms_dev",
+    "saturated_fraction",
+    "gap_min_ratio",
+    "sperling_wz",
+    "iso2631_awk_rms",
+]
+CSV_COLUMNS += EFFORT_COLUMNS
 
 
 RL_EXTRA_HINT = (
@@ -349,9 +363,12 @@ def evaluate_policy_over_speeds(
         for i in np.flatnonzero(live & (term | trunc)):
             final[i] = {k: info[k][i] for k in ("status", "a_v_max", "a_g_max")}
         done |= term | trunc
+    h0 = float(venv._core.spec["h0"])
     rows = []
     for i, v in enumerate(speeds):
         f = final[i] or {}
+        s = venv.summary(i)
+        has_coil = s.get("v_max_used") is not None
         rows.append(
             dict(
                 speed_kmh=float(v),
@@ -360,6 +377,12 @@ def evaluate_policy_over_speeds(
                 status=str(f["status"]),
                 mean_ki=float(sum_ki[i] / max(steps[i], 1)),
                 mean_kp=float(sum_kp[i] / max(steps[i], 1)),
+                energy_j=s.get("energy_j"),
+                v_rms_dev=s.get("v_rms_dev"),
+                saturated_fraction=s.get("saturated_fraction") if has_coil else None,
+                gap_min_ratio=s["gap_min"] / h0 if s.get("gap_min") is not None else None,
+                sperling_wz=s.get("sperling_wz"),
+                iso2631_awk_rms=s.get("iso2631_awk_rms"),
             )
         )
     return rows
@@ -399,6 +422,7 @@ def evaluate(args: argparse.Namespace) -> List[Dict[str, Any]]:
                     r["status"],
                     f"{r['mean_ki']:.6g}",
                 ]
+                + ["" if r[c] is None else repr(float(r[c])) for c in EFFORT_COLUMNS]
             )
     # The configuration's fixed-gain PI at the same speeds, for comparison.
     overrides: Dict[str, Any] = {}

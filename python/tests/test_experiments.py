@@ -26,5 +26,12 @@ def test_train_and_evaluate_cli(tmp_path, algo):
         assert r["method"] == f"rl-{algo}" and float(r["a_rst"]) == 0.10
         assert r["status"] in ("ok", "levitation_lost", "not_converged")
         assert 0.25 <= float(r["mean_ki"]) <= 10.0
+        # The effort columns of the passage (the comfort indices need a history: empty).
+        energy, v_dev = float(r["energy_j"]), float(r["v_rms_dev"])
+        assert energy > 0.0 and v_dev >= 0.0, r
+        if r["status"] == "ok":
+            assert 0.0 < float(r["gap_min_ratio"]) < 2.0, r
+        assert 0.0 <= float(r["saturated_fraction"]) <= 1.0, r
+        assert r["sperling_wz"] == "" and r["iso2631_awk_rms"] == "", r
     md = (out / "evaluation.md").read_text()
     assert "| speed_kmh | a_v_max | a_g_max | status | mean_ki |" in md

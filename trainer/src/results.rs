@@ -667,6 +667,26 @@ mod tests {
         let row = &rows[0];
         assert_eq!((row.condition, row.seed), (Condition::Training, None));
         assert!(row.is_ok());
+        assert_eq!(row.energy_j, None);
+        // The RL evaluation's table: the effort columns, the comfort indices empty.
+        std::fs::write(
+            &path,
+            "method,a_rst,speed_kmh,kp,ki,a_v_max,a_g_max,status,mean_ki,energy_j,v_rms_dev,\
+             saturated_fraction,gap_min_ratio,sperling_wz,iso2631_awk_rms\n\
+             rl,0.1,360,0.3,3,0.08,2.1,ok,3,19732.5,6.7,0.0,0.76,,\n",
+        )
+        .unwrap();
+        let rows: Vec<NeuroPiRow> = read_csv(&path).unwrap();
+        let row = &rows[0];
+        assert_eq!(
+            (
+                row.energy_j,
+                row.v_rms_dev,
+                row.gap_min_ratio,
+                row.sperling_wz
+            ),
+            (Some(19732.5), Some(6.7), Some(0.76), None)
+        );
     }
 
     #[test]
