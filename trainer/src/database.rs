@@ -96,8 +96,9 @@ pub fn simulate_point(
     Ok(point_simulation(base, speed_kmh, kp, ki, profile)?.run_to_end())
 }
 
-/// The simulation of `base` at `speed_kmh` with constant gains (kp, ki) on `profile`, at t = 0.
-fn point_simulation(
+/// The simulation of `base` at `speed_kmh` with constant gains (kp, ki) on `profile`, at t = 0
+/// (record its history before running it for the ride-comfort indices).
+pub fn point_simulation(
     base: &Params,
     speed_kmh: f64,
     kp: f64,
@@ -110,20 +111,6 @@ fn point_simulation(
     p.control.kp = Some(kp);
     let model = Model::with_profile(&p, Arc::clone(profile))?;
     Ok(Simulation::new(Arc::new(model)))
-}
-
-/// As [`simulate_point`], recording the history so that the summary carries the ride comfort
-/// (Sperling Wz, ISO 2631-1 a_w).
-pub fn simulate_point_recorded(
-    base: &Params,
-    speed_kmh: f64,
-    kp: f64,
-    ki: f64,
-    profile: &Arc<Profile>,
-) -> Result<Summary, ConfigError> {
-    let mut sim = point_simulation(base, speed_kmh, kp, ki, profile)?;
-    sim.record_history();
-    Ok(sim.run_to_end())
 }
 
 /// The irregularity profile of `base` (smooth unless `irregularity.kind = psd`), generated once

@@ -2,7 +2,7 @@
 //! a closed-loop passage with them, and the achieved a_v,max; plus the Fig. 13-14 check.
 
 use crate::baseline::DatabaseBaseline;
-use crate::database::{profile_for, progress, simulate_point, simulate_point_recorded};
+use crate::database::{point_simulation, profile_for, progress, simulate_point};
 use crate::defaults::REFERENCE_GAINS;
 use crate::nn::{GainModel, KpRule};
 pub use crate::results::{CheckRow, Condition, Effort, NeuroPiRow};
@@ -106,8 +106,10 @@ pub fn evaluate(
                             KI_FLOOR
                         },
                     );
-                    let s =
-                        simulate_point_recorded(&case.params, case.speed_kmh, kp, ki, &profile)?;
+                    // The history gives the ride-comfort columns.
+                    let mut sim = point_simulation(&case.params, case.speed_kmh, kp, ki, &profile)?;
+                    sim.record_history();
+                    let s = sim.run_to_end();
                     let effort = Effort::of(&s, case.params.vehicle.h0);
                     rows.push(
                         NeuroPiRow {
