@@ -1,10 +1,16 @@
 //! The neuro-PI benchmark summary, computed once for `trainer neuro-pi` (its stdout table)
 //! and `trainer report` (its benchmark tables): per condition, `a_rst` and method, how many
-//! runs meet `a_rst`, the worst and mean `a_v,max / a_rst` and the mean `Ki`.
+//! runs meet `a_rst`, the worst and mean `a_v,max / a_rst`, the effort relative to the largest
+//! constant gain ([`CONSTANT_HIGH`]) on the same case, how often `a_rst` is met with less energy
+//! than it, the margins and the mean `Ki`. A method evaluated for several training seeds
+//! (`train_seed`) pools its runs and reports the spread of the share over the seeds.
+
+use std::collections::HashMap;
 
 use serde::Serialize;
 
 use crate::defaults::A_RST;
+pub use crate::neuro_pi::CONSTANT_HIGH;
 use crate::results::{Condition, NeuroPiRow};
 
 /// Tolerance when matching `a_rst` values read from CSV (m/s²).
@@ -29,10 +35,30 @@ pub struct BenchmarkRow {
     pub worst_ratio: Option<f64>,
     /// Mean `a_v_max / a_rst` over the `ok` runs.
     pub mean_ratio: Option<f64>,
-    /// Mean `Ki` (V m/A/s) over all runs with a finite `Ki` (the control effort).
+    /// Mean `Ki` (V m/A/s) over all runs with a finite `Ki`.
     pub mean_ki: Option<f64>,
     /// Runs whose status is not `ok` (`levitation_lost`, `not_converged`, ...).
     pub non_ok: usize,
+    /// Training seeds pooled in the row (1 for a method with one instance).
+    pub seeds: usize,
+    /// Smallest and largest `share_met` over the training seeds (`None` for one seed).
+    pub share_met_range: Option<(f64, f64)>,
+    /// Mean over the ok runs of energy / energy of [`CONSTANT_HIGH`] on the same case, minus 1
+    /// (runs without either energy, or where either was not ok, are left out).
+    pub energy_vs_high: Option<f64>,
+    /// Share of the runs that meet `a_rst` with less energy than [`CONSTANT_HIGH`] on the
+    /// same case ("meets a_rst at least effort"; 0 for [`CONSTANT_HIGH`] itself).
+    pub share_met_below_high: f64,
+    /// Mean magnet energy over the ok runs (J).
+    pub mean_energy_j: Option<f64>,
+    /// Mean RMS coil-voltage deviation from R0 i0 (V).
+    pub mean_v_rms_dev: Option<f64>,
+    /// Mean share of vehicle-steps at the voltage limit.
+    pub mean_saturated_fraction: Option<f64>,
+    /// Smallest gap over h0 over the ok runs.
+    pub min_gap_ratio: Option<f64>,
+    /// Mean Sperling Wz (worst car body) over the ok runs.
+    pub mean_sperling_wz: Option<f64>,
 }
 
 /// Whether two `a_rst` values are the same within [`A_RST_TOL`].
@@ -77,9 +103,39 @@ pub fn a_rst_values(rows: &[NeuroPiRow]) -> Vec<f64> {
     out
 }
 
-fn row(condition: Condition, a_rst: f64, method: &str, runs: &[&NeuroPiRow]) -> BenchmarkRow {
+/// Where a case is: condition, irregularity seed and speed (the key of the energy reference).
+type CaseKey = (Condition, Option<u64>, u64);
+
+fn case_key(r: &NeuroPiRow) -> CaseKey {
+    (r.condition, r.seed, r.speed_kmh.to_bits())
+}
+
+/// The energy of [`CONSTANT_HIGH`] on each case where it finished ok (J): a passage cut
+/// short by a loss of levitation has no comparable energy.
+fn reference_energy(rows: &[NeuroPiRow]) -> HashMap<CaseKey, f64> {
+    rows.iter()
+        .filter(|r| r.method == CONSTANT_HIGH && r.is_ok())
+        .filter_map(|r| Some((case_key(r), r.energy_j?)))
+        .collect()
+}
+
+fn finite(v: impl Iterator<Item = Option<f64>>) -> Vec<f64> {
+    v.flatten().filter(|x| x.is_finite()).collect()
+}
+
+fn meets(r: &NeuroPiRow, a_rst: f64) -> bool {
+    r.is_ok() && r.a_v_max <= a_rst
+}
+
+fn row(
+    condition: Condition,
+    a_rst: f64,
+    method: &str,
+    runs: &[&NeuroPiRow],
+    reference: &HashMap<CaseKey, f64>,
+) -> BenchmarkRow {
     let ok: Vec<&&NeuroPiRow> = runs.iter().filter(|r| r.is_ok()).collect();
-    let n_met = ok.iter().filter(|r| r.a_v_max <= a_rst).count();
+    let n_met = runs.iter().filter(|r| meets(r, a_rst)).count();
     let ratios: Vec<f64> = ok
         .iter()
         .map(|r| r.a_v_max / a_rst)
@@ -90,21 +146,62 @@ fn row(condition: Condition, a_rst: f64, method: &str, runs: &[&NeuroPiRow]) -> 
         .map(|r| r.ki)
         .filter(|x| x.is_finite())
         .collect();
+    // Only ok runs against an ok reference: both passages complete.
+    let vs_high = |r: &NeuroPiRow| {
+        r.is_ok()
+            .then_some(r.energy_j? / *reference.get(&case_key(r))?)
+    };
+    let energy_ratios = finite(runs.iter().map(|r| vs_high(r)));
+    let below_high = runs
+        .iter()
+        .filter(|r| meets(r, a_rst) && vs_high(r).is_some_and(|q| q < 1.0))
+        .count();
+    let mut seeds: Vec<Option<u64>> = runs.iter().map(|r| r.train_seed).collect();
+    seeds.sort();
+    seeds.dedup();
+    let shares: Vec<f64> = seeds
+        .iter()
+        .map(|s| {
+            let mine: Vec<_> = runs.iter().filter(|r| r.train_seed == *s).collect();
+            mine.iter().filter(|r| meets(r, a_rst)).count() as f64 / mine.len() as f64
+        })
+        .collect();
+    let share = |n: usize| {
+        if runs.is_empty() {
+            0.0
+        } else {
+            n as f64 / runs.len() as f64
+        }
+    };
     BenchmarkRow {
         condition,
         a_rst,
         method: method.to_string(),
         n_runs: runs.len(),
         n_met,
-        share_met: if runs.is_empty() {
-            0.0
-        } else {
-            n_met as f64 / runs.len() as f64
-        },
+        share_met: share(n_met),
         worst_ratio: max(ratios.iter().copied()),
         mean_ratio: mean(&ratios),
         mean_ki: mean(&kis),
         non_ok: runs.len() - ok.len(),
+        seeds: seeds.len(),
+        share_met_range: (seeds.len() > 1).then(|| {
+            shares
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
+                    (lo.min(x), hi.max(x))
+                })
+        }),
+        energy_vs_high: mean(&energy_ratios).map(|q| q - 1.0),
+        share_met_below_high: share(below_high),
+        mean_energy_j: mean(&finite(ok.iter().map(|r| r.energy_j))),
+        mean_v_rms_dev: mean(&finite(runs.iter().map(|r| r.v_rms_dev))),
+        mean_saturated_fraction: mean(&finite(runs.iter().map(|r| r.saturated_fraction))),
+        min_gap_ratio: max(finite(ok.iter().map(|r| r.gap_min_ratio))
+            .iter()
+            .map(|x| -x))
+        .map(|x| -x),
+        mean_sperling_wz: mean(&finite(ok.iter().map(|r| r.sperling_wz))),
     }
 }
 
@@ -112,6 +209,7 @@ fn row(condition: Condition, a_rst: f64, method: &str, runs: &[&NeuroPiRow]) -> 
 /// order); combinations without runs are left out.
 pub fn summarise(rows: &[NeuroPiRow]) -> Vec<BenchmarkRow> {
     let methods = methods(rows);
+    let reference = reference_energy(rows);
     let mut out = Vec::new();
     for condition in Condition::ALL {
         for a_rst in a_rst_values(rows) {
@@ -125,7 +223,7 @@ pub fn summarise(rows: &[NeuroPiRow]) -> Vec<BenchmarkRow> {
                     })
                     .collect();
                 if !runs.is_empty() {
-                    out.push(row(condition, a_rst, method, &runs));
+                    out.push(row(condition, a_rst, method, &runs, &reference));
                 }
             }
         }
@@ -193,6 +291,7 @@ mod tests {
             gap_min_ratio: None,
             sperling_wz: None,
             iso2631_awk_rms: None,
+            train_seed: None,
         }
     }
 
@@ -223,5 +322,44 @@ mod tests {
                 "| a | 0.10 | 1/1 | 0.10 | 2.00 |"
             ]
         );
+    }
+
+    #[test]
+    fn effort_is_paired_with_the_largest_constant_gain_on_the_same_case() {
+        let with =
+            |method: &str, speed: f64, a_v: f64, energy: f64, seed: Option<u64>| NeuroPiRow {
+                speed_kmh: speed,
+                energy_j: Some(energy),
+                train_seed: seed,
+                ..run(method, 0.1, a_v, 1.0, Status::Ok)
+            };
+        let rows = vec![
+            with(CONSTANT_HIGH, 100.0, 0.05, 100.0, None),
+            with(CONSTANT_HIGH, 200.0, 0.05, 200.0, None),
+            // seed 0: meets at both, 10 % less energy at 100 km/h, 10 % more at 200 km/h
+            with("rl", 100.0, 0.05, 90.0, Some(0)),
+            with("rl", 200.0, 0.05, 220.0, Some(0)),
+            // seed 1: meets at 100 km/h only, with 20 % less energy at both
+            with("rl", 100.0, 0.09, 80.0, Some(1)),
+            with("rl", 200.0, 0.30, 160.0, Some(1)),
+            // a lost passage: its energy is left out, it never meets
+            NeuroPiRow {
+                status: Status::LevitationLost,
+                ..with("rl", 300.0, 0.01, 1.0, Some(1))
+            },
+        ];
+        let s = summarise(&rows);
+        let high = s.iter().find(|r| r.method == CONSTANT_HIGH).unwrap();
+        assert_eq!(high.energy_vs_high, Some(0.0));
+        assert_eq!((high.share_met_below_high, high.seeds), (0.0, 1));
+        assert_eq!(high.share_met_range, None);
+        let rl = s.iter().find(|r| r.method == "rl").unwrap();
+        assert_eq!((rl.n_runs, rl.n_met, rl.seeds, rl.non_ok), (5, 3, 2, 1));
+        assert_eq!(rl.share_met_range, Some((1.0 / 3.0, 1.0)));
+        // (0.9 + 1.1 + 0.8 + 0.8) / 4 - 1 = -0.1
+        assert!((rl.energy_vs_high.unwrap() + 0.1).abs() < 1e-12);
+        // met with less energy: seed 0 at 100 km/h, seed 1 at 100 km/h
+        assert_eq!(rl.share_met_below_high, 0.4);
+        assert_eq!(rl.mean_energy_j, Some(137.5));
     }
 }

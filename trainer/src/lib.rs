@@ -10,6 +10,7 @@
 
 pub mod baseline;
 pub mod benchmark;
+pub mod best_constant;
 pub mod cli;
 pub mod database;
 pub mod defaults;

@@ -6,11 +6,22 @@ use crate::database::{point_simulation, profile_for, progress, simulate_point};
 use crate::defaults::REFERENCE_GAINS;
 use crate::nn::{GainModel, KpRule};
 pub use crate::results::{CheckRow, Condition, Effort, NeuroPiRow};
+use maglev_env::irregularity::Profile;
 use maglev_env::{ConfigError, IrregularityKind, Params};
 use rayon::prelude::*;
+use std::sync::Arc;
 
 /// Smallest integral gain a method may apply (V m/A/s): predictions are clipped to it.
 pub const KI_FLOOR: f64 = 1e-3;
+
+/// Method name of the constant PI at the grid's smallest Ki.
+pub const CONSTANT_LOW: &str = "constant-pi-low";
+/// Method name of the constant PI at the grid's largest Ki: the effort reference of the
+/// benchmark ("the largest constant gain").
+pub const CONSTANT_HIGH: &str = "constant-pi-high";
+/// Method name of the database baseline (an oracle on the training condition: it re-simulates
+/// exactly a database point).
+pub const DATABASE_BASELINE: &str = "database-baseline";
 
 /// A loaded gain model with its method name.
 pub type NamedModel = (String, Box<dyn GainModel>);
@@ -21,6 +32,17 @@ pub enum Method<'a> {
     Constant(f64, f64),
     /// A learned or tabulated model fed with (v, a_rst, a_g,max).
     Model(&'a dyn GainModel),
+    /// A configuration change applied to every case (`section.key=value`, e.g. the model-based
+    /// reference `control.law=lqr`), run with the gains the changed configuration gives.
+    Configured(Vec<String>),
+}
+
+impl Method<'_> {
+    /// Whether the gains depend on `a_rst` (otherwise one passage per case serves every
+    /// `a_rst`).
+    fn depends_on_a_rst(&self) -> bool {
+        matches!(self, Method::Model(_))
+    }
 }
 
 /// One evaluation case: a guideway condition at one speed.
@@ -34,8 +56,9 @@ pub struct Case {
     pub speed_kmh: f64,
 }
 
-/// The cases: grid speeds on the smooth guideway (`training`), then off-grid speeds on the smooth
-/// guideway and `psd_speeds` on PSD guideways with `psd_seeds` at amplitude `psd_av` (`unseen`).
+/// The cases: grid speeds on the smooth guideway (`training`), off-grid speeds on the smooth
+/// guideway (`unseen`), and `psd_speeds` on the PSD guideways of `psd_seeds` at amplitude
+/// `psd_av` (`irregular`).
 pub fn cases(
     base: &Params,
     speeds: &[f64],
@@ -65,7 +88,7 @@ pub fn cases(
         p.irregularity.seed = seed;
         p.irregularity.av = psd_av;
         out.extend(psd_speeds.iter().map(|&v| Case {
-            condition: Condition::Unseen,
+            condition: Condition::Irregular,
             params: p.clone(),
             speed_kmh: v,
         }));
@@ -73,8 +96,60 @@ pub fn cases(
     out
 }
 
+/// Gains clipped to what a method may apply: Kp >= 0, Ki >= [`KI_FLOOR`], non-finite values
+/// to those floors.
+fn clip_gains(kp: f64, ki: f64) -> (f64, f64) {
+    (
+        if kp.is_finite() { kp.max(0.0) } else { 0.0 },
+        if ki.is_finite() {
+            ki.max(KI_FLOOR)
+        } else {
+            KI_FLOOR
+        },
+    )
+}
+
+/// One closed-loop passage of `case` under `params` (the case's, possibly changed) with the
+/// gains (kp, ki), its history recorded for the ride-comfort columns; the row's `method` and
+/// `a_rst` are left for the caller.
+fn passage(
+    case: &Case,
+    params: &Params,
+    kp: f64,
+    ki: f64,
+    profile: &Arc<Profile>,
+) -> Result<NeuroPiRow, ConfigError> {
+    let mut sim = point_simulation(params, case.speed_kmh, kp, ki, profile)?;
+    sim.record_history();
+    let s = sim.run_to_end();
+    let seed =
+        (params.irregularity.kind == IrregularityKind::Psd).then_some(params.irregularity.seed);
+    Ok(NeuroPiRow {
+        method: String::new(),
+        condition: case.condition,
+        a_rst: f64::NAN,
+        speed_kmh: case.speed_kmh,
+        kp,
+        ki,
+        a_v_max: s.a_v_max,
+        a_g_max: s.a_g_max,
+        status: s.status,
+        seed,
+        energy_j: None,
+        v_rms_dev: None,
+        saturated_fraction: None,
+        gap_min_ratio: None,
+        sperling_wz: None,
+        iso2631_awk_rms: None,
+        train_seed: None,
+    }
+    .with_effort(Effort::of(&s, params.vehicle.h0)))
+}
+
 /// Evaluate every method on every case and a_rst (parallel over cases). The guideway input
 /// a_g,max of each case is the response under the reference constant PI, as in Section 5.4.
+/// A method whose gains do not depend on `a_rst` runs one passage per case, reported under
+/// every `a_rst`.
 pub fn evaluate(
     cases: &[Case],
     methods: &[(String, Method)],
@@ -85,53 +160,40 @@ pub fn evaluate(
         .par_iter()
         .map(|case| {
             let profile = profile_for(&case.params);
-            let seed = (case.params.irregularity.kind == IrregularityKind::Psd)
-                .then_some(case.params.irregularity.seed);
-            let (kp0, ki0) = REFERENCE_GAINS;
-            let reference = simulate_point(&case.params, case.speed_kmh, kp0, ki0, &profile)?;
+            let needs_reference = methods.iter().any(|(_, m)| m.depends_on_a_rst());
+            let a_g_reference = if needs_reference {
+                let (kp0, ki0) = REFERENCE_GAINS;
+                simulate_point(&case.params, case.speed_kmh, kp0, ki0, &profile)?.a_g_max
+            } else {
+                f64::NAN
+            };
             let mut rows = Vec::new();
             for (name, method) in methods {
-                for &target in a_rst {
-                    let (kp, ki) = match method {
-                        Method::Constant(kp, ki) => (*kp, *ki),
-                        Method::Model(m) => {
-                            m.predict_gains(case.speed_kmh, target, reference.a_g_max)
+                let mut push = |row: NeuroPiRow, target: f64| {
+                    rows.push(NeuroPiRow {
+                        method: name.clone(),
+                        a_rst: target,
+                        ..row
+                    })
+                };
+                match method {
+                    Method::Constant(kp, ki) => {
+                        let (kp, ki) = clip_gains(*kp, *ki);
+                        let row = passage(case, &case.params, kp, ki, &profile)?;
+                        a_rst.iter().for_each(|&t| push(row.clone(), t));
+                    }
+                    Method::Configured(sets) => {
+                        let params = case.params.with_overrides(sets)?;
+                        let row = passage(case, &params, params.kp(), params.control.ki, &profile)?;
+                        a_rst.iter().for_each(|&t| push(row.clone(), t));
+                    }
+                    Method::Model(m) => {
+                        for &target in a_rst {
+                            let (kp, ki) = m.predict_gains(case.speed_kmh, target, a_g_reference);
+                            let (kp, ki) = clip_gains(kp, ki);
+                            push(passage(case, &case.params, kp, ki, &profile)?, target);
                         }
-                    };
-                    let (kp, ki) = (
-                        if kp.is_finite() { kp.max(0.0) } else { 0.0 },
-                        if ki.is_finite() {
-                            ki.max(KI_FLOOR)
-                        } else {
-                            KI_FLOOR
-                        },
-                    );
-                    // The history gives the ride-comfort columns.
-                    let mut sim = point_simulation(&case.params, case.speed_kmh, kp, ki, &profile)?;
-                    sim.record_history();
-                    let s = sim.run_to_end();
-                    let effort = Effort::of(&s, case.params.vehicle.h0);
-                    rows.push(
-                        NeuroPiRow {
-                            method: name.clone(),
-                            condition: case.condition,
-                            a_rst: target,
-                            speed_kmh: case.speed_kmh,
-                            kp,
-                            ki,
-                            a_v_max: s.a_v_max,
-                            a_g_max: s.a_g_max,
-                            status: s.status,
-                            seed,
-                            energy_j: None,
-                            v_rms_dev: None,
-                            saturated_fraction: None,
-                            gap_min_ratio: None,
-                            sperling_wz: None,
-                            iso2631_awk_rms: None,
-                        }
-                        .with_effort(effort),
-                    );
+                    }
                 }
             }
             bar.inc(1);
@@ -206,14 +268,14 @@ pub fn methods<'a>(
 ) -> Vec<(String, Method<'a>)> {
     let mut out = vec![
         (
-            "constant-pi-low".to_string(),
+            CONSTANT_LOW.to_string(),
             Method::Constant(rule.kp(kis.0), kis.0),
         ),
         (
-            "constant-pi-high".to_string(),
+            CONSTANT_HIGH.to_string(),
             Method::Constant(rule.kp(kis.1), kis.1),
         ),
-        ("database-baseline".to_string(), Method::Model(baseline)),
+        (DATABASE_BASELINE.to_string(), Method::Model(baseline)),
     ];
     out.extend(
         models

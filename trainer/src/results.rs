@@ -27,6 +27,9 @@ pub const DATABASE_FILE: &str = "database.csv";
 pub const META_SUFFIX: &str = ".meta.json";
 /// The neuro-PI table inside [`RESULTS_DIR`].
 pub const NEURO_PI_FILE: &str = "neuro_pi.csv";
+/// Every pair of the constant-PI box on every neuro-PI case inside [`RESULTS_DIR`]
+/// ([`crate::best_constant`]; `a_rst` empty: one passage serves every `a_rst`).
+pub const CONSTANT_BOX_FILE: &str = "constant_box.csv";
 /// The Fig. 13-14 check inside [`RESULTS_DIR`].
 pub const FIG13_CHECK_FILE: &str = "fig13_check.csv";
 /// The report inside [`RESULTS_DIR`].
@@ -64,19 +67,22 @@ pub enum Condition {
     /// The database's speeds on the smooth guideway.
     #[default]
     Training,
-    /// Off-grid speeds and guideway irregularities the database never used.
+    /// Off-grid speeds on the smooth guideway (the database never used them).
     Unseen,
+    /// The paper's irregular guideway (Eq. 26 as printed) with seeds the database never used.
+    Irregular,
 }
 
 impl Condition {
     /// Every condition, in report order.
-    pub const ALL: [Condition; 2] = [Condition::Training, Condition::Unseen];
+    pub const ALL: [Condition; 3] = [Condition::Training, Condition::Unseen, Condition::Irregular];
 
     /// The word used in CSV and the report.
     pub fn as_str(self) -> &'static str {
         match self {
             Condition::Training => "training",
             Condition::Unseen => "unseen",
+            Condition::Irregular => "irregular",
         }
     }
 }
@@ -229,6 +235,10 @@ pub struct NeuroPiRow {
     /// ISO 2631-1 W_k-weighted RMS acceleration of the worst car body (m/s²).
     #[serde(default)]
     pub iso2631_awk_rms: Option<f64>,
+    /// Training seed of a learned policy evaluated several times (RL tables named
+    /// `<method>-seed<N>.csv`); empty for the methods with one instance.
+    #[serde(default)]
+    pub train_seed: Option<u64>,
 }
 
 /// The effort, margin and comfort columns of a [`NeuroPiRow`], from a run's summary.
@@ -608,6 +618,7 @@ mod tests {
             gap_min_ratio: Some(0.76),
             sperling_wz: None,
             iso2631_awk_rms: None,
+            train_seed: None,
         }];
         write_csv(&path, &rows).unwrap();
         let text = std::fs::read_to_string(&path).unwrap();

@@ -3,13 +3,16 @@
 use super::{CliError, ConfigArgs, Context, Folders};
 use crate::baseline::DatabaseBaseline;
 use crate::benchmark;
+use crate::best_constant;
 use crate::database::parse_range;
 use crate::defaults;
-use crate::neuro_pi::{cases, evaluate, methods, reference_check, NamedModel, NeuroPiRow};
+use crate::neuro_pi::{
+    cases, evaluate, methods, reference_check, NamedModel, NeuroPiRow, DATABASE_BASELINE,
+};
 use crate::nn::artifact::CONFIG_FILE;
 use crate::nn::data::{ok_rows, read_database};
 use crate::nn::{load_gain_model, KpRule, ModelKind};
-use crate::results::{self, EXTRA_DIR, FIG13_CHECK_FILE, NEURO_PI_FILE};
+use crate::results::{self, CONSTANT_BOX_FILE, EXTRA_DIR, FIG13_CHECK_FILE, NEURO_PI_FILE};
 use clap::Args;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -39,14 +42,13 @@ pub struct NeuroPiArgs {
     /// Off-grid speeds of the unseen condition (km/h).
     #[arg(long, default_value = defaults::UNSEEN_SPEEDS)]
     pub unseen_speeds: String,
-    /// Speeds of the unseen PSD-guideway condition (km/h).
+    /// Speeds of the irregular condition (PSD guideways, km/h).
     #[arg(long, default_value = defaults::PSD_SPEEDS)]
     pub psd_speeds: String,
-    /// Irregularity seeds of the unseen condition (never used by the database).
+    /// Irregularity seeds of the irregular condition (never used by the database).
     #[arg(long, value_delimiter = ',', default_values_t = defaults::PSD_SEEDS)]
     pub psd_seeds: Vec<u64>,
-    /// Av (m rad) of the unseen PSD guideway; the printed 1.5e-7 loses levitation with the
-    /// gap-feedback defaults (docs/model.md), so the default is 100x lower.
+    /// Av (m rad) of the irregular condition's PSD guideway; default the paper's printed value.
     #[arg(long, default_value_t = defaults::PSD_AV)]
     pub psd_av: f64,
     /// More rows to put beside the methods (repeatable), e.g. an RL policy's table from
@@ -57,7 +59,15 @@ pub struct NeuroPiArgs {
     pub extra: Vec<PathBuf>,
 }
 
-/// The `--extra` tables and `<results>/rl/*.csv`, as neuro-PI rows of the training condition.
+/// The training seed of a table named `<method>-seed<N>.csv` (one trained policy of several).
+pub fn train_seed_of(file: &std::path::Path) -> Option<u64> {
+    let stem = file.file_stem()?.to_str()?;
+    let (_, n) = stem.rsplit_once("-seed")?;
+    n.parse().ok()
+}
+
+/// The `--extra` tables and `<results>/rl/*.csv`, as neuro-PI rows (condition `training` where
+/// the column is missing; the training seed from a `<method>-seed<N>.csv` file name).
 fn extra_rows(args: &NeuroPiArgs) -> Result<Vec<NeuroPiRow>, CliError> {
     let mut files = args.extra.clone();
     if let Ok(dir) = std::fs::read_dir(args.folders.results.join(EXTRA_DIR)) {
@@ -71,7 +81,11 @@ fn extra_rows(args: &NeuroPiArgs) -> Result<Vec<NeuroPiRow>, CliError> {
     let mut rows = Vec::new();
     for file in files {
         let extra: Vec<NeuroPiRow> = results::read_csv(&file).input(|| "invalid input: --extra")?;
-        rows.extend(extra);
+        let seed = train_seed_of(&file);
+        rows.extend(extra.into_iter().map(|r| NeuroPiRow {
+            train_seed: r.train_seed.or(seed),
+            ..r
+        }));
         eprintln!("neuro-pi: added rows of {}", file.display());
     }
     Ok(rows)
@@ -133,6 +147,15 @@ pub fn run(args: &NeuroPiArgs) -> Result<(), CliError> {
         args.psd_av,
     );
     let mut table = evaluate(&cases, &methods, &args.a_rst)?;
+    // The strongest simple baseline: the best pair of the action box per condition and a_rst.
+    let box_rows = best_constant::run_box(&cases, base.gamma0_inductance())?;
+    results::write_csv(&args.folders.results.join(CONSTANT_BOX_FILE), &box_rows)?;
+    let best = best_constant::best_constant(&box_rows, &args.a_rst);
+    let at = table
+        .iter()
+        .position(|r| r.method == DATABASE_BASELINE)
+        .unwrap_or(table.len());
+    table.splice(at..at, best);
     table.extend(extra_rows(args)?);
     let out = args.folders.results.join(NEURO_PI_FILE);
     results::write_csv(&out, &table)?;
@@ -153,4 +176,24 @@ pub fn run(args: &NeuroPiArgs) -> Result<(), CliError> {
     }
     print!("{}", benchmark::training_table(&table));
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::train_seed_of;
+    use std::path::Path;
+
+    #[test]
+    fn the_training_seed_comes_from_the_file_name() {
+        assert_eq!(
+            train_seed_of(Path::new("rl/rl-ppo-gains-seed2.csv")),
+            Some(2)
+        );
+        assert_eq!(
+            train_seed_of(Path::new("rl-sac-voltage-seed10.csv")),
+            Some(10)
+        );
+        assert_eq!(train_seed_of(Path::new("rl/policy.csv")), None);
+        assert_eq!(train_seed_of(Path::new("rl/x-seedy.csv")), None);
+    }
 }

@@ -5,8 +5,9 @@
 //! function and add it to [`FIGURES`]; the report embeds whatever is drawn, in list order.
 
 use super::inputs::{History, Inputs};
+use super::ranking::{role, Role};
 use crate::benchmark::{methods, same_a_rst, summarise};
-use crate::defaults::{FIGURE_A_RST, REFERENCE_GAINS};
+use crate::defaults::{A_RST, FIGURE_A_RST, REFERENCE_GAINS};
 use crate::plots::{merge_identical, Figure, Panel, Series, SeriesKind, DEFAULT_SIZE};
 use crate::results::{
     CheckRow, Condition, DatabaseRow, NeuroPiRow, DATABASE_FILE, FIG13_CHECK_FILE,
@@ -34,7 +35,7 @@ impl Drawn {
 pub type FigureGroup = fn(&Inputs) -> Drawn;
 
 /// Every figure group, in report order.
-pub const FIGURES: [FigureGroup; 7] = [
+pub const FIGURES: [FigureGroup; 8] = [
     super::lever::figure,
     resonance_histories,
     learning_database,
@@ -42,6 +43,7 @@ pub const FIGURES: [FigureGroup; 7] = [
     reference_check,
     methods_vs_speed,
     methods_vs_a_rst,
+    pareto,
 ];
 
 /// Figs. 8-9: the Section 5.2 histories at the resonant speed.
@@ -138,7 +140,7 @@ fn methods_vs_a_rst(inputs: &Inputs) -> Drawn {
     const FILE: &str = "fig17_a_v_vs_a_rst.png";
     let rows = summarise(&inputs.neuro);
     let mut panels = Vec::new();
-    for cond in [Condition::Training, Condition::Unseen] {
+    for cond in Condition::ALL {
         let here: Vec<_> = rows.iter().filter(|r| r.condition == cond).collect();
         if here.iter().all(|r| r.worst_ratio.is_none()) {
             continue;
@@ -183,12 +185,101 @@ fn methods_vs_a_rst(inputs: &Inputs) -> Drawn {
             Figure {
                 title: "Fig. 17: worst a_v,max against the prescribed a_rst, per method".into(),
                 grid: (1, panels.len()),
+                size: (600 * panels.len() as u32, 600),
                 panels,
-                size: (1200, 600),
             },
         )],
         skipped: Vec::new(),
     }
+}
+
+/// The Pareto figures: per condition, one panel per a_rst of the mean a_v,max / a_rst against
+/// the mean energy relative to the largest constant gain, a point per method, the model-based
+/// sweep as a line.
+fn pareto(inputs: &Inputs) -> Drawn {
+    let rows = summarise(&inputs.neuro);
+    let names = methods(&inputs.neuro);
+    let mut drawn = Drawn::default();
+    for cond in Condition::ALL {
+        let file = match cond {
+            Condition::Training => "fig18_pareto_training.png",
+            Condition::Unseen => "fig18_pareto_unseen.png",
+            Condition::Irregular => "fig18_pareto_irregular.png",
+        };
+        let mut panels = Vec::new();
+        for &a_rst in &A_RST {
+            let here: Vec<_> = rows
+                .iter()
+                .filter(|r| r.condition == cond && same_a_rst(r.a_rst, a_rst))
+                .collect();
+            let point = |r: &&crate::benchmark::BenchmarkRow| {
+                (
+                    r.energy_vs_high.map_or(f64::NAN, |q| 100.0 * q),
+                    r.mean_ratio.unwrap_or(f64::NAN),
+                )
+            };
+            let mut p = Panel::new(
+                format!("a_rst = {a_rst:.2} m/s²"),
+                "mean magnet energy vs constant Ki = 10 on the same case (%)",
+                "mean a_v,max / a_rst (ok runs)",
+            );
+            let mut sweep = Vec::new();
+            for (i, m) in names.iter().enumerate() {
+                let pts: Vec<(f64, f64)> =
+                    here.iter().filter(|r| &r.method == m).map(point).collect();
+                if role(m, cond) == Role::ModelBased {
+                    sweep.extend(pts);
+                } else {
+                    p.series
+                        .push(Series::new(m.clone(), pts, SeriesKind::Points, i));
+                }
+            }
+            if !sweep.is_empty() {
+                p.series.push(Series::new(
+                    "LQR sweep (model-based)",
+                    sorted(sweep),
+                    SeriesKind::LinePoints,
+                    names.len(),
+                ));
+            }
+            if !p.has_data() {
+                continue;
+            }
+            let xs: Vec<f64> = p
+                .series
+                .iter()
+                .flat_map(|s| s.points.iter().map(|q| q.0))
+                .filter(|x| x.is_finite())
+                .collect();
+            let (x0, x1) = (
+                xs.iter().copied().fold(f64::INFINITY, f64::min),
+                xs.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            );
+            if x0.is_finite() {
+                p.series
+                    .push(Series::hline("a_v,max = a_rst", 1.0, x0, x1.max(x0 + 1e-3)));
+            }
+            panels.push(p);
+        }
+        if panels.is_empty() {
+            drawn.skipped.push(format!(
+                "{file}: no {cond} runs with energy in neuro_pi.csv"
+            ));
+            continue;
+        }
+        drawn.figures.push((
+            file,
+            Figure {
+                title: format!(
+                    "Fig. 18 ({cond}): a_v,max / a_rst against magnet energy, per method"
+                ),
+                grid: (2, panels.len().div_ceil(2)),
+                panels,
+                size: (1400, 1100),
+            },
+        ));
+    }
+    drawn
 }
 
 const SPEED: &str = "speed v (km/h)";

@@ -7,8 +7,9 @@ use super::ReportError;
 use crate::defaults::{LOW_GAINS, REFERENCE_GAINS};
 use crate::nn::ModelKind;
 use crate::results::{
-    self, CheckRow, DatabaseRow, Evaluation, GainLeverRow, NeuroPiRow, DATABASE_FILE,
-    EVALUATION_FILE, FIG13_CHECK_FILE, GAIN_LEVER_FILE, HISTORIES_DIR, NEURO_PI_FILE,
+    self, CheckRow, DatabaseRow, Evaluation, GainLeverRow, NeuroPiRow, CONSTANT_BOX_FILE,
+    DATABASE_FILE, EVALUATION_FILE, EXTRA_DIR, FIG13_CHECK_FILE, GAIN_LEVER_FILE, HISTORIES_DIR,
+    NEURO_PI_FILE,
 };
 
 /// A time history at the resonant speed: `t`, mid-span acceleration and each vehicle's `a_v`.
@@ -50,6 +51,10 @@ pub struct Inputs {
     pub check: Option<Vec<CheckRow>>,
     /// `results/gain_lever.csv`.
     pub gain_lever: Option<Vec<GainLeverRow>>,
+    /// `results/constant_box.csv`: every pair of the constant-PI box on every case.
+    pub constant_box: Option<Vec<NeuroPiRow>>,
+    /// `results/rl/README.md`: how the RL rows were trained (budgets, seeds, wall times).
+    pub rl_readme: Option<String>,
     /// `(label, history)` of the histories found.
     pub histories: Vec<(String, History)>,
     /// The history files not found (`histories/<file>`).
@@ -71,6 +76,8 @@ impl Inputs {
         let database = results::read_csv_optional(&results.join(DATABASE_FILE))?;
         let check = results::read_csv_optional(&results.join(FIG13_CHECK_FILE))?;
         let gain_lever = results::read_csv_optional(&results.join(GAIN_LEVER_FILE))?;
+        let constant_box = results::read_csv_optional(&results.join(CONSTANT_BOX_FILE))?;
+        let rl_readme = std::fs::read_to_string(results.join(EXTRA_DIR).join("README.md")).ok();
         let mut histories = Vec::new();
         let mut missing_histories = Vec::new();
         for (file, gains) in history_specs() {
@@ -105,6 +112,8 @@ impl Inputs {
             database,
             check,
             gain_lever,
+            constant_box,
+            rl_readme,
             histories,
             missing_histories,
             evaluations,

@@ -17,6 +17,7 @@
 pub mod figures;
 pub mod inputs;
 mod lever;
+pub mod ranking;
 pub mod sections;
 pub mod tables;
 #[cfg(test)]

@@ -10,9 +10,9 @@ use std::path::Path;
 use super::inputs::Inputs;
 use super::tables::{by_speed, value, InfeasibleSpeeds};
 use super::ReportSummary;
-use crate::benchmark::{a_rst_values, methods, num, same_a_rst, BenchmarkRow};
+use crate::benchmark::{methods, num};
 use crate::defaults::{A_RST, REFERENCE_GAINS};
-use crate::results::{Condition, DATABASE_FILE, EVALUATION_FILE, FIG13_CHECK_FILE, NEURO_PI_FILE};
+use crate::results::{Condition, DATABASE_FILE, EVALUATION_FILE, FIG13_CHECK_FILE};
 
 /// Append a line to a `String` (writing to a `String` cannot fail).
 macro_rules! md {
@@ -24,11 +24,13 @@ macro_rules! md {
 pub type Section = fn(&Inputs, &ReportSummary, &mut String);
 
 /// Every section, in report order.
-pub const SECTIONS: [Section; 7] = [
+pub const SECTIONS: [Section; 9] = [
     introduction,
     super::lever::section,
     figures,
-    benchmark,
+    super::ranking::goals,
+    super::ranking::benchmark,
+    super::ranking::rl_training,
     infeasibility,
     model_metrics,
     fig13_check,
@@ -117,14 +119,16 @@ fn introduction(inputs: &Inputs, _summary: &ReportSummary, s: &mut String) {
          vs speed and PI gains, neural models mapping (v, a_v,max, a_g,max) to (Kp, Ki), and the \
          neuro-PI benchmark in which each method picks gains per speed to hold the vehicle \
          acceleration under a preset a_rst. {}The benchmark compares {} methods ({}) on \
-         the training condition ({} speeds, smooth guideway) and the unseen condition ({} \
-         off-grid speeds and guideway seeds the database never used), for a_rst = {} m/s^2: \
-         {} simulation runs in all.",
+         the training condition ({} speeds, smooth guideway), the unseen condition ({} \
+         off-grid speeds, smooth guideway) and the irregular condition ({} speeds on the \
+         paper's irregular guideway with seeds the database never used), for a_rst = {} \
+         m/s^2: {} simulation runs in all.",
         database_sentence(inputs),
         methods.len(),
         methods.join(", "),
         speeds(inputs, Condition::Training).len(),
         speeds(inputs, Condition::Unseen).len(),
+        speeds(inputs, Condition::Irregular).len(),
         a_rst_list(),
         inputs.neuro.len()
     );
@@ -154,65 +158,6 @@ fn figures(inputs: &Inputs, summary: &ReportSummary, s: &mut String) {
             md!(s, "- {k}");
         }
         md!(s);
-    }
-}
-
-/// One benchmark table (a condition and an `a_rst`).
-fn benchmark_table(s: &mut String, rows: &[&BenchmarkRow]) {
-    md!(s, "| method | runs | meets a_rst | worst a_v,max/a_rst | mean a_v,max/a_rst | mean Ki | not ok |");
-    md!(s, "| --- | ---: | ---: | ---: | ---: | ---: | ---: |");
-    for b in rows {
-        md!(
-            s,
-            "| {} | {} | {}/{} ({:.0}%) | {} | {} | {} | {} |",
-            b.method,
-            b.n_runs,
-            b.n_met,
-            b.n_runs,
-            100.0 * b.share_met,
-            num(b.worst_ratio, 2),
-            num(b.mean_ratio, 2),
-            num(b.mean_ki, 2),
-            b.non_ok
-        );
-    }
-    md!(s);
-}
-
-/// The benchmark tables, per condition and `a_rst`.
-fn benchmark(inputs: &Inputs, summary: &ReportSummary, s: &mut String) {
-    md!(s, "## Benchmark");
-    md!(s);
-    md!(
-        s,
-        "Per method: runs (speeds), the share meeting a_rst (status ok and a_v,max <= a_rst), \
-         the worst and mean a_v,max/a_rst over the ok runs, the mean Ki (control effort) and \
-         the number of runs that were not ok (levitation lost, not converged); a run that was \
-         not ok never meets a_rst."
-    );
-    md!(s);
-    for condition in Condition::ALL {
-        for a_rst in a_rst_values(&inputs.neuro) {
-            let rows: Vec<&BenchmarkRow> = summary
-                .benchmark
-                .iter()
-                .filter(|b| b.condition == condition && same_a_rst(b.a_rst, a_rst))
-                .collect();
-            if rows.is_empty() && !A_RST.iter().any(|&a| same_a_rst(a, a_rst)) {
-                continue;
-            }
-            md!(s, "### {condition}, a_rst = {a_rst:.2} m/s²");
-            md!(s);
-            if rows.is_empty() {
-                md!(
-                    s,
-                    "No runs in {NEURO_PI_FILE} for this condition and a_rst."
-                );
-                md!(s);
-                continue;
-            }
-            benchmark_table(s, &rows);
-        }
     }
 }
 

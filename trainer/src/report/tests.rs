@@ -174,7 +174,7 @@ fn full_report_writes_markdown_figures_and_right_numbers() {
     assert_eq!((b.n_met, b.non_ok), (0, 0));
     assert!((b.worst_ratio.unwrap() - 2.0).abs() < 1e-9);
     assert!(
-        md.contains("| good | 4 | 2/4 (50%) | 1.50 | 0.83 | 2.50 | 1 |"),
+        md.contains("| good | 4 | 2/4 (50%) | 0% | 0.83 | 1.50 | — | — | — | — | — | 2.50 | 1 |"),
         "{md}"
     );
 
