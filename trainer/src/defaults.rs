@@ -33,3 +33,8 @@ pub const PSD_AV: f64 = 1.5e-7;
 pub const DATABASE_SEEDS: [u64; 1] = [1];
 /// Seed of the initial weights, the noise and the shuffling of every model.
 pub const TRAIN_SEED: u64 = 42;
+
+/// Car-body-acceleration weights q_a of the model-based reference (`control.law = lqr`,
+/// `control.lqr_body_weight`, docs/model.md 5.9) swept by the benchmark to trace the
+/// a_v,max-versus-energy frontier.
+pub const LQR_BODY_WEIGHTS: [f64; 5] = [1e3, 1e4, 1e5, 1e6, 1e7];

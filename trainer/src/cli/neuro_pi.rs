@@ -51,12 +51,27 @@ pub struct NeuroPiArgs {
     /// Av (m rad) of the irregular condition's PSD guideway; default the paper's printed value.
     #[arg(long, default_value_t = defaults::PSD_AV)]
     pub psd_av: f64,
+    /// Car-body-acceleration weights q_a of the model-based reference rows
+    /// (`control.law=lqr`, one method `lqr-qa<q_a>` each); empty for none.
+    #[arg(long = "lqr-weights", value_delimiter = ',', default_values_t = defaults::LQR_BODY_WEIGHTS)]
+    pub lqr_weights: Vec<f64>,
     /// More rows to put beside the methods (repeatable), e.g. an RL policy's table from
     /// `python -m maglev_gym.experiments evaluate`: columns method, a_rst, speed_kmh, kp, ki,
     /// a_v_max, a_g_max, status (and optionally condition, training by default). Every `<results>/rl/*.csv`
     /// is added too.
     #[arg(long = "extra")]
     pub extra: Vec<PathBuf>,
+}
+
+/// The model-based reference at car-body-acceleration weight `q_a`: `lqr-qa<q_a>`.
+pub fn lqr_method(q_a: f64) -> (String, Method<'static>) {
+    (
+        format!("lqr-qa{q_a:e}"),
+        Method::Configured(vec![
+            "control.law=lqr".into(),
+            format!("control.lqr_body_weight={q_a:e}"),
+        ]),
+    )
 }
 
 /// The training seed of a table named `<method>-seed<N>.csv` (one trained policy of several).
@@ -136,7 +151,8 @@ pub fn run(args: &NeuroPiArgs) -> Result<(), CliError> {
         gamma0: base.gamma0_inductance(),
     };
     let models = load_models(args)?;
-    let methods = methods(rule, kis, &baseline, &models);
+    let mut methods = methods(rule, kis, &baseline, &models);
+    methods.extend(args.lqr_weights.iter().map(|&w| lqr_method(w)));
     let start = Instant::now();
     let cases = cases(
         &base,

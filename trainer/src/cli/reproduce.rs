@@ -91,6 +91,7 @@ pub fn run(args: &ReproduceArgs) -> Result<(), CliError> {
         psd_speeds: defaults::PSD_SPEEDS.into(),
         psd_seeds: defaults::PSD_SEEDS.to_vec(),
         psd_av: defaults::PSD_AV,
+        lqr_weights: defaults::LQR_BODY_WEIGHTS.to_vec(),
         extra: Vec::new(),
     };
     super::neuro_pi::run(&np)?;
