@@ -37,6 +37,12 @@ pub struct OuterGains {
     pub kb: f64,
     /// Gap integral gain kI (V/(m s)) on int dh dt.
     pub ki_gap: f64,
+    /// Suspension-stroke gain ks (V/m) on y2 - y1 (`lqr` only).
+    pub ks: f64,
+    /// Car-body absolute-velocity gain kw (V s/m) on y2' (`lqr` only).
+    pub kw: f64,
+    /// Flux-error gain ke (V m/A) on e, in place of Kp (`lqr` only; no integral of e).
+    pub ke: f64,
 }
 
 /// The constants of the `ems` gain rule (`docs/model.md` 5.3).
@@ -87,6 +93,11 @@ impl Controller {
             ki: c.ki,
             outer: match c.law {
                 ControlLaw::Paper | ControlLaw::Ems => OuterGains::default(),
+                // A validated configuration has a solvable design (`Params::validate`); an
+                // unvalidated unsolvable one gets no feedback at all (the open coil), never NaN.
+                ControlLaw::Lqr => crate::lqr::design(p)
+                    .map(|d| d.outer_gains())
+                    .unwrap_or_default(),
                 ControlLaw::GapFeedback => OuterGains {
                     kg: c.kg,
                     kd: c.kd,
@@ -96,7 +107,7 @@ impl Controller {
             v_max: c.v_max,
             rule,
             bandwidth: 0.0,
-            track_wavelength: if c.law == ControlLaw::Ems {
+            track_wavelength: if matches!(c.law, ControlLaw::Ems | ControlLaw::Lqr) {
                 c.track_wavelength
             } else {
                 0.0
@@ -113,7 +124,8 @@ impl Controller {
             .then(|| 2.0 * std::f64::consts::PI * speed / self.track_wavelength)
     }
 
-    /// Set Kp, Ki and re-derive the `ems` outer gains from them (the other laws keep theirs).
+    /// Set Kp, Ki and re-derive the `ems` outer gains from them (the other laws keep theirs;
+    /// `lqr` records Kp, Ki but does not use them: its gains come from its weights).
     pub fn set_pi(&mut self, vehicle: &Vehicle, kp: f64, ki: f64) {
         self.kp = kp;
         self.ki = ki;
@@ -151,6 +163,7 @@ pub fn ems_gains(vehicle: &Vehicle, rule: &EmsRule, kp: f64, ki: f64) -> (OuterG
         ka: (a3 * big_gamma - v.r0 * v.h0 - kp) / c1,
         kb: rule.body_feedback * a0 * big_gamma / c1,
         ki_gap: a0 * big_gamma / c1,
+        ..OuterGains::default()
     };
     (gains, w)
 }

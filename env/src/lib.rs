@@ -25,6 +25,7 @@ pub mod comfort;
 pub mod control;
 pub mod guideway;
 pub mod irregularity;
+pub mod lqr;
 pub mod metrics;
 pub mod params;
 pub mod rl;

@@ -10,7 +10,7 @@
 
 use crate::control::{Controller, OuterGains};
 use crate::guideway::Contact;
-use crate::params::{Params, VehicleModel};
+use crate::params::{ControlLaw, Params, VehicleModel};
 
 /// A 3x3 matrix, row major.
 pub type Mat3 = [[f64; 3]; 3];
@@ -169,7 +169,30 @@ impl Vehicle {
     /// control law's terms, and the linear part R0 h0 of the pseudo-force R0 h e' moved to the
     /// left (`docs/model.md`, "Vehicle equations as implemented").
     pub fn matrices(&self, control: &Controller) -> (Mat3, Mat3, Mat3) {
-        self.matrices_with(control.kp, control.ki, &control.outer)
+        match control.law {
+            ControlLaw::Lqr => self.lqr_matrices(&control.outer),
+            _ => self.matrices_with(control.kp, control.ki, &control.outer),
+        }
+    }
+
+    /// The matrices of the `lqr` law V = kI int dh_f dt + kg dh_f + ks (y2 - y1) + kv y1' +
+    /// kw y2' + ke e (`docs/model.md` 5.9): its rate V' adds kv y1'' + kw y2'' to the e-row of
+    /// [m_v], kg y1' + ks (y2' - y1') + ke e' to [c_v] and kI y1 to [k_v] (the rail's part of
+    /// dh_f is in the pseudo-force, as for `ems`). Kp and Ki are not used.
+    fn lqr_matrices(&self, g: &OuterGains) -> (Mat3, Mat3, Mat3) {
+        let law = OuterGains {
+            kd: 0.0,
+            ka: 0.0,
+            kb: 0.0,
+            ..*g
+        };
+        let (mut m, mut c, k) = self.matrices_with(g.ke, 0.0, &law);
+        if self.model == VehicleModel::Maglev {
+            m[2][1] += g.kw;
+            c[2][0] -= g.ks;
+            c[2][1] += g.ks;
+        }
+        (m, c, k)
     }
 
     /// The matrices of the coil at its voltage limit: V' = 0, no control terms

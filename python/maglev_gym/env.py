@@ -130,7 +130,7 @@ class MaglevEnv(gym.Env[np.ndarray, np.ndarray]):
       within (0.3, 1.7) h0 up to 450 km/h (Ki >= 2.28; 250 km/h at Ki = 0.25); faster it can
       leave that band or lose levitation (``docs/model.md`` 5.7).
     * ``law``: ``None`` (the configuration's, ``ems`` in the ``resonance`` and ``tr06`` presets)
-      or a law name (``"ems"``, ``"paper"``, ``"gap-feedback"``).
+      or a law name (``"ems"``, ``"paper"``, ``"gap-feedback"``, ``"lqr"``).
     * ``a_rst``: prescribed car-body acceleration (m/s^2), default 0.10.
     * ``control_period``: simulated seconds per environment step, a multiple of dt (default 0.01).
     * ``action_mode``: ``"gains"`` (default) or ``"voltage"``; ``voltage_limit`` (V, default 5).

@@ -471,7 +471,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     t.add_argument("--seed", type=int, default=0)
     t.add_argument("--num-envs", type=int, default=None, help="default 8 (ppo, rllib-ppo: per env runner) / 4 (sac)")
     t.add_argument("--preset", default="resonance")
-    t.add_argument("--law", default=None, choices=["ems", "gap-feedback", "paper"])
+    t.add_argument("--law", default=None, choices=["ems", "gap-feedback", "paper", "lqr"])
     t.add_argument("--irregularity", default="none", choices=["none", "psd"])
     t.add_argument("--speed-min", type=float, default=100.0)
     t.add_argument("--speed-max", type=float, default=600.0)

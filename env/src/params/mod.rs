@@ -133,6 +133,11 @@ pub enum ControlLaw {
     /// from an accelerometer, car-body absolute velocity, and integral action on the gap), with
     /// the outer gains placed from (Kp, Ki) by the rule of `docs/model.md` 5.3.
     Ems,
+    /// A model-based reference: LQR full-state feedback on the linearised vehicle over a
+    /// rigid guideway with integral action on the gap (`docs/model.md` 5.9), on the same
+    /// signals as `ems` (gap to the filtered rail, absolute velocities, suspension stroke, flux
+    /// error). Its gains come from the `lqr_*` weights; Kp and Ki are not used.
+    Lqr,
 }
 
 impl ControlLaw {
@@ -142,6 +147,7 @@ impl ControlLaw {
             ControlLaw::Paper => "paper",
             ControlLaw::GapFeedback => "gap-feedback",
             ControlLaw::Ems => "ems",
+            ControlLaw::Lqr => "lqr",
         }
     }
 }
@@ -181,6 +187,14 @@ pub struct ControlParams {
     /// Coil amplifier voltage limit V_max (V): the commanded voltage is clipped to
     /// [-V_max, V_max], with anti-windup of every integrator (`docs/model.md` 5.6).
     pub v_max: f64,
+    /// `lqr` weight q_a on the car-body acceleration: the cost term q_a (a2 / (1 m/s^2))^2
+    /// beside (dV / (R0 i0))^2, so in (1 m/s^2 / R0 i0)^2 (`docs/model.md` 5.9); 0 leaves the
+    /// car body out of the cost. The frontier sweep of the benchmark moves this one.
+    pub lqr_body_weight: f64,
+    /// `lqr` weight q_h on the gap deviation: the cost term q_h (dh / h0)^2.
+    pub lqr_gap_weight: f64,
+    /// `lqr` weight q_I on the gap integral: the cost term q_I (int dh dt / (h0 * 1 s))^2.
+    pub lqr_integral_weight: f64,
 }
 
 /// Kind of guideway irregularity.
@@ -278,6 +292,9 @@ pub const SECTION_KEYS: &[(&str, &[&str])] = &[
             "body_feedback",
             "track_wavelength",
             "v_max",
+            "lqr_body_weight",
+            "lqr_gap_weight",
+            "lqr_integral_weight",
         ],
     ),
     (
@@ -334,6 +351,13 @@ fn default_solver() -> SolverParams {
 /// Transrapid's on-board network voltage), i.e. 22 times the nominal R0 i0 = 20 V of Table 2
 /// (`docs/model.md` 5.6).
 pub const DEFAULT_V_MAX: f64 = 440.0;
+
+/// Default `lqr` car-body acceleration weight q_a (`docs/model.md` 5.9).
+pub const DEFAULT_LQR_BODY_WEIGHT: f64 = 1.0e3;
+/// Default `lqr` gap weight q_h (`docs/model.md` 5.9).
+pub const DEFAULT_LQR_GAP_WEIGHT: f64 = 1.0e4;
+/// Default `lqr` gap-integral weight q_I (`docs/model.md` 5.9).
+pub const DEFAULT_LQR_INTEGRAL_WEIGHT: f64 = 1.0e4;
 
 /// Gap-feedback gains by the documented rule kg = 5 R0 gamma0, kd = (1.5 s) R0 gamma0
 /// (`docs/model.md`): for Tables 1-2 this gives kg = 1.0e4 V/m and kd = 3.0e3 V s/m.
@@ -400,6 +424,9 @@ impl Params {
                 body_feedback: 0.02,
                 track_wavelength: 20.0,
                 v_max: DEFAULT_V_MAX,
+                lqr_body_weight: DEFAULT_LQR_BODY_WEIGHT,
+                lqr_gap_weight: DEFAULT_LQR_GAP_WEIGHT,
+                lqr_integral_weight: DEFAULT_LQR_INTEGRAL_WEIGHT,
             },
             irregularity: default_irregularity(),
             solver: default_solver(),
@@ -452,6 +479,9 @@ impl Params {
                 // The 8 mm gap cannot absorb the wavelengths a rail filter leaves: off.
                 track_wavelength: 0.0,
                 v_max: DEFAULT_V_MAX,
+                lqr_body_weight: DEFAULT_LQR_BODY_WEIGHT,
+                lqr_gap_weight: DEFAULT_LQR_GAP_WEIGHT,
+                lqr_integral_weight: DEFAULT_LQR_INTEGRAL_WEIGHT,
             },
             irregularity: default_irregularity(),
             solver: default_solver(),

@@ -1,6 +1,6 @@
 //! Validation: [`Params::validate`] and the range rules it applies to each field.
 
-use super::{ConfigError, Params};
+use super::{ConfigError, ControlLaw, Params, VehicleModel};
 
 impl Params {
     /// Check every field; the first violation is returned with its field, value and range.
@@ -39,6 +39,9 @@ impl Params {
         range("control.body_feedback", c.body_feedback, 0.0, 10.0)?;
         range("control.v_max", c.v_max, 1e-3, 1e12)?;
         range("control.track_wavelength", c.track_wavelength, 0.0, 1e4)?;
+        range("control.lqr_body_weight", c.lqr_body_weight, 0.0, 1e12)?;
+        range("control.lqr_gap_weight", c.lqr_gap_weight, 1e-6, 1e12)?;
+        range("control.lqr_integral_weight", c.lqr_integral_weight, 1e-6, 1e12)?;
         let r = &self.irregularity;
         non_negative("irregularity.av", r.av)?;
         positive("irregularity.omega_r", r.omega_r)?;
@@ -60,6 +63,9 @@ impl Params {
         int_range("solver.max_iterations", s.max_iterations, 1, 1000)?;
         if let Some(t_end) = s.t_end {
             range("solver.t_end", t_end, 1e-9, 1e6)?;
+        }
+        if c.law == ControlLaw::Lqr && v.model == VehicleModel::Maglev {
+            crate::lqr::design(self)?;
         }
         let steps = self.t_end() / s.dt;
         if steps > 1e8 {

@@ -14,6 +14,9 @@ const OPEN_COIL: OuterGains = OuterGains {
     ka: 0.0,
     kb: 0.0,
     ki_gap: 0.0,
+    ks: 0.0,
+    kw: 0.0,
+    ke: 0.0,
 };
 
 impl Simulation {
