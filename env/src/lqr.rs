@@ -502,41 +502,159 @@ mod tests {
 }
 
 #[cfg(test)]
-mod explore {
+mod design_tests {
     use super::*;
     use crate::control::{stability, Controller};
     use crate::params::ControlLaw;
 
+    fn lqr(body: f64) -> Params {
+        let mut p = Params::resonance();
+        p.control.law = ControlLaw::Lqr;
+        p.control.lqr_body_weight = body;
+        p
+    }
+
+    /// The sweep of the car-body weight (the benchmark's frontier), the default included.
+    const SWEEP: [f64; 9] = [0.0, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10];
+
+    /// The Riccati residual on the real design model, relative, below 1e-9 over the sweep, in
+    /// the scaled coordinates the solver works in (measured 1e-16 to 2e-16: round-off) and in
+    /// physical units, where the entries of P span many decades (measured up to 6e-15).
     #[test]
-    #[ignore]
-    fn explore_weights() {
-        for gap in [1e5] {
-            for integral in [1e7] {
-                for body in [0.0, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9] {
-                    let mut p = Params::resonance();
-                    p.control.law = ControlLaw::Lqr;
-                    p.control.lqr_body_weight = body;
-                    p.control.lqr_gap_weight = gap;
-                    p.control.lqr_integral_weight = integral;
-                    let d = match design(&p) {
-                        Ok(d) => d,
-                        Err(e) => {
-                            println!("{gap} {integral} {body}: {e}");
-                            continue;
-                        }
-                    };
-                    let r = stability(&p, &Controller::new(&p));
-                    let dm = DesignModel::new(&Vehicle::new(&p), &Weights::of(&p));
-                    let k = DMatrix::from_row_slice(1, 6, &d.k);
-                    let h2 = dm.rail_to_body_h2(&k).unwrap_or(f64::NAN);
-                    let roots: Vec<String> = r.roots.iter().map(|z| format!("{:.1}{:+.1}i", z.re, z.im)).collect();
-                    println!(
-                        "q_h {gap:.0e} q_I {integral:.0e} q_a {body:.0e}: res {:.1e} h2 {h2:.4} lev {:.3} body {:.3} K {:?} roots {}",
-                        d.residual, r.levitation_damping, r.body_damping,
-                        d.k.iter().map(|x| format!("{x:.3e}")).collect::<Vec<_>>(), roots.join(" ")
-                    );
-                }
+    fn riccati_residual_on_the_design_model() {
+        for body in SWEEP {
+            let p = lqr(body);
+            let d = design(&p).unwrap();
+            assert!(d.residual < RESIDUAL_TOLERANCE, "q_a = {body}: {}", d.residual);
+            let m = DesignModel::new(&Vehicle::new(&p), &Weights::of(&p));
+            let (k, sol) = m.solve().unwrap();
+            // Back to physical units: P = D^-1 P_s D^-1.
+            let d_inv = DMatrix::from_diagonal(&DVector::from_iterator(
+                STATES,
+                m.scale.iter().map(|s| 1.0 / s),
+            ));
+            let p_phys = &d_inv * &sol.p * &d_inv;
+            let g = &m.b * m.r.clone().try_inverse().unwrap() * m.b.transpose();
+            let r = care_residual(&m.a, &g, &m.q, &p_phys);
+            assert!(r < 1e-9, "q_a = {body}: physical residual {r}");
+            // K = R^-1 B^T P in physical units, as returned.
+            let k2 = m.r.clone().try_inverse().unwrap() * m.b.transpose() * &p_phys;
+            assert!((&k - &k2).norm() <= 1e-9 * k.norm(), "{k} vs {k2}");
+            eprintln!("q_a = {body:e}: residual {:.1e} (scaled), {r:.1e} (physical)", d.residual);
+        }
+    }
+
+    /// The closed loop of the design model, A - B K, and the stability report of the full
+    /// linearised vehicle (the stepper's e-row matrices, `control::stability`) have the same
+    /// six roots (two independent constructions of one linear system: the design model in
+    /// first-order form, and the law mapped onto the velocity form of section 4), all in the
+    /// left half plane, none at zero, the levitation modes damped at least 0.2. Roots are
+    /// compared within 1e-6 of their modulus (eigenvalues of two differently conditioned
+    /// matrices; measured about 1e-10).
+    #[test]
+    fn closed_loop_is_stable_and_matches_the_stepper_matrices() {
+        for body in SWEEP {
+            let p = lqr(body);
+            let c = Controller::new(&p);
+            let r = stability(&p, &c);
+            assert!(!r.structural_zero_root && r.stable, "q_a = {body}: {:?}", r.roots);
+            assert!(r.roots.iter().all(|z| z.re.hypot(z.im) > 1e-3), "zero root");
+            assert!(r.levitation_damping >= 0.2, "q_a = {body}: {}", r.levitation_damping);
+            let m = DesignModel::new(&Vehicle::new(&p), &Weights::of(&p));
+            let k = DMatrix::from_row_slice(1, STATES, &design(&p).unwrap().k);
+            let mut mine: Vec<_> = m.closed_loop(&k).complex_eigenvalues().iter().copied().collect();
+            assert!(mine.iter().all(|z| z.re < 0.0));
+            for z in &r.roots {
+                let (j, dist) = mine
+                    .iter()
+                    .enumerate()
+                    .map(|(j, w)| (j, (w.re - z.re).hypot(w.im - z.im)))
+                    .min_by(|a, b| a.1.total_cmp(&b.1))
+                    .unwrap();
+                assert!(
+                    dist <= 1e-6 * z.re.hypot(z.im),
+                    "q_a = {body}: stepper root {z:?}, design roots {mine:?}"
+                );
+                mine.remove(j);
             }
         }
+    }
+
+    /// The frontier: a larger car-body weight gives a smaller H2 norm from the rail rate (white
+    /// noise) to the car-body acceleration of the design model, strictly at every step of the
+    /// sweep, computed from the controllability Gramian (a Lyapunov equation, independent of the
+    /// Riccati solver). LQR theory makes it non-increasing (the optimal state feedback is
+    /// optimal for any disturbance input), so a failure means a wrong Q (e.g. the cross terms
+    /// of C_a^T C_a lost), gain or solver. Also: the Gramian's Lyapunov residual, and the sweep
+    /// more than halves the norm.
+    #[test]
+    fn body_weight_lowers_the_rail_to_body_response() {
+        let mut previous = f64::INFINITY;
+        let mut first = None;
+        for body in SWEEP {
+            let p = lqr(body);
+            let m = DesignModel::new(&Vehicle::new(&p), &Weights::of(&p));
+            let k = DMatrix::from_row_slice(1, STATES, &design(&p).unwrap().k);
+            let h2 = m.rail_to_body_h2(&k).unwrap();
+            let acl = m.closed_loop(&k);
+            let ee = &m.rail * m.rail.transpose();
+            let x = lyapunov(&acl.transpose(), &ee).unwrap();
+            let res = &acl * &x + &x * acl.transpose() + &ee;
+            assert!(res.norm() < 1e-9 * (&acl * &x).norm(), "Gramian residual {}", res.norm());
+            eprintln!("q_a = {body:e}: H2 rail rate -> a2 {h2:.4}");
+            assert!(h2 < previous, "q_a = {body}: {h2} >= {previous}");
+            previous = h2;
+            first.get_or_insert(h2);
+        }
+        assert!(previous < 0.5 * first.unwrap(), "{previous} vs {first:?}");
+    }
+
+    /// `set_pi` leaves the LQR gains alone; Kp and Ki do not enter the law's matrices.
+    #[test]
+    fn pi_gains_do_not_move_the_lqr_law() {
+        let p = lqr(1e5);
+        let vehicle = Vehicle::new(&p);
+        let mut c = Controller::new(&p);
+        let (outer, matrices) = (c.outer, vehicle.matrices(&c));
+        c.set_pi(&vehicle, 3.0, 9.0);
+        assert_eq!((c.kp, c.ki), (3.0, 9.0));
+        assert_eq!(c.outer, outer);
+        assert_eq!(vehicle.matrices(&c), matrices);
+        assert_eq!(outer.kd, 0.0);
+        assert_eq!(outer.ka, 0.0);
+        assert!(outer.ki_gap > 0.0 && outer.kg > 0.0, "{outer:?}");
+    }
+
+    /// Each new field is validated with its name, value and range; the weights that leave the
+    /// integrator out (no stabilising solution with integral action) are refused at the
+    /// boundary.
+    #[test]
+    fn weights_are_validated() {
+        for (field, bad) in [
+            ("control.lqr_body_weight", -1.0),
+            ("control.lqr_body_weight", f64::NAN),
+            ("control.lqr_gap_weight", 0.0),
+            ("control.lqr_integral_weight", 0.0),
+            ("control.lqr_integral_weight", 1e13),
+        ] {
+            let mut p = lqr(1e5);
+            match field {
+                "control.lqr_body_weight" => p.control.lqr_body_weight = bad,
+                "control.lqr_gap_weight" => p.control.lqr_gap_weight = bad,
+                _ => p.control.lqr_integral_weight = bad,
+            }
+            let e = p.validate().unwrap_err();
+            assert_eq!(e.field, field, "{e}");
+            assert!(e.to_string().contains("a finite number in ["), "{e}");
+        }
+        let e = Params::load("resonance", None, &["control.lqr_weight=1".into()]).unwrap_err();
+        assert!(e.to_string().contains("lqr_weight"), "{e}");
+        let p = Params::load(
+            "resonance",
+            None,
+            &["control.law=lqr".into(), "control.lqr_body_weight=1e6".into()],
+        )
+        .unwrap();
+        assert_eq!((p.control.law, p.control.lqr_body_weight), (ControlLaw::Lqr, 1e6));
     }
 }

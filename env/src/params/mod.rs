@@ -353,11 +353,11 @@ fn default_solver() -> SolverParams {
 pub const DEFAULT_V_MAX: f64 = 440.0;
 
 /// Default `lqr` car-body acceleration weight q_a (`docs/model.md` 5.9).
-pub const DEFAULT_LQR_BODY_WEIGHT: f64 = 1.0e3;
+pub const DEFAULT_LQR_BODY_WEIGHT: f64 = 1.0e5;
 /// Default `lqr` gap weight q_h (`docs/model.md` 5.9).
-pub const DEFAULT_LQR_GAP_WEIGHT: f64 = 1.0e4;
+pub const DEFAULT_LQR_GAP_WEIGHT: f64 = 1.0e6;
 /// Default `lqr` gap-integral weight q_I (`docs/model.md` 5.9).
-pub const DEFAULT_LQR_INTEGRAL_WEIGHT: f64 = 1.0e4;
+pub const DEFAULT_LQR_INTEGRAL_WEIGHT: f64 = 1.0e8;
 
 /// Gap-feedback gains by the documented rule kg = 5 R0 gamma0, kd = (1.5 s) R0 gamma0
 /// (`docs/model.md`): for Tables 1-2 this gives kg = 1.0e4 V/m and kd = 3.0e3 V s/m.
