@@ -44,9 +44,9 @@ fn lqr_keeps_the_gap_band_smooth_and_psd() {
 /// Integral action: one vehicle, off the span after 0.3 s, gets a constant 10 V voltage
 /// disturbance at t = 0.5 s (`set_voltage_correction`); 3.5 s later the gap is back at h0
 /// within 1e-3 h0 (the slowest closed-loop roots are the car body's, -0.8 1/s, and the
-XX
-/// measured 2e-5 h0), while at the peak of the transient the disturbance moved the gap by
-/// more than 1e-3 h0 (so the check can fail).
+/// integrator's, -10 1/s; measured 1.5e-5 h0), while at the peak of the transient the
+/// disturbance moved the gap by more than 1e-3 h0 (measured 2.4e-3 h0), so the check can fail:
+/// without integral action the gap would stay off by about that much.
 #[test]
 fn lqr_gap_returns_to_h0() {
     let mut p = lqr();
