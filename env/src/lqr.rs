@@ -94,7 +94,12 @@ pub struct CareSolution {
 }
 
 /// The relative residual of P in the CARE A^T P + P A - P G P + Q = 0 (G = B R^-1 B^T).
-pub fn care_residual(a: &DMatrix<f64>, g: &DMatrix<f64>, q: &DMatrix<f64>, p: &DMatrix<f64>) -> f64 {
+pub fn care_residual(
+    a: &DMatrix<f64>,
+    g: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    p: &DMatrix<f64>,
+) -> f64 {
     let (atp, pa, pgp) = (a.transpose() * p, p * a, p * g * p);
     let res = &atp + &pa - &pgp + q;
     let scale = atp.norm() + pa.norm() + pgp.norm() + q.norm();
@@ -445,9 +450,19 @@ mod tests {
     /// and the refinement are accurate to round-off on a 1 x 1 problem.
     #[test]
     fn care_scalar_closed_form() {
-        for (a, b, q, r) in [(-1.0, 1.0, 1.0, 1.0), (3.0, 0.5, 2.0, 0.1), (0.0, 2.0, 5.0, 3.0)] {
-            let s = care(&m(1, 1, &[a]), &m(1, 1, &[b]), &m(1, 1, &[q]), &m(1, 1, &[r]), 1e-12)
-                .unwrap();
+        for (a, b, q, r) in [
+            (-1.0, 1.0, 1.0, 1.0),
+            (3.0, 0.5, 2.0, 0.1),
+            (0.0, 2.0, 5.0, 3.0),
+        ] {
+            let s = care(
+                &m(1, 1, &[a]),
+                &m(1, 1, &[b]),
+                &m(1, 1, &[q]),
+                &m(1, 1, &[r]),
+                1e-12,
+            )
+            .unwrap();
             let exact = r * (a + (a * a + b * b * q / r).sqrt()) / (b * b);
             assert!(
                 (s.p[(0, 0)] / exact - 1.0).abs() < 1e-12,
@@ -490,8 +505,11 @@ mod tests {
     /// a non-symmetric stable A.
     #[test]
     fn lyapunov_solves() {
-        let x = lyapunov(&(-DMatrix::<f64>::identity(3, 3)), &(DMatrix::identity(3, 3) * 2.0))
-            .unwrap();
+        let x = lyapunov(
+            &(-DMatrix::<f64>::identity(3, 3)),
+            &(DMatrix::identity(3, 3) * 2.0),
+        )
+        .unwrap();
         assert!((&x - DMatrix::<f64>::identity(3, 3)).norm() < 1e-14);
         let a = m(3, 3, &[-1.0, 2.0, 0.0, -3.0, -0.5, 1.0, 0.0, 0.2, -4.0]);
         let q = m(3, 3, &[2.0, 0.3, 0.0, 0.3, 1.0, 0.1, 0.0, 0.1, 0.5]);
@@ -525,7 +543,11 @@ mod design_tests {
         for body in SWEEP {
             let p = lqr(body);
             let d = design(&p).unwrap();
-            assert!(d.residual < RESIDUAL_TOLERANCE, "q_a = {body}: {}", d.residual);
+            assert!(
+                d.residual < RESIDUAL_TOLERANCE,
+                "q_a = {body}: {}",
+                d.residual
+            );
             let m = DesignModel::new(&Vehicle::new(&p), &Weights::of(&p));
             let (k, sol) = m.solve().unwrap();
             // Back to physical units: P = D^-1 P_s D^-1.
@@ -540,7 +562,10 @@ mod design_tests {
             // K = R^-1 B^T P in physical units, as returned.
             let k2 = m.r.clone().try_inverse().unwrap() * m.b.transpose() * &p_phys;
             assert!((&k - &k2).norm() <= 1e-9 * k.norm(), "{k} vs {k2}");
-            eprintln!("q_a = {body:e}: residual {:.1e} (scaled), {r:.1e} (physical)", d.residual);
+            eprintln!(
+                "q_a = {body:e}: residual {:.1e} (scaled), {r:.1e} (physical)",
+                d.residual
+            );
         }
     }
 
@@ -557,12 +582,25 @@ mod design_tests {
             let p = lqr(body);
             let c = Controller::new(&p);
             let r = stability(&p, &c);
-            assert!(!r.structural_zero_root && r.stable, "q_a = {body}: {:?}", r.roots);
+            assert!(
+                !r.structural_zero_root && r.stable,
+                "q_a = {body}: {:?}",
+                r.roots
+            );
             assert!(r.roots.iter().all(|z| z.re.hypot(z.im) > 1e-3), "zero root");
-            assert!(r.levitation_damping >= 0.2, "q_a = {body}: {}", r.levitation_damping);
+            assert!(
+                r.levitation_damping >= 0.2,
+                "q_a = {body}: {}",
+                r.levitation_damping
+            );
             let m = DesignModel::new(&Vehicle::new(&p), &Weights::of(&p));
             let k = DMatrix::from_row_slice(1, STATES, &design(&p).unwrap().k);
-            let mut mine: Vec<_> = m.closed_loop(&k).complex_eigenvalues().iter().copied().collect();
+            let mut mine: Vec<_> = m
+                .closed_loop(&k)
+                .complex_eigenvalues()
+                .iter()
+                .copied()
+                .collect();
             assert!(mine.iter().all(|z| z.re < 0.0));
             for z in &r.roots {
                 let (j, dist) = mine
@@ -600,7 +638,11 @@ mod design_tests {
             let ee = &m.rail * m.rail.transpose();
             let x = lyapunov(&acl.transpose(), &ee).unwrap();
             let res = &acl * &x + &x * acl.transpose() + &ee;
-            assert!(res.norm() < 1e-9 * (&acl * &x).norm(), "Gramian residual {}", res.norm());
+            assert!(
+                res.norm() < 1e-9 * (&acl * &x).norm(),
+                "Gramian residual {}",
+                res.norm()
+            );
             eprintln!("q_a = {body:e}: H2 rail rate -> a2 {h2:.4}");
             assert!(h2 < previous, "q_a = {body}: {h2} >= {previous}");
             previous = h2;
@@ -652,9 +694,15 @@ mod design_tests {
         let p = Params::load(
             "resonance",
             None,
-            &["control.law=lqr".into(), "control.lqr_body_weight=1e6".into()],
+            &[
+                "control.law=lqr".into(),
+                "control.lqr_body_weight=1e6".into(),
+            ],
         )
         .unwrap();
-        assert_eq!((p.control.law, p.control.lqr_body_weight), (ControlLaw::Lqr, 1e6));
+        assert_eq!(
+            (p.control.law, p.control.lqr_body_weight),
+            (ControlLaw::Lqr, 1e6)
+        );
     }
 }

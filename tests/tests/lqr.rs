@@ -34,7 +34,12 @@ fn lqr_keeps_the_gap_band_smooth_and_psd() {
                 s.v_max_used.unwrap(),
                 s.saturated_fraction
             );
-            assert_eq!(s.status, Status::Ok, "{kmh} km/h, {seed:?}: {:?}", s.failure);
+            assert_eq!(
+                s.status,
+                Status::Ok,
+                "{kmh} km/h, {seed:?}: {:?}",
+                s.failure
+            );
             assert!(lo > 0.3 && hi < 1.7, "{kmh} km/h, {seed:?}: {lo}..{hi}");
             assert!(s.a_v_max.is_finite() && s.a_v_max > 0.0);
         }
@@ -95,7 +100,10 @@ fn lqr_respects_the_amplifier_limit() {
         }
     }
     let s = sim.summary();
-    eprintln!("saturated {:.4}, status {:?}", s.saturated_fraction, s.status);
+    eprintln!(
+        "saturated {:.4}, status {:?}",
+        s.saturated_fraction, s.status
+    );
     assert!(peak <= 120.0 + 1e-9, "{peak}");
     assert!(entered && left, "the limit must be reached and released");
     assert!(s.saturated_fraction > 0.0 && s.saturated_fraction < 0.5);

@@ -41,7 +41,12 @@ impl Params {
         range("control.track_wavelength", c.track_wavelength, 0.0, 1e4)?;
         range("control.lqr_body_weight", c.lqr_body_weight, 0.0, 1e12)?;
         range("control.lqr_gap_weight", c.lqr_gap_weight, 1e-6, 1e12)?;
-        range("control.lqr_integral_weight", c.lqr_integral_weight, 1e-6, 1e12)?;
+        range(
+            "control.lqr_integral_weight",
+            c.lqr_integral_weight,
+            1e-6,
+            1e12,
+        )?;
         let r = &self.irregularity;
         non_negative("irregularity.av", r.av)?;
         positive("irregularity.omega_r", r.omega_r)?;

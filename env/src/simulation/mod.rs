@@ -54,6 +54,9 @@ pub struct Model {
     pub spacing: f64,
     /// Number of steps of a full run.
     pub steps: usize,
+    /// The configured controller (its gains derived once per model: the `lqr` design solves a
+    /// Riccati equation); every (re)start of a simulation begins with it.
+    pub controller: Controller,
 }
 
 impl Model {
@@ -83,6 +86,7 @@ impl Model {
             count: params.train.count,
             spacing: params.train.spacing,
             steps: params.steps(),
+            controller: Controller::new(params),
         })
     }
 
@@ -164,7 +168,7 @@ impl Simulation {
         let modes = model.guideway.modes();
         let n = model.count;
         let mut sim = Simulation {
-            controller: Controller::new(&model.params),
+            controller: model.controller,
             law: LawMatrices::default(),
             // Validated masses and Gamma0 > 0 make the open-coil matrices regular.
             law_sat: LawMatrices::new(&model.newmark, model.vehicle.saturated_matrices())
@@ -194,7 +198,7 @@ impl Simulation {
         }
         self.state.reset();
         self.observer.reset();
-        self.controller = Controller::new(&model.params);
+        self.controller = model.controller;
         let (g, nm) = (&model.guideway, model.newmark);
         self.beam_k_eq_inv.clear();
         self.beam_k_eq_inv.extend(
