@@ -39,6 +39,13 @@ pub fn run(args: &StabilityArgs) -> Result<(), CliError> {
          kb = {:.1} V/m, kI = {:.1} V/(m s); levitation bandwidth {:.2} rad/s",
         g.kg, g.kd, g.kv, g.ka, g.kb, g.ki_gap, report.bandwidth
     );
+    if report.law == maglev_env::ControlLaw::Lqr {
+        println!(
+            "lqr gains (docs/model.md 5.9): ks = {:.1} V/m on y2 - y1, kw = {:.1} V s/m on y2', \
+             ke = {:.3} V m/A on e (Kp, Ki unused)",
+            g.ks, g.kw, g.ke
+        );
+    }
     println!(
         "\n| # | Re (1/s) | Im (rad/s) | damping | f (Hz) | note |\n|---|---|---|---|---|---|"
     );
