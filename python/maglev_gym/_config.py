@@ -12,6 +12,8 @@ import numpy as np
 from . import _core
 
 SpeedArg = Union[None, float, int, Tuple[float, float], Sequence[float]]
+#: An a_rst option (m/s^2): a number, or a ``(low, high)`` range sampled per episode.
+ARstArg = Union[float, int, Tuple[float, float], Sequence[float]]
 
 #: Every option of the environment with its default (``maglev_env::rl::EnvOptions``).
 OPTIONS: Dict[str, Any] = dict(_core.OPTIONS)
@@ -56,23 +58,42 @@ def stats_info(stats: np.ndarray) -> dict:
     return info
 
 
+def _reset_number(name: str, value: Any) -> float:
+    """A reset option's number, or ValueError naming the option (the range is checked in
+    Rust)."""
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"reset option {name} = {value!r}: expected a number") from None
+
+
 def draw_episode(
     rng: np.random.Generator,
     speed_range: Tuple[float, float],
     psd: bool,
     speed_option: Optional[float] = None,
-) -> Tuple[float, int]:
-    """The speed (km/h) and PSD seed of a new episode, drawn from ``rng`` in a fixed order:
-    the speed (only for a range, and only when not given), then the seed (only with PSD)."""
+    a_rst_range: Tuple[float, float] = (0.1, 0.1),
+    a_rst_option: Optional[float] = None,
+) -> Tuple[float, int, float]:
+    """The speed (km/h), PSD seed and a_rst (m/s^2) of a new episode, drawn from ``rng`` in a
+    fixed order: the speed (only for a range, and only when not given), then a_rst (likewise),
+    then the seed (only with PSD). A fixed speed and a fixed a_rst draw nothing."""
     lo, hi = speed_range
     if speed_option is not None:
-        speed = float(speed_option)
+        speed = _reset_number("speed_kmh", speed_option)
     elif hi > lo:
         speed = float(rng.uniform(lo, hi))
     else:
         speed = lo
+    a_lo, a_hi = a_rst_range
+    if a_rst_option is not None:
+        a_rst = _reset_number("a_rst", a_rst_option)
+    elif a_hi > a_lo:
+        a_rst = float(rng.uniform(a_lo, a_hi))
+    else:
+        a_rst = a_lo
     seed = int(rng.integers(0, 2**63 - 1)) if psd else 0
-    return speed, seed
+    return speed, seed, a_rst
 
 
 def as_actions(actions: Any, shape: Tuple[int, ...]) -> np.ndarray:

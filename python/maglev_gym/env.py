@@ -9,7 +9,7 @@ import numpy as np
 from gymnasium import spaces
 
 from . import _core
-from ._config import SpeedArg, as_actions, draw_episode, pick_options, stats_info
+from ._config import ARstArg, SpeedArg, as_actions, draw_episode, pick_options, stats_info
 from .render import render_side_view
 
 __all__ = ["MaglevEnv"]
@@ -55,7 +55,7 @@ class MaglevEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Observation Space
 
-    ``Box(low, high, (4 + 4 N,), float32)`` (52 values for 12 vehicles). Every value is scaled to
+    ``Box(low, high, (5 + 4 N,), float32)`` (53 values for 12 vehicles). Every value is scaled to
     order one and clipped to its bounds; non-finite values (only possible at the failing step
     of a lost levitation) are reported as 0.
 
@@ -65,13 +65,16 @@ class MaglevEnv(gym.Env[np.ndarray, np.ndarray]):
     | 1 | lead vehicle position | x_1 / (v t_end) | 0 | 1 | m |
     | 2 | mid-span deflection u_d(L/2) (down +) | u / (p0 L^3 / 48 EI) | -20 | 20 | m |
     | 3 | mid-span guideway acceleration | a / (1 m/s^2) | -20 | 20 | m/s^2 |
-    | 4 + 4k | gap deviation of vehicle k | (h_k - h0) / h0 | -1 | 1 | m |
-    | 5 + 4k | car-body acceleration of vehicle k (down +) | a_v / a_rst | -20 | 20 | m/s^2 |
-    | 6 + 4k | flux error e_k = gamma0 - i/h | e / gamma0 | -2 | 2 | A/m |
-    | 7 + 4k | vehicle k on the span | 0 or 1 | 0 | 1 | - |
+    | 4 | prescribed car-body acceleration a_rst of the episode | a_rst / 0.2 m/s^2 | 0 | 10 | m/s^2 |
+    | 5 + 4k | gap deviation of vehicle k | (h_k - h0) / h0 | -1 | 1 | m |
+    | 6 + 4k | car-body acceleration of vehicle k (down +) | a_v / a_rst | -20 | 20 | m/s^2 |
+    | 7 + 4k | flux error e_k = gamma0 - i/h | e / gamma0 | -2 | 2 | A/m |
+    | 8 + 4k | vehicle k on the span | 0 or 1 | 0 | 1 | - |
 
     Vehicle k = 0 enters the span first. For vehicle models without a gap (``biggs``), the gap
-    and flux channels are 0.
+    and flux channels are 0. Channel 4 is constant over an episode: with an ``a_rst`` range one
+    policy serves every a_rst of the range (a_rst is accepted in [0.001, 2] m/s^2, so the
+    channel never clips).
 
     ## Rewards
 
@@ -85,16 +88,22 @@ class MaglevEnv(gym.Env[np.ndarray, np.ndarray]):
     When levitation is lost (or the solver does not converge) the reward of that step is
     ``-(loss_penalty + cost_cap * remaining_steps)``, so that failing is always worse than any
     completed passage. Defaults: w_acc = 1, w_exceed = 1, w_effort = 0.1, cost_cap = 10,
-    loss_penalty = 100, a_rst = 0.10 m/s^2.
+    loss_penalty = 100, a_rst = 0.10 m/s^2 (the episode's a_rst, channel 4).
 
     ## Starting State
 
     All vehicles at static equilibrium on the undeflected guideway, the lead vehicle at the
     span entrance (x = 0), gains as configured (Ki = 2.28, Kp = 0.24 for ``resonance``). The speed
     is fixed, or drawn uniformly per episode from ``speed_kmh = (low, high)`` with the
-    environment's ``np_random``; with ``irregularity="psd"`` a fresh irregularity profile
-    (Eq. 26 of the paper) is generated per episode from a seed drawn from ``np_random``.
-    ``reset(options={"speed_kmh": v})`` forces the speed of that episode.
+    environment's ``np_random``; so is a_rst from ``a_rst = (low, high)``; with
+    ``irregularity="psd"`` a fresh irregularity profile (Eq. 26 of the paper) is generated per
+    episode from a seed drawn from ``np_random`` (draw order: speed, a_rst, seed; a fixed value
+    draws nothing). ``reset(options={"speed_kmh": v, "a_rst": a})`` forces the speed and/or the
+    a_rst of that episode (any a_rst in [0.001, 2] m/s^2, inside the range or not). Without
+    ``irregularity="psd"`` the episodes run on the configuration's irregularity: e.g.
+    ``config={"irregularity.kind": "psd", "irregularity.seed": 1001}`` is the fixed PSD
+    guideway of ``maglev_gym.simulate`` with those overrides (and of
+    ``trainer simulate --set irregularity.kind=psd --set irregularity.seed=1001``).
 
     ## Episode End
 
@@ -103,7 +112,7 @@ class MaglevEnv(gym.Env[np.ndarray, np.ndarray]):
     the environment itself. ``info`` carries the statistics ``maglev_gym.STAT_NAMES``:
     ``status`` ("ok", "levitation_lost", "not_converged"), ``a_v_max`` and ``a_g_max`` so far
     (m/s^2; the core's summary), the gains in use ``ki``, ``kp``, ``zeta``, the simulated
-    ``time`` (s), ``speed_kmh``, the environment ``steps``, and the reward terms of the last
+    ``time`` (s), ``speed_kmh``, ``a_rst`` (m/s^2), the environment ``steps``, and the reward terms of the last
     step: ``cost`` and its terms ``cost_acceleration`` (w_acc r^2), ``cost_exceedance``
     (w_exceed max(0, r - 1)), ``cost_effort`` (w_effort E_t), and ``failure_penalty``.
 
@@ -131,7 +140,8 @@ class MaglevEnv(gym.Env[np.ndarray, np.ndarray]):
       leave that band or lose levitation (``docs/model.md`` 5.7).
     * ``law``: ``None`` (the configuration's, ``ems`` in the ``resonance`` and ``tr06`` presets)
       or a law name (``"ems"``, ``"paper"``, ``"gap-feedback"``).
-    * ``a_rst``: prescribed car-body acceleration (m/s^2), default 0.10.
+    * ``a_rst``: prescribed car-body acceleration (m/s^2), default 0.10, or a ``(low, high)``
+      range sampled uniformly per episode; each value in [0.001, 2] m/s^2.
     * ``control_period``: simulated seconds per environment step, a multiple of dt (default 0.01).
     * ``action_mode``: ``"gains"`` (default) or ``"voltage"``; ``voltage_limit`` (V, default 5).
     * ``w_acc``, ``w_exceed``, ``w_effort``, ``cost_cap``, ``loss_penalty``: reward weights.
@@ -151,7 +161,7 @@ class MaglevEnv(gym.Env[np.ndarray, np.ndarray]):
         speed_kmh: SpeedArg = None,
         irregularity: Optional[str] = "none",
         law: Optional[str] = None,
-        a_rst: float = 0.10,
+        a_rst: ARstArg = 0.10,
         control_period: float = 0.01,
         action_mode: str = "gains",
         voltage_limit: float = 5.0,
@@ -177,6 +187,7 @@ class MaglevEnv(gym.Env[np.ndarray, np.ndarray]):
         self._obs = core.obs[0]
         self._stats = core.stats[0]
         self._speed_range: Tuple[float, float] = tuple(spec["speed_range"])
+        self._a_rst_range: Tuple[float, float] = tuple(spec["a_rst_range"])
         self.metadata = dict(self.metadata, render_fps=round(1.0 / (spec["substeps"] * spec["dt"])))
 
     # ------------------------------------------------------------------ properties
@@ -200,21 +211,27 @@ class MaglevEnv(gym.Env[np.ndarray, np.ndarray]):
         if isinstance(seed, np.integer):
             seed = int(seed)
         super().reset(seed=seed)
-        speed_option = None
+        speed_option = a_rst_option = None
         if options is not None and not isinstance(options, dict):
             raise ValueError(
                 f"reset options {options!r}: a dict such as {{'speed_kmh': 300.0}} or None"
             )
         if options:
-            unknown = set(options) - {"speed_kmh"}
+            unknown = set(options) - {"speed_kmh", "a_rst"}
             if unknown:
                 names = sorted(map(repr, unknown))
-                raise ValueError(f"reset options {names}: only 'speed_kmh' is known")
+                raise ValueError(f"reset options {names}: only 'speed_kmh' and 'a_rst' are known")
             speed_option = options.get("speed_kmh")
-        speed, psd_seed = draw_episode(
-            self.np_random, self._speed_range, self._spec["psd"], speed_option
+            a_rst_option = options.get("a_rst")
+        speed, psd_seed, a_rst = draw_episode(
+            self.np_random,
+            self._speed_range,
+            self._spec["psd"],
+            speed_option,
+            self._a_rst_range,
+            a_rst_option,
         )
-        self._core.reset1(speed, psd_seed)
+        self._core.reset1(speed, psd_seed, a_rst)
         return self._obs.copy(), stats_info(self._stats)
 
     def step(self, action: np.ndarray) -> Tuple[np.ndarray, SupportsFloat, bool, bool, dict]:

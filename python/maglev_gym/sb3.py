@@ -61,10 +61,16 @@ class MaglevSB3VecEnv(VecEnv):
         seeds = list(self._seeds)
         options = None
         if any(self._options):
-            unknown = {k for o in self._options for k in o} - {"speed_kmh"}
+            unknown = {k for o in self._options for k in o} - {"speed_kmh", "a_rst"}
             if unknown:
-                raise ValueError(f"reset options {sorted(unknown)}: only 'speed_kmh' is known")
-            options = {"speed_kmh": [o.get("speed_kmh") for o in self._options]}
+                raise ValueError(
+                    f"reset options {sorted(unknown)}: only 'speed_kmh' and 'a_rst' are known"
+                )
+            options = {
+                k: [o.get(k) for o in self._options]
+                for k in ("speed_kmh", "a_rst")
+                if any(k in o for o in self._options)
+            }
         if all(s is None for s in seeds):
             obs, infos = self.venv.reset(options=options)
         else:

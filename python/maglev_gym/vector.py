@@ -28,9 +28,10 @@ class MaglevVectorEnv(VectorEnv):
     itself). ``reset(seed=s)`` seeds sub-environment i with ``s + i`` (or with ``seed[i]`` for a
     list), exactly as a :class:`~gymnasium.vector.SyncVectorEnv` of ``MaglevEnv`` does, so that
     sub-environment i reproduces the single environment reset with the same seed, bit for bit.
-    Each sub-environment draws its own speed (for a speed range) and irregularity seed from its
-    own generator. ``reset(options=...)`` accepts ``"reset_mask"`` (bool array) and
-    ``"speed_kmh"`` (a speed or one per sub-environment).
+    Each sub-environment draws its own speed (for a speed range), a_rst (for an a_rst range) and
+    irregularity seed from its own generator. ``reset(options=...)`` accepts ``"reset_mask"``
+    (bool array), ``"speed_kmh"`` (a speed or one per sub-environment) and ``"a_rst"`` (an
+    a_rst or one per sub-environment, m/s^2).
 
     ``infos`` hold numpy arrays (with the ``_key`` masks), one key per statistic
     (``maglev_gym.STAT_NAMES``, as the single environment's ``info``). Observations are written
@@ -96,11 +97,13 @@ class MaglevVectorEnv(VectorEnv):
         self._truncated = np.zeros(n, dtype=np.bool_)
         self._speeds = np.zeros(n, dtype=np.float64)
         self._seeds = np.zeros(n, dtype=np.uint64)
+        self._a_rsts = np.zeros(n, dtype=np.float64)
         self._autoreset = np.zeros(n, dtype=np.bool_)
         self._no_reset = np.zeros(n, dtype=np.bool_)
         self._all = np.ones(n, dtype=np.bool_)
         self._rngs: List[Optional[np.random.Generator]] = [None] * n
         self._speed_range: Tuple[float, float] = tuple(spec["speed_range"])
+        self._a_rst_range: Tuple[float, float] = tuple(spec["a_rst_range"])
         self._psd: bool = spec["psd"]
 
     # ------------------------------------------------------------------ helpers
@@ -109,34 +112,39 @@ class MaglevVectorEnv(VectorEnv):
         """The native core."""
         return self._core
 
-    def _draw(self, mask: np.ndarray, speed_option: Any = None) -> None:
+    def _draw(self, mask: np.ndarray, speed_option: Any = None, a_rst_option: Any = None) -> None:
         for i in np.flatnonzero(mask):
             rng = self._rngs[i]
             if rng is None:
                 rng, _ = seeding.np_random(None)
                 self._rngs[i] = rng
-            opt = None
+            opt = a_opt = None
             if speed_option is not None:
                 opt = speed_option if np.ndim(speed_option) == 0 else speed_option[i]
-            self._speeds[i], self._seeds[i] = draw_episode(rng, self._speed_range, self._psd, opt)
+            if a_rst_option is not None:
+                a_opt = a_rst_option if np.ndim(a_rst_option) == 0 else a_rst_option[i]
+            self._speeds[i], self._seeds[i], self._a_rsts[i] = draw_episode(
+                rng, self._speed_range, self._psd, opt, self._a_rst_range, a_opt
+            )
 
     def _snapshot(self, mask: np.ndarray) -> list:
-        """What `_draw(mask)` changes: each masked sub-env's generator state, speed and seed."""
+        """What `_draw(mask)` changes: each masked sub-env's generator state, speed, seed and
+        a_rst."""
         saved = []
         for i in np.flatnonzero(mask):
             rng = self._rngs[i]
             state = None if rng is None else rng.bit_generator.state
-            saved.append((i, state, self._speeds[i], self._seeds[i]))
+            saved.append((i, state, self._speeds[i], self._seeds[i], self._a_rsts[i]))
         return saved
 
     def _restore(self, saved: list) -> None:
-        for i, state, speed, seed in saved:
+        for i, state, speed, seed, a_rst in saved:
             rng = self._rngs[i]
             if state is None or rng is None:
                 self._rngs[i] = None
             else:
                 rng.bit_generator.state = state
-            self._speeds[i], self._seeds[i] = speed, seed
+            self._speeds[i], self._seeds[i], self._a_rsts[i] = speed, seed, a_rst
 
     def _infos(self, mask: Optional[np.ndarray] = None) -> dict:
         m = self._all if mask is None else mask
@@ -171,9 +179,11 @@ class MaglevVectorEnv(VectorEnv):
         options = dict(options or {})
         mask = options.pop("reset_mask", None)
         speed_option = options.pop("speed_kmh", None)
+        a_rst_option = options.pop("a_rst", None)
         if options:
             raise ValueError(
-                f"reset options {sorted(options)}: only 'reset_mask' and 'speed_kmh' are known"
+                f"reset options {sorted(options)}: only 'reset_mask', 'speed_kmh' and 'a_rst' "
+                "are known"
             )
         if mask is None:
             mask = self._all
@@ -186,11 +196,15 @@ class MaglevVectorEnv(VectorEnv):
             raise ValueError("options['speed_kmh'] must be a speed or one speed per sub-environment")
         if speed_option is not None and np.ndim(speed_option) == 1 and len(speed_option) != n:
             raise ValueError(f"options['speed_kmh'] must have {n} entries")
+        if a_rst_option is not None and np.ndim(a_rst_option) not in (0, 1):
+            raise ValueError("options['a_rst'] must be an a_rst or one a_rst per sub-environment")
+        if a_rst_option is not None and np.ndim(a_rst_option) == 1 and len(a_rst_option) != n:
+            raise ValueError(f"options['a_rst'] must have {n} entries")
         for i in np.flatnonzero(mask):
             if seeds[i] is not None:
                 self._rngs[i], _ = seeding.np_random(seeds[i])
-        self._draw(mask, speed_option)
-        self._core.reset(mask, self._speeds, self._seeds)
+        self._draw(mask, speed_option, a_rst_option)
+        self._core.reset(mask, self._speeds, self._seeds, self._a_rsts)
         self._autoreset[mask] = False
         self._terminated[mask] = False
         self._truncated[mask] = False
@@ -209,7 +223,7 @@ class MaglevVectorEnv(VectorEnv):
         else:
             mask = self._no_reset
         try:
-            self._core.step(a, mask, self._speeds, self._seeds)
+            self._core.step(a, mask, self._speeds, self._seeds, self._a_rsts)
         except Exception:
             # A refused step (a bad action) has no side effect: the episode draws of the
             # sub-envs due to reset are undone, so a retry draws the same speeds and seeds.
@@ -230,7 +244,7 @@ class MaglevVectorEnv(VectorEnv):
                 final_obs[i] = self._obs[i].copy()
             final_info = self._infos(done)
             self._draw(done)
-            self._core.reset(done, self._speeds, self._seeds)
+            self._core.reset(done, self._speeds, self._seeds, self._a_rsts)
             infos = self._infos()
             infos["final_obs"] = final_obs
             infos["_final_obs"] = done.copy()
@@ -260,7 +274,7 @@ class MaglevVectorEnv(VectorEnv):
 
     # ------------------------------------------------------------------ copy and pickle
     # As MaglevEnv: the views of the core's buffers are re-taken from the copied core; the
-    # generators, speeds, seeds and autoreset flags are copied with the rest of the dict.
+    # generators, speeds, seeds, a_rsts and autoreset flags are copied with the rest of the dict.
     _VIEWS = ("_obs", "_rewards", "_terminated", "_stats")
 
     def __getstate__(self) -> dict:

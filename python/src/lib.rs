@@ -300,7 +300,7 @@ fn copy1<T: numpy::Element + Copy>(py: Python<'_>, a: &Py<PyArray1<T>>) -> Py<Py
 }
 
 /// Version of the pickled state of a Core.
-const STATE_FORMAT: u32 = 1;
+const STATE_FORMAT: u32 = 2;
 
 impl Core {
     fn episode(&self, i: usize) -> Result<&rl::Episode> {
@@ -321,12 +321,14 @@ impl Core {
         reset: &[bool],
         speeds: &[f64],
         seeds: &[u64],
+        a_rsts: &[f64],
     ) -> Result<()> {
         let n = self.episodes.len();
         let (d, a) = (self.env.spec().observation.len(), self.env.spec().act_dim);
         check_len("reset mask", reset.len(), n)?;
         check_len("speeds", speeds.len(), n)?;
         check_len("seeds", seeds.len(), n)?;
+        check_len("a_rsts", a_rsts.len(), n)?;
         if let Some(actions) = actions {
             check_len("actions", actions.len(), n * a)?;
             for (i, row) in actions.chunks(a).enumerate().filter(|(i, _)| !reset[*i]) {
@@ -350,6 +352,7 @@ impl Core {
             let start = EpisodeStart {
                 speed_kmh: speeds[i],
                 seed: seeds[i],
+                a_rst: a_rsts[i],
             };
             match advance(env, ep, action, start, o, s)? {
                 Some(step) => (*r, *t) = (step.reward, step.terminated),
@@ -450,9 +453,10 @@ impl Core {
         self.terminated.bind(py).clone()
     }
 
-    /// Reset environment 0 at `speed_kmh` with the PSD seed `seed`; writes row 0.
-    fn reset1(&mut self, py: Python<'_>, speed_kmh: f64, seed: u64) -> Result<()> {
-        self.run(py, None, &[true], &[speed_kmh], &[seed])
+    /// Reset environment 0 at `speed_kmh` with the PSD seed `seed` and the prescribed
+    /// acceleration `a_rst` (m/s^2); writes row 0.
+    fn reset1(&mut self, py: Python<'_>, speed_kmh: f64, seed: u64, a_rst: f64) -> Result<()> {
+        self.run(py, None, &[true], &[speed_kmh], &[seed], &[a_rst])
     }
 
     /// Step environment 0 with `action` (float32, act_dim); writes row 0 and returns
@@ -468,19 +472,21 @@ impl Core {
         let unused = EpisodeStart {
             speed_kmh: 0.0,
             seed: 0,
+            a_rst: 0.0,
         };
         let step = py.detach(|| advance(env, ep, Some(action), unused, o, s))?;
         Ok(step.map_or((0.0, true), |s| (s.reward, s.terminated)))
     }
 
-    /// Reset the environments where `mask` is true with their speed and seed (the others
-    /// are left untouched).
+    /// Reset the environments where `mask` is true with their speed, seed and a_rst (the
+    /// others are left untouched).
     fn reset(
         &mut self,
         py: Python<'_>,
         mask: PyReadonlyArray1<'_, bool>,
         speeds: PyReadonlyArray1<'_, f64>,
         seeds: PyReadonlyArray1<'_, u64>,
+        a_rsts: PyReadonlyArray1<'_, f64>,
     ) -> Result<()> {
         self.run(
             py,
@@ -488,11 +494,12 @@ impl Core {
             mask.as_slice()?,
             speeds.as_slice()?,
             seeds.as_slice()?,
+            a_rsts.as_slice()?,
         )
     }
 
     /// Step every environment with its row of `actions`; those with `reset_mask` true are
-    /// reset (speed, seed) instead (reward 0, not terminated).
+    /// reset (speed, seed, a_rst) instead (reward 0, not terminated).
     fn step(
         &mut self,
         py: Python<'_>,
@@ -500,6 +507,7 @@ impl Core {
         reset_mask: PyReadonlyArray1<'_, bool>,
         speeds: PyReadonlyArray1<'_, f64>,
         seeds: PyReadonlyArray1<'_, u64>,
+        a_rsts: PyReadonlyArray1<'_, f64>,
     ) -> Result<()> {
         let want = [self.episodes.len(), self.env.spec().act_dim];
         if actions.shape() != want {
@@ -507,12 +515,13 @@ impl Core {
             let msg = format!("actions have shape {got:?}, expected {want:?}");
             return Err(PyValueError::new_err(msg).into());
         }
-        let (mask, speeds, seeds) = (
+        let (mask, speeds, seeds, a_rsts) = (
             reset_mask.as_slice()?,
             speeds.as_slice()?,
             seeds.as_slice()?,
+            a_rsts.as_slice()?,
         );
-        self.run(py, Some(actions.as_slice()?), mask, speeds, seeds)
+        self.run(py, Some(actions.as_slice()?), mask, speeds, seeds, a_rsts)
     }
 
     /// Summary of environment `i`'s episode so far (dict, as `simulate` returns).
@@ -584,7 +593,7 @@ impl Core {
     }
 
     /// The pickled state: a dict of the format version, each episode's replay record
-    /// (start (speed, seed) or None, the actions as float32 array) and copies of the buffers.
+    /// (start (speed, seed, a_rst) or None, the actions as float32 array) and copies of the buffers.
     fn __getstate__<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyDict>> {
         let records = PyList::empty(py);
         for r in &self.episodes {
@@ -629,7 +638,7 @@ impl Core {
         let mut records = Vec::with_capacity(n);
         for entry in list.iter() {
             let entry = entry.cast_into::<PyTuple>().map_err(|_| bad("a record"))?;
-            let (start, actions): (Option<(f64, u64)>, PyReadonlyArray1<'_, f32>) =
+            let (start, actions): (Option<(f64, u64, f64)>, PyReadonlyArray1<'_, f32>) =
                 entry.extract().map_err(|_| bad("a record"))?;
             let actions = actions.as_slice()?.to_vec();
             records.push(Record { start, actions });

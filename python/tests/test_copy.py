@@ -137,9 +137,11 @@ def test_vector_env_copy_continues_bit_for_bit(how, mode):
 
 def test_a_corrupt_or_foreign_state_is_refused():
     core = _core.Core(2, {"config": OPTIONS["config"]})
-    core.reset(np.ones(2, bool), np.array([300.0, 350.0]), np.zeros(2, np.uint64))
+    core.reset(np.ones(2, bool), np.array([300.0, 350.0]), np.zeros(2, np.uint64), np.full(2, 0.1))
     for _ in range(5):
-        core.step(np.full((2, 2), 0.5, np.float32), np.zeros(2, bool), np.zeros(2), np.zeros(2, np.uint64))
+        core.step(
+            np.full((2, 2), 0.5, np.float32), np.zeros(2, bool), np.zeros(2), np.zeros(2, np.uint64), np.zeros(2)
+        )
     state = core.__getstate__()
     args = core.__getnewargs__()
     tampered = dict(state)

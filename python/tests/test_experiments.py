@@ -5,33 +5,106 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
-from maglev_gym.experiments import CSV_COLUMNS, main  # noqa: E402
+from maglev_gym.experiments import (  # noqa: E402
+    CSV_COLUMNS,
+    evaluation_cases,
+    main,
+    parse_a_rst,
+    summary_table,
+)
+
+# The header of the trainer's neuro_pi.csv (trainer/src/results.rs, NeuroPiRow field order).
+NEURO_PI_HEADER = (
+    "method,condition,a_rst,speed_kmh,kp,ki,a_v_max,a_g_max,status,seed,energy_j,v_rms_dev,"
+    "saturated_fraction,gap_min_ratio,sperling_wz,iso2631_awk_rms"
+)
 
 
-@pytest.mark.parametrize("algo", ["ppo", "sac"])
-def test_train_and_evaluate_cli(tmp_path, algo):
+def test_header_and_cases_are_the_trainers():
+    assert ",".join(CSV_COLUMNS) == NEURO_PI_HEADER
+    cases = evaluation_cases()
+    assert [(c["case"], c["condition"], c["seed"]) for c in cases] == [
+        ("training", "training", None),
+        ("unseen", "unseen", None),
+        ("irregular", "unseen", 1001),
+        ("irregular", "unseen", 1002),
+    ]
+    assert cases[0]["speeds"] == [100.0 + 10 * i for i in range(51)]
+    assert cases[1]["speeds"] == [105.0, 255.0, 355.0, 365.0, 595.0]
+    assert cases[2]["speeds"] == [100.0 + 50 * i for i in range(11)]
+    assert cases[0]["config"] == {"irregularity.kind": "none"}
+    assert cases[3]["config"] == {
+        "irregularity.kind": "psd", "irregularity.seed": 1002, "irregularity.av": 1.5e-7
+    }
+
+
+def test_parse_a_rst():
+    assert parse_a_rst("0.10") == 0.10
+    assert parse_a_rst("0.05:0.20") == (0.05, 0.20)
+    for bad in ("x", "0.1:0.2:0.3", "0.1:"):
+        with pytest.raises(Exception, match="--a-rst"):
+            parse_a_rst(bad)
+
+
+@pytest.mark.parametrize("algo, mode", [("ppo", "gains"), ("sac", "voltage")])
+def test_train_and_evaluate_cli(tmp_path, algo, mode):
     out = tmp_path / algo
     steps = "1024" if algo == "ppo" else "300"
-    assert main(["train", "--algo", algo, "--timesteps", steps, "--a-rst", "0.10",
-                 "--out", str(out), "--num-envs", "2", "--no-progress"]) == 0
+    assert main(["train", "--algo", algo, "--action-mode", mode, "--timesteps", steps,
+                 "--a-rst", "0.05:0.20", "--seed", "3", "--out", str(out), "--num-envs", "2",
+                 "--no-progress"]) == 0
     meta = json.loads((out / "experiment.json").read_text())
-    assert meta["method"] == f"rl-{algo}" and meta["timesteps"] >= int(steps)
+    method = f"rl-{algo}-{mode}"
+    assert meta["method"] == method and meta["action_mode"] == mode and meta["seed"] == 3
+    assert meta["timesteps"] >= int(steps) and meta["budget"] == {"timesteps": int(steps)}
+    assert meta["a_rst"] == [0.05, 0.20] and meta["env_kwargs"]["a_rst"] == [0.05, 0.20]
+    assert meta["env_kwargs"]["action_mode"] == mode and meta["train_seconds"] > 0
     assert (out / "model.zip").is_file()
-    assert main(["evaluate", "--policy", str(out), "--speeds", "100", "600", "250"]) == 0
-    with (out / "evaluation.csv").open() as fh:
+    csv_path = tmp_path / "rows.csv"
+    argv = ["evaluate", "--policy", str(out), "--out", str(csv_path)]
+    if algo == "sac":  # a subset, to stay fast (the full set runs for ppo)
+        argv += ["--conditions", "unseen", "irregular", "--a-rst-values", "0.1", "0.2"]
+    assert main(argv) == 0
+    assert csv_path.read_text().splitlines()[0] == NEURO_PI_HEADER
+    with csv_path.open() as fh:
         rows = list(csv.DictReader(fh))
-    assert list(rows[0]) == CSV_COLUMNS
-    assert [float(r["speed_kmh"]) for r in rows] == [100.0, 350.0, 600.0]
+    if algo == "ppo":
+        assert len(rows) == 4 * (51 + 5 + 2 * 11)
+        assert sorted({float(r["a_rst"]) for r in rows}) == [0.05, 0.10, 0.15, 0.20]
+    else:
+        assert len(rows) == 2 * (5 + 2 * 11)
+    assert {r["condition"] for r in rows} <= {"training", "unseen"}
+    smooth = [r for r in rows if r["seed"] == ""]
+    psd = [r for r in rows if r["seed"] != ""]
+    assert {r["seed"] for r in psd} == {"1001", "1002"} and len(smooth) + len(psd) == len(rows)
+    assert all(r["condition"] == "unseen" for r in psd)
     for r in rows:
-        assert r["method"] == f"rl-{algo}" and float(r["a_rst"]) == 0.10
+        assert r["method"] == method
         assert r["status"] in ("ok", "levitation_lost", "not_converged")
-        assert 0.25 <= float(r["mean_ki"]) <= 10.0
-        # The effort columns of the passage (the comfort indices need a history: empty).
+        ki, kp = float(r["ki"]), float(r["kp"])
+        if mode == "voltage":  # the configuration's fixed PI
+            assert ki == 2.28 and abs(kp - 0.2444766) < 1e-6, r
+        else:
+            assert 0.25 <= ki <= 10.0 and kp > 0.0, r
         energy, v_dev = float(r["energy_j"]), float(r["v_rms_dev"])
         assert energy > 0.0 and v_dev >= 0.0, r
         if r["status"] == "ok":
             assert 0.0 < float(r["gap_min_ratio"]) < 2.0, r
         assert 0.0 <= float(r["saturated_fraction"]) <= 1.0, r
         assert r["sperling_wz"] == "" and r["iso2631_awk_rms"] == "", r
-    md = (out / "evaluation.md").read_text()
-    assert "| speed_kmh | a_v_max | a_g_max | status | mean_ki |" in md
+    md = csv_path.with_suffix(".md").read_text()
+    assert "| case | a_rst | passages | ok | a_v_max <= a_rst |" in md
+    if algo == "ppo":
+        folder = tmp_path / "bench"
+        folder.mkdir()
+        (folder / f"{method}-seed3.csv").write_text(csv_path.read_text())
+        table = summary_table(folder)
+        share = sum(
+            r["status"] == "ok" and float(r["a_v_max"]) <= 0.10
+            for r in rows if r["condition"] == "training" and float(r["a_rst"]) == 0.10
+        ) / 51
+        peak = [float(r["a_v_max"]) for r in rows
+                if r["condition"] == "training" and r["speed_kmh"] == "360" and r["a_rst"] == "0.1"]
+        assert len(peak) == 1
+        assert f"| {method} | 3 | {share:.3f} ({share:.3f}..{share:.3f}) " in table, table
+        assert f"| {peak[0]:.4f} ({peak[0]:.4f}..{peak[0]:.4f}) |" in table, table

@@ -68,7 +68,9 @@ kwargs = st.fixed_dictionaries(
         ),
         "irregularity": st.one_of(st.sampled_from(["none", "psd", None]), junk),
         "law": st.one_of(st.sampled_from(["ems", "paper", "gap-feedback", None]), junk),
-        "a_rst": st.one_of(st.floats(1e-7, 1e4), any_float, junk),
+        "a_rst": st.one_of(
+            st.floats(1e-7, 1e4), any_float, st.tuples(st.floats(1e-4, 3), st.floats(1e-4, 3)), junk
+        ),
         "control_period": st.one_of(st.sampled_from([0.001, 0.01, 0.02, 0.0105]), any_float, junk),
         "action_mode": st.one_of(st.sampled_from(["gains", "voltage"]), junk),
         "voltage_limit": st.one_of(st.floats(0, 1e7), any_float, junk),

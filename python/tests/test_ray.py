@@ -105,10 +105,11 @@ def test_rllib_ppo_trains_checkpoints_and_evaluates(local_ray, tmp_path):
     out = tmp_path / "rllib"
     args = ["train", "--algo", "rllib-ppo", "--iterations", "2", "--num-env-runners", "2",
             "--num-envs", "2", "--train-batch", "400", "--out", str(out), "--no-progress",
-            "--speed-min", "400", "--speed-max", "600"]
+            "--speed-min", "400", "--speed-max", "600", "--action-mode", "voltage",
+            "--a-rst", "0.05:0.20"]
     assert experiments(args) == 0
     meta = json.loads((out / "experiment.json").read_text())
-    assert meta["algo"] == "rllib-ppo" and meta["method"] == "rl-rllib-ppo"
+    assert meta["algo"] == "rllib-ppo" and meta["method"] == "rl-rllib-ppo-voltage"
     assert meta["iterations"] == 2 and meta["timesteps"] >= 800
     assert meta["num_env_runners"] == 2 and meta["vectorize_mode"] == "vector_entry_point"
     # Each of the two env runners steps the native vector env.
@@ -116,12 +117,14 @@ def test_rllib_ppo_trains_checkpoints_and_evaluates(local_ray, tmp_path):
     checkpoint = out / "checkpoint"
     assert (checkpoint / "rllib_checkpoint.json").is_file()
     assert (checkpoint / "learner_group" / "learner" / "rl_module" / "default_policy").is_dir()
-    assert experiments(["evaluate", "--policy", str(out), "--speeds", "400", "600", "200"]) == 0
+    assert experiments(["evaluate", "--policy", str(out), "--conditions", "unseen",
+                        "--a-rst-values", "0.1", "0.2"]) == 0
     with (out / "evaluation.csv").open() as fh:
         rows = list(csv.DictReader(fh))
     assert list(rows[0]) == CSV_COLUMNS
-    assert [float(r["speed_kmh"]) for r in rows] == [400.0, 600.0]
+    assert [float(r["speed_kmh"]) for r in rows] == [105.0, 255.0, 355.0, 365.0, 595.0] * 2
+    assert [float(r["a_rst"]) for r in rows] == [0.1] * 5 + [0.2] * 5
     for r in rows:
-        assert r["method"] == "rl-rllib-ppo" and float(r["a_rst"]) == 0.10
+        assert r["method"] == "rl-rllib-ppo-voltage" and r["condition"] == "unseen"
         assert r["status"] in ("ok", "levitation_lost", "not_converged")
-        assert 0.25 <= float(r["mean_ki"]) <= 10.0
+        assert float(r["ki"]) == 2.28 and r["seed"] == ""

@@ -4,7 +4,7 @@
 
 use super::action::{check_action, gains_from_action, voltage_from_action, ActionError};
 use super::observation::{write_observation, ObservationScales, ObservationSpec};
-use super::options::{ActionMode, EnvOptions};
+use super::options::{ActionMode, EnvOptions, A_RST_BOUNDS};
 use super::reward::{control_effort, RewardTerms, RewardWeights};
 use super::stats::{status_code, Stat, STATS};
 use crate::metrics::Status;
@@ -31,7 +31,7 @@ pub enum Error {
 pub struct EnvSpec {
     /// Number of vehicles N.
     pub count: usize,
-    /// Observation names and bounds (4 + 4 N channels).
+    /// Observation names and bounds (5 + 4 N channels).
     pub observation: ObservationSpec,
     /// Number of action components: 2 for `gains`, N for `voltage`.
     pub act_dim: usize,
@@ -39,7 +39,10 @@ pub struct EnvSpec {
     pub action_mode: ActionMode,
     /// Speed range (low, high) of the episodes (km/h); equal ends for a fixed speed.
     pub speed_range: (f64, f64),
-    /// Whether each episode gets a fresh PSD irregularity realisation (seed at reset).
+    /// Whether each episode gets a fresh PSD irregularity realisation (seed at reset): the
+    /// option `irregularity = psd`. Otherwise the episodes run on the configuration's
+    /// irregularity (`irregularity.kind`, `irregularity.seed` of the configuration), whatever
+    /// seed the start gives.
     pub psd: bool,
     /// Newmark steps per environment step.
     pub substeps: usize,
@@ -55,21 +58,24 @@ pub struct EnvSpec {
     pub u_ref: f64,
     /// Nominal coil voltage R0 i0 (V).
     pub nominal_voltage: f64,
-    /// Prescribed car-body acceleration a_rst (m/s^2).
-    pub a_rst: f64,
+    /// a_rst range (low, high) of the episodes (m/s^2); equal ends for a fixed a_rst.
+    pub a_rst_range: (f64, f64),
     /// Bound of the voltage correction (V).
     pub voltage_limit: f64,
     /// Longest episode in environment steps over the speed range (at its low end).
     pub max_episode_steps: usize,
 }
 
-/// How an episode starts: its speed and its irregularity seed.
+/// How an episode starts: its speed, its irregularity seed and its a_rst.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EpisodeStart {
     /// Train speed v (km/h), normally drawn from [`EnvSpec::speed_range`].
     pub speed_kmh: f64,
-    /// Seed of the PSD realisation (ignored without PSD irregularity).
+    /// Seed of the PSD realisation (used only when [`EnvSpec::psd`]).
     pub seed: u64,
+    /// Prescribed car-body acceleration a_rst (m/s^2), normally drawn from
+    /// [`EnvSpec::a_rst_range`]; any value in [`super::options::A_RST_BOUNDS`].
+    pub a_rst: f64,
 }
 
 /// What one transition did: the input of [`Env::reward`].
@@ -112,6 +118,7 @@ pub struct Episode {
     volts: Vec<f64>,
     terms: RewardTerms,
     steps: usize,
+    a_rst: f64,
 }
 
 impl Episode {
@@ -128,6 +135,11 @@ impl Episode {
     /// Environment steps taken.
     pub fn steps(&self) -> usize {
         self.steps
+    }
+
+    /// The prescribed car-body acceleration a_rst of the episode (m/s^2).
+    pub fn a_rst(&self) -> f64 {
+        self.a_rst
     }
 
     /// Coil voltages V_k (V).
@@ -153,6 +165,7 @@ impl Env {
         params.validate()?;
         let substeps = options.substeps(params.solver.dt)?;
         options.validate_reward()?;
+        let a_rst_range = options.a_rst_range()?;
         let count = params.train.count;
         let spec = EnvSpec {
             count,
@@ -163,7 +176,7 @@ impl Env {
             },
             action_mode: options.action_mode,
             speed_range,
-            psd: params.irregularity.kind == IrregularityKind::Psd,
+            psd: options.irregularity == Some(IrregularityKind::Psd),
             substeps,
             dt: params.solver.dt,
             law: params.control.law,
@@ -171,13 +184,12 @@ impl Env {
             h0: params.vehicle.h0,
             u_ref: params.reference_deflection(),
             nominal_voltage: params.nominal_voltage(),
-            a_rst: options.a_rst,
+            a_rst_range,
             voltage_limit: options.voltage_limit,
             max_episode_steps: params.steps().div_ceil(substeps),
         };
         let scales = ObservationScales {
             u_ref: spec.u_ref,
-            a_rst: options.a_rst,
             maglev: params.vehicle.model == VehicleModel::Maglev,
         };
         Ok(Env {
@@ -215,15 +227,21 @@ impl Env {
             volts: vec![0.0; self.spec.count],
             terms: RewardTerms::default(),
             steps: 0,
+            a_rst: self.spec.a_rst_range.0,
         };
         ep.reset_gains();
         ep
     }
 
-    /// Start a new episode in `ep` (its buffers and, at an unchanged speed without PSD, its
-    /// model are reused).
+    /// Start a new episode in `ep` (its buffers and, at an unchanged speed and guideway, its
+    /// model are reused). Without [`EnvSpec::psd`] the seed of `start` is not used: the
+    /// episode runs on the configuration's irregularity.
     pub fn reset(&self, ep: &mut Episode, start: EpisodeStart) -> Result<(), ConfigError> {
-        let EpisodeStart { speed_kmh, seed } = start;
+        let EpisodeStart {
+            speed_kmh,
+            seed,
+            a_rst,
+        } = start;
         if !(speed_kmh.is_finite() && speed_kmh > 0.0) {
             let (lo, hi) = self.spec.speed_range;
             return Err(ConfigError::new(
@@ -232,7 +250,22 @@ impl Env {
                 format!("a finite speed, configured range [{lo}, {hi}] km/h"),
             ));
         }
+        let (a_lo, a_hi) = A_RST_BOUNDS;
+        if !(a_rst.is_finite() && (a_lo..=a_hi).contains(&a_rst)) {
+            let (lo, hi) = self.spec.a_rst_range;
+            return Err(ConfigError::new(
+                "a_rst",
+                a_rst,
+                format!("a finite number in [{a_lo}, {a_hi}] m/s^2, configured range [{lo}, {hi}]"),
+            ));
+        }
+        let seed = if self.spec.psd {
+            seed
+        } else {
+            self.params.irregularity.seed
+        };
         ep.sim.reset(speed_kmh, seed)?;
+        ep.a_rst = a_rst;
         ep.reset_gains();
         ep.volts.iter_mut().for_each(|v| *v = 0.0);
         ep.terms = RewardTerms::default();
@@ -302,7 +335,7 @@ impl Env {
             } else {
                 0.0
             };
-            RewardTerms::completed(w, transition.peak_acceleration, effort)
+            RewardTerms::completed(w, transition.peak_acceleration, effort, ep.a_rst)
         } else {
             let remaining = ep.sim.model().steps.saturating_sub(ep.sim.steps_taken());
             RewardTerms::failing(w, remaining.div_ceil(self.spec.substeps))
@@ -314,9 +347,9 @@ impl Env {
         ep.sim.is_done()
     }
 
-    /// Write the observation (length 4 + 4 N) into `out`.
+    /// Write the observation (length 5 + 4 N) into `out`.
     pub fn observation(&self, ep: &Episode, out: &mut [f32]) {
-        write_observation(&ep.sim, &self.scales, out);
+        write_observation(&ep.sim, &self.scales, ep.a_rst, out);
     }
 
     /// One step: transition, reward, termination. Stepping a finished episode does nothing
@@ -354,6 +387,7 @@ impl Env {
                 Stat::Time => ep.sim.time(),
                 Stat::Status => status_code(ep.sim.status()) as f64,
                 Stat::SpeedKmh => ep.sim.model().params.train.speed_kmh,
+                Stat::ARst => ep.a_rst,
                 Stat::Steps => ep.steps as f64,
                 Stat::Cost => t.cost,
                 Stat::CostAcceleration => t.acceleration,

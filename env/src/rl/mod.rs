@@ -13,7 +13,8 @@
 //! use maglev_env::rl::{Env, EnvOptions, EpisodeStart};
 //! let env = Env::new(EnvOptions::default()).unwrap();
 //! let mut episode = env.initial();
-//! env.reset(&mut episode, EpisodeStart { speed_kmh: 360.0, seed: 0 }).unwrap();
+//! let start = EpisodeStart { speed_kmh: 360.0, seed: 0, a_rst: 0.1 };
+//! env.reset(&mut episode, start).unwrap();
 //! let mut obs = vec![0.0f32; env.spec().observation.len()];
 //! let step = env.step(&mut episode, &[0.0, 0.0]).unwrap();
 //! env.observation(&episode, &mut obs);
@@ -33,7 +34,10 @@ pub use action::{gains_from_action, ActionError, KI_RANGE, ZETA_RANGE};
 pub use env::{Env, EnvSpec, Episode, EpisodeStart, Error, SideView, Step, Transition};
 pub use memory::MemoryEstimate;
 pub use observation::ObservationSpec;
-pub use options::{configure, ActionMode, EnvOptions, Override, Overrides, SpeedOption};
+pub use options::{
+    configure, ARstOption, ActionMode, EnvOptions, Override, Overrides, RangeOption, SpeedOption,
+    A_RST_BOUNDS,
+};
 pub use reward::{RewardTerms, RewardWeights};
 pub use snapshot::{Record, Recorded};
 pub use stats::{stat_names, status_names, Stat, STATS, STATUSES};
@@ -67,7 +71,11 @@ mod tests {
     }
 
     fn start(speed_kmh: f64) -> EpisodeStart {
-        EpisodeStart { speed_kmh, seed: 0 }
+        EpisodeStart {
+            speed_kmh,
+            seed: 0,
+            a_rst: 0.1,
+        }
     }
 
     #[test]
@@ -160,6 +168,7 @@ mod tests {
                 EpisodeStart {
                     speed_kmh: 300.0,
                     seed,
+                    a_rst: 0.1,
                 },
             )
             .unwrap();
@@ -183,15 +192,38 @@ mod tests {
     #[test]
     fn bad_options_actions_and_starts_are_errors() {
         let e = Env::new(EnvOptions {
-            a_rst: -1.0,
+            a_rst: RangeOption::Fixed(-1.0),
             ..EnvOptions::default()
         })
         .unwrap_err();
         assert_eq!(e.field, "a_rst");
+        let e = Env::new(EnvOptions {
+            a_rst: RangeOption::Range(0.05, 3.0),
+            ..EnvOptions::default()
+        })
+        .unwrap_err();
+        assert_eq!((e.field.as_str(), e.value.as_str()), ("a_rst (high)", "3"));
         let env = Env::new(EnvOptions::default()).unwrap();
         let mut ep = env.initial();
         let e = env.reset(&mut ep, start(f64::NAN)).unwrap_err();
         assert_eq!(e.field, "speed_kmh");
+        for bad in [0.0, -0.1, f64::NAN, 2.5] {
+            let e = env
+                .reset(
+                    &mut ep,
+                    EpisodeStart {
+                        a_rst: bad,
+                        ..start(360.0)
+                    },
+                )
+                .unwrap_err();
+            assert_eq!(e.field, "a_rst");
+            assert!(
+                e.allowed.contains("configured range [0.1, 0.1]"),
+                "{}",
+                e.allowed
+            );
+        }
         assert!(matches!(
             env.step(&mut ep, &[0.0]),
             Err(Error::Action(ActionError::Length { .. }))
@@ -226,5 +258,98 @@ mod tests {
         }
         assert_ne!(sa.terms.effort, sb.terms.effort);
         assert_ne!(a.voltages(), b.voltages());
+    }
+
+    #[test]
+    fn a_rst_of_the_start_drives_the_channel_the_reward_and_the_stats() {
+        let env = Env::new(EnvOptions {
+            a_rst: RangeOption::Range(0.05, 0.2),
+            ..EnvOptions::default()
+        })
+        .unwrap();
+        assert_eq!(env.spec().a_rst_range, (0.05, 0.2));
+        assert_eq!(env.spec().observation.names[4], "a_rst");
+        assert_eq!(env.spec().observation.len(), 5 + 4 * 12);
+        let run = |a_rst: f64| {
+            let mut ep = env.initial();
+            let s = EpisodeStart {
+                speed_kmh: 360.0,
+                seed: 0,
+                a_rst,
+            };
+            env.reset(&mut ep, s).unwrap();
+            let mut obs = vec![0.0f32; env.spec().observation.len()];
+            let mut steps = Vec::new();
+            for _ in 0..50 {
+                steps.push(env.step(&mut ep, &[0.2, 0.1]).unwrap());
+            }
+            env.observation(&ep, &mut obs);
+            let mut stats = [0.0; STATS];
+            env.stats(&ep, &mut stats);
+            (obs, steps, stats, ep)
+        };
+        let (oa, sa, ta, ea) = run(0.05);
+        let (ob, sb, tb, eb) = run(0.2);
+        assert_eq!(oa[4], (0.05f64 / 0.2) as f32);
+        assert_eq!(ob[4], 1.0);
+        assert_eq!(
+            (ta[Stat::ARst.index()], tb[Stat::ARst.index()]),
+            (0.05, 0.2)
+        );
+        assert_eq!((ea.a_rst(), eb.a_rst()), (0.05, 0.2));
+        // Same dynamics (a_rst only scales), so the body channel and the cost scale with it.
+        assert_eq!(ta[Stat::AVMax.index()], tb[Stat::AVMax.index()]);
+        let body = 5 + 1; // car_body_acceleration_1
+        let a_v = ea.simulation().car_body_acceleration(0);
+        assert_eq!(oa[body], ((a_v / 0.05) as f32).clamp(-20.0, 20.0));
+        assert_eq!(ob[body], ((a_v / 0.2) as f32).clamp(-20.0, 20.0));
+        let (x, y) = (sa[40].terms, sb[40].terms);
+        assert!(x.acceleration > 0.0 && x.acceleration < 10.0);
+        assert!((x.acceleration / y.acceleration - 16.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn configured_psd_guideway_is_the_simulation_of_that_guideway() {
+        // irregularity.kind = psd and irregularity.seed from the configuration (the option
+        // `irregularity` left at "none"): every episode on that guideway, whatever the start's
+        // seed; the zero voltage correction is the configuration's passage, bit for bit.
+        let config = Overrides(vec![
+            (
+                "irregularity.kind".into(),
+                Override::Value(Some("psd".into())),
+            ),
+            (
+                "irregularity.seed".into(),
+                Override::Value(Some(toml::Value::Integer(1001))),
+            ),
+        ]);
+        let env = Env::new(EnvOptions {
+            config: Some(config),
+            action_mode: ActionMode::Voltage,
+            ..EnvOptions::default()
+        })
+        .unwrap();
+        assert!(!env.spec().psd);
+        let (ep, _) = run_episode(
+            &env,
+            EpisodeStart {
+                speed_kmh: 450.0,
+                seed: 7,
+                a_rst: 0.1,
+            },
+            &[0.0; 12],
+        );
+        assert_eq!(ep.params().irregularity.seed, 1001);
+        let mut p = crate::Params::resonance();
+        p.irregularity.kind = crate::IrregularityKind::Psd;
+        p.irregularity.seed = 1001;
+        p.train.speed_kmh = 450.0;
+        let reference = crate::simulate(&p).unwrap();
+        assert_eq!(ep.simulation().summary(), reference);
+        let smooth = {
+            p.irregularity.kind = crate::IrregularityKind::None;
+            crate::simulate(&p).unwrap()
+        };
+        assert_ne!(reference.a_v_max, smooth.a_v_max);
     }
 }

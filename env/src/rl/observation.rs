@@ -1,4 +1,5 @@
-//! The observation: 4 train channels, then 4 channels per vehicle, each scaled to order one
+//! The observation: 5 train channels (the last one the episode's a_rst), then 4 channels per
+//! vehicle, each scaled to order one
 //! and clipped to its bounds (non-finite values, only possible at the failing step of a lost
 //! levitation, are written as 0).
 
@@ -36,6 +37,10 @@ impl Channel {
 pub const SPEED_SCALE_KMH: f64 = 600.0;
 /// Scale of the mid-span guideway acceleration (m/s^2): channel 3 is a / (1 m/s^2).
 pub const A_G_SCALE: f64 = 1.0;
+/// Scale of the prescribed car-body acceleration (m/s^2): channel 4 is a_rst / 0.2 m/s^2.
+pub const A_RST_SCALE: f64 = 0.2;
+/// Number of train channels (before the vehicle channels).
+pub const TRAIN_LEN: usize = TRAIN_CHANNELS.len();
 
 /// Train speed v / 600 km/h.
 pub const SPEED: Channel = Channel::new("speed", 0.0, 4.0);
@@ -45,6 +50,9 @@ pub const POSITION: Channel = Channel::new("position", 0.0, 1.0);
 pub const DEFLECTION: Channel = Channel::new("mid_span_deflection", -20.0, 20.0);
 /// Mid-span guideway acceleration / (1 m/s^2).
 pub const GUIDEWAY_ACCELERATION: Channel = Channel::new("mid_span_acceleration", -20.0, 20.0);
+/// The episode's prescribed car-body acceleration a_rst / 0.2 m/s^2: bounds [0, 10], i.e.
+/// a_rst up to 2 m/s^2, the upper end of [`super::options::A_RST_BOUNDS`] (never clipped).
+pub const A_RST: Channel = Channel::new("a_rst", 0.0, 10.0);
 /// Gap deviation (h_k - h0) / h0 (0 without a gap).
 pub const GAP: Channel = Channel::new("gap_deviation", -1.0, 1.0);
 /// Car-body acceleration a_v / a_rst, positive downward.
@@ -55,7 +63,8 @@ pub const FLUX: Channel = Channel::new("flux_error", -2.0, 2.0);
 pub const ON_SPAN: Channel = Channel::new("on_span", 0.0, 1.0);
 
 /// The train channels, in order.
-pub const TRAIN_CHANNELS: [Channel; 4] = [SPEED, POSITION, DEFLECTION, GUIDEWAY_ACCELERATION];
+pub const TRAIN_CHANNELS: [Channel; 5] =
+    [SPEED, POSITION, DEFLECTION, GUIDEWAY_ACCELERATION, A_RST];
 /// The channels of each vehicle, in order.
 pub const VEHICLE_CHANNELS: [Channel; 4] = [GAP, BODY_ACCELERATION, FLUX, ON_SPAN];
 
@@ -71,7 +80,7 @@ pub struct ObservationSpec {
 }
 
 impl ObservationSpec {
-    /// The spec for N = `count` vehicles: 4 + 4 N channels.
+    /// The spec for N = `count` vehicles: 5 + 4 N channels.
     pub fn new(count: usize) -> ObservationSpec {
         let vehicles = (1..=count).flat_map(|k| VEHICLE_CHANNELS.iter().map(move |c| (c, Some(k))));
         let channels: Vec<_> = TRAIN_CHANNELS
@@ -92,7 +101,7 @@ impl ObservationSpec {
         }
     }
 
-    /// Number of channels 4 + 4 N.
+    /// Number of channels 5 + 4 N.
     pub fn len(&self) -> usize {
         self.names.len()
     }
@@ -108,21 +117,31 @@ impl ObservationSpec {
 pub struct ObservationScales {
     /// Reference deflection u_ref = p0 L^3 / (48 EI) (m).
     pub u_ref: f64,
-    /// Prescribed car-body acceleration a_rst (m/s^2).
-    pub a_rst: f64,
     /// Whether the vehicles have a gap and a coil (the maglev model).
     pub maglev: bool,
 }
 
-/// Write the observation of `sim` into `out` (length 4 + 4 N).
-pub fn write_observation(sim: &Simulation, scales: &ObservationScales, out: &mut [f32]) {
+/// Write the observation of `sim` in an episode with prescribed car-body acceleration `a_rst`
+/// (m/s^2) into `out` (length 5 + 4 N).
+pub fn write_observation(
+    sim: &Simulation,
+    scales: &ObservationScales,
+    a_rst: f64,
+    out: &mut [f32],
+) {
     let m = sim.model();
     out[0] = SPEED.clip(m.params.train.speed_kmh / SPEED_SCALE_KMH);
     out[1] = POSITION.clip(sim.lead_position() / (m.speed * m.params.t_end()));
     out[2] = DEFLECTION.clip(sim.mid_span_deflection() / scales.u_ref);
     out[3] = GUIDEWAY_ACCELERATION.clip(sim.mid_span_acceleration() / A_G_SCALE);
+    out[4] = A_RST.clip(a_rst / A_RST_SCALE);
     let (h0, gamma0) = (m.vehicle.h0, m.vehicle.gamma0);
-    for (k, o) in out[4..].chunks_exact_mut(4).take(m.count).enumerate() {
+    let vehicles = VEHICLE_CHANNELS.len();
+    for (k, o) in out[TRAIN_LEN..]
+        .chunks_exact_mut(vehicles)
+        .take(m.count)
+        .enumerate()
+    {
         if scales.maglev {
             o[0] = GAP.clip((sim.gap(k) - h0) / h0);
             o[2] = FLUX.clip(sim.flux_error(k) / gamma0);
@@ -130,7 +149,7 @@ pub fn write_observation(sim: &Simulation, scales: &ObservationScales, out: &mut
             o[0] = 0.0;
             o[2] = 0.0;
         }
-        o[1] = BODY_ACCELERATION.clip(sim.car_body_acceleration(k) / scales.a_rst);
+        o[1] = BODY_ACCELERATION.clip(sim.car_body_acceleration(k) / a_rst);
         o[3] = if sim.on_span(k) { 1.0 } else { 0.0 };
     }
 }
@@ -142,11 +161,17 @@ mod tests {
     #[test]
     fn spec_layout() {
         let s = ObservationSpec::new(2);
-        assert_eq!(s.len(), 12);
-        assert_eq!(s.names[4], "gap_deviation_1");
-        assert_eq!(s.names[11], "on_span_2");
-        assert_eq!((s.low[5], s.high[5]), (-20.0, 20.0));
-        assert_eq!((s.low[6], s.high[6]), (-2.0, 2.0));
+        assert_eq!(s.len(), 13);
+        assert_eq!(s.names[4], "a_rst");
+        assert_eq!((s.low[4], s.high[4]), (0.0, 10.0));
+        assert_eq!(s.names[5], "gap_deviation_1");
+        assert_eq!(s.names[12], "on_span_2");
+        assert_eq!((s.low[6], s.high[6]), (-20.0, 20.0));
+        assert_eq!((s.low[7], s.high[7]), (-2.0, 2.0));
+        // The largest a_rst accepted is at the channel's upper bound, not beyond.
+        let top = super::super::options::A_RST_BOUNDS.1 / A_RST_SCALE;
+        assert_eq!(A_RST.clip(top), A_RST.high);
+        assert_eq!(A_RST.high as f64, top);
     }
 
     #[test]

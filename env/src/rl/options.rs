@@ -21,52 +21,63 @@ pub enum ActionMode {
     Voltage,
 }
 
-/// The train speed of the episodes (km/h): fixed, or a `(low, high)` range sampled per episode.
+/// A per-episode quantity (the train speed in km/h, a_rst in m/s^2): fixed, or a
+/// `(low, high)` range sampled uniformly per episode by the caller.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum SpeedOption {
-    /// Every episode at this speed v (km/h).
+pub enum RangeOption {
+    /// Every episode with this value.
     Fixed(f64),
-    /// Each episode at a speed drawn uniformly from [low, high] (km/h) by the caller.
+    /// Each episode with a value drawn uniformly from [low, high] by the caller.
     Range(f64, f64),
 }
 
-impl SpeedOption {
-    /// The range (low, high) in km/h; equal ends for a fixed speed.
+/// The train speed of the episodes (km/h): fixed, or a `(low, high)` range sampled per episode.
+pub type SpeedOption = RangeOption;
+/// The prescribed car-body acceleration a_rst of the episodes (m/s^2): fixed, or a
+/// `(low, high)` range sampled per episode.
+pub type ARstOption = RangeOption;
+
+/// The values a_rst may take (m/s^2), fixed, at either end of a range or given at reset: the
+/// `a_rst` observation channel (a_rst / 0.2 m/s^2, bounds [0, 10]) holds them unclipped.
+pub const A_RST_BOUNDS: (f64, f64) = (1e-3, 2.0);
+
+impl RangeOption {
+    /// The range (low, high); equal ends for a fixed value.
     pub fn range(self) -> (f64, f64) {
         match self {
-            SpeedOption::Fixed(v) => (v, v),
-            SpeedOption::Range(lo, hi) => (lo, hi),
+            RangeOption::Fixed(v) => (v, v),
+            RangeOption::Range(lo, hi) => (lo, hi),
         }
     }
 }
 
-impl Serialize for SpeedOption {
+impl Serialize for RangeOption {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         match *self {
-            SpeedOption::Fixed(v) => s.serialize_f64(v),
-            SpeedOption::Range(lo, hi) => (lo, hi).serialize(s),
+            RangeOption::Fixed(v) => s.serialize_f64(v),
+            RangeOption::Range(lo, hi) => (lo, hi).serialize(s),
         }
     }
 }
 
-impl<'de> Deserialize<'de> for SpeedOption {
+impl<'de> Deserialize<'de> for RangeOption {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct SpeedVisitor;
-        impl<'de> Visitor<'de> for SpeedVisitor {
-            type Value = SpeedOption;
+        struct RangeVisitor;
+        impl<'de> Visitor<'de> for RangeVisitor {
+            type Value = RangeOption;
             fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-                f.write_str("a speed in km/h or a (low, high) range")
+                f.write_str("a number or a (low, high) range")
             }
-            fn visit_f64<E: de::Error>(self, v: f64) -> Result<SpeedOption, E> {
-                Ok(SpeedOption::Fixed(v))
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<RangeOption, E> {
+                Ok(RangeOption::Fixed(v))
             }
-            fn visit_i64<E: de::Error>(self, v: i64) -> Result<SpeedOption, E> {
-                Ok(SpeedOption::Fixed(v as f64))
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<RangeOption, E> {
+                Ok(RangeOption::Fixed(v as f64))
             }
-            fn visit_u64<E: de::Error>(self, v: u64) -> Result<SpeedOption, E> {
-                Ok(SpeedOption::Fixed(v as f64))
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<RangeOption, E> {
+                Ok(RangeOption::Fixed(v as f64))
             }
-            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<SpeedOption, A::Error> {
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<RangeOption, A::Error> {
                 let lo: f64 = seq
                     .next_element()?
                     .ok_or_else(|| de::Error::invalid_length(0, &self))?;
@@ -76,10 +87,10 @@ impl<'de> Deserialize<'de> for SpeedOption {
                 if seq.next_element::<de::IgnoredAny>()?.is_some() {
                     return Err(de::Error::invalid_length(3, &self));
                 }
-                Ok(SpeedOption::Range(lo, hi))
+                Ok(RangeOption::Range(lo, hi))
             }
         }
-        d.deserialize_any(SpeedVisitor)
+        d.deserialize_any(RangeVisitor)
     }
 }
 
@@ -178,8 +189,9 @@ pub struct EnvOptions {
     pub irregularity: Option<IrregularityKind>,
     /// Control law; `None`: the configuration's.
     pub law: Option<ControlLaw>,
-    /// Prescribed car-body acceleration a_rst (m/s^2).
-    pub a_rst: f64,
+    /// Prescribed car-body acceleration a_rst (m/s^2), fixed or a range sampled per episode
+    /// (each value in [`A_RST_BOUNDS`]).
+    pub a_rst: ARstOption,
     /// Simulated time per environment step (s), a whole multiple of the Newmark dt.
     pub control_period: f64,
     /// What the action sets.
@@ -206,7 +218,7 @@ impl Default for EnvOptions {
             speed_kmh: None,
             irregularity: Some(IrregularityKind::None),
             law: None,
-            a_rst: 0.1,
+            a_rst: RangeOption::Fixed(0.1),
             control_period: 0.01,
             action_mode: ActionMode::Gains,
             voltage_limit: 5.0,
@@ -263,6 +275,30 @@ impl EnvOptions {
         Ok(range)
     }
 
+    /// The a_rst range (low, high) in m/s^2, each end in [`A_RST_BOUNDS`].
+    pub fn a_rst_range(&self) -> Result<(f64, f64), ConfigError> {
+        let (lo, hi) = A_RST_BOUNDS;
+        let range = match self.a_rst {
+            RangeOption::Fixed(v) => {
+                finite_in("a_rst", v, lo, hi)?;
+                (v, v)
+            }
+            RangeOption::Range(a, b) => {
+                finite_in("a_rst (low)", a, lo, hi)?;
+                finite_in("a_rst (high)", b, lo, hi)?;
+                (a, b)
+            }
+        };
+        if range.1 < range.0 {
+            return Err(ConfigError::new(
+                "a_rst",
+                format!("({}, {})", range.0, range.1),
+                "a (low, high) range with low <= high",
+            ));
+        }
+        Ok(range)
+    }
+
     /// Newmark steps per environment step: control_period / dt, a whole number.
     pub fn substeps(&self, dt: f64) -> Result<usize, ConfigError> {
         let period = self.control_period;
@@ -281,7 +317,7 @@ impl EnvOptions {
     /// Check the reward options and the voltage bound.
     pub fn validate_reward(&self) -> Result<(), ConfigError> {
         finite_in("voltage_limit", self.voltage_limit, 0.0, 1e6)?;
-        finite_in("a_rst", self.a_rst, 1e-6, 1e3)?;
+        self.a_rst_range()?;
         finite_in("w_acc", self.w_acc, 0.0, 1e9)?;
         finite_in("w_exceed", self.w_exceed, 0.0, 1e9)?;
         finite_in("w_effort", self.w_effort, 0.0, 1e9)?;
@@ -308,6 +344,16 @@ mod tests {
         );
         assert_eq!(o.speed_kmh, Some(SpeedOption::Range(100.0, 600.0)));
         assert_eq!(o.action_mode, ActionMode::Voltage);
+        assert_eq!(o.a_rst, RangeOption::Fixed(0.1));
+        let a = toml_options("a_rst = [0.05, 0.2]");
+        assert_eq!(a.a_rst, RangeOption::Range(0.05, 0.2));
+        assert_eq!(a.a_rst_range().unwrap(), (0.05, 0.2));
+        assert_eq!(
+            toml_options("a_rst = 0.15").a_rst_range().unwrap(),
+            (0.15, 0.15)
+        );
+        assert!(toml::from_str::<EnvOptions>("a_rst = [0.1]").is_err());
+        assert!(toml::from_str::<EnvOptions>("a_rst = [0.1, 0.2, 0.3]").is_err());
         let p = o.params().unwrap();
         assert_eq!((p.train.count, p.control.ki), (3, 5.0));
         assert_eq!(p.control.law, ControlLaw::Paper);
@@ -340,5 +386,31 @@ mod tests {
         };
         assert_eq!(o.substeps(1e-3).unwrap_err().field, "control_period");
         assert_eq!(EnvOptions::default().substeps(1e-3).unwrap(), 10);
+    }
+
+    #[test]
+    fn a_rst_checks_name_the_field_value_and_range() {
+        let bad = |a: RangeOption| {
+            EnvOptions {
+                a_rst: a,
+                ..EnvOptions::default()
+            }
+            .a_rst_range()
+            .unwrap_err()
+        };
+        let e = bad(RangeOption::Fixed(-1.0));
+        assert_eq!((e.field.as_str(), e.value.as_str()), ("a_rst", "-1"));
+        assert!(e.allowed.contains("[0.001, 2]"), "{}", e.allowed);
+        let e = bad(RangeOption::Range(0.0, 0.2));
+        assert_eq!((e.field.as_str(), e.value.as_str()), ("a_rst (low)", "0"));
+        let e = bad(RangeOption::Range(0.05, f64::NAN));
+        assert_eq!(e.field, "a_rst (high)");
+        let e = bad(RangeOption::Range(0.2, 0.05));
+        assert_eq!(
+            (e.field.as_str(), e.value.as_str()),
+            ("a_rst", "(0.2, 0.05)")
+        );
+        assert!(e.allowed.contains("low <= high"));
+        assert_eq!(bad(RangeOption::Fixed(2.5)).field, "a_rst");
     }
 }

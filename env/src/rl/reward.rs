@@ -13,8 +13,6 @@ use super::options::EnvOptions;
 /// The weights of the reward (from [`EnvOptions`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RewardWeights {
-    /// Prescribed car-body acceleration a_rst (m/s^2).
-    pub a_rst: f64,
     /// w_acc.
     pub acc: f64,
     /// w_exceed.
@@ -31,7 +29,6 @@ impl RewardWeights {
     /// The weights of `options`.
     pub fn new(options: &EnvOptions) -> RewardWeights {
         RewardWeights {
-            a_rst: options.a_rst,
             acc: options.w_acc,
             exceed: options.w_exceed,
             effort: options.w_effort,
@@ -59,10 +56,10 @@ pub struct RewardTerms {
 }
 
 impl RewardTerms {
-    /// The terms of a completed step with peak acceleration `peak` = A_t (m/s^2) and control
-    /// effort `effort` = E_t.
-    pub fn completed(w: &RewardWeights, peak: f64, effort: f64) -> RewardTerms {
-        let ratio = peak / w.a_rst;
+    /// The terms of a completed step with peak acceleration `peak` = A_t (m/s^2), control
+    /// effort `effort` = E_t and the episode's prescribed acceleration `a_rst` (m/s^2).
+    pub fn completed(w: &RewardWeights, peak: f64, effort: f64, a_rst: f64) -> RewardTerms {
+        let ratio = peak / a_rst;
         let acceleration = w.acc * ratio * ratio;
         let exceedance = w.exceed * (ratio - 1.0).max(0.0);
         let effort = w.effort * effort;
@@ -126,16 +123,22 @@ mod tests {
     #[test]
     fn terms_add_up_and_cap() {
         let w = weights();
-        let t = RewardTerms::completed(&w, 0.2, 0.5);
+        let t = RewardTerms::completed(&w, 0.2, 0.5, 0.1);
         assert!((t.acceleration - 4.0).abs() < 1e-12);
         assert!((t.exceedance - 1.0).abs() < 1e-12);
         assert!((t.effort - 0.05).abs() < 1e-12);
         assert!((t.reward() + 5.05).abs() < 1e-12);
-        let t = RewardTerms::completed(&w, 1.0, 0.0);
+        let t = RewardTerms::completed(&w, 1.0, 0.0, 0.1);
         assert_eq!(t.cost, w.cost_cap);
-        assert_eq!(RewardTerms::completed(&w, f64::NAN, 0.0).cost, w.cost_cap);
-        let t = RewardTerms::completed(&w, 0.05, 0.0);
+        assert_eq!(
+            RewardTerms::completed(&w, f64::NAN, 0.0, 0.1).cost,
+            w.cost_cap
+        );
+        let t = RewardTerms::completed(&w, 0.05, 0.0, 0.1);
         assert_eq!(t.exceedance, 0.0);
+        // The ratio is to the episode's a_rst: 0.2 against 0.2 m/s^2 is r = 1.
+        let t = RewardTerms::completed(&w, 0.2, 0.0, 0.2);
+        assert!((t.acceleration - 1.0).abs() < 1e-12 && t.exceedance == 0.0);
     }
 
     #[test]

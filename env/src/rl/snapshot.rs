@@ -1,5 +1,5 @@
 //! Copies of an episode by deterministic replay: a [`Recorded`] episode keeps, beside the
-//! [`Episode`], its [`Record`]: how the current episode started (speed and PSD seed) and every
+//! [`Episode`], its [`Record`]: how the current episode started (speed, PSD seed and a_rst) and every
 //! action applied since. The simulation is deterministic (same options, start and actions give
 //! bit-identical states), so [`Recorded::replay`] on an [`Env`] built from the same options
 //! rebuilds the state bit for bit from the record alone: this is how the Python bindings pickle
@@ -19,9 +19,9 @@ use serde::{Deserialize, Serialize};
 /// How the current episode of a [`Recorded`] came about: what replays it.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Record {
-    /// The start (speed km/h, PSD seed) of the current episode; `None`: the initial episode
-    /// of [`Env::initial`], never reset.
-    pub start: Option<(f64, u64)>,
+    /// The start (speed km/h, PSD seed, a_rst m/s^2) of the current episode; `None`: the
+    /// initial episode of [`Env::initial`], never reset.
+    pub start: Option<(f64, u64, f64)>,
     /// Every action applied to the current episode since its start, `act_dim` components
     /// each, concatenated (steps of a finished episode, which change nothing, are not kept).
     pub actions: Vec<f32>,
@@ -63,7 +63,7 @@ impl Recorded {
     /// [`Env::reset`], recorded: on success the record restarts at `start`.
     pub fn reset(&mut self, env: &Env, start: EpisodeStart) -> Result<(), ConfigError> {
         env.reset(&mut self.episode, start)?;
-        self.record.start = Some((start.speed_kmh, start.seed));
+        self.record.start = Some((start.speed_kmh, start.seed, start.a_rst));
         self.record.actions.clear();
         let steps = self.episode.simulation().model().steps;
         let capacity = steps.div_ceil(env.spec().substeps) * env.spec().act_dim;
@@ -85,7 +85,9 @@ impl Recorded {
     /// from the same options as the recorded one): bit for bit the recorded state.
     pub fn replay(env: &Env, record: &Record) -> Result<Recorded, Error> {
         let a = env.spec().act_dim;
-        if !record.actions.len().is_multiple_of(a) {
+        // `usize::is_multiple_of` needs Rust 1.87; the project supports 1.80.
+        #[allow(clippy::manual_is_multiple_of)]
+        if record.actions.len() % a != 0 {
             return Err(ConfigError::new(
                 "record.actions",
                 format!("{} values", record.actions.len()),
@@ -94,8 +96,13 @@ impl Recorded {
             .into());
         }
         let mut out = Recorded::new(env);
-        if let Some((speed_kmh, seed)) = record.start {
-            out.reset(env, EpisodeStart { speed_kmh, seed })?;
+        if let Some((speed_kmh, seed, a_rst)) = record.start {
+            let start = EpisodeStart {
+                speed_kmh,
+                seed,
+                a_rst,
+            };
+            out.reset(env, start)?;
         }
         for action in record.actions.chunks_exact(a) {
             check_action(action, a)?;
@@ -151,6 +158,7 @@ mod tests {
         let start = EpisodeStart {
             speed_kmh: 287.5,
             seed: 11,
+            a_rst: 0.137,
         };
         original.reset(&env, start).unwrap();
         let act = |t: usize| (0..a).map(|j| action(t, j)).collect::<Vec<f32>>();
@@ -160,6 +168,8 @@ mod tests {
         let copy_env = Env::new(env.options().clone()).unwrap();
         let mut copy = Recorded::replay(&copy_env, original.record()).unwrap();
         assert_eq!(copy.record(), original.record());
+        assert_eq!(original.record().start, Some((287.5, 11, 0.137)));
+        assert_eq!(copy.episode().a_rst(), 0.137);
         assert_eq!(state(&env, &original), state(&copy_env, &copy));
         for t in 60..400 {
             let (s1, s2) = (
@@ -181,6 +191,7 @@ mod tests {
         EnvOptions {
             irregularity: Some(crate::IrregularityKind::Psd),
             speed_kmh: Some(SpeedOption::Range(200.0, 400.0)),
+            a_rst: SpeedOption::Range(0.05, 0.2),
             config: Some(Overrides(vec![(
                 "train.count".into(),
                 Override::Value(Some(toml::Value::Integer(3))),
@@ -232,7 +243,7 @@ mod tests {
             Err(Error::Config(e)) if e.field == "record.actions"
         ));
         let nan = Record {
-            start: Some((300.0, 0)),
+            start: Some((300.0, 0, 0.1)),
             actions: vec![0.0, f32::NAN],
         };
         assert!(matches!(
@@ -240,15 +251,23 @@ mod tests {
             Err(Error::Action(_))
         ));
         let bad_speed = Record {
-            start: Some((-1.0, 0)),
+            start: Some((-1.0, 0, 0.1)),
             actions: Vec::new(),
         };
         assert!(matches!(
             Recorded::replay(&env, &bad_speed),
             Err(Error::Config(e)) if e.field == "speed_kmh"
         ));
+        let bad_a_rst = Record {
+            start: Some((300.0, 0, 0.0)),
+            actions: Vec::new(),
+        };
+        assert!(matches!(
+            Recorded::replay(&env, &bad_a_rst),
+            Err(Error::Config(e)) if e.field == "a_rst"
+        ));
         let too_long = Record {
-            start: Some((360.0, 0)),
+            start: Some((360.0, 0, 0.1)),
             actions: vec![0.0; 2 * 400],
         };
         assert!(matches!(

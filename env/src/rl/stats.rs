@@ -22,6 +22,8 @@ pub enum Stat {
     Status,
     /// Train speed v of the episode (km/h).
     SpeedKmh,
+    /// Prescribed car-body acceleration a_rst of the episode (m/s^2).
+    ARst,
     /// Environment steps taken in the episode.
     Steps,
     /// cost_t of the last step.
@@ -41,7 +43,7 @@ pub const STATS: usize = Stat::ALL.len();
 
 impl Stat {
     /// Every statistic, in the order of the statistics row.
-    pub const ALL: [Stat; 14] = [
+    pub const ALL: [Stat; 15] = [
         Stat::AVMax,
         Stat::AGMax,
         Stat::Ki,
@@ -50,6 +52,7 @@ impl Stat {
         Stat::Time,
         Stat::Status,
         Stat::SpeedKmh,
+        Stat::ARst,
         Stat::Steps,
         Stat::Cost,
         Stat::CostAcceleration,
@@ -69,6 +72,7 @@ impl Stat {
             Stat::Time => "time",
             Stat::Status => "status",
             Stat::SpeedKmh => "speed_kmh",
+            Stat::ARst => "a_rst",
             Stat::Steps => "steps",
             Stat::Cost => "cost",
             Stat::CostAcceleration => "cost_acceleration",
