@@ -11,6 +11,7 @@ fn main() -> Result<(), maglev_env::rl::Error> {
     let start = EpisodeStart {
         speed_kmh: spec.speed_range.0,
         seed: 0,
+        a_rst: spec.a_rst_range.0,
     };
     let mut episode = env.initial();
     env.reset(&mut episode, start)?;

@@ -68,6 +68,7 @@ fn stepping_allocates_nothing() {
         let start = EpisodeStart {
             speed_kmh: 360.0,
             seed: 0,
+            a_rst: 0.1,
         };
         ep.reset(&env, start).unwrap();
         let mut obs = vec![0.0f32; env.spec().observation.len()];

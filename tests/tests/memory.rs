@@ -53,6 +53,7 @@ fn measured_per_episode(options: &EnvOptions, n: usize) -> u64 {
         let start = EpisodeStart {
             speed_kmh: hi,
             seed: i as u64,
+            a_rst: 0.1,
         };
         r.reset(&env, start).unwrap();
         r.step(&env, &action).unwrap();

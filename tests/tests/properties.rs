@@ -16,7 +16,7 @@
 
 use maglev_env::params::{ConfigError, Params, PRESETS, SECTION_KEYS};
 use maglev_env::rl::{
-    ActionMode, Env, EnvOptions, EpisodeStart, Override, Overrides, SpeedOption, STATS,
+    ActionMode, Env, EnvOptions, EpisodeStart, Override, Overrides, RangeOption, SpeedOption, STATS,
 };
 use maglev_env::{ControlLaw, IrregularityKind, Status};
 use proptest::prelude::*;
@@ -332,7 +332,7 @@ fn env_options() -> impl Strategy<Value = EnvOptions> {
                     }),
                     control_period: period,
                     voltage_limit: v_limit,
-                    a_rst,
+                    a_rst: RangeOption::Fixed(a_rst),
                     w_effort,
                     config: Some(Overrides(vec![
                         (
@@ -381,9 +381,11 @@ fn any_finite_actions_keep_observations_finite_and_in_the_space() {
             let spec = env.spec();
             let (lo, hi) = spec.speed_range;
             let mut ep = env.initial();
+            let (a_lo, a_hi) = spec.a_rst_range;
             let start = EpisodeStart {
                 speed_kmh: lo + u * (hi - lo),
                 seed,
+                a_rst: a_lo + u * (a_hi - a_lo),
             };
             env.reset(&mut ep, start).unwrap();
             let (low, high) = (&spec.observation.low, &spec.observation.high);

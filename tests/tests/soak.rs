@@ -77,6 +77,7 @@ fn options((law, mode, psd, lifted): Case) -> EnvOptions {
         law: Some(law),
         action_mode: mode,
         speed_kmh: Some(SpeedOption::Range(100.0, 600.0)),
+        a_rst: SpeedOption::Range(0.05, 0.2),
         irregularity: Some(if psd {
             IrregularityKind::Psd
         } else {
@@ -109,9 +110,11 @@ fn soak(options: EnvOptions, steps: usize, seed: u64) -> Tally {
     let mut running = false;
     while tally.steps < steps {
         if !running {
+            let (a_lo, a_hi) = spec.a_rst_range;
             let start = EpisodeStart {
                 speed_kmh: lo + (hi - lo) * rng.uniform(),
                 seed: rng.next(),
+                a_rst: a_lo + (a_hi - a_lo) * rng.uniform(),
             };
             env.reset(&mut ep, start).unwrap();
             tally.episodes += 1;
