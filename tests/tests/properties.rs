@@ -308,7 +308,8 @@ fn env_options() -> impl Strategy<Value = EnvOptions> {
         (
             prop_oneof![6 => (1u32..25).prop_map(|k| k as f64 * 1e-3), 1 => 0.0f64..0.05],
             prop_oneof![5 => 0.0f64..1e4, 1 => weird.clone()],
-            prop_oneof![5 => 1e-3f64..10.0, 1 => weird.clone()],
+            // a_rst: the accepted [0.001, 2] m/s^2 (A_RST_BOUNDS), or beyond, or weird.
+            prop_oneof![5 => 1e-3f64..2.0, 1 => 2.0f64..10.0, 1 => weird.clone()],
             prop_oneof![5 => 0.0f64..10.0, 1 => weird],
         ),
     )
