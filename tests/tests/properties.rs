@@ -16,7 +16,7 @@
 
 use maglev_env::params::{ConfigError, Params, PRESETS, SECTION_KEYS};
 use maglev_env::rl::{
-    ActionMode, Env, EnvOptions, EpisodeStart, Override, Overrides, SpeedOption, STATS,
+    ActionMode, Env, EnvOptions, EpisodeStart, Override, Overrides, RangeOption, SpeedOption, STATS,
 };
 use maglev_env::{ControlLaw, IrregularityKind, Status};
 use proptest::prelude::*;
@@ -308,7 +308,8 @@ fn env_options() -> impl Strategy<Value = EnvOptions> {
         (
             prop_oneof![6 => (1u32..25).prop_map(|k| k as f64 * 1e-3), 1 => 0.0f64..0.05],
             prop_oneof![5 => 0.0f64..1e4, 1 => weird.clone()],
-            prop_oneof![5 => 1e-3f64..10.0, 1 => weird.clone()],
+            // a_rst: the accepted [0.001, 2] m/s^2 (A_RST_BOUNDS), or beyond, or weird.
+            prop_oneof![5 => 1e-3f64..2.0, 1 => 2.0f64..10.0, 1 => weird.clone()],
             prop_oneof![5 => 0.0f64..10.0, 1 => weird],
         ),
     )
@@ -332,7 +333,7 @@ fn env_options() -> impl Strategy<Value = EnvOptions> {
                     }),
                     control_period: period,
                     voltage_limit: v_limit,
-                    a_rst,
+                    a_rst: RangeOption::Fixed(a_rst),
                     w_effort,
                     config: Some(Overrides(vec![
                         (
@@ -381,9 +382,11 @@ fn any_finite_actions_keep_observations_finite_and_in_the_space() {
             let spec = env.spec();
             let (lo, hi) = spec.speed_range;
             let mut ep = env.initial();
+            let (a_lo, a_hi) = spec.a_rst_range;
             let start = EpisodeStart {
                 speed_kmh: lo + u * (hi - lo),
                 seed,
+                a_rst: a_lo + u * (a_hi - a_lo),
             };
             env.reset(&mut ep, start).unwrap();
             let (low, high) = (&spec.observation.low, &spec.observation.high);

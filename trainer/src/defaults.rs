@@ -37,4 +37,4 @@ pub const TRAIN_SEED: u64 = 42;
 /// Car-body-acceleration weights q_a of the model-based reference (`control.law = lqr`,
 /// `control.lqr_body_weight`, docs/model.md 5.9) swept by the benchmark to trace the
 /// a_v,max-versus-energy frontier.
-pub const LQR_BODY_WEIGHTS: [f64; 5] = [1e3, 1e4, 1e5, 1e6, 1e7];
+pub const LQR_BODY_WEIGHTS: [f64; 6] = [1e5, 1e6, 1e7, 1e8, 1e9, 1e10];

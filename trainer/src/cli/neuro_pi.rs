@@ -7,7 +7,7 @@ use crate::best_constant;
 use crate::database::parse_range;
 use crate::defaults;
 use crate::neuro_pi::{
-    cases, evaluate, methods, reference_check, NamedModel, NeuroPiRow, DATABASE_BASELINE,
+    cases, evaluate, methods, reference_check, Method, NamedModel, NeuroPiRow, DATABASE_BASELINE,
 };
 use crate::nn::artifact::CONFIG_FILE;
 use crate::nn::data::{ok_rows, read_database};
