@@ -21,10 +21,8 @@ guideway; ``unseen``, 105, 255, 355, 365, 595 km/h on the smooth guideway; ``irr
 100, 150, ..., 600 km/h on the PSD guideway of Eq. 26 as printed (Av = 1.5e-7, the preset's
 other defaults) with the irregularity seeds 1001 and 1002, i.e. the guideway of
 ``trainer simulate --set irregularity.kind=psd --set irregularity.seed=1001``. The CSV has
-exactly the header of the trainer's ``neuro_pi.csv`` (``CSV_COLUMNS``); like the trainer,
-it writes the condition ``unseen`` for the irregular cases (the trainer's ``Condition`` has
-``training`` and ``unseen`` only), told apart by their ``seed`` (empty on the smooth
-guideway). ``kp``/``ki`` are the episode means of the scheduled gains (``gains`` mode) or the
+exactly the header of the trainer's ``neuro_pi.csv`` (``CSV_COLUMNS``) and its condition
+names; ``seed`` is the irregularity seed (empty on the smooth guideway). ``kp``/``ki`` are the episode means of the scheduled gains (``gains`` mode) or the
 configuration's fixed PI gains (``voltage`` mode); the comfort indices are empty (the RL env
 keeps no history). Beside it, ``evaluation.md`` summarises the passages per case and a_rst.
 
@@ -109,9 +107,8 @@ CASES: Dict[str, Tuple[List[float], List[Optional[int]]]] = {
     "irregular": (PSD_SPEEDS, list(PSD_SEEDS)),
 }
 CONDITIONS = tuple(CASES)
-# The word of the CSV's condition column: the trainer's (its Condition enum has training and
-# unseen; its PSD cases are unseen, with their seed).
-CONDITION_COLUMN = {"training": "training", "unseen": "unseen", "irregular": "unseen"}
+# The word of the CSV's condition column: the trainer's `Condition` (trainer/src/results.rs).
+CONDITION_COLUMN = {"training": "training", "unseen": "unseen", "irregular": "irregular"}
 
 
 RL_EXTRA_HINT = (
@@ -175,6 +172,8 @@ def _env_kwargs(args: argparse.Namespace) -> Dict[str, Any]:
         control_period=args.control_period,
         action_mode=args.action_mode,
     )
+    if args.voltage_limit is not None:
+        env_kwargs["voltage_limit"] = args.voltage_limit
     if args.law:
         env_kwargs["law"] = args.law
     return env_kwargs
@@ -665,6 +664,8 @@ def benchmark(args: argparse.Namespace) -> List[Dict[str, Any]]:
                     "--timesteps", str(steps), "--seed", str(seed), "--out", str(policy),
                     "--no-progress",
                 ]
+                if mode == "voltage" and args.voltage_limit is not None:
+                    train_argv += ["--voltage-limit", str(args.voltage_limit)]
                 eval_argv = ["evaluate", "--policy", str(policy), "--out", str(csv_path)]
                 t0 = time.perf_counter()
                 main(train_argv)
@@ -696,6 +697,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     t = sub.add_parser("train", help="train a policy with stable-baselines3 or RLlib (rllib-ppo)")
     t.add_argument("--algo", choices=ALGOS, default="ppo")
     t.add_argument("--action-mode", choices=ACTION_MODES, default="gains", help="the env option action_mode")
+    t.add_argument(
+        "--voltage-limit", type=float, default=None,
+        help="largest voltage correction per vehicle in voltage mode (V; default the env's, 5)",
+    )
     t.add_argument("--timesteps", type=int, default=100_000)
     t.add_argument(
         "--a-rst", type=parse_a_rst, default=0.10,
@@ -738,6 +743,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     b.add_argument("--ppo-timesteps", type=int, default=200_000)
     b.add_argument("--sac-timesteps", type=int, default=40_000)
     b.add_argument("--a-rst", default="0.05:0.20", help="the training a_rst (number or LOW:HIGH)")
+    b.add_argument(
+        "--voltage-limit", type=float, default=None,
+        help="largest voltage correction per vehicle of the voltage-mode runs (V; default the env's, 5)",
+    )
     m = sub.add_parser("summarize", help="the Markdown table of a folder of benchmark CSVs")
     m.add_argument("folder")
     args = p.parse_args(argv)

@@ -26,8 +26,8 @@ def test_header_and_cases_are_the_trainers():
     assert [(c["case"], c["condition"], c["seed"]) for c in cases] == [
         ("training", "training", None),
         ("unseen", "unseen", None),
-        ("irregular", "unseen", 1001),
-        ("irregular", "unseen", 1002),
+        ("irregular", "irregular", 1001),
+        ("irregular", "irregular", 1002),
     ]
     assert cases[0]["speeds"] == [100.0 + 10 * i for i in range(51)]
     assert cases[1]["speeds"] == [105.0, 255.0, 355.0, 365.0, 595.0]
@@ -73,11 +73,12 @@ def test_train_and_evaluate_cli(tmp_path, algo, mode):
         assert sorted({float(r["a_rst"]) for r in rows}) == [0.05, 0.10, 0.15, 0.20]
     else:
         assert len(rows) == 2 * (5 + 2 * 11)
-    assert {r["condition"] for r in rows} <= {"training", "unseen"}
+    assert {r["condition"] for r in rows} <= {"training", "unseen", "irregular"}
     smooth = [r for r in rows if r["seed"] == ""]
     psd = [r for r in rows if r["seed"] != ""]
     assert {r["seed"] for r in psd} == {"1001", "1002"} and len(smooth) + len(psd) == len(rows)
-    assert all(r["condition"] == "unseen" for r in psd)
+    assert all(r["condition"] == "irregular" for r in psd)
+    assert all(r["condition"] != "irregular" for r in smooth)
     for r in rows:
         assert r["method"] == method
         assert r["status"] in ("ok", "levitation_lost", "not_converged")

@@ -7,7 +7,7 @@ use crate::defaults::REFERENCE_GAINS;
 use crate::nn::{GainModel, KpRule};
 pub use crate::results::{CheckRow, Condition, Effort, NeuroPiRow};
 use maglev_env::irregularity::Profile;
-use maglev_env::{ConfigError, IrregularityKind, Params};
+use maglev_env::{ConfigError, ControlLaw, IrregularityKind, Params};
 use rayon::prelude::*;
 use std::sync::Arc;
 
@@ -33,7 +33,8 @@ pub enum Method<'a> {
     /// A learned or tabulated model fed with (v, a_rst, a_g,max).
     Model(&'a dyn GainModel),
     /// A configuration change applied to every case (`section.key=value`, e.g. the model-based
-    /// reference `control.law=lqr`), run with the gains the changed configuration gives.
+    /// reference `control.law=lqr`), run with the gains the changed configuration gives (`kp`,
+    /// `ki` empty in the rows of the `lqr` law, which does not use them).
     Configured(Vec<String>),
 }
 
@@ -184,7 +185,12 @@ pub fn evaluate(
                     }
                     Method::Configured(sets) => {
                         let params = case.params.with_overrides(sets)?;
-                        let row = passage(case, &params, params.kp(), params.control.ki, &profile)?;
+                        let mut row =
+                            passage(case, &params, params.kp(), params.control.ki, &profile)?;
+                        if params.control.law == ControlLaw::Lqr {
+                            // Not a PI method: its gains come from the LQR weights.
+                            (row.kp, row.ki) = (f64::NAN, f64::NAN);
+                        }
                         a_rst.iter().for_each(|&t| push(row.clone(), t));
                     }
                     Method::Model(m) => {
