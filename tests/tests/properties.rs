@@ -71,6 +71,7 @@ fn toml_value() -> impl Strategy<Value = String> {
             "\"ems\"",
             "\"paper\"",
             "\"gap-feedback\"",
+            "\"lqr\"",
             "\"psd\"",
             "\"none\"",
             "\"\"",
@@ -240,7 +241,16 @@ fn override_values(
                     toml::Value::Integer(((*i as f64) * factor.min(4.0)).round() as i64)
                 }
                 Some(toml::Value::String(_)) => {
-                    let words = ["maglev", "ems", "paper", "gap-feedback", "psd", "none", "x"];
+                    let words = [
+                        "maglev",
+                        "ems",
+                        "paper",
+                        "gap-feedback",
+                        "lqr",
+                        "psd",
+                        "none",
+                        "x",
+                    ];
                     toml::Value::String(words[(factor * 7.0) as usize % words.len()].into())
                 }
                 // An optional key left derived: set it near a plausible value.

@@ -121,8 +121,11 @@ fn soak(options: EnvOptions, steps: usize, seed: u64) -> Tally {
             running = true;
         }
         // Held for a while (a new action with probability 1/8 per step), so that a voltage
-        // correction acts long enough to move the magnets off their gap.
-        if rng.next().is_multiple_of(8) || ep.steps() == 0 {
+        // correction acts long enough to move the magnets off their gap. (`is_multiple_of`
+        // needs Rust 1.87; the project supports 1.80.)
+        #[allow(clippy::manual_is_multiple_of)]
+        let new_action = rng.next() % 8 == 0;
+        if new_action || ep.steps() == 0 {
             action.iter_mut().for_each(|a| *a = rng.action());
         }
         let before = ep.steps();
@@ -160,7 +163,12 @@ fn soak(options: EnvOptions, steps: usize, seed: u64) -> Tally {
 #[ignore = "slow: 10^6 environment steps (about 20 s of CPU in release, two threads)"]
 fn a_million_random_steps_stay_finite_and_in_the_space() {
     let t = Instant::now();
-    let laws = [ControlLaw::Paper, ControlLaw::GapFeedback, ControlLaw::Ems];
+    let laws = [
+        ControlLaw::Paper,
+        ControlLaw::GapFeedback,
+        ControlLaw::Ems,
+        ControlLaw::Lqr,
+    ];
     let modes = [ActionMode::Gains, ActionMode::Voltage];
     let mut cases: Vec<Case> = Vec::new();
     for law in laws {
