@@ -289,3 +289,45 @@ fn configuration_errors_name_the_key_in_plain_numbers_and_keep_toml_lines() {
         "{e}"
     );
 }
+
+/// Every benchmark number re-simulates with `trainer simulate` and the gains printed in
+/// `neuro_pi.csv` (shortest round-trip decimals), bit for bit: a constant pair on the smooth
+/// and the irregular guideway, and the model-based reference.
+#[test]
+fn benchmark_rows_re_simulate_with_trainer_simulate_and_the_printed_gains() {
+    use maglev_trainer::cli::neuro_pi::lqr_method;
+    use maglev_trainer::neuro_pi::{cases, evaluate, Method};
+    let base = maglev_env::Params::resonance();
+    let cases = cases(&base, &[360.0], &[], &[300.0], &[1001], 1.5e-7);
+    let methods = vec![
+        ("pair".to_string(), Method::Constant(0.2562, 10.0)),
+        lqr_method(1e6),
+    ];
+    let rows = evaluate(&cases, &methods, &[0.1]).unwrap();
+    assert_eq!(rows.len(), 4);
+    for r in &rows {
+        let mut args = vec![
+            "simulate".to_string(),
+            "--json".into(),
+            "--set".into(),
+            format!("train.speed_kmh={}", r.speed_kmh),
+        ];
+        let mut set = |s: String| args.extend(["--set".to_string(), s]);
+        if r.method.starts_with("lqr") {
+            set("control.law=lqr".into());
+            set("control.lqr_body_weight=1e6".into());
+        } else {
+            set(format!("control.kp={}", r.kp));
+            set(format!("control.ki={}", r.ki));
+        }
+        if let Some(seed) = r.seed {
+            set("irregularity.kind=psd".into());
+            set(format!("irregularity.seed={seed}"));
+        }
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let v: serde_json::Value = serde_json::from_slice(&run_ok(&args).stdout).unwrap();
+        assert_eq!(v["status"], "ok", "{r:?}");
+        assert_eq!(v["a_v_max"].as_f64(), Some(r.a_v_max), "{args:?}");
+        assert_eq!(v["energy_j"].as_f64(), r.energy_j, "{args:?}");
+    }
+}

@@ -190,6 +190,15 @@ pub fn benchmark(inputs: &Inputs, summary: &ReportSummary, s: &mut String) {
         KI_RANGE.1
     );
     md!(s);
+    md!(
+        s,
+        "Every row re-simulates bit for bit with the gains printed in `{NEURO_PI_FILE}`: \
+         `trainer simulate --set train.speed_kmh=V --set control.kp=KP --set control.ki=KI` \
+         (on the irregular condition add `--set irregularity.kind=psd --set \
+         irregularity.seed=SEED`; an `lqr-qa<q>` row is `--set control.law=lqr --set \
+         control.lqr_body_weight=<q>`); the RL rows need their policy (`{EXTRA_DIR}/README.md`)."
+    );
+    md!(s);
     for condition in Condition::ALL {
         for a_rst in a_rst_values(&inputs.neuro) {
             let rows = rows_of(summary, condition, a_rst);
