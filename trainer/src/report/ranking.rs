@@ -143,7 +143,8 @@ fn rows_of(summary: &ReportSummary, condition: Condition, a_rst: f64) -> Vec<&Be
         .collect()
 }
 
-/// The headline table: the training condition at the effort goal's a_rst (also in the README).
+/// The headline table: the training condition at the effort goal's a_rst (at the top of the
+/// goals; the README shows it).
 pub fn headline(inputs: &Inputs, summary: &ReportSummary) -> String {
     let mut s = String::new();
     table(
@@ -270,6 +271,12 @@ fn seeds_text(v: &[(Option<u64>, f64)], scale: f64) -> String {
 
 /// The goals of the benchmark, each met or not, with the numbers.
 pub fn goals(inputs: &Inputs, summary: &ReportSummary, s: &mut String) {
+    md!(
+        s,
+        "## Headline: training condition, a_rst = {GOAL_A_RST:.2} m/s² (all tables: Benchmark)"
+    );
+    md!(s);
+    s.push_str(&headline(inputs, summary));
     md!(s, "## Goals of the benchmark, met or not");
     md!(s);
     let methods = crate::benchmark::methods(&inputs.neuro);
