@@ -55,7 +55,7 @@ class MaglevEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Observation Space
 
-    ``Box(low, high, (5 + 4 N,), float32)`` (53 values for 12 vehicles). Every value is scaled to
+    ``Box(low, high, (5 + 7 N,), float32)`` (89 values for 12 vehicles). Every value is scaled to
     order one and clipped to its bounds; non-finite values (only possible at the failing step
     of a lost levitation) are reported as 0.
 
@@ -66,12 +66,18 @@ class MaglevEnv(gym.Env[np.ndarray, np.ndarray]):
     | 2 | mid-span deflection u_d(L/2) (down +) | u / (p0 L^3 / 48 EI) | -20 | 20 | m |
     | 3 | mid-span guideway acceleration | a / (1 m/s^2) | -20 | 20 | m/s^2 |
     | 4 | prescribed car-body acceleration a_rst of the episode | a_rst / 0.2 m/s^2 | 0 | 10 | m/s^2 |
-    | 5 + 4k | gap deviation of vehicle k | (h_k - h0) / h0 | -1 | 1 | m |
-    | 6 + 4k | car-body acceleration of vehicle k (down +) | a_v / a_rst | -20 | 20 | m/s^2 |
-    | 7 + 4k | flux error e_k = gamma0 - i/h | e / gamma0 | -2 | 2 | A/m |
-    | 8 + 4k | vehicle k on the span | 0 or 1 | 0 | 1 | - |
+    | 5 + 7k | gap deviation of vehicle k | (h_k - h0) / h0 | -1 | 1 | m |
+    | 6 + 7k | car-body acceleration of vehicle k (down +) | a_v / a_rst | -20 | 20 | m/s^2 |
+    | 7 + 7k | flux error e_k = gamma0 - i/h | e / gamma0 | -2 | 2 | A/m |
+    | 8 + 7k | vehicle k on the span | 0 or 1 | 0 | 1 | - |
+    | 9 + 7k | car-body absolute velocity y2' of vehicle k (down +) | y2' / 0.01 m/s | -20 | 20 | m/s |
+    | 10 + 7k | suspension stroke y2 - y1 of vehicle k | (y2 - y1) / 1 mm | -20 | 20 | m |
+    | 11 + 7k | magnet absolute velocity y1' of vehicle k (down +) | y1' / 0.01 m/s | -20 | 20 | m/s |
 
-    Vehicle k = 0 enters the span first. For vehicle models without a gap (``biggs``), the gap
+    Vehicle k = 0 enters the span first. Channels 9-11 + 7k are the states that a vehicle
+    measures and the ``ems``/``lqr`` laws feed back (y2' an integrated accelerometer, y1 and y2
+    from static equilibrium): with them a memoryless policy can damp the car body skyhook-like.
+    At 360 km/h with the fixed PI their peaks are about 0.6, 2.3 and 4.6. For vehicle models without a gap (``biggs``), the gap
     and flux channels are 0. Channel 4 is constant over an episode: with an ``a_rst`` range one
     policy serves every a_rst of the range (a_rst is accepted in [0.001, 2] m/s^2, so the
     channel never clips).

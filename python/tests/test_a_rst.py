@@ -17,7 +17,7 @@ BODY_1 = 6  # car_body_acceleration_1
 def test_channel_layout_and_bounds():
     env = MaglevEnv(**SMALL)
     names = env.observation_names
-    assert len(names) == 5 + 4 * 3
+    assert len(names) == 5 + 7 * 3
     assert names[:5] == ["speed", "position", "mid_span_deflection", "mid_span_acceleration", "a_rst"]
     assert names[BODY_1] == "car_body_acceleration_1"
     assert (env.observation_space.low[A_RST], env.observation_space.high[A_RST]) == (0.0, 10.0)
@@ -156,7 +156,7 @@ def test_zero_voltage_correction_on_the_psd_guideway_is_simulate(seed):
             return np.zeros((obs.shape[0], 12), np.float32), None
 
     case = [c for c in evaluation_cases(["irregular"]) if c["seed"] == seed][0]
-    assert case["condition"] == "unseen" and case["speeds"] == [float(v) for v in range(100, 601, 50)]
+    assert case["condition"] == "irregular" and case["speeds"] == [float(v) for v in range(100, 601, 50)]
     kw = dict(preset="resonance", speed_kmh=[100, 600], a_rst=[0.05, 0.2], action_mode="voltage")
     speeds = [150.0, 450.0, 600.0]
     rows = evaluate_policy(Zero(), case_env_kwargs(kw, case["config"]), speeds, [0.1])
@@ -172,3 +172,36 @@ def test_zero_voltage_correction_on_the_psd_guideway_is_simulate(seed):
         # voltage mode: the configuration's fixed gains.
         start = MaglevEnv(action_mode="voltage").reset(seed=0)[1]
         assert (r["ki"], r["kp"]) == (start["ki"], start["kp"]) == (2.28, start["kp"])
+
+
+def test_velocity_and_stroke_channels():
+    """Channels 9-11 + 7k: car_body_velocity (y2' / 0.01 m/s), suspension_stroke
+    ((y2 - y1) / 1 mm), magnet_velocity (y1' / 0.01 m/s); they move during a passage, stay
+    inside their bounds and respond to a voltage correction (the Rust test
+    `velocity_and_stroke_channels_are_the_simulations_dofs_scaled` checks them against the
+    simulation's dofs)."""
+    env = MaglevEnv(action_mode="voltage", voltage_limit=40.0, speed_kmh=360.0, **SMALL)
+    names = env.observation_names
+    for k in range(3):
+        base = 5 + 7 * k
+        assert names[base + 4 : base + 7] == [
+            f"car_body_velocity_{k + 1}",
+            f"suspension_stroke_{k + 1}",
+            f"magnet_velocity_{k + 1}",
+        ]
+        for j in range(base + 4, base + 7):
+            assert (env.observation_space.low[j], env.observation_space.high[j]) == (-20.0, 20.0)
+    new = [j for j, n in enumerate(names) if n.startswith(("car_body_velocity", "suspension_stroke", "magnet_velocity"))]
+    traces = {}
+    for push in (0.0, 0.5):
+        obs, _ = env.reset(seed=0)
+        rows = []
+        for _ in range(60):
+            obs, _, terminated, _, _ = env.step(np.full(3, push, dtype=np.float32))
+            assert env.observation_space.contains(obs)
+            rows.append(obs[new])
+            if terminated:
+                break
+        traces[push] = np.array(rows)
+    assert np.abs(traces[0.0]).max() > 0.01
+    assert not np.array_equal(traces[0.0], traces[0.5])

@@ -16,7 +16,7 @@ from conftest import rollout
 def test_make_registers_and_returns_env():
     env = gym.make("Maglev-v0")
     assert isinstance(env.unwrapped, MaglevEnv)
-    assert env.observation_space.shape == (53,)
+    assert env.observation_space.shape == (89,)
     assert env.action_space.shape == (2,)
     assert env.observation_space.dtype == np.float32
     env.close()

@@ -25,11 +25,11 @@ def test_make_vec_vector_entry_point():
     envs = gym.make_vec("Maglev-v0", num_envs=64, vectorization_mode="vector_entry_point")
     assert isinstance(envs.unwrapped, MaglevVectorEnv)
     assert envs.num_envs == 64
-    assert envs.observation_space.shape == (64, 53)
+    assert envs.observation_space.shape == (64, 89)
     assert envs.action_space.shape == (64, 2)
     assert envs.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
     obs, info = envs.reset(seed=0)
-    assert obs.shape == (64, 53) and obs.dtype == np.float32
+    assert obs.shape == (64, 89) and obs.dtype == np.float32
     obs, rew, term, trunc, info = envs.step(envs.action_space.sample())
     assert rew.shape == (64,) and rew.dtype == np.float64
     assert term.dtype == np.bool_ and trunc.dtype == np.bool_
@@ -47,7 +47,7 @@ def test_vector_api_checks():
         warnings.simplefilter("error")
         envs = MaglevVectorEnv(4, speed_kmh=(100, 600), **SMALL)
         assert isinstance(envs, gym.vector.VectorEnv)
-        assert envs.single_observation_space.shape == (13,)
+        assert envs.single_observation_space.shape == (19,)
         assert envs.observation_space == batch_space(envs.single_observation_space, 4)
         assert envs.action_space == batch_space(envs.single_action_space, 4)
         assert isinstance(envs.metadata["autoreset_mode"], AutoresetMode)

@@ -31,7 +31,7 @@ pub enum Error {
 pub struct EnvSpec {
     /// Number of vehicles N.
     pub count: usize,
-    /// Observation names and bounds (5 + 4 N channels).
+    /// Observation names and bounds (5 + 7 N channels).
     pub observation: ObservationSpec,
     /// Number of action components: 2 for `gains`, N for `voltage`.
     pub act_dim: usize,
@@ -347,7 +347,7 @@ impl Env {
         ep.sim.is_done()
     }
 
-    /// Write the observation (length 5 + 4 N) into `out`.
+    /// Write the observation (length 5 + 7 N) into `out`.
     pub fn observation(&self, ep: &Episode, out: &mut [f32]) {
         write_observation(&ep.sim, &self.scales, ep.a_rst, out);
     }

@@ -261,6 +261,50 @@ mod tests {
     }
 
     #[test]
+    fn velocity_and_stroke_channels_are_the_simulations_dofs_scaled() {
+        use crate::rl::observation::{
+            BODY_VELOCITY, MAGNET_VELOCITY, STROKE, STROKE_SCALE, TRAIN_LEN, VEHICLE_LEN,
+            VELOCITY_SCALE,
+        };
+        let env = Env::new(EnvOptions::default()).unwrap();
+        let names = &env.spec().observation.names;
+        assert_eq!(names[TRAIN_LEN + 4], "car_body_velocity_1");
+        assert_eq!(names[TRAIN_LEN + 5], "suspension_stroke_1");
+        assert_eq!(names[TRAIN_LEN + 6], "magnet_velocity_1");
+        let mut ep = env.initial();
+        env.reset(&mut ep, start(360.0)).unwrap();
+        let mut obs = vec![0.0f32; env.spec().observation.len()];
+        let mut peak = [0.0f64; 3];
+        // The whole passage (the fixed PI: a zero action).
+        for step in 0.. {
+            let done = env.step(&mut ep, &[0.0, 0.0]).unwrap().terminated;
+            env.observation(&ep, &mut obs);
+            let sim = ep.simulation();
+            for k in 0..sim.model().count {
+                let d = &sim.state().vehicles[k];
+                let (y1, y2) = (d.u[0], d.u[1]);
+                let o = &obs[TRAIN_LEN + k * VEHICLE_LEN..];
+                assert_eq!(o[4], BODY_VELOCITY.clip(d.ud[1] / VELOCITY_SCALE), "{step} {k}");
+                assert_eq!(o[5], STROKE.clip((y2 - y1) / STROKE_SCALE), "{step} {k}");
+                assert_eq!(o[6], MAGNET_VELOCITY.clip(d.ud[0] / VELOCITY_SCALE), "{step} {k}");
+                for (p, x) in peak.iter_mut().zip(&o[4..7]) {
+                    *p = p.max(x.abs() as f64);
+                }
+            }
+            if done {
+                assert!(step > 100);
+                break;
+            }
+        }
+        // The vehicles move (the channels are not stuck at 0) and stay well inside the bounds
+        // (measured with the fixed PI: about 0.6, 2.3 and 4.6).
+        eprintln!("peak |y2'|, |y2 - y1|, |y1'| (scaled) at 360 km/h: {peak:?}");
+        for p in peak {
+            assert!(p > 0.01 && p < 0.5 * BODY_VELOCITY.high as f64, "{peak:?}");
+        }
+    }
+
+    #[test]
     fn a_rst_of_the_start_drives_the_channel_the_reward_and_the_stats() {
         let env = Env::new(EnvOptions {
             a_rst: RangeOption::Range(0.05, 0.2),
@@ -269,7 +313,7 @@ mod tests {
         .unwrap();
         assert_eq!(env.spec().a_rst_range, (0.05, 0.2));
         assert_eq!(env.spec().observation.names[4], "a_rst");
-        assert_eq!(env.spec().observation.len(), 5 + 4 * 12);
+        assert_eq!(env.spec().observation.len(), 5 + 7 * 12);
         let run = |a_rst: f64| {
             let mut ep = env.initial();
             let s = EpisodeStart {

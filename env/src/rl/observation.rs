@@ -1,5 +1,6 @@
-//! The observation: 5 train channels (the last one the episode's a_rst), then 4 channels per
-//! vehicle, each scaled to order one
+//! The observation: 5 train channels (the last one the episode's a_rst), then 7 channels per
+//! vehicle (the last three the measured states of the `ems`/`lqr` laws: the car-body and magnet
+//! absolute velocities y2', y1' and the suspension stroke y2 - y1), each scaled to order one
 //! and clipped to its bounds (non-finite values, only possible at the failing step of a lost
 //! levitation, are written as 0).
 
@@ -39,8 +40,14 @@ pub const SPEED_SCALE_KMH: f64 = 600.0;
 pub const A_G_SCALE: f64 = 1.0;
 /// Scale of the prescribed car-body acceleration (m/s^2): channel 4 is a_rst / 0.2 m/s^2.
 pub const A_RST_SCALE: f64 = 0.2;
+/// Scale of the car-body and magnet absolute velocities y2', y1' (m/s): y' / (0.01 m/s).
+pub const VELOCITY_SCALE: f64 = 0.01;
+/// Scale of the suspension stroke y2 - y1 (m): (y2 - y1) / (1 mm).
+pub const STROKE_SCALE: f64 = 1.0e-3;
 /// Number of train channels (before the vehicle channels).
 pub const TRAIN_LEN: usize = TRAIN_CHANNELS.len();
+/// Number of channels of each vehicle.
+pub const VEHICLE_LEN: usize = VEHICLE_CHANNELS.len();
 
 /// Train speed v / 600 km/h.
 pub const SPEED: Channel = Channel::new("speed", 0.0, 4.0);
@@ -61,12 +68,27 @@ pub const BODY_ACCELERATION: Channel = Channel::new("car_body_acceleration", -20
 pub const FLUX: Channel = Channel::new("flux_error", -2.0, 2.0);
 /// Vehicle k on the span: 0 or 1.
 pub const ON_SPAN: Channel = Channel::new("on_span", 0.0, 1.0);
+/// Car-body absolute velocity y2' / (0.01 m/s), positive downward (an integrated accelerometer).
+pub const BODY_VELOCITY: Channel = Channel::new("car_body_velocity", -20.0, 20.0);
+/// Suspension stroke (y2 - y1) / (1 mm), positive when the car body is below its static position
+/// relative to the magnet.
+pub const STROKE: Channel = Channel::new("suspension_stroke", -20.0, 20.0);
+/// Magnet absolute velocity y1' / (0.01 m/s), positive downward.
+pub const MAGNET_VELOCITY: Channel = Channel::new("magnet_velocity", -20.0, 20.0);
 
 /// The train channels, in order.
 pub const TRAIN_CHANNELS: [Channel; 5] =
     [SPEED, POSITION, DEFLECTION, GUIDEWAY_ACCELERATION, A_RST];
 /// The channels of each vehicle, in order.
-pub const VEHICLE_CHANNELS: [Channel; 4] = [GAP, BODY_ACCELERATION, FLUX, ON_SPAN];
+pub const VEHICLE_CHANNELS: [Channel; 7] = [
+    GAP,
+    BODY_ACCELERATION,
+    FLUX,
+    ON_SPAN,
+    BODY_VELOCITY,
+    STROKE,
+    MAGNET_VELOCITY,
+];
 
 /// Names and bounds of the observation of a train of `count` vehicles.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -80,7 +102,7 @@ pub struct ObservationSpec {
 }
 
 impl ObservationSpec {
-    /// The spec for N = `count` vehicles: 5 + 4 N channels.
+    /// The spec for N = `count` vehicles: 5 + 7 N channels.
     pub fn new(count: usize) -> ObservationSpec {
         let vehicles = (1..=count).flat_map(|k| VEHICLE_CHANNELS.iter().map(move |c| (c, Some(k))));
         let channels: Vec<_> = TRAIN_CHANNELS
@@ -101,7 +123,7 @@ impl ObservationSpec {
         }
     }
 
-    /// Number of channels 5 + 4 N.
+    /// Number of channels 5 + 7 N.
     pub fn len(&self) -> usize {
         self.names.len()
     }
@@ -122,7 +144,7 @@ pub struct ObservationScales {
 }
 
 /// Write the observation of `sim` in an episode with prescribed car-body acceleration `a_rst`
-/// (m/s^2) into `out` (length 5 + 4 N).
+/// (m/s^2) into `out` (length 5 + 7 N).
 pub fn write_observation(
     sim: &Simulation,
     scales: &ObservationScales,
@@ -136,9 +158,8 @@ pub fn write_observation(
     out[3] = GUIDEWAY_ACCELERATION.clip(sim.mid_span_acceleration() / A_G_SCALE);
     out[4] = A_RST.clip(a_rst / A_RST_SCALE);
     let (h0, gamma0) = (m.vehicle.h0, m.vehicle.gamma0);
-    let vehicles = VEHICLE_CHANNELS.len();
     for (k, o) in out[TRAIN_LEN..]
-        .chunks_exact_mut(vehicles)
+        .chunks_exact_mut(VEHICLE_LEN)
         .take(m.count)
         .enumerate()
     {
@@ -151,6 +172,9 @@ pub fn write_observation(
         }
         o[1] = BODY_ACCELERATION.clip(sim.car_body_acceleration(k) / a_rst);
         o[3] = if sim.on_span(k) { 1.0 } else { 0.0 };
+        o[4] = BODY_VELOCITY.clip(sim.car_body_velocity(k) / VELOCITY_SCALE);
+        o[5] = STROKE.clip(sim.suspension_stroke(k) / STROKE_SCALE);
+        o[6] = MAGNET_VELOCITY.clip(sim.magnet_velocity(k) / VELOCITY_SCALE);
     }
 }
 
@@ -161,11 +185,17 @@ mod tests {
     #[test]
     fn spec_layout() {
         let s = ObservationSpec::new(2);
-        assert_eq!(s.len(), 13);
+        assert_eq!(s.len(), 19);
         assert_eq!(s.names[4], "a_rst");
         assert_eq!((s.low[4], s.high[4]), (0.0, 10.0));
         assert_eq!(s.names[5], "gap_deviation_1");
-        assert_eq!(s.names[12], "on_span_2");
+        assert_eq!(s.names[8], "on_span_1");
+        assert_eq!(s.names[9], "car_body_velocity_1");
+        assert_eq!(s.names[10], "suspension_stroke_1");
+        assert_eq!(s.names[11], "magnet_velocity_1");
+        assert_eq!(s.names[12], "gap_deviation_2");
+        assert_eq!(s.names[18], "magnet_velocity_2");
+        assert_eq!((s.low[9], s.high[9]), (-20.0, 20.0));
         assert_eq!((s.low[6], s.high[6]), (-20.0, 20.0));
         assert_eq!((s.low[7], s.high[7]), (-2.0, 2.0));
         // The largest a_rst accepted is at the channel's upper bound, not beyond.

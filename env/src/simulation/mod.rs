@@ -384,6 +384,22 @@ impl Simulation {
         self.state.vehicles[k].udd[1]
     }
 
+    /// Car-body absolute velocity y2' (m/s) of vehicle k, positive downward.
+    pub fn car_body_velocity(&self, k: usize) -> f64 {
+        self.state.vehicles[k].ud[1]
+    }
+
+    /// Magnet absolute velocity y1' (m/s) of vehicle k, positive downward.
+    pub fn magnet_velocity(&self, k: usize) -> f64 {
+        self.state.vehicles[k].ud[0]
+    }
+
+    /// Suspension stroke y2 - y1 (m) of vehicle k (car body relative to the magnet).
+    pub fn suspension_stroke(&self, k: usize) -> f64 {
+        let u = &self.state.vehicles[k].u;
+        u[1] - u[0]
+    }
+
     /// Flux error e = gamma0 - i/h (A/m) of vehicle k, Eq. 9.
     pub fn flux_error(&self, k: usize) -> f64 {
         self.state.vehicles[k].u[2]
