@@ -163,6 +163,27 @@ def _a_rst_json(a_rst: Union[float, Tuple[float, float]]) -> Union[float, List[f
     return list(a_rst) if isinstance(a_rst, tuple) else float(a_rst)
 
 
+# The env's reward weights that train (and benchmark, for its voltage-mode runs) can set.
+REWARD_WEIGHTS = ("w_acc", "w_exceed", "w_effort")
+
+
+def _add_reward_weight_flags(parser: argparse.ArgumentParser, which: str) -> None:
+    for name in REWARD_WEIGHTS:
+        parser.add_argument(
+            "--" + name.replace("_", "-"), type=float, default=None,
+            help=f"the env's reward weight {name} {which}(default the env's: w_acc 1, w_exceed 1, w_effort 0.1)",
+        )
+
+
+def _merge_runs(old: Sequence[Dict[str, Any]], new: Sequence[Dict[str, Any]]) -> List[Dict[str, Any]]:
+    """``old`` runs.json entries with those of ``new`` replacing the same (method, seed),
+    sorted by method and seed."""
+    key = lambda r: (r["method"], r["seed"])  # noqa: E731
+    merged = {key(r): r for r in old}
+    merged.update({key(r): r for r in new})
+    return [merged[k] for k in sorted(merged)]
+
+
 def _env_kwargs(args: argparse.Namespace) -> Dict[str, Any]:
     env_kwargs: Dict[str, Any] = dict(
         preset=args.preset,
@@ -174,6 +195,10 @@ def _env_kwargs(args: argparse.Namespace) -> Dict[str, Any]:
     )
     if args.voltage_limit is not None:
         env_kwargs["voltage_limit"] = args.voltage_limit
+    for name in REWARD_WEIGHTS:
+        value = getattr(args, name, None)
+        if value is not None:
+            env_kwargs[name] = value
     if args.law:
         env_kwargs["law"] = args.law
     return env_kwargs
@@ -652,6 +677,9 @@ def benchmark(args: argparse.Namespace) -> List[Dict[str, Any]]:
     out.mkdir(parents=True, exist_ok=True)
     runs = Path(args.runs)
     done: List[Dict[str, Any]] = []
+    # runs.json keeps the entries of earlier benchmark calls (other methods or seeds).
+    old_path = out / "runs.json"
+    old = json.loads(old_path.read_text()) if old_path.exists() else []
     for algo in args.algos:
         steps = args.ppo_timesteps if algo == "ppo" else args.sac_timesteps
         for mode in args.action_modes:
@@ -666,6 +694,10 @@ def benchmark(args: argparse.Namespace) -> List[Dict[str, Any]]:
                 ]
                 if mode == "voltage" and args.voltage_limit is not None:
                     train_argv += ["--voltage-limit", str(args.voltage_limit)]
+                for name in REWARD_WEIGHTS:
+                    value = getattr(args, name)
+                    if mode == "voltage" and value is not None:
+                        train_argv += ["--" + name.replace("_", "-"), str(value)]
                 eval_argv = ["evaluate", "--policy", str(policy), "--out", str(csv_path)]
                 t0 = time.perf_counter()
                 main(train_argv)
@@ -686,7 +718,7 @@ def benchmark(args: argparse.Namespace) -> List[Dict[str, Any]]:
                         csv=str(csv_path),
                     )
                 )
-                (out / "runs.json").write_text(json.dumps(done, indent=2) + "\n")
+                (out / "runs.json").write_text(json.dumps(_merge_runs(old, done), indent=2) + "\n")
     print(summary_table(out))
     return done
 
@@ -701,6 +733,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         "--voltage-limit", type=float, default=None,
         help="largest voltage correction per vehicle in voltage mode (V; default the env's, 5)",
     )
+    _add_reward_weight_flags(t, "")
     t.add_argument("--timesteps", type=int, default=100_000)
     t.add_argument(
         "--a-rst", type=parse_a_rst, default=0.10,
@@ -747,6 +780,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         "--voltage-limit", type=float, default=None,
         help="largest voltage correction per vehicle of the voltage-mode runs (V; default the env's, 5)",
     )
+    _add_reward_weight_flags(b, "of the voltage-mode runs ")
     m = sub.add_parser("summarize", help="the Markdown table of a folder of benchmark CSVs")
     m.add_argument("folder")
     args = p.parse_args(argv)

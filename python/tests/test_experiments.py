@@ -8,6 +8,7 @@ pytest.importorskip("stable_baselines3")
 from maglev_gym.experiments import (  # noqa: E402
     CSV_COLUMNS,
     evaluation_cases,
+    _merge_runs,
     main,
     parse_a_rst,
     summary_table,
@@ -50,10 +51,16 @@ def test_parse_a_rst():
 def test_train_and_evaluate_cli(tmp_path, algo, mode):
     out = tmp_path / algo
     steps = "1024" if algo == "ppo" else "300"
+    extra = ["--voltage-limit", "40", "--w-effort", "0.01"] if mode == "voltage" else []
     assert main(["train", "--algo", algo, "--action-mode", mode, "--timesteps", steps,
                  "--a-rst", "0.05:0.20", "--seed", "3", "--out", str(out), "--num-envs", "2",
-                 "--no-progress"]) == 0
+                 "--no-progress", *extra]) == 0
     meta = json.loads((out / "experiment.json").read_text())
+    if mode == "voltage":
+        assert (meta["env_kwargs"]["voltage_limit"], meta["env_kwargs"]["w_effort"]) == (40.0, 0.01)
+        assert "w_acc" not in meta["env_kwargs"]
+    else:
+        assert "voltage_limit" not in meta["env_kwargs"] and "w_effort" not in meta["env_kwargs"]
     method = f"rl-{algo}-{mode}"
     assert meta["method"] == method and meta["action_mode"] == mode and meta["seed"] == 3
     assert meta["timesteps"] >= int(steps) and meta["budget"] == {"timesteps": int(steps)}
@@ -109,3 +116,13 @@ def test_train_and_evaluate_cli(tmp_path, algo, mode):
         assert len(peak) == 1
         assert f"| {method} | 3 | {share:.3f} ({share:.3f}..{share:.3f}) " in table, table
         assert f"| {peak[0]:.4f} ({peak[0]:.4f}..{peak[0]:.4f}) |" in table, table
+
+
+def test_benchmark_runs_json_keeps_the_other_entries():
+    old = [dict(method="rl-ppo-gains", seed=0, x=1), dict(method="rl-ppo-voltage", seed=0, x=1)]
+    new = [dict(method="rl-ppo-voltage", seed=0, x=2), dict(method="rl-ppo-voltage", seed=1, x=2)]
+    assert _merge_runs(old, new) == [
+        dict(method="rl-ppo-gains", seed=0, x=1),
+        dict(method="rl-ppo-voltage", seed=0, x=2),
+        dict(method="rl-ppo-voltage", seed=1, x=2),
+    ]

@@ -284,9 +284,17 @@ mod tests {
                 let d = &sim.state().vehicles[k];
                 let (y1, y2) = (d.u[0], d.u[1]);
                 let o = &obs[TRAIN_LEN + k * VEHICLE_LEN..];
-                assert_eq!(o[4], BODY_VELOCITY.clip(d.ud[1] / VELOCITY_SCALE), "{step} {k}");
+                assert_eq!(
+                    o[4],
+                    BODY_VELOCITY.clip(d.ud[1] / VELOCITY_SCALE),
+                    "{step} {k}"
+                );
                 assert_eq!(o[5], STROKE.clip((y2 - y1) / STROKE_SCALE), "{step} {k}");
-                assert_eq!(o[6], MAGNET_VELOCITY.clip(d.ud[0] / VELOCITY_SCALE), "{step} {k}");
+                assert_eq!(
+                    o[6],
+                    MAGNET_VELOCITY.clip(d.ud[0] / VELOCITY_SCALE),
+                    "{step} {k}"
+                );
                 for (p, x) in peak.iter_mut().zip(&o[4..7]) {
                     *p = p.max(x.abs() as f64);
                 }
