@@ -23,7 +23,7 @@ def test_make_with_module_prefix_without_import():
         "print(type(env.unwrapped).__name__, obs.shape)\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.split() == ["MaglevEnv", "(53,)"]
+    assert out.stdout.split() == ["MaglevEnv", "(89,)"]
 
 
 def test_import_registers_once():
