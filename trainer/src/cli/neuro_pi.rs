@@ -172,15 +172,20 @@ pub fn run(args: &NeuroPiArgs) -> Result<(), CliError> {
         .position(|r| r.method == DATABASE_BASELINE)
         .unwrap_or(table.len());
     table.splice(at..at, best);
-    table.extend(extra_rows(args)?);
+    let extra = extra_rows(args)?;
+    let n_extra = extra.len();
+    table.extend(extra);
     let out = args.folders.results.join(NEURO_PI_FILE);
     results::write_csv(&out, &table)?;
     eprintln!(
-        "neuro-pi: {} methods x {} a_rst x {} cases = {} runs in {:.1} s -> {}",
+        "neuro-pi: {} methods and the best constant of {} box pairs x {} a_rst x {} cases: {} \
+         rows ({} from external tables) in {:.1} s -> {}",
         methods.len(),
+        best_constant::box_pairs().len(),
         args.a_rst.len(),
         cases.len(),
         table.len(),
+        n_extra,
         start.elapsed().as_secs_f64(),
         out.display()
     );
