@@ -76,11 +76,11 @@ fn voltage_follows_eq8_sign() {
     }
 }
 
-/// The amplifier: |V| never exceeds V_max, the limit is reached and left again, and a limit too
-/// low to hold the gap ends `levitation_lost` with finite outputs, never NaN.
-#[test]
-fn amplifier_limit_is_respected() {
-    let mut p = Params::resonance();
+/// The amplifier under the law of `p`: with V_max = 120 V on the printed-Av guideway (seed 3)
+/// |V| never exceeds it, the limit is reached and left again (anti-windup and bumpless
+/// release), `saturated_fraction` reports it and the run ends ok; a limit too low to hold the
+/// gap (21 V) ends `levitation_lost` with finite outputs, never NaN.
+fn check_amplifier_limit(mut p: Params) {
     p.irregularity.kind = IrregularityKind::Psd;
     p.irregularity.seed = 3;
     p.control.v_max = 120.0;
@@ -109,6 +109,21 @@ fn amplifier_limit_is_respected() {
     let s = maglev_env::simulate(&p).unwrap();
     assert_eq!(s.status, Status::LevitationLost);
     assert!(s.a_v_max.is_finite() && s.v_max_used.unwrap() <= 21.0 + 1e-9);
+}
+
+/// The amplifier under `ems` (the default, at 360 km/h).
+#[test]
+fn amplifier_limit_is_respected() {
+    check_amplifier_limit(Params::resonance());
+}
+
+/// The amplifier under `lqr` (`docs/model.md` 5.9), at 500 km/h.
+#[test]
+fn lqr_respects_the_amplifier_limit() {
+    let mut p = Params::resonance();
+    p.control.law = ControlLaw::Lqr;
+    p.train.speed_kmh = 500.0;
+    check_amplifier_limit(p);
 }
 
 /// The limit lifted, `gap-feedback` is the earlier default law: at resonance it asks for about

@@ -1,6 +1,7 @@
 #![allow(clippy::needless_range_loop)]
 //! The `lqr` reference law (`docs/model.md` 5.9) in time-domain runs: the `resonance` preset on
-//! the smooth and the printed-Av PSD guideway, integral action, the coil amplifier. The design
+//! the smooth and the printed-Av PSD guideway, integral action (the coil amplifier under it:
+//! `control.rs`, `lqr_respects_the_amplifier_limit`). The design
 //! (Riccati, closed loop, the frontier in the body weight) is tested in `env/src/lqr.rs`.
 
 use maglev_env::{ControlLaw, IrregularityKind, Params, Simulation, Status};
@@ -72,48 +73,6 @@ fn lqr_gap_returns_to_h0() {
     eprintln!("peak {:.3e} h0, end {:.3e} h0", peak / h0, end / h0);
     assert!(peak > 1e-3 * h0, "{peak}");
     assert!(end < 1e-3 * h0, "{end}");
-}
-
-/// The amplifier under `lqr`: with V_max = 120 V on the printed-Av guideway (seed 3) |V| never
-/// exceeds it, the limit is reached and released (anti-windup and bumpless release as for
-/// `ems`), `saturated_fraction` reports it, and the run ends ok; with 21 V it ends
-/// `levitation_lost` with finite outputs.
-#[test]
-fn lqr_respects_the_amplifier_limit() {
-    let mut p = lqr();
-    p.irregularity.kind = IrregularityKind::Psd;
-    p.irregularity.seed = 3;
-    p.train.speed_kmh = 500.0;
-    p.control.v_max = 120.0;
-    let mut sim = Simulation::from_params(&p).unwrap();
-    let n = sim.model().count;
-    let (mut peak, mut entered, mut left) = (0.0f64, false, false);
-    let mut was = vec![false; n];
-    while !sim.is_done() {
-        sim.step();
-        for k in 0..n {
-            peak = peak.max(sim.voltage(k).abs());
-            let now = sim.is_saturated(k);
-            entered |= now && !was[k];
-            left |= was[k] && !now;
-            was[k] = now;
-        }
-    }
-    let s = sim.summary();
-    eprintln!(
-        "saturated {:.4}, status {:?}",
-        s.saturated_fraction, s.status
-    );
-    assert!(peak <= 120.0 + 1e-9, "{peak}");
-    assert!(entered && left, "the limit must be reached and released");
-    assert!(s.saturated_fraction > 0.0 && s.saturated_fraction < 0.5);
-    assert!((s.v_max_used.unwrap() - peak).abs() < 1e-9);
-    assert_eq!(s.status, Status::Ok, "{:?}", s.failure);
-
-    p.control.v_max = 21.0;
-    let s = maglev_env::simulate(&p).unwrap();
-    assert_eq!(s.status, Status::LevitationLost);
-    assert!(s.a_v_max.is_finite() && s.v_max_used.unwrap() <= 21.0 + 1e-9);
 }
 
 /// Gain changes under `lqr` (the RL agent's action) change nothing: the law does not use Kp,
