@@ -235,9 +235,11 @@ fn pareto(inputs: &Inputs) -> Drawn {
                 }
             }
             if !sweep.is_empty() {
+                // In the order of the sweep (the weight grows along the line); its mean is over
+                // the ok runs, and on the irregular guideway the large weights lose most runs.
                 p.series.push(Series::new(
-                    "LQR sweep (model-based)",
-                    sorted(sweep),
+                    "LQR sweep, q_a ascending (model-based; mean over its ok runs)",
+                    sweep,
                     SeriesKind::LinePoints,
                     names.len(),
                 ));
