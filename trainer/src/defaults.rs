@@ -1,6 +1,6 @@
 //! The defaults of the study, in one place: the paper's learning grid (Section 5.3), the
-//! prescribed accelerations a_rst, the reference constant PI of Section 5.2 and the unseen
-//! condition. The command line's defaults are these constants.
+//! prescribed accelerations a_rst, the reference constant PI of Section 5.2 and the unseen and
+//! irregular conditions. The command line's defaults are these constants.
 
 /// Speeds of the paper's grid, `start:stop:step` (km/h): 100..600 step 10 (51 speeds).
 pub const PAPER_SPEEDS: &str = "100:600:10";
@@ -21,11 +21,11 @@ pub const LOW_GAINS: (f64, f64) = (0.12, 0.56);
 
 /// Off-grid speeds of the unseen condition on the smooth guideway (km/h).
 pub const UNSEEN_SPEEDS: &str = "105,255,355,365,595";
-/// Speeds of the unseen condition on PSD guideways (km/h).
+/// Speeds of the irregular condition (PSD guideways, km/h).
 pub const PSD_SPEEDS: &str = "100:600:50";
-/// Irregularity seeds of the unseen PSD guideways (never used by the database).
+/// Irregularity seeds of the irregular condition (never used by the database).
 pub const PSD_SEEDS: [u64; 2] = [1001, 1002];
-/// Av (m rad) of the unseen PSD guideway: the paper's printed value (Eq. 26), which the
+/// Av (m rad) of the irregular condition: the paper's printed value (Eq. 26), which the
 /// default `ems` law survives at every speed of the grid (docs/model.md 5.7).
 pub const PSD_AV: f64 = 1.5e-7;
 

@@ -135,7 +135,7 @@ fn methods_vs_speed(inputs: &Inputs) -> Drawn {
 }
 
 /// Fig. 17 (not in the paper): the benchmark's own axis, the worst a_v,max of each method
-/// against the prescribed a_rst, on the training speeds and on the unseen conditions.
+/// against the prescribed a_rst, per condition (training, unseen, irregular).
 fn methods_vs_a_rst(inputs: &Inputs) -> Drawn {
     const FILE: &str = "fig17_a_v_vs_a_rst.png";
     let rows = summarise(&inputs.neuro);
