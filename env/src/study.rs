@@ -6,12 +6,9 @@
 //! bit for bit, however its passages are batched, ordered or distributed.
 //!
 //! ```
-//! use maglev_env::rl::{Override, Overrides};
+//! use maglev_env::rl::Overrides;
 //! use maglev_env::study;
-//! let speed = Overrides(vec![(
-//!     "train.speed_kmh".to_string(),
-//!     Override::Value(Some(toml::Value::Float(200.0))),
-//! )]);
+//! let speed = Overrides::from_values(&[("train.speed_kmh", toml::Value::Float(200.0))]);
 //! let p = study::configure("resonance", &speed, 0).unwrap();
 //! let row = study::run(&p).unwrap();
 //! assert_eq!((row.status.as_str(), row.ki), ("ok", 2.28));
@@ -149,15 +146,9 @@ fn row(params: &Params, s: &Summary) -> StudyRow {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rl::Override;
 
     fn set(pairs: &[(&str, toml::Value)]) -> Overrides {
-        Overrides(
-            pairs
-                .iter()
-                .map(|(k, v)| (k.to_string(), Override::Value(Some(v.clone()))))
-                .collect(),
-        )
+        Overrides::from_values(pairs)
     }
 
     #[test]

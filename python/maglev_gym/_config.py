@@ -67,6 +67,19 @@ def _reset_number(name: str, value: Any) -> float:
         raise ValueError(f"reset option {name} = {value!r}: expected a number") from None
 
 
+def _draw(
+    name: str, value_range: Tuple[float, float], option: Optional[float], rng: np.random.Generator
+) -> float:
+    """The reset option ``option`` if given (checked), else a uniform draw from ``rng`` over
+    ``value_range``, or its value when the range is one point (no draw)."""
+    lo, hi = value_range
+    if option is not None:
+        return _reset_number(name, option)
+    if hi > lo:
+        return float(rng.uniform(lo, hi))
+    return lo
+
+
 def draw_episode(
     rng: np.random.Generator,
     speed_range: Tuple[float, float],
@@ -78,20 +91,8 @@ def draw_episode(
     """The speed (km/h), PSD seed and a_rst (m/s^2) of a new episode, drawn from ``rng`` in a
     fixed order: the speed (only for a range, and only when not given), then a_rst (likewise),
     then the seed (only with PSD). A fixed speed and a fixed a_rst draw nothing."""
-    lo, hi = speed_range
-    if speed_option is not None:
-        speed = _reset_number("speed_kmh", speed_option)
-    elif hi > lo:
-        speed = float(rng.uniform(lo, hi))
-    else:
-        speed = lo
-    a_lo, a_hi = a_rst_range
-    if a_rst_option is not None:
-        a_rst = _reset_number("a_rst", a_rst_option)
-    elif a_hi > a_lo:
-        a_rst = float(rng.uniform(a_lo, a_hi))
-    else:
-        a_rst = a_lo
+    speed = _draw("speed_kmh", speed_range, speed_option, rng)
+    a_rst = _draw("a_rst", a_rst_range, a_rst_option, rng)
     seed = int(rng.integers(0, 2**63 - 1)) if psd else 0
     return speed, seed, a_rst
 

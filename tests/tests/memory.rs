@@ -4,8 +4,7 @@
 //! a PSD table per episode, a speed range, the voltage action's long replay record).
 
 use maglev_env::rl::{
-    ActionMode, Env, EnvOptions, EpisodeStart, MemoryEstimate, Override, Overrides, Recorded,
-    SpeedOption,
+    ActionMode, Env, EnvOptions, EpisodeStart, MemoryEstimate, Overrides, Recorded, SpeedOption,
 };
 use maglev_env::IrregularityKind;
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -30,12 +29,7 @@ static GLOBAL: Counting = Counting;
 
 fn options(entries: &[(&str, toml::Value)]) -> EnvOptions {
     EnvOptions {
-        config: Some(Overrides(
-            entries
-                .iter()
-                .map(|(k, v)| (k.to_string(), Override::Value(Some(v.clone()))))
-                .collect(),
-        )),
+        config: Some(Overrides::from_values(entries)),
         ..EnvOptions::default()
     }
 }

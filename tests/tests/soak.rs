@@ -6,7 +6,7 @@
 //! levitation losses must really occur (the paper law always loses it).
 
 use maglev_env::rl::{
-    ActionMode, Env, EnvOptions, EpisodeStart, Override, Overrides, SpeedOption, Stat, STATS,
+    ActionMode, Env, EnvOptions, EpisodeStart, Overrides, SpeedOption, Stat, STATS,
 };
 use maglev_env::{ControlLaw, IrregularityKind};
 use std::time::Instant;
@@ -86,12 +86,7 @@ fn options((law, mode, psd, lifted): Case) -> EnvOptions {
         // A voltage correction of up to 400 V against the 20 V nominal voltage can throw a
         // magnet off its gap: the soak must pass through losses of levitation.
         voltage_limit: if lifted { 3e4 } else { 400.0 },
-        config: Some(Overrides(
-            entries
-                .iter()
-                .map(|(k, v)| (k.to_string(), Override::Value(Some(v.clone()))))
-                .collect(),
-        )),
+        config: Some(Overrides::from_values(&entries)),
         ..EnvOptions::default()
     }
 }

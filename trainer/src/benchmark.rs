@@ -275,23 +275,9 @@ mod tests {
 
     fn run(method: &str, a_rst: f64, a_v: f64, ki: f64, status: Status) -> NeuroPiRow {
         NeuroPiRow {
-            method: method.into(),
-            condition: Condition::Training,
-            a_rst,
-            speed_kmh: 300.0,
-            kp: 0.2,
             ki,
-            a_v_max: a_v,
-            a_g_max: 1.0,
             status,
-            seed: None,
-            energy_j: None,
-            v_rms_dev: None,
-            saturated_fraction: None,
-            gap_min_ratio: None,
-            sperling_wz: None,
-            iso2631_awk_rms: None,
-            train_seed: None,
+            ..NeuroPiRow::example(method, a_rst, a_v)
         }
     }
 

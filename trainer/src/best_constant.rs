@@ -149,23 +149,10 @@ mod tests {
 
     fn row(method: &str, speed: f64, a_v: f64, energy: f64, status: Status) -> NeuroPiRow {
         NeuroPiRow {
-            method: method.into(),
-            condition: Condition::Training,
-            a_rst: f64::NAN,
             speed_kmh: speed,
-            kp: 0.1,
-            ki: 1.0,
-            a_v_max: a_v,
-            a_g_max: 0.5,
             status,
-            seed: None,
             energy_j: Some(energy),
-            v_rms_dev: None,
-            saturated_fraction: None,
-            gap_min_ratio: None,
-            sperling_wz: None,
-            iso2631_awk_rms: None,
-            train_seed: None,
+            ..NeuroPiRow::example(method, f64::NAN, a_v)
         }
     }
 

@@ -292,6 +292,33 @@ impl NeuroPiRow {
     }
 }
 
+#[cfg(test)]
+impl NeuroPiRow {
+    /// A test row: `method` meeting nothing in particular, on the training condition at
+    /// 300 km/h, Kp 0.2, Ki 1, a_g,max 1, status ok, every optional column empty.
+    pub(crate) fn example(method: &str, a_rst: f64, a_v_max: f64) -> NeuroPiRow {
+        NeuroPiRow {
+            method: method.into(),
+            condition: Condition::Training,
+            a_rst,
+            speed_kmh: 300.0,
+            kp: 0.2,
+            ki: 1.0,
+            a_v_max,
+            a_g_max: 1.0,
+            status: Status::Ok,
+            seed: None,
+            energy_j: None,
+            v_rms_dev: None,
+            saturated_fraction: None,
+            gap_min_ratio: None,
+            sperling_wz: None,
+            iso2631_awk_rms: None,
+            train_seed: None,
+        }
+    }
+}
+
 /// One row of `results/fig13_check.csv`: the BPN fed with the response of the reference
 /// constant PI, and the passage re-simulated with its gains (Figs. 13-14).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -111,6 +111,16 @@ pub enum Override {
 pub struct Overrides(pub Vec<(String, Override)>);
 
 impl Overrides {
+    /// Overrides that set each `section.key` to a value, in order.
+    pub fn from_values(pairs: &[(&str, toml::Value)]) -> Overrides {
+        Overrides(
+            pairs
+                .iter()
+                .map(|(k, v)| (k.to_string(), Override::Value(Some(v.clone()))))
+                .collect(),
+        )
+    }
+
     /// The `(section.key, value)` assignments, in order ([`Params::with_values`]).
     pub fn assignments(&self) -> Result<Vec<(String, Option<toml::Value>)>, ConfigError> {
         let mut out = Vec::new();

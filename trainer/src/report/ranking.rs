@@ -269,6 +269,25 @@ fn seeds_text(v: &[(Option<u64>, f64)], scale: f64) -> String {
     }
 }
 
+/// A goal table's last cell: a model-based row is the reference, a learned one meets the goal
+/// or not.
+fn verdict(is_learned: bool, met: bool) -> &'static str {
+    match (is_learned, met) {
+        (false, _) => "reference",
+        (true, true) => "yes",
+        (true, false) => "no",
+    }
+}
+
+/// A goal's outcome over the learned methods.
+fn outcome(any_learned_met: bool) -> &'static str {
+    if any_learned_met {
+        "met"
+    } else {
+        "not met by any learned method"
+    }
+}
+
 /// The goals of the benchmark, each met or not, with the numbers.
 pub fn goals(inputs: &Inputs, summary: &ReportSummary, s: &mut String) {
     md!(
@@ -342,25 +361,11 @@ pub fn goals(inputs: &Inputs, summary: &ReportSummary, s: &mut String) {
                     if is_learned { "" } else { " (model-based)" },
                     seeds_text(&v, 1.0),
                     seeds_text(&v, b.a_v_max),
-                    if !is_learned {
-                        "reference"
-                    } else if met {
-                        "yes"
-                    } else {
-                        "no"
-                    }
+                    verdict(is_learned, met)
                 );
             }
             md!(s);
-            md!(
-                s,
-                "Goal 1: **{}**.",
-                if any {
-                    "met"
-                } else {
-                    "not met by any learned method"
-                }
-            );
+            md!(s, "Goal 1: **{}**.", outcome(any));
         }
     }
     md!(s);
@@ -410,25 +415,11 @@ pub fn goals(inputs: &Inputs, summary: &ReportSummary, s: &mut String) {
                     pct(b.share_met),
                     num(b.mean_energy_j, 1),
                     signed_pct(less),
-                    if !is_learned {
-                        "reference"
-                    } else if met {
-                        "yes"
-                    } else {
-                        "no"
-                    }
+                    verdict(is_learned, met)
                 );
             }
             md!(s);
-            md!(
-                s,
-                "Goal 2: **{}**.",
-                if any {
-                    "met"
-                } else {
-                    "not met by any learned method"
-                }
-            );
+            md!(s, "Goal 2: **{}**.", outcome(any));
         }
     }
     md!(s);
@@ -512,23 +503,11 @@ mod tests {
 
     fn run(ki: f64, status: Status, saturated: Option<f64>) -> NeuroPiRow {
         NeuroPiRow {
-            method: "rl".into(),
-            condition: Condition::Training,
-            a_rst: 0.1,
             speed_kmh: GOAL_SPEED_KMH,
-            kp: 0.2,
             ki,
-            a_v_max: 0.05,
-            a_g_max: 1.0,
             status,
-            seed: None,
-            energy_j: None,
-            v_rms_dev: None,
             saturated_fraction: saturated,
-            gap_min_ratio: None,
-            sperling_wz: None,
-            iso2631_awk_rms: None,
-            train_seed: None,
+            ..NeuroPiRow::example("rl", 0.1, 0.05)
         }
     }
 
