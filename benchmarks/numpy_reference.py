@@ -224,7 +224,9 @@ class NumpyPassage:
         big_gamma = self.inductance
         c1 = 2.0 * self.p0 / (self.gamma0 * self.m1)
         omega_e = math.sqrt(ki / big_gamma)
-        w = math.sqrt(float(ctl["omega_0"]) * omega_e)
+        omega_0, n = float(ctl["omega_0"]), float(ctl["bandwidth_exponent"])
+        # At n = 0.5 the square root, as control.rs computes it (bit-identical).
+        w = math.sqrt(omega_0 * omega_e) if n == 0.5 else omega_0 ** (1.0 - n) * omega_e**n
         self.bandwidth = w
         a3, a2, a1, a0 = 4.0 * w, 6.0 * w * w, 4.0 * (w * w * w), (w * w) * (w * w)
         k_rate = (a2 * big_gamma - ki) / c1

@@ -40,6 +40,10 @@ SHORT = {"train.count": 3, "solver.t_end": 0.45}  # vehicle 0 enters at 0 and le
         ),
         ({"control.track_wavelength": 0.0}, "ems without the rail filter"),
         (
+            {"control.bandwidth_exponent": 0.25, "control.omega_0": 300.0},
+            "ems with the tr06 form of the bandwidth rule (n = 0.25)",
+        ),
+        (
             {"guideway.modes": 5, "train.speed_kmh": 250.0, "control.ki": 8.0},
             "other modes, speed, gains",
         ),

@@ -295,8 +295,10 @@ fn irregular_guideway_sample_keeps_the_gap() {
         ] {
             assert_within("resonance", kmh, ki, 1, omega_r);
         }
+        // `tr06` (n = 0.25): every Ki to 450 km/h, the softest loop included.
         assert_within("tr06", 400.0, 6.0, 2, omega_r);
-        assert_within("tr06", 600.0 - 150.0, 10.0, 3, omega_r);
+        assert_within("tr06", 450.0, 0.25, 4, omega_r);
+        assert_within("tr06", 450.0, 10.0, 3, omega_r);
     }
     // README's promise: `trainer simulate --set irregularity.kind=psd` is ok at 360 km/h.
     for seed in 0..8 {
@@ -308,7 +310,7 @@ fn irregular_guideway_sample_keeps_the_gap() {
 /// five seeds, both Omega_r. Prints the worst gap per cell; asserts the region where the
 /// requirement is met today (`docs/model.md` 5.7) and that the rest is reported, not NaN.
 #[test]
-#[ignore = "slow: 770 passages on the irregular guideway (about 10 s in release)"]
+#[ignore = "slow: 770 passages on the irregular guideway (about 3 s in release)"]
 fn irregular_guideway_full_grid() {
     let mut failures = 0;
     for (preset, kis) in [
@@ -327,12 +329,9 @@ fn irregular_guideway_full_grid() {
                         lo = lo.min(l);
                         hi = hi.max(h);
                     }
-                    // Met everywhere on `resonance`; on `tr06` (8 mm gap) to 250 km/h at
-                    // Ki = 0.25, 400 km/h from Ki = 2.28 and 450 km/h from Ki = 6.
-                    let required = preset == "resonance"
-                        || kmh <= 250
-                        || (kmh <= 400 && ki >= 2.28)
-                        || (kmh <= 450 && ki >= 6.0);
+                    // Met everywhere on `resonance`; on `tr06` (8 mm gap, 440 V) to 450 km/h
+                    // at every Ki (500 km/h at Ki = 2.28), not above (`docs/model.md` 5.7).
+                    let required = preset == "resonance" || kmh <= 450;
                     if required {
                         assert!(
                             all_ok,
@@ -350,4 +349,48 @@ fn irregular_guideway_full_grid() {
         }
     }
     println!("cells out of (0.3, 1.7) h0 or lost: {failures}");
+}
+
+/// Why `tr06` stops at about 500 km/h (`docs/model.md` 5.7): at 600 km/h on the paper's
+/// guideway (printed Av and Omega_r, seeds 1-5) no `lqr` design across three decades of gap
+/// weight keeps every seed in (0.3, 1.7) h0 within the 440 V amplifier, and with the limit
+/// lifted the stiffest (q_h = 1e5, 4 of 5 seeds in the band) asks for more than 1 kV. On the
+/// smooth guideway the
+/// span's deflection alone already exceeds 0.75 h0. This pins the ceiling the docs report:
+/// a law that beats it fails this test and the docs must say so.
+#[test]
+fn tr06_ceiling_at_600_kmh_is_the_amplifier() {
+    let run = |q_h: f64, v_max: f64, seed: Option<u64>| {
+        let mut p = Params::tr06();
+        p.train.speed_kmh = 600.0;
+        p.control.law = ControlLaw::Lqr;
+        p.control.lqr_body_weight = 0.0;
+        p.control.lqr_gap_weight = q_h;
+        p.control.lqr_integral_weight = 10.0 * q_h;
+        p.control.v_max = v_max;
+        if let Some(seed) = seed {
+            p.irregularity.kind = IrregularityKind::Psd;
+            p.irregularity.seed = seed;
+        }
+        let s = maglev_env::simulate(&p).unwrap();
+        let h0 = p.vehicle.h0;
+        let in_band = s.status == Status::Ok
+            && s.gap_min.unwrap_or(0.0) > 0.3 * h0
+            && s.gap_max.unwrap_or(f64::INFINITY) < 1.7 * h0;
+        (in_band, s.v_max_used.unwrap_or(0.0), s.u_mid_max / h0)
+    };
+    for q_h in [1e3, 1e4, 1e5] {
+        let met = (1..=5)
+            .filter(|&seed| run(q_h, 440.0, Some(seed)).0)
+            .count();
+        assert!(met < 5, "q_h = {q_h}: {met}/5 seeds in the band at 440 V");
+    }
+    let lifted: Vec<(bool, f64, f64)> = (1..=5).map(|seed| run(1e5, 1e6, Some(seed))).collect();
+    let volts = lifted.iter().map(|r| r.1).fold(0.0, f64::max);
+    assert!(volts > 1000.0, "unlimited amplifier: {volts} V");
+    let (_, _, deflection) = run(1e5, 1e6, None);
+    assert!(
+        deflection > 0.75,
+        "smooth guideway: u_mid,max = {deflection} h0"
+    );
 }

@@ -170,8 +170,13 @@ pub struct ControlParams {
     /// Gap-rate feedback gain kd (V s/m); used by `gap-feedback` only (`ems` derives its own).
     pub kd: f64,
     /// Reference frequency omega_0 (rad/s) of the `ems` rule: the levitation bandwidth is
-    /// omega_L = sqrt(omega_0 omega_e), omega_e = sqrt(Ki / Gamma0) (`docs/model.md` 5.3).
+    /// omega_L = omega_0^(1 - n) omega_e^n, omega_e = sqrt(Ki / Gamma0) (`docs/model.md` 5.3).
     pub omega_0: f64,
+    /// Bandwidth exponent n of the `ems` rule, in [0, 1] (dimensionless): omega_L grows as
+    /// Ki^(n/2), so n sets the lever of Ki on the levitation loop; 0.5 (omega_L =
+    /// sqrt(omega_0 omega_e)) for `resonance`, 0.25 for `tr06`, whose 8 mm gap and 440 V
+    /// amplifier leave a narrower window of bandwidths (`docs/model.md` 5.3, 5.7).
+    pub bandwidth_exponent: f64,
     /// Share of the `ems` levitation damping taken from the magnet's absolute velocity
     /// (integrated accelerometer) instead of the measured gap rate, in [0, 1].
     pub rate_blend: f64,
@@ -288,6 +293,7 @@ pub const SECTION_KEYS: &[(&str, &[&str])] = &[
             "kg",
             "kd",
             "omega_0",
+            "bandwidth_exponent",
             "rate_blend",
             "body_feedback",
             "track_wavelength",
@@ -383,8 +389,8 @@ impl Params {
     }
 
     /// Section 5.2: Tables 1 and 2, 12 vehicles at the resonant speed 360 km/h, Kp = 0.24,
-    /// Ki = 2.28 (Kp from zeta = 0.4), `ems` law (omega_0 = 120 rad/s: a levitation bandwidth
-    /// of 29.9 rad/s at these gains).
+    /// Ki = 2.28 (Kp from zeta = 0.4), `ems` law (omega_0 = 1000 rad/s, n = 0.5: a levitation
+    /// bandwidth of 86.4 rad/s at these gains).
     pub fn resonance() -> Params {
         let (kg, kd) = gap_feedback_rule(0.8, 25.0, 0.01);
         Params {
@@ -419,6 +425,7 @@ impl Params {
                 kg,
                 kd,
                 omega_0: 1000.0,
+                bandwidth_exponent: 0.5,
                 rate_blend: 0.5,
                 // 0.4 cv / kv: kv beta adds 40 % to the suspension damping (`docs/model.md` 5.3).
                 body_feedback: 0.02,
@@ -472,7 +479,9 @@ impl Params {
                 zeta: 0.4,
                 kg,
                 kd,
-                omega_0: 60.0,
+                // omega_L = 41.8..66.3 rad/s over Ki = 0.25..10 (`docs/model.md` 5.7).
+                omega_0: 80.0,
+                bandwidth_exponent: 0.25,
                 rate_blend: 0.5,
                 // kv beta adds 16 % to the suspension damping (`docs/model.md` 5.3).
                 body_feedback: 0.02,

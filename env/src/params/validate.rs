@@ -35,6 +35,7 @@ impl Params {
         range("control.kg", c.kg, 0.0, 1e9)?;
         range("control.kd", c.kd, 0.0, 1e9)?;
         range("control.omega_0", c.omega_0, 1e-3, 1e4)?;
+        range("control.bandwidth_exponent", c.bandwidth_exponent, 0.0, 1.0)?;
         range("control.rate_blend", c.rate_blend, 0.0, 1.0)?;
         range("control.body_feedback", c.body_feedback, 0.0, 10.0)?;
         range("control.v_max", c.v_max, 1e-3, 1e12)?;
