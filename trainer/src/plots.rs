@@ -303,26 +303,29 @@ fn log_ticks(lo: f64, hi: f64) -> (Vec<f64>, Vec<f64>) {
     (bold, all)
 }
 
-/// The legend corner holding the fewest points (coordinates normalised to the axes).
+/// The legend corner whose legend box holds the fewest points (coordinates normalised to the
+/// axes; `bx` the box's width and height as fractions of the axes, [`legend_box`]).
 fn legend_corner(
     pts: &[(f64, f64)],
     x: (f64, f64),
     y: (f64, f64),
     log_y: bool,
+    bx: (f64, f64),
 ) -> SeriesLabelPosition {
-    corners(pts, x, y, log_y)
+    corners(pts, x, y, log_y, bx)
         .into_iter()
         .min_by_key(|c| c.1)
         .map_or(SeriesLabelPosition::UpperRight, |c| c.0)
 }
 
-/// The four legend corners (upper ones first) with the number of points in each (a corner is
-/// the outer 40 % of the axes in x and in y).
+/// The four legend corners (upper ones first) with the number of points that a legend box of
+/// `bx` = (width, height), fractions of the axes, would cover there.
 fn corners(
     pts: &[(f64, f64)],
     x: (f64, f64),
     y: (f64, f64),
     log_y: bool,
+    bx: (f64, f64),
 ) -> [(SeriesLabelPosition, usize); 4] {
     let ny = |v: f64| {
         if log_y {
@@ -335,7 +338,8 @@ fn corners(
         pts.iter()
             .filter(|&&(px, py)| {
                 let (u, w) = ((px - x.0) / (x.1 - x.0), ny(py));
-                (if right { u > 0.6 } else { u < 0.4 }) && (if upper { w > 0.6 } else { w < 0.4 })
+                (if right { u > 1.0 - bx.0 } else { u < bx.0 })
+                    && (if upper { w > 1.0 - bx.1 } else { w < bx.1 })
             })
             .count()
     };
@@ -345,6 +349,44 @@ fn corners(
         (SeriesLabelPosition::LowerRight, count(true, false)),
         (SeriesLabelPosition::LowerLeft, count(false, false)),
     ]
+}
+
+/// The legend box of `labels` entries whose longest label has `chars` characters, as fractions
+/// (width, height) of a plot `plot_w` x `plot_h` pixels: 18 px per entry and 16 px of border
+/// (as [`headroom`]), about 6 px per character of the 13 px font and 50 px for the marker and
+/// padding.
+fn legend_box(labels: usize, chars: usize, plot_w: f64, plot_h: f64) -> (f64, f64) {
+    let w = (6.0 * chars as f64 + 50.0) / plot_w.max(1.0);
+    let h = (18.0 * labels as f64 + 16.0) / plot_h.max(1.0);
+    (w.clamp(0.05, 1.0), h.clamp(0.05, 1.0))
+}
+
+/// The drawable points of a panel with its lines filled in (16 points per segment, in the
+/// axes' scale), so that a legend placed by point counts does not cover a line between
+/// vertices either.
+fn covered_points(panel: &Panel, log_y: bool) -> Vec<(f64, f64)> {
+    let mut out = Vec::new();
+    for s in &panel.series {
+        for run in segments(s, log_y) {
+            out.extend_from_slice(&run);
+            if s.kind == SeriesKind::Points {
+                continue;
+            }
+            for pair in run.windows(2) {
+                let ((xa, ya), (xb, yb)) = (pair[0], pair[1]);
+                for j in 1..16 {
+                    let t = f64::from(j) / 16.0;
+                    let yv = if log_y {
+                        (ya.ln() + t * (yb.ln() - ya.ln())).exp()
+                    } else {
+                        ya + t * (yb - ya)
+                    };
+                    out.push((xa + t * (xb - xa), yv));
+                }
+            }
+        }
+    }
+    out
 }
 
 /// The top of the y range raised so that a legend of `labels` entries fits above the data in
@@ -392,17 +434,28 @@ fn draw_panel<DB: DrawingBackend>(
     let (x0, x1) = axis_range(all.iter().map(|p| p.0), false);
     let (y0, mut y1) = axis_range(all.iter().map(|p| p.1), log_y);
     let labels = panel.series.iter().filter(|s| !s.label.is_empty()).count();
-    let mut legend_at = legend_corner(&all, (x0, x1), (y0, y1), log_y);
+    let chars = panel
+        .series
+        .iter()
+        .map(|s| s.label.chars().count())
+        .max()
+        .unwrap_or(0);
+    // The plot is the panel less its caption, x-label area and margins (about 100 px each way).
+    let (plot_w, plot_h) = (
+        f64::from(area.dim_in_pixel().0) - 100.0,
+        f64::from(area.dim_in_pixel().1) - 100.0,
+    );
+    let bx = legend_box(labels, chars, plot_w, plot_h);
+    let covered = covered_points(panel, log_y);
+    let mut legend_at = legend_corner(&covered, (x0, x1), (y0, y1), log_y, bx);
     if labels > 0
-        && corners(&all, (x0, x1), (y0, y1), log_y)
+        && corners(&covered, (x0, x1), (y0, y1), log_y, bx)
             .iter()
             .all(|c| c.1 > 0)
     {
-        // Every corner holds data: make room above it, so the legend hides no series. The
-        // plot is the panel less its caption, x-label area and margins (about 100 px).
-        let plot_px = f64::from(area.dim_in_pixel().1) - 100.0;
-        y1 = headroom((y0, y1), log_y, labels, plot_px);
-        let [right, left, ..] = corners(&all, (x0, x1), (y0, y1), log_y);
+        // Every corner holds data: make room above it, so the legend hides no series.
+        y1 = headroom((y0, y1), log_y, labels, plot_h);
+        let [right, left, ..] = corners(&covered, (x0, x1), (y0, y1), log_y, bx);
         legend_at = if left.1 < right.1 { left.0 } else { right.0 };
     }
     let title = if all.is_empty() {
@@ -723,8 +776,31 @@ mod tests {
     #[test]
     fn legend_avoids_the_data() {
         let pts = [(0.9, 0.9), (0.8, 0.95), (0.1, 0.1), (0.9, 0.1)];
-        let pos = legend_corner(&pts, (0.0, 1.0), (0.0, 1.0), false);
+        let pos = legend_corner(&pts, (0.0, 1.0), (0.0, 1.0), false, (0.4, 0.4));
         assert!(matches!(pos, SeriesLabelPosition::UpperLeft));
+        // A wide legend box (70 % of the width) in the upper left would cover (0.65, 0.9).
+        let pts = [(0.9, 0.1), (0.65, 0.9), (0.1, 0.1)];
+        let pos = legend_corner(&pts, (0.0, 1.0), (0.0, 1.0), false, (0.4, 0.4));
+        assert!(matches!(pos, SeriesLabelPosition::UpperLeft));
+        let pos = legend_corner(&pts, (0.0, 1.0), (0.0, 1.0), false, (0.7, 0.4));
+        assert!(!matches!(pos, SeriesLabelPosition::UpperLeft), "{pos:?}");
+    }
+
+    /// A line between two distant vertices counts where it runs, not only at its ends.
+    #[test]
+    fn legend_avoids_lines_between_vertices() {
+        let mut p = Panel::new("t", "x", "y");
+        p.series.push(Series::new(
+            "diagonal",
+            vec![(0.0, 1.0), (1.0, 0.0)],
+            SeriesKind::Line,
+            0,
+        ));
+        let covered = covered_points(&p, false);
+        assert_eq!(covered.len(), 2 + 15);
+        let c = corners(&covered, (0.0, 1.0), (0.0, 1.0), false, (0.45, 0.45));
+        // The diagonal crosses the upper-left and lower-right boxes, not the other two.
+        assert!(c[1].1 > 0 && c[2].1 > 0 && c[0].1 == 0 && c[3].1 == 0, "{c:?}");
     }
 
     #[test]
