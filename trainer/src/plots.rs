@@ -544,8 +544,13 @@ fn draw_panel<DB: DrawingBackend>(
                                     .map_err(es)?
                             };
                             if let Some(l) = label {
+                                // The legend shows the same stroke: solid, or two dashes.
+                                let dashed = s.kind == SeriesKind::Dashed;
                                 anno.label(l).legend(move |(x, y)| {
-                                    PathElement::new(vec![(x, y), (x + 20, y)], line)
+                                    let (a, b) = if dashed { (8, 12) } else { (20, 20) };
+                                    EmptyElement::at((x, y))
+                                        + PathElement::new(vec![(0, 0), (a, 0)], line)
+                                        + PathElement::new(vec![(b, 0), (20, 0)], line)
                                 });
                             }
                         }
@@ -800,7 +805,10 @@ mod tests {
         assert_eq!(covered.len(), 2 + 15);
         let c = corners(&covered, (0.0, 1.0), (0.0, 1.0), false, (0.45, 0.45));
         // The diagonal crosses the upper-left and lower-right boxes, not the other two.
-        assert!(c[1].1 > 0 && c[2].1 > 0 && c[0].1 == 0 && c[3].1 == 0, "{c:?}");
+        assert!(
+            c[1].1 > 0 && c[2].1 > 0 && c[0].1 == 0 && c[3].1 == 0,
+            "{c:?}"
+        );
     }
 
     #[test]
