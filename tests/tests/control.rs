@@ -349,15 +349,17 @@ fn irregular_guideway_full_grid() {
         }
     }
     println!("cells out of (0.3, 1.7) h0 or lost: {failures}");
+    // docs/model.md 5.7 reports 22 `tr06` cells out (of 88), all above 450 km/h.
+    assert_eq!(failures, 22, "update docs/model.md 5.7 with the new count");
 }
 
 /// Why `tr06` stops at about 500 km/h (`docs/model.md` 5.7): at 600 km/h on the paper's
 /// guideway (printed Av and Omega_r, seeds 1-5) no `lqr` design across three decades of gap
 /// weight keeps every seed in (0.3, 1.7) h0 within the 440 V amplifier, and with the limit
-/// lifted the stiffest (q_h = 1e5, 4 of 5 seeds in the band) asks for more than 1 kV. On the
-/// smooth guideway the
-/// span's deflection alone already exceeds 0.75 h0. This pins the ceiling the docs report:
-/// a law that beats it fails this test and the docs must say so.
+/// lifted the stiffest (q_h = 1e5) keeps at least 4 of 5 seeds in the band but asks for more
+/// than 1 kV: the amplifier binds. On the smooth guideway the span's deflection alone already
+/// exceeds 0.75 h0. This pins the ceiling the docs report: a law that beats it fails this test
+/// and the docs must say so.
 #[test]
 fn tr06_ceiling_at_600_kmh_is_the_amplifier() {
     let run = |q_h: f64, v_max: f64, seed: Option<u64>| {
@@ -387,7 +389,11 @@ fn tr06_ceiling_at_600_kmh_is_the_amplifier() {
     }
     let lifted: Vec<(bool, f64, f64)> = (1..=5).map(|seed| run(1e5, 1e6, Some(seed))).collect();
     let volts = lifted.iter().map(|r| r.1).fold(0.0, f64::max);
-    assert!(volts > 1000.0, "unlimited amplifier: {volts} V");
+    let kept = lifted.iter().filter(|r| r.0).count();
+    assert!(
+        kept >= 4 && volts > 1000.0,
+        "unlimited amplifier: {kept}/5 in the band, {volts} V"
+    );
     let (_, _, deflection) = run(1e5, 1e6, None);
     assert!(
         deflection > 0.75,
