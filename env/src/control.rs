@@ -364,24 +364,28 @@ mod tests {
         }
     }
 
-    /// The `ems` rule places the design model's four roots at -omega_L exactly: checked on the
-    /// design model (car body removed: m2 -> tiny, kv, cv -> 0 leave the magnet alone).
-    #[test]
-    fn ems_rule_places_the_design_model_roots() {
-        let mut p = Params::resonance();
+    /// The design model of `p` (car body removed: kv, cv -> 0 and no car-body feedback leave
+    /// the magnet alone), its controller, and how many of its six roots lie within 5 % of
+    /// -omega_L: the design model's quadruple root, split by round-off into a small cluster
+    /// (the decoupled car body's two roots sit at ~0).
+    fn design_model_roots_at_bandwidth(mut p: Params) -> (Params, Controller, usize) {
         p.vehicle.kv = 1e-9;
         p.vehicle.cv = 0.0;
         p.control.body_feedback = 0.0;
         let c = Controller::new(&p);
-        let r = stability(&p, &c);
-        // Six roots: the design model's quadruple root at -omega_L (split by round-off into a
-        // small cluster) and the decoupled car body's two roots at ~0.
-        let near: Vec<&Root> = r
+        let near = stability(&p, &c)
             .roots
             .iter()
             .filter(|z| (z.re + c.bandwidth).hypot(z.im) < 0.05 * c.bandwidth)
-            .collect();
-        assert_eq!(near.len(), 4, "{:?} vs -{}", r.roots, c.bandwidth);
+            .count();
+        (p, c, near)
+    }
+
+    /// The `ems` rule places the design model's four roots at -omega_L exactly.
+    #[test]
+    fn ems_rule_places_the_design_model_roots() {
+        let (p, c, near) = design_model_roots_at_bandwidth(Params::resonance());
+        assert_eq!(near, 4, "resonance: four roots at -{}", c.bandwidth);
         let omega_e = (2.28 / p.gamma0_inductance()).sqrt();
         assert!((c.bandwidth - (p.control.omega_0 * omega_e).sqrt()).abs() < 1e-9);
     }
@@ -392,19 +396,10 @@ mod tests {
     /// omega_L(Ki = 0.25) = 40^(n/2).
     #[test]
     fn ems_bandwidth_exponent_sets_the_lever() {
-        let mut p = Params::tr06();
-        p.vehicle.kv = 1e-9;
-        p.vehicle.cv = 0.0;
-        p.control.body_feedback = 0.0;
-        let c = Controller::new(&p);
+        let (p, c, near) = design_model_roots_at_bandwidth(Params::tr06());
         let omega_e = (p.control.ki / p.gamma0_inductance()).sqrt();
         let expected = p.control.omega_0.powf(0.75) * omega_e.powf(0.25);
         assert!((c.bandwidth - expected).abs() < 1e-9 * expected);
-        let near = stability(&p, &c)
-            .roots
-            .iter()
-            .filter(|z| (z.re + c.bandwidth).hypot(z.im) < 0.05 * c.bandwidth)
-            .count();
         assert_eq!(near, 4, "tr06: four roots at -{}", c.bandwidth);
 
         let v = Vehicle::new(&p);
