@@ -32,8 +32,8 @@ Where the gains come from: the configuration (the preset with the overrides) is 
 Rust core (``maglev_gym.params``); the derived constants (p0, Gamma0, Kp from zeta, the ``ems``
 outer gains of the pole-placement rule, the rail filter, the vehicle matrices, their Newmark
 equivalent stiffness and its inverse) are **re-derived here** from the documented formulas
-(``docs/model.md`` 4, 5.3-5.4; ``env/src/control.rs`` ``ems_gains``; ``env/src/vehicle.rs``
-``matrices_with``): the package does not expose the derived gains, so the agreement also checks
+(``docs/model.md`` 4, 5.3-5.4; ``env/src/control/ems.rs`` ``ems_gains``;
+``env/src/control/equations.rs`` ``velocity_form``): the package does not expose the derived gains, so the agreement also checks
 the derivation.
 
 Scope: the ``maglev`` vehicle model on the smooth guideway (``irregularity.kind = "none"``) with
@@ -174,7 +174,7 @@ class NumpyPassage:
         # Modal load per unit magnet-force factor, divided by K_n,eq: (2/L) p0 / K_n,eq.
         self.load_scale = (2.0 / self.length) * self.p0 * self.beam_k_eq_inv
 
-        # Control law (control.rs).
+        # Control law (control/).
         self.law = ctl["law"]
         ki = float(ctl["ki"])
         kp = ctl.get("kp")
@@ -220,12 +220,12 @@ class NumpyPassage:
     # -- derived constants ----------------------------------------------------------------
 
     def ems_gains(self, ctl: Mapping[str, Any], kp: float, ki: float) -> Dict[str, float]:
-        """The ``ems`` pole-placement rule (docs/model.md 5.3, control.rs ``ems_gains``)."""
+        """The ``ems`` pole-placement rule (docs/model.md 5.3, control/ems.rs ``ems_gains``)."""
         big_gamma = self.inductance
         c1 = 2.0 * self.p0 / (self.gamma0 * self.m1)
         omega_e = math.sqrt(ki / big_gamma)
         omega_0, n = float(ctl["omega_0"]), float(ctl["bandwidth_exponent"])
-        # At n = 0.5 the square root, as control.rs computes it (bit-identical).
+        # At n = 0.5 the square root, as control/ems.rs computes it (bit-identical).
         w = math.sqrt(omega_0 * omega_e) if n == 0.5 else omega_0 ** (1.0 - n) * omega_e**n
         self.bandwidth = w
         a3, a2, a1, a0 = 4.0 * w, 6.0 * w * w, 4.0 * (w * w * w), (w * w) * (w * w)
@@ -243,7 +243,7 @@ class NumpyPassage:
     def _matrices(
         self, kp: float, ki: float, g: Mapping[str, float], filtered: bool
     ) -> Dict[str, np.ndarray]:
-        """[m_v], [c_v], [k_v] of docs/model.md 4 (vehicle.rs ``matrices_with``), A = [k | c | m],
+        """[m_v], [c_v], [k_v] of docs/model.md 4 (control/equations.rs ``velocity_form``), A = [k | c | m],
         the inverse of [m_v], and the fused correction matrix W (15 x 15) of one vehicle:
         W @ Z gives the increments of the 12 state rows (Newmark: du, a1 du, a0 du with
         du = K_eq^-1 (f - A x + rail terms)) and the 3 acceleration-scaled corrections of the

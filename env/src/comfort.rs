@@ -11,10 +11,10 @@
 //!   (f5 = 2.37 Hz, Q5 = 0.91, f6 = 3.35 Hz, Q6 = 0.91), applied to the DFT of the record; the
 //!   RMS follows by Parseval's theorem.
 //!
-//! Both are computed by [`sperling_wz`] and [`iso2631_awk_rms`]; [`Comfort::of_history`] applies
-//! them to every vehicle of a recorded run. `docs/model.md` 10 gives the tests.
+//! Both are computed by [`sperling_wz`] and [`iso2631_awk_rms`] on plain slices;
+//! [`Comfort::of_records`] applies them to every vehicle of a train (a recorded run's
+//! [`crate::metrics::History::comfort`]). `docs/model.md` 10 gives the tests.
 
-use crate::metrics::History;
 use rustfft::num_complex::Complex;
 use rustfft::FftPlanner;
 use serde::{Deserialize, Serialize};
@@ -113,23 +113,19 @@ pub struct Comfort {
 }
 
 impl Comfort {
-    /// Comfort of every vehicle of `history` (car-body accelerations a_v_k) sampled every `dt`.
-    pub fn of_history(history: &History, dt: f64) -> Option<Comfort> {
-        let n = history.vehicles;
-        if n == 0 || history.rows() < 16 {
+    /// Comfort of a train from its car-body acceleration records `accelerations` (m/s^2, one
+    /// record per vehicle, first vehicle first) sampled every `dt` (s); `None` without vehicles
+    /// or with fewer than 16 samples.
+    pub fn of_records(accelerations: &[Vec<f64>], dt: f64) -> Option<Comfort> {
+        let n = accelerations.len();
+        if n == 0 || accelerations[0].len() < 16 {
             return None;
         }
-        let width = history.width();
         let mut wz = Vec::with_capacity(n);
         let mut aw = Vec::with_capacity(n);
-        for k in 0..n {
-            let acc: Vec<f64> = history
-                .data
-                .chunks(width)
-                .map(|r| r[3 + 3 * k + 1])
-                .collect();
-            wz.push(sperling_wz(&acc, dt));
-            aw.push(iso2631_awk_rms(&acc, dt));
+        for acc in accelerations {
+            wz.push(sperling_wz(acc, dt));
+            aw.push(iso2631_awk_rms(acc, dt));
         }
         let max = |v: &[f64]| v.iter().copied().fold(0.0, f64::max);
         Some(Comfort {

@@ -3,9 +3,12 @@
 //! A series of identical maglev vehicles crossing a simply supported flexible guideway at
 //! constant speed, after J.D. Yau, "Vibration control of maglev vehicles traveling over a
 //! flexible guideway" (Sections 2, 3 and 5). Pure Rust: parameters ([`params`]), the modal
-//! guideway ([`guideway`]), the vehicle models ([`vehicle`]), control laws and their stability
-//! ([`control`]), guideway irregularity ([`irregularity`]), the Newmark constants ([`solver`]),
-//! the stepper ([`simulation`]) and what a run reports ([`metrics`]).
+//! guideway ([`guideway`]), the vehicle models ([`vehicle`]), the control laws, one file each,
+//! with the vehicle's equations under a law and their stability ([`control`]), the dense
+//! Riccati and Lyapunov solvers of the `lqr` design ([`linalg`]), guideway irregularity
+//! ([`irregularity`]), the Newmark constants ([`solver`]), the stepper ([`simulation`]), what a
+//! run reports ([`metrics`]) and its ride comfort ([`comfort`]); the reinforcement-learning
+//! environment ([`rl`]) and batches of passages ([`study`]) build on them.
 //!
 //! ```
 //! use maglev_env::{Params, Simulation};
@@ -25,7 +28,7 @@ pub mod comfort;
 pub mod control;
 pub mod guideway;
 pub mod irregularity;
-pub mod lqr;
+pub mod linalg;
 pub mod metrics;
 pub mod params;
 pub mod rl;
@@ -35,7 +38,8 @@ pub mod study;
 pub mod vehicle;
 
 pub use comfort::Comfort;
-pub use control::{stability, Controller, StabilityReport};
+pub use control::stability::{stability, StabilityReport};
+pub use control::Controller;
 pub use metrics::{History, Status, Summary};
 pub use params::{ConfigError, ControlLaw, IrregularityKind, Params, VehicleModel};
 pub use simulation::{Maxima, Model, Outcome, Simulation, State};

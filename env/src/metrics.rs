@@ -1,4 +1,5 @@
-//! What a run reports: the status, the response maxima of Section 5, and optional histories.
+//! What a run reports: the status, the response maxima of Section 5, and optional histories
+//! (with the ride comfort of [`crate::comfort`] computed from them).
 
 use crate::comfort::Comfort;
 use serde::{Deserialize, Serialize};
@@ -118,6 +119,16 @@ impl History {
     pub fn column(&self, name: &str) -> Option<Vec<f64>> {
         let j = self.header().iter().position(|h| h == name)?;
         Some(self.data.chunks(self.width()).map(|r| r[j]).collect())
+    }
+
+    /// Ride comfort of every vehicle from the recorded car-body accelerations a_v_k, sampled
+    /// every `dt` (s); `None` without vehicles or with fewer than 16 rows.
+    pub fn comfort(&self, dt: f64) -> Option<Comfort> {
+        let width = self.width();
+        let accelerations: Vec<Vec<f64>> = (0..self.vehicles)
+            .map(|k| self.data.chunks(width).map(|r| r[3 + 3 * k + 1]).collect())
+            .collect();
+        Comfort::of_records(&accelerations, dt)
     }
 
     /// Write as CSV (header first).

@@ -1,16 +1,16 @@
-//! The vehicle models and their linear matrices (Eq. 4-12).
+//! The vehicle models and their constants (Eq. 4-8): masses, suspension, magnet and coil, the
+//! degrees of freedom, the forces on the guideway, and the 3x3 helpers of the vehicle matrices.
 //!
 //! Every vehicle carries three degrees of freedom u = (y1, y2, e), displacements positive
 //! downward from static equilibrium (Eq. 4) and e = gamma0 - i/h the flux error (Eq. 9).
 //! The models that need fewer dofs keep the unused ones on the trivial equation u'' + u = 0
 //! from rest, so one solver path serves all three:
-//! - `maglev`: all three (Eq. 11-12, with the control law of [`crate::control`]);
+//! - `maglev`: all three (Eq. 11-12; the equations with the law in force are
+//!   [`crate::control::equations`]);
 //! - `sprung-mass`: only y2 (the car body on kv, cv over the guideway surface);
 //! - `moving-force`: none (a constant force p0).
 
-use crate::control::{Controller, OuterGains};
-use crate::guideway::Contact;
-use crate::params::{ControlLaw, Params, VehicleModel};
+use crate::params::{Params, VehicleModel};
 
 /// A 3x3 matrix, row major.
 pub type Mat3 = [[f64; 3]; 3];
@@ -110,134 +110,6 @@ impl Vehicle {
                 self.p0 + self.kv * (state[1] - surface) + self.cv * (rate[1] - surface_rate)
             }
             VehicleModel::MovingForce => self.p0,
-        }
-    }
-
-    /// The pseudo-forces {f_vk} of Eq. 12e (as implemented, `docs/model.md` 4-5): the nonlinear
-    /// and rail-driven right-hand side of vehicle k's equations at displacement `u` and velocity
-    /// `ud` over the rail `c`. `g` are the outer gains in force (all zero for a coil at its
-    /// voltage limit, whose e-row is the open coil); `filtered` is the rail filter's state
-    /// (rho_f, rho_f', rho_f'') when the law acts on the filtered rail (`docs/model.md` 5.4),
-    /// `None` for the measured gap and for an open coil.
-    #[inline]
-    pub fn pseudo_force(
-        &self,
-        (u, ud): (&[f64; 3], &[f64; 3]),
-        c: &Contact,
-        g: &OuterGains,
-        filtered: Option<&[f64; 3]>,
-    ) -> [f64; 3] {
-        match self.model {
-            VehicleModel::Maglev => {
-                let (y1, e) = (u[0], u[2]);
-                let (y1d, ed) = (ud[0], ud[2]);
-                let gap_dev = y1 - c.u + c.r;
-                let gap_rate = y1d - c.u_rate + c.r_rate;
-                let f1 = -self.p0 * (e * self.inv_gamma0).powi(2);
-                let coil = -self.r0 * (gap_dev * ed + gap_rate * e);
-                let mut f3 = match filtered {
-                    // The law on the filtered rail rho_f: its terms kg rho_f' + kd rho_f''
-                    // + kI rho_f; the coil's own back-emf sees the true gap.
-                    Some(r) => {
-                        self.r0 * self.gamma0 * (c.r_rate - c.u_rate)
-                            + g.kg * r[1]
-                            + g.kd * r[2]
-                            + g.ki_gap * r[0]
-                            + coil
-                    }
-                    None => {
-                        (self.r0 * self.gamma0 - g.kg) * (c.r_rate - c.u_rate)
-                            - g.kd * (c.r_acc - c.u_acc)
-                            - g.ki_gap * (c.r - c.u)
-                            + coil
-                    }
-                };
-                if g.ka != 0.0 {
-                    f3 += g.ka * self.flux_acceleration * e * ed;
-                }
-                [f1, 0.0, f3]
-            }
-            VehicleModel::SprungMass => {
-                let (w, w_rate) = (c.u - c.r, c.u_rate - c.r_rate);
-                [0.0, self.kv * w + self.cv * w_rate, 0.0]
-            }
-            VehicleModel::MovingForce => [0.0; 3],
-        }
-    }
-
-    /// The linear mass, damping and stiffness matrices [m_v], [c_v], [k_v] (Eq. 12a-d) with the
-    /// control law's terms, and the linear part R0 h0 of the pseudo-force R0 h e' moved to the
-    /// left (`docs/model.md`, "Vehicle equations as implemented").
-    pub fn matrices(&self, control: &Controller) -> (Mat3, Mat3, Mat3) {
-        match control.law {
-            ControlLaw::Lqr => self.lqr_matrices(&control.outer),
-            _ => self.matrices_with(control.kp, control.ki, &control.outer),
-        }
-    }
-
-    /// The matrices of the `lqr` law V = kI int dh_f dt + kg dh_f + ks (y2 - y1) + kv y1' +
-    /// kw y2' + ke e (`docs/model.md` 5.9): its rate V' adds kv y1'' + kw y2'' to the e-row of
-    /// [m_v], kg y1' + ks (y2' - y1') + ke e' to [c_v] and kI y1 to [k_v] (the rail's part of
-    /// dh_f is in the pseudo-force, as for `ems`). Kp and Ki are not used.
-    fn lqr_matrices(&self, g: &OuterGains) -> (Mat3, Mat3, Mat3) {
-        let law = OuterGains {
-            kd: 0.0,
-            ka: 0.0,
-            kb: 0.0,
-            ..*g
-        };
-        let (mut m, mut c, k) = self.matrices_with(g.ke, 0.0, &law);
-        if self.model == VehicleModel::Maglev {
-            m[2][1] += g.kw;
-            c[2][0] -= g.ks;
-            c[2][1] += g.ks;
-        }
-        (m, c, k)
-    }
-
-    /// The matrices of the coil at its voltage limit: V' = 0, no control terms
-    /// (`docs/model.md` 5.6).
-    pub fn saturated_matrices(&self) -> (Mat3, Mat3, Mat3) {
-        self.matrices_with(0.0, 0.0, &OuterGains::default())
-    }
-
-    /// The matrices with the PI gains (kp, ki) and the outer gains `g`. The e-row is the
-    /// differentiated coil equation with the law's rate V' = Kp e' + Ki e + kg y1' + kd y1'' +
-    /// kv y1'' + ka a1' + kb y2' + kI y1 and the rail terms (in the pseudo-force), where the
-    /// magnet row differentiated once gives m1 a1' = -cv (y1'' - y2'') - kv (y1' - y2') +
-    /// (2 p0 / gamma0) (1 - e / gamma0) e' (`docs/model.md` 4-5).
-    fn matrices_with(&self, kp: f64, ki: f64, g: &OuterGains) -> (Mat3, Mat3, Mat3) {
-        match self.model {
-            VehicleModel::Maglev => {
-                let acc = g.ka / self.m1;
-                let force_per_flux = 2.0 * self.p0 / self.gamma0;
-                let m = [
-                    [self.m1, 0.0, 0.0],
-                    [0.0, self.m2, 0.0],
-                    [g.kd + g.kv - acc * self.cv, acc * self.cv, self.inductance],
-                ];
-                let c = [
-                    [self.cv, -self.cv, 0.0],
-                    [-self.cv, self.cv, 0.0],
-                    [
-                        g.kg - self.r0 * self.gamma0 - acc * self.kv,
-                        g.kb + acc * self.kv,
-                        kp + self.r0 * self.h0 + acc * force_per_flux,
-                    ],
-                ];
-                let k = [
-                    [self.kv, -self.kv, -force_per_flux],
-                    [-self.kv, self.kv, 0.0],
-                    [g.ki_gap, 0.0, ki],
-                ];
-                (m, c, k)
-            }
-            VehicleModel::SprungMass => (
-                [[1.0, 0.0, 0.0], [0.0, self.m2, 0.0], [0.0, 0.0, 1.0]],
-                [[0.0; 3], [0.0, self.cv, 0.0], [0.0; 3]],
-                [[1.0, 0.0, 0.0], [0.0, self.kv, 0.0], [0.0, 0.0, 1.0]],
-            ),
-            VehicleModel::MovingForce => (identity(), [[0.0; 3]; 3], identity()),
         }
     }
 }

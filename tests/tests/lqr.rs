@@ -2,7 +2,7 @@
 //! The `lqr` reference law (`docs/model.md` 5.9) in time-domain runs: the `resonance` preset on
 //! the smooth and the printed-Av PSD guideway, integral action (the coil amplifier under it:
 //! `control.rs`, `lqr_respects_the_amplifier_limit`). The design
-//! (Riccati, closed loop, the frontier in the body weight) is tested in `env/src/lqr.rs`.
+//! (Riccati, closed loop, the frontier in the body weight) is tested in `env/src/control/lqr.rs`.
 
 use maglev_env::{ControlLaw, IrregularityKind, Params, Simulation, Status};
 

@@ -1,6 +1,8 @@
-//! Validation: [`Params::validate`] and the range rules it applies to each field.
+//! Validation: [`Params::validate`] and the range rules it applies to each field. Whether the
+//! configured law can be built (the `lqr` design's Riccati solve) is the control's check,
+//! [`crate::control::check`], which the model applies after this one.
 
-use super::{ConfigError, ControlLaw, Params, VehicleModel};
+use super::{ConfigError, Params};
 
 impl Params {
     /// Check every field; the first violation is returned with its field, value and range.
@@ -69,9 +71,6 @@ impl Params {
         int_range("solver.max_iterations", s.max_iterations, 1, 1000)?;
         if let Some(t_end) = s.t_end {
             range("solver.t_end", t_end, 1e-9, 1e6)?;
-        }
-        if c.law == ControlLaw::Lqr && v.model == VehicleModel::Maglev {
-            crate::lqr::design(self)?;
         }
         let steps = self.t_end() / s.dt;
         if steps > 1e8 {

@@ -2,6 +2,7 @@
 //! corrections of the vehicles and of the guideway modes.
 
 use super::{Model, Simulation};
+use crate::control::equations::pseudo_force;
 use crate::control::OuterGains;
 use crate::solver::Newmark;
 use crate::vehicle::{mul, Mat3};
@@ -103,9 +104,13 @@ impl Simulation {
     pub(super) fn committed_pseudo_force(&self, k: usize, open: bool) -> [f64; 3] {
         let d = &self.state.vehicles[k];
         let (g, filtered) = self.law_inputs(k, open, false);
-        self.model
-            .vehicle
-            .pseudo_force((&d.u, &d.ud), &self.work.contact[k], g, filtered)
+        pseudo_force(
+            &self.model.vehicle,
+            (&d.u, &d.ud),
+            &self.work.contact[k],
+            g,
+            filtered,
+        )
     }
 
     /// Equilibrium check and correction of every vehicle; returns its part of the squared
@@ -122,9 +127,13 @@ impl Simulation {
             let open = self.state.saturation[k] != 0;
             let (g, filtered) = self.law_inputs(k, open, true);
             let d = &self.work.vehicles[k];
-            let f = model
-                .vehicle
-                .pseudo_force((&d.u, &d.ud), &self.work.contact[k], g, filtered);
+            let f = pseudo_force(
+                &model.vehicle,
+                (&d.u, &d.ud),
+                &self.work.contact[k],
+                g,
+                filtered,
+            );
             let law = if open { &self.law_sat } else { &self.law };
             let unbalanced = if first {
                 let (ma, cv, ku) = (mul(&law.m, &d.udd), mul(&law.c, &d.ud), mul(&law.k, &d.u));

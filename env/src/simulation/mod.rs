@@ -12,99 +12,24 @@
 //! until the acceleration-equivalent norm of the corrections (Eq. 22, `docs/model.md`) is below
 //! the tolerance.
 
-use crate::comfort::Comfort;
-use crate::control::Controller;
-use crate::guideway::Guideway;
-use crate::irregularity::Profile;
+use crate::control::{self, Controller};
 use crate::metrics::{Failure, History, Status, Summary};
 use crate::params::{ConfigError, ControlLaw, IrregularityKind, Params, VehicleModel};
-use crate::solver::Newmark;
-use crate::vehicle::{Dofs, Vehicle};
+use crate::vehicle::Dofs;
 use std::sync::Arc;
 
 mod coil;
 mod iteration;
+mod model;
 mod observe;
 mod state;
 mod workspace;
 
+pub use model::Model;
 pub use observe::Maxima;
 use observe::Observer;
 pub use state::{Increments, ModalState, State};
 use workspace::{LawMatrices, Workspace};
-
-/// The constants of one run, built once from validated [`Params`].
-#[derive(Debug, Clone)]
-pub struct Model {
-    /// The configuration the model was built from.
-    pub params: Params,
-    /// Modal guideway.
-    pub guideway: Guideway,
-    /// Vehicle constants.
-    pub vehicle: Vehicle,
-    /// Irregularity profile along the track.
-    pub profile: Arc<Profile>,
-    /// Newmark constants.
-    pub newmark: Newmark,
-    /// Speed v (m/s).
-    pub speed: f64,
-    /// Number of vehicles N.
-    pub count: usize,
-    /// Spacing d (m).
-    pub spacing: f64,
-    /// Number of steps of a full run.
-    pub steps: usize,
-    /// The configured controller (its gains derived once per model: the `lqr` design solves a
-    /// Riccati equation); every (re)start of a simulation begins with it.
-    pub controller: Controller,
-}
-
-impl Model {
-    /// Validate `params` and precompute everything constant during a run.
-    pub fn new(params: &Params) -> Result<Model, ConfigError> {
-        params.validate()?;
-        let profile = match params.irregularity.kind {
-            IrregularityKind::None => Profile::smooth(),
-            IrregularityKind::Psd => {
-                let (from, to) = Model::track_range(params);
-                Profile::generate(&params.irregularity, from, to)
-            }
-        };
-        Model::with_profile(params, Arc::new(profile))
-    }
-
-    /// As [`Model::new`] with a given irregularity profile (shared between runs).
-    pub fn with_profile(params: &Params, profile: Arc<Profile>) -> Result<Model, ConfigError> {
-        params.validate()?;
-        Ok(Model {
-            params: params.clone(),
-            guideway: Guideway::new(&params.guideway),
-            vehicle: Vehicle::new(params),
-            profile,
-            newmark: Newmark::new(&params.solver),
-            speed: params.speed(),
-            count: params.train.count,
-            spacing: params.train.spacing,
-            steps: params.steps(),
-            controller: Controller::new(params),
-        })
-    }
-
-    /// The stretch of track [x_min, x_max] (m) that any vehicle visits during the run.
-    pub fn track_range(params: &Params) -> (f64, f64) {
-        let n = params.train.count as f64;
-        (
-            -(n - 1.0) * params.train.spacing - 1.0,
-            params.speed() * params.t_end() + 1.0,
-        )
-    }
-
-    /// Position x_k (m) of vehicle k (0-based) at time t: it enters at t_k = k d / v.
-    #[inline]
-    pub fn position(&self, k: usize, t: f64) -> f64 {
-        self.speed * t - k as f64 * self.spacing
-    }
-}
 
 /// What one [`Simulation::step`] did.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -171,7 +96,7 @@ impl Simulation {
             controller: model.controller,
             law: LawMatrices::default(),
             // Validated masses and Gamma0 > 0 make the open-coil matrices regular.
-            law_sat: LawMatrices::new(&model.newmark, model.vehicle.saturated_matrices())
+            law_sat: LawMatrices::new(&model.newmark, control::saturated_matrices(&model.vehicle))
                 .unwrap_or_default(),
             rail_filter: None,
             beam_k_eq_inv: Vec::with_capacity(modes),
@@ -207,7 +132,7 @@ impl Simulation {
                 .map(|k| 1.0 / (nm.a0 * g.mass + nm.a1 * g.damping + k)),
         );
         self.law_sat =
-            LawMatrices::new(&nm, model.vehicle.saturated_matrices()).unwrap_or_default();
+            LawMatrices::new(&nm, control::saturated_matrices(&model.vehicle)).unwrap_or_default();
         self.status = Status::Ok;
         self.failure = None;
         if let Err(e) = self.rebuild_matrices() {
@@ -497,7 +422,7 @@ impl Simulation {
                 .observer
                 .history
                 .as_ref()
-                .and_then(|h| Comfort::of_history(h, self.model.newmark.dt)),
+                .and_then(|h| h.comfort(self.model.newmark.dt)),
             failure: self.failure.clone(),
         }
     }
@@ -620,67 +545,4 @@ impl Simulation {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// A reset simulation is indistinguishable from a fresh one: same state after the reset,
-    /// and the same run to the end, bit for bit (smooth and irregular guideway, after gain and
-    /// voltage changes and a recorded history).
-    #[test]
-    fn reset_equals_a_fresh_simulation() {
-        let mut p = Params::resonance();
-        p.irregularity.kind = IrregularityKind::Psd;
-        p.irregularity.av = 1.5e-9;
-        let mut sim = Simulation::from_params(&p).unwrap();
-        sim.record_history();
-        sim.advance(700);
-        sim.set_gains(0.4, 6.0).unwrap();
-        sim.set_voltage_correction(&[5.0; 12]).unwrap();
-        sim.advance(300);
-        for (speed, seed) in [(300.0, 5), (300.0, 5), (360.0, 0)] {
-            sim.reset(speed, seed).unwrap();
-            let mut q = p.clone();
-            (q.train.speed_kmh, q.irregularity.seed) = (speed, seed);
-            let mut fresh = Simulation::from_params(&q).unwrap();
-            fresh.record_history();
-            assert_eq!(sim.state(), fresh.state());
-            assert_eq!(sim.maxima(), fresh.maxima());
-            let (a, b) = (sim.run_to_end(), fresh.run_to_end());
-            assert_eq!(a, b, "{speed} km/h, seed {seed}");
-            assert_eq!(sim.history().unwrap().data, fresh.history().unwrap().data);
-        }
-        let e = sim.reset(-3.0, 0).unwrap_err();
-        assert!(e.to_string().contains("speed_kmh"), "{e}");
-    }
-
-    /// step() says what happened: advanced until the last step, then complete, and nothing
-    /// more happens; a failure is reported as such and sticks.
-    #[test]
-    fn step_reports_its_outcome() {
-        let mut p = Params::resonance();
-        p.solver.t_end = Some(0.05);
-        let mut sim = Simulation::from_params(&p).unwrap();
-        let steps = sim.model().steps;
-        for i in 1..steps {
-            assert_eq!(sim.step(), Outcome::Advanced, "step {i}");
-        }
-        assert_eq!(sim.step(), Outcome::Complete);
-        let state = sim.state().clone();
-        assert_eq!(sim.step(), Outcome::Complete);
-        assert_eq!(sim.state(), &state, "a complete run does not move");
-        assert_eq!(sim.steps_taken(), steps);
-
-        p.control.law = ControlLaw::Paper;
-        p.solver.t_end = None;
-        let mut sim = Simulation::from_params(&p).unwrap();
-        let mut outcome = Outcome::Advanced;
-        while outcome == Outcome::Advanced {
-            outcome = sim.step();
-        }
-        assert_eq!(outcome, Outcome::LevitationLost);
-        assert_eq!(outcome.status(), sim.status());
-        let t = sim.time();
-        assert_eq!(sim.step(), Outcome::LevitationLost);
-        assert_eq!(sim.time(), t);
-    }
-}
+mod tests;

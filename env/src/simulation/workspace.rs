@@ -4,7 +4,7 @@
 
 use super::iteration::equivalent_stiffness;
 use super::state::ModalState;
-use crate::control::Controller;
+use crate::control::{self, Controller};
 use crate::guideway::Contact;
 use crate::params::ConfigError;
 use crate::solver::Newmark;
@@ -40,7 +40,7 @@ impl LawMatrices {
         vehicle: &Vehicle,
         controller: &Controller,
     ) -> Result<LawMatrices, ConfigError> {
-        LawMatrices::new(nm, vehicle.matrices(controller)).ok_or_else(|| {
+        LawMatrices::new(nm, control::matrices(vehicle, controller)).ok_or_else(|| {
             ConfigError::new(
                 "control",
                 format!("Kp = {}, Ki = {}", controller.kp, controller.ki),

@@ -51,7 +51,7 @@ pub fn run(args: &StabilityArgs) -> Result<(), CliError> {
     );
     for (i, z) in report.roots.iter().enumerate() {
         let note = if report.structural_zero_root
-            && z.re.hypot(z.im) <= maglev_env::control::ZERO_ROOT
+            && z.re.hypot(z.im) <= maglev_env::control::stability::ZERO_ROOT
         {
             "structural zero root (no gap stiffness in flux-only PI)"
         } else if z.re > 0.0 {
@@ -60,7 +60,9 @@ pub fn run(args: &StabilityArgs) -> Result<(), CliError> {
             } else {
                 "growing oscillation"
             }
-        } else if z.is_oscillatory() && z.frequency_hz > maglev_env::control::LEVITATION_MODE_HZ {
+        } else if z.is_oscillatory()
+            && z.frequency_hz > maglev_env::control::stability::LEVITATION_MODE_HZ
+        {
             "levitation mode"
         } else if z.is_oscillatory() {
             "car-body mode"
