@@ -158,3 +158,25 @@ pub fn check(p: &Params) -> Result<(), ConfigError> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::simulation::Model;
+
+    /// A field-valid `lqr` configuration whose design has no solution (R0 = 0: the input
+    /// weight 1 / (R0 i0)^2 is not finite) is refused by [`check`] and so by the model, with the
+    /// error naming the weights; the other laws have nothing to check.
+    #[test]
+    fn unsolvable_lqr_design_is_refused_by_the_model() {
+        let mut p = Params::resonance();
+        p.vehicle.r0 = 0.0;
+        p.control.law = ControlLaw::Lqr;
+        p.validate().unwrap();
+        let e = check(&p).unwrap_err();
+        assert_eq!(e.field, "control.lqr_body_weight");
+        assert_eq!(Model::new(&p).unwrap_err(), e);
+        p.control.law = ControlLaw::Ems;
+        check(&p).unwrap();
+    }
+}
