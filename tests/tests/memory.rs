@@ -3,8 +3,9 @@
 //! 4 KiB of fixed overhead) above, over configurations that stress each term (vehicles, modes,
 //! a PSD table per episode, a speed range, the voltage action's long replay record).
 
+use maglev_env::params::Overrides;
 use maglev_env::rl::{
-    ActionMode, Env, EnvOptions, EpisodeStart, MemoryEstimate, Overrides, Recorded, SpeedOption,
+    ActionMode, Env, EnvOptions, EpisodeStart, MemoryEstimate, Recorded, SpeedOption,
 };
 use maglev_env::IrregularityKind;
 use std::alloc::{GlobalAlloc, Layout, System};

@@ -14,10 +14,8 @@
 //! persistence file being off (`failure_persistence: None`) and the default deterministic RNG
 //! seeding, so CI runs the same cases every time.
 
-use maglev_env::params::{ConfigError, Params, PRESETS, SECTION_KEYS};
-use maglev_env::rl::{
-    ActionMode, Env, EnvOptions, EpisodeStart, Override, Overrides, RangeOption, SpeedOption, STATS,
-};
+use maglev_env::params::{ConfigError, Override, Overrides, Params, PRESETS, SECTION_KEYS};
+use maglev_env::rl::{ActionMode, Env, EnvOptions, EpisodeStart, RangeOption, SpeedOption, STATS};
 use maglev_env::{ControlLaw, IrregularityKind, Status};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};

@@ -5,9 +5,8 @@
 //! and statistic finite, every step of a running episode must either run or end it, and
 //! levitation losses must really occur (the paper law always loses it).
 
-use maglev_env::rl::{
-    ActionMode, Env, EnvOptions, EpisodeStart, Overrides, SpeedOption, Stat, STATS,
-};
+use maglev_env::params::Overrides;
+use maglev_env::rl::{ActionMode, Env, EnvOptions, EpisodeStart, SpeedOption, Stat, STATS};
 use maglev_env::{ControlLaw, IrregularityKind};
 use std::time::Instant;
 

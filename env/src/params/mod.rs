@@ -10,7 +10,10 @@ use serde::{Deserialize, Serialize};
 use std::fmt;
 
 mod load;
+mod overrides;
 mod validate;
+
+pub use overrides::{configure, Override, Overrides};
 
 pub(crate) use validate::finite_in;
 

@@ -194,7 +194,7 @@ pub fn parse_bytes(field: &str, text: &str) -> Result<u64, ConfigError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rl::{Override, Overrides};
+    use crate::params::{Override, Overrides};
 
     fn options(count: i64) -> EnvOptions {
         EnvOptions {

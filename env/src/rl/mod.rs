@@ -34,10 +34,7 @@ pub use action::{gains_from_action, ActionError, KI_RANGE, ZETA_RANGE};
 pub use env::{Env, EnvSpec, Episode, EpisodeStart, Error, SideView, Step, Transition};
 pub use memory::MemoryEstimate;
 pub use observation::ObservationSpec;
-pub use options::{
-    configure, ARstOption, ActionMode, EnvOptions, Override, Overrides, RangeOption, SpeedOption,
-    A_RST_BOUNDS,
-};
+pub use options::{ARstOption, ActionMode, EnvOptions, RangeOption, SpeedOption, A_RST_BOUNDS};
 pub use reward::{RewardTerms, RewardWeights};
 pub use snapshot::{Record, Recorded};
 pub use stats::{stat_names, status_names, Stat, STATS, STATUSES};
@@ -46,7 +43,7 @@ pub use stats::{stat_names, status_names, Stat, STATS, STATUSES};
 mod tests {
     use super::*;
     use crate::metrics::Status;
-    use crate::params::ControlLaw;
+    use crate::params::{ControlLaw, Override, Overrides};
 
     fn run_episode(env: &Env, start: EpisodeStart, action: &[f32]) -> (Episode, Vec<Step>) {
         let mut ep = env.initial();

@@ -4,11 +4,11 @@
 //! table, ...); [`EnvOptions::default`] gives every default and [`crate::rl::Env::new`]
 //! validates, so that an option is spelled here and in the caller's signature only.
 
-use crate::params::{finite_in, ConfigError, ControlLaw, IrregularityKind, Params, PRESETS};
-use serde::de::{self, MapAccess, SeqAccess, Visitor};
-use serde::ser::SerializeMap;
+use crate::params::{
+    configure, finite_in, ConfigError, ControlLaw, IrregularityKind, Overrides, Params, PRESETS,
+};
+use serde::de::{self, SeqAccess, Visitor};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
-use std::collections::BTreeMap;
 use std::fmt;
 
 /// What the action sets.
@@ -94,95 +94,6 @@ impl<'de> Deserialize<'de> for RangeOption {
     }
 }
 
-/// One configuration override: a value, `None` (an optional key back to derived), or, under
-/// a section name, a table of values.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(untagged)]
-pub enum Override {
-    /// `{"train": {"count": 6}}`: the keys of one section.
-    Section(BTreeMap<String, Option<toml::Value>>),
-    /// `{"train.count": 6}`: one value.
-    Value(Option<toml::Value>),
-}
-
-/// Overrides of the configuration with the keys of the TOML file, flat (`{"train.count": 6}`)
-/// or nested (`{"train": {"count": 6}}`), applied in the order given.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct Overrides(pub Vec<(String, Override)>);
-
-impl Overrides {
-    /// Overrides that set each `section.key` to a value, in order.
-    pub fn from_values(pairs: &[(&str, toml::Value)]) -> Overrides {
-        Overrides(
-            pairs
-                .iter()
-                .map(|(k, v)| (k.to_string(), Override::Value(Some(v.clone()))))
-                .collect(),
-        )
-    }
-
-    /// The `(section.key, value)` assignments, in order ([`Params::with_values`]).
-    pub fn assignments(&self) -> Result<Vec<(String, Option<toml::Value>)>, ConfigError> {
-        let mut out = Vec::new();
-        for (key, value) in &self.0 {
-            match (key.contains('.'), value) {
-                (true, Override::Value(v)) => out.push((key.clone(), v.clone())),
-                (false, Override::Section(entries)) => out.extend(
-                    entries
-                        .iter()
-                        .map(|(k, v)| (format!("{key}.{k}"), v.clone())),
-                ),
-                (true, Override::Section(_)) => {
-                    return Err(ConfigError::new(
-                        key,
-                        "a table",
-                        "a value: a nested table must be named by a section",
-                    ))
-                }
-                (false, Override::Value(v)) => {
-                    return Err(ConfigError::new(
-                        key,
-                        v.as_ref().map_or("None".to_string(), |v| v.to_string()),
-                        "\"section.key\" or a section table \
-                         (e.g. {\"train.count\": 6} or {\"train\": {\"count\": 6}})",
-                    ))
-                }
-            }
-        }
-        Ok(out)
-    }
-}
-
-impl Serialize for Overrides {
-    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        let mut map = s.serialize_map(Some(self.0.len()))?;
-        for (k, v) in &self.0 {
-            map.serialize_entry(k, v)?;
-        }
-        map.end()
-    }
-}
-
-impl<'de> Deserialize<'de> for Overrides {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct OverridesVisitor;
-        impl<'de> Visitor<'de> for OverridesVisitor {
-            type Value = Overrides;
-            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-                f.write_str("a mapping like {\"train.count\": 6} or {\"train\": {\"count\": 6}}")
-            }
-            fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Overrides, A::Error> {
-                let mut out = Vec::new();
-                while let Some(entry) = map.next_entry()? {
-                    out.push(entry);
-                }
-                Ok(Overrides(out))
-            }
-        }
-        d.deserialize_map(OverridesVisitor)
-    }
-}
-
 /// Every option of `Maglev-v0`, with its default (see the environment's documentation in
 /// `python/maglev_gym/env.py` for the formulas).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -239,15 +150,6 @@ impl Default for EnvOptions {
             loss_penalty: 100.0,
         }
     }
-}
-
-/// The configuration `preset` with the overrides `config`, validated.
-pub fn configure(preset: &str, config: Option<&Overrides>) -> Result<Params, ConfigError> {
-    let values = match config {
-        Some(o) => o.assignments()?,
-        None => Vec::new(),
-    };
-    Params::preset(preset)?.with_values(&values)
 }
 
 impl EnvOptions {

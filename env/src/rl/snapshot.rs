@@ -129,7 +129,8 @@ impl Recorded {
 mod tests {
     use super::*;
     use crate::params::ControlLaw;
-    use crate::rl::{ActionMode, EnvOptions, Override, Overrides, SpeedOption, STATS};
+    use crate::params::{Override, Overrides};
+    use crate::rl::{ActionMode, EnvOptions, SpeedOption, STATS};
 
     fn state(env: &Env, r: &Recorded) -> (Vec<f32>, Vec<u64>, Vec<u64>) {
         let mut obs = vec![0.0f32; env.spec().observation.len()];
