@@ -7,7 +7,9 @@
 //! [`Env::observation`], [`Env::reward`] (its [`RewardTerms`] apart) and [`Env::terminal`];
 //! [`Env::step`] composes them. [`Env::stats`] writes what `info` carries ([`Stat`]).
 //! [`Recorded`] keeps beside an episode the [`Record`] that replays it bit for bit (copies and
-//! pickles in the bindings); [`MemoryEstimate`] sizes a batch before it is allocated.
+//! pickles in the bindings); [`VectorEnv`] steps a batch of them into flat buffers (what a
+//! vector environment needs: reset masks, autoreset, restore of a snapshot);
+//! [`MemoryEstimate`] sizes a batch before it is allocated.
 //!
 //! ```
 //! use maglev_env::rl::{Env, EnvOptions, EpisodeStart};
@@ -29,6 +31,7 @@ pub mod options;
 pub mod reward;
 pub mod snapshot;
 pub mod stats;
+pub mod vector;
 
 pub use action::{gains_from_action, ActionError, KI_RANGE, ZETA_RANGE};
 pub use env::{Env, EnvSpec, Episode, EpisodeStart, Error, SideView, Step, Transition};
@@ -38,6 +41,7 @@ pub use options::{ARstOption, ActionMode, EnvOptions, RangeOption, SpeedOption, 
 pub use reward::{RewardTerms, RewardWeights};
 pub use snapshot::{Record, Recorded};
 pub use stats::{stat_names, status_names, Stat, STATS, STATUSES};
+pub use vector::{check_num_envs, Buffers, Starts, VectorEnv, VectorError, MAX_ENVS};
 
 #[cfg(test)]
 mod tests {
