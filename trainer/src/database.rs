@@ -1,15 +1,13 @@
 //! The learning database of Section 5.3: a grid of speeds x integral gains, one closed-loop
-//! passage per point, in parallel (rayon), written atomically.
+//! passage per point, on the batch runner ([`maglev_env::batch`]), written atomically.
 
 use crate::defaults;
 use crate::results::DatabaseRow;
 use indicatif::{ProgressBar, ProgressStyle};
-use maglev_env::irregularity::Profile;
+use maglev_env::batch;
 use maglev_env::params::kp_from_zeta;
-use maglev_env::{ConfigError, IrregularityKind, Model, Params, Simulation, Summary};
-use rayon::prelude::*;
+use maglev_env::{ConfigError, IrregularityKind, Params};
 use serde::{Deserialize, Serialize};
-use std::sync::Arc;
 
 /// A grid of speeds (km/h) and integral gains Ki, with Kp = 2 zeta sqrt(Gamma0 Ki).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -85,43 +83,14 @@ pub fn parse_range(text: &str) -> Result<Vec<f64>, String> {
     Ok(values)
 }
 
-/// One closed-loop passage of `base` at `speed_kmh` with gains (kp, ki) on `profile`.
-pub fn simulate_point(
-    base: &Params,
-    speed_kmh: f64,
-    kp: f64,
-    ki: f64,
-    profile: &Arc<Profile>,
-) -> Result<Summary, ConfigError> {
-    Ok(point_simulation(base, speed_kmh, kp, ki, profile)?.run_to_end())
-}
-
-/// The simulation of `base` at `speed_kmh` with constant gains (kp, ki) on `profile`, at t = 0
-/// (record its history before running it for the ride-comfort indices).
-pub fn point_simulation(
-    base: &Params,
-    speed_kmh: f64,
-    kp: f64,
-    ki: f64,
-    profile: &Arc<Profile>,
-) -> Result<Simulation, ConfigError> {
+/// The configuration of one closed-loop passage of `base` at `speed_kmh` with constant gains
+/// (kp, ki).
+pub fn point_params(base: &Params, speed_kmh: f64, kp: f64, ki: f64) -> Params {
     let mut p = base.clone();
     p.train.speed_kmh = speed_kmh;
     p.control.ki = ki;
     p.control.kp = Some(kp);
-    let model = Model::with_profile(&p, Arc::clone(profile))?;
-    Ok(Simulation::new(Arc::new(model)))
-}
-
-/// The irregularity profile of `base` (smooth unless `irregularity.kind = psd`), generated once
-/// and shared by every run with the same seed (the visited stretch of track does not depend on
-/// the speed when t_end is the default (L + N d)/v).
-pub fn profile_for(base: &Params) -> Arc<Profile> {
-    Arc::clone(
-        &Model::new(base)
-            .map(|m| m.profile)
-            .unwrap_or_else(|_| Arc::new(Profile::smooth())),
-    )
+    p
 }
 
 /// A progress bar on stderr (hidden when stderr is not a terminal).
@@ -146,39 +115,36 @@ pub fn run_grid(
     base.validate()?;
     let gamma0 = base.gamma0_inductance();
     let mut points = Vec::with_capacity(grid.len() * seeds.len().max(1));
-    let mut profiles = Vec::new();
-    for (s, seed) in seeds.iter().enumerate() {
+    let mut params = Vec::with_capacity(points.capacity());
+    for seed in seeds {
         let mut p = base.clone();
         if let Some(seed) = seed {
             p.irregularity.kind = IrregularityKind::Psd;
             p.irregularity.seed = *seed;
         }
-        profiles.push((p.clone(), profile_for(&p)));
         for &v in &grid.speeds {
             for &ki in &grid.kis {
-                points.push((s, v, ki, kp_from_zeta(grid.zeta, gamma0, ki)));
+                let kp = kp_from_zeta(grid.zeta, gamma0, ki);
+                points.push((v, ki, kp));
+                params.push(point_params(&p, v, kp, ki));
             }
         }
     }
     let bar = progress(points.len(), "database");
-    let rows = points
-        .par_iter()
-        .map(|&(s, v, ki, kp)| {
-            let (p, profile) = &profiles[s];
-            let summary = simulate_point(p, v, kp, ki, profile)?;
-            bar.inc(1);
-            Ok(DatabaseRow {
-                speed_kmh: v,
-                a_v_max: summary.a_v_max,
-                a_g_max: summary.a_g_max,
-                kp,
-                ki,
-                status: summary.status,
-            })
-        })
-        .collect::<Result<Vec<_>, ConfigError>>();
+    let summaries = batch::run(&params, batch::Options::default(), &|_| bar.inc(1));
     bar.finish_and_clear();
-    rows
+    let rows = points.iter().zip(summaries).map(|(&(v, ki, kp), summary)| {
+        let summary = summary?;
+        Ok(DatabaseRow {
+            speed_kmh: v,
+            a_v_max: summary.a_v_max,
+            a_g_max: summary.a_g_max,
+            kp,
+            ki,
+            status: summary.status,
+        })
+    });
+    rows.collect()
 }
 
 /// What a database was built from, saved beside it as `<file>.meta.json`; `trainer reproduce`

@@ -5,8 +5,7 @@
 use crate::defaults::ZETA;
 use crate::results::{GainLeverRow, Guideway};
 use maglev_env::params::kp_from_zeta;
-use maglev_env::{ConfigError, IrregularityKind, Params, Simulation};
-use rayon::prelude::*;
+use maglev_env::{batch, ConfigError, IrregularityKind, Params};
 
 /// The Ki values of the lever study (V m/A/s): the grid's ends and the reference 2.28.
 pub const LEVER_KIS: [f64; 10] = [0.25, 0.5, 1.0, 1.5, 2.28, 3.0, 4.0, 5.0, 7.0, 10.0];
@@ -27,9 +26,9 @@ pub fn gain_lever(
             cases.push((Guideway::Irregular, seed, ki));
         }
     }
-    cases
-        .into_par_iter()
-        .map(|(guideway, seed, ki)| {
+    let params: Vec<Params> = cases
+        .iter()
+        .map(|&(guideway, seed, ki)| {
             let mut p = base.clone();
             p.control.ki = ki;
             p.control.kp = Some(kp_from_zeta(ZETA, p.gamma0_inductance(), ki));
@@ -38,28 +37,36 @@ pub fn gain_lever(
                 Guideway::Irregular => IrregularityKind::Psd,
             };
             p.irregularity.seed = seed;
-            let mut sim = Simulation::from_params(&p)?;
-            sim.record_history();
-            let s = sim.run_to_end();
-            let h0 = p.vehicle.h0;
-            let comfort = s.comfort;
-            Ok(GainLeverRow {
-                guideway,
-                seed,
-                speed_kmh: p.train.speed_kmh,
-                kp: p.kp(),
-                ki,
-                status: s.status,
-                a_v_max: s.a_v_max,
-                gap_min_ratio: s.gap_min.map_or(f64::NAN, |g| g / h0),
-                gap_max_ratio: s.gap_max.map_or(f64::NAN, |g| g / h0),
-                v_max_used: s.v_max_used.unwrap_or(f64::NAN),
-                saturated_fraction: s.saturated_fraction,
-                sperling_wz: comfort.map_or(f64::NAN, |c| c.sperling_wz),
-                iso2631_awk_rms: comfort.map_or(f64::NAN, |c| c.iso2631_awk_rms),
-            })
+            p
         })
-        .collect()
+        .collect();
+    let options = batch::Options {
+        history: true,
+        ..batch::Options::default()
+    };
+    let summaries = batch::run(&params, options, &|_| {});
+    let rows = cases.iter().zip(&params).zip(summaries);
+    rows.map(|((&(guideway, seed, ki), p), s)| {
+        let s = s?;
+        let h0 = p.vehicle.h0;
+        let comfort = s.comfort;
+        Ok(GainLeverRow {
+            guideway,
+            seed,
+            speed_kmh: p.train.speed_kmh,
+            kp: p.kp(),
+            ki,
+            status: s.status,
+            a_v_max: s.a_v_max,
+            gap_min_ratio: s.gap_min.map_or(f64::NAN, |g| g / h0),
+            gap_max_ratio: s.gap_max.map_or(f64::NAN, |g| g / h0),
+            v_max_used: s.v_max_used.unwrap_or(f64::NAN),
+            saturated_fraction: s.saturated_fraction,
+            sperling_wz: comfort.map_or(f64::NAN, |c| c.sperling_wz),
+            iso2631_awk_rms: comfort.map_or(f64::NAN, |c| c.iso2631_awk_rms),
+        })
+    })
+    .collect()
 }
 
 #[cfg(test)]

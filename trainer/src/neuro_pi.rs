@@ -2,14 +2,12 @@
 //! a closed-loop passage with them, and the achieved a_v,max; plus the Fig. 13-14 check.
 
 use crate::baseline::DatabaseBaseline;
-use crate::database::{point_simulation, profile_for, progress, simulate_point};
+use crate::database::{point_params, progress};
 use crate::defaults::REFERENCE_GAINS;
 use crate::nn::{GainModel, KpRule};
 pub use crate::results::{CheckRow, Condition, Effort, NeuroPiRow};
-use maglev_env::irregularity::Profile;
-use maglev_env::{ConfigError, ControlLaw, IrregularityKind, Params};
-use rayon::prelude::*;
-use std::sync::Arc;
+use indicatif::ProgressBar;
+use maglev_env::{batch, ConfigError, ControlLaw, IrregularityKind, Params, Summary};
 
 /// Smallest integral gain a method may apply (V m/A/s): predictions are clipped to it.
 pub const KI_FLOOR: f64 = 1e-3;
@@ -110,22 +108,13 @@ fn clip_gains(kp: f64, ki: f64) -> (f64, f64) {
     )
 }
 
-/// One closed-loop passage of `case` under `params` (the case's, possibly changed) with the
-/// gains (kp, ki), its history recorded for the ride-comfort columns; the row's `method` and
-/// `a_rst` are left for the caller.
-fn passage(
-    case: &Case,
-    params: &Params,
-    kp: f64,
-    ki: f64,
-    profile: &Arc<Profile>,
-) -> Result<NeuroPiRow, ConfigError> {
-    let mut sim = point_simulation(params, case.speed_kmh, kp, ki, profile)?;
-    sim.record_history();
-    let s = sim.run_to_end();
+/// The row of one closed-loop passage of `case` under `params` (the case's, possibly changed)
+/// with the gains (kp, ki) that gave `s` (its history recorded for the ride-comfort columns);
+/// the row's `method` and `a_rst` are left for the caller.
+fn passage_row(case: &Case, params: &Params, kp: f64, ki: f64, s: &Summary) -> NeuroPiRow {
     let seed =
         (params.irregularity.kind == IrregularityKind::Psd).then_some(params.irregularity.seed);
-    Ok(NeuroPiRow {
+    NeuroPiRow {
         method: String::new(),
         condition: case.condition,
         a_rst: f64::NAN,
@@ -144,71 +133,118 @@ fn passage(
         iso2631_awk_rms: None,
         train_seed: None,
     }
-    .with_effort(Effort::of(&s, params.vehicle.h0)))
+    .with_effort(Effort::of(s, params.vehicle.h0))
 }
 
-/// Evaluate every method on every case and a_rst (parallel over cases). The guideway input
-/// a_g,max of each case is the response under the reference constant PI, as in Section 5.4.
-/// A method whose gains do not depend on `a_rst` runs one passage per case, reported under
-/// every `a_rst`.
+/// The summaries of the passages of `params` at the gains (kp, ki) of each, with their
+/// histories when `history` (on the batch runner), advancing `bar`.
+fn run_points(
+    points: &[Params],
+    history: bool,
+    bar: &ProgressBar,
+) -> Result<Vec<Summary>, ConfigError> {
+    let options = batch::Options {
+        history,
+        ..batch::Options::default()
+    };
+    batch::run(points, options, &|_| bar.inc(1))
+        .into_iter()
+        .collect()
+}
+
+/// One passage of an evaluation: its case, method, configuration, gains and the a_rst
+/// values it is reported under.
+struct Passage {
+    case: usize,
+    method: usize,
+    params: Params,
+    kp: f64,
+    ki: f64,
+    a_rst: Vec<f64>,
+}
+
+/// Evaluate every method on every case and a_rst (every passage on the batch runner). The
+/// guideway input a_g,max of each case is the response under the reference constant PI, as in
+/// Section 5.4. A method whose gains do not depend on `a_rst` runs one passage per case,
+/// reported under every `a_rst`.
 pub fn evaluate(
     cases: &[Case],
     methods: &[(String, Method)],
     a_rst: &[f64],
 ) -> Result<Vec<NeuroPiRow>, ConfigError> {
-    let bar = progress(cases.len(), "neuro-pi");
-    let per_case = cases
-        .par_iter()
-        .map(|case| {
-            let profile = profile_for(&case.params);
-            let needs_reference = methods.iter().any(|(_, m)| m.depends_on_a_rst());
-            let a_g_reference = if needs_reference {
-                let (kp0, ki0) = REFERENCE_GAINS;
-                simulate_point(&case.params, case.speed_kmh, kp0, ki0, &profile)?.a_g_max
-            } else {
-                f64::NAN
+    let needs_reference = methods.iter().any(|(_, m)| m.depends_on_a_rst());
+    let (kp0, ki0) = REFERENCE_GAINS;
+    let references: Vec<Params> = if needs_reference {
+        let at = |c: &Case| point_params(&c.params, c.speed_kmh, kp0, ki0);
+        cases.iter().map(at).collect()
+    } else {
+        Vec::new()
+    };
+    let bar = progress(references.len(), "neuro-pi");
+    let a_g_reference: Vec<f64> = if needs_reference {
+        let summaries = run_points(&references, false, &bar)?;
+        summaries.iter().map(|s| s.a_g_max).collect()
+    } else {
+        vec![f64::NAN; cases.len()]
+    };
+    let mut passages = Vec::new();
+    for (c, case) in cases.iter().enumerate() {
+        for (m, (_, method)) in methods.iter().enumerate() {
+            let mut push = |params: Params, kp: f64, ki: f64, a_rst: Vec<f64>| {
+                let params = point_params(&params, case.speed_kmh, kp, ki);
+                passages.push(Passage {
+                    case: c,
+                    method: m,
+                    params,
+                    kp,
+                    ki,
+                    a_rst,
+                })
             };
-            let mut rows = Vec::new();
-            for (name, method) in methods {
-                let mut push = |row: NeuroPiRow, target: f64| {
-                    rows.push(NeuroPiRow {
-                        method: name.clone(),
-                        a_rst: target,
-                        ..row
-                    })
-                };
-                match method {
-                    Method::Constant(kp, ki) => {
-                        let (kp, ki) = clip_gains(*kp, *ki);
-                        let row = passage(case, &case.params, kp, ki, &profile)?;
-                        a_rst.iter().for_each(|&t| push(row.clone(), t));
-                    }
-                    Method::Configured(sets) => {
-                        let params = case.params.with_overrides(sets)?;
-                        let mut row =
-                            passage(case, &params, params.kp(), params.control.ki, &profile)?;
-                        if params.control.law == ControlLaw::Lqr {
-                            // Not a PI method: its gains come from the LQR weights.
-                            (row.kp, row.ki) = (f64::NAN, f64::NAN);
-                        }
-                        a_rst.iter().for_each(|&t| push(row.clone(), t));
-                    }
-                    Method::Model(m) => {
-                        for &target in a_rst {
-                            let (kp, ki) = m.predict_gains(case.speed_kmh, target, a_g_reference);
-                            let (kp, ki) = clip_gains(kp, ki);
-                            push(passage(case, &case.params, kp, ki, &profile)?, target);
-                        }
+            match method {
+                Method::Constant(kp, ki) => {
+                    let (kp, ki) = clip_gains(*kp, *ki);
+                    push(case.params.clone(), kp, ki, a_rst.to_vec());
+                }
+                Method::Configured(sets) => {
+                    let params = case.params.with_overrides(sets)?;
+                    let (kp, ki) = (params.kp(), params.control.ki);
+                    push(params, kp, ki, a_rst.to_vec());
+                }
+                Method::Model(model) => {
+                    for &target in a_rst {
+                        let (kp, ki) =
+                            model.predict_gains(case.speed_kmh, target, a_g_reference[c]);
+                        let (kp, ki) = clip_gains(kp, ki);
+                        push(case.params.clone(), kp, ki, vec![target]);
                     }
                 }
             }
-            bar.inc(1);
-            Ok(rows)
-        })
-        .collect::<Result<Vec<_>, ConfigError>>()?;
+        }
+    }
+    bar.inc_length(passages.len() as u64);
+    let points: Vec<Params> = passages.iter().map(|p| p.params.clone()).collect();
+    let summaries = run_points(&points, true, &bar)?;
     bar.finish_and_clear();
+    let mut rows = Vec::new();
+    for (p, s) in passages.iter().zip(&summaries) {
+        let mut row = passage_row(&cases[p.case], &p.params, p.kp, p.ki, s);
+        let name = &methods[p.method].0;
+        if matches!(methods[p.method].1, Method::Configured(_))
+            && p.params.control.law == ControlLaw::Lqr
+        {
+            // Not a PI method: its gains come from the LQR weights.
+            (row.kp, row.ki) = (f64::NAN, f64::NAN);
+        }
+        for &target in &p.a_rst {
+            rows.push(NeuroPiRow {
+                method: name.clone(),
+                a_rst: target,
+                ..row.clone()
+            });
+        }
+    }
     // Order: method, condition, a_rst, speed (stable for diffs and plots).
-    let mut rows: Vec<NeuroPiRow> = per_case.into_iter().flatten().collect();
     let order = |name: &str| {
         methods
             .iter()
@@ -240,28 +276,39 @@ pub fn reference_check(
     speeds: &[f64],
     model: &dyn GainModel,
 ) -> Result<Vec<CheckRow>, ConfigError> {
-    let profile = profile_for(base);
     let (kp0, ki0) = REFERENCE_GAINS;
-    speeds
-        .par_iter()
-        .map(|&v| {
-            let reference = simulate_point(base, v, kp0, ki0, &profile)?;
+    let bar = ProgressBar::hidden();
+    let at = |v: f64, kp: f64, ki: f64| point_params(base, v, kp, ki);
+    let references: Vec<Params> = speeds.iter().map(|&v| at(v, kp0, ki0)).collect();
+    let references = run_points(&references, false, &bar)?;
+    let gains: Vec<(f64, f64)> = speeds
+        .iter()
+        .zip(&references)
+        .map(|(&v, reference)| {
             let (kp, ki) = model.predict_gains(v, reference.a_v_max, reference.a_g_max);
-            let ki = ki.max(KI_FLOOR);
-            let kp = kp.max(0.0);
-            let s = simulate_point(base, v, kp, ki, &profile)?;
-            Ok(CheckRow {
-                speed_kmh: v,
-                kp_target: kp0,
-                ki_target: ki0,
-                kp_pred: kp,
-                ki_pred: ki,
-                a_v_target: reference.a_v_max,
-                a_v_resim: s.a_v_max,
-                status: s.status,
-            })
+            (kp.max(0.0), ki.max(KI_FLOOR))
         })
-        .collect()
+        .collect();
+    let points: Vec<Params> = speeds
+        .iter()
+        .zip(&gains)
+        .map(|(&v, &(kp, ki))| at(v, kp, ki))
+        .collect();
+    let summaries = run_points(&points, false, &bar)?;
+    let rows = speeds
+        .iter()
+        .zip(references.iter().zip(gains.iter().zip(summaries)));
+    let rows = rows.map(|(&v, (reference, (&(kp, ki), s)))| CheckRow {
+        speed_kmh: v,
+        kp_target: kp0,
+        ki_target: ki0,
+        kp_pred: kp,
+        ki_pred: ki,
+        a_v_target: reference.a_v_max,
+        a_v_resim: s.a_v_max,
+        status: s.status,
+    });
+    Ok(rows.collect())
 }
 
 /// The standard method list: constant PI at the grid's low and high gains (Kp by `rule`), the
