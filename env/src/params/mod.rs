@@ -12,10 +12,12 @@ use std::fmt;
 
 mod keys;
 mod load;
+mod overrides;
 mod presets;
 mod validate;
 
 pub use keys::SECTION_KEYS;
+pub use overrides::{configure, Override, Overrides};
 pub use presets::{
     gap_feedback_rule, DEFAULT_LQR_BODY_WEIGHT, DEFAULT_LQR_GAP_WEIGHT,
     DEFAULT_LQR_INTEGRAL_WEIGHT, DEFAULT_V_MAX, PRESETS,
