@@ -28,7 +28,7 @@ pub const META_SUFFIX: &str = ".meta.json";
 /// The neuro-PI table inside [`RESULTS_DIR`].
 pub const NEURO_PI_FILE: &str = "neuro_pi.csv";
 /// Every pair of the constant-PI box on every neuro-PI case inside [`RESULTS_DIR`]
-/// ([`crate::best_constant`]; `a_rst` empty: one passage serves every `a_rst`).
+/// ([`crate::evaluation::best_constant`]; `a_rst` empty: one passage serves every `a_rst`).
 pub const CONSTANT_BOX_FILE: &str = "constant_box.csv";
 /// The Fig. 13-14 check inside [`RESULTS_DIR`].
 pub const FIG13_CHECK_FILE: &str = "fig13_check.csv";
@@ -104,7 +104,7 @@ pub enum Guideway {
 }
 
 /// One row of `results/gain_lever.csv`: one constant PI pair at the resonant speed on the
-/// smooth or the irregular guideway (`crate::lever`).
+/// smooth or the irregular guideway (`crate::evaluation::lever`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GainLeverRow {
     /// Smooth or irregular.

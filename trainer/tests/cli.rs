@@ -296,7 +296,7 @@ fn configuration_errors_name_the_key_in_plain_numbers_and_keep_toml_lines() {
 #[test]
 fn benchmark_rows_re_simulate_with_trainer_simulate_and_the_printed_gains() {
     use maglev_trainer::cli::neuro_pi::lqr_method;
-    use maglev_trainer::neuro_pi::{cases, evaluate, Method};
+    use maglev_trainer::evaluation::neuro_pi::{cases, evaluate, Method};
     let base = maglev_env::Params::resonance();
     let cases = cases(&base, &[360.0], &[], &[300.0], &[1001], 1.5e-7);
     let methods = vec![

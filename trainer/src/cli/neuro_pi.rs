@@ -1,18 +1,20 @@
 //! `trainer neuro-pi`: the Figs. 13-16 evaluation of every method, written under `results/`.
 
 use super::{CliError, ConfigArgs, Context, Folders};
-use crate::baseline::DatabaseBaseline;
-use crate::benchmark;
-use crate::best_constant;
 use crate::database::parse_range;
 use crate::defaults;
-use crate::neuro_pi::{
-    cases, evaluate, methods, reference_check, Method, NamedModel, NeuroPiRow, DATABASE_BASELINE,
+use crate::evaluation::baseline::DatabaseBaseline;
+use crate::evaluation::benchmark;
+use crate::evaluation::best_constant;
+use crate::evaluation::neuro_pi::{
+    cases, evaluate, methods, reference_check, Method, NamedModel, DATABASE_BASELINE,
 };
 use crate::nn::artifact::CONFIG_FILE;
 use crate::nn::data::{ok_rows, read_database};
 use crate::nn::{load_gain_model, KpRule, ModelKind};
-use crate::results::{self, CONSTANT_BOX_FILE, EXTRA_DIR, FIG13_CHECK_FILE, NEURO_PI_FILE};
+use crate::results::{
+    self, NeuroPiRow, CONSTANT_BOX_FILE, EXTRA_DIR, FIG13_CHECK_FILE, NEURO_PI_FILE,
+};
 use clap::Args;
 use std::path::PathBuf;
 use std::time::Instant;

@@ -297,7 +297,7 @@ mod tests {
     #[test]
     #[ignore = "slow: trains three models and the baseline under both protocols on 2040 rows"]
     fn both_protocols_for_all_models_on_the_paper_grid() {
-        use crate::baseline::DatabaseBaseline;
+        use crate::evaluation::baseline::DatabaseBaseline;
         use crate::nn::bpn::{Bpn, BpnConfig};
         use crate::nn::mlp::{Mlp, MlpConfig};
         use crate::nn::surrogate::{Surrogate, SurrogateConfig};

@@ -282,7 +282,7 @@ mod tests {
         check::<bpn::Bpn>();
         check::<mlp::Mlp>();
         check::<surrogate::Surrogate>();
-        check::<crate::baseline::DatabaseBaseline>();
+        check::<crate::evaluation::baseline::DatabaseBaseline>();
     }
 
     #[test]

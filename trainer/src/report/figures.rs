@@ -6,8 +6,8 @@
 
 use super::inputs::{History, Inputs};
 use super::ranking::{role, Role};
-use crate::benchmark::{methods, same_a_rst, summarise};
 use crate::defaults::{A_RST, FIGURE_A_RST, REFERENCE_GAINS};
+use crate::evaluation::benchmark::{methods, same_a_rst, summarise};
 use crate::plots::{merge_identical, Figure, Panel, Series, SeriesKind, DEFAULT_SIZE};
 use crate::results::{
     CheckRow, Condition, DatabaseRow, NeuroPiRow, DATABASE_FILE, FIG13_CHECK_FILE,
@@ -212,7 +212,7 @@ fn pareto(inputs: &Inputs) -> Drawn {
                 .iter()
                 .filter(|r| r.condition == cond && same_a_rst(r.a_rst, a_rst))
                 .collect();
-            let point = |r: &&crate::benchmark::BenchmarkRow| {
+            let point = |r: &&crate::evaluation::benchmark::BenchmarkRow| {
                 (
                     r.energy_vs_high.map_or(f64::NAN, |q| 100.0 * q),
                     r.mean_ratio.unwrap_or(f64::NAN),

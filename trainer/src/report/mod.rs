@@ -7,7 +7,7 @@
 //! - [`inputs`]: what is read;
 //! - [`figures`]: the figure groups ([`figures::FIGURES`]);
 //! - [`tables`]: the tables computed from the inputs (the benchmark is
-//!   [`crate::benchmark`]);
+//!   [`crate::evaluation::benchmark`]);
 //! - [`sections`]: the Markdown sections ([`sections::SECTIONS`]).
 //!
 //! Every input except `results/neuro_pi.csv` is optional: a figure or section whose inputs are
@@ -27,7 +27,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use crate::benchmark::{self, BenchmarkRow};
+use crate::evaluation::benchmark::{self, BenchmarkRow};
 use crate::plots;
 use crate::results::{FileError, REPORT_FILE};
 use inputs::Inputs;

@@ -6,10 +6,10 @@ use std::fmt::Write as _;
 
 use super::inputs::Inputs;
 use super::ReportSummary;
-use crate::benchmark::{a_rst_values, mean, num, same_a_rst, BenchmarkRow, CONSTANT_HIGH};
-use crate::best_constant::{best_at_speed, BEST_CONSTANT};
 use crate::defaults::A_RST;
-use crate::neuro_pi::{CONSTANT_LOW, DATABASE_BASELINE};
+use crate::evaluation::benchmark::{a_rst_values, mean, num, same_a_rst, BenchmarkRow};
+use crate::evaluation::best_constant::{best_at_speed, BEST_CONSTANT};
+use crate::evaluation::neuro_pi::{CONSTANT_HIGH, CONSTANT_LOW, DATABASE_BASELINE};
 use crate::results::{Condition, NeuroPiRow, CONSTANT_BOX_FILE, EXTRA_DIR, NEURO_PI_FILE};
 use maglev_env::rl::KI_RANGE;
 
@@ -298,7 +298,7 @@ pub fn goals(inputs: &Inputs, summary: &ReportSummary, s: &mut String) {
     s.push_str(&headline(inputs, summary));
     md!(s, "## Goals of the benchmark, met or not");
     md!(s);
-    let methods = crate::benchmark::methods(&inputs.neuro);
+    let methods = crate::evaluation::benchmark::methods(&inputs.neuro);
     let learned: Vec<&String> = methods
         .iter()
         .filter(|m| role(m, Condition::Training) == Role::Learned)

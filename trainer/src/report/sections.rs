@@ -10,8 +10,8 @@ use std::path::Path;
 use super::inputs::Inputs;
 use super::tables::{by_speed, value, InfeasibleSpeeds};
 use super::ReportSummary;
-use crate::benchmark::{methods, num};
 use crate::defaults::{A_RST, REFERENCE_GAINS};
+use crate::evaluation::benchmark::{methods, num};
 use crate::results::{Condition, DATABASE_FILE, EVALUATION_FILE, FIG13_CHECK_FILE};
 
 /// Append a line to a `String` (writing to a `String` cannot fail).

@@ -1,12 +1,12 @@
 //! The report's tables, computed from the inputs: the infeasible database speeds, the model
-//! metrics and the Fig. 13-14 check summary (the benchmark is [`crate::benchmark`]).
+//! metrics and the Fig. 13-14 check summary (the benchmark is [`crate::evaluation::benchmark`]).
 
 use std::collections::BTreeMap;
 
 use serde::Serialize;
 
-use crate::benchmark::{max, mean};
 use crate::defaults::A_RST;
+use crate::evaluation::benchmark::{max, mean};
 use crate::nn::ModelKind;
 use crate::results::{CheckRow, DatabaseRow, Evaluation, ProtocolReport};
 

@@ -2,8 +2,8 @@
 
 use super::tables::value;
 use super::*;
-use crate::benchmark::same_a_rst;
 use crate::defaults::A_RST;
+use crate::evaluation::benchmark::same_a_rst;
 use crate::nn::ModelKind;
 use crate::results::{Condition, ProtocolName};
 use std::fmt::Write as _;

@@ -1,11 +1,11 @@
 //! The neuro-PI evaluation (Sections 5.3-5.4): gains from each method for (v, a_g,max, a_rst),
 //! a closed-loop passage with them, and the achieved a_v,max; plus the Fig. 13-14 check.
 
-use crate::baseline::DatabaseBaseline;
 use crate::database::{point_simulation, profile_for, progress, simulate_point};
 use crate::defaults::REFERENCE_GAINS;
+use crate::evaluation::baseline::DatabaseBaseline;
 use crate::nn::{GainModel, KpRule};
-pub use crate::results::{CheckRow, Condition, Effort, NeuroPiRow};
+use crate::results::{CheckRow, Condition, Effort, NeuroPiRow};
 use maglev_env::irregularity::Profile;
 use maglev_env::{ConfigError, ControlLaw, IrregularityKind, Params};
 use rayon::prelude::*;

@@ -9,8 +9,8 @@
 //! mean energy. It is chosen on the cases it is scored on, so it is tuned in hindsight (the
 //! report says so): a learned method is worth something only where it beats it.
 
-use crate::benchmark::same_a_rst;
-use crate::neuro_pi::{Case, Method};
+use crate::evaluation::benchmark::same_a_rst;
+use crate::evaluation::neuro_pi::{Case, Method};
 use crate::nn::KpRule;
 use crate::results::{Condition, NeuroPiRow};
 use maglev_env::rl::{KI_RANGE, ZETA_RANGE};
@@ -139,7 +139,7 @@ pub fn best_at_speed(
 
 /// The cases' box rows: every box pair on every case (one passage each).
 pub fn run_box(cases: &[Case], gamma0: f64) -> Result<Vec<NeuroPiRow>, maglev_env::ConfigError> {
-    crate::neuro_pi::evaluate(cases, &box_methods(gamma0), &[f64::NAN])
+    crate::evaluation::neuro_pi::evaluate(cases, &box_methods(gamma0), &[f64::NAN])
 }
 
 #[cfg(test)]

@@ -10,7 +10,7 @@ use std::collections::HashMap;
 use serde::Serialize;
 
 use crate::defaults::A_RST;
-pub use crate::neuro_pi::CONSTANT_HIGH;
+use crate::evaluation::neuro_pi::CONSTANT_HIGH;
 use crate::results::{Condition, NeuroPiRow};
 
 /// Tolerance when matching `a_rst` values read from CSV (m/s²).
