@@ -55,7 +55,7 @@ pub enum ReportError {
     },
     /// A figure could not be drawn or written.
     #[error(transparent)]
-    Plot(#[from] plots::PlotError),
+    Plot(#[from] plots::render::PlotError),
 }
 
 impl ReportError {
@@ -102,7 +102,7 @@ pub fn write_report(results: &Path, artifacts: &Path) -> Result<ReportSummary, R
         let drawn = group(&inputs);
         for (name, fig) in drawn.figures {
             let path = results.join(name);
-            plots::render_png(&path, &fig)?;
+            plots::render::render_png(&path, &fig)?;
             figures.push(path);
         }
         skipped.extend(drawn.skipped);
