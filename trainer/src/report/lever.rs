@@ -1,23 +1,25 @@
-//! The lever of the PI gains at the resonant speed (`results/gain_lever.csv`): a table and a
-//! figure of a_v,max, the gap margin and the coil voltage against Ki, smooth and irregular.
+//! The lever of the PI gains at the resonant speed (`results/gain_lever.csv`): its rows per
+//! Ki and the report's table of a_v,max, the gap margin and the coil voltage against Ki,
+//! smooth and irregular (the figure is [`super::figures::lever`]).
 
 use std::fmt::Write as _;
 
-use super::figures::Drawn;
 use super::inputs::Inputs;
 use super::ReportSummary;
-use crate::plots::{Figure, Panel, Series, SeriesKind, DEFAULT_SIZE};
 use crate::results::{GainLeverRow, Guideway, GAIN_LEVER_FILE};
 use maglev_env::Status;
 
 /// Per Ki: the smooth row and the irregular rows (all seeds).
-struct Cell<'a> {
-    ki: f64,
-    smooth: Option<&'a GainLeverRow>,
-    irregular: Vec<&'a GainLeverRow>,
+pub(super) struct Cell<'a> {
+    /// Integral gain Ki (V m/A/s).
+    pub(super) ki: f64,
+    /// The smooth-guideway row.
+    pub(super) smooth: Option<&'a GainLeverRow>,
+    /// The irregular-guideway rows, one per seed.
+    pub(super) irregular: Vec<&'a GainLeverRow>,
 }
 
-fn cells(rows: &[GainLeverRow]) -> Vec<Cell<'_>> {
+pub(super) fn cells(rows: &[GainLeverRow]) -> Vec<Cell<'_>> {
     let mut kis: Vec<f64> = rows.iter().map(|r| r.ki).collect();
     kis.sort_by(f64::total_cmp);
     kis.dedup();
@@ -35,7 +37,7 @@ fn cells(rows: &[GainLeverRow]) -> Vec<Cell<'_>> {
         .collect()
 }
 
-fn mean(v: impl Iterator<Item = f64>) -> f64 {
+pub(super) fn mean(v: impl Iterator<Item = f64>) -> f64 {
     let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
     if n == 0 {
         f64::NAN
@@ -44,7 +46,7 @@ fn mean(v: impl Iterator<Item = f64>) -> f64 {
     }
 }
 
-fn worst_gap(rows: &[&GainLeverRow]) -> f64 {
+pub(super) fn worst_gap(rows: &[&GainLeverRow]) -> f64 {
     rows.iter()
         .map(|r| r.gap_min_ratio)
         .fold(f64::INFINITY, f64::min)
@@ -127,73 +129,4 @@ pub fn skip_note(inputs: &Inputs) -> Option<String> {
         .gain_lever
         .is_none()
         .then(|| format!("gain-lever section and figure: missing {GAIN_LEVER_FILE}"))
-}
-
-/// The figure: a_v,max and the smallest gap against Ki, smooth and irregular.
-pub fn figure(inputs: &Inputs) -> Drawn {
-    const FILE: &str = "fig_gain_lever.png";
-    let Some(rows) = &inputs.gain_lever else {
-        return Drawn {
-            figures: Vec::new(),
-            skipped: vec![format!("{FILE}: missing {GAIN_LEVER_FILE}")],
-        };
-    };
-    let cells = cells(rows);
-    let ki = "integral gain Ki (V m/A/s)";
-    let mut acc = Panel::new("car-body acceleration", ki, "a_v,max (m/s²)");
-    let mut gap = Panel::new("gap margin", ki, "smallest gap / h0 (-)");
-    let smooth = |f: fn(&GainLeverRow) -> f64| -> Vec<(f64, f64)> {
-        cells
-            .iter()
-            .filter_map(|c| c.smooth.map(|r| (c.ki, f(r))))
-            .collect()
-    };
-    acc.series.push(Series::new(
-        "smooth",
-        smooth(|r| r.a_v_max),
-        SeriesKind::LinePoints,
-        0,
-    ));
-    acc.series.push(Series::new(
-        "irregular (mean over seeds)",
-        cells
-            .iter()
-            .map(|c| (c.ki, mean(c.irregular.iter().map(|r| r.a_v_max))))
-            .collect(),
-        SeriesKind::Dashed,
-        1,
-    ));
-    gap.series.push(Series::new(
-        "smooth",
-        smooth(|r| r.gap_min_ratio),
-        SeriesKind::LinePoints,
-        0,
-    ));
-    gap.series.push(Series::new(
-        "irregular (worst seed)",
-        cells
-            .iter()
-            .map(|c| (c.ki, worst_gap(&c.irregular)))
-            .collect(),
-        SeriesKind::Dashed,
-        1,
-    ));
-    let (x0, x1) = (
-        cells.first().map_or(0.0, |c| c.ki),
-        cells.last().map_or(1.0, |c| c.ki),
-    );
-    gap.series.push(Series::hline("limit 0.3 h0", 0.3, x0, x1));
-    let speed = rows.first().map_or(f64::NAN, |r| r.speed_kmh);
-    Drawn {
-        figures: vec![(
-            FILE,
-            Figure {
-                title: format!("The lever of the PI gains at {speed} km/h (ems law)"),
-                panels: vec![acc, gap],
-                grid: (1, 2),
-                size: DEFAULT_SIZE,
-            },
-        )],
-        skipped: Vec::new(),
-    }
 }

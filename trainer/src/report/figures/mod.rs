@@ -1,0 +1,60 @@
+//! The report's figures (Figs. 8-16 analogues and the benchmark's Figs. 17-18), each built
+//! from the inputs, one file per family: [`histories`] (Figs. 8-9), [`database`] (10-11),
+//! [`check`] (12-14), [`methods`] (15-16), [`benchmark`] (17-18) and [`lever`] (the gain
+//! lever).
+//!
+//! A figure group is a [`FigureGroup`] in [`FIGURES`]: it returns the figures it can draw (file
+//! name and [`Figure`]) and the notes of what it skips. To add a figure, write a group
+//! function and add it to [`FIGURES`]; the report embeds whatever is drawn, in list order.
+
+mod benchmark;
+mod check;
+mod database;
+mod histories;
+mod lever;
+mod methods;
+
+use super::inputs::Inputs;
+use crate::plots::Figure;
+
+/// What a figure group produced: the figures to write and the notes of what was skipped.
+#[derive(Debug, Default)]
+pub struct Drawn {
+    /// `(file name under results/, figure)`, in report order.
+    pub figures: Vec<(&'static str, Figure)>,
+    /// One note per figure (or part) skipped, with the reason.
+    pub skipped: Vec<String>,
+}
+
+impl Drawn {
+    fn skip_all(files: &[&str], reason: &str) -> Self {
+        Drawn {
+            figures: Vec::new(),
+            skipped: files.iter().map(|f| format!("{f}: {reason}")).collect(),
+        }
+    }
+}
+
+/// A group of figures drawn from the inputs.
+pub type FigureGroup = fn(&Inputs) -> Drawn;
+
+/// Every figure group, in report order.
+pub const FIGURES: [FigureGroup; 8] = [
+    lever::figure,
+    histories::resonance_histories,
+    database::learning_database,
+    check::fig12_note,
+    check::reference_check,
+    methods::methods_vs_speed,
+    benchmark::methods_vs_a_rst,
+    benchmark::pareto,
+];
+
+/// The speed axis label.
+const SPEED: &str = "speed v (km/h)";
+
+/// `pts` sorted by x.
+fn sorted(mut pts: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
+    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    pts
+}
