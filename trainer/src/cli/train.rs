@@ -5,12 +5,12 @@ use super::{CliError, Context};
 use crate::defaults;
 use crate::nn::artifact::{Architecture, Trained};
 use crate::nn::bpn::{BpnArchitecture, BpnConfig};
-use crate::nn::data::{ok_rows, read_database, DatabaseRow};
+use crate::nn::data::{ok_rows, read_database};
 use crate::nn::metrics::{run_protocol, Protocol};
 use crate::nn::mlp::{MlpArchitecture, MlpConfig};
 use crate::nn::surrogate::{SurrogateArchitecture, SurrogateConfig};
 use crate::nn::{GainModel, KpRule, ModelKind, NnError};
-use crate::results::{self, Evaluation, EVALUATION_FILE};
+use crate::results::{self, DatabaseRow, Evaluation, EVALUATION_FILE};
 use clap::Args;
 use std::path::{Path, PathBuf};
 

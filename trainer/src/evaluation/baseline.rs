@@ -6,8 +6,9 @@
 //! `met = false`, when none is), with its database `Kp`. On a grid speed the interpolation
 //! reproduces the database exactly; speeds outside the grid are clamped to its ends.
 
-use crate::nn::data::{ok_rows, DatabaseRow, NnError};
+use crate::nn::data::{ok_rows, NnError};
 use crate::nn::{GainChoice, GainModel};
+use crate::results::DatabaseRow;
 
 /// The `a_v_max(v, Ki)` table of the `ok` rows of a learning database.
 #[derive(Debug, Clone, PartialEq)]

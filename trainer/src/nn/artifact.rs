@@ -15,9 +15,9 @@ use burn::tensor::{Device, Tensor};
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
-use super::data::{DatabaseRow, NnError, Normaliser};
+use super::data::{NnError, Normaliser};
 use super::GainModel;
-use crate::results::{read_json, write_json, FileError};
+use crate::results::{read_json, write_json, DatabaseRow, FileError};
 
 /// File name of a model's configuration: kind, hyper-parameters and fitted state.
 pub const CONFIG_FILE: &str = "config.json";

@@ -44,7 +44,8 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use super::artifact::{Architecture, Fit, ModelKind, Normalisers, Trained};
-use super::data::{DatabaseRow, NnError, Normaliser, Scaling};
+use super::data::{NnError, Normaliser, Scaling};
+use crate::results::DatabaseRow;
 
 /// When the BPN's weights are updated (a "learning cycle" of Eq. 25).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

@@ -8,8 +8,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-pub use crate::results::DatabaseRow;
-use crate::results::FileError;
+use crate::results::{DatabaseRow, FileError};
 
 /// Errors of the learning database, the normaliser and the neural gain models.
 ///

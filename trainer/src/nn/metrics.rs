@@ -12,9 +12,9 @@ use std::time::Instant;
 use rand::seq::SliceRandom;
 use serde::{Deserialize, Serialize};
 
-use super::data::{ok_rows, DatabaseRow, NnError};
+use super::data::{ok_rows, NnError};
 use super::GainModel;
-pub use crate::results::{ProtocolName, ProtocolReport};
+use crate::results::{DatabaseRow, ProtocolName, ProtocolReport};
 
 /// Correlation coefficient of Eq. 27,
 /// `rho = sum (T_i - T̄)(P_i - P̄) / ((n - 1) sigma_T sigma_P)` with sample standard deviations.

@@ -15,7 +15,8 @@ use burn::tensor::{Device, Tensor};
 use rand::seq::SliceRandom;
 
 use super::artifact::{Architecture, Fit, ModelKind, Normalisers, Trained};
-use super::data::{DatabaseRow, NnError, Normaliser, Scaling};
+use super::data::{NnError, Normaliser, Scaling};
+use crate::results::DatabaseRow;
 
 /// A fully connected network with GELU between layers and a linear output.
 #[derive(Module, Debug)]

@@ -14,9 +14,10 @@ use burn::tensor::Device;
 use serde::{Deserialize, Serialize};
 
 use super::artifact::{Architecture, ModelKind, Normalisers, Trained};
-use super::data::{DatabaseRow, NnError};
+use super::data::NnError;
 use super::mlp::{fit_regression, MlpConfig, MlpNet};
 use super::{GainChoice, KpRule};
+use crate::results::DatabaseRow;
 
 /// Hyper-parameters of the forward surrogate and its inverse search.
 #[derive(Config, Debug)]
