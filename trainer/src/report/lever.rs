@@ -1,6 +1,6 @@
 //! The lever of the PI gains at the resonant speed (`results/gain_lever.csv`): its rows per
 //! Ki and the report's table of a_v,max, the gap margin and the coil voltage against Ki,
-//! smooth and irregular (the figure is [`super::figures::lever`]).
+//! smooth and irregular (the figure, `figures/lever.rs`, draws these rows).
 
 use std::fmt::Write as _;
 
