@@ -21,6 +21,7 @@
 // Numeric kernels index several flat arrays in lockstep; index loops read like the equations.
 #![allow(clippy::needless_range_loop)]
 
+pub mod benchmark;
 pub mod comfort;
 pub mod control;
 pub mod guideway;

@@ -9,9 +9,8 @@ use std::collections::HashMap;
 
 use serde::Serialize;
 
-use crate::defaults::A_RST;
 pub use crate::neuro_pi::CONSTANT_HIGH;
-use crate::results::{Condition, NeuroPiRow};
+use maglev_env::benchmark::{Condition, NeuroPiRow, A_RST};
 
 /// Tolerance when matching `a_rst` values read from CSV (m/s²).
 pub const A_RST_TOL: f64 = 1e-6;

@@ -10,9 +10,9 @@
 //! report says so): a learned method is worth something only where it beats it.
 
 use crate::benchmark::same_a_rst;
-use crate::neuro_pi::{Case, Method};
+use crate::neuro_pi::Method;
 use crate::nn::KpRule;
-use crate::results::{Condition, NeuroPiRow};
+use maglev_env::benchmark::{Case, Condition, NeuroPiRow};
 use maglev_env::rl::{KI_RANGE, ZETA_RANGE};
 
 /// Grid points in Ki over [`KI_RANGE`], log-spaced (Ki = 0.25 * 40^(j/8)).

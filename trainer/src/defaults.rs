@@ -1,40 +1,5 @@
-//! The defaults of the study, in one place: the paper's learning grid (Section 5.3), the
-//! prescribed accelerations a_rst, the reference constant PI of Section 5.2 and the unseen and
-//! irregular conditions. The command line's defaults are these constants.
+//! The trainer's own defaults; the study's (the paper's grid, a_rst, the reference gains, the
+//! benchmark's conditions) are [`maglev_env::benchmark`]'s.
 
-/// Speeds of the paper's grid, `start:stop:step` (km/h): 100..600 step 10 (51 speeds).
-pub const PAPER_SPEEDS: &str = "100:600:10";
-/// Integral gains of the paper's grid, `start:stop:step` (V m/A/s): 0.25..10 step 0.25 (40).
-pub const PAPER_KIS: &str = "0.25:10:0.25";
-/// Equivalent damping ratio zeta of the Kp rule `Kp = 2 zeta sqrt(Gamma0 Ki)` (Section 5.3).
-pub const ZETA: f64 = 0.4;
-
-/// The prescribed (restricted) accelerations a_rst of the benchmark (m/s²).
-pub const A_RST: [f64; 4] = [0.05, 0.10, 0.15, 0.20];
-/// The a_rst of Figs. 15-16 (m/s²).
-pub const FIGURE_A_RST: [f64; 2] = [0.05, 0.10];
-
-/// The constant PI of Section 5.2 whose response feeds the networks (Kp V m/A, Ki V m/A/s).
-pub const REFERENCE_GAINS: (f64, f64) = (0.24, 2.28);
-/// The low constant PI of Section 5.2's resonance histories (Kp V m/A, Ki V m/A/s).
-pub const LOW_GAINS: (f64, f64) = (0.12, 0.56);
-
-/// Off-grid speeds of the unseen condition on the smooth guideway (km/h).
-pub const UNSEEN_SPEEDS: &str = "105,255,355,365,595";
-/// Speeds of the irregular condition (PSD guideways, km/h).
-pub const PSD_SPEEDS: &str = "100:600:50";
-/// Irregularity seeds of the irregular condition (never used by the database).
-pub const PSD_SEEDS: [u64; 2] = [1001, 1002];
-/// Av (m rad) of the irregular condition: the paper's printed value (Eq. 26), which the
-/// default `ems` law survives at every speed of the grid (docs/model.md 5.7).
-pub const PSD_AV: f64 = 1.5e-7;
-
-/// Irregularity seeds of a PSD database.
-pub const DATABASE_SEEDS: [u64; 1] = [1];
 /// Seed of the initial weights, the noise and the shuffling of every model.
 pub const TRAIN_SEED: u64 = 42;
-
-/// Car-body-acceleration weights q_a of the model-based reference (`control.law = lqr`,
-/// `control.lqr_body_weight`, docs/model.md 5.9) swept by the benchmark to trace the
-/// a_v,max-versus-energy frontier.
-pub const LQR_BODY_WEIGHTS: [f64; 6] = [1e5, 1e6, 1e7, 1e8, 1e9, 1e10];

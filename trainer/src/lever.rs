@@ -2,8 +2,8 @@
 //! against Ki at the configured (resonant) speed, on the smooth guideway and on the paper's
 //! irregular guideway (Eq. 26 as printed) with seeds the database never used.
 
-use crate::defaults::ZETA;
 use crate::results::{GainLeverRow, Guideway};
+use maglev_env::benchmark::ZETA;
 use maglev_env::params::kp_from_zeta;
 use maglev_env::{ConfigError, IrregularityKind, Params, Simulation};
 use rayon::prelude::*;

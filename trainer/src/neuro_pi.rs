@@ -3,9 +3,9 @@
 
 use crate::baseline::DatabaseBaseline;
 use crate::database::{point_simulation, profile_for, progress, simulate_point};
-use crate::defaults::REFERENCE_GAINS;
 use crate::nn::{GainModel, KpRule};
-pub use crate::results::{CheckRow, Condition, Effort, NeuroPiRow};
+use crate::results::CheckRow;
+use maglev_env::benchmark::{Case, Effort, NeuroPiRow, REFERENCE_GAINS};
 use maglev_env::irregularity::Profile;
 use maglev_env::{ConfigError, ControlLaw, IrregularityKind, Params};
 use rayon::prelude::*;
@@ -44,57 +44,6 @@ impl Method<'_> {
     fn depends_on_a_rst(&self) -> bool {
         matches!(self, Method::Model(_))
     }
-}
-
-/// One evaluation case: a guideway condition at one speed.
-#[derive(Debug, Clone)]
-pub struct Case {
-    /// The guideway condition.
-    pub condition: Condition,
-    /// The configuration (irregularity included).
-    pub params: Params,
-    /// Speed (km/h).
-    pub speed_kmh: f64,
-}
-
-/// The cases: grid speeds on the smooth guideway (`training`), off-grid speeds on the smooth
-/// guideway (`unseen`), and `psd_speeds` on the PSD guideways of `psd_seeds` at amplitude
-/// `psd_av` (`irregular`).
-pub fn cases(
-    base: &Params,
-    speeds: &[f64],
-    unseen_speeds: &[f64],
-    psd_speeds: &[f64],
-    psd_seeds: &[u64],
-    psd_av: f64,
-) -> Vec<Case> {
-    let mut smooth = base.clone();
-    smooth.irregularity.kind = IrregularityKind::None;
-    let mut out: Vec<Case> = speeds
-        .iter()
-        .map(|&v| Case {
-            condition: Condition::Training,
-            params: smooth.clone(),
-            speed_kmh: v,
-        })
-        .collect();
-    out.extend(unseen_speeds.iter().map(|&v| Case {
-        condition: Condition::Unseen,
-        params: smooth.clone(),
-        speed_kmh: v,
-    }));
-    for &seed in psd_seeds {
-        let mut p = base.clone();
-        p.irregularity.kind = IrregularityKind::Psd;
-        p.irregularity.seed = seed;
-        p.irregularity.av = psd_av;
-        out.extend(psd_speeds.iter().map(|&v| Case {
-            condition: Condition::Irregular,
-            params: p.clone(),
-            speed_kmh: v,
-        }));
-    }
-    out
 }
 
 /// Gains clipped to what a method may apply: Kp >= 0, Ki >= [`KI_FLOOR`], non-finite values

@@ -1,18 +1,20 @@
 //! Every file format the trainer writes and reads, written once: the learning database, the
-//! neuro-PI table (also the format of the external, e.g. RL, tables merged by `--extra`), the
-//! Fig. 13-14 check and a model's `evaluation.json`, as serde types with typed [`Status`] and [`Condition`]; the file
-//! names; and the CSV/JSON readers and writers (atomic writes, errors naming file, line, field
-//! and value).
+//! Fig. 13-14 check and a model's `evaluation.json`, as serde types with typed [`Status`]; the
+//! file names; and the CSV/JSON readers and writers (atomic writes, errors naming file, line,
+//! field and value). The row of the neuro-PI table (also the format of the external, e.g. RL,
+//! tables merged by `--extra`) is [`maglev_env::benchmark::NeuroPiRow`], which Python reads
+//! the header of.
 //!
 //! To add a column to a table, add a field to its row type; a column that older files lack
-//! takes `#[serde(default)]` (NaN for a float, see [`nan`]) so that they still read.
+//! takes `#[serde(default)]` (NaN for a float, see [`maglev_env::benchmark::nan`]) so that they
+//! still read.
 
-use std::fmt;
 use std::path::{Path, PathBuf};
 
 use serde::de::DeserializeOwned;
-use serde::{Deserialize, Deserializer, Serialize};
+use serde::{Deserialize, Serialize};
 
+use maglev_env::benchmark::lenient_f64;
 pub use maglev_env::Status;
 
 use crate::nn::ModelKind;
@@ -58,41 +60,6 @@ pub fn meta_path(database: &Path) -> PathBuf {
     database.with_file_name(name)
 }
 
-/// The guideway condition of a neuro-PI case (a table without the column is `training`).
-#[derive(
-    Debug, Clone, Copy, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize,
-)]
-#[serde(rename_all = "snake_case")]
-pub enum Condition {
-    /// The database's speeds on the smooth guideway.
-    #[default]
-    Training,
-    /// Off-grid speeds on the smooth guideway (the database never used them).
-    Unseen,
-    /// The paper's irregular guideway (Eq. 26 as printed) with seeds the database never used.
-    Irregular,
-}
-
-impl Condition {
-    /// Every condition, in report order.
-    pub const ALL: [Condition; 3] = [Condition::Training, Condition::Unseen, Condition::Irregular];
-
-    /// The word used in CSV and the report.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Condition::Training => "training",
-            Condition::Unseen => "unseen",
-            Condition::Irregular => "irregular",
-        }
-    }
-}
-
-impl fmt::Display for Condition {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.as_str())
-    }
-}
-
 /// The guideway of a gain-lever run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -135,23 +102,6 @@ pub struct GainLeverRow {
     pub iso2631_awk_rms: f64,
 }
 
-/// A float field read leniently: empty means NaN; `NaN`/`inf` parse; anything else is an
-/// error naming the text.
-pub fn lenient_f64<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-    let s = String::deserialize(d)?;
-    let s = s.trim();
-    if s.is_empty() {
-        return Ok(f64::NAN);
-    }
-    s.parse::<f64>()
-        .map_err(|_| serde::de::Error::custom(format!("not a number: {s:?}")))
-}
-
-/// NaN, the `#[serde(default)]` of a float column that older files lack.
-pub fn nan() -> f64 {
-    f64::NAN
-}
-
 /// One row of the learning database (`database.csv`, Section 5.3).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DatabaseRow {
@@ -178,144 +128,6 @@ impl DatabaseRow {
     /// Whether the row's simulation finished normally (status `ok`).
     pub fn is_ok(&self) -> bool {
         self.status == Status::Ok
-    }
-}
-
-/// One row of `results/neuro_pi.csv`: a method's gains for one case and `a_rst`, and the
-/// response of the closed-loop passage with them.
-///
-/// External tables (`--extra`, `results/rl/*.csv`, e.g. from
-/// `python -m maglev_gym.experiments evaluate`) are read as these rows too: a missing
-/// `condition` column is `training`, a missing `seed` empty, other columns are ignored.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct NeuroPiRow {
-    /// Method name.
-    pub method: String,
-    /// Guideway condition.
-    #[serde(default)]
-    pub condition: Condition,
-    /// Prescribed (restricted) acceleration a_rst (m/s²).
-    #[serde(deserialize_with = "lenient_f64")]
-    pub a_rst: f64,
-    /// Speed v (km/h).
-    #[serde(deserialize_with = "lenient_f64")]
-    pub speed_kmh: f64,
-    /// Proportional gain applied (V m/A).
-    #[serde(deserialize_with = "lenient_f64")]
-    pub kp: f64,
-    /// Integral gain applied (V m/A/s).
-    #[serde(deserialize_with = "lenient_f64")]
-    pub ki: f64,
-    /// Achieved a_v,max (m/s²).
-    #[serde(deserialize_with = "lenient_f64")]
-    pub a_v_max: f64,
-    /// Achieved a_g,max (m/s²).
-    #[serde(deserialize_with = "lenient_f64")]
-    pub a_g_max: f64,
-    /// Run status.
-    pub status: Status,
-    /// Irregularity seed (empty for the smooth guideway).
-    pub seed: Option<u64>,
-    /// The magnets' electrical energy over the passage, sum of int V i dt (J); empty when not
-    /// measured (tables from elsewhere) or without a coil.
-    #[serde(default)]
-    pub energy_j: Option<f64>,
-    /// RMS deviation of the coil voltage from R0 i0 (V).
-    #[serde(default)]
-    pub v_rms_dev: Option<f64>,
-    /// Share of vehicle-steps with the amplifier at its voltage limit.
-    #[serde(default)]
-    pub saturated_fraction: Option<f64>,
-    /// Smallest gap over h0 (-).
-    #[serde(default)]
-    pub gap_min_ratio: Option<f64>,
-    /// Sperling ride index Wz of the worst car body (-).
-    #[serde(default)]
-    pub sperling_wz: Option<f64>,
-    /// ISO 2631-1 W_k-weighted RMS acceleration of the worst car body (m/s²).
-    #[serde(default)]
-    pub iso2631_awk_rms: Option<f64>,
-    /// Training seed of a learned policy evaluated several times (RL tables named
-    /// `<method>-seed<N>.csv`); empty for the methods with one instance.
-    #[serde(default)]
-    pub train_seed: Option<u64>,
-}
-
-/// The effort, margin and comfort columns of a [`NeuroPiRow`], from a run's summary.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct Effort {
-    /// `energy_j`.
-    pub energy_j: Option<f64>,
-    /// `v_rms_dev`.
-    pub v_rms_dev: Option<f64>,
-    /// `saturated_fraction`.
-    pub saturated_fraction: Option<f64>,
-    /// `gap_min_ratio`.
-    pub gap_min_ratio: Option<f64>,
-    /// `sperling_wz`.
-    pub sperling_wz: Option<f64>,
-    /// `iso2631_awk_rms`.
-    pub iso2631_awk_rms: Option<f64>,
-}
-
-impl Effort {
-    /// The columns of summary `s` of a run with nominal gap `h0` (m).
-    pub fn of(s: &maglev_env::Summary, h0: f64) -> Effort {
-        Effort {
-            energy_j: s.energy_j,
-            v_rms_dev: s.v_rms_dev,
-            saturated_fraction: s.v_max_used.map(|_| s.saturated_fraction),
-            gap_min_ratio: s.gap_min.map(|g| g / h0),
-            sperling_wz: s.comfort.map(|c| c.sperling_wz),
-            iso2631_awk_rms: s.comfort.map(|c| c.iso2631_awk_rms),
-        }
-    }
-}
-
-impl NeuroPiRow {
-    /// Whether the run finished normally (status `ok`).
-    pub fn is_ok(&self) -> bool {
-        self.status == Status::Ok
-    }
-
-    /// This row with the effort columns set to `e`.
-    pub fn with_effort(self, e: Effort) -> NeuroPiRow {
-        NeuroPiRow {
-            energy_j: e.energy_j,
-            v_rms_dev: e.v_rms_dev,
-            saturated_fraction: e.saturated_fraction,
-            gap_min_ratio: e.gap_min_ratio,
-            sperling_wz: e.sperling_wz,
-            iso2631_awk_rms: e.iso2631_awk_rms,
-            ..self
-        }
-    }
-}
-
-#[cfg(test)]
-impl NeuroPiRow {
-    /// A test row: `method` meeting nothing in particular, on the training condition at
-    /// 300 km/h, Kp 0.2, Ki 1, a_g,max 1, status ok, every optional column empty.
-    pub(crate) fn example(method: &str, a_rst: f64, a_v_max: f64) -> NeuroPiRow {
-        NeuroPiRow {
-            method: method.into(),
-            condition: Condition::Training,
-            a_rst,
-            speed_kmh: 300.0,
-            kp: 0.2,
-            ki: 1.0,
-            a_v_max,
-            a_g_max: 1.0,
-            status: Status::Ok,
-            seed: None,
-            energy_j: None,
-            v_rms_dev: None,
-            saturated_fraction: None,
-            gap_min_ratio: None,
-            sperling_wz: None,
-            iso2631_awk_rms: None,
-            train_seed: None,
-        }
     }
 }
 
@@ -623,6 +435,7 @@ pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<(), FileError>
 #[cfg(test)]
 mod tests {
     use super::*;
+    use maglev_env::benchmark::{Condition, NeuroPiRow};
 
     #[test]
     fn rows_round_trip_with_typed_status_and_condition() {

@@ -295,10 +295,18 @@ fn configuration_errors_name_the_key_in_plain_numbers_and_keep_toml_lines() {
 /// and the irregular guideway, and the model-based reference.
 #[test]
 fn benchmark_rows_re_simulate_with_trainer_simulate_and_the_printed_gains() {
+    use maglev_env::benchmark::Conditions;
     use maglev_trainer::cli::neuro_pi::lqr_method;
-    use maglev_trainer::neuro_pi::{cases, evaluate, Method};
+    use maglev_trainer::neuro_pi::{evaluate, Method};
     let base = maglev_env::Params::resonance();
-    let cases = cases(&base, &[360.0], &[], &[300.0], &[1001], 1.5e-7);
+    let cases = Conditions {
+        training_speeds: vec![360.0],
+        unseen_speeds: vec![],
+        psd_speeds: vec![300.0],
+        psd_seeds: vec![1001],
+        psd_av: 1.5e-7,
+    }
+    .cases(&base);
     let methods = vec![
         ("pair".to_string(), Method::Constant(0.2562, 10.0)),
         lqr_method(1e6),

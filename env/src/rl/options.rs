@@ -228,7 +228,7 @@ impl Default for EnvOptions {
             speed_kmh: None,
             irregularity: Some(IrregularityKind::None),
             law: None,
-            a_rst: RangeOption::Fixed(0.1),
+            a_rst: RangeOption::Fixed(crate::benchmark::DEFAULT_A_RST),
             control_period: 0.01,
             action_mode: ActionMode::Gains,
             voltage_limit: 5.0,

@@ -1,10 +1,10 @@
 //! `trainer database`: the learning database of Section 5.3.
 
 use super::{CliError, ConfigArgs, Context};
-use crate::database::{parse_range, run_grid, DatabaseMeta, Grid};
-use crate::defaults;
+use crate::database::{run_grid, DatabaseMeta, Grid};
 use crate::results::{self, meta_path};
 use clap::{Args, ValueEnum};
+use maglev_env::benchmark::{parse_range, DATABASE_SEEDS, PAPER_KIS, PAPER_SPEEDS, ZETA};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -27,19 +27,19 @@ pub struct DatabaseArgs {
     #[arg(long, default_value_os_t = results::default_database())]
     pub out: PathBuf,
     /// Speeds (km/h): start:stop:step or a,b,c.
-    #[arg(long, default_value = defaults::PAPER_SPEEDS)]
+    #[arg(long, default_value = PAPER_SPEEDS)]
     pub speeds: String,
     /// Integral gains Ki: start:stop:step or a,b,c.
-    #[arg(long, default_value = defaults::PAPER_KIS)]
+    #[arg(long, default_value = PAPER_KIS)]
     pub kis: String,
     /// Damping ratio of the Kp rule Kp = 2 zeta sqrt(Gamma0 Ki).
-    #[arg(long, default_value_t = defaults::ZETA)]
+    #[arg(long, default_value_t = ZETA)]
     pub zeta: f64,
     /// Guideway irregularity of the runs.
     #[arg(long, value_enum, default_value_t = Irregularity::Config)]
     pub irregularity: Irregularity,
     /// Irregularity seeds (with `--irregularity psd`), e.g. `1,2,3`.
-    #[arg(long, value_delimiter = ',', default_values_t = defaults::DATABASE_SEEDS)]
+    #[arg(long, value_delimiter = ',', default_values_t = DATABASE_SEEDS)]
     pub seeds: Vec<u64>,
 }
 

@@ -4,16 +4,16 @@ use super::{CliError, ConfigArgs, Context, Folders};
 use crate::baseline::DatabaseBaseline;
 use crate::benchmark;
 use crate::best_constant;
-use crate::database::parse_range;
-use crate::defaults;
-use crate::neuro_pi::{
-    cases, evaluate, methods, reference_check, Method, NamedModel, NeuroPiRow, DATABASE_BASELINE,
-};
+use crate::neuro_pi::{evaluate, methods, reference_check, Method, NamedModel, DATABASE_BASELINE};
 use crate::nn::artifact::CONFIG_FILE;
 use crate::nn::data::{ok_rows, read_database};
 use crate::nn::{load_gain_model, KpRule, ModelKind};
 use crate::results::{self, CONSTANT_BOX_FILE, EXTRA_DIR, FIG13_CHECK_FILE, NEURO_PI_FILE};
 use clap::Args;
+use maglev_env::benchmark::{
+    parse_range, Conditions, NeuroPiRow, A_RST, LQR_BODY_WEIGHTS, PAPER_SPEEDS, PSD_AV, PSD_SEEDS,
+    PSD_SPEEDS, UNSEEN_SPEEDS,
+};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -24,7 +24,7 @@ pub struct NeuroPiArgs {
     #[command(flatten)]
     pub config: ConfigArgs,
     /// Prescribed accelerations a_rst (m/s^2), comma separated.
-    #[arg(long = "a-rst", value_delimiter = ',', default_values_t = defaults::A_RST)]
+    #[arg(long = "a-rst", value_delimiter = ',', default_values_t = A_RST)]
     pub a_rst: Vec<f64>,
     /// A model folder to evaluate (repeatable); default: every model under --artifacts.
     #[arg(long = "model")]
@@ -37,23 +37,23 @@ pub struct NeuroPiArgs {
     #[command(flatten)]
     pub folders: Folders,
     /// Training-condition speeds (km/h).
-    #[arg(long, default_value = defaults::PAPER_SPEEDS)]
+    #[arg(long, default_value = PAPER_SPEEDS)]
     pub speeds: String,
     /// Off-grid speeds of the unseen condition (km/h).
-    #[arg(long, default_value = defaults::UNSEEN_SPEEDS)]
+    #[arg(long, default_value = UNSEEN_SPEEDS)]
     pub unseen_speeds: String,
     /// Speeds of the irregular condition (PSD guideways, km/h).
-    #[arg(long, default_value = defaults::PSD_SPEEDS)]
+    #[arg(long, default_value = PSD_SPEEDS)]
     pub psd_speeds: String,
     /// Irregularity seeds of the irregular condition (never used by the database).
-    #[arg(long, value_delimiter = ',', default_values_t = defaults::PSD_SEEDS)]
+    #[arg(long, value_delimiter = ',', default_values_t = PSD_SEEDS)]
     pub psd_seeds: Vec<u64>,
     /// Av (m rad) of the irregular condition's PSD guideway; default the paper's printed value.
-    #[arg(long, default_value_t = defaults::PSD_AV)]
+    #[arg(long, default_value_t = PSD_AV)]
     pub psd_av: f64,
     /// Car-body-acceleration weights q_a of the model-based reference rows
     /// (`control.law=lqr`, one method `lqr-qa<q_a>` each); empty for none.
-    #[arg(long = "lqr-weights", value_delimiter = ',', default_values_t = defaults::LQR_BODY_WEIGHTS)]
+    #[arg(long = "lqr-weights", value_delimiter = ',', default_values_t = LQR_BODY_WEIGHTS)]
     pub lqr_weights: Vec<f64>,
     /// More rows to put beside the methods (repeatable), e.g. an RL policy's table from
     /// `python -m maglev_gym.experiments evaluate`: columns method, a_rst, speed_kmh, kp, ki,
@@ -154,14 +154,14 @@ pub fn run(args: &NeuroPiArgs) -> Result<(), CliError> {
     let mut methods = methods(rule, kis, &baseline, &models);
     methods.extend(args.lqr_weights.iter().map(|&w| lqr_method(w)));
     let start = Instant::now();
-    let cases = cases(
-        &base,
-        &speeds,
-        &unseen,
-        &psd_speeds,
-        &args.psd_seeds,
-        args.psd_av,
-    );
+    let cases = Conditions {
+        training_speeds: speeds.clone(),
+        unseen_speeds: unseen,
+        psd_speeds,
+        psd_seeds: args.psd_seeds.clone(),
+        psd_av: args.psd_av,
+    }
+    .cases(&base);
     let mut table = evaluate(&cases, &methods, &args.a_rst)?;
     // The strongest simple baseline: the best pair of the action box per condition and a_rst.
     let box_rows = best_constant::run_box(&cases, base.gamma0_inductance())?;

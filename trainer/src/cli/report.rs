@@ -2,11 +2,11 @@
 
 use super::{CliError, ConfigArgs, Context, Folders};
 use crate::cli::simulate::run_passage;
-use crate::defaults::PSD_SEEDS;
 use crate::lever::LEVER_KIS;
 use crate::report::inputs::history_specs;
 use crate::results::{GAIN_LEVER_FILE, HISTORIES_DIR, NEURO_PI_FILE};
 use clap::Args;
+use maglev_env::benchmark::PSD_SEEDS;
 
 /// Arguments of `trainer report`.
 #[derive(Debug, Clone, Args)]

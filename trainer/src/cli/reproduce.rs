@@ -7,10 +7,14 @@ use super::report::ReportArgs;
 use super::train::{train, TrainArgs};
 use super::{CliError, ConfigArgs, Folders};
 use crate::database::DatabaseMeta;
-use crate::defaults;
+use crate::defaults::TRAIN_SEED;
 use crate::nn::ModelKind;
 use crate::results::{self, meta_path, DATABASE_FILE, REPORT_FILE};
 use clap::Args;
+use maglev_env::benchmark::{
+    A_RST, DATABASE_SEEDS, LQR_BODY_WEIGHTS, PAPER_KIS, PAPER_SPEEDS, PSD_AV, PSD_SEEDS,
+    PSD_SPEEDS, UNSEEN_SPEEDS, ZETA,
+};
 use std::time::Instant;
 
 /// Arguments of `trainer reproduce`.
@@ -23,10 +27,10 @@ pub struct ReproduceArgs {
     #[command(flatten)]
     pub folders: Folders,
     /// Database speeds (km/h).
-    #[arg(long, default_value = defaults::PAPER_SPEEDS)]
+    #[arg(long, default_value = PAPER_SPEEDS)]
     pub speeds: String,
     /// Database integral gains.
-    #[arg(long, default_value = defaults::PAPER_KIS)]
+    #[arg(long, default_value = PAPER_KIS)]
     pub kis: String,
     /// Learning cycles for every model (default: each model's own).
     #[arg(long)]
@@ -45,9 +49,9 @@ pub fn run(args: &ReproduceArgs) -> Result<(), CliError> {
         out: database.clone(),
         speeds: args.speeds.clone(),
         kis: args.kis.clone(),
-        zeta: defaults::ZETA,
+        zeta: ZETA,
         irregularity: Irregularity::Config,
-        seeds: defaults::DATABASE_SEEDS.to_vec(),
+        seeds: DATABASE_SEEDS.to_vec(),
     };
     let (grid, seeds) = db_args.grid()?;
     let wanted = DatabaseMeta {
@@ -75,23 +79,23 @@ pub fn run(args: &ReproduceArgs) -> Result<(), CliError> {
             database: database.clone(),
             out: Some(args.folders.artifacts.join(kind.name())),
             epochs: args.epochs,
-            seed: defaults::TRAIN_SEED,
+            seed: TRAIN_SEED,
         };
         train(*kind, &t)?;
     }
     eprintln!("[3/5] neuro-PI evaluation");
     let np = NeuroPiArgs {
         config: args.config.clone(),
-        a_rst: defaults::A_RST.to_vec(),
+        a_rst: A_RST.to_vec(),
         models: Vec::new(),
         database: database.clone(),
         folders: args.folders.clone(),
         speeds: args.speeds.clone(),
-        unseen_speeds: defaults::UNSEEN_SPEEDS.into(),
-        psd_speeds: defaults::PSD_SPEEDS.into(),
-        psd_seeds: defaults::PSD_SEEDS.to_vec(),
-        psd_av: defaults::PSD_AV,
-        lqr_weights: defaults::LQR_BODY_WEIGHTS.to_vec(),
+        unseen_speeds: UNSEEN_SPEEDS.into(),
+        psd_speeds: PSD_SPEEDS.into(),
+        psd_seeds: PSD_SEEDS.to_vec(),
+        psd_av: PSD_AV,
+        lqr_weights: LQR_BODY_WEIGHTS.to_vec(),
         extra: Vec::new(),
     };
     super::neuro_pi::run(&np)?;

@@ -2,7 +2,7 @@
 //! the paper's protocol and the honest one, and save weights, config and metrics.
 
 use super::{CliError, Context};
-use crate::defaults;
+use crate::defaults::TRAIN_SEED;
 use crate::nn::artifact::{Architecture, Trained};
 use crate::nn::bpn::{BpnArchitecture, BpnConfig};
 use crate::nn::data::{ok_rows, read_database, DatabaseRow};
@@ -27,7 +27,7 @@ pub struct TrainArgs {
     #[arg(long)]
     pub epochs: Option<usize>,
     /// Seed of the initial weights, the noise and the shuffling.
-    #[arg(long, default_value_t = defaults::TRAIN_SEED)]
+    #[arg(long, default_value_t = TRAIN_SEED)]
     pub seed: u64,
 }
 

@@ -48,7 +48,7 @@ impl KpRule {
     /// The paper's rule: zeta = 0.4 and the resonance preset's Gamma0 (0.04096).
     pub fn paper() -> Self {
         Self {
-            zeta: crate::defaults::ZETA,
+            zeta: maglev_env::benchmark::ZETA,
             gamma0: maglev_env::Params::resonance().gamma0_inductance(),
         }
     }

@@ -7,11 +7,9 @@
 use super::inputs::{History, Inputs};
 use super::ranking::{role, Role};
 use crate::benchmark::{methods, same_a_rst, summarise};
-use crate::defaults::{A_RST, FIGURE_A_RST, REFERENCE_GAINS};
 use crate::plots::{merge_identical, Figure, Panel, Series, SeriesKind, DEFAULT_SIZE};
-use crate::results::{
-    CheckRow, Condition, DatabaseRow, NeuroPiRow, DATABASE_FILE, FIG13_CHECK_FILE,
-};
+use crate::results::{CheckRow, DatabaseRow, DATABASE_FILE, FIG13_CHECK_FILE};
+use maglev_env::benchmark::{Condition, NeuroPiRow, A_RST, FIGURE_A_RST, REFERENCE_GAINS};
 
 /// What a figure group produced: the figures to write and the notes of what was skipped.
 #[derive(Debug, Default)]

@@ -4,13 +4,12 @@
 use std::path::{Path, PathBuf};
 
 use super::ReportError;
-use crate::defaults::{LOW_GAINS, REFERENCE_GAINS};
 use crate::nn::ModelKind;
 use crate::results::{
-    self, CheckRow, DatabaseRow, Evaluation, GainLeverRow, NeuroPiRow, CONSTANT_BOX_FILE,
-    DATABASE_FILE, EVALUATION_FILE, EXTRA_DIR, FIG13_CHECK_FILE, GAIN_LEVER_FILE, HISTORIES_DIR,
-    NEURO_PI_FILE,
+    self, CheckRow, DatabaseRow, Evaluation, GainLeverRow, CONSTANT_BOX_FILE, DATABASE_FILE,
+    EVALUATION_FILE, EXTRA_DIR, FIG13_CHECK_FILE, GAIN_LEVER_FILE, HISTORIES_DIR, NEURO_PI_FILE,
 };
+use maglev_env::benchmark::{NeuroPiRow, LOW_GAINS, REFERENCE_GAINS};
 
 /// A time history at the resonant speed: `t`, mid-span acceleration and each vehicle's `a_v`.
 #[derive(Debug, Clone)]

@@ -8,9 +8,9 @@ use super::inputs::Inputs;
 use super::ReportSummary;
 use crate::benchmark::{a_rst_values, mean, num, same_a_rst, BenchmarkRow, CONSTANT_HIGH};
 use crate::best_constant::{best_at_speed, BEST_CONSTANT};
-use crate::defaults::A_RST;
 use crate::neuro_pi::{CONSTANT_LOW, DATABASE_BASELINE};
-use crate::results::{Condition, NeuroPiRow, CONSTANT_BOX_FILE, EXTRA_DIR, NEURO_PI_FILE};
+use crate::results::{CONSTANT_BOX_FILE, EXTRA_DIR, NEURO_PI_FILE};
+use maglev_env::benchmark::{Condition, NeuroPiRow, A_RST};
 use maglev_env::rl::KI_RANGE;
 
 macro_rules! md {

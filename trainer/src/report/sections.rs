@@ -11,8 +11,8 @@ use super::inputs::Inputs;
 use super::tables::{by_speed, value, InfeasibleSpeeds};
 use super::ReportSummary;
 use crate::benchmark::{methods, num};
-use crate::defaults::{A_RST, REFERENCE_GAINS};
-use crate::results::{Condition, DATABASE_FILE, EVALUATION_FILE, FIG13_CHECK_FILE};
+use crate::results::{DATABASE_FILE, EVALUATION_FILE, FIG13_CHECK_FILE};
+use maglev_env::benchmark::{Condition, A_RST, REFERENCE_GAINS};
 
 /// Append a line to a `String` (writing to a `String` cannot fail).
 macro_rules! md {

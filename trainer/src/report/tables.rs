@@ -6,9 +6,9 @@ use std::collections::BTreeMap;
 use serde::Serialize;
 
 use crate::benchmark::{max, mean};
-use crate::defaults::A_RST;
 use crate::nn::ModelKind;
 use crate::results::{CheckRow, DatabaseRow, Evaluation, ProtocolReport};
+use maglev_env::benchmark::A_RST;
 
 /// The database speeds at which no gain meets one `a_rst`.
 #[derive(Debug, Clone, PartialEq, Serialize)]

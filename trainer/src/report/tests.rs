@@ -3,9 +3,10 @@
 use super::tables::value;
 use super::*;
 use crate::benchmark::same_a_rst;
-use crate::defaults::A_RST;
 use crate::nn::ModelKind;
-use crate::results::{Condition, ProtocolName};
+use crate::results::ProtocolName;
+use maglev_env::benchmark::Condition;
+use maglev_env::benchmark::A_RST;
 use std::fmt::Write as _;
 use std::fs;
 

@@ -1,0 +1,165 @@
+//! The guideway conditions of the benchmark (Section 5.4) and its cases: `training` (the
+//! grid's speeds on the smooth guideway), `unseen` (off-grid speeds on the smooth guideway)
+//! and `irregular` (the paper's PSD guideway, Eq. 26 as printed, with seeds the database never
+//! used).
+
+use std::fmt;
+
+use serde::{Deserialize, Serialize};
+
+use super::{parse_range, PAPER_SPEEDS, PSD_AV, PSD_SEEDS, PSD_SPEEDS, UNSEEN_SPEEDS};
+use crate::{IrregularityKind, Params};
+
+/// The guideway condition of a neuro-PI case (a table without the column is `training`).
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum Condition {
+    /// The database's speeds on the smooth guideway.
+    #[default]
+    Training,
+    /// Off-grid speeds on the smooth guideway (the database never used them).
+    Unseen,
+    /// The paper's irregular guideway (Eq. 26 as printed) with seeds the database never used.
+    Irregular,
+}
+
+impl Condition {
+    /// Every condition, in report order.
+    pub const ALL: [Condition; 3] = [Condition::Training, Condition::Unseen, Condition::Irregular];
+
+    /// The word used in CSV and the report.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Condition::Training => "training",
+            Condition::Unseen => "unseen",
+            Condition::Irregular => "irregular",
+        }
+    }
+}
+
+impl fmt::Display for Condition {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// One evaluation case: a guideway condition at one speed.
+#[derive(Debug, Clone)]
+pub struct Case {
+    /// The guideway condition.
+    pub condition: Condition,
+    /// The configuration (irregularity included).
+    pub params: Params,
+    /// Speed (km/h).
+    pub speed_kmh: f64,
+}
+
+/// The speeds and guideways of the three conditions.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Conditions {
+    /// Speeds of the `training` condition (km/h).
+    pub training_speeds: Vec<f64>,
+    /// Speeds of the `unseen` condition (km/h).
+    pub unseen_speeds: Vec<f64>,
+    /// Speeds of the `irregular` condition (km/h).
+    pub psd_speeds: Vec<f64>,
+    /// Irregularity seeds of the `irregular` condition, one guideway each.
+    pub psd_seeds: Vec<u64>,
+    /// Av (m rad) of the `irregular` condition's PSD (Eq. 26).
+    pub psd_av: f64,
+}
+
+impl Default for Conditions {
+    /// The benchmark's: [`PAPER_SPEEDS`], [`UNSEEN_SPEEDS`], [`PSD_SPEEDS`] on the guideways of
+    /// [`PSD_SEEDS`] at [`PSD_AV`].
+    fn default() -> Conditions {
+        let parse = |s| parse_range(s).unwrap_or_default();
+        Conditions {
+            training_speeds: parse(PAPER_SPEEDS),
+            unseen_speeds: parse(UNSEEN_SPEEDS),
+            psd_speeds: parse(PSD_SPEEDS),
+            psd_seeds: PSD_SEEDS.to_vec(),
+            psd_av: PSD_AV,
+        }
+    }
+}
+
+impl Conditions {
+    /// The speeds of `condition` (km/h).
+    pub fn speeds(&self, condition: Condition) -> &[f64] {
+        match condition {
+            Condition::Training => &self.training_speeds,
+            Condition::Unseen => &self.unseen_speeds,
+            Condition::Irregular => &self.psd_speeds,
+        }
+    }
+
+    /// The guideways of `condition`: `None` for the smooth one, else the irregularity seeds.
+    pub fn seeds(&self, condition: Condition) -> Vec<Option<u64>> {
+        match condition {
+            Condition::Training | Condition::Unseen => vec![None],
+            Condition::Irregular => self.psd_seeds.iter().map(|&s| Some(s)).collect(),
+        }
+    }
+
+    /// The cases on `base`: the training speeds, then the unseen speeds, on the smooth
+    /// guideway; then, per seed, the PSD speeds on that seed's guideway at amplitude
+    /// `psd_av`.
+    pub fn cases(&self, base: &Params) -> Vec<Case> {
+        let mut smooth = base.clone();
+        smooth.irregularity.kind = IrregularityKind::None;
+        let mut out: Vec<Case> = self
+            .training_speeds
+            .iter()
+            .map(|&v| Case {
+                condition: Condition::Training,
+                params: smooth.clone(),
+                speed_kmh: v,
+            })
+            .collect();
+        out.extend(self.unseen_speeds.iter().map(|&v| Case {
+            condition: Condition::Unseen,
+            params: smooth.clone(),
+            speed_kmh: v,
+        }));
+        for &seed in &self.psd_seeds {
+            let mut p = base.clone();
+            p.irregularity.kind = IrregularityKind::Psd;
+            p.irregularity.seed = seed;
+            p.irregularity.av = self.psd_av;
+            out.extend(self.psd_speeds.iter().map(|&v| Case {
+                condition: Condition::Irregular,
+                params: p.clone(),
+                speed_kmh: v,
+            }));
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_default_cases_are_the_benchmarks() {
+        let c = Conditions::default();
+        assert_eq!(c.training_speeds.len(), 51);
+        assert_eq!(c.unseen_speeds, [105.0, 255.0, 355.0, 365.0, 595.0]);
+        assert_eq!(c.psd_speeds.len(), 11);
+        assert_eq!(c.seeds(Condition::Unseen), [None]);
+        assert_eq!(c.seeds(Condition::Irregular), [Some(1001), Some(1002)]);
+        let cases = c.cases(&Params::resonance());
+        assert_eq!(cases.len(), 51 + 5 + 2 * 11);
+        let last = &cases[cases.len() - 1];
+        assert_eq!(last.condition, Condition::Irregular);
+        assert_eq!(last.params.irregularity.kind, IrregularityKind::Psd);
+        assert_eq!(
+            (last.params.irregularity.seed, last.params.irregularity.av),
+            (1002, PSD_AV)
+        );
+        assert_eq!(cases[0].params.irregularity.kind, IrregularityKind::None);
+    }
+}

@@ -1,0 +1,256 @@
+//! The row of `results/neuro_pi.csv` ([`NeuroPiRow`]): a method's gains for one case and
+//! a_rst and the response of the closed-loop passage with them; the lenient float reading of
+//! the tables; and [`columns`], a row type's CSV header from its serde field names.
+
+use serde::de::{self, Deserializer, Visitor};
+use serde::{Deserialize, Serialize};
+
+use super::Condition;
+use crate::{Status, Summary};
+
+/// A float field read leniently: empty means NaN; `NaN`/`inf` parse; anything else is an
+/// error naming the text.
+pub fn lenient_f64<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    let s = String::deserialize(d)?;
+    let s = s.trim();
+    if s.is_empty() {
+        return Ok(f64::NAN);
+    }
+    s.parse::<f64>()
+        .map_err(|_| de::Error::custom(format!("not a number: {s:?}")))
+}
+
+/// NaN, the `#[serde(default)]` of a float column that older files lack.
+pub fn nan() -> f64 {
+    f64::NAN
+}
+
+/// One row of `results/neuro_pi.csv`: a method's gains for one case and `a_rst`, and the
+/// response of the closed-loop passage with them. The CSV header is the field names, in
+/// order ([`NeuroPiRow::columns`]).
+///
+/// External tables (the trainer's `--extra`, `results/rl/*.csv`, e.g. from
+/// `python -m maglev_gym.experiments evaluate`) are read as these rows too: a missing
+/// `condition` column is `training`, a missing `seed` empty, other columns are ignored.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct NeuroPiRow {
+    /// Method name.
+    pub method: String,
+    /// Guideway condition.
+    #[serde(default)]
+    pub condition: Condition,
+    /// Prescribed (restricted) acceleration a_rst (m/s²).
+    #[serde(deserialize_with = "lenient_f64")]
+    pub a_rst: f64,
+    /// Speed v (km/h).
+    #[serde(deserialize_with = "lenient_f64")]
+    pub speed_kmh: f64,
+    /// Proportional gain applied (V m/A).
+    #[serde(deserialize_with = "lenient_f64")]
+    pub kp: f64,
+    /// Integral gain applied (V m/A/s).
+    #[serde(deserialize_with = "lenient_f64")]
+    pub ki: f64,
+    /// Achieved a_v,max (m/s²).
+    #[serde(deserialize_with = "lenient_f64")]
+    pub a_v_max: f64,
+    /// Achieved a_g,max (m/s²).
+    #[serde(deserialize_with = "lenient_f64")]
+    pub a_g_max: f64,
+    /// Run status.
+    pub status: Status,
+    /// Irregularity seed (empty for the smooth guideway).
+    pub seed: Option<u64>,
+    /// The magnets' electrical energy over the passage, sum of int V i dt (J); empty when not
+    /// measured (tables from elsewhere) or without a coil.
+    #[serde(default)]
+    pub energy_j: Option<f64>,
+    /// RMS deviation of the coil voltage from R0 i0 (V).
+    #[serde(default)]
+    pub v_rms_dev: Option<f64>,
+    /// Share of vehicle-steps with the amplifier at its voltage limit.
+    #[serde(default)]
+    pub saturated_fraction: Option<f64>,
+    /// Smallest gap over h0 (-).
+    #[serde(default)]
+    pub gap_min_ratio: Option<f64>,
+    /// Sperling ride index Wz of the worst car body (-).
+    #[serde(default)]
+    pub sperling_wz: Option<f64>,
+    /// ISO 2631-1 W_k-weighted RMS acceleration of the worst car body (m/s²).
+    #[serde(default)]
+    pub iso2631_awk_rms: Option<f64>,
+    /// Training seed of a learned policy evaluated several times (RL tables named
+    /// `<method>-seed<N>.csv`); empty for the methods with one instance.
+    #[serde(default)]
+    pub train_seed: Option<u64>,
+}
+
+/// The effort, margin and comfort columns of a [`NeuroPiRow`], from a run's summary; the
+/// field names are the columns' ([`Effort::columns`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Deserialize)]
+pub struct Effort {
+    /// `energy_j`.
+    pub energy_j: Option<f64>,
+    /// `v_rms_dev`.
+    pub v_rms_dev: Option<f64>,
+    /// `saturated_fraction`.
+    pub saturated_fraction: Option<f64>,
+    /// `gap_min_ratio`.
+    pub gap_min_ratio: Option<f64>,
+    /// `sperling_wz`.
+    pub sperling_wz: Option<f64>,
+    /// `iso2631_awk_rms`.
+    pub iso2631_awk_rms: Option<f64>,
+}
+
+impl Effort {
+    /// The columns of summary `s` of a run with nominal gap `h0` (m).
+    pub fn of(s: &Summary, h0: f64) -> Effort {
+        Effort {
+            energy_j: s.energy_j,
+            v_rms_dev: s.v_rms_dev,
+            saturated_fraction: s.v_max_used.map(|_| s.saturated_fraction),
+            gap_min_ratio: s.gap_min.map(|g| g / h0),
+            sperling_wz: s.comfort.map(|c| c.sperling_wz),
+            iso2631_awk_rms: s.comfort.map(|c| c.iso2631_awk_rms),
+        }
+    }
+
+    /// The effort columns, in the order of [`NeuroPiRow`].
+    pub fn columns() -> &'static [&'static str] {
+        columns::<Effort>()
+    }
+}
+
+impl NeuroPiRow {
+    /// The header of `neuro_pi.csv`: the field names in order.
+    pub fn columns() -> &'static [&'static str] {
+        columns::<NeuroPiRow>()
+    }
+
+    /// The header of an external table (one trained policy's evaluation,
+    /// `<method>-seed<N>.csv`): every column but `train_seed`, which the file name gives.
+    pub fn external_columns() -> Vec<&'static str> {
+        NeuroPiRow::columns()
+            .iter()
+            .copied()
+            .filter(|&c| c != "train_seed")
+            .collect()
+    }
+
+    /// Whether the run finished normally (status `ok`).
+    pub fn is_ok(&self) -> bool {
+        self.status == Status::Ok
+    }
+
+    /// This row with the effort columns set to `e`.
+    pub fn with_effort(self, e: Effort) -> NeuroPiRow {
+        NeuroPiRow {
+            energy_j: e.energy_j,
+            v_rms_dev: e.v_rms_dev,
+            saturated_fraction: e.saturated_fraction,
+            gap_min_ratio: e.gap_min_ratio,
+            sperling_wz: e.sperling_wz,
+            iso2631_awk_rms: e.iso2631_awk_rms,
+            ..self
+        }
+    }
+
+    /// A row for tests: `method` meeting nothing in particular, on the training condition
+    /// at 300 km/h, Kp 0.2, Ki 1, a_g,max 1, status ok, every optional column empty.
+    pub fn example(method: &str, a_rst: f64, a_v_max: f64) -> NeuroPiRow {
+        NeuroPiRow {
+            method: method.into(),
+            condition: Condition::Training,
+            a_rst,
+            speed_kmh: 300.0,
+            kp: 0.2,
+            ki: 1.0,
+            a_v_max,
+            a_g_max: 1.0,
+            status: Status::Ok,
+            seed: None,
+            energy_j: None,
+            v_rms_dev: None,
+            saturated_fraction: None,
+            gap_min_ratio: None,
+            sperling_wz: None,
+            iso2631_awk_rms: None,
+            train_seed: None,
+        }
+    }
+}
+
+/// The field names of a row struct `T` as serde reads them, in order: its CSV header. Asks
+/// `T`'s derived `Deserialize` for its fields and deserialises nothing.
+pub fn columns<'de, T: Deserialize<'de>>() -> &'static [&'static str] {
+    match T::deserialize(FieldNames) {
+        Err(Fields(names)) => names,
+        Ok(_) => &[],
+    }
+}
+
+/// A deserializer that answers a struct's request with its field names, as the error.
+struct FieldNames;
+
+/// The field names a struct asked for (empty when `T` is not a struct).
+#[derive(Debug)]
+struct Fields(&'static [&'static str]);
+
+impl std::fmt::Display for Fields {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "fields {:?}", self.0)
+    }
+}
+
+impl std::error::Error for Fields {}
+
+impl de::Error for Fields {
+    fn custom<T: std::fmt::Display>(_: T) -> Fields {
+        Fields(&[])
+    }
+}
+
+impl<'de> Deserializer<'de> for FieldNames {
+    type Error = Fields;
+
+    fn deserialize_any<V: Visitor<'de>>(self, _: V) -> Result<V::Value, Fields> {
+        Err(Fields(&[]))
+    }
+
+    fn deserialize_struct<V: Visitor<'de>>(
+        self,
+        _: &'static str,
+        fields: &'static [&'static str],
+        _: V,
+    ) -> Result<V::Value, Fields> {
+        Err(Fields(fields))
+    }
+
+    serde::forward_to_deserialize_any! {
+        bool i8 i16 i32 i64 i128 u8 u16 u32 u64 u128 f32 f64 char str string bytes byte_buf
+        option unit unit_struct newtype_struct seq tuple tuple_struct map enum identifier
+        ignored_any
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_header_is_the_field_order() {
+        assert_eq!(
+            NeuroPiRow::columns().join(","),
+            "method,condition,a_rst,speed_kmh,kp,ki,a_v_max,a_g_max,status,seed,energy_j,\
+             v_rms_dev,saturated_fraction,gap_min_ratio,sperling_wz,iso2631_awk_rms,train_seed"
+        );
+        let effort = Effort::columns();
+        assert_eq!(effort.len(), 6);
+        let all = NeuroPiRow::columns();
+        assert_eq!(&all[10..16], effort);
+        assert_eq!(NeuroPiRow::external_columns(), all[..16].to_vec());
+        assert!(columns::<f64>().is_empty());
+    }
+}
