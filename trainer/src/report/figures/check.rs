@@ -2,10 +2,10 @@
 //! reproduced; Figs. 13-14 from `results/fig13_check.csv`).
 
 use super::{sorted, Drawn, SPEED};
-use crate::defaults::REFERENCE_GAINS;
 use crate::plots::{Figure, Panel, Series, SeriesKind, DEFAULT_SIZE};
 use crate::report::inputs::Inputs;
 use crate::results::{CheckRow, FIG13_CHECK_FILE};
+use maglev_env::benchmark::REFERENCE_GAINS;
 
 /// Fig. 12 is not reproduced; say why.
 pub(super) fn fig12_note(_inputs: &Inputs) -> Drawn {
