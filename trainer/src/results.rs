@@ -17,8 +17,6 @@ use serde::{Deserialize, Serialize};
 use maglev_env::benchmark::lenient_f64;
 pub use maglev_env::Status;
 
-use crate::nn::ModelKind;
-
 /// The results folder of the `trainer` subcommands.
 pub const RESULTS_DIR: &str = "results";
 /// The models folder (`bpn/`, `mlp/`, `surrogate/`).
@@ -30,7 +28,7 @@ pub const META_SUFFIX: &str = ".meta.json";
 /// The neuro-PI table inside [`RESULTS_DIR`].
 pub const NEURO_PI_FILE: &str = "neuro_pi.csv";
 /// Every pair of the constant-PI box on every neuro-PI case inside [`RESULTS_DIR`]
-/// ([`crate::evaluation::best_constant`]; `a_rst` empty: one passage serves every `a_rst`).
+/// (`crate::evaluation::best_constant`; `a_rst` empty: one passage serves every `a_rst`).
 pub const CONSTANT_BOX_FILE: &str = "constant_box.csv";
 /// The Fig. 13-14 check inside [`RESULTS_DIR`].
 pub const FIG13_CHECK_FILE: &str = "fig13_check.csv";
@@ -167,6 +165,33 @@ impl CheckRow {
     }
 }
 
+/// The gain models the `trainer` command trains.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ModelKind {
+    /// The paper's back-propagation network 3:16:2 (Section 4, Eq. 23-25).
+    Bpn,
+    /// A modern MLP (GELU, Adam, mini-batches, standardised inputs).
+    Mlp,
+    /// Inverse-by-forward-model: a_v,max = f(v, a_g,max, Ki), smallest Ki meeting a_rst.
+    Surrogate,
+}
+
+impl ModelKind {
+    /// All kinds, in training and report order.
+    pub const ALL: [ModelKind; 3] = [ModelKind::Bpn, ModelKind::Mlp, ModelKind::Surrogate];
+
+    /// The kind's name: the `kind` in `config.json`, the folder under `artifacts/` and the
+    /// method name in the neuro-PI table.
+    pub fn name(self) -> &'static str {
+        match self {
+            ModelKind::Bpn => "bpn",
+            ModelKind::Mlp => "mlp",
+            ModelKind::Surrogate => "surrogate",
+        }
+    }
+}
+
 /// The evaluation protocols of a gain model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -284,7 +309,7 @@ pub fn made_by(path: &Path) -> Option<String> {
         .and_then(|p| p.file_name())
         .and_then(|p| p.to_str())
         .unwrap_or("");
-    let model = crate::nn::ModelKind::ALL
+    let model = ModelKind::ALL
         .iter()
         .find(|k| k.name() == parent)
         .map(|k| format!("trainer {}", k.name()));

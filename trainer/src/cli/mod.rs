@@ -8,8 +8,8 @@ pub mod simulate;
 pub mod stability;
 pub mod train;
 
-use crate::nn::ModelKind;
 use crate::results::FileError;
+use crate::results::ModelKind;
 use clap::{Args, Parser, Subcommand};
 use maglev_env::{ConfigError, Params};
 use std::path::PathBuf;

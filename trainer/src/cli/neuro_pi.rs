@@ -9,8 +9,10 @@ use crate::evaluation::neuro_pi::{
 };
 use crate::nn::artifact::CONFIG_FILE;
 use crate::nn::data::{ok_rows, read_database};
-use crate::nn::{load_gain_model, KpRule, ModelKind};
-use crate::results::{self, CONSTANT_BOX_FILE, EXTRA_DIR, FIG13_CHECK_FILE, NEURO_PI_FILE};
+use crate::nn::{load_gain_model, KpRule};
+use crate::results::{
+    self, ModelKind, CONSTANT_BOX_FILE, EXTRA_DIR, FIG13_CHECK_FILE, NEURO_PI_FILE,
+};
 use clap::Args;
 use maglev_env::benchmark::{
     parse_range, Conditions, NeuroPiRow, A_RST, LQR_BODY_WEIGHTS, PAPER_SPEEDS, PSD_AV, PSD_SEEDS,

@@ -8,7 +8,7 @@ use super::train::{train, TrainArgs};
 use super::{CliError, ConfigArgs, Folders};
 use crate::database::DatabaseMeta;
 use crate::defaults::TRAIN_SEED;
-use crate::nn::ModelKind;
+use crate::results::ModelKind;
 use crate::results::{self, meta_path, DATABASE_FILE, REPORT_FILE};
 use clap::Args;
 use maglev_env::benchmark::{

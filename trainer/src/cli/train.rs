@@ -9,8 +9,8 @@ use crate::nn::data::{ok_rows, read_database};
 use crate::nn::metrics::{run_protocol, Protocol};
 use crate::nn::mlp::{MlpArchitecture, MlpConfig};
 use crate::nn::surrogate::{SurrogateArchitecture, SurrogateConfig};
-use crate::nn::{GainModel, KpRule, ModelKind, NnError};
-use crate::results::{self, DatabaseRow, Evaluation, EVALUATION_FILE};
+use crate::nn::{GainModel, KpRule, NnError};
+use crate::results::{self, DatabaseRow, Evaluation, ModelKind, EVALUATION_FILE};
 use clap::Args;
 use std::path::{Path, PathBuf};
 

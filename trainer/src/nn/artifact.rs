@@ -17,7 +17,7 @@ use serde::{Deserialize, Serialize};
 
 use super::data::{NnError, Normaliser};
 use super::GainModel;
-use crate::results::{read_json, write_json, DatabaseRow, FileError};
+use crate::results::{read_json, write_json, DatabaseRow, FileError, ModelKind};
 
 /// File name of a model's configuration: kind, hyper-parameters and fitted state.
 pub const CONFIG_FILE: &str = "config.json";
@@ -25,33 +25,6 @@ pub const CONFIG_FILE: &str = "config.json";
 pub const WEIGHTS_FILE: &str = "model.bpk";
 /// File name of a model's training report.
 pub const METRICS_FILE: &str = "metrics.json";
-
-/// The gain models the `trainer` command trains.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum ModelKind {
-    /// The paper's back-propagation network 3:16:2 (Section 4, Eq. 23-25).
-    Bpn,
-    /// A modern MLP (GELU, Adam, mini-batches, standardised inputs).
-    Mlp,
-    /// Inverse-by-forward-model: a_v,max = f(v, a_g,max, Ki), smallest Ki meeting a_rst.
-    Surrogate,
-}
-
-impl ModelKind {
-    /// All kinds, in training and report order.
-    pub const ALL: [ModelKind; 3] = [ModelKind::Bpn, ModelKind::Mlp, ModelKind::Surrogate];
-
-    /// The kind's name: the `kind` in `config.json`, the folder under `artifacts/` and the
-    /// method name in the neuro-PI table.
-    pub fn name(self) -> &'static str {
-        match self {
-            ModelKind::Bpn => "bpn",
-            ModelKind::Mlp => "mlp",
-            ModelKind::Surrogate => "surrogate",
-        }
-    }
-}
 
 /// What a training run reports; saved as [`METRICS_FILE`] beside the weights.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

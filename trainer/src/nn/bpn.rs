@@ -43,9 +43,10 @@ use burn::tensor::{Device, Tensor, TensorData};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::artifact::{Architecture, Fit, ModelKind, Normalisers, Trained};
+use super::artifact::{Architecture, Fit, Normalisers, Trained};
 use super::data::{NnError, Normaliser, Scaling};
 use crate::results::DatabaseRow;
+use crate::results::ModelKind;
 
 /// When the BPN's weights are updated (a "learning cycle" of Eq. 25).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

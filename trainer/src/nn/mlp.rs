@@ -14,9 +14,10 @@ use burn::tensor::activation::gelu;
 use burn::tensor::{Device, Tensor};
 use rand::seq::SliceRandom;
 
-use super::artifact::{Architecture, Fit, ModelKind, Normalisers, Trained};
+use super::artifact::{Architecture, Fit, Normalisers, Trained};
 use super::data::{NnError, Normaliser, Scaling};
 use crate::results::DatabaseRow;
+use crate::results::ModelKind;
 
 /// A fully connected network with GELU between layers and a linear output.
 #[derive(Module, Debug)]

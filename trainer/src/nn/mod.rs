@@ -32,10 +32,10 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-pub use artifact::{ModelKind, TrainReport, Trained};
+pub use artifact::{TrainReport, Trained};
 pub use data::{NnError, Normaliser, Scaling};
 
-use crate::results::DatabaseRow;
+use crate::results::{DatabaseRow, ModelKind};
 
 /// The Kp rule of the learning database, `Kp = 2 zeta sqrt(Gamma0 Ki)` (Eq. 10, Sec. 5.3).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

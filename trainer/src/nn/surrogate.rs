@@ -13,11 +13,12 @@ use burn::config::Config;
 use burn::tensor::Device;
 use serde::{Deserialize, Serialize};
 
-use super::artifact::{Architecture, ModelKind, Normalisers, Trained};
+use super::artifact::{Architecture, Normalisers, Trained};
 use super::data::NnError;
 use super::mlp::{fit_regression, MlpConfig, MlpNet};
 use super::{GainChoice, KpRule};
 use crate::results::DatabaseRow;
+use crate::results::ModelKind;
 
 /// Hyper-parameters of the forward surrogate and its inverse search.
 #[derive(Config, Debug)]

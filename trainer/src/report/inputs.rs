@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use super::ReportError;
-use crate::nn::ModelKind;
+use crate::results::ModelKind;
 use crate::results::{
     self, CheckRow, DatabaseRow, Evaluation, GainLeverRow, CONSTANT_BOX_FILE, DATABASE_FILE,
     EVALUATION_FILE, EXTRA_DIR, FIG13_CHECK_FILE, GAIN_LEVER_FILE, HISTORIES_DIR, NEURO_PI_FILE,

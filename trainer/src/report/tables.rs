@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 use serde::Serialize;
 
 use crate::evaluation::benchmark::{max, mean};
-use crate::nn::ModelKind;
+use crate::results::ModelKind;
 use crate::results::{CheckRow, DatabaseRow, Evaluation, ProtocolReport};
 use maglev_env::benchmark::A_RST;
 

@@ -3,7 +3,7 @@
 use super::tables::value;
 use super::*;
 use crate::evaluation::benchmark::same_a_rst;
-use crate::nn::ModelKind;
+use crate::results::ModelKind;
 use crate::results::ProtocolName;
 use maglev_env::benchmark::Condition;
 use maglev_env::benchmark::A_RST;
