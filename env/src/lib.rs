@@ -25,6 +25,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod batch;
+pub mod benchmark;
 pub mod comfort;
 pub mod control;
 pub mod guideway;

@@ -2,15 +2,15 @@
 //! the paper's protocol and the honest one, and save weights, config and metrics.
 
 use super::{CliError, Context};
-use crate::defaults;
+use crate::defaults::TRAIN_SEED;
 use crate::nn::artifact::{Architecture, Trained};
 use crate::nn::bpn::{BpnArchitecture, BpnConfig};
-use crate::nn::data::{ok_rows, read_database, DatabaseRow};
+use crate::nn::data::{ok_rows, read_database};
 use crate::nn::metrics::{run_protocol, Protocol};
 use crate::nn::mlp::{MlpArchitecture, MlpConfig};
 use crate::nn::surrogate::{SurrogateArchitecture, SurrogateConfig};
-use crate::nn::{GainModel, KpRule, ModelKind, NnError};
-use crate::results::{self, Evaluation, EVALUATION_FILE};
+use crate::nn::{GainModel, KpRule, NnError};
+use crate::results::{self, DatabaseRow, Evaluation, ModelKind, EVALUATION_FILE};
 use clap::Args;
 use std::path::{Path, PathBuf};
 
@@ -27,7 +27,7 @@ pub struct TrainArgs {
     #[arg(long)]
     pub epochs: Option<usize>,
     /// Seed of the initial weights, the noise and the shuffling.
-    #[arg(long, default_value_t = defaults::TRAIN_SEED)]
+    #[arg(long, default_value_t = TRAIN_SEED)]
     pub seed: u64,
 }
 

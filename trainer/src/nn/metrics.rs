@@ -12,9 +12,9 @@ use std::time::Instant;
 use rand::seq::SliceRandom;
 use serde::{Deserialize, Serialize};
 
-use super::data::{ok_rows, DatabaseRow, NnError};
+use super::data::{ok_rows, NnError};
 use super::GainModel;
-pub use crate::results::{ProtocolName, ProtocolReport};
+use crate::results::{DatabaseRow, ProtocolName, ProtocolReport};
 
 /// Correlation coefficient of Eq. 27,
 /// `rho = sum (T_i - T̄)(P_i - P̄) / ((n - 1) sigma_T sigma_P)` with sample standard deviations.
@@ -297,7 +297,7 @@ mod tests {
     #[test]
     #[ignore = "slow: trains three models and the baseline under both protocols on 2040 rows"]
     fn both_protocols_for_all_models_on_the_paper_grid() {
-        use crate::baseline::DatabaseBaseline;
+        use crate::evaluation::baseline::DatabaseBaseline;
         use crate::nn::bpn::{Bpn, BpnConfig};
         use crate::nn::mlp::{Mlp, MlpConfig};
         use crate::nn::surrogate::{Surrogate, SurrogateConfig};

@@ -32,8 +32,10 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-pub use artifact::{ModelKind, TrainReport, Trained};
-pub use data::{DatabaseRow, NnError, Normaliser, Scaling};
+pub use artifact::{TrainReport, Trained};
+pub use data::{NnError, Normaliser, Scaling};
+
+use crate::results::{DatabaseRow, ModelKind};
 
 /// The Kp rule of the learning database, `Kp = 2 zeta sqrt(Gamma0 Ki)` (Eq. 10, Sec. 5.3).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -48,7 +50,7 @@ impl KpRule {
     /// The paper's rule: zeta = 0.4 and the resonance preset's Gamma0 (0.04096).
     pub fn paper() -> Self {
         Self {
-            zeta: crate::defaults::ZETA,
+            zeta: maglev_env::benchmark::ZETA,
             gamma0: maglev_env::Params::resonance().gamma0_inductance(),
         }
     }
@@ -282,7 +284,7 @@ mod tests {
         check::<bpn::Bpn>();
         check::<mlp::Mlp>();
         check::<surrogate::Surrogate>();
-        check::<crate::baseline::DatabaseBaseline>();
+        check::<crate::evaluation::baseline::DatabaseBaseline>();
     }
 
     #[test]

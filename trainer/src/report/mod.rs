@@ -7,7 +7,7 @@
 //! - [`inputs`]: what is read;
 //! - [`figures`]: the figure groups ([`figures::FIGURES`]);
 //! - [`tables`]: the tables computed from the inputs (the benchmark is
-//!   [`crate::benchmark`]);
+//!   [`crate::evaluation::benchmark`]);
 //! - [`sections`]: the Markdown sections ([`sections::SECTIONS`]).
 //!
 //! Every input except `results/neuro_pi.csv` is optional: a figure or section whose inputs are
@@ -27,7 +27,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use crate::benchmark::{self, BenchmarkRow};
+use crate::evaluation::benchmark::{self, BenchmarkRow};
 use crate::plots;
 use crate::results::{FileError, REPORT_FILE};
 use inputs::Inputs;
@@ -55,7 +55,7 @@ pub enum ReportError {
     },
     /// A figure could not be drawn or written.
     #[error(transparent)]
-    Plot(#[from] plots::PlotError),
+    Plot(#[from] plots::render::PlotError),
 }
 
 impl ReportError {
@@ -102,7 +102,7 @@ pub fn write_report(results: &Path, artifacts: &Path) -> Result<ReportSummary, R
         let drawn = group(&inputs);
         for (name, fig) in drawn.figures {
             let path = results.join(name);
-            plots::render_png(&path, &fig)?;
+            plots::render::render_png(&path, &fig)?;
             figures.push(path);
         }
         skipped.extend(drawn.skipped);
