@@ -85,7 +85,7 @@ def draw_episode(
     speed_range: Tuple[float, float],
     psd: bool,
     speed_option: Optional[float] = None,
-    a_rst_range: Tuple[float, float] = (0.1, 0.1),
+    a_rst_range: Tuple[float, float] = (_core.DEFAULT_A_RST, _core.DEFAULT_A_RST),
     a_rst_option: Optional[float] = None,
 ) -> Tuple[float, int, float]:
     """The speed (km/h), PSD seed and a_rst (m/s^2) of a new episode, drawn from ``rng`` in a

@@ -7,14 +7,27 @@ import numpy.typing as npt
 from typing_extensions import final
 
 __all__ = [
+    "CASES",
+    "CONDITIONS",
     "ConfigError",
     "Core",
+    "DEFAULT_A_RST",
+    "EFFORT_COLUMNS",
+    "EVALUATION_A_RST",
+    "EXTERNAL_COLUMNS",
     "KI_RANGE",
     "MemoryLimitError",
+    "NEURO_PI_COLUMNS",
     "OPTIONS",
     "PRESETS",
+    "PSD_AV",
+    "PSD_SEEDS",
+    "PSD_SPEEDS",
     "STATUS_NAMES",
     "STAT_NAMES",
+    "STUDY_COLUMNS",
+    "TRAINING_SPEEDS",
+    "UNSEEN_SPEEDS",
     "ZETA_RANGE",
     "__version__",
     "gains_from_action",
@@ -29,6 +42,20 @@ PRESETS: List[str]
 STAT_NAMES: List[str]
 STATUS_NAMES: List[str]
 OPTIONS: Dict[str, Any]
+# The study's lists and defaults (maglev_env::benchmark and the row types; python/src/catalog.rs).
+DEFAULT_A_RST: float
+EVALUATION_A_RST: Tuple[float, ...]
+TRAINING_SPEEDS: Tuple[float, ...]
+UNSEEN_SPEEDS: Tuple[float, ...]
+PSD_SPEEDS: Tuple[float, ...]
+PSD_SEEDS: Tuple[int, ...]
+PSD_AV: float
+CONDITIONS: Tuple[str, ...]
+CASES: Dict[str, Tuple[Tuple[float, ...], Tuple[Optional[int], ...]]]
+NEURO_PI_COLUMNS: Tuple[str, ...]
+EXTERNAL_COLUMNS: Tuple[str, ...]
+EFFORT_COLUMNS: Tuple[str, ...]
+STUDY_COLUMNS: Tuple[str, ...]
 
 class ConfigError(ValueError):
     """An invalid option or configuration: ``field``, the ``value`` given, what is ``allowed``."""

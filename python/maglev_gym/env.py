@@ -141,13 +141,15 @@ class MaglevEnv(gym.Env[np.ndarray, np.ndarray]):
     * ``irregularity``: ``"none"`` (default: the configuration's, smooth in every preset) or
       ``"psd"``: the paper's irregular guideway, a fresh realisation per episode of the PSD of
       Eq. 26 as printed (Av = 1.5e-7 m rad, Omega_r = 2.06e-6 rad/m, Omega_c = 0.825 rad/m) over
-      wavelengths 1-100 m (sigma_r = 1.55 mm). Under the default law and gains the gap stays
-      within (0.3, 1.7) h0 up to 450 km/h (Ki >= 2.28; 250 km/h at Ki = 0.25); faster it can
-      leave that band or lose levitation (``docs/model.md`` 5.7).
+      wavelengths 1-100 m (sigma_r = 1.454 mm, sigma_r^2 the integral of the one-sided S over
+      the band). Under the default law and gains the gap stays within (0.3, 1.7) h0 up to
+      450 km/h (Ki >= 2.28; 250 km/h at Ki = 0.25); faster it can leave that band or lose
+      levitation (``docs/model.md`` 5.7).
     * ``law``: ``None`` (the configuration's, ``ems`` in the ``resonance`` and ``tr06`` presets)
       or a law name (``"ems"``, ``"paper"``, ``"gap-feedback"``, ``"lqr"``).
-    * ``a_rst``: prescribed car-body acceleration (m/s^2), default 0.10, or a ``(low, high)``
-      range sampled uniformly per episode; each value in [0.001, 2] m/s^2.
+    * ``a_rst``: prescribed car-body acceleration (m/s^2), default ``_core.DEFAULT_A_RST``
+      (0.10), or a ``(low, high)`` range sampled uniformly per episode; each value in
+      [0.001, 2] m/s^2.
     * ``control_period``: simulated seconds per environment step, a multiple of dt (default 0.01).
     * ``action_mode``: ``"gains"`` (default) or ``"voltage"``; ``voltage_limit`` (V, default 5).
     * ``w_acc``, ``w_exceed``, ``w_effort``, ``cost_cap``, ``loss_penalty``: reward weights.
@@ -167,7 +169,7 @@ class MaglevEnv(gym.Env[np.ndarray, np.ndarray]):
         speed_kmh: SpeedArg = None,
         irregularity: Optional[str] = "none",
         law: Optional[str] = None,
-        a_rst: ARstArg = 0.10,
+        a_rst: ARstArg = _core.DEFAULT_A_RST,
         control_period: float = 0.01,
         action_mode: str = "gains",
         voltage_limit: float = 5.0,

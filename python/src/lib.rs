@@ -3,6 +3,8 @@
 //! a [`Core`] owns its numpy buffers and steps with the GIL released, in parallel over the
 //! rayon pool for more than one environment.
 
+mod catalog;
+
 use maglev_env::rl::{
     self, Env, EnvOptions, EpisodeStart, MemoryEstimate, Overrides, Record, Recorded, STATS,
 };
@@ -734,5 +736,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(params, m)?)?;
     m.add_function(wrap_pyfunction!(gains_from_action, m)?)?;
     m.add_class::<Core>()?;
+    catalog::register(m)?;
     Ok(())
 }

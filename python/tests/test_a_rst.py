@@ -21,8 +21,21 @@ def test_channel_layout_and_bounds():
     assert names[:5] == ["speed", "position", "mid_span_deflection", "mid_span_acceleration", "a_rst"]
     assert names[BODY_1] == "car_body_acceleration_1"
     assert (env.observation_space.low[A_RST], env.observation_space.high[A_RST]) == (0.0, 10.0)
-    assert maglev_gym.OPTIONS["a_rst"] == 0.1
+    assert maglev_gym.OPTIONS["a_rst"] == maglev_gym._core.DEFAULT_A_RST == 0.1
     assert tuple(env.core.spec["a_rst_range"]) == (0.1, 0.1)
+
+
+def test_the_default_a_rst_is_the_cores():
+    # One constant (maglev_env::benchmark::DEFAULT_A_RST): the env's option default, the
+    # keyword's default and the episode draw's.
+    import inspect
+
+    from maglev_gym._config import draw_episode
+
+    default = maglev_gym._core.DEFAULT_A_RST
+    assert inspect.signature(MaglevEnv).parameters["a_rst"].default == default
+    assert inspect.signature(draw_episode).parameters["a_rst_range"].default == (default, default)
+    assert maglev_gym.OPTIONS["a_rst"] == default
 
 
 def test_a_rst_is_sampled_within_the_range_and_deterministic_per_seed():

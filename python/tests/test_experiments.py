@@ -5,8 +5,12 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
+from maglev_gym import _core  # noqa: E402
 from maglev_gym.experiments import (  # noqa: E402
+    CASES,
     CSV_COLUMNS,
+    EFFORT_COLUMNS,
+    EVALUATION_A_RST,
     evaluation_cases,
     _merge_runs,
     main,
@@ -14,28 +18,26 @@ from maglev_gym.experiments import (  # noqa: E402
     summary_table,
 )
 
-# The header of the trainer's neuro_pi.csv (trainer/src/results.rs, NeuroPiRow field order).
-NEURO_PI_HEADER = (
-    "method,condition,a_rst,speed_kmh,kp,ki,a_v_max,a_g_max,status,seed,energy_j,v_rms_dev,"
-    "saturated_fraction,gap_min_ratio,sperling_wz,iso2631_awk_rms"
-)
-
-
-def test_header_and_cases_are_the_trainers():
-    assert ",".join(CSV_COLUMNS) == NEURO_PI_HEADER
+def test_the_header_and_the_cases_are_the_cores():
+    # The lists are exported by the Rust core (maglev_env::benchmark, NeuroPiRow), not copied.
+    assert CSV_COLUMNS == list(_core.EXTERNAL_COLUMNS)
+    assert CSV_COLUMNS + ["train_seed"] == list(_core.NEURO_PI_COLUMNS)
+    assert CSV_COLUMNS[-len(EFFORT_COLUMNS):] == EFFORT_COLUMNS == list(_core.EFFORT_COLUMNS)
+    assert EVALUATION_A_RST == list(_core.EVALUATION_A_RST)
+    assert _core.DEFAULT_A_RST in EVALUATION_A_RST
     cases = evaluation_cases()
     assert [(c["case"], c["condition"], c["seed"]) for c in cases] == [
-        ("training", "training", None),
-        ("unseen", "unseen", None),
-        ("irregular", "irregular", 1001),
-        ("irregular", "irregular", 1002),
+        (name, name, seed) for name in _core.CONDITIONS for seed in _core.CASES[name][1]
     ]
-    assert cases[0]["speeds"] == [100.0 + 10 * i for i in range(51)]
-    assert cases[1]["speeds"] == [105.0, 255.0, 355.0, 365.0, 595.0]
-    assert cases[2]["speeds"] == [100.0 + 50 * i for i in range(11)]
+    assert [c["seed"] for c in cases if c["case"] == "irregular"] == list(_core.PSD_SEEDS)
+    for c in cases:
+        assert c["speeds"] == list(_core.CASES[c["case"]][0]) == CASES[c["case"]][0]
+    assert cases[0]["speeds"] == list(_core.TRAINING_SPEEDS)
+    assert cases[1]["speeds"] == list(_core.UNSEEN_SPEEDS)
+    assert cases[2]["speeds"] == list(_core.PSD_SPEEDS)
     assert cases[0]["config"] == {"irregularity.kind": "none"}
-    assert cases[3]["config"] == {
-        "irregularity.kind": "psd", "irregularity.seed": 1002, "irregularity.av": 1.5e-7
+    assert cases[-1]["config"] == {
+        "irregularity.kind": "psd", "irregularity.seed": _core.PSD_SEEDS[-1], "irregularity.av": _core.PSD_AV
     }
 
 
@@ -72,7 +74,7 @@ def test_train_and_evaluate_cli(tmp_path, algo, mode):
     if algo == "sac":  # a subset, to stay fast (the full set runs for ppo)
         argv += ["--conditions", "unseen", "irregular", "--a-rst-values", "0.1", "0.2"]
     assert main(argv) == 0
-    assert csv_path.read_text().splitlines()[0] == NEURO_PI_HEADER
+    assert csv_path.read_text().splitlines()[0] == ",".join(_core.EXTERNAL_COLUMNS)
     with csv_path.open() as fh:
         rows = list(csv.DictReader(fh))
     if algo == "ppo":

@@ -45,7 +45,7 @@ def read(path):
 
 def test_result_columns_are_the_fields_of_the_core_row():
     (row,) = _core.simulate_batch("resonance", [{"train.count": 3}])
-    assert tuple(row) == RESULT_COLUMNS
+    assert tuple(row) == RESULT_COLUMNS == _core.STUDY_COLUMNS
 
 
 def test_the_product_in_order_first_key_outermost():
@@ -192,7 +192,7 @@ def test_stop_and_resume_skips_done_chunks(tmp_path):
 def test_out_of_order_chunks_and_a_cut_progress_line(tmp_path):
     """Chunks that finish early wait in the progress file; a crash that cuts its last line
     loses only that line; the resumed CSV has every row once, in order."""
-    from maglev_gym.study import _Sink
+    from maglev_gym.study.sink import _Sink
 
     s = parse_study(SMALL)
     whole = tmp_path / "whole.csv"

@@ -1,0 +1,170 @@
+"""The command line ``python -m maglev_gym.experiments`` (train, evaluate, benchmark,
+summarize) and the whole benchmark: every (algo, action mode, seed) trained and evaluated, one
+at a time."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any, Dict, List, Optional, Sequence
+
+from .._core import DEFAULT_A_RST
+from .cases import CONDITIONS, EVALUATION_A_RST
+from .evaluate import evaluate, summary_table
+from .options import (
+    ACTION_MODES,
+    ALGOS,
+    REWARD_WEIGHTS,
+    RLLIB_ALGOS,
+    SB3_ALGOS,
+    _add_reward_weight_flags,
+    parse_a_rst,
+)
+from .sb3 import train
+
+
+def _merge_runs(old: Sequence[Dict[str, Any]], new: Sequence[Dict[str, Any]]) -> List[Dict[str, Any]]:
+    """``old`` runs.json entries with those of ``new`` replacing the same (method, seed),
+    sorted by method and seed."""
+    key = lambda r: (r["method"], r["seed"])  # noqa: E731
+    merged = {key(r): r for r in old}
+    merged.update({key(r): r for r in new})
+    return [merged[k] for k in sorted(merged)]
+
+
+def benchmark(args: argparse.Namespace) -> List[Dict[str, Any]]:
+    """Train and evaluate every (algo, action mode, seed) of the benchmark, one at a time:
+    ``OUT/{method}-seed{N}.csv`` (the trainer's ``results/rl``), the policies under ``--runs``,
+    and ``OUT/runs.json`` (budget, wall times, commands)."""
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    runs = Path(args.runs)
+    done: List[Dict[str, Any]] = []
+    # runs.json keeps the entries of earlier benchmark calls (other methods or seeds).
+    old_path = out / "runs.json"
+    old = json.loads(old_path.read_text()) if old_path.exists() else []
+    for algo in args.algos:
+        steps = args.ppo_timesteps if algo == "ppo" else args.sac_timesteps
+        for mode in args.action_modes:
+            for seed in args.seeds:
+                method = f"rl-{algo}-{mode}"
+                policy = runs / f"{method}-seed{seed}"
+                csv_path = out / f"{method}-seed{seed}.csv"
+                train_argv = [
+                    "train", "--algo", algo, "--action-mode", mode, "--a-rst", args.a_rst,
+                    "--timesteps", str(steps), "--seed", str(seed), "--out", str(policy),
+                    "--no-progress",
+                ]
+                if mode == "voltage" and args.voltage_limit is not None:
+                    train_argv += ["--voltage-limit", str(args.voltage_limit)]
+                for name in REWARD_WEIGHTS:
+                    value = getattr(args, name)
+                    if mode == "voltage" and value is not None:
+                        train_argv += ["--" + name.replace("_", "-"), str(value)]
+                eval_argv = ["evaluate", "--policy", str(policy), "--out", str(csv_path)]
+                t0 = time.perf_counter()
+                main(train_argv)
+                t1 = time.perf_counter()
+                main(eval_argv)
+                t2 = time.perf_counter()
+                meta = json.loads((policy / "experiment.json").read_text())
+                done.append(
+                    dict(
+                        method=method,
+                        seed=seed,
+                        timesteps=meta["timesteps"],
+                        train_seconds=meta["train_seconds"],
+                        train_wall_seconds=round(t1 - t0, 1),
+                        evaluate_wall_seconds=round(t2 - t1, 1),
+                        train="python -m maglev_gym.experiments " + " ".join(train_argv),
+                        evaluate="python -m maglev_gym.experiments " + " ".join(eval_argv),
+                        csv=str(csv_path),
+                    )
+                )
+                (out / "runs.json").write_text(json.dumps(_merge_runs(old, done), indent=2) + "\n")
+    print(summary_table(out))
+    return done
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    doc = sys.modules[__package__].__doc__ or ""
+    p = argparse.ArgumentParser(prog="python -m maglev_gym.experiments", description=doc.split("\n")[0])
+    sub = p.add_subparsers(dest="command", required=True)
+    t = sub.add_parser("train", help="train a policy with stable-baselines3 or RLlib (rllib-ppo)")
+    t.add_argument("--algo", choices=ALGOS, default="ppo")
+    t.add_argument("--action-mode", choices=ACTION_MODES, default="gains", help="the env option action_mode")
+    t.add_argument(
+        "--voltage-limit", type=float, default=None,
+        help="largest voltage correction per vehicle in voltage mode (V; default the env's, 5)",
+    )
+    _add_reward_weight_flags(t, "")
+    t.add_argument("--timesteps", type=int, default=100_000)
+    t.add_argument(
+        "--a-rst", type=parse_a_rst, default=DEFAULT_A_RST,
+        help="prescribed acceleration (m/s^2): a number (0.10) or a range LOW:HIGH (0.05:0.20) sampled per episode",
+    )
+    t.add_argument("--out", required=True, help="output directory")
+    t.add_argument("--seed", type=int, default=0)
+    t.add_argument("--num-envs", type=int, default=None, help="default 8 (ppo, rllib-ppo: per env runner) / 4 (sac)")
+    t.add_argument("--preset", default="resonance")
+    t.add_argument("--law", default=None, choices=["ems", "gap-feedback", "paper", "lqr"])
+    t.add_argument("--irregularity", default="none", choices=["none", "psd"])
+    t.add_argument("--speed-min", type=float, default=100.0)
+    t.add_argument("--speed-max", type=float, default=600.0)
+    t.add_argument("--control-period", type=float, default=0.01)
+    t.add_argument("--tensorboard", default=None, help="TensorBoard log directory (off by default)")
+    t.add_argument("--no-progress", action="store_true", help="no progress bar")
+    r = t.add_argument_group("rllib-ppo (the ray extra)")
+    r.add_argument("--iterations", type=int, default=None, help="training iterations (default: until --timesteps)")
+    r.add_argument("--num-env-runners", type=int, default=2, help="env runners (Ray actors, 1 CPU each)")
+    r.add_argument("--train-batch", type=int, default=None, help="env steps per iteration (default 4096)")
+    r.add_argument("--checkpoint-every", type=int, default=10, help="save a checkpoint every N iterations")
+    r.add_argument("--ray-address", default=None, help="a running Ray cluster (default: start a local one)")
+    e = sub.add_parser("evaluate", help="benchmark rows of a trained policy (the trainer's neuro-PI cases)")
+    e.add_argument("--policy", required=True, help="directory written by train")
+    e.add_argument("--out", default=None, help="CSV path (default POLICY/evaluation.csv)")
+    e.add_argument(
+        "--conditions", nargs="+", choices=CONDITIONS, default=list(CONDITIONS),
+        help="which cases (default all three: training, unseen, irregular)",
+    )
+    e.add_argument(
+        "--a-rst-values", type=float, nargs="+", default=list(EVALUATION_A_RST),
+        help=f"a_rst of the passages (default {' '.join(f'{a:.2f}' for a in EVALUATION_A_RST)}, the trainer's)",
+    )
+    b = sub.add_parser("benchmark", help="train and evaluate PPO and SAC in both action modes, seeds 0 1 2")
+    b.add_argument("--out", default="results/rl", help="folder of the evaluation CSVs")
+    b.add_argument("--runs", default="runs/rl", help="folder of the trained policies")
+    b.add_argument("--algos", nargs="+", choices=SB3_ALGOS, default=list(SB3_ALGOS))
+    b.add_argument("--action-modes", nargs="+", choices=ACTION_MODES, default=list(ACTION_MODES))
+    b.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    b.add_argument("--ppo-timesteps", type=int, default=200_000)
+    b.add_argument("--sac-timesteps", type=int, default=40_000)
+    b.add_argument("--a-rst", default="0.05:0.20", help="the training a_rst (number or LOW:HIGH)")
+    b.add_argument(
+        "--voltage-limit", type=float, default=None,
+        help="largest voltage correction per vehicle of the voltage-mode runs (V; default the env's, 5)",
+    )
+    _add_reward_weight_flags(b, "of the voltage-mode runs ")
+    m = sub.add_parser("summarize", help="the Markdown table of a folder of benchmark CSVs")
+    m.add_argument("folder")
+    args = p.parse_args(argv)
+    if args.command == "train":
+        if args.timesteps < 1:
+            p.error("--timesteps must be >= 1")
+        if args.algo in RLLIB_ALGOS:
+            for name in ("iterations", "num_env_runners", "train_batch", "num_envs"):
+                value = getattr(args, name)
+                if value is not None and value < (0 if name == "num_env_runners" else 1):
+                    p.error(f"--{name.replace('_', '-')} {value}: must be >= {0 if name == 'num_env_runners' else 1}")
+        train(args)
+    elif args.command == "evaluate":
+        evaluate(args)
+    elif args.command == "benchmark":
+        parse_a_rst(args.a_rst)
+        benchmark(args)
+    else:
+        print(summary_table(Path(args.folder)), end="")
+    return 0

@@ -1,0 +1,79 @@
+"""The experiments' options: the algorithms and action modes, ``--a-rst`` (a number or a range),
+the env's reward weights that the command line sets, and the env keywords of a run."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any, Dict, List, Tuple, Union
+
+SB3_ALGOS = ("ppo", "sac")
+RLLIB_ALGOS = ("rllib-ppo",)
+ALGOS = SB3_ALGOS + RLLIB_ALGOS
+ACTION_MODES = ("gains", "voltage")
+
+RL_EXTRA_HINT = (
+    "the experiments need the rl extra (stable-baselines3, tqdm, rich): "
+    "pip install 'maglev_gym[rl]' (from a clone of the repository: pip install './python[rl]')"
+)
+
+
+def _require_rl() -> None:
+    """Exit with the install command when stable-baselines3 (the ``rl`` extra) is missing."""
+    try:
+        import stable_baselines3  # noqa: F401
+    except ImportError as err:
+        raise SystemExit(f"error: {RL_EXTRA_HINT}; missing: {err.name or err}") from None
+
+
+def parse_a_rst(text: str) -> Union[float, Tuple[float, float]]:
+    """``--a-rst``: a number (``0.10``) or a range ``LOW:HIGH`` (``0.05:0.20``), m/s^2."""
+    parts = str(text).split(":")
+    try:
+        values = [float(p) for p in parts]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"--a-rst {text!r}: expected a number (0.10) or a range LOW:HIGH (0.05:0.20)"
+        ) from None
+    if len(values) == 1:
+        return values[0]
+    if len(values) == 2:
+        return (values[0], values[1])
+    raise argparse.ArgumentTypeError(
+        f"--a-rst {text!r}: expected a number (0.10) or a range LOW:HIGH (0.05:0.20)"
+    )
+
+
+def _a_rst_json(a_rst: Union[float, Tuple[float, float]]) -> Union[float, List[float]]:
+    return list(a_rst) if isinstance(a_rst, tuple) else float(a_rst)
+
+
+# The env's reward weights that train (and benchmark, for its voltage-mode runs) can set.
+REWARD_WEIGHTS = ("w_acc", "w_exceed", "w_effort")
+
+
+def _add_reward_weight_flags(parser: argparse.ArgumentParser, which: str) -> None:
+    for name in REWARD_WEIGHTS:
+        parser.add_argument(
+            "--" + name.replace("_", "-"), type=float, default=None,
+            help=f"the env's reward weight {name} {which}(default the env's: w_acc 1, w_exceed 1, w_effort 0.1)",
+        )
+
+
+def _env_kwargs(args: argparse.Namespace) -> Dict[str, Any]:
+    env_kwargs: Dict[str, Any] = dict(
+        preset=args.preset,
+        speed_kmh=(args.speed_min, args.speed_max),
+        a_rst=_a_rst_json(args.a_rst),
+        irregularity=args.irregularity,
+        control_period=args.control_period,
+        action_mode=args.action_mode,
+    )
+    if args.voltage_limit is not None:
+        env_kwargs["voltage_limit"] = args.voltage_limit
+    for name in REWARD_WEIGHTS:
+        value = getattr(args, name, None)
+        if value is not None:
+            env_kwargs[name] = value
+    if args.law:
+        env_kwargs["law"] = args.law
+    return env_kwargs

@@ -1,0 +1,100 @@
+"""Training with stable-baselines3 (PPO, SAC) on the SB3 vector env of Maglev-v0; RLlib's
+algorithms are handed to :mod:`.rllib`."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+from typing import Any, Dict
+
+import numpy as np
+
+from .options import RLLIB_ALGOS, _a_rst_json, _env_kwargs, _require_rl
+from .rllib import train_rllib
+
+
+def _algo_class(name: str) -> Any:
+    _require_rl()
+    from stable_baselines3 import PPO, SAC
+
+    return {"ppo": PPO, "sac": SAC}[name]
+
+
+def _has_progress_bar() -> bool:
+    try:
+        import rich  # noqa: F401
+        import tqdm  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def train(args: argparse.Namespace) -> Dict[str, Any]:
+    if args.algo in RLLIB_ALGOS:
+        return train_rllib(args)
+    _require_rl()
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    from ..sb3 import MaglevSB3VecEnv
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    env_kwargs = _env_kwargs(args)
+    num_envs = args.num_envs or (8 if args.algo == "ppo" else 4)
+    venv = VecMonitor(MaglevSB3VecEnv(num_envs, **env_kwargs))
+    venv.seed(args.seed)
+    cls = _algo_class(args.algo)
+    common = dict(seed=args.seed, device="cpu", verbose=0, tensorboard_log=args.tensorboard)
+    if args.algo == "ppo":
+        model = cls(
+            "MlpPolicy",
+            venv,
+            n_steps=256,
+            batch_size=512,
+            n_epochs=10,
+            learning_rate=3e-4,
+            gamma=0.99,
+            policy_kwargs=dict(net_arch=[64, 64]),
+            **common,
+        )
+    else:
+        model = cls(
+            "MlpPolicy",
+            venv,
+            learning_starts=1000,
+            batch_size=256,
+            gamma=0.99,
+            policy_kwargs=dict(net_arch=[64, 64]),
+            **common,
+        )
+    progress = (not args.no_progress) and _has_progress_bar()
+    t0 = time.perf_counter()
+    model.learn(total_timesteps=args.timesteps, progress_bar=progress)
+    elapsed = time.perf_counter() - t0
+    model.save(out / "model")
+    episodes = list(model.ep_info_buffer)
+    meta = dict(
+        algo=args.algo,
+        action_mode=args.action_mode,
+        method=f"rl-{args.algo}-{args.action_mode}",
+        budget=dict(timesteps=args.timesteps),
+        timesteps=int(model.num_timesteps),
+        seed=args.seed,
+        num_envs=num_envs,
+        a_rst=_a_rst_json(args.a_rst),
+        env_kwargs=env_kwargs,
+        train_seconds=round(elapsed, 2),
+        steps_per_second=round(model.num_timesteps / max(elapsed, 1e-9), 1),
+        last_episodes_mean_reward=(
+            float(np.mean([e["r"] for e in episodes])) if episodes else None
+        ),
+    )
+    (out / "experiment.json").write_text(json.dumps(meta, indent=2) + "\n")
+    print(
+        f"trained {meta['method']} for {meta['timesteps']} steps in {elapsed:.1f} s "
+        f"({meta['steps_per_second']} steps/s); mean episode reward of the last "
+        f"{len(episodes)} episodes: {meta['last_episodes_mean_reward']}; saved to {out}"
+    )
+    return meta

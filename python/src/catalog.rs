@@ -1,0 +1,54 @@
+//! The study's lists and defaults as constants of `maglev_gym._core`, read from
+//! [`maglev_env::benchmark`] and the row types, so that the Python package copies none of
+//! them: the benchmark's cases and a_rst, the default a_rst, the header of `neuro_pi.csv` and
+//! the result columns of a study.
+
+use maglev_env::benchmark::{self, columns, Condition, Conditions, Effort, NeuroPiRow};
+use maglev_env::study::StudyRow;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
+
+/// Add the catalogue's constants to the module `m`.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    let tuple = |items: &[f64]| PyTuple::new(py, items.iter().copied());
+    let conditions = Conditions::default();
+    m.add("DEFAULT_A_RST", benchmark::DEFAULT_A_RST)?;
+    m.add("EVALUATION_A_RST", tuple(&benchmark::A_RST)?)?;
+    m.add("TRAINING_SPEEDS", tuple(&conditions.training_speeds)?)?;
+    m.add("UNSEEN_SPEEDS", tuple(&conditions.unseen_speeds)?)?;
+    m.add("PSD_SPEEDS", tuple(&conditions.psd_speeds)?)?;
+    m.add(
+        "PSD_SEEDS",
+        PyTuple::new(py, conditions.psd_seeds.iter().copied())?,
+    )?;
+    m.add("PSD_AV", conditions.psd_av)?;
+    m.add(
+        "CONDITIONS",
+        PyTuple::new(py, Condition::ALL.iter().map(|c| c.as_str()))?,
+    )?;
+    let cases = PyDict::new(py);
+    for c in Condition::ALL {
+        let speeds = tuple(conditions.speeds(c))?;
+        let seeds = PyTuple::new(py, conditions.seeds(c))?;
+        cases.set_item(c.as_str(), (speeds, seeds))?;
+    }
+    m.add("CASES", cases)?;
+    m.add(
+        "NEURO_PI_COLUMNS",
+        PyTuple::new(py, NeuroPiRow::columns().iter().copied())?,
+    )?;
+    m.add(
+        "EXTERNAL_COLUMNS",
+        PyTuple::new(py, NeuroPiRow::external_columns())?,
+    )?;
+    m.add(
+        "EFFORT_COLUMNS",
+        PyTuple::new(py, Effort::columns().iter().copied())?,
+    )?;
+    m.add(
+        "STUDY_COLUMNS",
+        PyTuple::new(py, columns::<StudyRow>().iter().copied())?,
+    )?;
+    Ok(())
+}
