@@ -3,10 +3,12 @@
 //! passages `maglev_env::batch`; Python values cross by `pythonize` / `depythonize`.
 //!
 //! - [`errors`]: the exceptions and the one conversion of every error into them;
+//! - [`catalog`]: the study's cases, defaults and column lists, read by the package;
 //! - [`convert`]: Python values to and from Rust;
 //! - [`simulate`]: the module functions (`simulate`, `simulate_batch`, `params`, ...);
 //! - [`vector`]: the class `Core`.
 
+mod catalog;
 mod convert;
 mod errors;
 mod simulate;
@@ -21,6 +23,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     errors::register(m)?;
+    catalog::register(m)?;
     m.add("KI_RANGE", rl::KI_RANGE)?;
     m.add("ZETA_RANGE", rl::ZETA_RANGE)?;
     m.add("PRESETS", maglev_env::params::PRESETS.to_vec())?;
