@@ -282,7 +282,7 @@ fn assert_within(preset: &str, kmh: f64, ki: f64, seed: u64, omega_r: f64) {
 }
 
 /// The paper's guideway (printed Av, Omega_c; Omega_r printed and 0.0206): a sample of the
-/// grid where the requirement holds (`docs/model.md` 5.7 gives the whole grid).
+/// grid where the requirement holds (`docs/findings.md` 3 gives the whole grid).
 #[test]
 fn irregular_guideway_sample_keeps_the_gap() {
     for omega_r in [2.06e-6, 0.0206] {
@@ -300,7 +300,7 @@ fn irregular_guideway_sample_keeps_the_gap() {
         assert_within("tr06", 450.0, 0.25, 4, omega_r);
         assert_within("tr06", 450.0, 10.0, 3, omega_r);
     }
-    // README's promise: `trainer simulate --set irregularity.kind=psd` is ok at 360 km/h.
+    // docs/findings.md 3: `trainer simulate --set irregularity.kind=psd` is ok at 360 km/h.
     for seed in 0..8 {
         assert_within("resonance", 360.0, 2.28, seed, 2.06e-6);
     }

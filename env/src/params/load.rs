@@ -242,7 +242,7 @@ fn type_error(section: &str, value: &toml::Value, e: &toml::de::Error) -> Config
                 None => words,
             }
         }
-        None => format!("the documented type and values (see README): {msg}"),
+        None => format!("the documented type and values (see docs/cli.md): {msg}"),
     };
     match key {
         Some(k) => ConfigError::new(format!("{section}.{k}"), given, allowed),
