@@ -7,8 +7,10 @@
 //! with the vehicle's equations under a law and their stability ([`control`]), the dense
 //! Riccati and Lyapunov solvers of the `lqr` design ([`linalg`]), guideway irregularity
 //! ([`irregularity`]), the Newmark constants ([`solver`]), the stepper ([`simulation`]), what a
-//! run reports ([`metrics`]) and its ride comfort ([`comfort`]); the reinforcement-learning
-//! environment ([`rl`]) and batches of passages ([`study`]) build on them.
+//! run reports ([`metrics`]) and its ride comfort ([`comfort`]); the one runner of batches of
+//! passages ([`batch`]), parameter studies on it ([`study`]), the benchmark's cases, defaults and
+//! result rows ([`benchmark`]) and the reinforcement-learning environment with its vector env
+//! ([`rl`]) build on them.
 //!
 //! ```
 //! use maglev_env::{Params, Simulation};
