@@ -10,7 +10,7 @@ mod row;
 
 pub use cases::{Case, Condition, Conditions};
 pub use grid::parse_range;
-pub use row::{columns, lenient_f64, nan, Effort, NeuroPiRow};
+pub use row::{lenient_f64, nan, Effort, NeuroPiRow};
 
 /// Speeds of the paper's grid, `start:stop:step` (km/h): 100..600 step 10 (51 speeds), the
 /// speeds of the `training` condition.

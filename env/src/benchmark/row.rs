@@ -1,11 +1,12 @@
 //! The row of `results/neuro_pi.csv` ([`NeuroPiRow`]): a method's gains for one case and
 //! a_rst and the response of the closed-loop passage with them; the lenient float reading of
-//! the tables; and [`columns`], a row type's CSV header from its serde field names.
+//! the tables; a row type's CSV header is its serde field names ([`field_names`]).
 
-use serde::de::{self, Deserializer, Visitor};
+use serde::de::{self, Deserializer};
 use serde::{Deserialize, Serialize};
 
 use super::Condition;
+use crate::params::field_names;
 use crate::{Status, Summary};
 
 /// A float field read leniently: empty means NaN; `NaN`/`inf` parse; anything else is an
@@ -119,14 +120,14 @@ impl Effort {
 
     /// The effort columns, in the order of [`NeuroPiRow`].
     pub fn columns() -> &'static [&'static str] {
-        columns::<Effort>()
+        field_names::<Effort>()
     }
 }
 
 impl NeuroPiRow {
     /// The header of `neuro_pi.csv`: the field names in order.
     pub fn columns() -> &'static [&'static str] {
-        columns::<NeuroPiRow>()
+        field_names::<NeuroPiRow>()
     }
 
     /// The header of an external table (one trained policy's evaluation,
@@ -182,59 +183,6 @@ impl NeuroPiRow {
     }
 }
 
-/// The field names of a row struct `T` as serde reads them, in order: its CSV header. Asks
-/// `T`'s derived `Deserialize` for its fields and deserialises nothing.
-pub fn columns<'de, T: Deserialize<'de>>() -> &'static [&'static str] {
-    match T::deserialize(FieldNames) {
-        Err(Fields(names)) => names,
-        Ok(_) => &[],
-    }
-}
-
-/// A deserializer that answers a struct's request with its field names, as the error.
-struct FieldNames;
-
-/// The field names a struct asked for (empty when `T` is not a struct).
-#[derive(Debug)]
-struct Fields(&'static [&'static str]);
-
-impl std::fmt::Display for Fields {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "fields {:?}", self.0)
-    }
-}
-
-impl std::error::Error for Fields {}
-
-impl de::Error for Fields {
-    fn custom<T: std::fmt::Display>(_: T) -> Fields {
-        Fields(&[])
-    }
-}
-
-impl<'de> Deserializer<'de> for FieldNames {
-    type Error = Fields;
-
-    fn deserialize_any<V: Visitor<'de>>(self, _: V) -> Result<V::Value, Fields> {
-        Err(Fields(&[]))
-    }
-
-    fn deserialize_struct<V: Visitor<'de>>(
-        self,
-        _: &'static str,
-        fields: &'static [&'static str],
-        _: V,
-    ) -> Result<V::Value, Fields> {
-        Err(Fields(fields))
-    }
-
-    serde::forward_to_deserialize_any! {
-        bool i8 i16 i32 i64 i128 u8 u16 u32 u64 u128 f32 f64 char str string bytes byte_buf
-        option unit unit_struct newtype_struct seq tuple tuple_struct map enum identifier
-        ignored_any
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -251,6 +199,6 @@ mod tests {
         let all = NeuroPiRow::columns();
         assert_eq!(&all[10..16], effort);
         assert_eq!(NeuroPiRow::external_columns(), all[..16].to_vec());
-        assert!(columns::<f64>().is_empty());
+        assert!(field_names::<f64>().is_empty());
     }
 }

@@ -17,21 +17,22 @@ use std::sync::LazyLock;
 /// [`Params`], keys in the order of their struct.
 pub static SECTION_KEYS: LazyLock<Vec<(&'static str, &'static [&'static str])>> =
     LazyLock::new(|| {
-        let sections = fields::<Params>();
+        let sections = field_names::<Params>();
         let keys = [
-            fields::<GuidewayParams>(),
-            fields::<VehicleParams>(),
-            fields::<TrainParams>(),
-            fields::<ControlParams>(),
-            fields::<IrregularityParams>(),
-            fields::<SolverParams>(),
+            field_names::<GuidewayParams>(),
+            field_names::<VehicleParams>(),
+            field_names::<TrainParams>(),
+            field_names::<ControlParams>(),
+            field_names::<IrregularityParams>(),
+            field_names::<SolverParams>(),
         ];
         assert_eq!(sections.len(), keys.len(), "one key list per section");
         sections.iter().copied().zip(keys).collect()
     });
 
-/// The field names of the struct `T` (empty for a type that is not a struct).
-fn fields<T: DeserializeOwned>() -> &'static [&'static str] {
+/// The field names of the struct `T` as serde reads them, in declaration order (empty for a type
+/// that is not a struct): a configuration section's keys, a result row's CSV header.
+pub fn field_names<T: DeserializeOwned>() -> &'static [&'static str] {
     let mut names = FieldNames(&[]);
     // The deserializer always fails: it stops at the field list.
     let _ = T::deserialize(&mut names);

@@ -16,7 +16,7 @@ mod overrides;
 mod presets;
 mod validate;
 
-pub use keys::SECTION_KEYS;
+pub use keys::{field_names, SECTION_KEYS};
 pub use overrides::{configure, Override, Overrides};
 pub use presets::{
     gap_feedback_rule, DEFAULT_LQR_BODY_WEIGHT, DEFAULT_LQR_GAP_WEIGHT,
