@@ -41,7 +41,7 @@ pub const PSD_SPEEDS: &str = "100:600:50";
 pub const PSD_SEEDS: [u64; 2] = [1001, 1002];
 /// Av (m rad) of the `irregular` condition: the paper's printed value (Eq. 26), which the
 /// default `ems` law survives at every speed of the grid (docs/model.md 5.7).
-pub const PSD_AV: f64 = 1.5e-7;
+pub const PSD_AV: f64 = crate::params::PAPER_AV;
 
 /// Irregularity seeds of a PSD database.
 pub const DATABASE_SEEDS: [u64; 1] = [1];

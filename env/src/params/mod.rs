@@ -20,7 +20,7 @@ pub use keys::{field_names, SECTION_KEYS};
 pub use overrides::{configure, Override, Overrides};
 pub use presets::{
     gap_feedback_rule, DEFAULT_LQR_BODY_WEIGHT, DEFAULT_LQR_GAP_WEIGHT,
-    DEFAULT_LQR_INTEGRAL_WEIGHT, DEFAULT_V_MAX, PRESETS,
+    DEFAULT_LQR_INTEGRAL_WEIGHT, DEFAULT_V_MAX, PAPER_AV, PRESETS,
 };
 pub(crate) use validate::finite_in;
 

@@ -9,10 +9,13 @@ use super::{
 /// The names of the embedded presets.
 pub const PRESETS: &[&str] = &["resonance", "tr06", "biggs"];
 
+/// Av of Eq. 26 as the paper prints it (m rad): the presets' roughness coefficient.
+pub const PAPER_AV: f64 = 1.5e-7;
+
 fn default_irregularity() -> IrregularityParams {
     IrregularityParams {
         kind: IrregularityKind::None,
-        av: 1.5e-7,
+        av: PAPER_AV,
         omega_r: 2.06e-6,
         omega_c: 0.825,
         omega_min: 2.0 * std::f64::consts::PI / 100.0,
