@@ -91,6 +91,13 @@ def differences(builds: Dict[str, Dict[Key, Set[str]]]) -> Dict[Key, Set[str]]:
         sets = [b[key] for b in builds.values() if key in b]
         if len(sets) > 1 and any(s != sets[0] for s in sets):
             union[key] = set().union(*sets)
+        # A crate one build compiles for the target and another only for build scripts and
+        # proc-macros (whose profile differs) is compiled again: make it a target crate of all.
+        name, version, kind = key
+        if kind == "target" and any(
+            key not in b and (name, version, "host") in b for b in builds.values()
+        ):
+            union[key] = set().union(*sets)
     return union
 
 
