@@ -34,7 +34,7 @@ fn fft_size(n: usize) -> usize {
 
 /// Eq. 26: one-sided PSD S(Omega) (m^2 per rad/m).
 pub fn psd(p: &IrregularityParams, omega: f64) -> f64 {
-    p.av * p.omega_c.powi(2)
+    p.effective_av() * p.omega_c.powi(2)
         / ((omega * omega + p.omega_r.powi(2)) * (omega * omega + p.omega_c.powi(2)))
 }
 
@@ -43,7 +43,7 @@ pub fn band_variance(p: &IrregularityParams, a: f64, b: f64) -> f64 {
     // Partial fractions: 1/((w^2+r^2)(w^2+c^2)) = (1/(c^2-r^2)) (1/(w^2+r^2) - 1/(w^2+c^2)).
     let (r, c) = (p.omega_r, p.omega_c);
     let f = |w: f64| ((w / r).atan() / r - (w / c).atan() / c) / (c * c - r * r);
-    p.av * c * c * (f(b) - f(a))
+    p.effective_av() * c * c * (f(b) - f(a))
 }
 
 /// A tabulated irregularity profile r(x), r'(x), r''(x) over [x0, x0 + n dx].
@@ -156,6 +156,40 @@ mod tests {
         p.kind = IrregularityKind::Psd;
         p.seed = seed;
         p
+    }
+
+    /// `av_scale` multiplies the PSD, so the same seed's profile scales by sqrt(av_scale)
+    /// (the phases do not depend on it; 1e-12 relative: the rounding of the square root), and
+    /// 0 gives an exactly flat rail.
+    #[test]
+    fn av_scale_scales_the_amplitudes_by_its_square_root() {
+        let full = params(5);
+        let mut graded = params(5);
+        graded.av_scale = 0.09;
+        let mut flat = params(5);
+        flat.av_scale = 0.0;
+        let (a, b, c) = (
+            Profile::generate(&full, -10.0, 100.0),
+            Profile::generate(&graded, -10.0, 100.0),
+            Profile::generate(&flat, -10.0, 100.0),
+        );
+        let peak = (0..1000)
+            .map(|i| a.at(0.1 * i as f64)[0].abs())
+            .fold(0.0, f64::max);
+        assert!(peak > 1e-4, "the full profile is rough: {peak}");
+        for i in 0..1000 {
+            let x = 0.1 * i as f64;
+            for j in 0..3 {
+                let (ra, rb) = (a.at(x)[j], b.at(x)[j]);
+                assert!((rb - 0.3 * ra).abs() <= 1e-12 * ra.abs().max(1e-300) + 1e-18);
+                assert_eq!(c.at(x)[j], 0.0);
+            }
+        }
+        let (vb, va) = (
+            band_variance(&graded, 0.1, 1.0),
+            band_variance(&full, 0.1, 1.0),
+        );
+        assert!((vb / va - 0.09).abs() < 1e-14);
     }
 
     /// Over one period 2 pi / dOmega the harmonics are orthogonal, so the sample variance of any

@@ -77,6 +77,11 @@ pub struct Summary {
     /// RMS over vehicles and committed states of the coil voltage's deviation V_k - R0 i0 from
     /// its static value (V); `None` without a coil.
     pub v_rms_dev: Option<f64>,
+    /// Roughness index (m/s^2): the RMS over vehicles and committed states of the second time
+    /// difference of the rail position the magnets sense, rho = y1 - (h - h0)
+    /// ([`crate::Maxima::roughness_index`], `docs/model.md` 5.10).
+    #[serde(default)]
+    pub roughness_index: f64,
     /// Ride comfort (Sperling Wz, ISO 2631-1 a_w), when the history was recorded.
     #[serde(flatten)]
     pub comfort: Option<Comfort>,
@@ -84,19 +89,23 @@ pub struct Summary {
     pub failure: Option<Failure>,
 }
 
-/// Time histories recorded each step: t, u_mid, a_mid, then per vehicle (gap, a_v, e).
+/// Time histories recorded each step: t, u_mid, a_mid, the running roughness index, then per
+/// vehicle (gap, a_v, e).
 #[derive(Debug, Clone, Default)]
 pub struct History {
     /// Number of vehicles.
     pub vehicles: usize,
-    /// Row-major values, `3 + 3 vehicles` per row.
+    /// Row-major values, `GLOBAL + 3 vehicles` per row.
     pub data: Vec<f64>,
 }
 
 impl History {
+    /// Values per row before the vehicles' (t, u_mid, a_mid, roughness_index).
+    pub const GLOBAL: usize = 4;
+
     /// Values per row.
     pub fn width(&self) -> usize {
-        3 + 3 * self.vehicles
+        Self::GLOBAL + 3 * self.vehicles
     }
 
     /// Number of rows recorded.
@@ -104,9 +113,12 @@ impl History {
         self.data.len() / self.width()
     }
 
-    /// Column names: `t, u_mid, a_mid, gap_1, a_v_1, flux_error_1, ...` (1-based vehicles).
+    /// Column names: `t, u_mid, a_mid, roughness_index, gap_1, a_v_1, flux_error_1, ...`
+    /// (1-based vehicles; the roughness index is the running value, m/s^2).
     pub fn header(&self) -> Vec<String> {
-        let mut h = vec!["t".to_string(), "u_mid".to_string(), "a_mid".to_string()];
+        let mut h: Vec<String> = ["t", "u_mid", "a_mid", "roughness_index"]
+            .map(String::from)
+            .to_vec();
         for k in 1..=self.vehicles {
             h.push(format!("gap_{k}"));
             h.push(format!("a_v_{k}"));
@@ -126,7 +138,12 @@ impl History {
     pub fn comfort(&self, dt: f64) -> Option<Comfort> {
         let width = self.width();
         let accelerations: Vec<Vec<f64>> = (0..self.vehicles)
-            .map(|k| self.data.chunks(width).map(|r| r[3 + 3 * k + 1]).collect())
+            .map(|k| {
+                self.data
+                    .chunks(width)
+                    .map(|r| r[Self::GLOBAL + 3 * k + 1])
+                    .collect()
+            })
             .collect();
         Comfort::of_records(&accelerations, dt)
     }

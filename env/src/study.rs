@@ -92,6 +92,10 @@ const COLUMNS: &[Column] = &[
     ("saturated_fraction", |r| {
         Cell::Number(r.summary.saturated_fraction)
     }),
+    // Roughness index: RMS sensed rail acceleration (m/s^2), `docs/model.md` 5.10.
+    ("roughness_index", |r| {
+        Cell::Number(r.summary.roughness_index)
+    }),
     // The failure, when the status is not `ok`: time (s), vehicle (0-based), what happened.
     ("failure_time", |r| {
         number(r.summary.failure.as_ref().map(|f| f.time))
@@ -195,7 +199,7 @@ mod tests {
         let text = toml_row(&row);
         assert!(text.contains("status = \"levitation_lost\"\n"), "{text}");
         assert!(text.contains("failure_time = ") && text.contains("failure_reason = "));
-        assert_eq!(columns().count(), 18);
+        assert_eq!(columns().count(), 19);
     }
 
     #[test]

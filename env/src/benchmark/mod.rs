@@ -43,6 +43,10 @@ pub const PSD_SEEDS: [u64; 2] = [1001, 1002];
 /// default `ems` law survives at every speed of the grid (docs/model.md 5.7).
 pub const PSD_AV: f64 = crate::params::PAPER_AV;
 
+/// The track-quality levels of the `graded` condition: factors on the paper's Av
+/// (`irregularity.av_scale`, Eq. 26), from the smooth rail (0) to the printed Av (1).
+pub const AV_SCALE_LEVELS: [f64; 6] = [0.0, 0.01, 0.03, 0.1, 0.3, 1.0];
+
 /// Irregularity seeds of a PSD database.
 pub const DATABASE_SEEDS: [u64; 1] = [1];
 

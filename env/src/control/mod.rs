@@ -28,6 +28,7 @@ use serde::Serialize;
 
 pub mod ems;
 pub mod equations;
+pub mod gains;
 pub mod gap_feedback;
 pub mod lqr;
 pub mod paper;

@@ -230,6 +230,12 @@ pub struct IrregularityParams {
     pub kind: IrregularityKind,
     /// Roughness coefficient Av (m rad), Eq. 26.
     pub av: f64,
+    /// Track-quality factor on Av (dimensionless, default 1): the generated PSD is
+    /// `av_scale * av` in Eq. 26, so the profile's amplitudes scale by sqrt(av_scale) and 0
+    /// gives a smooth rail. The benchmark's `graded` condition grades the track with the
+    /// levels [`crate::benchmark::AV_SCALE_LEVELS`] (`docs/model.md` 5.10).
+    #[serde(default = "one")]
+    pub av_scale: f64,
     /// Omega_r (rad/m), Eq. 26 (printed 2.06e-6; the German spectrum uses 0.0206).
     pub omega_r: f64,
     /// Omega_c (rad/m), Eq. 26.
@@ -242,6 +248,18 @@ pub struct IrregularityParams {
     pub components: usize,
     /// Seed of the ChaCha8 generator for the random phases.
     pub seed: u64,
+}
+
+/// 1, the serde default of a factor.
+fn one() -> f64 {
+    1.0
+}
+
+impl IrregularityParams {
+    /// The roughness coefficient in effect, `av_scale * av` (m rad), Eq. 26.
+    pub fn effective_av(&self) -> f64 {
+        self.av_scale * self.av
+    }
 }
 
 /// Newmark-beta integration with the incremental-iterative scheme (Eq. 16-22).

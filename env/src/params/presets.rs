@@ -16,6 +16,7 @@ fn default_irregularity() -> IrregularityParams {
     IrregularityParams {
         kind: IrregularityKind::None,
         av: PAPER_AV,
+        av_scale: 1.0,
         omega_r: 2.06e-6,
         omega_c: 0.825,
         omega_min: 2.0 * std::f64::consts::PI / 100.0,

@@ -52,6 +52,7 @@ impl Params {
         )?;
         let r = &self.irregularity;
         non_negative("irregularity.av", r.av)?;
+        range("irregularity.av_scale", r.av_scale, 0.0, 1e3)?;
         positive("irregularity.omega_r", r.omega_r)?;
         positive("irregularity.omega_c", r.omega_c)?;
         positive("irregularity.omega_min", r.omega_min)?;

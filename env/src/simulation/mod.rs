@@ -120,6 +120,7 @@ impl Simulation {
             self.state = State::new(modes, n);
             self.work = Workspace::new(modes, n);
             self.observer.a_v_max = vec![0.0; n];
+            self.observer.rail = vec![[0.0; 2]; n];
         }
         self.state.reset();
         self.observer.reset();
@@ -144,6 +145,7 @@ impl Simulation {
         self.update_contacts_committed();
         self.refresh_vehicle_accelerations();
         self.observe_gaps();
+        self.observe_rail();
         for k in 0..n {
             self.work.volts[k] = self.voltage(k);
         }
@@ -174,7 +176,9 @@ impl Simulation {
     pub fn record_history(&mut self) {
         self.observer.history = Some(History {
             vehicles: self.model.count,
-            data: Vec::with_capacity((self.model.steps + 1) * (3 + 3 * self.model.count)),
+            data: Vec::with_capacity(
+                (self.model.steps + 1) * (History::GLOBAL + 3 * self.model.count),
+            ),
         });
         self.record_row();
     }
@@ -418,6 +422,7 @@ impl Simulation {
             energy_j: has_gap.then_some(m.energy),
             v_rms_dev: (has_gap && m.voltage_samples > 0)
                 .then(|| (m.voltage_deviation_sq / m.voltage_samples as f64).sqrt()),
+            roughness_index: m.roughness_index(),
             comfort: self
                 .observer
                 .history

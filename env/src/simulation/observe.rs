@@ -32,6 +32,31 @@ pub struct Maxima {
     pub voltage_samples: usize,
     /// Iterations of the incremental-iterative scheme summed over the steps.
     pub iterations: usize,
+    /// Sum over vehicles and committed states (from the third on) of the squared sensed rail
+    /// acceleration (m^2/s^4), the second time difference of rho = y1 - (h - h0)
+    /// ([`Maxima::roughness_index`]).
+    pub rail_acceleration_sq: f64,
+    /// Number of (vehicle, state) terms in `rail_acceleration_sq`.
+    pub rail_acceleration_samples: usize,
+    /// Committed states whose sensed rail positions have been observed (t = 0 included).
+    pub rail_states: usize,
+}
+
+impl Maxima {
+    /// The roughness index (m/s^2): the RMS over the vehicles and the committed states so far
+    /// of the second time difference of the rail position every magnet senses,
+    /// rho_k = y1_k - (h_k - h0) (accelerometer-integrated magnet position less the measured
+    /// gap deviation: the rail surface u_d(x_k) - r(x_k) under the magnet, positive down),
+    /// (rho_k(t) - 2 rho_k(t - dt) + rho_k(t - 2 dt)) / dt^2. On a rigid rail it is v^2 r'' as
+    /// a sampled sensor sees it; the control law moves it only through the span's
+    /// deflection (`docs/model.md` 5.10). 0 before the third state.
+    pub fn roughness_index(&self) -> f64 {
+        if self.rail_acceleration_samples == 0 {
+            0.0
+        } else {
+            (self.rail_acceleration_sq / self.rail_acceleration_samples as f64).sqrt()
+        }
+    }
 }
 
 impl Default for Maxima {
@@ -49,6 +74,9 @@ impl Default for Maxima {
             voltage_deviation_sq: 0.0,
             voltage_samples: 0,
             iterations: 0,
+            rail_acceleration_sq: 0.0,
+            rail_acceleration_samples: 0,
+            rail_states: 0,
         }
     }
 }
@@ -59,6 +87,9 @@ pub(super) struct Observer {
     pub maxima: Maxima,
     /// Largest |y2''| of each vehicle (m/s^2).
     pub a_v_max: Vec<f64>,
+    /// The sensed rail position rho_k (m) of each vehicle at the last two committed states,
+    /// latest first (the roughness index's second difference).
+    pub rail: Vec<[f64; 2]>,
     pub history: Option<History>,
 }
 
@@ -67,6 +98,7 @@ impl Observer {
         Observer {
             maxima: Maxima::default(),
             a_v_max: vec![0.0; n],
+            rail: vec![[0.0; 2]; n],
             history: None,
         }
     }
@@ -111,6 +143,27 @@ impl Simulation {
         m.power = power;
     }
 
+    /// The sensed rail position rho_k = y1_k - (h_k - h0) of every vehicle at the committed
+    /// state, and its second time difference into the roughness index
+    /// ([`Maxima::roughness_index`]).
+    pub(super) fn observe_rail(&mut self) {
+        let h0 = self.model.vehicle.h0;
+        let inv_dt2 = 1.0 / (self.model.newmark.dt * self.model.newmark.dt);
+        let states = self.observer.maxima.rail_states;
+        for k in 0..self.model.count {
+            let rho = self.state.vehicles[k].u[0] - (self.gap(k) - h0);
+            let obs = &mut self.observer;
+            let [last, before] = obs.rail[k];
+            if states >= 2 {
+                let a = (rho - 2.0 * last + before) * inv_dt2;
+                obs.maxima.rail_acceleration_sq += a * a;
+                obs.maxima.rail_acceleration_samples += 1;
+            }
+            obs.rail[k] = [rho, last];
+        }
+        self.observer.maxima.rail_states += 1;
+    }
+
     pub(super) fn observe_gaps(&mut self) {
         if self.model.vehicle.model != VehicleModel::Maglev {
             return;
@@ -125,6 +178,7 @@ impl Simulation {
 
     /// Update the running maxima and check levitation.
     pub(super) fn observe(&mut self, model: &Model) {
+        self.observe_rail();
         let obs = &mut self.observer;
         for (peak, d) in obs.a_v_max.iter_mut().zip(&self.state.vehicles) {
             let a = d.udd[1].abs();
@@ -160,7 +214,8 @@ impl Simulation {
         }
     }
 
-    /// Append the current row (t, u_mid, a_mid, then gap, y2'', e per vehicle) to the history.
+    /// Append the current row (t, u_mid, a_mid, roughness index, then gap, y2'', e per
+    /// vehicle) to the history.
     pub(super) fn record_row(&mut self) {
         let Some(mut h) = self.observer.history.take() else {
             return;
@@ -168,6 +223,7 @@ impl Simulation {
         h.data.push(self.state.time);
         h.data.push(self.mid_span_deflection());
         h.data.push(self.mid_span_acceleration());
+        h.data.push(self.observer.maxima.roughness_index());
         for k in 0..self.model.count {
             h.data.push(self.gap(k));
             h.data.push(self.car_body_acceleration(k));

@@ -62,3 +62,76 @@ fn step_reports_its_outcome() {
     assert_eq!(sim.step(), Outcome::LevitationLost);
     assert_eq!(sim.time(), t);
 }
+
+/// The roughness index against the closed form. On a rail made rigid (EI x 1e6: the
+/// deflection's share falls by the same factor) the sensed rail is rho = -r(v t), a sum of
+/// harmonics a_j cos(Omega_j v t + theta_j) with a_j^2 = 2 S(Omega_j) dOmega (Eq. 26), so the
+/// mean square of its second time difference over one period 2 pi / dOmega of the track is
+/// sum_j a_j^2 / 2 (4 sin^2(Omega_j v dt / 2) / dt^2)^2 (the harmonics are orthogonal over
+/// the period; the sampled sum deviates by O(1 / samples)). One vehicle rides one period;
+/// tolerance 1 %.
+#[test]
+fn roughness_index_is_the_sampled_rail_acceleration_of_the_psd() {
+    let mut p = Params::resonance();
+    p.train.count = 1;
+    p.guideway.ei *= 1e6;
+    p.irregularity.kind = IrregularityKind::Psd;
+    p.irregularity.seed = 4;
+    let r = p.irregularity.clone();
+    let d_omega = (r.omega_max - r.omega_min) / r.components as f64;
+    let v = p.speed();
+    let dt = p.solver.dt;
+    p.solver.t_end = Some(2.0 * std::f64::consts::PI / d_omega / v);
+    let s = Simulation::from_params(&p).unwrap().run_to_end();
+    assert_eq!(s.status, Status::Ok);
+    let expected: f64 = (0..r.components)
+        .map(|j| {
+            let omega = r.omega_min + (j as f64 + 0.5) * d_omega;
+            let amp2 = 2.0 * crate::irregularity::psd(&r, omega) * d_omega;
+            let h = 4.0 * (0.5 * omega * v * dt).sin().powi(2) / (dt * dt);
+            0.5 * amp2 * h * h
+        })
+        .sum::<f64>()
+        .sqrt();
+    let rel = s.roughness_index / expected - 1.0;
+    assert!(
+        rel.abs() < 0.01,
+        "{} vs {expected}: {rel:+.4}",
+        s.roughness_index
+    );
+}
+
+/// The roughness index grades the track and hardly sees the law: its square is the smooth
+/// span's (the deflection under the magnets) plus av_scale times the rough part's (the two
+/// are uncorrelated: within 3 % for av_scale 0.09), two laws (`ems`, `lqr`) sense the same rail within 1 %, the smooth span gives a
+/// small positive value, and the history keeps the running value (its last row is the
+/// summary's).
+#[test]
+fn roughness_index_grades_the_track_not_the_law() {
+    let run = |av_scale: f64, law: ControlLaw| {
+        let mut p = Params::resonance();
+        p.irregularity.kind = IrregularityKind::Psd;
+        p.irregularity.seed = 2;
+        p.irregularity.av_scale = av_scale;
+        p.control.law = law;
+        let mut sim = Simulation::from_params(&p).unwrap();
+        sim.record_history();
+        let s = sim.run_to_end();
+        assert_eq!(s.status, Status::Ok, "{av_scale} {law:?}");
+        let h = sim.history().unwrap();
+        let running = h.column("roughness_index").unwrap();
+        assert_eq!(running.last().copied(), Some(s.roughness_index));
+        s.roughness_index
+    };
+    let full = run(1.0, ControlLaw::Ems);
+    let graded = run(0.09, ControlLaw::Ems);
+    let smooth = run(0.0, ControlLaw::Ems);
+    let lqr = run(1.0, ControlLaw::Lqr);
+    assert!(smooth > 0.0 && smooth < 0.1 * full, "{smooth} vs {full}");
+    let share = (graded.powi(2) - smooth.powi(2)) / (full.powi(2) - smooth.powi(2));
+    assert!(
+        (share / 0.09 - 1.0).abs() < 0.03,
+        "{graded} {full} {smooth}: {share}"
+    );
+    assert!((lqr / full - 1.0).abs() < 0.01, "{lqr} vs {full}");
+}
