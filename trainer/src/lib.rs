@@ -13,6 +13,7 @@ pub mod cli;
 pub mod database;
 pub mod defaults;
 pub mod evaluation;
+pub mod graded;
 pub mod io;
 pub mod nn;
 pub mod plots;

@@ -483,6 +483,9 @@ mod tests {
             gap_min_ratio: Some(0.76),
             sperling_wz: None,
             iso2631_awk_rms: None,
+            av_scale: 1.0,
+            roughness_index: Some(2.5),
+            settings: "train.speed_kmh=355 control.ki=2.5".into(),
             train_seed: None,
         }];
         write_csv(&path, &rows).unwrap();

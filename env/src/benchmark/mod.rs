@@ -47,6 +47,14 @@ pub const PSD_AV: f64 = crate::params::PAPER_AV;
 /// (`irregularity.av_scale`, Eq. 26), from the smooth rail (0) to the printed Av (1).
 pub const AV_SCALE_LEVELS: [f64; 6] = [0.0, 0.01, 0.03, 0.1, 0.3, 1.0];
 
+/// Speeds of the `graded` condition (km/h): 100..600 step 50.
+pub const GRADED_SPEEDS: &str = PSD_SPEEDS;
+/// Irregularity seeds of the graded database (the models and the level schedule are chosen
+/// on these).
+pub const GRADED_DATABASE_SEEDS: [u64; 2] = [1, 2];
+/// Hold-out irregularity seeds of the `graded` condition (never used by any database).
+pub const GRADED_SEEDS: [u64; 2] = [1001, 1002];
+
 /// Irregularity seeds of a PSD database.
 pub const DATABASE_SEEDS: [u64; 1] = [1];
 

@@ -81,6 +81,19 @@ pub struct NeuroPiRow {
     /// ISO 2631-1 W_k-weighted RMS acceleration of the worst car body (m/s²).
     #[serde(default)]
     pub iso2631_awk_rms: Option<f64>,
+    /// Track quality of the case: the factor `irregularity.av_scale` on Av (Eq. 26), 0 for the
+    /// smooth guideway; NaN in older tables.
+    #[serde(default = "nan", deserialize_with = "lenient_f64")]
+    pub av_scale: f64,
+    /// Roughness index of the passage (m/s², [`crate::Summary::roughness_index`]); empty when
+    /// not measured.
+    #[serde(default)]
+    pub roughness_index: Option<f64>,
+    /// The `section.key=value` overrides, space-separated, that re-simulate this row from the
+    /// run's base configuration with `trainer simulate --set` (the resonance preset unless
+    /// `--preset`/`--config` say otherwise), bit for bit; empty where a policy is needed.
+    #[serde(default)]
+    pub settings: String,
     /// Training seed of a learned policy evaluated several times (RL tables named
     /// `<method>-seed<N>.csv`); empty for the methods with one instance.
     #[serde(default)]
@@ -178,6 +191,9 @@ impl NeuroPiRow {
             gap_min_ratio: None,
             sperling_wz: None,
             iso2631_awk_rms: None,
+            av_scale: 0.0,
+            roughness_index: None,
+            settings: String::new(),
             train_seed: None,
         }
     }
@@ -192,13 +208,14 @@ mod tests {
         assert_eq!(
             NeuroPiRow::columns().join(","),
             "method,condition,a_rst,speed_kmh,kp,ki,a_v_max,a_g_max,status,seed,energy_j,\
-             v_rms_dev,saturated_fraction,gap_min_ratio,sperling_wz,iso2631_awk_rms,train_seed"
+             v_rms_dev,saturated_fraction,gap_min_ratio,sperling_wz,iso2631_awk_rms,av_scale,\
+             roughness_index,settings,train_seed"
         );
         let effort = Effort::columns();
         assert_eq!(effort.len(), 6);
         let all = NeuroPiRow::columns();
         assert_eq!(&all[10..16], effort);
-        assert_eq!(NeuroPiRow::external_columns(), all[..16].to_vec());
+        assert_eq!(NeuroPiRow::external_columns(), all[..19].to_vec());
         assert!(field_names::<f64>().is_empty());
     }
 }

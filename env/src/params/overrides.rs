@@ -106,3 +106,80 @@ pub fn configure(preset: &str, config: Option<&Overrides>) -> Result<Params, Con
     };
     Params::preset(preset)?.with_values(&values)
 }
+
+impl Params {
+    /// The `section.key=value` overrides, space-separated, that turn `base` into this
+    /// configuration (`base.with_overrides` of them gives it back, bit for bit: floats are
+    /// written in Rust's shortest round-trip form, whole numbers below 1e15 without a
+    /// fraction, larger ones in exponent form). Sections and keys in file order; a key
+    /// that `base` sets and this one leaves derived (`control.kp` None) is written as the
+    /// value it derives to.
+    pub fn settings_from(&self, base: &Params) -> String {
+        let (Ok(toml::Value::Table(mine)), Ok(toml::Value::Table(theirs))) =
+            (toml::Value::try_from(self), toml::Value::try_from(base))
+        else {
+            return String::new();
+        };
+        let mut out: Vec<String> = Vec::new();
+        for (section, keys) in super::SECTION_KEYS.iter() {
+            let (Some(toml::Value::Table(a)), Some(toml::Value::Table(b))) =
+                (mine.get(*section), theirs.get(*section))
+            else {
+                continue;
+            };
+            for key in *keys {
+                let value = match (a.get(*key), b.get(*key)) {
+                    (Some(x), y) if Some(x) != y => x.clone(),
+                    (None, Some(_)) if *section == "control" && *key == "kp" => {
+                        toml::Value::Float(self.kp())
+                    }
+                    _ => continue,
+                };
+                out.push(format!("{section}.{key}={}", setting_text(&value)));
+            }
+        }
+        out.join(" ")
+    }
+}
+
+/// A value as `--set` text that parses back to the same value.
+fn setting_text(value: &toml::Value) -> String {
+    match value {
+        toml::Value::Float(x) if x.fract() == 0.0 && x.abs() < 1e15 => format!("{x}"),
+        toml::Value::Float(x) if x.is_finite() && x.abs() >= 1e15 => format!("{x:e}"),
+        toml::Value::Float(x) => format!("{x}"),
+        toml::Value::String(s) => s.clone(),
+        other => other.to_string(),
+    }
+}
+
+#[cfg(test)]
+mod settings_tests {
+    use super::*;
+
+    /// Every difference is written, and the text configures the same bits back: speeds,
+    /// seeds, strings, small and huge floats, a derived key made explicit.
+    #[test]
+    fn settings_re_create_the_configuration() {
+        let base = Params::resonance();
+        let mut p = base.clone();
+        p.train.speed_kmh = 255.0;
+        p.control.law = crate::ControlLaw::Lqr;
+        p.control.lqr_body_weight = 1e10 * 1.000_000_1;
+        p.control.kp = Some(0.1 + 0.2);
+        p.irregularity.kind = crate::IrregularityKind::Psd;
+        p.irregularity.seed = 1001;
+        p.irregularity.av_scale = 0.03;
+        p.irregularity.av = 1.5e-7 / 3.0;
+        p.vehicle.kv = 3e16;
+        let text = p.settings_from(&base);
+        assert!(text.starts_with("vehicle.kv=3e16 train.speed_kmh=255 control.law=lqr"), "{text}");
+        let back = base.with_overrides(&text.split(' ').map(String::from).collect::<Vec<_>>());
+        assert_eq!(back.unwrap(), p);
+        assert_eq!(base.settings_from(&base), "");
+        let mut q = base.clone();
+        q.control.kp = Some(0.5);
+        let text = base.settings_from(&q);
+        assert_eq!(text, format!("control.kp={}", base.kp()));
+    }
+}

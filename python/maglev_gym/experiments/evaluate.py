@@ -110,6 +110,11 @@ def _cells(method: str, r: Dict[str, Any]) -> Dict[str, str]:
         "seed": "" if r["seed"] is None else str(r["seed"]),
     }
     cells.update((c, _cell(r[c])) for c in EFFORT_COLUMNS)
+    # The track quality (0 smooth, else the factor on Av); the roughness index is the
+    # trainer's (a passage summary), and a policy's row needs the policy: no settings.
+    cells["av_scale"] = repr(float(r.get("av_scale", 0.0 if r["seed"] is None else 1.0)))
+    cells["roughness_index"] = _cell(r.get("roughness_index"))
+    cells["settings"] = ""
     return cells
 
 

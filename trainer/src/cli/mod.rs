@@ -1,6 +1,7 @@
 //! The `trainer` command line: one module per subcommand.
 
 pub mod database;
+pub mod graded;
 pub mod neuro_pi;
 pub mod report;
 pub mod reproduce;
@@ -120,6 +121,8 @@ pub enum Command {
     Report(report::ReportArgs),
     /// The main job: database, BPN, alternatives, neuro-PI, report.
     Reproduce(reproduce::ReproduceArgs),
+    /// Gains that adapt to the track: the graded database, models and benchmark.
+    Graded(graded::GradedArgs),
 }
 
 /// The results and models folders of the steps that read or write both.
@@ -176,5 +179,6 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::NeuroPi(args) => neuro_pi::run(&args),
         Command::Report(args) => report::run(&args),
         Command::Reproduce(args) => reproduce::run(&args),
+        Command::Graded(args) => graded::run(&args),
     }
 }

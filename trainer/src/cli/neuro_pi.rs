@@ -166,9 +166,9 @@ pub fn run(args: &NeuroPiArgs) -> Result<(), CliError> {
         psd_av: args.psd_av,
     }
     .cases(&base);
-    let mut table = evaluate(&cases, &methods, &args.a_rst)?;
+    let mut table = evaluate(&base, &cases, &methods, &args.a_rst)?;
     // The strongest simple baseline: the best pair of the action box per condition and a_rst.
-    let box_rows = best_constant::run_box(&cases, base.gamma0_inductance())?;
+    let box_rows = best_constant::run_box(&base, &cases)?;
     results::write_csv(&args.folders.results.join(CONSTANT_BOX_FILE), &box_rows)?;
     let best = best_constant::best_constant(&box_rows, &args.a_rst);
     let at = table

@@ -138,8 +138,12 @@ pub fn best_at_speed(
 }
 
 /// The cases' box rows: every box pair on every case (one passage each).
-pub fn run_box(cases: &[Case], gamma0: f64) -> Result<Vec<NeuroPiRow>, maglev_env::ConfigError> {
-    crate::evaluation::neuro_pi::evaluate(cases, &box_methods(gamma0), &[f64::NAN])
+pub fn run_box(
+    base: &maglev_env::Params,
+    cases: &[Case],
+) -> Result<Vec<NeuroPiRow>, maglev_env::ConfigError> {
+    let methods = box_methods(base.gamma0_inductance());
+    crate::evaluation::neuro_pi::evaluate(base, cases, &methods, &[f64::NAN])
 }
 
 #[cfg(test)]

@@ -58,11 +58,18 @@ fn clip_gains(kp: f64, ki: f64) -> (f64, f64) {
 }
 
 /// The row of one closed-loop passage of `case` under `params` (the case's, possibly changed)
-/// with the gains (kp, ki) that gave `s` (its history recorded for the ride-comfort columns);
-/// the row's `method` and `a_rst` are left for the caller.
-fn passage_row(case: &Case, params: &Params, kp: f64, ki: f64, s: &Summary) -> NeuroPiRow {
-    let seed =
-        (params.irregularity.kind == IrregularityKind::Psd).then_some(params.irregularity.seed);
+/// with the gains (kp, ki) that gave `s` (its history recorded for the ride-comfort columns),
+/// its `settings` the overrides of `params` on `base`; the row's `method` and `a_rst` are
+/// left for the caller.
+pub fn passage_row(
+    base: &Params,
+    case: &Case,
+    params: &Params,
+    (kp, ki): (f64, f64),
+    s: &Summary,
+) -> NeuroPiRow {
+    let psd = params.irregularity.kind == IrregularityKind::Psd;
+    let seed = psd.then_some(params.irregularity.seed);
     NeuroPiRow {
         method: String::new(),
         condition: case.condition,
@@ -80,6 +87,13 @@ fn passage_row(case: &Case, params: &Params, kp: f64, ki: f64, s: &Summary) -> N
         gap_min_ratio: None,
         sperling_wz: None,
         iso2631_awk_rms: None,
+        av_scale: if psd {
+            params.irregularity.av_scale
+        } else {
+            0.0
+        },
+        roughness_index: Some(s.roughness_index),
+        settings: params.settings_from(base),
         train_seed: None,
     }
     .with_effort(Effort::of(s, params.vehicle.h0))
@@ -117,6 +131,7 @@ struct Passage {
 /// Section 5.4. A method whose gains do not depend on `a_rst` runs one passage per case,
 /// reported under every `a_rst`.
 pub fn evaluate(
+    base: &Params,
     cases: &[Case],
     methods: &[(String, Method)],
     a_rst: &[f64],
@@ -177,7 +192,7 @@ pub fn evaluate(
     bar.finish_and_clear();
     let mut rows = Vec::new();
     for (p, s) in passages.iter().zip(&summaries) {
-        let mut row = passage_row(&cases[p.case], &p.params, p.kp, p.ki, s);
+        let mut row = passage_row(base, &cases[p.case], &p.params, (p.kp, p.ki), s);
         let name = &methods[p.method].0;
         if matches!(methods[p.method].1, Method::Configured(_))
             && p.params.control.law == ControlLaw::Lqr

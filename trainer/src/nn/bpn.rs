@@ -107,10 +107,17 @@ pub struct BpnNet {
 impl BpnNet {
     /// A network with Gaussian initial weights drawn from `seed`.
     pub fn init(config: &BpnConfig, device: &Device) -> Self {
+        Self::init_dims(config, 3, 2, device)
+    }
+
+    /// A `d_input:H:d_output` network with Gaussian initial weights drawn from `seed` (the
+    /// graded study's BPN maps 4 inputs to a 7-coordinate gain vector).
+    pub fn init_dims(config: &BpnConfig, d_input: usize, d_output: usize, device: &Device) -> Self {
         let mut rng = super::rng(config.seed);
+        let std = config.init_std;
         Self {
-            hidden: super::linear(3, config.hidden, config.init_std, true, &mut rng, device),
-            output: super::linear(config.hidden, 2, config.init_std, true, &mut rng, device),
+            hidden: super::linear(d_input, config.hidden, std, true, &mut rng, device),
+            output: super::linear(config.hidden, d_output, std, true, &mut rng, device),
         }
     }
 
@@ -232,41 +239,62 @@ fn sigmoid_f64(z: f64) -> f64 {
 /// [`BpnNet::init`]'s weights and returns them in a [`BpnNet`] on the inference device, with
 /// the initial loss and the loss (pattern-averaged half-sum) after each cycle.
 fn pattern_fit(config: &BpnConfig, x: &[f32], y: &[f32], n: usize) -> (BpnNet, f64, Vec<f64>) {
+    pattern_fit_dims(config, x, y, n, (3, 2))
+}
+
+/// [`pattern_fit`] for a `d_in:H:d_out` network on row-major buffers of `n` patterns (the same
+/// operations in the same order: the 3:H:2 case is bit for bit the paper's BPN).
+pub(crate) fn pattern_fit_dims(
+    config: &BpnConfig,
+    x: &[f32],
+    y: &[f32],
+    n: usize,
+    (d_in, d_out): (usize, usize),
+) -> (BpnNet, f64, Vec<f64>) {
     use rand::seq::SliceRandom;
     let device = super::device();
-    let init = BpnNet::init(config, &device);
+    let init = BpnNet::init_dims(config, d_in, d_out, &device);
     let h = config.hidden;
-    let (mut w1, mut b1) = super::linear_parts(&init.hidden); // [3, h], [h]
-    let (mut w2, mut b2) = super::linear_parts(&init.output); // [h, 2], [2]
-    let (mut vw1, mut vb1, mut vw2, mut vb2) =
-        (vec![0.0; 3 * h], vec![0.0; h], vec![0.0; 2 * h], [0.0; 2]);
+    let (mut w1, mut b1) = super::linear_parts(&init.hidden); // [d_in, h], [h]
+    let (mut w2, mut b2) = super::linear_parts(&init.output); // [h, d_out], [d_out]
+    let (mut vw1, mut vb1, mut vw2, mut vb2) = (
+        vec![0.0; d_in * h],
+        vec![0.0; h],
+        vec![0.0; d_out * h],
+        vec![0.0; d_out],
+    );
     let (eta, alpha, noise) = (config.learning_rate, config.momentum, config.noise);
     let mut rng = super::rng(config.seed.wrapping_add(1));
     let mut order: Vec<usize> = (0..n).collect();
     let mut hid = vec![0.0; h];
     let mut dh = vec![0.0; h];
-    let forward =
-        |w1: &[f64], b1: &[f64], w2: &[f64], b2: &[f64], p: usize, hid: &mut [f64]| -> [f64; 2] {
-            let xp = &x[3 * p..3 * p + 3];
-            for j in 0..h {
-                let z = b1[j]
-                    + (0..3)
-                        .map(|i| f64::from(xp[i]) * w1[i * h + j])
-                        .sum::<f64>();
-                hid[j] = sigmoid_f64(z);
-            }
-            let mut out = [0.0; 2];
-            for (o, v) in out.iter_mut().enumerate() {
-                *v = sigmoid_f64(b2[o] + (0..h).map(|j| hid[j] * w2[j * 2 + o]).sum::<f64>());
-            }
-            out
-        };
-    let loss = |w1: &[f64], b1: &[f64], w2: &[f64], b2: &[f64], hid: &mut [f64]| -> f64 {
+    let mut out = vec![0.0; d_out];
+    let mut dy = vec![0.0; d_out];
+    let forward = |w1: &[f64],
+                   b1: &[f64],
+                   w2: &[f64],
+                   b2: &[f64],
+                   p: usize,
+                   hid: &mut [f64],
+                   out: &mut [f64]| {
+        let xp = &x[d_in * p..d_in * (p + 1)];
+        for j in 0..h {
+            let z = b1[j]
+                + (0..d_in)
+                    .map(|i| f64::from(xp[i]) * w1[i * h + j])
+                    .sum::<f64>();
+            hid[j] = sigmoid_f64(z);
+        }
+        for (o, v) in out.iter_mut().enumerate() {
+            *v = sigmoid_f64(b2[o] + (0..h).map(|j| hid[j] * w2[j * d_out + o]).sum::<f64>());
+        }
+    };
+    let loss = |w1: &[f64], b1: &[f64], w2: &[f64], b2: &[f64], hid: &mut [f64], out: &mut [f64]| {
         (0..n)
             .map(|p| {
-                let out = forward(w1, b1, w2, b2, p, hid);
-                (0..2)
-                    .map(|o| 0.5 * (out[o] - f64::from(y[2 * p + o])).powi(2))
+                forward(w1, b1, w2, b2, p, hid, out);
+                (0..d_out)
+                    .map(|o| 0.5 * (out[o] - f64::from(y[d_out * p + o])).powi(2))
                     .sum::<f64>()
             })
             .sum::<f64>()
@@ -277,31 +305,34 @@ fn pattern_fit(config: &BpnConfig, x: &[f32], y: &[f32], n: usize) -> (BpnNet, f
         *v = (-eta * g + alpha * *v) * (1.0 + noise * super::gaussian(rng));
         *w += *v;
     };
-    let initial_loss = loss(&w1, &b1, &w2, &b2, &mut hid);
+    let initial_loss = loss(&w1, &b1, &w2, &b2, &mut hid, &mut out);
     let mut history = Vec::with_capacity(config.epochs);
     for _ in 0..config.epochs {
         order.shuffle(&mut rng);
         for &p in &order {
-            let out = forward(&w1, &b1, &w2, &b2, p, &mut hid);
-            let dy = [0, 1].map(|o| (out[o] - f64::from(y[2 * p + o])) * out[o] * (1.0 - out[o]));
-            for j in 0..h {
-                dh[j] = (w2[j * 2] * dy[0] + w2[j * 2 + 1] * dy[1]) * hid[j] * (1.0 - hid[j]);
+            forward(&w1, &b1, &w2, &b2, p, &mut hid, &mut out);
+            for o in 0..d_out {
+                dy[o] = (out[o] - f64::from(y[d_out * p + o])) * out[o] * (1.0 - out[o]);
             }
             for j in 0..h {
-                for o in 0..2 {
+                let back: f64 = (0..d_out).map(|o| w2[j * d_out + o] * dy[o]).sum();
+                dh[j] = back * hid[j] * (1.0 - hid[j]);
+            }
+            for j in 0..h {
+                for o in 0..d_out {
                     update(
-                        &mut w2[j * 2 + o],
-                        &mut vw2[j * 2 + o],
+                        &mut w2[j * d_out + o],
+                        &mut vw2[j * d_out + o],
                         hid[j] * dy[o],
                         &mut rng,
                     );
                 }
             }
-            for o in 0..2 {
+            for o in 0..d_out {
                 update(&mut b2[o], &mut vb2[o], dy[o], &mut rng);
             }
-            let xp = &x[3 * p..3 * p + 3];
-            for i in 0..3 {
+            let xp = &x[d_in * p..d_in * (p + 1)];
+            for i in 0..d_in {
                 for j in 0..h {
                     update(
                         &mut w1[i * h + j],
@@ -315,11 +346,11 @@ fn pattern_fit(config: &BpnConfig, x: &[f32], y: &[f32], n: usize) -> (BpnNet, f
                 update(&mut b1[j], &mut vb1[j], dh[j], &mut rng);
             }
         }
-        history.push(loss(&w1, &b1, &w2, &b2, &mut hid));
+        history.push(loss(&w1, &b1, &w2, &b2, &mut hid, &mut out));
     }
     let net = BpnNet {
-        hidden: super::linear_from(&w1, &b1, 3, h, &device),
-        output: super::linear_from(&w2, &b2, h, 2, &device),
+        hidden: super::linear_from(&w1, &b1, d_in, h, &device),
+        output: super::linear_from(&w2, &b2, h, d_out, &device),
     };
     (net, initial_loss, history)
 }

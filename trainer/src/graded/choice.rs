@@ -1,0 +1,294 @@
+//! Choosing settings of the gain box from passages: the table of outcomes per (case,
+//! setting), the database's target per case and a_rst, and the schedules a method is compared
+//! with (`docs/model.md` 5.10).
+//!
+//! - **feasible**: status ok and every gap in (0.3, 1.7) h0 ([`super::database::GAP_BAND`]);
+//! - **robust** on a set of passages: feasible on every one with the gap excursion
+//!   |h / h0 - 1| at most [`ROBUST_EXCURSION`] (0.1 h0 of margin to the band, for the seeds
+//!   and speeds a choice has not seen);
+//! - **target** ([`target`]): among the settings robust on every seed of a (speed, level), those
+//!   that meet a_rst on every seed with the least control (mean RMS voltage deviation), else
+//!   the lowest mean a_v,max; with no robust setting, the smallest worst excursion;
+//! - **best constant** ([`best_constant`]): the one setting feasible on every case, then
+//!   meeting a_rst on the most, then the lowest mean a_v,max;
+//! - **level schedule** ([`level_schedule`]): per level, the best constant of that level's
+//!   cases (robust instead of feasible);
+//! - **oracle schedule** ([`oracle_schedule`]): per (speed, level), the setting feasible on
+//!   every seed with the lowest mean a_v,max.
+
+use std::collections::BTreeMap;
+
+use super::database::{Features, GradedCase, GradedRow, Outcome};
+
+/// The largest gap excursion |h / h0 - 1| of a robust choice: 0.6, a margin of 0.1 h0 to the
+/// band (0.3, 1.7) h0.
+pub const ROBUST_EXCURSION: f64 = 0.6;
+
+/// The outcomes of every setting on every case, case-major.
+#[derive(Debug, Clone)]
+pub struct Table {
+    /// The cases, in row order.
+    pub cases: Vec<GradedCase>,
+    /// Each case's features (the reference run's).
+    pub features: Vec<Features>,
+    /// Number of settings per case.
+    pub settings: usize,
+    /// `outcomes[case * settings + setting]`.
+    pub outcomes: Vec<Outcome>,
+    /// The `settings` text of each outcome, same order.
+    pub texts: Vec<String>,
+}
+
+/// A (speed, level) group key: the bits of both.
+pub type GroupKey = (u64, u64);
+
+/// The key of a case's (speed, level) group.
+pub fn group_key(c: &GradedCase) -> GroupKey {
+    (c.av_scale.to_bits(), c.speed_kmh.to_bits())
+}
+
+impl Table {
+    /// From the rows of [`super::database::run`] (every case with `settings` rows in order).
+    pub fn from_rows(rows: &[GradedRow], settings: usize) -> Table {
+        let mut t = Table {
+            cases: Vec::new(),
+            features: Vec::new(),
+            settings,
+            outcomes: Vec::with_capacity(rows.len()),
+            texts: Vec::with_capacity(rows.len()),
+        };
+        for chunk in rows.chunks(settings.max(1)) {
+            let r = &chunk[0];
+            t.cases.push(GradedCase {
+                speed_kmh: r.speed_kmh,
+                av_scale: r.av_scale,
+                seed: r.seed,
+            });
+            t.features.push(Features {
+                a_g_max: r.ref_a_g_max,
+                roughness_index: r.ref_roughness_index,
+            });
+            t.outcomes.extend(chunk.iter().map(GradedRow::outcome));
+            t.texts.extend(chunk.iter().map(|r| r.settings.clone()));
+        }
+        t
+    }
+
+    /// The outcome of `setting` on case `case`.
+    pub fn at(&self, case: usize, setting: usize) -> &Outcome {
+        &self.outcomes[case * self.settings + setting]
+    }
+
+    /// The case indices of each (speed, level) group, in key order.
+    pub fn groups(&self) -> BTreeMap<GroupKey, Vec<usize>> {
+        let mut out: BTreeMap<GroupKey, Vec<usize>> = BTreeMap::new();
+        for (i, c) in self.cases.iter().enumerate() {
+            out.entry(group_key(c)).or_default().push(i);
+        }
+        out
+    }
+
+    /// The case indices of each level, in level order.
+    pub fn levels(&self) -> BTreeMap<u64, Vec<usize>> {
+        let mut out: BTreeMap<u64, Vec<usize>> = BTreeMap::new();
+        for (i, c) in self.cases.iter().enumerate() {
+            out.entry(c.av_scale.to_bits()).or_default().push(i);
+        }
+        out
+    }
+
+    fn mean(&self, cases: &[usize], s: usize, f: impl Fn(&Outcome) -> f64) -> f64 {
+        cases.iter().map(|&c| f(self.at(c, s))).sum::<f64>() / cases.len().max(1) as f64
+    }
+
+    fn worst_excursion(&self, cases: &[usize], s: usize) -> f64 {
+        cases
+            .iter()
+            .map(|&c| self.at(c, s).excursion())
+            .fold(0.0, f64::max)
+    }
+
+    fn robust(&self, cases: &[usize], s: usize) -> bool {
+        cases.iter().all(|&c| {
+            let o = self.at(c, s);
+            o.is_feasible() && o.excursion() <= ROBUST_EXCURSION
+        })
+    }
+
+    fn feasible(&self, cases: &[usize], s: usize) -> bool {
+        cases.iter().all(|&c| self.at(c, s).is_feasible())
+    }
+
+    fn met(&self, cases: &[usize], s: usize, a_rst: f64) -> usize {
+        cases.iter().filter(|&&c| self.at(c, s).meets(a_rst)).count()
+    }
+}
+
+/// The lowest key first, ties to the earlier setting.
+fn argmin<K: PartialOrd>(settings: impl Iterator<Item = usize>, key: impl Fn(usize) -> K) -> Option<usize> {
+    let mut best: Option<(usize, K)> = None;
+    for s in settings {
+        let k = key(s);
+        if best.as_ref().is_none_or(|(_, b)| k < *b) {
+            best = Some((s, k));
+        }
+    }
+    best.map(|(s, _)| s)
+}
+
+/// The database's target for the cases `cases` (the seeds of one speed and level) at `a_rst`:
+/// see the module docs.
+pub fn target(table: &Table, cases: &[usize], a_rst: f64) -> usize {
+    let all = 0..table.settings;
+    let robust: Vec<usize> = all.clone().filter(|&s| table.robust(cases, s)).collect();
+    let meeting: Vec<usize> = robust
+        .iter()
+        .copied()
+        .filter(|&s| table.met(cases, s, a_rst) == cases.len())
+        .collect();
+    if let Some(s) = argmin(meeting.into_iter(), |s| table.mean(cases, s, |o| o.v_rms_dev)) {
+        return s;
+    }
+    if let Some(s) = argmin(robust.into_iter(), |s| table.mean(cases, s, |o| o.a_v_max)) {
+        return s;
+    }
+    argmin(all, |s| table.worst_excursion(cases, s)).unwrap_or(0)
+}
+
+/// The best constant over `cases` at `a_rst`: among the settings feasible (robust when
+/// `robust`) on every case, the most cases meeting a_rst, then the lowest mean a_v,max;
+/// `None` when no setting qualifies.
+pub fn best_over(table: &Table, cases: &[usize], a_rst: f64, robust: bool) -> Option<usize> {
+    let ok = |s: usize| {
+        if robust {
+            table.robust(cases, s)
+        } else {
+            table.feasible(cases, s)
+        }
+    };
+    argmin((0..table.settings).filter(|&s| ok(s)), |s| {
+        (
+            std::cmp::Reverse(table.met(cases, s, a_rst)),
+            OrderedMean(table.mean(cases, s, |o| o.a_v_max)),
+        )
+    })
+}
+
+/// The best constant of the whole table (hindsight on its cases: an oracle of one setting).
+pub fn best_constant(table: &Table, a_rst: f64) -> Option<usize> {
+    let all: Vec<usize> = (0..table.cases.len()).collect();
+    best_over(table, &all, a_rst, false)
+}
+
+/// Per level (its bits), the robust best constant of that level's cases, falling back to the
+/// feasible one, then to the smallest worst excursion.
+pub fn level_schedule(table: &Table, a_rst: f64) -> BTreeMap<u64, usize> {
+    table
+        .levels()
+        .into_iter()
+        .map(|(level, cases)| {
+            let s = best_over(table, &cases, a_rst, true)
+                .or_else(|| best_over(table, &cases, a_rst, false))
+                .or_else(|| argmin(0..table.settings, |s| table.worst_excursion(&cases, s)))
+                .unwrap_or(0);
+            (level, s)
+        })
+        .collect()
+}
+
+/// Per (speed, level), the setting feasible on every seed with the lowest mean a_v,max (else
+/// the fewest infeasible seeds, then the lowest mean a_v,max): the oracle schedule.
+pub fn oracle_schedule(table: &Table) -> BTreeMap<GroupKey, usize> {
+    table
+        .groups()
+        .into_iter()
+        .map(|(key, cases)| {
+            let s = argmin(0..table.settings, |s| {
+                let failed = cases.iter().filter(|&&c| !table.at(c, s).is_feasible()).count();
+                (failed, OrderedMean(table.mean(&cases, s, |o| o.a_v_max)))
+            })
+            .unwrap_or(0);
+            (key, s)
+        })
+        .collect()
+}
+
+/// A float compared with NaN last.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct OrderedMean(f64);
+
+impl PartialOrd for OrderedMean {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        let key = |x: f64| if x.is_nan() { f64::INFINITY } else { x };
+        key(self.0).partial_cmp(&key(other.0))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use maglev_env::Status;
+
+    fn outcome(a_v: f64, v_rms: f64, gap_min: f64) -> Outcome {
+        Outcome {
+            status: Status::Ok,
+            a_v_max: a_v,
+            a_g_max: 1.0,
+            gap_min_ratio: gap_min,
+            gap_max_ratio: 2.0 - gap_min,
+            v_rms_dev: v_rms,
+            roughness_index: 1.0,
+        }
+    }
+
+    /// Three settings on two seeds of one case: `a` robust, meets 0.1, much control; `b`
+    /// robust, meets, little control; `c` lowest a_v but one seed leaves the band.
+    fn table() -> Table {
+        let case = |seed| GradedCase {
+            speed_kmh: 300.0,
+            av_scale: 0.1,
+            seed,
+        };
+        Table {
+            cases: vec![case(1), case(2)],
+            features: vec![
+                Features {
+                    a_g_max: 1.0,
+                    roughness_index: 1.0
+                };
+                2
+            ],
+            settings: 3,
+            outcomes: vec![
+                outcome(0.05, 9.0, 0.8),
+                outcome(0.08, 2.0, 0.7),
+                outcome(0.01, 1.0, 0.5),
+                outcome(0.06, 9.0, 0.8),
+                outcome(0.09, 2.0, 0.7),
+                outcome(0.02, 1.0, 0.25),
+            ],
+            texts: vec![String::new(); 6],
+        }
+    }
+
+    #[test]
+    fn the_target_meets_with_least_control_among_robust_settings() {
+        let t = table();
+        assert_eq!(target(&t, &[0, 1], 0.1), 1, "b: meets with least control");
+        assert_eq!(target(&t, &[0, 1], 0.07), 0, "only a meets 0.07");
+        assert_eq!(target(&t, &[0, 1], 0.01), 0, "none meets: lowest a_v among robust");
+        // c is robust on seed 1 alone (excursion 0.5) and meets there with the least control.
+        assert_eq!(target(&t, &[0], 0.1), 2);
+    }
+
+    #[test]
+    fn schedules_never_choose_an_infeasible_setting_when_a_feasible_one_exists() {
+        let t = table();
+        assert_eq!(best_constant(&t, 0.07), Some(0));
+        assert_eq!(best_constant(&t, 0.1), Some(0), "a and b meet twice; a has lower a_v");
+        let oracle = oracle_schedule(&t);
+        assert_eq!(oracle.values().copied().collect::<Vec<_>>(), [0]);
+        assert_eq!(level_schedule(&t, 0.1).values().copied().collect::<Vec<_>>(), [0]);
+        assert!(!t.at(1, 2).is_feasible());
+    }
+}
