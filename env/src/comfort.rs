@@ -11,28 +11,128 @@
 //!   (f5 = 2.37 Hz, Q5 = 0.91, f6 = 3.35 Hz, Q6 = 0.91), applied to the DFT of the record; the
 //!   RMS follows by Parseval's theorem.
 //!
-//! Both are computed by [`sperling_wz`] and [`iso2631_awk_rms`] on plain slices;
-//! [`Comfort::of_records`] applies them to every vehicle of a train (a recorded run's
-//! [`crate::metrics::History::comfort`]). `docs/model.md` 10 gives the tests.
+//! Both come from the same amplitude spectrum of a record: [`Analyser`] computes it once per
+//! record, with one FFT plan per record length (kept by its planner) and reused buffers, and
+//! derives both indices from it; [`sperling_wz`] and [`iso2631_awk_rms`] are the same on one
+//! plain slice. [`Comfort::of_records`] applies one analyser to every vehicle of a train (a
+//! recorded run's [`crate::metrics::History::comfort`]). `docs/model.md` 10 gives the tests.
 
 use rustfft::num_complex::Complex;
 use rustfft::FftPlanner;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
-/// Amplitude spectrum helper: |X_i| of the DFT of `signal` (mean removed), bins 0..=N/2.
-fn spectrum(signal: &[f64]) -> Vec<f64> {
-    let n = signal.len();
-    if n < 2 {
-        return Vec::new();
+/// The spectra of acceleration records and the two comfort indices of each: an FFT planner
+/// (which builds one plan, twiddles included, per record length and hands it out again for the
+/// next record of that length), the transform's buffers, and |W_k| at the bins of the last
+/// record length and sampling step, all reused from record to record. Not shared between
+/// threads; each thread or caller keeps its own.
+pub struct Analyser {
+    planner: FftPlanner<f64>,
+    /// The record, mean removed, then its DFT (length N).
+    buf: Vec<Complex<f64>>,
+    /// The FFT's scratch space.
+    scratch: Vec<Complex<f64>>,
+    /// |X_i| of the last record, bins 0..=N/2.
+    amplitudes: Vec<f64>,
+    /// |W_k(i df)| at bins 0..=N/2 for `weights_for` = (N, dt in bits).
+    weights: Vec<f64>,
+    weights_for: Option<(usize, u64)>,
+}
+
+impl Default for Analyser {
+    fn default() -> Analyser {
+        Analyser::new()
     }
-    let mean = signal.iter().sum::<f64>() / n as f64;
-    let mut buf: Vec<Complex<f64>> = signal
-        .iter()
-        .map(|&x| Complex::new(x - mean, 0.0))
-        .collect();
-    FftPlanner::new().plan_fft_forward(n).process(&mut buf);
-    buf[..=n / 2].iter().map(|z| z.norm()).collect()
+}
+
+impl Analyser {
+    /// An analyser without plans yet (the first record of each length builds one).
+    pub fn new() -> Analyser {
+        Analyser {
+            planner: FftPlanner::new(),
+            buf: Vec::new(),
+            scratch: Vec::new(),
+            amplitudes: Vec::new(),
+            weights: Vec::new(),
+            weights_for: None,
+        }
+    }
+
+    /// Amplitude spectrum |X_i| of the DFT of `signal` (mean removed, at least 2 samples),
+    /// bins 0..=N/2, into `amplitudes`.
+    fn spectrum(&mut self, signal: &[f64]) {
+        let n = signal.len();
+        let mean = signal.iter().sum::<f64>() / n as f64;
+        self.buf.clear();
+        self.buf
+            .extend(signal.iter().map(|&x| Complex::new(x - mean, 0.0)));
+        let fft = self.planner.plan_fft_forward(n);
+        let zero = Complex::new(0.0, 0.0);
+        self.scratch.resize(fft.get_inplace_scratch_len(), zero);
+        fft.process_with_scratch(&mut self.buf, &mut self.scratch);
+        self.amplitudes.clear();
+        self.amplitudes
+            .extend(self.buf[..=n / 2].iter().map(|z| z.norm()));
+    }
+
+    /// |W_k| at the bins of a record of `n` samples taken every `dt` (s), computed once per
+    /// (n, dt), into `weights`.
+    fn weights(&mut self, n: usize, dt: f64) {
+        if self.weights_for != Some((n, dt.to_bits())) {
+            let df = 1.0 / (n as f64 * dt);
+            self.weights.clear();
+            self.weights
+                .extend((0..=n / 2).map(|i| iso2631_wk(i as f64 * df)));
+            self.weights_for = Some((n, dt.to_bits()));
+        }
+    }
+
+    /// Sperling Wz and ISO 2631-1 a_w (m/s^2) of the vertical acceleration record `acc`
+    /// (m/s^2) sampled every `dt` (s), from one spectrum.
+    pub fn indices(&mut self, acc: &[f64], dt: f64) -> (f64, f64) {
+        let n = acc.len();
+        if n < 2 {
+            // No bins: both sums are empty.
+            return (
+                sperling_of_spectrum(&[], n, dt),
+                awk_rms_of_spectrum(&[], &[], n),
+            );
+        }
+        self.weights(n, dt);
+        self.spectrum(acc);
+        let wz = sperling_of_spectrum(&self.amplitudes, n, dt);
+        let aw = awk_rms_of_spectrum(&self.amplitudes, &self.weights, n);
+        (wz, aw)
+    }
+}
+
+/// Sperling Wz from the amplitude spectrum `spec` (|X_i|, bins 0..=N/2) of a record of `n`
+/// samples taken every `dt` (s).
+fn sperling_of_spectrum(spec: &[f64], n: usize, dt: f64) -> f64 {
+    let df = 1.0 / (n as f64 * dt);
+    let mut sum = 0.0;
+    for (i, x) in spec.iter().enumerate().skip(1) {
+        let f = i as f64 * df;
+        if !(0.5..=30.0).contains(&f) {
+            continue;
+        }
+        let b_cm = 100.0 * 2.0 * x / n as f64;
+        sum += b_cm.powi(3) * sperling_weight(f) / f;
+    }
+    0.896 * sum.powf(0.1)
+}
+
+/// ISO 2631-1 a_w (m/s^2) from the amplitude spectrum `spec` (|X_i|, bins 0..=N/2) of a record
+/// of `n` samples and |W_k| at the same bins, `weights`.
+fn awk_rms_of_spectrum(spec: &[f64], weights: &[f64], n: usize) -> f64 {
+    let mut sum = 0.0;
+    for (i, (x, w)) in spec.iter().zip(weights).enumerate().skip(1) {
+        // One-sided: every bin but the Nyquist one (for even N) stands for two.
+        let two_sided = if 2 * i == n { 1.0 } else { 2.0 };
+        sum += two_sided * (w * x).powi(2);
+    }
+    (sum / (n as f64 * n as f64)).sqrt()
 }
 
 /// Sperling's vertical frequency weighting F(f) (dimensionless).
@@ -48,19 +148,7 @@ pub fn sperling_weight(f: f64) -> f64 {
 
 /// Sperling ride index Wz of a vertical acceleration record `acc` (m/s^2) sampled every `dt` (s).
 pub fn sperling_wz(acc: &[f64], dt: f64) -> f64 {
-    let n = acc.len();
-    let spec = spectrum(acc);
-    let df = 1.0 / (n as f64 * dt);
-    let mut sum = 0.0;
-    for (i, x) in spec.iter().enumerate().skip(1) {
-        let f = i as f64 * df;
-        if !(0.5..=30.0).contains(&f) {
-            continue;
-        }
-        let b_cm = 100.0 * 2.0 * x / n as f64;
-        sum += b_cm.powi(3) * sperling_weight(f) / f;
-    }
-    0.896 * sum.powf(0.1)
+    Analyser::new().indices(acc, dt).0
 }
 
 /// |W_k(f)|, the ISO 2631-1 vertical weighting (band limiting included), at f (Hz).
@@ -83,16 +171,7 @@ pub fn iso2631_wk(f: f64) -> f64 {
 /// ISO 2631-1 frequency-weighted RMS acceleration a_w (m/s^2, weighting W_k) of the record
 /// `acc` (m/s^2) sampled every `dt` (s).
 pub fn iso2631_awk_rms(acc: &[f64], dt: f64) -> f64 {
-    let n = acc.len();
-    let spec = spectrum(acc);
-    let df = 1.0 / (n as f64 * dt);
-    let mut sum = 0.0;
-    for (i, x) in spec.iter().enumerate().skip(1) {
-        // One-sided: every bin but the Nyquist one (for even N) stands for two.
-        let two_sided = if 2 * i == n { 1.0 } else { 2.0 };
-        sum += two_sided * (iso2631_wk(i as f64 * df) * x).powi(2);
-    }
-    (sum / (n as f64 * n as f64)).sqrt()
+    Analyser::new().indices(acc, dt).1
 }
 
 /// Ride comfort of a run: the worst vehicle, and the first and last vehicle.
@@ -121,11 +200,13 @@ impl Comfort {
         if n == 0 || accelerations[0].len() < 16 {
             return None;
         }
+        let mut analyser = Analyser::new();
         let mut wz = Vec::with_capacity(n);
         let mut aw = Vec::with_capacity(n);
         for acc in accelerations {
-            wz.push(sperling_wz(acc, dt));
-            aw.push(iso2631_awk_rms(acc, dt));
+            let (w, a) = analyser.indices(acc, dt);
+            wz.push(w);
+            aw.push(a);
         }
         let max = |v: &[f64]| v.iter().copied().fold(0.0, f64::max);
         Some(Comfort {
@@ -188,5 +269,23 @@ mod tests {
         let aw = iso2631_awk_rms(&acc, 1e-3);
         let expected = iso2631_wk(4.0) * 0.5 / 2f64.sqrt();
         assert!((aw / expected - 1.0).abs() < 1e-9, "{aw} vs {expected}");
+    }
+
+    /// One analyser reused across records of two lengths and two sampling steps gives, bit for
+    /// bit, what a fresh one gives each record (its plans and W_k table follow the record).
+    #[test]
+    fn a_reused_analyser_matches_fresh_ones() {
+        let a = sine(0.3, 3.0, 1e-3, 5_000);
+        let b: Vec<f64> = sine(0.2, 7.5, 1e-3, 4_097)
+            .iter()
+            .zip(sine(0.05, 21.0, 1e-3, 4_097))
+            .map(|(x, y)| x + y)
+            .collect();
+        let mut reused = Analyser::new();
+        for (acc, dt) in [(&a, 1e-3), (&b, 1e-3), (&a, 1e-3), (&b, 2e-3), (&a, 1e-3)] {
+            let (wz, aw) = reused.indices(acc, dt);
+            assert_eq!(wz.to_bits(), sperling_wz(acc, dt).to_bits());
+            assert_eq!(aw.to_bits(), iso2631_awk_rms(acc, dt).to_bits());
+        }
     }
 }

@@ -40,13 +40,15 @@ pub struct SimulateReport<'a> {
     pub ki: f64,
 }
 
-/// Run the passage of `params`, optionally recording histories.
+/// Run the passage of `params` to its end (or first failure), optionally recording histories;
+/// the summary is left to the caller ([`Simulation::summary`], which computes the ride comfort
+/// from the history, so it is taken once).
 pub fn run_passage(params: &Params, history: bool) -> Result<Simulation, CliError> {
     let mut sim = Simulation::from_params(params)?;
     if history {
         sim.record_history();
     }
-    sim.run_to_end();
+    sim.advance(usize::MAX);
     Ok(sim)
 }
 
