@@ -14,8 +14,8 @@
 //! Both come from the same amplitude spectrum of a record: [`Analyser`] computes it once per
 //! record, with one FFT plan per record length (kept by its planner) and reused buffers, and
 //! derives both indices from it; [`sperling_wz`] and [`iso2631_awk_rms`] are the same on one
-//! plain slice. [`Comfort::of_records`] applies one analyser to every vehicle of a train (a
-//! recorded run's [`crate::metrics::History::comfort`]). `docs/model.md` 10 gives the tests.
+//! plain slice. [`Comfort::of_records`] and [`Comfort::of_columns`] apply one analyser to every
+//! vehicle of a train (a recorded run's [`crate::metrics::History::comfort`]). `docs/model.md` 10 gives the tests.
 
 use rustfft::num_complex::Complex;
 use rustfft::FftPlanner;
@@ -59,14 +59,12 @@ impl Analyser {
         }
     }
 
-    /// Amplitude spectrum |X_i| of the DFT of `signal` (mean removed, at least 2 samples),
-    /// bins 0..=N/2, into `amplitudes`.
-    fn spectrum(&mut self, signal: &[f64]) {
-        let n = signal.len();
-        let mean = signal.iter().sum::<f64>() / n as f64;
-        self.buf.clear();
-        self.buf
-            .extend(signal.iter().map(|&x| Complex::new(x - mean, 0.0)));
+    /// Amplitude spectrum |X_i| of the DFT of the record in `buf` (mean removed here, at
+    /// least 2 samples), bins 0..=N/2, into `amplitudes`.
+    fn spectrum(&mut self) {
+        let n = self.buf.len();
+        let mean = self.buf.iter().map(|z| z.re).sum::<f64>() / n as f64;
+        self.buf.iter_mut().for_each(|z| z.re -= mean);
         let fft = self.planner.plan_fft_forward(n);
         let zero = Complex::new(0.0, 0.0);
         self.scratch.resize(fft.get_inplace_scratch_len(), zero);
@@ -91,7 +89,16 @@ impl Analyser {
     /// Sperling Wz and ISO 2631-1 a_w (m/s^2) of the vertical acceleration record `acc`
     /// (m/s^2) sampled every `dt` (s), from one spectrum.
     pub fn indices(&mut self, acc: &[f64], dt: f64) -> (f64, f64) {
-        let n = acc.len();
+        self.indices_of(acc.iter().copied(), dt)
+    }
+
+    /// [`Analyser::indices`] of a record given sample by sample (m/s^2, every `dt` s), such
+    /// as one column of a row-major history, read once.
+    pub fn indices_of(&mut self, acc: impl IntoIterator<Item = f64>, dt: f64) -> (f64, f64) {
+        self.buf.clear();
+        self.buf
+            .extend(acc.into_iter().map(|x| Complex::new(x, 0.0)));
+        let n = self.buf.len();
         if n < 2 {
             // No bins: both sums are empty.
             return (
@@ -100,7 +107,7 @@ impl Analyser {
             );
         }
         self.weights(n, dt);
-        self.spectrum(acc);
+        self.spectrum();
         let wz = sperling_of_spectrum(&self.amplitudes, n, dt);
         let aw = awk_rms_of_spectrum(&self.amplitudes, &self.weights, n);
         (wz, aw)
@@ -196,15 +203,30 @@ impl Comfort {
     /// record per vehicle, first vehicle first) sampled every `dt` (s); `None` without vehicles
     /// or with fewer than 16 samples.
     pub fn of_records(accelerations: &[Vec<f64>], dt: f64) -> Option<Comfort> {
-        let n = accelerations.len();
-        if n == 0 || accelerations[0].len() < 16 {
+        let len = accelerations.first().map_or(0, Vec::len);
+        Comfort::of_columns(accelerations.len(), len, dt, |k| {
+            accelerations[k].iter().copied()
+        })
+    }
+
+    /// [`Comfort::of_records`] of `vehicles` records of `len` samples each (m/s^2, every `dt`
+    /// s), record k (0 = first vehicle) given sample by sample by `record(k)`: the columns of a
+    /// history read in place. One [`Analyser`] serves every vehicle.
+    pub fn of_columns<I: IntoIterator<Item = f64>>(
+        vehicles: usize,
+        len: usize,
+        dt: f64,
+        mut record: impl FnMut(usize) -> I,
+    ) -> Option<Comfort> {
+        let n = vehicles;
+        if n == 0 || len < 16 {
             return None;
         }
         let mut analyser = Analyser::new();
         let mut wz = Vec::with_capacity(n);
         let mut aw = Vec::with_capacity(n);
-        for acc in accelerations {
-            let (w, a) = analyser.indices(acc, dt);
+        for k in 0..n {
+            let (w, a) = analyser.indices_of(record(k), dt);
             wz.push(w);
             aw.push(a);
         }

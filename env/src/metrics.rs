@@ -125,10 +125,9 @@ impl History {
     /// every `dt` (s); `None` without vehicles or with fewer than 16 rows.
     pub fn comfort(&self, dt: f64) -> Option<Comfort> {
         let width = self.width();
-        let accelerations: Vec<Vec<f64>> = (0..self.vehicles)
-            .map(|k| self.data.chunks(width).map(|r| r[3 + 3 * k + 1]).collect())
-            .collect();
-        Comfort::of_records(&accelerations, dt)
+        Comfort::of_columns(self.vehicles, self.rows(), dt, |k| {
+            self.data.chunks(width).map(move |r| r[3 + 3 * k + 1])
+        })
     }
 
     /// Write as CSV (header first).
