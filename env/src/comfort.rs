@@ -15,7 +15,8 @@
 //! record, with one FFT plan per record length (kept by its planner) and reused buffers, and
 //! derives both indices from it; [`sperling_wz`] and [`iso2631_awk_rms`] are the same on one
 //! plain slice. [`Comfort::of_records`] and [`Comfort::of_columns`] apply one analyser to every
-//! vehicle of a train (a recorded run's [`crate::metrics::History::comfort`]). `docs/model.md` 10 gives the tests.
+//! vehicle of a train (a recorded run's [`crate::metrics::History::comfort`]). `docs/model.md`
+//! 10 gives the tests.
 
 use rustfft::num_complex::Complex;
 use rustfft::FftPlanner;
