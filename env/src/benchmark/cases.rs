@@ -23,10 +23,14 @@ pub enum Condition {
     Unseen,
     /// The paper's irregular guideway (Eq. 26 as printed) with seeds the database never used.
     Irregular,
+    /// Track quality graded by `irregularity.av_scale` over [`super::AV_SCALE_LEVELS`], on
+    /// hold-out seeds (the graded study, `docs/model.md` 5.10; not one of [`Condition::ALL`],
+    /// the paper's conditions).
+    Graded,
 }
 
 impl Condition {
-    /// Every condition, in report order.
+    /// The paper's conditions, in report order.
     pub const ALL: [Condition; 3] = [Condition::Training, Condition::Unseen, Condition::Irregular];
 
     /// The word used in CSV and the report.
@@ -35,6 +39,7 @@ impl Condition {
             Condition::Training => "training",
             Condition::Unseen => "unseen",
             Condition::Irregular => "irregular",
+            Condition::Graded => "graded",
         }
     }
 }
@@ -92,7 +97,7 @@ impl Conditions {
         match condition {
             Condition::Training => &self.training_speeds,
             Condition::Unseen => &self.unseen_speeds,
-            Condition::Irregular => &self.psd_speeds,
+            Condition::Irregular | Condition::Graded => &self.psd_speeds,
         }
     }
 
@@ -101,6 +106,8 @@ impl Conditions {
         match condition {
             Condition::Training | Condition::Unseen => vec![None],
             Condition::Irregular => self.psd_seeds.iter().map(|&s| Some(s)).collect(),
+            // The graded study's hold-out seeds (its cases are `trainer graded`'s).
+            Condition::Graded => super::GRADED_SEEDS.iter().map(|&s| Some(s)).collect(),
         }
     }
 

@@ -74,6 +74,27 @@ impl Table {
         t
     }
 
+    /// The cases for which `keep` holds, with their outcomes.
+    pub fn subset(&self, keep: impl Fn(&GradedCase) -> bool) -> Table {
+        let mut t = Table {
+            cases: Vec::new(),
+            features: Vec::new(),
+            settings: self.settings,
+            outcomes: Vec::new(),
+            texts: Vec::new(),
+        };
+        for (i, c) in self.cases.iter().enumerate() {
+            if keep(c) {
+                t.cases.push(*c);
+                t.features.push(self.features[i]);
+                let range = i * self.settings..(i + 1) * self.settings;
+                t.outcomes.extend_from_slice(&self.outcomes[range.clone()]);
+                t.texts.extend_from_slice(&self.texts[range]);
+            }
+        }
+        t
+    }
+
     /// The outcome of `setting` on case `case`.
     pub fn at(&self, case: usize, setting: usize) -> &Outcome {
         &self.outcomes[case * self.settings + setting]

@@ -1,1 +1,355 @@
-//! placeholder
+//! The graded study's report: `results/graded.md` (included in `REPORT.md` by the report
+//! step) and its figures.
+
+use std::fmt::Write as _;
+
+use super::bench::{Goal, Kind, LevelRow};
+use super::choice::Table;
+use super::Setting;
+use crate::plots::{Figure, Panel, Series, SeriesKind};
+
+/// The file name of the graded section, beside `REPORT.md`.
+pub const GRADED_SECTION: &str = "graded.md";
+/// Figure: mean a_v,max per level and method.
+pub const LEVELS_FIGURE: &str = "fig20_graded_levels.png";
+/// Figure: a_v,max against the smallest gap margin, per level.
+pub const FRONTIER_FIGURE: &str = "fig21_graded_frontier.png";
+
+fn cell(x: f64, digits: usize) -> String {
+    if x.is_finite() {
+        format!("{x:.digits$}")
+    } else {
+        "–".to_string()
+    }
+}
+
+fn kind_word(k: Kind) -> &'static str {
+    match k {
+        Kind::Constant => "constant",
+        Kind::Hindsight => "tuned in hindsight",
+        Kind::Condition => "knows the level",
+        Kind::Oracle => "oracle",
+        Kind::Learned => "learned",
+    }
+}
+
+/// Everything the section reports.
+pub struct Section<'a> {
+    /// The per-level rows of the hold-out benchmark.
+    pub levels_rows: &'a [LevelRow],
+    /// The goals.
+    pub goals: &'a [Goal],
+    /// The levels.
+    pub levels: &'a [f64],
+    /// The prescribed accelerations.
+    pub a_rst: &'a [f64],
+    /// The gain box.
+    pub gain_box: &'a [Setting],
+    /// The chosen setting label of the best constant and the level schedule per a_rst.
+    pub constants: Vec<(String, f64, String)>,
+    /// Roughness index per level and speed on the hold-out seeds: (level, speed, min, max).
+    pub roughness: Vec<(f64, f64, f64, f64)>,
+    /// The honest protocol's rows (models trained without the held-out levels).
+    pub honest: &'a [LevelRow],
+    /// The held-out levels of the honest protocol.
+    pub held_out_levels: &'a [f64],
+    /// The paper's protocol: per learned method, the share of database (case, a_rst) whose
+    /// choice is the database's target, and its infeasible database cases.
+    pub paper: Vec<(String, f64, usize, usize)>,
+    /// Database and hold-out sizes and the seeds.
+    pub sizes: String,
+}
+
+/// The Markdown of the section.
+pub fn markdown(s: &Section) -> String {
+    let mut o = String::new();
+    let _ = writeln!(o, "## Gains that adapt to the track (graded condition)\n");
+    let _ = writeln!(
+        o,
+        "The gain box holds {} settings of the `ems` and `lqr` comfort gain vectors \
+         (`maglev_env::control::gains`); the track is graded by `irregularity.av_scale` over \
+         the levels {:?} (0: smooth, 1: Eq. 26 as printed). {} Every row of the table is a \
+         passage of its setting on a hold-out case: `results/graded.csv` (the `neuro_pi.csv` \
+         header, condition `graded`) has its `settings`, which `trainer simulate --set` \
+         re-simulates bit for bit. Feasible: status ok and every gap in (0.3, 1.7) h0; an \
+         infeasible case counts as failed and is never averaged (means are over feasible \
+         cases, the failures counted beside them).\n",
+        s.gain_box.len(),
+        s.levels,
+        s.sizes
+    );
+    let _ = writeln!(o, "### Goals (hold-out seeds)\n");
+    let _ = writeln!(o, "| goal | method | measured | value | mark | met |");
+    let _ = writeln!(o, "|---:|---|---|---:|---:|---|");
+    for g in s.goals {
+        let _ = writeln!(
+            o,
+            "| {} | {} | {} | {} | {} | {} |",
+            g.goal,
+            g.method,
+            g.what,
+            cell(g.value, 3),
+            g.mark,
+            if g.met { "**met**" } else { "not met" }
+        );
+    }
+    for &a in s.a_rst {
+        let _ = writeln!(
+            o,
+            "\n### a_rst = {a} m/s²: mean a_v,max (m/s²) per level, feasible cases; \
+             `k inf.` = infeasible cases, `met` = cases meeting a_rst\n"
+        );
+        let mut header = "| method | kind |".to_string();
+        let mut rule = "|---|---|".to_string();
+        for l in s.levels {
+            header.push_str(&format!(" x{l} |"));
+            rule.push_str("---:|");
+        }
+        header.push_str(" all: met / cases | ratio to oracle | v_rms_dev (V) | min gap / h0 |");
+        rule.push_str("---:|---:|---:|---:|");
+        let _ = writeln!(o, "{header}\n{rule}");
+        let mut methods: Vec<&str> = Vec::new();
+        for r in s.levels_rows.iter().filter(|r| r.a_rst == a) {
+            if !methods.contains(&r.method.as_str()) {
+                methods.push(&r.method);
+            }
+        }
+        for m in methods {
+            let mine: Vec<&LevelRow> = s
+                .levels_rows
+                .iter()
+                .filter(|r| r.a_rst == a && r.method == m)
+                .collect();
+            let Some(all) = mine.iter().find(|r| r.av_scale.is_nan()) else {
+                continue;
+            };
+            let mut line = format!("| {m} | {} |", kind_word(all.kind));
+            for &l in s.levels {
+                let r = mine.iter().find(|r| r.av_scale == l);
+                let text = r.map_or("–".to_string(), |r| {
+                    let inf = if r.infeasible > 0 {
+                        format!(" ({} inf.)", r.infeasible)
+                    } else {
+                        String::new()
+                    };
+                    format!("{}{inf}", cell(r.mean_a_v_max, 4))
+                });
+                line.push_str(&format!(" {text} |"));
+            }
+            let inf = if all.infeasible > 0 {
+                format!(", **{} inf.**", all.infeasible)
+            } else {
+                String::new()
+            };
+            line.push_str(&format!(
+                " {} / {}{inf} | {} | {} | {} |",
+                all.met,
+                all.cases,
+                cell(all.mean_ratio_to_oracle, 3),
+                cell(all.mean_v_rms_dev, 2),
+                cell(all.min_gap_ratio, 3)
+            ));
+            let _ = writeln!(o, "{line}");
+        }
+    }
+    let _ = writeln!(o, "\n### The constants and schedules chosen\n");
+    let _ = writeln!(o, "| method | a_rst | setting |");
+    let _ = writeln!(o, "|---|---:|---|");
+    for (m, a, label) in &s.constants {
+        let _ = writeln!(o, "| {m} | {a} | {label} |");
+    }
+    let _ = writeln!(
+        o,
+        "\n### The models on the paper's and the honest protocol\n\n\
+         Paper's protocol: in-sample on the database, the share of (case, a_rst) where the \
+         model picks the database's own target, and the database cases its choices leave \
+         infeasible. Honest protocol: the models retrained without the levels {:?}, scored on \
+         the hold-out seeds at those levels.\n",
+        s.held_out_levels
+    );
+    let _ = writeln!(o, "| model | paper: target picked | paper: infeasible / cases | honest a_rst | honest: met / cases | honest: infeasible | honest: ratio to oracle |");
+    let _ = writeln!(o, "|---|---:|---:|---:|---:|---:|---:|");
+    for (m, share, inf, n) in &s.paper {
+        for r in s
+            .honest
+            .iter()
+            .filter(|r| &r.method == m && r.av_scale.is_nan())
+        {
+            let _ = writeln!(
+                o,
+                "| {m} | {:.1} % | {inf} / {n} | {} | {} / {} | {} | {} |",
+                100.0 * share,
+                r.a_rst,
+                r.met,
+                r.cases,
+                r.infeasible,
+                cell(r.mean_ratio_to_oracle, 3)
+            );
+        }
+    }
+    let _ = writeln!(
+        o,
+        "\n### The roughness index on the hold-out seeds (m/s², reference run; min–max over \
+         the seeds)\n"
+    );
+    let mut speeds: Vec<f64> = s.roughness.iter().map(|r| r.1).collect();
+    speeds.sort_by(f64::total_cmp);
+    speeds.dedup();
+    let mut header = "| level |".to_string();
+    let mut rule = "|---:|".to_string();
+    for v in &speeds {
+        header.push_str(&format!(" {v} km/h |"));
+        rule.push_str("---:|");
+    }
+    let _ = writeln!(o, "{header}\n{rule}");
+    for &l in s.levels {
+        let mut line = format!("| x{l} |");
+        for &v in &speeds {
+            let r = s.roughness.iter().find(|r| r.0 == l && r.1 == v);
+            line.push_str(&match r {
+                Some(r) => format!(" {:.3}–{:.3} |", r.2, r.3),
+                None => " – |".to_string(),
+            });
+        }
+        let _ = writeln!(o, "{line}");
+    }
+    let _ = writeln!(
+        o,
+        "\n![graded levels]({LEVELS_FIGURE})\n\n![graded frontier]({FRONTIER_FIGURE})\n"
+    );
+    o
+}
+
+/// Mean a_v,max per level, one line per method (feasible cases; a level with an infeasible
+/// case is drawn as a cross at its feasible mean, in a series labelled FAILED), one panel per
+/// a_rst.
+pub fn levels_figure(rows: &[LevelRow], levels: &[f64], a_rst: &[f64]) -> Figure {
+    let x_of = |l: f64| {
+        levels
+            .iter()
+            .position(|&m| m == l)
+            .map_or(f64::NAN, |i| i as f64)
+    };
+    let mut panels = Vec::new();
+    for &a in a_rst {
+        let mut p = Panel::new(
+            format!("a_rst = {a} m/s² (x: level index of {levels:?})"),
+            "track level (index)",
+            "mean a_v,max over feasible cases (m/s²)",
+        );
+        p.log_y = true;
+        let mut methods: Vec<&str> = Vec::new();
+        for r in rows.iter().filter(|r| r.a_rst == a) {
+            if !methods.contains(&r.method.as_str()) {
+                methods.push(&r.method);
+            }
+        }
+        for (i, m) in methods.iter().enumerate() {
+            let mine: Vec<&LevelRow> = rows
+                .iter()
+                .filter(|r| r.a_rst == a && r.method == *m && !r.av_scale.is_nan())
+                .collect();
+            let ok: Vec<(f64, f64)> = mine
+                .iter()
+                .filter(|r| r.infeasible == 0)
+                .map(|r| (x_of(r.av_scale), r.mean_a_v_max))
+                .collect();
+            let failed: Vec<(f64, f64)> = mine
+                .iter()
+                .filter(|r| r.infeasible > 0)
+                .map(|r| (x_of(r.av_scale), r.mean_a_v_max))
+                .collect();
+            p.series
+                .push(Series::new(m.to_string(), ok, SeriesKind::LinePoints, i));
+            if !failed.is_empty() {
+                p.series.push(Series::new(
+                    format!("FAILED {m} (levels with infeasible cases)"),
+                    failed,
+                    SeriesKind::Points,
+                    i,
+                ));
+            }
+        }
+        p.series.push(Series::hline(
+            "a_rst",
+            a,
+            0.0,
+            (levels.len().max(2) - 1) as f64,
+        ));
+        panels.push(p);
+    }
+    Figure {
+        title: "Graded track, hold-out seeds: mean a_v,max per level and method".into(),
+        grid: (2, panels.len().div_ceil(2)),
+        panels,
+        size: (1400, 1100),
+    }
+}
+
+/// The frontier on rough track: for every setting of the box, its mean a_v,max against the
+/// smallest gap margin min(h/h0 - 0.3, 1.7 - h/h0) over the level's hold-out cases, one panel
+/// per level; a setting with an infeasible case has margin <= 0 and is drawn in the FAILED
+/// series.
+pub fn frontier_figure(holdout: &Table, gain_box: &[Setting], levels: &[f64]) -> Figure {
+    let mut panels = Vec::new();
+    let lv = holdout.levels();
+    for &l in levels {
+        let Some(cases) = lv.get(&l.to_bits()) else {
+            continue;
+        };
+        let mut p = Panel::new(
+            format!("level x{l}"),
+            "smallest gap margin to the band (0.3, 1.7) h0 (h0)",
+            "mean a_v,max (m/s²)",
+        );
+        p.log_y = true;
+        let mut by_law: [Vec<(f64, f64)>; 2] = [Vec::new(), Vec::new()];
+        let mut failed = Vec::new();
+        for (s, setting) in gain_box.iter().enumerate() {
+            let outcomes: Vec<_> = cases.iter().map(|&c| holdout.at(c, s)).collect();
+            let margin = outcomes
+                .iter()
+                .map(|o| {
+                    if o.status == maglev_env::Status::Ok {
+                        (o.gap_min_ratio - 0.3).min(1.7 - o.gap_max_ratio)
+                    } else {
+                        -0.3
+                    }
+                })
+                .fold(f64::INFINITY, f64::min);
+            let ok: Vec<f64> = outcomes
+                .iter()
+                .filter(|o| o.status == maglev_env::Status::Ok)
+                .map(|o| o.a_v_max)
+                .collect();
+            let mean = if ok.is_empty() {
+                f64::NAN
+            } else {
+                ok.iter().sum::<f64>() / ok.len() as f64
+            };
+            let point = (margin, mean);
+            if outcomes.iter().all(|o| o.is_feasible()) {
+                by_law[usize::from(setting.law == maglev_env::ControlLaw::Lqr)].push(point);
+            } else {
+                failed.push((margin.max(-0.05), mean));
+            }
+        }
+        p.series
+            .push(Series::new("ems settings", by_law[0].clone(), SeriesKind::Points, 0));
+        p.series
+            .push(Series::new("lqr settings", by_law[1].clone(), SeriesKind::Points, 1));
+        p.series.push(Series::new(
+            "FAILED: an infeasible case (margin <= 0; mean of its ok runs)",
+            failed,
+            SeriesKind::Points,
+            3,
+        ));
+        panels.push(p);
+    }
+    Figure {
+        title: "Graded track, hold-out seeds: a_v,max against the gap margin, every setting".into(),
+        grid: (3, panels.len().div_ceil(3)),
+        panels,
+        size: (1500, 1000),
+    }
+}

@@ -24,11 +24,12 @@ macro_rules! md {
 pub type Section = fn(&Inputs, &ReportSummary, &mut String);
 
 /// Every section, in report order.
-pub const SECTIONS: [Section; 9] = [
+pub const SECTIONS: [Section; 10] = [
     introduction,
     super::lever::section,
     figures,
     super::ranking::goals,
+    graded,
     super::ranking::benchmark,
     super::ranking::rl_training,
     infeasibility,
@@ -39,6 +40,16 @@ pub const SECTIONS: [Section; 9] = [
 /// The notes of the sections whose inputs are missing, for the list of skipped items.
 pub fn skip_notes(inputs: &Inputs) -> Vec<String> {
     let mut out: Vec<String> = super::lever::skip_note(inputs).into_iter().collect();
+    if !inputs
+        .results
+        .join(crate::graded::report::GRADED_SECTION)
+        .is_file()
+    {
+        out.push(format!(
+            "graded section: missing {} (run `trainer graded`)",
+            crate::graded::report::GRADED_SECTION
+        ));
+    }
     if inputs.database.is_none() {
         out.push(format!("infeasibility section: missing {DATABASE_FILE}"));
     }
@@ -101,6 +112,15 @@ fn a_rst_list() -> String {
         Some((last, [])) => last.clone(),
         Some((last, rest)) => format!("{} and {last}", rest.join(", ")),
         None => String::new(),
+    }
+}
+
+/// The graded study's section, written by `trainer graded` (`results/graded.md`), as it is.
+fn graded(inputs: &Inputs, _summary: &ReportSummary, s: &mut String) {
+    let path = inputs.results.join(crate::graded::report::GRADED_SECTION);
+    if let Ok(text) = std::fs::read_to_string(path) {
+        s.push_str(&text);
+        md!(s);
     }
 }
 

@@ -79,6 +79,7 @@ pub(super) fn pareto(inputs: &Inputs) -> Drawn {
             Condition::Training => "fig18_pareto_training.png",
             Condition::Unseen => "fig18_pareto_unseen.png",
             Condition::Irregular => "fig18_pareto_irregular.png",
+            Condition::Graded => "fig18_pareto_graded.png",
         };
         let mut panels = Vec::new();
         for &a_rst in &A_RST {
@@ -98,10 +99,18 @@ pub(super) fn pareto(inputs: &Inputs) -> Drawn {
                 "mean a_v,max / a_rst (ok runs)",
             );
             let mut sweep = Vec::new();
+            let mut failed = Vec::new();
             for (i, m) in names.iter().enumerate() {
-                let pts: Vec<(f64, f64)> =
-                    here.iter().filter(|r| &r.method == m).map(point).collect();
-                if role(m, cond) == Role::ModelBased {
+                let mine: Vec<&&BenchmarkRow> = here.iter().filter(|r| &r.method == m).collect();
+                let pts: Vec<(f64, f64)> = mine.iter().map(|r| point(r)).collect();
+                // Feasibility first: a method that lost runs here is drawn as failed (at
+                // the mean of its ok runs, labelled with the count), never as a point of the
+                // frontier.
+                let lost: usize = mine.iter().map(|r| r.non_ok).sum();
+                let runs: usize = mine.iter().map(|r| r.n_runs).sum();
+                if lost > 0 {
+                    failed.push((format!("FAILED {m}: {lost} of {runs} runs lost"), pts, i));
+                } else if role(m, cond) == Role::ModelBased {
                     sweep.extend(pts);
                 } else {
                     p.series
@@ -109,14 +118,17 @@ pub(super) fn pareto(inputs: &Inputs) -> Drawn {
                 }
             }
             if !sweep.is_empty() {
-                // In the order of the sweep (the weight grows along the line); its mean is over
-                // the ok runs, and on the irregular guideway the large weights lose most runs.
+                // In the order of the sweep (the weight grows along the line), the weights
+                // that kept every run.
                 p.series.push(Series::new(
-                    "LQR sweep, q_a ascending (model-based; mean over its ok runs)",
+                    "LQR sweep, q_a ascending (model-based; weights that kept every run)",
                     sweep,
                     SeriesKind::LinePoints,
                     names.len(),
                 ));
+            }
+            for (label, pts, i) in failed {
+                p.series.push(Series::new(label, pts, SeriesKind::Points, i));
             }
             if !p.has_data() {
                 continue;
