@@ -27,6 +27,7 @@ fn simulate_json_has_the_documented_fields() {
         "a_v_max",
         "a_g_max",
         "u_mid_max",
+        "roughness_index",
         "gap_min",
         "gap_max",
         "t_end",
@@ -311,26 +312,14 @@ fn benchmark_rows_re_simulate_with_trainer_simulate_and_the_printed_gains() {
         ("pair".to_string(), Method::Constant(0.2562, 10.0)),
         lqr_method(1e6),
     ];
-    let rows = evaluate(&cases, &methods, &[0.1]).unwrap();
+    let rows = evaluate(&base, &cases, &methods, &[0.1]).unwrap();
     assert_eq!(rows.len(), 4);
     for r in &rows {
-        let mut args = vec![
-            "simulate".to_string(),
-            "--json".into(),
-            "--set".into(),
-            format!("train.speed_kmh={}", r.speed_kmh),
-        ];
-        let mut set = |s: String| args.extend(["--set".to_string(), s]);
-        if r.method.starts_with("lqr") {
-            set("control.law=lqr".into());
-            set("control.lqr_body_weight=1e6".into());
-        } else {
-            set(format!("control.kp={}", r.kp));
-            set(format!("control.ki={}", r.ki));
-        }
-        if let Some(seed) = r.seed {
-            set("irregularity.kind=psd".into());
-            set(format!("irregularity.seed={seed}"));
+        // The row's own `settings` column re-simulates it.
+        assert!(r.settings.contains("train.speed_kmh="), "{}", r.settings);
+        let mut args = vec!["simulate".to_string(), "--json".into()];
+        for s in r.settings.split_whitespace() {
+            args.extend(["--set".to_string(), s.to_string()]);
         }
         let args: Vec<&str> = args.iter().map(String::as_str).collect();
         let v: serde_json::Value = serde_json::from_slice(&run_ok(&args).stdout).unwrap();
@@ -338,4 +327,86 @@ fn benchmark_rows_re_simulate_with_trainer_simulate_and_the_printed_gains() {
         assert_eq!(v["a_v_max"].as_f64(), Some(r.a_v_max), "{args:?}");
         assert_eq!(v["energy_j"].as_f64(), r.energy_j, "{args:?}");
     }
+}
+
+/// `trainer graded` end to end on a small grid (one speed, two levels, one database and one
+/// hold-out seed, few learning cycles): it writes the rows, the section and the figures, and
+/// every method's row re-simulates from its `settings` with `trainer simulate`, bit for bit.
+#[test]
+fn graded_rows_re_simulate_from_their_settings() {
+    let dir = tempfile::tempdir().unwrap();
+    let results = dir.path().join("results");
+    let artifacts = dir.path().join("artifacts");
+    let (r, a) = (results.to_str().unwrap(), artifacts.to_str().unwrap());
+    let common = [
+        "graded",
+        "--results",
+        r,
+        "--artifacts",
+        a,
+        "--speeds",
+        "500",
+        "--levels",
+        "0,0.1",
+        "--database-seeds",
+        "1",
+        "--seeds",
+        "1001",
+        "--epochs",
+        "3",
+        "--a-rst",
+        "0.05,0.2",
+    ];
+    run_ok(&common);
+    for f in [
+        "graded.csv",
+        "graded.md",
+        "graded_levels.csv",
+        "graded_goals.csv",
+        "fig20_graded_levels.png",
+        "fig21_graded_frontier.png",
+    ] {
+        assert!(results.join(f).is_file(), "{f}");
+    }
+    let text = std::fs::read_to_string(results.join("graded.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (method, settings, a_v, ri) = (
+        col("method"),
+        col("settings"),
+        col("a_v_max"),
+        col("roughness_index"),
+    );
+    let mut seen = std::collections::BTreeSet::new();
+    for line in lines {
+        let cells: Vec<&str> = line.split(',').collect();
+        if !seen.insert(cells[method].to_string()) {
+            continue;
+        }
+        let mut args = vec!["simulate".to_string(), "--json".into()];
+        for s in cells[settings].split_whitespace() {
+            args.extend(["--set".to_string(), s.to_string()]);
+        }
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let v: serde_json::Value = serde_json::from_slice(&run_ok(&args).stdout).unwrap();
+        let bits = |x: &str| x.parse::<f64>().unwrap().to_bits();
+        assert_eq!(
+            v["a_v_max"].as_f64().unwrap().to_bits(),
+            bits(cells[a_v]),
+            "{line}"
+        );
+        assert_eq!(
+            v["roughness_index"].as_f64().unwrap().to_bits(),
+            bits(cells[ri]),
+            "{line}"
+        );
+    }
+    assert!(
+        seen.contains("graded-bpn") && seen.contains("oracle-schedule"),
+        "{seen:?}"
+    );
+    // The tables are reused on a second run with the same configuration.
+    let again = run_ok(&common);
+    assert!(String::from_utf8_lossy(&again.stderr).contains("reusing"));
 }

@@ -173,7 +173,10 @@ mod settings_tests {
         p.irregularity.av = 1.5e-7 / 3.0;
         p.vehicle.kv = 3e16;
         let text = p.settings_from(&base);
-        assert!(text.starts_with("vehicle.kv=3e16 train.speed_kmh=255 control.law=lqr"), "{text}");
+        assert!(
+            text.starts_with("vehicle.kv=3e16 train.speed_kmh=255 control.law=lqr"),
+            "{text}"
+        );
         let back = base.with_overrides(&text.split(' ').map(String::from).collect::<Vec<_>>());
         assert_eq!(back.unwrap(), p);
         assert_eq!(base.settings_from(&base), "");

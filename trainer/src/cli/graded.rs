@@ -6,7 +6,7 @@
 use super::{CliError, ConfigArgs, Context, Folders};
 use crate::defaults::TRAIN_SEED;
 use crate::graded::bench::{self, BEST_CONSTANT, LEVEL_SCHEDULE};
-use crate::graded::choice::{best_constant, level_schedule, target, Table};
+use crate::graded::choice::{best_constant, excursion_limit, level_schedule, target, Table};
 use crate::graded::database::{self, GradedCase, GradedRow};
 use crate::graded::models::{Chooser, ChooserKind, Query};
 use crate::graded::report::{self, Section, FRONTIER_FIGURE, GRADED_SECTION, LEVELS_FIGURE};
@@ -15,7 +15,7 @@ use crate::plots;
 use crate::results::{self, meta_path};
 use clap::Args;
 use maglev_env::benchmark::{
-    parse_range, A_RST, AV_SCALE_LEVELS, GRADED_DATABASE_SEEDS, GRADED_SEEDS, GRADED_SPEEDS,
+    parse_range, AV_SCALE_LEVELS, A_RST, GRADED_DATABASE_SEEDS, GRADED_SEEDS, GRADED_SPEEDS,
 };
 use maglev_env::Params;
 use serde::{Deserialize, Serialize};
@@ -120,7 +120,11 @@ fn table(
             gain_box.len()
         )));
     }
-    Ok(Table::from_rows(&rows, gain_box.len()))
+    Ok(Table::from_rows(
+        &rows,
+        gain_box.len(),
+        base.nominal_voltage(),
+    ))
 }
 
 fn train_all(
@@ -209,7 +213,7 @@ pub fn run(args: &GradedArgs) -> Result<(), CliError> {
         hold_cases.len(),
         gain_box.len()
     );
-    let db = table(
+    let mut db = table(
         &results_dir.join(GRADED_DATABASE_FILE),
         &base,
         &db_cases,
@@ -217,7 +221,7 @@ pub fn run(args: &GradedArgs) -> Result<(), CliError> {
         args.force,
         "graded database",
     )?;
-    let holdout = table(
+    let mut holdout = table(
         &results_dir.join(GRADED_HOLDOUT_FILE),
         &base,
         &hold_cases,
@@ -225,11 +229,15 @@ pub fn run(args: &GradedArgs) -> Result<(), CliError> {
         args.force,
         "graded hold-out",
     )?;
+    let (limit, limit_check) = excursion_limit(&db, &args.a_rst);
+    (db.limit, holdout.limit) = (limit, limit);
+    eprintln!("graded: excursion limit {limit} h0 (leave-one-seed-out failures per limit: {limit_check:?})");
     eprintln!("[graded 2/4] training the choosers");
     let choosers = train_all(&db, &gain_box, &args.a_rst, args.epochs)?;
     for ch in &choosers {
         let dir = args.folders.artifacts.join("graded").join(ch.name());
-        ch.save(&dir).map_err(|e| CliError::Runtime(e.to_string()))?;
+        ch.save(&dir)
+            .map_err(|e| CliError::Runtime(e.to_string()))?;
     }
     eprintln!("[graded 3/4] benchmark and protocols");
     let choices = bench::choose(&holdout, &db, &gain_box, &choosers, &args.a_rst);
@@ -285,7 +293,12 @@ pub fn run(args: &GradedArgs) -> Result<(), CliError> {
                 r.2 = r.2.min(f.roughness_index);
                 r.3 = r.3.max(f.roughness_index);
             }
-            None => roughness.push((c.av_scale, c.speed_kmh, f.roughness_index, f.roughness_index)),
+            None => roughness.push((
+                c.av_scale,
+                c.speed_kmh,
+                f.roughness_index,
+                f.roughness_index,
+            )),
         }
     }
     let section = Section {
@@ -300,7 +313,10 @@ pub fn run(args: &GradedArgs) -> Result<(), CliError> {
         held_out_levels: &held,
         paper,
         sizes: format!(
-            "The database ran every setting on {} cases ({} speeds x {} levels x seeds {:?}); \
+            "A robust setting keeps every gap excursion |h/h0 - 1| within {limit} h0 on every \
+             seed, the loosest limit under which choosing on one database seed never left the \
+             band on the other (leave-one-seed-out failures per limit: {limit_check:?}). \
+             The database ran every setting on {} cases ({} speeds x {} levels x seeds {:?}); \
              the benchmark runs every setting on {} hold-out cases (seeds {:?}, never in the \
              database), so each method's row is the passage of the setting it chose.",
             db.cases.len(),

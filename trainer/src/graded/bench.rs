@@ -220,7 +220,10 @@ pub fn by_level(
                 let cases: Vec<usize> = (0..holdout.cases.len())
                     .filter(|&c| level.is_nan() || holdout.cases[c].av_scale == level)
                     .collect();
-                let outcomes: Vec<_> = cases.iter().map(|&c| (c, holdout.at(c, chosen[j][c]))).collect();
+                let outcomes: Vec<_> = cases
+                    .iter()
+                    .map(|&c| (c, holdout.at(c, chosen[j][c])))
+                    .collect();
                 let feasible: Vec<_> = outcomes.iter().filter(|(_, o)| o.is_feasible()).collect();
                 let mean = |f: &dyn Fn(usize, &super::database::Outcome) -> f64| {
                     if feasible.is_empty() {
@@ -295,8 +298,10 @@ pub fn goals(rows: &[LevelRow], levels: &[f64], tight: f64, loose: f64) -> Vec<G
     let mut out = Vec::new();
     let nan = f64::NAN;
     for m in learned {
-        let (Some(all), Some(best)) = (find(rows, &m, tight, nan), find(rows, BEST_CONSTANT, tight, nan))
-        else {
+        let (Some(all), Some(best)) = (
+            find(rows, &m, tight, nan),
+            find(rows, BEST_CONSTANT, tight, nan),
+        ) else {
             continue;
         };
         let ratio = all.met as f64 / (best.met as f64).max(1.0);
@@ -314,7 +319,10 @@ pub fn goals(rows: &[LevelRow], levels: &[f64], tight: f64, loose: f64) -> Vec<G
         let mut worst_good: f64 = 0.0;
         let mut worst_any: f64 = 0.0;
         for &l in levels {
-            let (Some(a), Some(b)) = (find(rows, &m, tight, l), find(rows, BEST_CONSTANT, tight, l)) else {
+            let (Some(a), Some(b)) = (
+                find(rows, &m, tight, l),
+                find(rows, BEST_CONSTANT, tight, l),
+            ) else {
                 continue;
             };
             let r = if a.infeasible > 0 {
@@ -346,7 +354,10 @@ pub fn goals(rows: &[LevelRow], levels: &[f64], tight: f64, loose: f64) -> Vec<G
             mark: 1.15,
             met: all.mean_ratio_to_oracle <= 1.15 && all.infeasible == 0,
         });
-        if let (Some(a), Some(b)) = (find(rows, &m, loose, nan), find(rows, BEST_CONSTANT, loose, nan)) {
+        if let (Some(a), Some(b)) = (
+            find(rows, &m, loose, nan),
+            find(rows, BEST_CONSTANT, loose, nan),
+        ) {
             let r = a.mean_v_rms_dev / b.mean_v_rms_dev;
             out.push(Goal {
                 goal: 4,

@@ -4,11 +4,14 @@
 //!
 //! - **feasible**: status ok and every gap in (0.3, 1.7) h0 ([`super::database::GAP_BAND`]);
 //! - **robust** on a set of passages: feasible on every one with the gap excursion
-//!   |h / h0 - 1| at most [`ROBUST_EXCURSION`] (0.1 h0 of margin to the band, for the seeds
-//!   and speeds a choice has not seen);
+//!   |h / h0 - 1| at most a limit below the band's 0.7, chosen on the database by
+//!   leave-one-seed-out ([`excursion_limit`]): the margin the seeds a choice has not seen need;
 //! - **target** ([`target`]): among the settings robust on every seed of a (speed, level), those
-//!   that meet a_rst on every seed with the least control (mean RMS voltage deviation), else
-//!   the lowest mean a_v,max; with no robust setting, the smallest worst excursion;
+//!   that meet a_rst on every seed, the one of least cost J = a_v,max / a_rst +
+//!   v_rms_dev / (R0 i0) (seed means: comfort measured against the requirement plus control
+//!   measured against the static voltage, so a tight a_rst buys comfort and a loose one saves
+//!   control); else the lowest mean a_v,max; with no robust setting, the smallest worst
+//!   excursion;
 //! - **best constant** ([`best_constant`]): the one setting feasible on every case, then
 //!   meeting a_rst on the most, then the lowest mean a_v,max;
 //! - **level schedule** ([`level_schedule`]): per level, the best constant of that level's
@@ -20,9 +23,10 @@ use std::collections::BTreeMap;
 
 use super::database::{Features, GradedCase, GradedRow, Outcome};
 
-/// The largest gap excursion |h / h0 - 1| of a robust choice: 0.6, a margin of 0.1 h0 to the
-/// band (0.3, 1.7) h0.
-pub const ROBUST_EXCURSION: f64 = 0.6;
+/// The candidate limits of the gap excursion |h / h0 - 1| of a robust choice, loosest first
+/// (the band is 0.7): [`excursion_limit`] takes the loosest that the leave-one-seed-out check
+/// passes.
+pub const EXCURSION_LIMITS: [f64; 6] = [0.6, 0.55, 0.5, 0.45, 0.4, 0.35];
 
 /// The outcomes of every setting on every case, case-major.
 #[derive(Debug, Clone)]
@@ -37,6 +41,10 @@ pub struct Table {
     pub outcomes: Vec<Outcome>,
     /// The `settings` text of each outcome, same order.
     pub texts: Vec<String>,
+    /// The static coil voltage R0 i0 (V), the scale of control in the target's cost.
+    pub v_nominal: f64,
+    /// The largest gap excursion of a robust setting ([`excursion_limit`]).
+    pub limit: f64,
 }
 
 /// A (speed, level) group key: the bits of both.
@@ -49,13 +57,15 @@ pub fn group_key(c: &GradedCase) -> GroupKey {
 
 impl Table {
     /// From the rows of [`super::database::run`] (every case with `settings` rows in order).
-    pub fn from_rows(rows: &[GradedRow], settings: usize) -> Table {
+    pub fn from_rows(rows: &[GradedRow], settings: usize, v_nominal: f64) -> Table {
         let mut t = Table {
             cases: Vec::new(),
             features: Vec::new(),
             settings,
             outcomes: Vec::with_capacity(rows.len()),
             texts: Vec::with_capacity(rows.len()),
+            v_nominal,
+            limit: EXCURSION_LIMITS[0],
         };
         for chunk in rows.chunks(settings.max(1)) {
             let r = &chunk[0];
@@ -82,6 +92,8 @@ impl Table {
             settings: self.settings,
             outcomes: Vec::new(),
             texts: Vec::new(),
+            v_nominal: self.v_nominal,
+            limit: self.limit,
         };
         for (i, c) in self.cases.iter().enumerate() {
             if keep(c) {
@@ -132,7 +144,7 @@ impl Table {
     fn robust(&self, cases: &[usize], s: usize) -> bool {
         cases.iter().all(|&c| {
             let o = self.at(c, s);
-            o.is_feasible() && o.excursion() <= ROBUST_EXCURSION
+            o.is_feasible() && o.excursion() <= self.limit
         })
     }
 
@@ -141,12 +153,18 @@ impl Table {
     }
 
     fn met(&self, cases: &[usize], s: usize, a_rst: f64) -> usize {
-        cases.iter().filter(|&&c| self.at(c, s).meets(a_rst)).count()
+        cases
+            .iter()
+            .filter(|&&c| self.at(c, s).meets(a_rst))
+            .count()
     }
 }
 
 /// The lowest key first, ties to the earlier setting.
-fn argmin<K: PartialOrd>(settings: impl Iterator<Item = usize>, key: impl Fn(usize) -> K) -> Option<usize> {
+fn argmin<K: PartialOrd>(
+    settings: impl Iterator<Item = usize>,
+    key: impl Fn(usize) -> K,
+) -> Option<usize> {
     let mut best: Option<(usize, K)> = None;
     for s in settings {
         let k = key(s);
@@ -167,13 +185,54 @@ pub fn target(table: &Table, cases: &[usize], a_rst: f64) -> usize {
         .copied()
         .filter(|&s| table.met(cases, s, a_rst) == cases.len())
         .collect();
-    if let Some(s) = argmin(meeting.into_iter(), |s| table.mean(cases, s, |o| o.v_rms_dev)) {
+    let cost = |o: &Outcome| o.a_v_max / a_rst + o.v_rms_dev / table.v_nominal;
+    if let Some(s) = argmin(meeting.into_iter(), |s| table.mean(cases, s, cost)) {
         return s;
     }
     if let Some(s) = argmin(robust.into_iter(), |s| table.mean(cases, s, |o| o.a_v_max)) {
         return s;
     }
     argmin(all, |s| table.worst_excursion(cases, s)).unwrap_or(0)
+}
+
+/// The loosest of [`EXCURSION_LIMITS`] under which choosing by [`target`] on all seeds but
+/// one never leaves the band on the seed left out (every (speed, level), every a_rst, every
+/// seed in turn): the margin that unseen seeds need, measured on the database alone. With one
+/// seed, or when no limit passes, the tightest.
+pub fn excursion_limit(table: &Table, a_rst: &[f64]) -> (f64, Vec<(f64, usize)>) {
+    let mut report = Vec::new();
+    let groups = table.groups();
+    for &limit in &EXCURSION_LIMITS {
+        let t = Table {
+            limit,
+            ..table.clone()
+        };
+        let mut failures = 0;
+        let mut checked = 0;
+        for cases in groups.values() {
+            if cases.len() < 2 {
+                continue;
+            }
+            for (i, &left_out) in cases.iter().enumerate() {
+                let rest: Vec<usize> = cases
+                    .iter()
+                    .enumerate()
+                    .filter(|&(j, _)| j != i)
+                    .map(|(_, &c)| c)
+                    .collect();
+                for &a in a_rst {
+                    checked += 1;
+                    let s = target(&t, &rest, a);
+                    failures += usize::from(!t.at(left_out, s).is_feasible());
+                }
+            }
+        }
+        report.push((limit, failures));
+        if checked > 0 && failures == 0 {
+            return (limit, report);
+        }
+    }
+    (EXCURSION_LIMITS[EXCURSION_LIMITS.len() - 1], report)
 }
 
 /// The best constant over `cases` at `a_rst`: among the settings feasible (robust when
@@ -225,7 +284,10 @@ pub fn oracle_schedule(table: &Table) -> BTreeMap<GroupKey, usize> {
         .into_iter()
         .map(|(key, cases)| {
             let s = argmin(0..table.settings, |s| {
-                let failed = cases.iter().filter(|&&c| !table.at(c, s).is_feasible()).count();
+                let failed = cases
+                    .iter()
+                    .filter(|&&c| !table.at(c, s).is_feasible())
+                    .count();
                 (failed, OrderedMean(table.mean(&cases, s, |o| o.a_v_max)))
             })
             .unwrap_or(0);
@@ -289,27 +351,48 @@ mod tests {
                 outcome(0.02, 1.0, 0.25),
             ],
             texts: vec![String::new(); 6],
+            v_nominal: 20.0,
+            limit: 0.6,
         }
     }
 
     #[test]
-    fn the_target_meets_with_least_control_among_robust_settings() {
+    fn the_target_meets_at_least_cost_among_robust_settings() {
         let t = table();
-        assert_eq!(target(&t, &[0, 1], 0.1), 1, "b: meets with least control");
+        // J = a_v / a_rst + v_rms / 20 V: a 0.55 + 0.45 = 1.0, b 0.85 + 0.1 = 0.95.
+        assert_eq!(target(&t, &[0, 1], 0.1), 1, "b: meets at the least cost");
         assert_eq!(target(&t, &[0, 1], 0.07), 0, "only a meets 0.07");
-        assert_eq!(target(&t, &[0, 1], 0.01), 0, "none meets: lowest a_v among robust");
-        // c is robust on seed 1 alone (excursion 0.5) and meets there with the least control.
+        assert_eq!(
+            target(&t, &[0, 1], 0.01),
+            0,
+            "none meets: lowest a_v among robust"
+        );
+        // c is robust on seed 1 alone (excursion 0.5) and meets there at the least cost.
         assert_eq!(target(&t, &[0], 0.1), 2);
+        // Left out, seed 2 sees c leave the band under 0.6; at 0.45 c is not robust on seed 1.
+        let (limit, report) = excursion_limit(&t, &[0.1]);
+        assert_eq!(report[0], (0.6, 1));
+        assert_eq!(limit, 0.45);
     }
 
     #[test]
     fn schedules_never_choose_an_infeasible_setting_when_a_feasible_one_exists() {
         let t = table();
         assert_eq!(best_constant(&t, 0.07), Some(0));
-        assert_eq!(best_constant(&t, 0.1), Some(0), "a and b meet twice; a has lower a_v");
+        assert_eq!(
+            best_constant(&t, 0.1),
+            Some(0),
+            "a and b meet twice; a has lower a_v"
+        );
         let oracle = oracle_schedule(&t);
         assert_eq!(oracle.values().copied().collect::<Vec<_>>(), [0]);
-        assert_eq!(level_schedule(&t, 0.1).values().copied().collect::<Vec<_>>(), [0]);
+        assert_eq!(
+            level_schedule(&t, 0.1)
+                .values()
+                .copied()
+                .collect::<Vec<_>>(),
+            [0]
+        );
         assert!(!t.at(1, 2).is_feasible());
     }
 }

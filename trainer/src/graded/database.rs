@@ -296,7 +296,9 @@ mod tests {
         for r in &rows {
             let sets: Vec<String> = r.settings.split(' ').map(String::from).collect();
             let p = base.with_overrides(&sets).unwrap();
-            let s = maglev_env::Simulation::from_params(&p).unwrap().run_to_end();
+            let s = maglev_env::Simulation::from_params(&p)
+                .unwrap()
+                .run_to_end();
             assert_eq!(s.a_v_max.to_bits(), r.a_v_max.to_bits(), "{}", r.settings);
             assert_eq!(s.roughness_index.to_bits(), r.roughness_index.to_bits());
         }

@@ -12,7 +12,7 @@
 //! - `graded-surrogate`: a forward MLP from (x without a_rst, the coordinates) to
 //!   (ln a_v,max, the gap excursion, ln(v_rms_dev + 0.1 V)) of every database passage, and the
 //!   target rule of [`super::choice::target`] applied to its predictions over the box, with the
-//!   excursion limit tightened by [`SURROGATE_MARGIN`];
+//!   database's excursion limit tightened by [`SURROGATE_MARGIN`];
 //! - `graded-table`: the database's own target of the nearest database case in
 //!   ((v - v_c) / 50 km/h, (ln ri - ln ri_c) / 0.25): the tabulated schedule.
 //!
@@ -24,7 +24,7 @@ use burn::module::Module;
 use burn::tensor::Device;
 use serde::Serialize;
 
-use super::choice::{group_key, target, Table, ROBUST_EXCURSION};
+use super::choice::{group_key, target, Table};
 use super::database::Features;
 use super::{Setting, COORDINATES};
 use crate::nn::bpn::{pattern_fit_dims, BpnConfig, BpnNet};
@@ -37,8 +37,8 @@ const INPUTS: usize = 4;
 const FORWARD_INPUTS: usize = 3 + COORDINATES;
 /// Outputs of the forward surrogate: ln a_v,max, excursion, ln(v_rms_dev + 0.1).
 const FORWARD_OUTPUTS: usize = 3;
-/// How much tighter than [`ROBUST_EXCURSION`] the surrogate's predicted excursion must be:
-/// 0.05 h0, about its RMS error on the database's excursions.
+/// How much tighter than the database's excursion limit the surrogate's predicted excursion
+/// must be: 0.05 h0, about its RMS error on the database's excursions.
 pub const SURROGATE_MARGIN: f64 = 0.05;
 
 /// One query: a case's speed and features and the prescribed acceleration.
@@ -110,6 +110,9 @@ pub struct Chooser {
     output: Option<Normaliser>,
     net: Option<Net>,
     database: Option<Table>,
+    /// The excursion limit of a robust setting and the static voltage (the target's).
+    limit: f64,
+    v_nominal: f64,
     /// The final training loss (the model's own measure; NaN for the table).
     pub final_loss: f64,
 }
@@ -226,6 +229,8 @@ impl Chooser {
             output: None,
             net: None,
             database: None,
+            limit: table.limit,
+            v_nominal: table.v_nominal,
             final_loss: f64::NAN,
         };
         match kind {
@@ -339,7 +344,10 @@ impl Chooser {
                 queries
                     .iter()
                     .enumerate()
-                    .map(|(i, q)| surrogate_choice(&pred[i * n..(i + 1) * n], q.a_rst))
+                    .map(|(i, q)| {
+                        let limit = self.limit - SURROGATE_MARGIN;
+                        surrogate_choice(&pred[i * n..(i + 1) * n], q.a_rst, limit, self.v_nominal)
+                    })
                     .collect()
             }
             (_, Some(net), Some(input), Some(output)) => {
@@ -388,10 +396,11 @@ impl Chooser {
 }
 
 /// The target rule on the surrogate's predictions `pred` (per setting: ln a_v, excursion,
-/// ln(v_rms + 0.1)) at `a_rst`.
-fn surrogate_choice(pred: &[Vec<f64>], a_rst: f64) -> usize {
-    let limit = ROBUST_EXCURSION - SURROGATE_MARGIN;
+/// ln(v_rms + 0.1)) at `a_rst`, robust meaning a predicted excursion within `limit`, the cost
+/// a_v / a_rst + v_rms / `v_nominal`.
+fn surrogate_choice(pred: &[Vec<f64>], a_rst: f64, limit: f64, v_nominal: f64) -> usize {
     let robust: Vec<usize> = (0..pred.len()).filter(|&s| pred[s][1] <= limit).collect();
+    let cost = |s: usize| pred[s][0].exp() / a_rst + (pred[s][2].exp() - 0.1) / v_nominal;
     let by = |set: &[usize], k: usize| {
         set.iter()
             .copied()
@@ -402,7 +411,10 @@ fn surrogate_choice(pred: &[Vec<f64>], a_rst: f64) -> usize {
         .copied()
         .filter(|&s| pred[s][0] <= a_rst.ln())
         .collect();
-    by(&meeting, 2)
+    meeting
+        .iter()
+        .copied()
+        .min_by(|&a, &b| cost(a).total_cmp(&cost(b)))
         .or_else(|| by(&robust, 0))
         .or_else(|| by(&(0..pred.len()).collect::<Vec<_>>(), 1))
         .unwrap_or(0)
@@ -431,8 +443,14 @@ mod tests {
             vec![0.04f64.ln(), 0.3, 1.0],
             vec![0.01f64.ln(), 0.7, 0.5],
         ];
-        assert_eq!(surrogate_choice(&pred, 0.1), 1, "meets with the least control");
-        assert_eq!(surrogate_choice(&pred, 0.045), 1);
-        assert_eq!(surrogate_choice(&pred, 0.02), 1, "none meets: lowest a_v of the robust");
+        let choose = |a| surrogate_choice(&pred, a, 0.55, 20.0);
+        assert_eq!(choose(0.1), 1, "meets at the least cost");
+        assert_eq!(choose(0.045), 1);
+        assert_eq!(choose(0.02), 1, "none meets: lowest a_v of the robust");
+        assert_eq!(
+            surrogate_choice(&pred, 0.02, 0.1, 20.0),
+            0,
+            "none robust: least excursion"
+        );
     }
 }

@@ -334,10 +334,18 @@ pub fn frontier_figure(holdout: &Table, gain_box: &[Setting], levels: &[f64]) ->
                 failed.push((margin.max(-0.05), mean));
             }
         }
-        p.series
-            .push(Series::new("ems settings", by_law[0].clone(), SeriesKind::Points, 0));
-        p.series
-            .push(Series::new("lqr settings", by_law[1].clone(), SeriesKind::Points, 1));
+        p.series.push(Series::new(
+            "ems settings",
+            by_law[0].clone(),
+            SeriesKind::Points,
+            0,
+        ));
+        p.series.push(Series::new(
+            "lqr settings",
+            by_law[1].clone(),
+            SeriesKind::Points,
+            1,
+        ));
         p.series.push(Series::new(
             "FAILED: an infeasible case (margin <= 0; mean of its ok runs)",
             failed,

@@ -289,17 +289,18 @@ pub(crate) fn pattern_fit_dims(
             *v = sigmoid_f64(b2[o] + (0..h).map(|j| hid[j] * w2[j * d_out + o]).sum::<f64>());
         }
     };
-    let loss = |w1: &[f64], b1: &[f64], w2: &[f64], b2: &[f64], hid: &mut [f64], out: &mut [f64]| {
-        (0..n)
-            .map(|p| {
-                forward(w1, b1, w2, b2, p, hid, out);
-                (0..d_out)
-                    .map(|o| 0.5 * (out[o] - f64::from(y[d_out * p + o])).powi(2))
-                    .sum::<f64>()
-            })
-            .sum::<f64>()
-            / n as f64
-    };
+    let loss =
+        |w1: &[f64], b1: &[f64], w2: &[f64], b2: &[f64], hid: &mut [f64], out: &mut [f64]| {
+            (0..n)
+                .map(|p| {
+                    forward(w1, b1, w2, b2, p, hid, out);
+                    (0..d_out)
+                        .map(|o| 0.5 * (out[o] - f64::from(y[d_out * p + o])).powi(2))
+                        .sum::<f64>()
+                })
+                .sum::<f64>()
+                / n as f64
+        };
     // One momentum update with the multiplicative noise factor.
     let update = |w: &mut f64, v: &mut f64, g: f64, rng: &mut rand_chacha::ChaCha8Rng| {
         *v = (-eta * g + alpha * *v) * (1.0 + noise * super::gaussian(rng));

@@ -128,7 +128,8 @@ pub(super) fn pareto(inputs: &Inputs) -> Drawn {
                 ));
             }
             for (label, pts, i) in failed {
-                p.series.push(Series::new(label, pts, SeriesKind::Points, i));
+                p.series
+                    .push(Series::new(label, pts, SeriesKind::Points, i));
             }
             if !p.has_data() {
                 continue;
