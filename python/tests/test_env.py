@@ -357,3 +357,17 @@ def test_small_argument_errors_are_clear():
     a, _ = env.reset(seed=np.int64(3))
     b, _ = MaglevEnv().reset(seed=3)
     assert np.array_equal(a, b)
+
+
+def test_track_quality_and_the_roughness_index_reach_python():
+    """``irregularity.av_scale`` is a configuration key like any other, the summary reports the
+    roughness index, it grows with the level, and a level of 0 is the smooth rail; a negative
+    level is refused with the field and the range."""
+    psd = {"train.count": 3, "irregularity.kind": "psd", "irregularity.seed": 2}
+    index = [maglev_gym.simulate("resonance", {**psd, "irregularity.av_scale": s})["roughness_index"] for s in (0.0, 0.01, 1.0)]
+    assert 0.0 < index[0] < index[1] < index[2]
+    smooth = maglev_gym.simulate("resonance", {"train.count": 3})
+    assert smooth["roughness_index"] == pytest.approx(index[0], rel=1e-12)
+    assert maglev_gym.params("resonance", {"irregularity.av_scale": 0.3})["irregularity"]["av_scale"] == 0.3
+    with pytest.raises(maglev_gym.ConfigError, match="irregularity.av_scale"):
+        maglev_gym.simulate("resonance", {"irregularity.av_scale": -1.0})

@@ -51,7 +51,7 @@ pub const AV_SCALE_LEVELS: [f64; 6] = [0.0, 0.01, 0.03, 0.1, 0.3, 1.0];
 pub const GRADED_SPEEDS: &str = PSD_SPEEDS;
 /// Irregularity seeds of the graded database (the models and the level schedule are chosen
 /// on these).
-pub const GRADED_DATABASE_SEEDS: [u64; 2] = [1, 2];
+pub const GRADED_DATABASE_SEEDS: [u64; 4] = [1, 2, 3, 4];
 /// Hold-out irregularity seeds of the `graded` condition (never used by any database).
 pub const GRADED_SEEDS: [u64; 2] = [1001, 1002];
 

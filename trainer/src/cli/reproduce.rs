@@ -1,7 +1,8 @@
 //! `trainer reproduce`: the main job. Database (reused when present and matching), BPN,
-//! alternatives, neuro-PI evaluation, report.
+//! alternatives, neuro-PI evaluation, the graded study (`trainer graded`), report.
 
 use super::database::{DatabaseArgs, Irregularity};
+use super::graded::GradedArgs;
 use super::neuro_pi::NeuroPiArgs;
 use super::report::ReportArgs;
 use super::train::{train, TrainArgs};
@@ -12,8 +13,8 @@ use crate::results::ModelKind;
 use crate::results::{self, meta_path, DATABASE_FILE, REPORT_FILE};
 use clap::Args;
 use maglev_env::benchmark::{
-    A_RST, DATABASE_SEEDS, LQR_BODY_WEIGHTS, PAPER_KIS, PAPER_SPEEDS, PSD_AV, PSD_SEEDS,
-    PSD_SPEEDS, UNSEEN_SPEEDS, ZETA,
+    AV_SCALE_LEVELS, A_RST, DATABASE_SEEDS, GRADED_DATABASE_SEEDS, GRADED_SEEDS, GRADED_SPEEDS,
+    LQR_BODY_WEIGHTS, PAPER_KIS, PAPER_SPEEDS, PSD_AV, PSD_SEEDS, PSD_SPEEDS, UNSEEN_SPEEDS, ZETA,
 };
 use std::time::Instant;
 
@@ -62,19 +63,19 @@ pub fn run(args: &ReproduceArgs) -> Result<(), CliError> {
     let existing = results::read_json::<DatabaseMeta>(&meta_path(&database)).ok();
     if !args.force && database.exists() && existing.as_ref() == Some(&wanted) {
         eprintln!(
-            "[1/5] database: reusing {} (same configuration and grid)",
+            "[1/6] database: reusing {} (same configuration and grid)",
             database.display()
         );
     } else {
         eprintln!(
-            "[1/5] database: building {} ({} runs)",
+            "[1/6] database: building {} ({} runs)",
             database.display(),
             wanted.grid.len()
         );
         super::database::build(&db_args)?;
     }
     for (i, kind) in ModelKind::ALL.iter().enumerate() {
-        eprintln!("[2/5] training {} ({}/3)", kind.name(), i + 1);
+        eprintln!("[2/6] training {} ({}/3)", kind.name(), i + 1);
         let t = TrainArgs {
             database: database.clone(),
             out: Some(args.folders.artifacts.join(kind.name())),
@@ -83,7 +84,7 @@ pub fn run(args: &ReproduceArgs) -> Result<(), CliError> {
         };
         train(*kind, &t)?;
     }
-    eprintln!("[3/5] neuro-PI evaluation");
+    eprintln!("[3/6] neuro-PI evaluation");
     let np = NeuroPiArgs {
         config: args.config.clone(),
         a_rst: A_RST.to_vec(),
@@ -99,13 +100,25 @@ pub fn run(args: &ReproduceArgs) -> Result<(), CliError> {
         extra: Vec::new(),
     };
     super::neuro_pi::run(&np)?;
-    eprintln!("[4/5] report");
+    eprintln!("[4/6] graded study: gains that adapt to the track");
+    super::graded::run(&GradedArgs {
+        config: args.config.clone(),
+        folders: args.folders.clone(),
+        speeds: GRADED_SPEEDS.into(),
+        levels: AV_SCALE_LEVELS.to_vec(),
+        database_seeds: GRADED_DATABASE_SEEDS.to_vec(),
+        seeds: GRADED_SEEDS.to_vec(),
+        a_rst: A_RST.to_vec(),
+        epochs: args.epochs,
+        force: args.force,
+    })?;
+    eprintln!("[5/6] report");
     super::report::run(&ReportArgs {
         config: args.config.clone(),
         folders: args.folders.clone(),
     })?;
     eprintln!(
-        "[5/5] done in {:.1} s: {}",
+        "[6/6] done in {:.1} s: {}",
         start.elapsed().as_secs_f64(),
         args.folders.results.join(REPORT_FILE).display()
     );
