@@ -157,7 +157,9 @@ fn config_file_and_history() {
     ]);
     let text = std::fs::read_to_string(&hist).unwrap();
     let header = text.lines().next().unwrap();
-    assert_eq!(header.split(',').count(), 3 + 3 * 3);
+    // t, u_mid, a_mid, roughness_index, then (gap, a_v, flux_error) per vehicle.
+    assert_eq!(header.split(',').count(), 4 + 3 * 3);
+    assert!(header.starts_with("t,u_mid,a_mid,roughness_index,gap_1"), "{header}");
 }
 
 /// The main job end to end on a tiny grid: database, three models, neuro-PI, report.
@@ -177,6 +179,10 @@ fn reproduce_runs_end_to_end_on_a_tiny_grid() {
                 "0.5:5:1.5",
                 "--epochs",
                 "20",
+                "--graded-speeds",
+                "500",
+                "--graded-levels",
+                "0,0.1",
             ])
             .args([
                 "--results",
@@ -199,6 +205,8 @@ fn reproduce_runs_end_to_end_on_a_tiny_grid() {
         "fig13_check.csv",
         "REPORT.md",
         "fig16_a_v_vs_speed.png",
+        "graded.csv",
+        "graded.md",
     ] {
         assert!(results.join(f).exists(), "missing {f}");
     }
@@ -315,8 +323,8 @@ fn benchmark_rows_re_simulate_with_trainer_simulate_and_the_printed_gains() {
     let rows = evaluate(&base, &cases, &methods, &[0.1]).unwrap();
     assert_eq!(rows.len(), 4);
     for r in &rows {
-        // The row's own `settings` column re-simulates it.
-        assert!(r.settings.contains("train.speed_kmh="), "{}", r.settings);
+        // The row's own `settings` column (the overrides of the base) re-simulates it.
+        assert!(r.settings.contains("control."), "{}", r.settings);
         let mut args = vec!["simulate".to_string(), "--json".into()];
         for s in r.settings.split_whitespace() {
             args.extend(["--set".to_string(), s.to_string()]);

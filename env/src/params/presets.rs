@@ -113,6 +113,9 @@ impl Params {
                 rate_blend: 0.5,
                 // 0.4 cv / kv: kv beta adds 40 % to the suspension damping (`docs/model.md` 5.3).
                 body_feedback: 0.02,
+                // 20 m, kept on re-examination (`docs/model.md` 5.4): 40 m lowers a_v,max at
+                // Ki 2.28 on every graded case, but takes the softest loop (Ki 0.25) out of the
+                // gap band at 600 km/h on the printed Av (`irregular_guideway_full_grid`).
                 track_wavelength: 20.0,
                 v_max: DEFAULT_V_MAX,
                 lqr_body_weight: DEFAULT_LQR_BODY_WEIGHT,

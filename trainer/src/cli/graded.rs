@@ -240,7 +240,7 @@ pub fn run(args: &GradedArgs) -> Result<(), CliError> {
             .map_err(|e| CliError::Runtime(e.to_string()))?;
     }
     eprintln!("[graded 3/4] benchmark and protocols");
-    let choices = bench::choose(&holdout, &db, &gain_box, &choosers, &args.a_rst);
+    let choices = bench::choose(&base, &holdout, &db, &gain_box, &choosers, &args.a_rst);
     let rows = bench::rows(&base, &holdout, &gain_box, &choices, &args.a_rst);
     results::write_csv(&results_dir.join(GRADED_FILE), &rows)?;
     let level_rows = bench::by_level(&holdout, &choices, &args.a_rst, &args.levels);
@@ -261,7 +261,7 @@ pub fn run(args: &GradedArgs) -> Result<(), CliError> {
         let db_part = db.subset(|c| !held.contains(&c.av_scale));
         let hold_part = holdout.subset(|c| held.contains(&c.av_scale));
         let part = train_all(&db_part, &gain_box, &args.a_rst, args.epochs)?;
-        let ch = bench::choose(&hold_part, &db_part, &gain_box, &part, &args.a_rst);
+        let ch = bench::choose(&base, &hold_part, &db_part, &gain_box, &part, &args.a_rst);
         bench::by_level(&hold_part, &ch, &args.a_rst, &held)
             .into_iter()
             .filter(|r| r.kind == bench::Kind::Learned)

@@ -39,6 +39,12 @@ pub struct ReproduceArgs {
     /// Rebuild the database even when a matching one exists.
     #[arg(long)]
     pub force: bool,
+    /// Speeds of the graded study (km/h).
+    #[arg(long = "graded-speeds", default_value = GRADED_SPEEDS)]
+    pub graded_speeds: String,
+    /// Track levels of the graded study (factors on Av), comma separated.
+    #[arg(long = "graded-levels", value_delimiter = ',', default_values_t = AV_SCALE_LEVELS)]
+    pub graded_levels: Vec<f64>,
 }
 
 /// Entry point of `trainer reproduce`.
@@ -104,8 +110,8 @@ pub fn run(args: &ReproduceArgs) -> Result<(), CliError> {
     super::graded::run(&GradedArgs {
         config: args.config.clone(),
         folders: args.folders.clone(),
-        speeds: GRADED_SPEEDS.into(),
-        levels: AV_SCALE_LEVELS.to_vec(),
+        speeds: args.graded_speeds.clone(),
+        levels: args.graded_levels.clone(),
         database_seeds: GRADED_DATABASE_SEEDS.to_vec(),
         seeds: GRADED_SEEDS.to_vec(),
         a_rst: A_RST.to_vec(),

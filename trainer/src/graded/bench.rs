@@ -16,7 +16,8 @@ pub const BEST_CONSTANT: &str = "best-constant";
 /// Method name of the earlier best constant, `ems` Ki 10 with the preset's filter and body
 /// feedback (the paper pipeline's best constant).
 pub const EARLIER_CONSTANT: &str = "constant-ems-ki10";
-/// Method name of the preset's own law (`ems` Ki 2.28, lambda_c 20 m, beta 0.02 s).
+/// Method name of the base configuration's own law (for `resonance`: `ems` Ki 2.28,
+/// lambda_c 20 m, beta 0.02 s), when the box holds it.
 pub const PRESET: &str = "constant-preset";
 /// Method name of the schedule that knows the level only (chosen on the database).
 pub const LEVEL_SCHEDULE: &str = "level-schedule";
@@ -55,6 +56,7 @@ fn ems_index(gain_box: &[Setting], ki: f64, wavelength: f64, beta: f64) -> Optio
 /// Every method's choices on the hold-out table `holdout` for each `a_rst`: the constants, the
 /// schedules (the level one chosen on `database`) and the `choosers`.
 pub fn choose(
+    base: &Params,
     holdout: &Table,
     database: &Table,
     gain_box: &[Setting],
@@ -72,7 +74,11 @@ pub fn choose(
     if let Some(s) = ems_index(gain_box, 10.0, 20.0, 0.02) {
         methods.push((EARLIER_CONSTANT.to_string(), Kind::Constant, fixed(s)));
     }
-    if let Some(s) = ems_index(gain_box, 2.28, 20.0, 0.02) {
+    let c = &base.control;
+    if let Some(s) = (c.law == ControlLaw::Ems)
+        .then(|| ems_index(gain_box, c.ki, c.track_wavelength, c.body_feedback))
+        .flatten()
+    {
         methods.push((PRESET.to_string(), Kind::Constant, fixed(s)));
     }
     let level: Vec<Vec<usize>> = a_rst

@@ -74,7 +74,7 @@ impl Setting {
 /// {0.02, 0.05} s (18) and `lqr` q_a {1e6, 1e8, 1e9, 1e10} x q_h {1e6, 1e7} x lambda_c
 /// {20, 40, 100} m (24): 42 settings from the robust (`ems`, short filter) to the comfortable
 /// (`lqr` q_a 1e10, long filter). Ki 2.28, lambda_c 20 m, beta 0.02 s is the `resonance`
-/// preset's law.
+/// preset's law; Ki 10, lambda_c 20 m, beta 0.02 s the paper pipeline's earlier best constant.
 pub fn gain_box() -> Vec<Setting> {
     let mut out = Vec::new();
     for ki in [0.56, 2.28, 10.0] {
