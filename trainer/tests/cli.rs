@@ -159,7 +159,10 @@ fn config_file_and_history() {
     let header = text.lines().next().unwrap();
     // t, u_mid, a_mid, roughness_index, then (gap, a_v, flux_error) per vehicle.
     assert_eq!(header.split(',').count(), 4 + 3 * 3);
-    assert!(header.starts_with("t,u_mid,a_mid,roughness_index,gap_1"), "{header}");
+    assert!(
+        header.starts_with("t,u_mid,a_mid,roughness_index,gap_1"),
+        "{header}"
+    );
 }
 
 /// The main job end to end on a tiny grid: database, three models, neuro-PI, report.

@@ -73,7 +73,9 @@ impl MemoryEstimate {
         };
         let steps = slow.steps().max(fast.steps()).div_ceil(substeps) as u64;
         let simulation = size_of::<Simulation>() as u64
-            + 8 * ((45 + 2 * modes) * count + 10 * modes)
+            // Per vehicle: 47 f64 of state, workspace and observers (2 of them the sensed
+            // rail of the roughness index), 2 per mode of shapes and slopes.
+            + 8 * ((47 + 2 * modes) * count + 10 * modes)
             + 4 * count;
         let episode = size_of::<Recorded>() as u64
             + simulation
