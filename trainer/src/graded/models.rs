@@ -98,7 +98,7 @@ impl ChooserKind {
 }
 
 enum Net {
-    Bpn(BpnNet),
+    Bpn(Box<BpnNet>),
     Mlp(MlpNet),
 }
 
@@ -250,7 +250,8 @@ impl Chooser {
                     (INPUTS, COORDINATES),
                 );
                 out.final_loss = history.last().copied().unwrap_or(f64::NAN);
-                (out.input, out.output, out.net) = (Some(input), Some(output), Some(Net::Bpn(net)));
+                (out.input, out.output, out.net) =
+                    (Some(input), Some(output), Some(Net::Bpn(Box::new(net))));
             }
             ChooserKind::Mlp | ChooserKind::Surrogate => {
                 let (x, y): (Vec<Vec<f64>>, Vec<Vec<f64>>) = if kind == ChooserKind::Mlp {
@@ -384,7 +385,7 @@ impl Chooser {
         crate::results::write_json(&dir.join("config.json"), &saved)?;
         let path = dir.join("model.bpk");
         let record = match &self.net {
-            Some(Net::Bpn(b)) => b.clone().save_file(&path),
+            Some(Net::Bpn(b)) => (**b).clone().save_file(&path),
             Some(Net::Mlp(m)) => m.clone().save_file(&path),
             None => return Ok(()),
         };
