@@ -22,7 +22,9 @@ def test_the_header_and_the_cases_are_the_cores():
     # The lists are exported by the Rust core (maglev_env::benchmark, NeuroPiRow), not copied.
     assert CSV_COLUMNS == list(_core.EXTERNAL_COLUMNS)
     assert CSV_COLUMNS + ["train_seed"] == list(_core.NEURO_PI_COLUMNS)
-    assert CSV_COLUMNS[-len(EFFORT_COLUMNS):] == EFFORT_COLUMNS == list(_core.EFFORT_COLUMNS)
+    # The effort columns, then the track level, the roughness index and the settings text.
+    assert CSV_COLUMNS[-3:] == ["av_scale", "roughness_index", "settings"]
+    assert CSV_COLUMNS[-3 - len(EFFORT_COLUMNS):-3] == EFFORT_COLUMNS == list(_core.EFFORT_COLUMNS)
     assert EVALUATION_A_RST == list(_core.EVALUATION_A_RST)
     assert _core.DEFAULT_A_RST in EVALUATION_A_RST
     cases = evaluation_cases()
