@@ -28,6 +28,7 @@
 
 pub mod batch;
 pub mod benchmark;
+pub mod bound;
 pub mod comfort;
 pub mod control;
 pub mod guideway;
