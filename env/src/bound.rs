@@ -256,10 +256,10 @@ pub struct Bound {
     pub a_v_max_bound: Option<f64>,
     /// The train's RMS bound: the largest vehicle RMS bound (m/s^2), when asked for.
     pub a_v_rms_bound: Option<f64>,
-    /// Samples per vehicle (N + 1) and the control period (s).
+    /// Samples per vehicle (N + 1).
     pub samples: usize,
     /// The control period stride dt (s).
-    pub period: f64,
+    pub period_s: f64,
     /// Time to simulate the passage that supplied the rail (s).
     pub passage_seconds: f64,
     /// Wall time of all solves (s; the vehicles are solved in parallel).
@@ -287,6 +287,13 @@ fn check_options(p: &Params, opt: &BoundOptions) -> Result<(), ConfigError> {
             "band",
             opt.band,
             "a fraction of h0 in (0, 1)",
+        ));
+    }
+    if p.solver.beta != 0.25 || p.solver.gamma != 0.5 {
+        return Err(ConfigError::new(
+            "solver.beta",
+            format!("{} (solver.gamma = {})", p.solver.beta, p.solver.gamma),
+            "0.25 with solver.gamma = 0.5: the bound's discretisation is the stepper's average-acceleration rule",
         ));
     }
     if opt.stride == 0 || opt.stride > 1000 {
@@ -384,7 +391,7 @@ pub fn bound_on_rail(
             .sum(),
         vehicles,
         samples,
-        period: opt.stride as f64 * p.solver.dt,
+        period_s: opt.stride as f64 * p.solver.dt,
         passage_seconds: 0.0,
         solve_seconds,
     })
@@ -731,9 +738,12 @@ mod tests {
         p
     }
 
+    /// A law setting: its label and how it changes the case.
+    type Setting = (&'static str, fn(&mut Params));
+
     /// The law settings of the key check: `ems` (the preset's, and with the 40 m rail filter),
     /// `lqr` with q_a = 1e6 and 1e9.
-    fn settings() -> Vec<(&'static str, fn(&mut Params))> {
+    fn settings() -> Vec<Setting> {
         vec![
             ("ems", |_| {}),
             ("ems lambda_c=40", |p| p.control.track_wavelength = 40.0),
@@ -937,11 +947,7 @@ mod tests {
     /// the reference rail. Every feasible run is a feasible point of the relaxed program
     /// (test `a_simulated_passage_is_feasible_without_the_amplifier_limit`; the widened band
     /// covers its own rail), so a_v,max >= B'_k up to the solver's 1e-6.
-    fn check_case(
-        p: &Params,
-        vehicles: &[usize],
-        settings: &[(&'static str, fn(&mut Params))],
-    ) -> CaseCheck {
+    fn check_case(p: &Params, vehicles: &[usize], settings: &[Setting]) -> CaseCheck {
         let reference = sense_rail(p).unwrap();
         let h0 = p.vehicle.h0;
         let mut runs = Vec::new();

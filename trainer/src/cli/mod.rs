@@ -1,5 +1,6 @@
 //! The `trainer` command line: one module per subcommand.
 
+pub mod bound;
 pub mod database;
 pub mod graded;
 pub mod neuro_pi;
@@ -107,6 +108,8 @@ pub enum Command {
     Simulate(simulate::SimulateArgs),
     /// Eigenvalues of the linearised vehicle for a control law and gains.
     Stability(stability::StabilityArgs),
+    /// The clairvoyant bound: the least peak car-body acceleration per vehicle knowing the rail.
+    Bound(bound::BoundArgs),
     /// Build the learning database: speeds x Ki grid of closed-loop passages (Section 5.3).
     Database(database::DatabaseArgs),
     /// Train the paper's back-propagation network 3:16:2 (Eq. 23-25).
@@ -172,6 +175,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
         Command::Simulate(args) => simulate::run(&args),
         Command::Stability(args) => stability::run(&args),
+        Command::Bound(args) => bound::run(&args),
         Command::Database(args) => database::run(&args),
         Command::Bpn(args) => train::train(ModelKind::Bpn, &args).map(|_| ()),
         Command::Mlp(args) => train::train(ModelKind::Mlp, &args).map(|_| ()),
