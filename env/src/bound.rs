@@ -16,19 +16,21 @@
 //!   dV      = R0 gamma0 dh - R0 h0 e - Gamma0 e'       (Eq. 8 linearised)
 //! ```
 //!
-//! **Discretisation.** The stepper's own rule: Newmark (beta, gamma) with the solver's dt on y1,
-//! y2 and on e (whose acceleration e'' is free: the input), the equations of motion at every
-//! step point t_n = n dt. A simulated passage of the same configuration therefore satisfies
-//! the mechanical equations of the program exactly (its committed states obey the same Newmark
-//! relations and the car-body equation, which is linear), with e replaced by the flux error
-//! that gives the same force: the program without the amplifier limit is a strict lower bound
-//! of every simulated run on the same rail. An optional stride s (a control period s dt)
-//! makes the program smaller at the price of that exactness.
+//! **Discretisation.** The stepper's own rule: the average-acceleration Newmark rule (beta =
+//! 1/4, gamma = 1/2, the solver's dt) on y1 and y2 with the equations of motion at every step
+//! point t_n = n dt, the trapezoid rule on e. A simulated passage of the same configuration
+//! satisfies the mechanical equations of the program exactly (its committed states obey the
+//! same Newmark relations and the car-body equation, which is linear), with the force of each
+//! interval read from its magnet accelerations: the program without the amplifier limit is a
+//! strict lower bound of every simulated run on the same rail (test
+//! `a_simulated_passage_is_feasible_without_the_amplifier_limit`). An optional stride s (a
+//! control period s dt) makes the program smaller at the price of that exactness.
 //!
 //! **Constraints.** Start at the simulated passage's initial state (the equilibrium riding on
 //! the rail: y1 = y2 = rho(0), e = 0); |y1 - rho| <= 0.7 h0 at every step (the gap band
-//! (0.3, 1.7) h0); |R0 i0 + dV| <= V_max at every step (`control.v_max`, linearised);
-//! -t <= a2(t_n) <= t, minimise t.
+//! (0.3, 1.7) h0); |R0 i0 + dV| <= V_max (`control.v_max`, linearised) for the mean of dV
+//! over every interval (t_n, t_n+1), the mean of its two points; -t <= a2(t_n) <= t for
+//! n = 1..N, minimise t.
 //!
 //! **The rail.** rho_k(t_n) is the rail position vehicle k senses in a simulated passage of
 //! the configuration ([`sense_rail`]): y1 - (h - h0) from its state and gap, rigid track plus
