@@ -410,3 +410,68 @@ fn graded_rows_re_simulate_from_their_settings() {
     let again = run_ok(&common);
     assert!(String::from_utf8_lossy(&again.stderr).contains("reusing"));
 }
+
+/// `trainer bound --json`: the documented fields, a positive bound per vehicle no larger than
+/// what the passage's own law reached, the train's maximum; bad input exits 2 with one line, a
+/// passage that fails exits 3.
+#[test]
+fn bound_json_has_the_documented_fields_and_exit_codes() {
+    let case = [
+        "--set",
+        "train.count=2",
+        "--set",
+        "train.speed_kmh=500",
+        "--set",
+        "irregularity.kind=psd",
+        "--set",
+        "irregularity.seed=1",
+    ];
+    let mut args = vec!["bound", "--json", "--rms"];
+    args.extend(case);
+    let out = run_ok(&args);
+    let v: serde_json::Value =
+        serde_json::from_slice(&out.stdout).expect("stdout is one JSON object");
+    for key in [
+        "a_v_max_bound",
+        "a_v_rms_bound",
+        "vehicles",
+        "samples",
+        "period_s",
+        "solve_seconds",
+        "passage_seconds",
+        "a_v_max_passage",
+        "law",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key}");
+    }
+    let vehicles = v["vehicles"].as_array().unwrap();
+    assert_eq!(vehicles.len(), 2);
+    let mut train = 0.0f64;
+    for w in vehicles {
+        let b = w["a_v_max_bound"].as_f64().unwrap();
+        assert!(
+            b >= 0.0 && b <= w["a_v_max_passage"].as_f64().unwrap(),
+            "{w}"
+        );
+        assert!(w["a_v_rms_bound"].as_f64().unwrap() <= b + 1e-9, "{w}");
+        train = train.max(b);
+    }
+    assert_eq!(v["a_v_max_bound"].as_f64().unwrap(), train);
+    for bad in [
+        vec!["bound", "--vehicle", "3"],
+        vec!["bound", "--stride", "0"],
+        vec!["bound", "--preset", "biggs"],
+    ] {
+        let mut a = bad.clone();
+        a.extend(case);
+        let out = trainer().args(&a).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{a:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+    }
+    let mut a = vec!["bound", "--set", "control.v_max=21"];
+    a.extend(case);
+    let out = trainer().args(&a).output().unwrap();
+    assert_eq!(out.status.code(), Some(3));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("levitation_lost"));
+}
