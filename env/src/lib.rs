@@ -10,7 +10,8 @@
 //! run reports ([`metrics`]) and its ride comfort ([`comfort`]); the one runner of batches of
 //! passages ([`batch`]), parameter studies on it ([`study`]), the benchmark's cases, defaults and
 //! result rows ([`benchmark`]) and the reinforcement-learning environment with its vector env
-//! ([`rl`]) build on them.
+//! ([`rl`]) build on them, and so does the clairvoyant bound of a passage ([`bound`]: the least
+//! peak car-body acceleration any control could reach knowing the rail, a Clarabel LP).
 //!
 //! ```
 //! use maglev_env::{Params, Simulation};
