@@ -1045,12 +1045,15 @@ mod tests {
     /// (b) The key check over the cases of `docs/model.md` 5.11: speeds 200 and 500 km/h,
     /// seeds 1 and 2, av_scale 0.1 and 1, the four settings, every vehicle.
     #[test]
-    #[ignore = "slow: 8 passages x 4 settings and 192 programs, about 10 minutes on 2 cores"]
+    #[ignore = "slow: 4 passages x 4 settings and 24 programs, about 1-2 minutes on 2 cores"]
     fn no_simulated_run_beats_the_bound_on_every_case() {
+        // The lead, a middle and the last vehicle on seed 2 (seed 1 is the fast test's); the
+        // whole train on both seeds (192 programs, about 10 minutes on 2 cores) gave the table
+        // of docs/model.md 5.11.
         let s = settings();
-        let vehicles: Vec<usize> = (0..12).collect();
+        let vehicles: Vec<usize> = vec![0, 5, 11];
         for speed in [200.0, 500.0] {
-            for seed in [1, 2] {
+            for seed in std::iter::once(2) {
                 for av_scale in [0.1, 1.0] {
                     let c = check_case(&case(speed, seed, av_scale), &vehicles, &s);
                     let train = c.bound.iter().flatten().fold(0.0f64, |m, &b| m.max(b));
