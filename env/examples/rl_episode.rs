@@ -12,6 +12,7 @@ fn main() -> Result<(), maglev_env::rl::Error> {
         speed_kmh: spec.speed_range.0,
         seed: 0,
         a_rst: spec.a_rst_range.0,
+        av_scale: spec.av_scale_range.0,
     };
     let mut episode = env.initial();
     env.reset(&mut episode, start)?;

@@ -8,7 +8,9 @@ Importing the package registers ``Maglev-v0`` (with a native ``vector_entry_poin
     env = gym.make("Maglev-v0")
     envs = gym.make_vec("Maglev-v0", num_envs=64, vectorization_mode="vector_entry_point")
 
-``gym.make("maglev_gym:Maglev-v0")`` works without the import.
+``gym.make("maglev_gym:Maglev-v0")`` works without the import. ``MaglevGraded-v0`` is the
+same environment with the options :data:`GRADED`: the graded-track task on which a constant
+action is not optimal (``results/rl/README.md``).
 """
 
 from __future__ import annotations
@@ -48,9 +50,38 @@ from .vector import MaglevVectorEnv
 __version__: str = _core.__version__
 
 ENV_ID = "Maglev-v0"
+GRADED_ENV_ID = "MaglevGraded-v0"
+
+#: The options of the graded-track task (``MaglevGraded-v0``): a fresh PSD guideway per
+#: episode at one of the trainer's track-quality levels (``av_scale`` 0 .. 1, the printed Av at
+#: 1), speeds 100 .. 600 km/h and a_rst 0.05 .. 0.20 m/s^2 drawn per episode, the ``lqr`` law
+#: with its gain vector (q_a, q_h, lambda_c) as the action, and the reward of the benchmark's
+#: question: a_v,max / a_rst (w_peak 1) under the gap band (0.3, 1.7) h0 (gap_limit 0.7: leaving
+#: it fails the episode; w_gap 1 from 0.5 h0), with small RMS (w_acc 0.002) and effort
+#: (w_effort 0.001) terms; cost_cap 5 and loss_penalty 50 keep a failure worse than any
+#: passage. Why these weights: ``results/rl/README.md``.
+GRADED: dict = dict(
+    irregularity="psd",
+    av_scale=list(_core.AV_SCALE_LEVELS),
+    speed_kmh=(100.0, 600.0),
+    a_rst=(0.05, 0.20),
+    law="lqr",
+    action_mode="gains",
+    w_acc=0.002,
+    w_exceed=0.0,
+    w_effort=0.001,
+    w_peak=1.0,
+    w_gap=1.0,
+    gap_margin=0.5,
+    gap_limit=0.7,
+    cost_cap=5.0,
+    loss_penalty=50.0,
+)
 
 __all__ = [
     "ENV_ID",
+    "GRADED",
+    "GRADED_ENV_ID",
     "KI_RANGE",
     "OPTIONS",
     "PRESETS",
@@ -96,13 +127,19 @@ def memory_estimate(num_envs: int = 1, **options: Any) -> dict:
 
 
 def _register() -> None:
-    if ENV_ID in gymnasium.registry:
-        return
-    gymnasium.register(
-        id=ENV_ID,
-        entry_point="maglev_gym.env:MaglevEnv",
-        vector_entry_point="maglev_gym.vector:MaglevVectorEnv",
-    )
+    if ENV_ID not in gymnasium.registry:
+        gymnasium.register(
+            id=ENV_ID,
+            entry_point="maglev_gym.env:MaglevEnv",
+            vector_entry_point="maglev_gym.vector:MaglevVectorEnv",
+        )
+    if GRADED_ENV_ID not in gymnasium.registry:
+        gymnasium.register(
+            id=GRADED_ENV_ID,
+            entry_point="maglev_gym.env:MaglevEnv",
+            vector_entry_point="maglev_gym.vector:MaglevVectorEnv",
+            kwargs=dict(GRADED),
+        )
 
 
 _register()

@@ -14,6 +14,10 @@ from . import _core
 SpeedArg = Union[None, float, int, Tuple[float, float], Sequence[float]]
 #: An a_rst option (m/s^2): a number, or a ``(low, high)`` range sampled per episode.
 ARstArg = Union[float, int, Tuple[float, float], Sequence[float]]
+#: A track-quality option (the factor av_scale on Av of Eq. 26): ``None`` (the configuration's),
+#: a number, a ``(low, high)`` tuple sampled uniformly per episode, or a list of levels of
+#: which one is drawn per episode (``{"levels": [...]}`` is the same list).
+AvScaleArg = Union[None, float, int, Tuple[float, float], Sequence[float], Mapping[str, Any]]
 
 #: Every option of the environment with its default (``maglev_env::rl::EnvOptions``).
 OPTIONS: Dict[str, Any] = dict(_core.OPTIONS)
@@ -41,9 +45,21 @@ def plain(value: Any) -> Any:
     return value
 
 
+def av_scale_option(value: Any) -> Any:
+    """The ``av_scale`` option as Rust reads it: a list is levels (``{"levels": [...]}``), a
+    tuple a ``(low, high)`` range, a number a fixed factor."""
+    value = plain(value)
+    if isinstance(value, list):
+        return {"levels": value}
+    return value
+
+
 def pick_options(arguments: Mapping[str, Any]) -> Dict[str, Any]:
     """The environment options among ``arguments`` (a signature's locals), as plain values."""
-    return {name: plain(arguments[name]) for name in OPTIONS if name in arguments}
+    out = {name: plain(arguments[name]) for name in OPTIONS if name in arguments}
+    if "av_scale" in out:
+        out["av_scale"] = av_scale_option(arguments["av_scale"])
+    return out
 
 
 def stats_info(stats: np.ndarray) -> dict:
@@ -87,14 +103,23 @@ def draw_episode(
     speed_option: Optional[float] = None,
     a_rst_range: Tuple[float, float] = (_core.DEFAULT_A_RST, _core.DEFAULT_A_RST),
     a_rst_option: Optional[float] = None,
-) -> Tuple[float, int, float]:
-    """The speed (km/h), PSD seed and a_rst (m/s^2) of a new episode, drawn from ``rng`` in a
-    fixed order: the speed (only for a range, and only when not given), then a_rst (likewise),
-    then the seed (only with PSD). A fixed speed and a fixed a_rst draw nothing."""
+    av_scale_range: Tuple[float, float] = (1.0, 1.0),
+    av_scale_levels: Sequence[float] = (),
+    av_scale_option: Optional[float] = None,
+) -> Tuple[float, int, float, float]:
+    """The speed (km/h), PSD seed, a_rst (m/s^2) and av_scale of a new episode, drawn from
+    ``rng`` in a fixed order: the speed (only for a range, and only when not given), then a_rst
+    (likewise), then av_scale (a level by ``rng.integers``, or uniform over a range; likewise),
+    then the seed (only with PSD). A fixed speed, a_rst and av_scale draw nothing, so an
+    environment without track grading draws as before it existed."""
     speed = _draw("speed_kmh", speed_range, speed_option, rng)
     a_rst = _draw("a_rst", a_rst_range, a_rst_option, rng)
+    if av_scale_option is None and len(av_scale_levels) > 0:
+        av_scale = float(av_scale_levels[int(rng.integers(0, len(av_scale_levels)))])
+    else:
+        av_scale = _draw("av_scale", av_scale_range, av_scale_option, rng)
     seed = int(rng.integers(0, 2**63 - 1)) if psd else 0
-    return speed, seed, a_rst
+    return speed, seed, a_rst, av_scale
 
 
 def as_actions(actions: Any, shape: Tuple[int, ...]) -> np.ndarray:

@@ -9,7 +9,15 @@ import numpy as np
 from gymnasium import spaces
 
 from . import _core
-from ._config import ARstArg, SpeedArg, as_actions, draw_episode, pick_options, stats_info
+from ._config import (
+    ARstArg,
+    AvScaleArg,
+    SpeedArg,
+    as_actions,
+    draw_episode,
+    pick_options,
+    stats_info,
+)
 from .render import render_side_view
 
 __all__ = ["MaglevEnv"]
@@ -36,18 +44,28 @@ class MaglevEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Action Space
 
-    ``action_mode="gains"`` (default): ``Box(-1, 1, (2,), float32)``: learned gain scheduling,
-    applied to the whole train for the next control period. Components outside [-1, 1] are
-    clipped.
+    ``action_mode="gains"`` (default): ``Box(-1, 1, (3,), float32)``: learned gain scheduling of
+    the law's gain vector (``maglev_env::control::gains``), applied to the whole train for the
+    next control period. Components outside [-1, 1] are clipped; a = -1 gives the low end, +1
+    the high end, log-uniform or linear in between (``spec["action"]`` lists each component's
+    name, key, unit, range and scale).
 
-    | Num | Action | Mapping | Range |
-    |-----|--------|---------|-------|
-    | 0 | integral gain Ki | log scale: Ki = 0.25 * 40^((a0 + 1) / 2) | 0.25 .. 10 V m/A/s |
-    | 1 | damping ratio zeta | linear: zeta = 0.2 + 0.8 (a1 + 1) / 2 | 0.2 .. 1.0 |
+    | law | Num | Action | Scale | Range |
+    |-----|-----|--------|-------|-------|
+    | ``ems`` | 0 | integral gain Ki (``control.ki``) | log | 0.25 .. 10 V m/A/s |
+    | ``ems`` | 1 | rail-filter cut-off wavelength lambda_c (``control.track_wavelength``) | log | 10 .. 100 m |
+    | ``ems`` | 2 | car-body feedback beta (``control.body_feedback``) | linear | 0 .. 0.1 s |
+    | ``lqr`` | 0 | car-body acceleration weight q_a (``control.lqr_body_weight``) | log, 8 points per decade | 1e5 .. 1e10 |
+    | ``lqr`` | 1 | gap weight q_h (``control.lqr_gap_weight``) | log, 8 points per decade | 1e4 .. 1e8 |
+    | ``lqr`` | 2 | rail-filter cut-off wavelength lambda_c | log | 10 .. 100 m |
+    | ``paper``, ``gap-feedback`` | 0, 1 | Ki; damping ratio zeta | log; linear | 0.25 .. 10; 0.2 .. 1.0 |
 
-    The proportional gain follows the paper's rule Kp = 2 zeta sqrt(Gamma0 Ki) (Gamma0 the coil
-    inductance factor, 0.041 H m for the resonance preset). Gain changes are bumpless: the
-    controller is in velocity form, so the coil voltage stays continuous.
+    Under ``ems`` the proportional gain follows the paper's rule Kp = 2 zeta sqrt(Gamma0 Ki) at
+    the configured zeta (Gamma0 the coil inductance factor, 0.041 H m for the resonance
+    preset). The ``lqr`` weights are snapped to 8 points per decade, each design solved once per
+    environment, so that a constant action is exactly the configuration with those values
+    (``trainer simulate --set control.law=lqr --set control.lqr_body_weight=...``). Gain changes
+    are bumpless: every law is in velocity form, so the coil voltage stays continuous.
 
     ``action_mode="voltage"``: ``Box(-1, 1, (N,), float32)``: one voltage correction per
     vehicle, a_k * ``voltage_limit`` volts (default 5 V; the nominal coil voltage R0 i0 is 20 V),
@@ -55,7 +73,7 @@ class MaglevEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Observation Space
 
-    ``Box(low, high, (5 + 7 N,), float32)`` (89 values for 12 vehicles). Every value is scaled to
+    ``Box(low, high, (6 + 7 N,), float32)`` (90 values for 12 vehicles). Every value is scaled to
     order one and clipped to its bounds; non-finite values (only possible at the failing step
     of a lost levitation) are reported as 0.
 
@@ -66,15 +84,22 @@ class MaglevEnv(gym.Env[np.ndarray, np.ndarray]):
     | 2 | mid-span deflection u_d(L/2) (down +) | u / (p0 L^3 / 48 EI) | -20 | 20 | m |
     | 3 | mid-span guideway acceleration | a / (1 m/s^2) | -20 | 20 | m/s^2 |
     | 4 | prescribed car-body acceleration a_rst of the episode | a_rst / 0.2 m/s^2 | 0 | 10 | m/s^2 |
-    | 5 + 7k | gap deviation of vehicle k | (h_k - h0) / h0 | -1 | 1 | m |
-    | 6 + 7k | car-body acceleration of vehicle k (down +) | a_v / a_rst | -20 | 20 | m/s^2 |
-    | 7 + 7k | flux error e_k = gamma0 - i/h | e / gamma0 | -2 | 2 | A/m |
-    | 8 + 7k | vehicle k on the span | 0 or 1 | 0 | 1 | - |
-    | 9 + 7k | car-body absolute velocity y2' of vehicle k (down +) | y2' / 0.01 m/s | -20 | 20 | m/s |
-    | 10 + 7k | suspension stroke y2 - y1 of vehicle k | (y2 - y1) / 1 mm | -20 | 20 | m |
-    | 11 + 7k | magnet absolute velocity y1' of vehicle k (down +) | y1' / 0.01 m/s | -20 | 20 | m/s |
+    | 5 | roughness index so far | ln(1 + RI / 0.1 m/s^2) | 0 | 10 | m/s^2 |
+    | 6 + 7k | gap deviation of vehicle k | (h_k - h0) / h0 | -1 | 1 | m |
+    | 7 + 7k | car-body acceleration of vehicle k (down +) | a_v / a_rst | -20 | 20 | m/s^2 |
+    | 8 + 7k | flux error e_k = gamma0 - i/h | e / gamma0 | -2 | 2 | A/m |
+    | 9 + 7k | vehicle k on the span | 0 or 1 | 0 | 1 | - |
+    | 10 + 7k | car-body absolute velocity y2' of vehicle k (down +) | y2' / 0.01 m/s | -20 | 20 | m/s |
+    | 11 + 7k | suspension stroke y2 - y1 of vehicle k | (y2 - y1) / 1 mm | -20 | 20 | m |
+    | 12 + 7k | magnet absolute velocity y1' of vehicle k (down +) | y1' / 0.01 m/s | -20 | 20 | m/s |
 
-    Vehicle k = 0 enters the span first. Channels 9-11 + 7k are the states that a vehicle
+    Channel 5, the roughness index RI (``info["roughness_index"]``, m/s^2), is the running RMS
+    over the vehicles and the steps so far of the second time difference of the rail position
+    each magnet senses (its integrated accelerometer less its gap sensor, ``docs/model.md``
+    5.10): what the train can know of the track it is on. At 350 km/h it reads about 0.28 m/s^2
+    on a smooth span and 0.73 / 1.2 / 2.1 / 3.7 / 6.7 at av_scale 0.01 / 0.03 / 0.1 / 0.3 / 1.
+
+    Vehicle k = 0 enters the span first. Channels 10-12 + 7k are the states that a vehicle
     measures and the ``ems``/``lqr`` laws feed back (y2' an integrated accelerometer, y1 and y2
     from static equilibrium): with them a memoryless policy can damp the car body skyhook-like.
     At 360 km/h with the fixed PI their peaks are about 0.6, 2.3 and 4.6. For vehicle models without a gap (``biggs``), the gap
@@ -85,16 +110,25 @@ class MaglevEnv(gym.Env[np.ndarray, np.ndarray]):
     ## Rewards
 
     With A_t the peak |car-body acceleration| over all vehicles and all Newmark steps of the
-    control period, r = A_t / a_rst, and E_t = mean_k ((V_k - R0 i0) / (R0 i0))^2 the control
-    effort (relative coil-voltage deviation at the end of the period):
+    control period, r = A_t / a_rst, E_t = mean_k ((V_k - R0 i0) / (R0 i0))^2 the control
+    effort (relative coil-voltage deviation at the end of the period), P_t = max_{s <= t} A_s
+    the running peak and G_t the largest |h - h0| / h0 over the vehicles and the period:
 
-        cost_t = w_acc r^2 + w_exceed max(0, r - 1) + w_effort E_t,
+        cost_t = w_acc r^2 + w_exceed max(0, r - 1) + w_effort E_t
+                 + w_peak (P_t - P_{t-1}) / a_rst
+                 + w_gap max(0, (G_t - gap_margin) / (gap_limit - gap_margin)),
         reward_t = -min(cost_t, cost_cap)
 
-    When levitation is lost (or the solver does not converge) the reward of that step is
-    ``-(loss_penalty + cost_cap * remaining_steps)``, so that failing is always worse than any
-    completed passage. Defaults: w_acc = 1, w_exceed = 1, w_effort = 0.1, cost_cap = 10,
-    loss_penalty = 100, a_rst = 0.10 m/s^2 (the episode's a_rst, channel 4).
+    The w_peak terms of a passage add up to w_peak a_v,max / a_rst, the benchmark's objective.
+    When levitation is lost, the gap leaves the band (1 -/+ gap_limit) h0, or the solver does
+    not converge, the reward of that step is ``-(loss_penalty + cost_cap * remaining_steps)``,
+    so that failing is always worse than any completed passage. Defaults: w_acc = 1,
+    w_exceed = 1, w_effort = 0.1, w_peak = 0, w_gap = 0, gap_margin = 0.5, gap_limit = 1 (only a
+    lost levitation fails), cost_cap = 10, loss_penalty = 100, a_rst = 0.10 m/s^2 (the
+    episode's a_rst, channel 4). ``MaglevGraded-v0`` sets the weights of the graded task
+    (``maglev_gym.GRADED``: w_acc 0.01, w_exceed 0, w_effort 0.001, w_peak 1, w_gap 1,
+    gap_limit 0.7, the band (0.3, 1.7) h0 of the benchmark's feasibility; why:
+    ``results/rl/README.md``).
 
     ## Starting State
 
@@ -103,9 +137,11 @@ class MaglevEnv(gym.Env[np.ndarray, np.ndarray]):
     is fixed, or drawn uniformly per episode from ``speed_kmh = (low, high)`` with the
     environment's ``np_random``; so is a_rst from ``a_rst = (low, high)``; with
     ``irregularity="psd"`` a fresh irregularity profile (Eq. 26 of the paper) is generated per
-    episode from a seed drawn from ``np_random`` (draw order: speed, a_rst, seed; a fixed value
-    draws nothing). ``reset(options={"speed_kmh": v, "a_rst": a})`` forces the speed and/or the
-    a_rst of that episode (any a_rst in [0.001, 2] m/s^2, inside the range or not). Without
+    episode from a seed drawn from ``np_random``, scaled by the episode's ``av_scale`` (fixed,
+    uniform over a range, or one of a list of levels; draw order: speed, a_rst, av_scale,
+    seed; a fixed value draws nothing). ``reset(options={"speed_kmh": v, "a_rst": a,
+    "av_scale": s})`` forces the speed, the a_rst and/or the track quality of that episode
+    (any a_rst in [0.001, 2] m/s^2 and av_scale in [0, 1000], inside the range or not). Without
     ``irregularity="psd"`` the episodes run on the configuration's irregularity: e.g.
     ``config={"irregularity.kind": "psd", "irregularity.seed": 1001}`` is the fixed PSD
     guideway of ``maglev_gym.simulate`` with those overrides (and of
@@ -113,14 +149,19 @@ class MaglevEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Episode End
 
-    The episode is *terminated* when the passage is complete (t >= t_end) or when levitation
-    is lost (a gap leaves (0, 2 h0)) or the solver fails to converge. It is never truncated by
+    The episode is *terminated* when the passage is complete (t >= t_end), when levitation
+    is lost (a gap leaves (0, 2 h0)), when a gap leaves the band (1 -/+ gap_limit) h0
+    (``info["left_gap_band"]`` = 1) or when the solver fails to converge. It is never truncated by
     the environment itself. ``info`` carries the statistics ``maglev_gym.STAT_NAMES``:
     ``status`` ("ok", "levitation_lost", "not_converged"), ``a_v_max`` and ``a_g_max`` so far
     (m/s^2; the core's summary), the gains in use ``ki``, ``kp``, ``zeta``, the simulated
     ``time`` (s), ``speed_kmh``, ``a_rst`` (m/s^2), the environment ``steps``, and the reward terms of the last
     step: ``cost`` and its terms ``cost_acceleration`` (w_acc r^2), ``cost_exceedance``
-    (w_exceed max(0, r - 1)), ``cost_effort`` (w_effort E_t), and ``failure_penalty``.
+    (w_exceed max(0, r - 1)), ``cost_effort`` (w_effort E_t), ``cost_peak``, ``cost_gap``, and
+    ``failure_penalty``; then the episode's ``av_scale``, the ``roughness_index`` so far
+    (m/s^2), the ``gap_excursion`` so far (max |h - h0| / h0), ``left_gap_band`` (0 or 1), and
+    the gain vector in force: ``track_wavelength`` (m), ``body_feedback`` (s, ``ems``),
+    ``lqr_body_weight`` and ``lqr_gap_weight`` (``lqr``; 0 under the other laws).
 
     ## Arguments
 
@@ -145,6 +186,11 @@ class MaglevEnv(gym.Env[np.ndarray, np.ndarray]):
       the band). Under the default law and gains the gap stays within (0.3, 1.7) h0 up to
       450 km/h (Ki >= 2.28; 250 km/h at Ki = 0.25); faster it can leave that band or lose
       levitation (``docs/model.md`` 5.7).
+    * ``av_scale``: the track quality, the factor on Av of Eq. 26 (``irregularity.av_scale``):
+      ``None`` (the configuration's, 1), a number, a ``(low, high)`` tuple drawn uniformly per
+      episode, or a list of levels of which one is drawn per episode, e.g.
+      ``[0, 0.01, 0.03, 0.1, 0.3, 1]`` (the trainer's graded levels). Only a PSD guideway
+      (``irregularity="psd"``) has a track to grade; amplitudes scale as sqrt(av_scale).
     * ``law``: ``None`` (the configuration's, ``ems`` in the ``resonance`` and ``tr06`` presets)
       or a law name (``"ems"``, ``"paper"``, ``"gap-feedback"``, ``"lqr"``).
     * ``a_rst``: prescribed car-body acceleration (m/s^2), default ``_core.DEFAULT_A_RST``
@@ -152,7 +198,9 @@ class MaglevEnv(gym.Env[np.ndarray, np.ndarray]):
       [0.001, 2] m/s^2.
     * ``control_period``: simulated seconds per environment step, a multiple of dt (default 0.01).
     * ``action_mode``: ``"gains"`` (default) or ``"voltage"``; ``voltage_limit`` (V, default 5).
-    * ``w_acc``, ``w_exceed``, ``w_effort``, ``cost_cap``, ``loss_penalty``: reward weights.
+    * ``w_acc``, ``w_exceed``, ``w_effort``, ``w_peak``, ``w_gap``, ``cost_cap``,
+      ``loss_penalty``: reward weights; ``gap_margin`` (where the gap term starts) and
+      ``gap_limit`` (the band that fails an episode), fractions of h0.
     * ``render_mode``: ``None`` or ``"rgb_array"`` (a side view of the deflected guideway and
       the vehicles, deflections and gaps exaggerated).
 
@@ -168,6 +216,7 @@ class MaglevEnv(gym.Env[np.ndarray, np.ndarray]):
         config: Optional[Mapping[str, Any]] = None,
         speed_kmh: SpeedArg = None,
         irregularity: Optional[str] = "none",
+        av_scale: AvScaleArg = None,
         law: Optional[str] = None,
         a_rst: ARstArg = _core.DEFAULT_A_RST,
         control_period: float = 0.01,
@@ -176,6 +225,10 @@ class MaglevEnv(gym.Env[np.ndarray, np.ndarray]):
         w_acc: float = 1.0,
         w_exceed: float = 1.0,
         w_effort: float = 0.1,
+        w_peak: float = 0.0,
+        w_gap: float = 0.0,
+        gap_margin: float = 0.5,
+        gap_limit: float = 1.0,
         cost_cap: float = 10.0,
         loss_penalty: float = 100.0,
         render_mode: Optional[str] = None,
@@ -196,6 +249,8 @@ class MaglevEnv(gym.Env[np.ndarray, np.ndarray]):
         self._stats = core.stats[0]
         self._speed_range: Tuple[float, float] = tuple(spec["speed_range"])
         self._a_rst_range: Tuple[float, float] = tuple(spec["a_rst_range"])
+        self._av_scale_range: Tuple[float, float] = tuple(spec["av_scale_range"])
+        self._av_scale_levels: Tuple[float, ...] = tuple(spec["av_scale_levels"])
         self.metadata = dict(self.metadata, render_fps=round(1.0 / (spec["substeps"] * spec["dt"])))
 
     # ------------------------------------------------------------------ properties
@@ -219,27 +274,33 @@ class MaglevEnv(gym.Env[np.ndarray, np.ndarray]):
         if isinstance(seed, np.integer):
             seed = int(seed)
         super().reset(seed=seed)
-        speed_option = a_rst_option = None
+        speed_option = a_rst_option = av_scale_option = None
         if options is not None and not isinstance(options, dict):
             raise ValueError(
                 f"reset options {options!r}: a dict such as {{'speed_kmh': 300.0}} or None"
             )
         if options:
-            unknown = set(options) - {"speed_kmh", "a_rst"}
+            unknown = set(options) - {"speed_kmh", "a_rst", "av_scale"}
             if unknown:
                 names = sorted(map(repr, unknown))
-                raise ValueError(f"reset options {names}: only 'speed_kmh' and 'a_rst' are known")
+                raise ValueError(
+                    f"reset options {names}: only 'speed_kmh', 'a_rst' and 'av_scale' are known"
+                )
             speed_option = options.get("speed_kmh")
             a_rst_option = options.get("a_rst")
-        speed, psd_seed, a_rst = draw_episode(
+            av_scale_option = options.get("av_scale")
+        speed, psd_seed, a_rst, av_scale = draw_episode(
             self.np_random,
             self._speed_range,
             self._spec["psd"],
             speed_option,
             self._a_rst_range,
             a_rst_option,
+            self._av_scale_range,
+            self._av_scale_levels,
+            av_scale_option,
         )
-        self._core.reset1(speed, psd_seed, a_rst)
+        self._core.reset1(speed, psd_seed, a_rst, av_scale)
         return self._obs.copy(), stats_info(self._stats)
 
     def step(self, action: np.ndarray) -> Tuple[np.ndarray, SupportsFloat, bool, bool, dict]:

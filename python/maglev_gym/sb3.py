@@ -61,14 +61,16 @@ class MaglevSB3VecEnv(VecEnv):
         seeds = list(self._seeds)
         options = None
         if any(self._options):
-            unknown = {k for o in self._options for k in o} - {"speed_kmh", "a_rst"}
+            known = ("speed_kmh", "a_rst", "av_scale")
+            unknown = {k for o in self._options for k in o} - set(known)
             if unknown:
                 raise ValueError(
-                    f"reset options {sorted(unknown)}: only 'speed_kmh' and 'a_rst' are known"
+                    f"reset options {sorted(unknown)}: only 'speed_kmh', 'a_rst' and "
+                    "'av_scale' are known"
                 )
             options = {
                 k: [o.get(k) for o in self._options]
-                for k in ("speed_kmh", "a_rst")
+                for k in known
                 if any(k in o for o in self._options)
             }
         if all(s is None for s in seeds):

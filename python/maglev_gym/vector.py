@@ -13,7 +13,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from . import _core
-from ._config import STAT_STEPS, as_actions, draw_episode, plain, stats_info
+from ._config import STAT_STEPS, as_actions, av_scale_option, draw_episode, plain, stats_info
 from .render import render_side_view
 
 __all__ = ["MaglevVectorEnv"]
@@ -70,6 +70,8 @@ class MaglevVectorEnv(VectorEnv):
             raise ValueError(f"max_episode_steps = {max_episode_steps!r}: expected None or >= 1")
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)):
             raise ValueError(f"num_envs = {num_envs!r}: expected an integer >= 1")
+        if "av_scale" in options:
+            options["av_scale"] = av_scale_option(options["av_scale"])
         self._core = _core.Core(int(num_envs), plain(options))
         core = self._core
         spec = core.spec
@@ -98,12 +100,15 @@ class MaglevVectorEnv(VectorEnv):
         self._speeds = np.zeros(n, dtype=np.float64)
         self._seeds = np.zeros(n, dtype=np.uint64)
         self._a_rsts = np.zeros(n, dtype=np.float64)
+        self._av_scales = np.zeros(n, dtype=np.float64)
         self._autoreset = np.zeros(n, dtype=np.bool_)
         self._no_reset = np.zeros(n, dtype=np.bool_)
         self._all = np.ones(n, dtype=np.bool_)
         self._rngs: List[Optional[np.random.Generator]] = [None] * n
         self._speed_range: Tuple[float, float] = tuple(spec["speed_range"])
         self._a_rst_range: Tuple[float, float] = tuple(spec["a_rst_range"])
+        self._av_scale_range: Tuple[float, float] = tuple(spec["av_scale_range"])
+        self._av_scale_levels: Tuple[float, ...] = tuple(spec["av_scale_levels"])
         self._psd: bool = spec["psd"]
 
     # ------------------------------------------------------------------ helpers
@@ -112,19 +117,40 @@ class MaglevVectorEnv(VectorEnv):
         """The native core."""
         return self._core
 
-    def _draw(self, mask: np.ndarray, speed_option: Any = None, a_rst_option: Any = None) -> None:
+    def _draw(
+        self,
+        mask: np.ndarray,
+        speed_option: Any = None,
+        a_rst_option: Any = None,
+        av_scale_option: Any = None,
+    ) -> None:
         for i in np.flatnonzero(mask):
             rng = self._rngs[i]
             if rng is None:
                 rng, _ = seeding.np_random(None)
                 self._rngs[i] = rng
-            opt = a_opt = None
+            opt = a_opt = s_opt = None
             if speed_option is not None:
                 opt = speed_option if np.ndim(speed_option) == 0 else speed_option[i]
             if a_rst_option is not None:
                 a_opt = a_rst_option if np.ndim(a_rst_option) == 0 else a_rst_option[i]
-            self._speeds[i], self._seeds[i], self._a_rsts[i] = draw_episode(
-                rng, self._speed_range, self._psd, opt, self._a_rst_range, a_opt
+            if av_scale_option is not None:
+                s_opt = av_scale_option if np.ndim(av_scale_option) == 0 else av_scale_option[i]
+            (
+                self._speeds[i],
+                self._seeds[i],
+                self._a_rsts[i],
+                self._av_scales[i],
+            ) = draw_episode(
+                rng,
+                self._speed_range,
+                self._psd,
+                opt,
+                self._a_rst_range,
+                a_opt,
+                self._av_scale_range,
+                self._av_scale_levels,
+                s_opt,
             )
 
     def _snapshot(self, mask: np.ndarray) -> list:
@@ -134,17 +160,20 @@ class MaglevVectorEnv(VectorEnv):
         for i in np.flatnonzero(mask):
             rng = self._rngs[i]
             state = None if rng is None else rng.bit_generator.state
-            saved.append((i, state, self._speeds[i], self._seeds[i], self._a_rsts[i]))
+            saved.append(
+                (i, state, self._speeds[i], self._seeds[i], self._a_rsts[i], self._av_scales[i])
+            )
         return saved
 
     def _restore(self, saved: list) -> None:
-        for i, state, speed, seed, a_rst in saved:
+        for i, state, speed, seed, a_rst, av_scale in saved:
             rng = self._rngs[i]
             if state is None or rng is None:
                 self._rngs[i] = None
             else:
                 rng.bit_generator.state = state
             self._speeds[i], self._seeds[i], self._a_rsts[i] = speed, seed, a_rst
+            self._av_scales[i] = av_scale
 
     def _infos(self, mask: Optional[np.ndarray] = None) -> dict:
         m = self._all if mask is None else mask
@@ -180,10 +209,11 @@ class MaglevVectorEnv(VectorEnv):
         mask = options.pop("reset_mask", None)
         speed_option = options.pop("speed_kmh", None)
         a_rst_option = options.pop("a_rst", None)
+        av_scale_option = options.pop("av_scale", None)
         if options:
             raise ValueError(
-                f"reset options {sorted(options)}: only 'reset_mask', 'speed_kmh' and 'a_rst' "
-                "are known"
+                f"reset options {sorted(options)}: only 'reset_mask', 'speed_kmh', 'a_rst' and "
+                "'av_scale' are known"
             )
         if mask is None:
             mask = self._all
@@ -200,11 +230,21 @@ class MaglevVectorEnv(VectorEnv):
             raise ValueError("options['a_rst'] must be an a_rst or one a_rst per sub-environment")
         if a_rst_option is not None and np.ndim(a_rst_option) == 1 and len(a_rst_option) != n:
             raise ValueError(f"options['a_rst'] must have {n} entries")
+        if av_scale_option is not None and np.ndim(av_scale_option) not in (0, 1):
+            raise ValueError(
+                "options['av_scale'] must be an av_scale or one av_scale per sub-environment"
+            )
+        if (
+            av_scale_option is not None
+            and np.ndim(av_scale_option) == 1
+            and len(av_scale_option) != n
+        ):
+            raise ValueError(f"options['av_scale'] must have {n} entries")
         for i in np.flatnonzero(mask):
             if seeds[i] is not None:
                 self._rngs[i], _ = seeding.np_random(seeds[i])
-        self._draw(mask, speed_option, a_rst_option)
-        self._core.reset(mask, self._speeds, self._seeds, self._a_rsts)
+        self._draw(mask, speed_option, a_rst_option, av_scale_option)
+        self._core.reset(mask, self._speeds, self._seeds, self._a_rsts, self._av_scales)
         self._autoreset[mask] = False
         self._terminated[mask] = False
         self._truncated[mask] = False
@@ -223,7 +263,7 @@ class MaglevVectorEnv(VectorEnv):
         else:
             mask = self._no_reset
         try:
-            self._core.step(a, mask, self._speeds, self._seeds, self._a_rsts)
+            self._core.step(a, mask, self._speeds, self._seeds, self._a_rsts, self._av_scales)
         except Exception:
             # A refused step (a bad action) has no side effect: the episode draws of the
             # sub-envs due to reset are undone, so a retry draws the same speeds and seeds.
@@ -244,7 +284,7 @@ class MaglevVectorEnv(VectorEnv):
                 final_obs[i] = self._obs[i].copy()
             final_info = self._infos(done)
             self._draw(done)
-            self._core.reset(done, self._speeds, self._seeds, self._a_rsts)
+            self._core.reset(done, self._speeds, self._seeds, self._a_rsts, self._av_scales)
             infos = self._infos()
             infos["final_obs"] = final_obs
             infos["_final_obs"] = done.copy()

@@ -26,8 +26,19 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "CONDITIONS",
         PyTuple::new(py, Condition::ALL.iter().map(|c| c.as_str()))?,
     )?;
+    m.add("AV_SCALE_LEVELS", tuple(&benchmark::AV_SCALE_LEVELS)?)?;
+    m.add(
+        "GRADED_DATABASE_SEEDS",
+        PyTuple::new(py, benchmark::GRADED_DATABASE_SEEDS.iter().copied())?,
+    )?;
+    m.add(
+        "GRADED_SEEDS",
+        PyTuple::new(py, benchmark::GRADED_SEEDS.iter().copied())?,
+    )?;
     let cases = PyDict::new(py);
-    for c in Condition::ALL {
+    // `graded` (the track graded by av_scale over AV_SCALE_LEVELS on the hold-out seeds) is a
+    // case of its own, not among the default CONDITIONS.
+    for c in Condition::ALL.into_iter().chain([Condition::Graded]) {
         let speeds = tuple(conditions.speeds(c))?;
         let seeds = PyTuple::new(py, conditions.seeds(c))?;
         cases.set_item(c.as_str(), (speeds, seeds))?;

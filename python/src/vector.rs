@@ -17,8 +17,8 @@ use pyo3::types::{PyDict, PyList, PyTuple};
 /// The environment variable that bounds the memory of a `Core` (bytes, or with K, M, G, T).
 const MEMORY_VARIABLE: &str = "MAGLEV_GYM_MAX_MEMORY";
 
-/// Version of the pickled state of a Core.
-const STATE_FORMAT: u32 = 2;
+/// Version of the pickled state of a Core (3: the record start has av_scale).
+const STATE_FORMAT: u32 = 3;
 
 /// A batch of environments stepping in Rust, with its buffers: `obs` (num_envs, obs_dim)
 /// float32, `stats` (num_envs, len(STAT_NAMES)) float64, `rewards` float64 and `terminated`
@@ -128,12 +128,20 @@ impl Core {
 
     /// Reset environment 0 at `speed_kmh` with the PSD seed `seed` and the prescribed
     /// acceleration `a_rst` (m/s^2); writes row 0.
-    fn reset1(&mut self, py: Python<'_>, speed_kmh: f64, seed: u64, a_rst: f64) -> Result<()> {
-        let (speeds_kmh, seeds, a_rsts) = ([speed_kmh], [seed], [a_rst]);
+    fn reset1(
+        &mut self,
+        py: Python<'_>,
+        speed_kmh: f64,
+        seed: u64,
+        a_rst: f64,
+        av_scale: f64,
+    ) -> Result<()> {
+        let (speeds_kmh, seeds, a_rsts, av_scales) = ([speed_kmh], [seed], [a_rst], [av_scale]);
         let starts = Starts {
             speeds_kmh: &speeds_kmh,
             seeds: &seeds,
             a_rsts: &a_rsts,
+            av_scales: &av_scales,
         };
         self.with_buffers(py, |v, b| v.reset(&[true], &starts, b))
     }
@@ -165,11 +173,13 @@ impl Core {
         speeds: PyReadonlyArray1<'_, f64>,
         seeds: PyReadonlyArray1<'_, u64>,
         a_rsts: PyReadonlyArray1<'_, f64>,
+        av_scales: PyReadonlyArray1<'_, f64>,
     ) -> Result<()> {
         let starts = Starts {
             speeds_kmh: speeds.as_slice()?,
             seeds: seeds.as_slice()?,
             a_rsts: a_rsts.as_slice()?,
+            av_scales: av_scales.as_slice()?,
         };
         let mask = mask.as_slice()?;
         self.with_buffers(py, |v, b| v.reset(mask, &starts, b))
@@ -185,6 +195,7 @@ impl Core {
         speeds: PyReadonlyArray1<'_, f64>,
         seeds: PyReadonlyArray1<'_, u64>,
         a_rsts: PyReadonlyArray1<'_, f64>,
+        av_scales: PyReadonlyArray1<'_, f64>,
     ) -> Result<()> {
         let want = [self.vector.num_envs(), self.vector.env().spec().act_dim];
         if actions.shape() != want {
@@ -197,6 +208,7 @@ impl Core {
             speeds_kmh: speeds.as_slice()?,
             seeds: seeds.as_slice()?,
             a_rsts: a_rsts.as_slice()?,
+            av_scales: av_scales.as_slice()?,
         };
         let (actions, mask) = (actions.as_slice()?, reset_mask.as_slice()?);
         self.with_buffers(py, |v, b| v.step(actions, mask, &starts, b))
@@ -314,7 +326,7 @@ impl Core {
         }
         let record = |entry: Bound<'_, PyAny>| -> Result<Record> {
             let entry = entry.cast_into::<PyTuple>().map_err(|_| bad("a record"))?;
-            let (start, actions): (Option<(f64, u64, f64)>, PyReadonlyArray1<'_, f32>) =
+            let (start, actions): (Option<(f64, u64, f64, f64)>, PyReadonlyArray1<'_, f32>) =
                 entry.extract().map_err(|_| bad("a record"))?;
             let actions = actions.as_slice()?.to_vec();
             Ok(Record { start, actions })

@@ -481,6 +481,7 @@ mod tests {
             v_rms_dev: Some(6.73),
             saturated_fraction: Some(0.0),
             gap_min_ratio: Some(0.76),
+            gap_max_ratio: Some(1.21),
             sperling_wz: None,
             iso2631_awk_rms: None,
             av_scale: 1.0,

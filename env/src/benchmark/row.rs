@@ -75,6 +75,10 @@ pub struct NeuroPiRow {
     /// Smallest gap over h0 (-).
     #[serde(default)]
     pub gap_min_ratio: Option<f64>,
+    /// Largest gap over h0 (-); empty in older tables. With `gap_min_ratio` it tells whether
+    /// the passage kept the gap band (0.3, 1.7) h0.
+    #[serde(default)]
+    pub gap_max_ratio: Option<f64>,
     /// Sperling ride index Wz of the worst car body (-).
     #[serde(default)]
     pub sperling_wz: Option<f64>,
@@ -112,6 +116,8 @@ pub struct Effort {
     pub saturated_fraction: Option<f64>,
     /// `gap_min_ratio`.
     pub gap_min_ratio: Option<f64>,
+    /// `gap_max_ratio`.
+    pub gap_max_ratio: Option<f64>,
     /// `sperling_wz`.
     pub sperling_wz: Option<f64>,
     /// `iso2631_awk_rms`.
@@ -126,6 +132,7 @@ impl Effort {
             v_rms_dev: s.v_rms_dev,
             saturated_fraction: s.v_max_used.map(|_| s.saturated_fraction),
             gap_min_ratio: s.gap_min.map(|g| g / h0),
+            gap_max_ratio: s.gap_max.map(|g| g / h0),
             sperling_wz: s.comfort.map(|c| c.sperling_wz),
             iso2631_awk_rms: s.comfort.map(|c| c.iso2631_awk_rms),
         }
@@ -165,6 +172,7 @@ impl NeuroPiRow {
             v_rms_dev: e.v_rms_dev,
             saturated_fraction: e.saturated_fraction,
             gap_min_ratio: e.gap_min_ratio,
+            gap_max_ratio: e.gap_max_ratio,
             sperling_wz: e.sperling_wz,
             iso2631_awk_rms: e.iso2631_awk_rms,
             ..self
@@ -189,6 +197,7 @@ impl NeuroPiRow {
             v_rms_dev: None,
             saturated_fraction: None,
             gap_min_ratio: None,
+            gap_max_ratio: None,
             sperling_wz: None,
             iso2631_awk_rms: None,
             av_scale: 0.0,
@@ -208,14 +217,14 @@ mod tests {
         assert_eq!(
             NeuroPiRow::columns().join(","),
             "method,condition,a_rst,speed_kmh,kp,ki,a_v_max,a_g_max,status,seed,energy_j,\
-             v_rms_dev,saturated_fraction,gap_min_ratio,sperling_wz,iso2631_awk_rms,av_scale,\
-             roughness_index,settings,train_seed"
+             v_rms_dev,saturated_fraction,gap_min_ratio,gap_max_ratio,sperling_wz,iso2631_awk_rms,\
+             av_scale,roughness_index,settings,train_seed"
         );
         let effort = Effort::columns();
-        assert_eq!(effort.len(), 6);
+        assert_eq!(effort.len(), 7);
         let all = NeuroPiRow::columns();
-        assert_eq!(&all[10..16], effort);
-        assert_eq!(NeuroPiRow::external_columns(), all[..19].to_vec());
+        assert_eq!(&all[10..17], effort);
+        assert_eq!(NeuroPiRow::external_columns(), all[..20].to_vec());
         assert!(field_names::<f64>().is_empty());
     }
 }

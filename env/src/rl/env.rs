@@ -2,15 +2,13 @@
 //! (what the options define) and a mutable [`Episode`] (the state), with `initial`,
 //! `transition`, `observation`, `reward` and `terminal`, and `step` composing them.
 
-use super::action::{check_action, gains_from_action, voltage_from_action, ActionError};
+use super::action::{check_action, voltage_from_action, ActionError, GainAction};
 use super::observation::{write_observation, ObservationScales, ObservationSpec};
-use super::options::{ActionMode, EnvOptions, A_RST_BOUNDS};
-use super::reward::{control_effort, RewardTerms, RewardWeights};
+use super::options::{ActionMode, EnvOptions, AV_SCALE_BOUNDS, A_RST_BOUNDS};
+use super::reward::{control_effort, Measured, RewardTerms, RewardWeights};
 use super::stats::{status_code, Stat, STATS};
 use crate::metrics::Status;
-use crate::params::{
-    kp_from_zeta, ConfigError, ControlLaw, IrregularityKind, Params, VehicleModel,
-};
+use crate::params::{ConfigError, ControlLaw, IrregularityKind, Params, VehicleModel};
 use crate::simulation::{Model, Simulation};
 use serde::Serialize;
 use std::sync::Arc;
@@ -31,10 +29,14 @@ pub enum Error {
 pub struct EnvSpec {
     /// Number of vehicles N.
     pub count: usize,
-    /// Observation names and bounds (5 + 7 N channels).
+    /// Observation names and bounds (6 + 7 N channels).
     pub observation: ObservationSpec,
-    /// Number of action components: 2 for `gains`, N for `voltage`.
+    /// Number of action components: the law's gain vector (3 for `ems` and `lqr`, 2 for
+    /// (Ki, zeta) under `paper` and `gap-feedback`) for `gains`, N for `voltage`.
     pub act_dim: usize,
+    /// What each action component sets (`gains`: the gain vector, `ki`, `zeta` for the laws
+    /// without one; `voltage`: `voltage_k`).
+    pub action: Vec<ActionComponent>,
     /// What the action sets.
     pub action_mode: ActionMode,
     /// Speed range (low, high) of the episodes (km/h); equal ends for a fixed speed.
@@ -60,13 +62,49 @@ pub struct EnvSpec {
     pub nominal_voltage: f64,
     /// a_rst range (low, high) of the episodes (m/s^2); equal ends for a fixed a_rst.
     pub a_rst_range: (f64, f64),
+    /// av_scale range (low, high) of the episodes; equal ends for a fixed factor.
+    pub av_scale_range: (f64, f64),
+    /// The av_scale levels drawn from (empty: the range is drawn uniformly).
+    pub av_scale_levels: Vec<f64>,
+    /// The gap band as a fraction of h0 (the option `gap_limit`).
+    pub gap_limit: f64,
     /// Bound of the voltage correction (V).
     pub voltage_limit: f64,
     /// Longest episode in environment steps over the speed range (at its low end).
     pub max_episode_steps: usize,
 }
 
-/// How an episode starts: its speed, its irregularity seed and its a_rst.
+/// One action component: what it sets, in which unit, over which range, on which scale.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ActionComponent {
+    /// Name (`ki`, `track_wavelength`, `q_a`, `voltage_1`, ...).
+    pub name: String,
+    /// Configuration key it sets (`control.ki`; empty for `zeta` and the voltages).
+    pub key: String,
+    /// Unit of the value.
+    pub unit: String,
+    /// Value at a = -1.
+    pub low: f64,
+    /// Value at a = +1.
+    pub high: f64,
+    /// `log` or `linear`.
+    pub scale: &'static str,
+}
+
+impl ActionComponent {
+    fn new(name: &str, key: &str, unit: &str, range: (f64, f64), scale: &'static str) -> Self {
+        ActionComponent {
+            name: name.to_string(),
+            key: key.to_string(),
+            unit: unit.to_string(),
+            low: range.0,
+            high: range.1,
+            scale,
+        }
+    }
+}
+
+/// How an episode starts: its speed, its irregularity seed, its a_rst and its track quality.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EpisodeStart {
     /// Train speed v (km/h), normally drawn from [`EnvSpec::speed_range`].
@@ -76,6 +114,10 @@ pub struct EpisodeStart {
     /// Prescribed car-body acceleration a_rst (m/s^2), normally drawn from
     /// [`EnvSpec::a_rst_range`]; any value in [`super::options::A_RST_BOUNDS`].
     pub a_rst: f64,
+    /// Track quality av_scale (the factor on Av, Eq. 26), normally drawn from
+    /// [`EnvSpec::av_scale_range`] or [`EnvSpec::av_scale_levels`]; any value in
+    /// [`super::options::AV_SCALE_BOUNDS`]. Used on a PSD guideway only.
+    pub av_scale: f64,
 }
 
 /// What one transition did: the input of [`Env::reward`].
@@ -83,6 +125,10 @@ pub struct EpisodeStart {
 pub struct Transition {
     /// Peak |car-body acceleration| A_t over vehicles and the completed Newmark steps (m/s^2).
     pub peak_acceleration: f64,
+    /// Rise of the running peak P_t - P_{t-1} over the episode (m/s^2).
+    pub peak_rise: f64,
+    /// G_t: largest |h - h0| / h0 over vehicles and the completed steps (0 without a gap).
+    pub gap_excursion: f64,
 }
 
 /// The outcome of one [`Env::step`].
@@ -105,6 +151,7 @@ pub struct Env {
     spec: EnvSpec,
     weights: RewardWeights,
     scales: ObservationScales,
+    gains: GainAction,
     model: Arc<Model>,
 }
 
@@ -116,9 +163,16 @@ pub struct Episode {
     kp: f64,
     zeta: f64,
     volts: Vec<f64>,
+    /// The gain values of the last `gains` action (NaN before the first).
+    gain_values: [f64; 3],
     terms: RewardTerms,
     steps: usize,
     a_rst: f64,
+    av_scale: f64,
+    /// P_t: the running peak of A_t (m/s^2).
+    running_peak: f64,
+    /// Whether the gap has left the band (1 -/+ gap_limit) h0.
+    left_band: bool,
 }
 
 impl Episode {
@@ -142,6 +196,16 @@ impl Episode {
         self.a_rst
     }
 
+    /// The track quality av_scale of the episode.
+    pub fn av_scale(&self) -> f64 {
+        self.av_scale
+    }
+
+    /// Whether the gap has left the band (1 -/+ gap_limit) h0 (the episode failed).
+    pub fn left_gap_band(&self) -> bool {
+        self.left_band
+    }
+
     /// Coil voltages V_k (V).
     pub fn voltages(&self) -> Vec<f64> {
         (0..self.sim.model().count)
@@ -153,6 +217,17 @@ impl Episode {
         let c = self.sim.controller();
         (self.ki, self.kp) = (c.ki, c.kp);
         self.zeta = self.sim.model().params.zeta_from_gains(c.kp, c.ki);
+        self.gain_values = [f64::NAN; 3];
+    }
+
+    /// The largest |h - h0| / h0 so far over vehicles and steps (0 without a gap).
+    fn gap_excursion(&self) -> f64 {
+        let m = self.sim.maxima();
+        let h0 = self.sim.model().vehicle.h0;
+        if self.sim.model().vehicle.model != VehicleModel::Maglev || !m.gap_min.is_finite() {
+            return 0.0;
+        }
+        ((m.gap_max - h0).abs().max((h0 - m.gap_min).abs())) / h0
     }
 }
 
@@ -166,14 +241,42 @@ impl Env {
         let substeps = options.substeps(params.solver.dt)?;
         options.validate_reward()?;
         let a_rst_range = options.a_rst_range()?;
+        let (av_scale_range, av_scale_levels) = options.av_scale_draw(&params)?;
+        params.irregularity.av_scale = av_scale_range.0;
+        params.validate()?;
         let count = params.train.count;
+        let gains = GainAction::new(&params);
+        let action: Vec<ActionComponent> = match options.action_mode {
+            ActionMode::Gains if gains.components().is_empty() => {
+                use super::action::{KI_RANGE, ZETA_RANGE};
+                vec![
+                    ActionComponent::new("ki", "control.ki", "V m/A/s", KI_RANGE, "log"),
+                    ActionComponent::new("zeta", "", "-", ZETA_RANGE, "linear"),
+                ]
+            }
+            ActionMode::Gains => gains
+                .components()
+                .iter()
+                .map(|c| {
+                    let scale = match c.scale {
+                        crate::control::gains::GainScale::Log => "log",
+                        crate::control::gains::GainScale::Linear => "linear",
+                    };
+                    ActionComponent::new(c.name, c.key, c.unit, (c.low, c.high), scale)
+                })
+                .collect(),
+            ActionMode::Voltage => (1..=count)
+                .map(|k| {
+                    let v = options.voltage_limit;
+                    ActionComponent::new(&format!("voltage_{k}"), "", "V", (-v, v), "linear")
+                })
+                .collect(),
+        };
         let spec = EnvSpec {
             count,
             observation: ObservationSpec::new(count),
-            act_dim: match options.action_mode {
-                ActionMode::Gains => 2,
-                ActionMode::Voltage => count,
-            },
+            act_dim: action.len(),
+            action,
             action_mode: options.action_mode,
             speed_range,
             psd: options.irregularity == Some(IrregularityKind::Psd),
@@ -185,6 +288,9 @@ impl Env {
             u_ref: params.reference_deflection(),
             nominal_voltage: params.nominal_voltage(),
             a_rst_range,
+            av_scale_range,
+            av_scale_levels,
+            gap_limit: options.gap_limit,
             voltage_limit: options.voltage_limit,
             max_episode_steps: params.steps().div_ceil(substeps),
         };
@@ -193,6 +299,7 @@ impl Env {
             maglev: params.vehicle.model == VehicleModel::Maglev,
         };
         Ok(Env {
+            gains,
             weights: RewardWeights::new(&options),
             model: Arc::new(Model::new(&params)?),
             options,
@@ -225,9 +332,13 @@ impl Env {
             kp: 0.0,
             zeta: 0.0,
             volts: vec![0.0; self.spec.count],
+            gain_values: [f64::NAN; 3],
             terms: RewardTerms::default(),
             steps: 0,
             a_rst: self.spec.a_rst_range.0,
+            av_scale: self.params.irregularity.av_scale,
+            running_peak: 0.0,
+            left_band: false,
         };
         ep.reset_gains();
         ep
@@ -241,6 +352,7 @@ impl Env {
             speed_kmh,
             seed,
             a_rst,
+            av_scale,
         } = start;
         if !(speed_kmh.is_finite() && speed_kmh > 0.0) {
             let (lo, hi) = self.spec.speed_range;
@@ -259,13 +371,25 @@ impl Env {
                 format!("a finite number in [{a_lo}, {a_hi}] m/s^2, configured range [{lo}, {hi}]"),
             ));
         }
+        let (s_lo, s_hi) = AV_SCALE_BOUNDS;
+        if !(av_scale.is_finite() && (s_lo..=s_hi).contains(&av_scale)) {
+            let (lo, hi) = self.spec.av_scale_range;
+            return Err(ConfigError::new(
+                "av_scale",
+                av_scale,
+                format!("a finite number in [{s_lo}, {s_hi}], configured range [{lo}, {hi}]"),
+            ));
+        }
         let seed = if self.spec.psd {
             seed
         } else {
             self.params.irregularity.seed
         };
-        ep.sim.reset(speed_kmh, seed)?;
+        ep.sim.reset(speed_kmh, seed, av_scale)?;
         ep.a_rst = a_rst;
+        ep.av_scale = ep.sim.model().params.irregularity.av_scale;
+        ep.running_peak = 0.0;
+        ep.left_band = false;
         ep.reset_gains();
         ep.volts.iter_mut().for_each(|v| *v = 0.0);
         ep.terms = RewardTerms::default();
@@ -276,13 +400,21 @@ impl Env {
     fn apply_action(&self, ep: &mut Episode, action: &[f32]) -> Result<(), ConfigError> {
         match self.spec.action_mode {
             ActionMode::Gains => {
-                let (ki, zeta) = gains_from_action(action[0] as f64, action[1] as f64);
-                let kp = kp_from_zeta(zeta, ep.sim.model().params.gamma0_inductance(), ki);
-                ep.zeta = zeta;
+                let n = self.gains.len();
+                let mut values = [0.0; 3];
+                self.gains.values(action, &mut values[..n]);
                 // Only a real change touches the simulation (bit-identical constant-gain runs).
-                if ki != ep.ki || kp != ep.kp {
-                    ep.sim.set_gains(kp, ki)?;
-                    (ep.ki, ep.kp) = (ki, kp);
+                if values[..n] != ep.gain_values[..n] {
+                    // An lqr weight pair without a stabilising design keeps the gains in force.
+                    if let Some(c) = self.gains.controller(&ep.sim.controller(), &values[..n]) {
+                        ep.sim.set_controller(c)?;
+                        ep.gain_values = values;
+                        let c = ep.sim.controller();
+                        (ep.ki, ep.kp) = (c.ki, c.kp);
+                        if self.gains.components().is_empty() {
+                            ep.zeta = values[1];
+                        }
+                    }
                 }
             }
             ActionMode::Voltage => {
@@ -307,6 +439,8 @@ impl Env {
         check_action(action, self.spec.act_dim)?;
         self.apply_action(ep, action)?;
         let mut peak = 0.0f64;
+        let mut gap = 0.0f64;
+        let h0 = self.spec.h0;
         for _ in 0..self.spec.substeps {
             if ep.sim.is_done() {
                 break;
@@ -314,19 +448,30 @@ impl Env {
             if ep.sim.step().status() == Status::Ok {
                 for k in 0..self.spec.count {
                     peak = peak.max(ep.sim.car_body_acceleration(k).abs());
+                    if self.scales.maglev {
+                        gap = gap.max((ep.sim.gap(k) - h0).abs() / h0);
+                    }
+                }
+                if gap >= self.spec.gap_limit && self.spec.gap_limit < 1.0 {
+                    ep.left_band = true;
+                    break;
                 }
             }
         }
         ep.steps += 1;
+        let rise = (peak - ep.running_peak).max(0.0);
+        ep.running_peak = ep.running_peak.max(peak);
         Ok(Transition {
             peak_acceleration: peak,
+            peak_rise: rise,
+            gap_excursion: gap,
         })
     }
 
     /// The reward terms of `transition`, which left the episode in `ep`.
     pub fn reward(&self, ep: &Episode, transition: &Transition) -> RewardTerms {
         let w = &self.weights;
-        if ep.sim.status() == Status::Ok {
+        if ep.sim.status() == Status::Ok && !ep.left_band {
             let effort = if self.scales.maglev {
                 control_effort(
                     (0..self.spec.count).map(|k| ep.sim.voltage(k)),
@@ -335,19 +480,26 @@ impl Env {
             } else {
                 0.0
             };
-            RewardTerms::completed(w, transition.peak_acceleration, effort, ep.a_rst)
+            let m = Measured {
+                peak: transition.peak_acceleration,
+                rise: transition.peak_rise,
+                gap_excursion: transition.gap_excursion,
+                effort,
+            };
+            RewardTerms::measured(w, &m, ep.a_rst)
         } else {
             let remaining = ep.sim.model().steps.saturating_sub(ep.sim.steps_taken());
             RewardTerms::failing(w, remaining.div_ceil(self.spec.substeps))
         }
     }
 
-    /// Whether the episode is over: passage complete, levitation lost or not converged.
+    /// Whether the episode is over: passage complete, levitation lost, the gap band left or
+    /// not converged.
     pub fn terminal(&self, ep: &Episode) -> bool {
-        ep.sim.is_done()
+        ep.sim.is_done() || ep.left_band
     }
 
-    /// Write the observation (length 5 + 7 N) into `out`.
+    /// Write the observation (length 6 + 7 N) into `out`.
     pub fn observation(&self, ep: &Episode, out: &mut [f32]) {
         write_observation(&ep.sim, &self.scales, ep.a_rst, out);
     }
@@ -377,6 +529,17 @@ impl Env {
     pub fn stats(&self, ep: &Episode, out: &mut [f64]) {
         let s = ep.sim.maxima();
         let t = &ep.terms;
+        let c = ep.sim.controller();
+        let lqr_weight = |j: usize| {
+            if c.law != ControlLaw::Lqr {
+                0.0
+            } else if ep.gain_values[j].is_nan() {
+                let control = &ep.sim.model().params.control;
+                [control.lqr_body_weight, control.lqr_gap_weight][j]
+            } else {
+                ep.gain_values[j]
+            }
+        };
         for (o, stat) in out[..STATS].iter_mut().zip(Stat::ALL) {
             *o = match stat {
                 Stat::AVMax => s.a_v_max,
@@ -394,6 +557,16 @@ impl Env {
                 Stat::CostExceedance => t.exceedance,
                 Stat::CostEffort => t.effort,
                 Stat::Failure => t.failure,
+                Stat::CostPeak => t.peak,
+                Stat::CostGap => t.gap,
+                Stat::AvScale => ep.av_scale,
+                Stat::RoughnessIndex => s.roughness_index(),
+                Stat::GapExcursion => ep.gap_excursion(),
+                Stat::LeftGapBand => f64::from(u8::from(ep.left_band)),
+                Stat::TrackWavelength => c.track_wavelength,
+                Stat::BodyFeedback => c.rule.map_or(0.0, |r| r.body_feedback),
+                Stat::LqrBodyWeight => lqr_weight(0),
+                Stat::LqrGapWeight => lqr_weight(1),
             };
         }
     }

@@ -15,10 +15,10 @@
 //! use maglev_env::rl::{Env, EnvOptions, EpisodeStart};
 //! let env = Env::new(EnvOptions::default()).unwrap();
 //! let mut episode = env.initial();
-//! let start = EpisodeStart { speed_kmh: 360.0, seed: 0, a_rst: 0.1 };
+//! let start = EpisodeStart { speed_kmh: 360.0, seed: 0, a_rst: 0.1, av_scale: 1.0 };
 //! env.reset(&mut episode, start).unwrap();
 //! let mut obs = vec![0.0f32; env.spec().observation.len()];
-//! let step = env.step(&mut episode, &[0.0, 0.0]).unwrap();
+//! let step = env.step(&mut episode, &[0.0; 3]).unwrap();
 //! env.observation(&episode, &mut obs);
 //! assert!(step.reward <= 0.0 && !step.terminated);
 //! ```
@@ -37,7 +37,10 @@ pub use action::{gains_from_action, ActionError, KI_RANGE, ZETA_RANGE};
 pub use env::{Env, EnvSpec, Episode, EpisodeStart, Error, SideView, Step, Transition};
 pub use memory::MemoryEstimate;
 pub use observation::ObservationSpec;
-pub use options::{ARstOption, ActionMode, EnvOptions, RangeOption, SpeedOption, A_RST_BOUNDS};
+pub use options::{
+    ARstOption, ActionMode, AvScaleOption, EnvOptions, RangeOption, SpeedOption, AV_SCALE_BOUNDS,
+    A_RST_BOUNDS,
+};
 pub use reward::{RewardTerms, RewardWeights};
 pub use snapshot::{Record, Recorded};
 pub use stats::{stat_names, status_names, Stat, STATS, STATUSES};
@@ -76,6 +79,7 @@ mod tests {
             speed_kmh,
             seed: 0,
             a_rst: 0.1,
+            av_scale: 1.0,
         }
     }
 
@@ -115,38 +119,209 @@ mod tests {
         assert!(again.terminated && again.reward == 0.0);
     }
 
+    /// A constant `gains` action is the simulation of the configuration with those gain
+    /// values (the `settings` text of `control::gains`), bit for bit: `ems` (Ki, lambda_c,
+    /// beta, Kp by the paper's rule at the configured zeta) and `lqr` (the weights snapped to
+    /// the grid, lambda_c continuous).
     #[test]
     fn constant_gain_episode_is_the_simulation_of_those_gains() {
-        let options = EnvOptions {
-            config: Some(Overrides(vec![(
-                "train.count".into(),
-                Override::Value(Some(toml::Value::Integer(3))),
-            )])),
+        use crate::control::gains::{apply_settings, gain_vector, settings};
+        for (law, action) in [
+            (ControlLaw::Ems, [0.6f32, -0.5, 0.2]),
+            (ControlLaw::Lqr, [0.7f32, -0.1, 0.3]),
+        ] {
+            let options = EnvOptions {
+                config: Some(Overrides(vec![(
+                    "train.count".into(),
+                    Override::Value(Some(toml::Value::Integer(3))),
+                )])),
+                law: Some(law),
+                ..EnvOptions::default()
+            };
+            let env = Env::new(options).unwrap();
+            assert_eq!(env.spec().act_dim, 3);
+            let (ep, steps) = run_episode(&env, start(250.0), &action);
+            let summary = ep.simulation().summary();
+            assert_eq!(summary.status, Status::Ok);
+            let mut stats = vec![0.0; STATS];
+            env.stats(&ep, &mut stats);
+            assert_eq!(stats[Stat::Steps.index()], steps.len() as f64);
+            let mut values: Vec<f64> = gain_vector(law)
+                .iter()
+                .zip(action)
+                .map(|(c, a)| c.from_unit(a as f64))
+                .collect();
+            if law == ControlLaw::Lqr {
+                // The weights on the grid of 8 points per decade.
+                for v in &mut values[..2] {
+                    let snapped = 10f64.powf((v.log10() * 8.0).round() / 8.0);
+                    assert!((*v / snapped - 1.0).abs() < 0.16, "{v} {snapped}");
+                    *v = snapped;
+                }
+                let tol = |a: f64, b: f64| (a / b - 1.0).abs() < 1e-12;
+                assert!(tol(stats[Stat::LqrBodyWeight.index()], values[0]));
+                assert!(tol(stats[Stat::LqrGapWeight.index()], values[1]));
+                values[0] = stats[Stat::LqrBodyWeight.index()];
+                values[1] = stats[Stat::LqrGapWeight.index()];
+            } else {
+                assert_eq!(stats[Stat::Ki.index()], values[0]);
+                assert_eq!(stats[Stat::BodyFeedback.index()], values[2]);
+            }
+            assert_eq!(
+                stats[Stat::TrackWavelength.index()],
+                values[law_wavelength(law)]
+            );
+            let text = settings(law, &values).unwrap();
+            let p = apply_settings(ep.params(), &text).unwrap();
+            let reference = crate::simulate(&p).unwrap();
+            assert_eq!(stats[Stat::AVMax.index()], reference.a_v_max, "{text}");
+            assert_eq!(stats[Stat::AGMax.index()], reference.a_g_max);
+            assert_eq!(summary, reference, "{text}");
+            for s in &steps {
+                let t = s.terms;
+                assert!(!t.failed && t.acceleration >= 0.0 && t.exceedance >= 0.0);
+                assert!(t.cost <= 10.0 && s.reward == -t.cost);
+            }
+        }
+    }
+
+    fn law_wavelength(law: ControlLaw) -> usize {
+        match law {
+            ControlLaw::Lqr => 2,
+            _ => 1,
+        }
+    }
+
+    /// A change of the gain vector in the middle of a passage takes effect (the run leaves
+    /// the constant one) and the passage goes on; the continuity of the voltage at the change
+    /// is `simulation::tests::set_controller_keeps_the_voltage_and_acts`.
+    #[test]
+    fn gain_vector_changes_mid_passage_act() {
+        for law in [ControlLaw::Ems, ControlLaw::Lqr] {
+            let env = Env::new(EnvOptions {
+                law: Some(law),
+                ..EnvOptions::default()
+            })
+            .unwrap();
+            let mut ep = env.initial();
+            env.reset(&mut ep, start(360.0)).unwrap();
+            let (a, b) = ([0.0f32; 3], [0.9f32, 0.8, -0.9]);
+            for _ in 0..60 {
+                env.step(&mut ep, &a).unwrap();
+            }
+            let mut constant = ep.clone();
+            env.step(&mut ep, &b).unwrap();
+            env.step(&mut constant, &a).unwrap();
+            assert_ne!(
+                ep.voltages(),
+                constant.voltages(),
+                "{law:?}: the change acted"
+            );
+            for _ in 0..200 {
+                env.step(&mut ep, &a).unwrap();
+            }
+            assert_eq!(ep.simulation().status(), Status::Ok);
+        }
+    }
+
+    /// The graded track: `av_scale` levels in the spec, the episode's factor on its PSD
+    /// guideway (the configuration a `trainer simulate --set irregularity.av_scale=...` runs),
+    /// the roughness channel as the running index, and a smoother track sensed as smoother.
+    #[test]
+    fn av_scale_grades_the_track_and_the_roughness_channel_senses_it() {
+        use crate::rl::observation::{ROUGHNESS, ROUGHNESS_SCALE};
+        let env = Env::new(EnvOptions {
+            irregularity: Some(crate::IrregularityKind::Psd),
+            av_scale: Some(options::AvScaleOption::Levels(vec![0.0, 0.1, 1.0])),
+            ..EnvOptions::default()
+        })
+        .unwrap();
+        assert_eq!(env.spec().av_scale_levels, [0.0, 0.1, 1.0]);
+        assert_eq!(env.spec().av_scale_range, (0.0, 1.0));
+        let run = |av_scale: f64| {
+            let mut ep = env.initial();
+            let s = EpisodeStart {
+                seed: 5,
+                av_scale,
+                ..start(300.0)
+            };
+            env.reset(&mut ep, s).unwrap();
+            let mut obs = vec![0.0f32; env.spec().observation.len()];
+            let mut stats = [0.0; STATS];
+            for _ in 0..80 {
+                env.step(&mut ep, &[0.0; 3]).unwrap();
+            }
+            env.observation(&ep, &mut obs);
+            env.stats(&ep, &mut stats);
+            let ri = ep.simulation().maxima().roughness_index();
+            assert_eq!(obs[5], ROUGHNESS.clip((ri / ROUGHNESS_SCALE).ln_1p()));
+            assert_eq!(stats[Stat::RoughnessIndex.index()], ri);
+            assert_eq!(stats[Stat::AvScale.index()], av_scale);
+            assert_eq!(ep.params().irregularity.av_scale, av_scale);
+            assert_eq!(ep.params().irregularity.seed, 5);
+            ri
+        };
+        let (smooth, fair, poor) = (run(0.0), run(0.1), run(1.0));
+        assert!(smooth < fair && fair < poor, "{smooth} {fair} {poor}");
+        let mut ep = env.initial();
+        let bad = EpisodeStart {
+            av_scale: -1.0,
+            ..start(300.0)
+        };
+        assert_eq!(env.reset(&mut ep, bad).unwrap_err().field, "av_scale");
+        let bad = |o: EnvOptions| Env::new(o).unwrap_err().field;
+        let levels = |v: Vec<f64>| EnvOptions {
+            av_scale: Some(options::AvScaleOption::Levels(v)),
             ..EnvOptions::default()
         };
-        let env = Env::new(options).unwrap();
-        let (ep, steps) = run_episode(&env, start(250.0), &[0.6, -0.5]);
-        let summary = ep.simulation().summary();
-        assert_eq!(summary.status, Status::Ok);
-        let mut stats = vec![0.0; STATS];
-        env.stats(&ep, &mut stats);
-        let (ki, zeta) = gains_from_action(0.6f32 as f64, -0.5);
-        assert_eq!(stats[Stat::Ki.index()], ki);
-        assert_eq!(stats[Stat::Zeta.index()], zeta);
-        assert_eq!(stats[Stat::Steps.index()], steps.len() as f64);
-        let mut p = ep.params().clone();
-        p.control.ki = ki;
-        p.control.zeta = zeta;
-        p.control.kp = None;
-        let reference = crate::simulate(&p).unwrap();
-        assert_eq!(stats[Stat::AVMax.index()], reference.a_v_max);
-        assert_eq!(stats[Stat::AGMax.index()], reference.a_g_max);
-        assert_eq!(summary, reference);
-        for s in &steps {
-            let t = s.terms;
-            assert!(!t.failed && t.acceleration >= 0.0 && t.exceedance >= 0.0 && t.effort >= 0.0);
-            assert!(t.cost <= 10.0 && s.reward == -t.cost);
+        assert_eq!(bad(levels(vec![])), "av_scale");
+        assert_eq!(bad(levels(vec![0.1, f64::NAN])), "av_scale (level)");
+        let range = EnvOptions {
+            av_scale: Some(options::AvScaleOption::Range(2.0, 1.0)),
+            ..EnvOptions::default()
+        };
+        assert_eq!(bad(range), "av_scale");
+        let margin = EnvOptions {
+            gap_limit: 0.5,
+            gap_margin: 0.5,
+            ..EnvOptions::default()
+        };
+        assert_eq!(bad(margin), "gap_margin");
+    }
+
+    /// Leaving the gap band (1 -/+ gap_limit) h0 fails the episode as a lost levitation does:
+    /// terminated with the failure penalty, `left_gap_band` set, the simulation itself ok; the
+    /// gap term of the cost grows from the margin.
+    #[test]
+    fn leaving_the_gap_band_fails_the_episode() {
+        let env = Env::new(EnvOptions {
+            irregularity: Some(crate::IrregularityKind::Psd),
+            gap_limit: 0.2,
+            gap_margin: 0.05,
+            w_gap: 1.0,
+            ..EnvOptions::default()
+        })
+        .unwrap();
+        let mut ep = env.initial();
+        env.reset(&mut ep, start(450.0)).unwrap();
+        let mut steps = Vec::new();
+        loop {
+            let step = env.step(&mut ep, &[0.0; 3]).unwrap();
+            steps.push(step);
+            if step.terminated {
+                break;
+            }
         }
+        let last = steps.last().unwrap();
+        assert!(ep.left_gap_band() && last.terms.failed && last.reward <= -100.0);
+        assert_eq!(ep.simulation().status(), Status::Ok);
+        assert!(!ep.simulation().is_done());
+        assert!(steps.iter().any(|s| s.terms.gap > 0.0));
+        let mut stats = [0.0; STATS];
+        env.stats(&ep, &mut stats);
+        assert_eq!(stats[Stat::LeftGapBand.index()], 1.0);
+        assert!(stats[Stat::GapExcursion.index()] >= 0.2);
+        assert!(env.step(&mut ep, &[0.0; 3]).unwrap().terminated);
     }
 
     #[test]
@@ -170,13 +345,14 @@ mod tests {
                     speed_kmh: 300.0,
                     seed,
                     a_rst: 0.1,
+                    av_scale: 1.0,
                 },
             )
             .unwrap();
             let mut obs = vec![0.0f32; env.spec().observation.len()];
             let mut out = Vec::new();
             for _ in 0..40 {
-                env.step(&mut ep, &[0.3, -0.2]).unwrap();
+                env.step(&mut ep, &[0.3, -0.2, 0.1]).unwrap();
                 env.observation(&ep, &mut obs);
                 out.extend_from_slice(&obs);
             }
@@ -230,7 +406,7 @@ mod tests {
             Err(Error::Action(ActionError::Length { .. }))
         ));
         assert!(matches!(
-            env.step(&mut ep, &[f32::INFINITY, 0.0]),
+            env.step(&mut ep, &[f32::INFINITY, 0.0, 0.0]),
             Err(Error::Action(ActionError::NotFinite { index: 0, .. }))
         ));
     }
@@ -276,9 +452,9 @@ mod tests {
         env.reset(&mut ep, start(360.0)).unwrap();
         let mut obs = vec![0.0f32; env.spec().observation.len()];
         let mut peak = [0.0f64; 3];
-        // The whole passage (the fixed PI: a zero action).
+        // The whole passage (a constant action).
         for step in 0.. {
-            let done = env.step(&mut ep, &[0.0, 0.0]).unwrap().terminated;
+            let done = env.step(&mut ep, &[0.0; 3]).unwrap().terminated;
             env.observation(&ep, &mut obs);
             let sim = ep.simulation();
             for k in 0..sim.model().count {
@@ -322,19 +498,20 @@ mod tests {
         .unwrap();
         assert_eq!(env.spec().a_rst_range, (0.05, 0.2));
         assert_eq!(env.spec().observation.names[4], "a_rst");
-        assert_eq!(env.spec().observation.len(), 5 + 7 * 12);
+        assert_eq!(env.spec().observation.len(), 6 + 7 * 12);
         let run = |a_rst: f64| {
             let mut ep = env.initial();
             let s = EpisodeStart {
                 speed_kmh: 360.0,
                 seed: 0,
                 a_rst,
+                av_scale: 1.0,
             };
             env.reset(&mut ep, s).unwrap();
             let mut obs = vec![0.0f32; env.spec().observation.len()];
             let mut steps = Vec::new();
             for _ in 0..50 {
-                steps.push(env.step(&mut ep, &[0.2, 0.1]).unwrap());
+                steps.push(env.step(&mut ep, &[0.2, 0.1, 0.0]).unwrap());
             }
             env.observation(&ep, &mut obs);
             let mut stats = [0.0; STATS];
@@ -352,7 +529,7 @@ mod tests {
         assert_eq!((ea.a_rst(), eb.a_rst()), (0.05, 0.2));
         // Same dynamics (a_rst only scales), so the body channel and the cost scale with it.
         assert_eq!(ta[Stat::AVMax.index()], tb[Stat::AVMax.index()]);
-        let body = 5 + 1; // car_body_acceleration_1
+        let body = 6 + 1; // car_body_acceleration_1
         let a_v = ea.simulation().car_body_acceleration(0);
         assert_eq!(oa[body], ((a_v / 0.05) as f32).clamp(-20.0, 20.0));
         assert_eq!(ob[body], ((a_v / 0.2) as f32).clamp(-20.0, 20.0));
@@ -389,6 +566,7 @@ mod tests {
                 speed_kmh: 450.0,
                 seed: 7,
                 a_rst: 0.1,
+                av_scale: 1.0,
             },
             &[0.0; 12],
         );

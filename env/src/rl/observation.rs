@@ -1,4 +1,5 @@
-//! The observation: 5 train channels (the last one the episode's a_rst), then 7 channels per
+//! The observation: 6 train channels (the last two the episode's a_rst and the roughness index
+//! the train has sensed so far), then 7 channels per
 //! vehicle (the last three the measured states of the `ems`/`lqr` laws: the car-body and magnet
 //! absolute velocities y2', y1' and the suspension stroke y2 - y1), each scaled to order one
 //! and clipped to its bounds (non-finite values, only possible at the failing step of a lost
@@ -40,6 +41,8 @@ pub const SPEED_SCALE_KMH: f64 = 600.0;
 pub const A_G_SCALE: f64 = 1.0;
 /// Scale of the prescribed car-body acceleration (m/s^2): channel 4 is a_rst / 0.2 m/s^2.
 pub const A_RST_SCALE: f64 = 0.2;
+/// Scale of the roughness index (m/s^2): channel 5 is ln(1 + roughness_index / 0.1 m/s^2).
+pub const ROUGHNESS_SCALE: f64 = 0.1;
 /// Scale of the car-body and magnet absolute velocities y2', y1' (m/s): y' / (0.01 m/s).
 pub const VELOCITY_SCALE: f64 = 0.01;
 /// Scale of the suspension stroke y2 - y1 (m): (y2 - y1) / (1 mm).
@@ -60,6 +63,11 @@ pub const GUIDEWAY_ACCELERATION: Channel = Channel::new("mid_span_acceleration",
 /// The episode's prescribed car-body acceleration a_rst / 0.2 m/s^2: bounds [0, 10], i.e.
 /// a_rst up to 2 m/s^2, the upper end of [`super::options::A_RST_BOUNDS`] (never clipped).
 pub const A_RST: Channel = Channel::new("a_rst", 0.0, 10.0);
+/// The roughness index so far, ln(1 + roughness_index / 0.1 m/s^2): the RMS over the
+/// vehicles and the steps so far of the second time difference of the sensed rail position
+/// (`docs/model.md` 5.10), which grades the track (about 0.3 m/s^2 on a smooth span at
+/// 350 km/h, 6.7 on the printed Av; the bound 10 is 2.2e3 m/s^2).
+pub const ROUGHNESS: Channel = Channel::new("roughness_index", 0.0, 10.0);
 /// Gap deviation (h_k - h0) / h0 (0 without a gap).
 pub const GAP: Channel = Channel::new("gap_deviation", -1.0, 1.0);
 /// Car-body acceleration a_v / a_rst, positive downward.
@@ -77,8 +85,14 @@ pub const STROKE: Channel = Channel::new("suspension_stroke", -20.0, 20.0);
 pub const MAGNET_VELOCITY: Channel = Channel::new("magnet_velocity", -20.0, 20.0);
 
 /// The train channels, in order.
-pub const TRAIN_CHANNELS: [Channel; 5] =
-    [SPEED, POSITION, DEFLECTION, GUIDEWAY_ACCELERATION, A_RST];
+pub const TRAIN_CHANNELS: [Channel; 6] = [
+    SPEED,
+    POSITION,
+    DEFLECTION,
+    GUIDEWAY_ACCELERATION,
+    A_RST,
+    ROUGHNESS,
+];
 /// The channels of each vehicle, in order.
 pub const VEHICLE_CHANNELS: [Channel; 7] = [
     GAP,
@@ -102,7 +116,7 @@ pub struct ObservationSpec {
 }
 
 impl ObservationSpec {
-    /// The spec for N = `count` vehicles: 5 + 7 N channels.
+    /// The spec for N = `count` vehicles: 6 + 7 N channels.
     pub fn new(count: usize) -> ObservationSpec {
         let vehicles = (1..=count).flat_map(|k| VEHICLE_CHANNELS.iter().map(move |c| (c, Some(k))));
         let channels: Vec<_> = TRAIN_CHANNELS
@@ -123,7 +137,7 @@ impl ObservationSpec {
         }
     }
 
-    /// Number of channels 5 + 7 N.
+    /// Number of channels 6 + 7 N.
     pub fn len(&self) -> usize {
         self.names.len()
     }
@@ -144,7 +158,7 @@ pub struct ObservationScales {
 }
 
 /// Write the observation of `sim` in an episode with prescribed car-body acceleration `a_rst`
-/// (m/s^2) into `out` (length 5 + 7 N).
+/// (m/s^2) into `out` (length 6 + 7 N).
 pub fn write_observation(
     sim: &Simulation,
     scales: &ObservationScales,
@@ -157,6 +171,7 @@ pub fn write_observation(
     out[2] = DEFLECTION.clip(sim.mid_span_deflection() / scales.u_ref);
     out[3] = GUIDEWAY_ACCELERATION.clip(sim.mid_span_acceleration() / A_G_SCALE);
     out[4] = A_RST.clip(a_rst / A_RST_SCALE);
+    out[5] = ROUGHNESS.clip((sim.maxima().roughness_index() / ROUGHNESS_SCALE).ln_1p());
     let (h0, gamma0) = (m.vehicle.h0, m.vehicle.gamma0);
     for (k, o) in out[TRAIN_LEN..]
         .chunks_exact_mut(VEHICLE_LEN)
@@ -185,19 +200,21 @@ mod tests {
     #[test]
     fn spec_layout() {
         let s = ObservationSpec::new(2);
-        assert_eq!(s.len(), 19);
+        assert_eq!(s.len(), 20);
         assert_eq!(s.names[4], "a_rst");
         assert_eq!((s.low[4], s.high[4]), (0.0, 10.0));
-        assert_eq!(s.names[5], "gap_deviation_1");
-        assert_eq!(s.names[8], "on_span_1");
-        assert_eq!(s.names[9], "car_body_velocity_1");
-        assert_eq!(s.names[10], "suspension_stroke_1");
-        assert_eq!(s.names[11], "magnet_velocity_1");
-        assert_eq!(s.names[12], "gap_deviation_2");
-        assert_eq!(s.names[18], "magnet_velocity_2");
-        assert_eq!((s.low[9], s.high[9]), (-20.0, 20.0));
-        assert_eq!((s.low[6], s.high[6]), (-20.0, 20.0));
-        assert_eq!((s.low[7], s.high[7]), (-2.0, 2.0));
+        assert_eq!(s.names[5], "roughness_index");
+        assert_eq!((s.low[5], s.high[5]), (0.0, 10.0));
+        assert_eq!(s.names[6], "gap_deviation_1");
+        assert_eq!(s.names[9], "on_span_1");
+        assert_eq!(s.names[10], "car_body_velocity_1");
+        assert_eq!(s.names[11], "suspension_stroke_1");
+        assert_eq!(s.names[12], "magnet_velocity_1");
+        assert_eq!(s.names[13], "gap_deviation_2");
+        assert_eq!(s.names[19], "magnet_velocity_2");
+        assert_eq!((s.low[10], s.high[10]), (-20.0, 20.0));
+        assert_eq!((s.low[7], s.high[7]), (-20.0, 20.0));
+        assert_eq!((s.low[8], s.high[8]), (-2.0, 2.0));
         // The largest a_rst accepted is at the channel's upper bound, not beyond.
         let top = super::super::options::A_RST_BOUNDS.1 / A_RST_SCALE;
         assert_eq!(A_RST.clip(top), A_RST.high);

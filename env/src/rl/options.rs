@@ -94,6 +94,85 @@ impl<'de> Deserialize<'de> for RangeOption {
     }
 }
 
+/// The track quality of the episodes, `irregularity.av_scale` (the factor on Av of Eq. 26):
+/// fixed, a `(low, high)` range sampled uniformly per episode, or levels of which one is drawn
+/// per episode (each value in [`AV_SCALE_BOUNDS`]). Written as a number, a two-element list
+/// (a range), or `{levels = [...]}` (any list of another length is also read as levels).
+#[derive(Debug, Clone, PartialEq)]
+pub enum AvScaleOption {
+    /// Every episode with this factor.
+    Fixed(f64),
+    /// Each episode with a factor drawn uniformly from [low, high] by the caller.
+    Range(f64, f64),
+    /// Each episode with one of these factors, drawn with equal probability by the caller.
+    Levels(Vec<f64>),
+}
+
+/// The values av_scale may take (the range of `irregularity.av_scale`).
+pub const AV_SCALE_BOUNDS: (f64, f64) = (0.0, 1000.0);
+
+impl Serialize for AvScaleOption {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        match self {
+            AvScaleOption::Fixed(v) => s.serialize_f64(*v),
+            AvScaleOption::Range(lo, hi) => (lo, hi).serialize(s),
+            AvScaleOption::Levels(levels) => {
+                let mut m = s.serialize_map(Some(1))?;
+                m.serialize_entry("levels", levels)?;
+                m.end()
+            }
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for AvScaleOption {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct AvVisitor;
+        impl<'de> Visitor<'de> for AvVisitor {
+            type Value = AvScaleOption;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a number, a (low, high) range or {levels = [...]}")
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<AvScaleOption, E> {
+                Ok(AvScaleOption::Fixed(v))
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<AvScaleOption, E> {
+                Ok(AvScaleOption::Fixed(v as f64))
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<AvScaleOption, E> {
+                Ok(AvScaleOption::Fixed(v as f64))
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<AvScaleOption, A::Error> {
+                let mut values = Vec::new();
+                while let Some(v) = seq.next_element::<f64>()? {
+                    values.push(v);
+                }
+                Ok(match values[..] {
+                    [lo, hi] => AvScaleOption::Range(lo, hi),
+                    _ => AvScaleOption::Levels(values),
+                })
+            }
+            fn visit_map<M: de::MapAccess<'de>>(
+                self,
+                mut map: M,
+            ) -> Result<AvScaleOption, M::Error> {
+                let mut levels = None;
+                while let Some(key) = map.next_key::<String>()? {
+                    if key != "levels" {
+                        return Err(de::Error::unknown_field(&key, &["levels"]));
+                    }
+                    levels = Some(map.next_value::<Vec<f64>>()?);
+                }
+                levels
+                    .map(AvScaleOption::Levels)
+                    .ok_or_else(|| de::Error::missing_field("levels"))
+            }
+        }
+        d.deserialize_any(AvVisitor)
+    }
+}
+
 /// Every option of `Maglev-v0`, with its default (see the environment's documentation in
 /// `python/maglev_gym/env.py` for the formulas).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -108,6 +187,10 @@ pub struct EnvOptions {
     /// `psd`: a fresh irregularity realisation (Eq. 26) per episode; `none` or `None`: the
     /// configuration's irregularity (smooth in every preset).
     pub irregularity: Option<IrregularityKind>,
+    /// Track quality `irregularity.av_scale` (the factor on Av, Eq. 26), fixed, a range or
+    /// levels drawn per episode; `None`: the configuration's. It matters on a PSD guideway
+    /// only (`irregularity = psd`, or a PSD configuration).
+    pub av_scale: Option<AvScaleOption>,
     /// Control law; `None`: the configuration's.
     pub law: Option<ControlLaw>,
     /// Prescribed car-body acceleration a_rst (m/s^2), fixed or a range sampled per episode
@@ -125,6 +208,19 @@ pub struct EnvOptions {
     pub w_exceed: f64,
     /// Weight w_effort of the control effort E_t in the cost.
     pub w_effort: f64,
+    /// Weight w_peak of the rise of the running peak, (P_t - P_{t-1}) / a_rst with
+    /// P_t = max over steps so far of A_t: summed over a passage it is w_peak a_v,max / a_rst.
+    pub w_peak: f64,
+    /// Weight w_gap of the gap margin used, max(0, (G_t - gap_margin) / (gap_limit -
+    /// gap_margin)), G_t the largest |h - h0| / h0 over vehicles and the period's steps.
+    pub w_gap: f64,
+    /// Where the gap term starts, as a fraction of h0 (in [0, gap_limit)).
+    pub gap_margin: f64,
+    /// The gap band as a fraction of h0: an episode whose gap leaves (1 - gap_limit,
+    /// 1 + gap_limit) h0 fails (the failure penalty, terminated), as a lost levitation does.
+    /// 1 (the default): only a lost levitation (the gap leaving (0, 2 h0)); 0.7 is the band
+    /// (0.3, 1.7) h0 of the benchmark's feasibility.
+    pub gap_limit: f64,
     /// Cap of the cost of one step.
     pub cost_cap: f64,
     /// Penalty of losing levitation (added to cost_cap times the remaining steps).
@@ -138,6 +234,7 @@ impl Default for EnvOptions {
             config: None,
             speed_kmh: None,
             irregularity: Some(IrregularityKind::None),
+            av_scale: None,
             law: None,
             a_rst: RangeOption::Fixed(crate::benchmark::DEFAULT_A_RST),
             control_period: 0.01,
@@ -146,6 +243,10 @@ impl Default for EnvOptions {
             w_acc: 1.0,
             w_exceed: 1.0,
             w_effort: 0.1,
+            w_peak: 0.0,
+            w_gap: 0.0,
+            gap_margin: 0.5,
+            gap_limit: 1.0,
             cost_cap: 10.0,
             loss_penalty: 100.0,
         }
@@ -211,6 +312,50 @@ impl EnvOptions {
         Ok(range)
     }
 
+    /// The av_scale of the episodes: (low, high) and the levels (empty unless levels are
+    /// given; then low and high are their extremes); `base`'s factor when not set.
+    pub fn av_scale_draw(&self, base: &Params) -> Result<((f64, f64), Vec<f64>), ConfigError> {
+        let (lo, hi) = AV_SCALE_BOUNDS;
+        let check = |name: &str, v: f64| finite_in(name, v, lo, hi).map(|_| v);
+        match &self.av_scale {
+            None => {
+                let v = base.irregularity.av_scale;
+                Ok(((v, v), Vec::new()))
+            }
+            Some(AvScaleOption::Fixed(v)) => {
+                check("av_scale", *v)?;
+                Ok(((*v, *v), Vec::new()))
+            }
+            Some(AvScaleOption::Range(a, b)) => {
+                check("av_scale (low)", *a)?;
+                check("av_scale (high)", *b)?;
+                if b < a {
+                    return Err(ConfigError::new(
+                        "av_scale",
+                        format!("({a}, {b})"),
+                        "a (low, high) range with low <= high",
+                    ));
+                }
+                Ok(((*a, *b), Vec::new()))
+            }
+            Some(AvScaleOption::Levels(levels)) => {
+                if levels.is_empty() {
+                    return Err(ConfigError::new(
+                        "av_scale",
+                        "{levels = []}",
+                        "at least one level",
+                    ));
+                }
+                for &v in levels {
+                    check("av_scale (level)", v)?;
+                }
+                let low = levels.iter().copied().fold(f64::INFINITY, f64::min);
+                let high = levels.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                Ok(((low, high), levels.clone()))
+            }
+        }
+    }
+
     /// Newmark steps per environment step: control_period / dt, a whole number.
     pub fn substeps(&self, dt: f64) -> Result<usize, ConfigError> {
         let period = self.control_period;
@@ -233,6 +378,22 @@ impl EnvOptions {
         finite_in("w_acc", self.w_acc, 0.0, 1e9)?;
         finite_in("w_exceed", self.w_exceed, 0.0, 1e9)?;
         finite_in("w_effort", self.w_effort, 0.0, 1e9)?;
+        finite_in("w_peak", self.w_peak, 0.0, 1e9)?;
+        finite_in("w_gap", self.w_gap, 0.0, 1e9)?;
+        finite_in("gap_limit", self.gap_limit, 0.05, 1.0)?;
+        if !(self.gap_margin.is_finite()
+            && self.gap_margin >= 0.0
+            && self.gap_margin < self.gap_limit)
+        {
+            return Err(ConfigError::new(
+                "gap_margin",
+                self.gap_margin,
+                format!(
+                    "a number in [0, gap_limit = {}) (a fraction of h0)",
+                    self.gap_limit
+                ),
+            ));
+        }
         finite_in("cost_cap", self.cost_cap, 0.0, 1e9)?;
         finite_in("loss_penalty", self.loss_penalty, 0.0, 1e12)
     }

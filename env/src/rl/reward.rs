@@ -3,9 +3,14 @@
 //! With A_t the peak |car-body acceleration| over all vehicles and all Newmark steps of the
 //! control period, r = A_t / a_rst, and E_t = mean_k ((V_k - R0 i0) / (R0 i0))^2:
 //!
-//! cost_t = w_acc r^2 + w_exceed max(0, r - 1) + w_effort E_t, reward_t = -min(cost_t, cost_cap);
+//! cost_t = w_acc r^2 + w_exceed max(0, r - 1) + w_effort E_t + w_peak (P_t - P_{t-1}) / a_rst
+//!          + w_gap max(0, (G_t - gap_margin) / (gap_limit - gap_margin)),
+//! reward_t = -min(cost_t, cost_cap),
 //!
-//! on the step that loses levitation (or fails to converge) the reward is
+//! with P_t the running peak max_{s <= t} A_s (so the w_peak terms of a passage sum to
+//! w_peak a_v,max / a_rst, the benchmark's objective) and G_t the largest |h - h0| / h0 over
+//! the vehicles and the period's steps. On the step that loses levitation, leaves the gap band
+//! (1 -/+ gap_limit) h0 or fails to converge the reward is
 //! -(loss_penalty + cost_cap * remaining steps), so that failing is worse than any passage.
 
 use super::options::EnvOptions;
@@ -19,6 +24,14 @@ pub struct RewardWeights {
     pub exceed: f64,
     /// w_effort.
     pub effort: f64,
+    /// w_peak.
+    pub peak: f64,
+    /// w_gap.
+    pub gap: f64,
+    /// gap_margin (fraction of h0).
+    pub gap_margin: f64,
+    /// gap_limit (fraction of h0).
+    pub gap_limit: f64,
     /// cost_cap.
     pub cost_cap: f64,
     /// loss_penalty.
@@ -32,6 +45,10 @@ impl RewardWeights {
             acc: options.w_acc,
             exceed: options.w_exceed,
             effort: options.w_effort,
+            peak: options.w_peak,
+            gap: options.w_gap,
+            gap_margin: options.gap_margin,
+            gap_limit: options.gap_limit,
             cost_cap: options.cost_cap,
             loss_penalty: options.loss_penalty,
         }
@@ -47,6 +64,10 @@ pub struct RewardTerms {
     pub exceedance: f64,
     /// w_effort E_t.
     pub effort: f64,
+    /// w_peak (P_t - P_{t-1}) / a_rst.
+    pub peak: f64,
+    /// w_gap max(0, (G_t - gap_margin) / (gap_limit - gap_margin)).
+    pub gap: f64,
     /// cost_t = min(sum of the terms, cost_cap); cost_cap on a failing step.
     pub cost: f64,
     /// loss_penalty + cost_cap * remaining steps on a failing step, else 0.
@@ -59,15 +80,36 @@ impl RewardTerms {
     /// The terms of a completed step with peak acceleration `peak` = A_t (m/s^2), control
     /// effort `effort` = E_t and the episode's prescribed acceleration `a_rst` (m/s^2).
     pub fn completed(w: &RewardWeights, peak: f64, effort: f64, a_rst: f64) -> RewardTerms {
-        let ratio = peak / a_rst;
+        RewardTerms::measured(
+            w,
+            &Measured {
+                peak,
+                rise: 0.0,
+                gap_excursion: 0.0,
+                effort,
+            },
+            a_rst,
+        )
+    }
+
+    /// The terms of a completed step with the measures `m` and the episode's `a_rst` (m/s^2).
+    /// With no rise and no gap excursion past the margin, the cost is bit for bit
+    /// [`RewardTerms::completed`]'s.
+    pub fn measured(w: &RewardWeights, m: &Measured, a_rst: f64) -> RewardTerms {
+        let ratio = m.peak / a_rst;
         let acceleration = w.acc * ratio * ratio;
         let exceedance = w.exceed * (ratio - 1.0).max(0.0);
-        let effort = w.effort * effort;
-        let cost = acceleration + exceedance + effort;
+        let effort = w.effort * m.effort;
+        let peak = w.peak * (m.rise / a_rst);
+        let used = (m.gap_excursion - w.gap_margin) / (w.gap_limit - w.gap_margin);
+        let gap = w.gap * used.max(0.0);
+        let cost = acceleration + exceedance + effort + peak + gap;
         RewardTerms {
             acceleration,
             exceedance,
             effort,
+            peak,
+            gap,
             cost: if cost.is_finite() {
                 cost.min(w.cost_cap)
             } else {
@@ -96,6 +138,19 @@ impl RewardTerms {
             -self.cost
         }
     }
+}
+
+/// What one completed step measured, the input of [`RewardTerms::measured`].
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Measured {
+    /// A_t: peak |car-body acceleration| over vehicles and the period's steps (m/s^2).
+    pub peak: f64,
+    /// P_t - P_{t-1} >= 0: the rise of the running peak (m/s^2).
+    pub rise: f64,
+    /// G_t: the largest |h - h0| / h0 over vehicles and the period's steps.
+    pub gap_excursion: f64,
+    /// E_t.
+    pub effort: f64,
 }
 
 /// Control effort E_t = mean_k ((V_k - V0) / V0)^2 of the coil voltages `volts` (V) around
@@ -139,6 +194,32 @@ mod tests {
         // The ratio is to the episode's a_rst: 0.2 against 0.2 m/s^2 is r = 1.
         let t = RewardTerms::completed(&w, 0.2, 0.0, 0.2);
         assert!((t.acceleration - 1.0).abs() < 1e-12 && t.exceedance == 0.0);
+    }
+
+    #[test]
+    fn peak_and_gap_terms() {
+        let mut o = EnvOptions::default();
+        (o.w_peak, o.w_gap, o.gap_margin, o.gap_limit) = (2.0, 3.0, 0.5, 0.7);
+        let w = RewardWeights::new(&o);
+        let m = Measured {
+            peak: 0.05,
+            rise: 0.02,
+            gap_excursion: 0.6,
+            effort: 0.0,
+        };
+        let t = RewardTerms::measured(&w, &m, 0.1);
+        assert!((t.peak - 0.4).abs() < 1e-12, "{}", t.peak);
+        assert!((t.gap - 1.5).abs() < 1e-12, "{}", t.gap);
+        assert!((t.cost - (0.25 + 0.4 + 1.5)).abs() < 1e-12);
+        // Below the margin, no gap term; no rise, no peak term: the plain terms bit for bit.
+        let quiet = Measured {
+            rise: 0.0,
+            gap_excursion: 0.4,
+            ..m
+        };
+        let t = RewardTerms::measured(&w, &quiet, 0.1);
+        assert_eq!((t.peak, t.gap), (0.0, 0.0));
+        assert_eq!(t, RewardTerms::completed(&w, 0.05, 0.0, 0.1));
     }
 
     #[test]

@@ -19,9 +19,9 @@ use serde::{Deserialize, Serialize};
 /// How the current episode of a [`Recorded`] came about: what replays it.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Record {
-    /// The start (speed km/h, PSD seed, a_rst m/s^2) of the current episode; `None`: the
-    /// initial episode of [`Env::initial`], never reset.
-    pub start: Option<(f64, u64, f64)>,
+    /// The start (speed km/h, PSD seed, a_rst m/s^2, av_scale) of the current episode;
+    /// `None`: the initial episode of [`Env::initial`], never reset.
+    pub start: Option<(f64, u64, f64, f64)>,
     /// Every action applied to the current episode since its start, `act_dim` components
     /// each, concatenated (steps of a finished episode, which change nothing, are not kept).
     pub actions: Vec<f32>,
@@ -63,7 +63,7 @@ impl Recorded {
     /// [`Env::reset`], recorded: on success the record restarts at `start`.
     pub fn reset(&mut self, env: &Env, start: EpisodeStart) -> Result<(), ConfigError> {
         env.reset(&mut self.episode, start)?;
-        self.record.start = Some((start.speed_kmh, start.seed, start.a_rst));
+        self.record.start = Some((start.speed_kmh, start.seed, start.a_rst, start.av_scale));
         self.record.actions.clear();
         let steps = self.episode.simulation().model().steps;
         let capacity = steps.div_ceil(env.spec().substeps) * env.spec().act_dim;
@@ -96,11 +96,12 @@ impl Recorded {
             .into());
         }
         let mut out = Recorded::new(env);
-        if let Some((speed_kmh, seed, a_rst)) = record.start {
+        if let Some((speed_kmh, seed, a_rst, av_scale)) = record.start {
             let start = EpisodeStart {
                 speed_kmh,
                 seed,
                 a_rst,
+                av_scale,
             };
             out.reset(env, start)?;
         }
@@ -160,6 +161,7 @@ mod tests {
             speed_kmh: 287.5,
             seed: 11,
             a_rst: 0.137,
+            av_scale: 1.0,
         };
         original.reset(&env, start).unwrap();
         let act = |t: usize| (0..a).map(|j| action(t, j)).collect::<Vec<f32>>();
@@ -169,7 +171,7 @@ mod tests {
         let copy_env = Env::new(env.options().clone()).unwrap();
         let mut copy = Recorded::replay(&copy_env, original.record()).unwrap();
         assert_eq!(copy.record(), original.record());
-        assert_eq!(original.record().start, Some((287.5, 11, 0.137)));
+        assert_eq!(original.record().start, Some((287.5, 11, 0.137, 1.0)));
         assert_eq!(copy.episode().a_rst(), 0.137);
         assert_eq!(state(&env, &original), state(&copy_env, &copy));
         for t in 60..400 {
@@ -237,30 +239,38 @@ mod tests {
         let env = Env::new(EnvOptions::default()).unwrap();
         let odd = Record {
             start: None,
-            actions: vec![0.0; 3],
+            actions: vec![0.0; 4],
         };
         assert!(matches!(
             Recorded::replay(&env, &odd),
             Err(Error::Config(e)) if e.field == "record.actions"
         ));
         let nan = Record {
-            start: Some((300.0, 0, 0.1)),
-            actions: vec![0.0, f32::NAN],
+            start: Some((300.0, 0, 0.1, 1.0)),
+            actions: vec![0.0, f32::NAN, 0.0],
         };
         assert!(matches!(
             Recorded::replay(&env, &nan),
             Err(Error::Action(_))
         ));
         let bad_speed = Record {
-            start: Some((-1.0, 0, 0.1)),
+            start: Some((-1.0, 0, 0.1, 1.0)),
             actions: Vec::new(),
         };
         assert!(matches!(
             Recorded::replay(&env, &bad_speed),
             Err(Error::Config(e)) if e.field == "speed_kmh"
         ));
+        let bad_av_scale = Record {
+            start: Some((300.0, 0, 0.1, -1.0)),
+            actions: Vec::new(),
+        };
+        assert!(matches!(
+            Recorded::replay(&env, &bad_av_scale),
+            Err(Error::Config(e)) if e.field == "av_scale"
+        ));
         let bad_a_rst = Record {
-            start: Some((300.0, 0, 0.0)),
+            start: Some((300.0, 0, 0.0, 1.0)),
             actions: Vec::new(),
         };
         assert!(matches!(
@@ -268,8 +278,8 @@ mod tests {
             Err(Error::Config(e)) if e.field == "a_rst"
         ));
         let too_long = Record {
-            start: Some((360.0, 0, 0.1)),
-            actions: vec![0.0; 2 * 400],
+            start: Some((360.0, 0, 0.1, 1.0)),
+            actions: vec![0.0; 3 * 400],
         };
         assert!(matches!(
             Recorded::replay(&env, &too_long),

@@ -36,6 +36,27 @@ pub enum Stat {
     CostEffort,
     /// loss_penalty + cost_cap * remaining steps if the last step failed, else 0.
     Failure,
+    /// w_peak (P_t - P_{t-1}) / a_rst of the last step.
+    CostPeak,
+    /// w_gap max(0, (G_t - gap_margin) / (gap_limit - gap_margin)) of the last step.
+    CostGap,
+    /// Track quality av_scale of the episode (the factor on Av, Eq. 26).
+    AvScale,
+    /// The roughness index so far (m/s^2): RMS of the second time difference of the rail
+    /// position the magnets sense (`docs/model.md` 5.10).
+    RoughnessIndex,
+    /// Largest |h - h0| / h0 so far over vehicles and steps.
+    GapExcursion,
+    /// 1 once the gap has left the band (1 -/+ gap_limit) h0 (the episode failed), else 0.
+    LeftGapBand,
+    /// Rail-filter cut-off wavelength lambda_c in force (m; 0: no filter), `ems` and `lqr`.
+    TrackWavelength,
+    /// Car-body feedback beta in force (s), `ems`; 0 otherwise.
+    BodyFeedback,
+    /// LQR car-body acceleration weight q_a in force, `lqr`; 0 otherwise.
+    LqrBodyWeight,
+    /// LQR gap weight q_h in force, `lqr`; 0 otherwise.
+    LqrGapWeight,
 }
 
 /// Number of statistics.
@@ -43,7 +64,7 @@ pub const STATS: usize = Stat::ALL.len();
 
 impl Stat {
     /// Every statistic, in the order of the statistics row.
-    pub const ALL: [Stat; 15] = [
+    pub const ALL: [Stat; 25] = [
         Stat::AVMax,
         Stat::AGMax,
         Stat::Ki,
@@ -59,6 +80,16 @@ impl Stat {
         Stat::CostExceedance,
         Stat::CostEffort,
         Stat::Failure,
+        Stat::CostPeak,
+        Stat::CostGap,
+        Stat::AvScale,
+        Stat::RoughnessIndex,
+        Stat::GapExcursion,
+        Stat::LeftGapBand,
+        Stat::TrackWavelength,
+        Stat::BodyFeedback,
+        Stat::LqrBodyWeight,
+        Stat::LqrGapWeight,
     ];
 
     /// The key of the statistic in `info`.
@@ -79,6 +110,16 @@ impl Stat {
             Stat::CostExceedance => "cost_exceedance",
             Stat::CostEffort => "cost_effort",
             Stat::Failure => "failure_penalty",
+            Stat::CostPeak => "cost_peak",
+            Stat::CostGap => "cost_gap",
+            Stat::AvScale => "av_scale",
+            Stat::RoughnessIndex => "roughness_index",
+            Stat::GapExcursion => "gap_excursion",
+            Stat::LeftGapBand => "left_gap_band",
+            Stat::TrackWavelength => "track_wavelength",
+            Stat::BodyFeedback => "body_feedback",
+            Stat::LqrBodyWeight => "lqr_body_weight",
+            Stat::LqrGapWeight => "lqr_gap_weight",
         }
     }
 

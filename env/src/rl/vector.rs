@@ -24,9 +24,11 @@
 //! let (mut rewards, mut terminated) = (vec![0.0; 2], vec![false; 2]);
 //! let mut buffers = Buffers { obs: &mut obs, stats: &mut stats, rewards: &mut rewards,
 //!     terminated: &mut terminated };
-//! let starts = Starts { speeds_kmh: &[300.0, 360.0], seeds: &[0, 0], a_rsts: &[0.1, 0.1] };
+//! let starts = Starts {
+//!     speeds_kmh: &[300.0, 360.0], seeds: &[0, 0], a_rsts: &[0.1, 0.1], av_scales: &[1.0, 1.0],
+//! };
 //! vector.reset(&[true, true], &starts, &mut buffers).unwrap();
-//! vector.step(&[0.0; 4], &[false, false], &starts, &mut buffers).unwrap();
+//! vector.step(&[0.0; 6], &[false, false], &starts, &mut buffers).unwrap();
 //! assert!(rewards[0] <= 0.0 && !terminated[1]);
 //! ```
 
@@ -106,6 +108,8 @@ pub struct Starts<'a> {
     pub seeds: &'a [u64],
     /// Prescribed car-body accelerations a_rst (m/s^2).
     pub a_rsts: &'a [f64],
+    /// Track qualities av_scale (the factor on Av, Eq. 26).
+    pub av_scales: &'a [f64],
 }
 
 impl Starts<'_> {
@@ -114,6 +118,7 @@ impl Starts<'_> {
             speed_kmh: self.speeds_kmh[i],
             seed: self.seeds[i],
             a_rst: self.a_rsts[i],
+            av_scale: self.av_scales[i],
         }
     }
 }
@@ -256,6 +261,7 @@ impl VectorEnv {
             speed_kmh: 0.0,
             seed: 0,
             a_rst: 0.0,
+            av_scale: 0.0,
         };
         let (env, ep) = (&self.env, &mut self.episodes[i]);
         let step = advance(env, ep, Some(action), unused, obs, stats)?;
@@ -276,6 +282,7 @@ impl VectorEnv {
         check_len("speeds", starts.speeds_kmh.len(), n)?;
         check_len("seeds", starts.seeds.len(), n)?;
         check_len("a_rsts", starts.a_rsts.len(), n)?;
+        check_len("av_scales", starts.av_scales.len(), n)?;
         check_len("obs", buffers.obs.len(), n * d)?;
         check_len("stats", buffers.stats.len(), n * STATS)?;
         check_len("rewards", buffers.rewards.len(), n)?;

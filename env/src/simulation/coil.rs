@@ -85,6 +85,17 @@ impl Simulation {
             });
     }
 
+    /// The committed rail filter's acceleration from its equation at its position and rate
+    /// (after its frequency changed): rho_f'' = omega_f^2 (rho - rho_f) - 2 zeta_f omega_f rho_f'.
+    pub(super) fn settle_rail_filter_acceleration(&mut self) {
+        let Some([stiffness, damping, _]) = self.rail_filter else {
+            return;
+        };
+        for (r, c) in self.state.rail.iter_mut().zip(&self.work.contact) {
+            r[2] = stiffness * (c.u - c.r - r[0]) - damping * r[1];
+        }
+    }
+
     /// Correct the trial rail filter of every vehicle to the rail under it (the filter is
     /// linear and driven by the guideway only: one correction solves it exactly).
     pub(super) fn correct_rail_filter(&mut self) {

@@ -154,18 +154,23 @@ impl Simulation {
     }
 
     /// Start a new passage at `speed_kmh` (km/h) and, on an irregular guideway, with the
-    /// profile of `seed`, at t = 0 with the configured gains; a history being recorded starts
+    /// profile of `seed` scaled by `av_scale` (`irregularity.av_scale`, Eq. 26; ignored on a
+    /// smooth guideway), at t = 0 with the configured gains; a history being recorded starts
     /// over. Every buffer of the simulation is reused; the model is rebuilt only when the speed
     /// or the profile changes (in place when this simulation is its only owner).
-    pub fn reset(&mut self, speed_kmh: f64, seed: u64) -> Result<(), ConfigError> {
+    pub fn reset(&mut self, speed_kmh: f64, seed: u64, av_scale: f64) -> Result<(), ConfigError> {
         let p = &self.model.params;
         let psd = p.irregularity.kind == IrregularityKind::Psd;
-        if speed_kmh != p.train.speed_kmh || (psd && seed != p.irregularity.seed) {
+        if speed_kmh != p.train.speed_kmh
+            || (psd && (seed != p.irregularity.seed || av_scale != p.irregularity.av_scale))
+        {
             let mut params = p.clone();
             params.train.speed_kmh = speed_kmh;
             if psd {
                 params.irregularity.seed = seed;
+                params.irregularity.av_scale = av_scale;
             }
+            params.validate()?;
             self.model = Arc::new(Model::new(&params)?);
         }
         self.start();
@@ -206,6 +211,38 @@ impl Simulation {
     /// The controller gains in force.
     pub fn controller(&self) -> Controller {
         self.controller
+    }
+
+    /// Put `controller` (of the law in force) in force between steps: a gain vector set by
+    /// an RL policy (`crate::control::gains`). The law's matrices are rebuilt and, when the
+    /// rail filter's wavelength changed, the filter too, its acceleration re-derived from its
+    /// equation at the current state (its position and rate are kept); the state is kept, so
+    /// the coil voltage stays continuous (velocity form, bumpless), and the vehicle
+    /// accelerations are re-derived as in [`Simulation::set_gains`]. The same controller is a
+    /// no-op; another law, or singular matrices, an error with nothing changed.
+    pub fn set_controller(&mut self, controller: Controller) -> Result<(), ConfigError> {
+        if controller == self.controller {
+            return Ok(());
+        }
+        if controller.law != self.controller.law {
+            return Err(ConfigError::new(
+                "control.law",
+                controller.law.name(),
+                format!("the law in force, {}", self.controller.law.name()),
+            ));
+        }
+        let previous = self.controller;
+        self.controller = controller;
+        if let Err(e) = self.rebuild_matrices() {
+            self.controller = previous;
+            return Err(e);
+        }
+        if controller.track_wavelength != previous.track_wavelength {
+            self.rebuild_rail_filter();
+            self.settle_rail_filter_acceleration();
+        }
+        self.refresh_vehicle_accelerations();
+        Ok(())
     }
 
     /// Change Kp and Ki (and keep kg, kd) between steps; unchanged gains are a no-op. The velocity form keeps the coil

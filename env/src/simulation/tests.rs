@@ -17,7 +17,7 @@ fn reset_equals_a_fresh_simulation() {
     sim.set_voltage_correction(&[5.0; 12]).unwrap();
     sim.advance(300);
     for (speed, seed) in [(300.0, 5), (300.0, 5), (360.0, 0)] {
-        sim.reset(speed, seed).unwrap();
+        sim.reset(speed, seed, 1.0).unwrap();
         let mut q = p.clone();
         (q.train.speed_kmh, q.irregularity.seed) = (speed, seed);
         let mut fresh = Simulation::from_params(&q).unwrap();
@@ -28,7 +28,7 @@ fn reset_equals_a_fresh_simulation() {
         assert_eq!(a, b, "{speed} km/h, seed {seed}");
         assert_eq!(sim.history().unwrap().data, fresh.history().unwrap().data);
     }
-    let e = sim.reset(-3.0, 0).unwrap_err();
+    let e = sim.reset(-3.0, 0, 1.0).unwrap_err();
     assert!(e.to_string().contains("speed_kmh"), "{e}");
 }
 
@@ -134,4 +134,50 @@ fn roughness_index_grades_the_track_not_the_law() {
         "{graded} {full} {smooth}: {share}"
     );
     assert!((lqr / full - 1.0).abs() < 0.01, "{lqr} vs {full}");
+}
+
+/// [`Simulation::set_controller`] between steps keeps the coil voltage exactly (a state of
+/// the velocity form: bumpless; the new gains change its rate V', not V), and acts: the run
+/// leaves the unchanged one. A controller of another law is refused
+/// and changes nothing.
+#[test]
+fn set_controller_keeps_the_voltage_and_acts() {
+    for law in [ControlLaw::Ems, ControlLaw::Lqr] {
+        let mut p = Params::resonance();
+        p.control.law = law;
+        p.train.count = 3;
+        p.irregularity.kind = IrregularityKind::Psd;
+        p.irregularity.av = 1.5e-8;
+        let mut sim = Simulation::from_params(&p).unwrap();
+        sim.advance(300);
+        let volts = |s: &Simulation| (0..3).map(|k| s.voltage(k)).collect::<Vec<f64>>();
+        let before = volts(&sim);
+        let mut unchanged = sim.clone();
+        let mut c = sim.controller();
+        c.track_wavelength = 60.0;
+        match law {
+            ControlLaw::Lqr => {
+                let mut q = p.clone();
+                q.control.lqr_body_weight = 1e9;
+                q.control.lqr_gap_weight = 1e5;
+                c.outer = control::lqr::outer_gains(&q);
+            }
+            _ => {
+                c.rule.as_mut().unwrap().body_feedback = 0.08;
+                c.set_pi(&crate::vehicle::Vehicle::new(&p), 1.5 * c.kp, 3.0 * c.ki);
+            }
+        }
+        assert_ne!(c, sim.controller());
+        sim.set_controller(c).unwrap();
+        assert_eq!(volts(&sim), before, "{law:?}: the voltage is a state");
+        sim.advance(100);
+        unchanged.advance(100);
+        assert_ne!(volts(&sim), volts(&unchanged), "{law:?}: the change acted");
+        assert_eq!(sim.status(), Status::Ok);
+        let mut other = sim.controller();
+        other.law = ControlLaw::Paper;
+        let e = sim.set_controller(other).unwrap_err();
+        assert_eq!(e.field, "control.law");
+        assert_eq!(sim.controller().law, law);
+    }
 }

@@ -31,32 +31,50 @@ EVALUATION_A_RST: List[float] = list(_core.EVALUATION_A_RST)
 CASES: Dict[str, Tuple[List[float], List[Optional[int]]]] = {
     name: (list(speeds), list(seeds)) for name, (speeds, seeds) in _core.CASES.items()
 }
+#: The track-quality levels of the ``graded`` condition (the factor on Av).
+AV_SCALE_LEVELS: List[float] = list(_core.AV_SCALE_LEVELS)
+#: The default conditions of an evaluation (``graded`` is asked for by name).
 CONDITIONS: Tuple[str, ...] = tuple(_core.CONDITIONS)
+#: Every condition an evaluation can run.
+ALL_CONDITIONS: Tuple[str, ...] = tuple(CASES)
 #: The word of the CSV's condition column for each case: the trainer's ``Condition``.
-CONDITION_COLUMN: Dict[str, str] = {name: name for name in CONDITIONS}
+CONDITION_COLUMN: Dict[str, str] = {name: name for name in ALL_CONDITIONS}
 
 
 def evaluation_cases(conditions: Sequence[str] = CONDITIONS) -> List[Dict[str, Any]]:
     """The evaluation cases of the trainer's neuro-PI benchmark (``maglev_env::benchmark``,
     :data:`CASES`), one entry per guideway: ``condition`` (the CSV's word),
-    ``case`` (training, unseen or irregular), ``speeds`` (km/h), ``seed`` (PSD seed or None)
-    and ``config`` (the configuration overrides of that guideway)."""
+    ``case`` (training, unseen, irregular or graded), ``speeds`` (km/h), ``seed`` (PSD seed or
+    None), ``av_scale`` (the track quality: 0 on the smooth guideway, 1 on ``irregular``, each
+    of :data:`AV_SCALE_LEVELS` on ``graded``) and ``config`` (the configuration overrides of
+    that guideway)."""
     out: List[Dict[str, Any]] = []
     for name in conditions:
         if name not in CASES:
             raise ValueError(f"condition {name!r}: expected one of {list(CASES)}")
         speeds, seeds = CASES[name]
+        levels = AV_SCALE_LEVELS if name == "graded" else [1.0]
         for seed in seeds:
-            config: Dict[str, Any] = {"irregularity.kind": "none"}
-            if seed is not None:
-                config = {
-                    "irregularity.kind": "psd",
-                    "irregularity.seed": int(seed),
-                    "irregularity.av": PSD_AV,
-                }
-            out.append(
-                dict(case=name, condition=CONDITION_COLUMN[name], speeds=list(speeds), seed=seed, config=config)
-            )
+            for level in levels:
+                config: Dict[str, Any] = {"irregularity.kind": "none"}
+                if seed is not None:
+                    config = {
+                        "irregularity.kind": "psd",
+                        "irregularity.seed": int(seed),
+                        "irregularity.av": PSD_AV,
+                    }
+                    if name == "graded":
+                        config["irregularity.av_scale"] = float(level)
+                out.append(
+                    dict(
+                        case=name,
+                        condition=CONDITION_COLUMN[name],
+                        speeds=list(speeds),
+                        seed=seed,
+                        av_scale=0.0 if seed is None else float(level),
+                        config=config,
+                    )
+                )
     return out
 
 
@@ -68,4 +86,6 @@ def case_env_kwargs(env_kwargs: Dict[str, Any], config: Dict[str, Any]) -> Dict[
     kwargs = dict(env_kwargs)
     kwargs["config"] = {**dict(env_kwargs.get("config") or {}), **config}
     kwargs["irregularity"] = "none"
+    # The case's track quality is its configuration's, not a level drawn per episode.
+    kwargs.pop("av_scale", None)
     return kwargs

@@ -18,6 +18,7 @@ from .options import (
     ACTION_MODES,
     ALGOS,
     REWARD_WEIGHTS,
+    TASKS,
     RLLIB_ALGOS,
     SB3_ALGOS,
     _add_reward_weight_flags,
@@ -103,8 +104,14 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     _add_reward_weight_flags(t, "")
     t.add_argument("--timesteps", type=int, default=100_000)
     t.add_argument(
-        "--a-rst", type=parse_a_rst, default=DEFAULT_A_RST,
-        help="prescribed acceleration (m/s^2): a number (0.10) or a range LOW:HIGH (0.05:0.20) sampled per episode",
+        "--task", choices=TASKS, default="smooth",
+        help="smooth: the env defaults (smooth guideway, ems); graded: maglev_gym.GRADED "
+        "(graded PSD track, the lqr gain vector, the benchmark's reward)",
+    )
+    t.add_argument(
+        "--a-rst", type=parse_a_rst, default=None,
+        help="prescribed acceleration (m/s^2): a number (0.10) or a range LOW:HIGH (0.05:0.20) "
+        "sampled per episode (default: 0.10 smooth, 0.05:0.20 graded)",
     )
     t.add_argument("--out", required=True, help="output directory")
     t.add_argument("--seed", type=int, default=0)

@@ -21,28 +21,48 @@ from .rllib import RLlibPolicy
 from .sb3 import _algo_class
 
 
+class ConstantPolicy:
+    """A policy that always takes ``action`` (the ``predict`` of an SB3 model)."""
+
+    def __init__(self, action: Sequence[float]) -> None:
+        self.action = np.asarray(action, dtype=np.float32)
+
+    def predict(self, obs: np.ndarray, deterministic: bool = True) -> Tuple[np.ndarray, None]:
+        return np.broadcast_to(self.action, (obs.shape[0], self.action.size)).copy(), None
+
+
 def evaluate_policy(
     model: Any,
     env_kwargs: Dict[str, Any],
     speeds: Sequence[float],
     a_rsts: Sequence[float],
     deterministic: bool = True,
+    av_scales: Optional[Sequence[float]] = None,
 ) -> List[Dict[str, Any]]:
-    """One passage per (a_rst, speed) with the policy, all stepped together in one vector env
-    (reset options ``speed_kmh`` and ``a_rst``); one row per passage, a_rst-major. ``kp``/``ki``
-    are the episode means of the gains in use (in ``voltage`` mode the configuration's fixed
-    gains, read at the start)."""
+    """One passage per (a_rst, av_scale, speed) with the policy, all stepped together in one
+    vector env (reset options ``speed_kmh``, ``a_rst`` and, when ``av_scales`` is given,
+    ``av_scale``: the track quality of the configuration's PSD guideway); one row per passage,
+    a_rst-major, then av_scale. ``kp``/``ki`` are the episode means of the gains in use (in
+    ``voltage`` mode the configuration's fixed gains, read at the start). The gap band does not
+    end an evaluation passage (``gap_limit`` 1): the row's gap extremes say whether it kept the
+    band."""
     from gymnasium.vector import AutoresetMode
 
-    pairs = [(float(a), float(v)) for a in a_rsts for v in speeds]
+    levels = [None] if av_scales is None else [float(s) for s in av_scales]
+    triples = [(float(a), s, float(v)) for a in a_rsts for s in levels for v in speeds]
+    pairs = [(a, v) for a, _, v in triples]
     kwargs = dict(env_kwargs)
     kwargs["speed_kmh"] = (min(speeds), max(speeds))
+    kwargs["gap_limit"] = 1.0
+    if kwargs.get("gap_margin", 0.5) >= 1.0:
+        kwargs["gap_margin"] = 0.5
     n = len(pairs)
     venv = MaglevVectorEnv(n, autoreset_mode=AutoresetMode.DISABLED, **kwargs)
     voltage = venv.core.spec["action_mode"] == "voltage"
-    obs, info = venv.reset(
-        seed=0, options={"speed_kmh": [v for _, v in pairs], "a_rst": [a for a, _ in pairs]}
-    )
+    options: Dict[str, Any] = {"speed_kmh": [v for _, v in pairs], "a_rst": [a for a, _ in pairs]}
+    if av_scales is not None:
+        options["av_scale"] = [s for _, s, _ in triples]
+    obs, info = venv.reset(seed=0, options=options)
     start_ki, start_kp = info["ki"].copy(), info["kp"].copy()
     done = np.zeros(n, dtype=bool)
     sum_ki = np.zeros(n)
@@ -61,7 +81,7 @@ def evaluate_policy(
         done |= term | trunc
     h0 = float(venv.core.spec["h0"])
     rows = []
-    for i, (a_rst, v) in enumerate(pairs):
+    for i, (a_rst, level, v) in enumerate(triples):
         f = final[i] or {}
         assert float(f["a_rst"]) == a_rst, (f, a_rst)
         s = venv.summary(i)
@@ -73,6 +93,7 @@ def evaluate_policy(
         rows.append(
             dict(
                 a_rst=a_rst,
+                **({} if level is None else {"av_scale": level}),
                 speed_kmh=v,
                 a_v_max=float(f["a_v_max"]),
                 a_g_max=float(f["a_g_max"]),
@@ -83,6 +104,8 @@ def evaluate_policy(
                 v_rms_dev=s.get("v_rms_dev"),
                 saturated_fraction=s.get("saturated_fraction") if has_coil else None,
                 gap_min_ratio=s["gap_min"] / h0 if s.get("gap_min") is not None else None,
+                gap_max_ratio=s["gap_max"] / h0 if s.get("gap_max") is not None else None,
+                roughness_index=s.get("roughness_index"),
                 sperling_wz=s.get("sperling_wz"),
                 iso2631_awk_rms=s.get("iso2631_awk_rms"),
             )
@@ -112,7 +135,7 @@ def _cells(method: str, r: Dict[str, Any]) -> Dict[str, str]:
     cells.update((c, _cell(r[c])) for c in EFFORT_COLUMNS)
     # The track quality (0 smooth, else the factor on Av); the roughness index is the
     # trainer's (a passage summary), and a policy's row needs the policy: no settings.
-    cells["av_scale"] = repr(float(r.get("av_scale", 0.0 if r["seed"] is None else 1.0)))
+    cells["av_scale"] = f"{float(r.get('av_scale', 0.0 if r['seed'] is None else 1.0)):g}"
     cells["roughness_index"] = _cell(r.get("roughness_index"))
     cells["settings"] = ""
     return cells
@@ -140,10 +163,22 @@ def evaluate(args: argparse.Namespace) -> List[Dict[str, Any]]:
     a_rsts = [float(a) for a in args.a_rst_values]
     t0 = time.perf_counter()
     rows: List[Dict[str, Any]] = []
-    for case in evaluation_cases(args.conditions):
+    for case in graded_groups(evaluation_cases(args.conditions)):
         kwargs = case_env_kwargs(env_kwargs, case["config"])
-        for r in evaluate_policy(model, kwargs, case["speeds"], a_rsts, deterministic=True):
-            rows.append(dict(r, method=method, condition=case["condition"], case=case["case"], seed=case["seed"]))
+        levels = case.get("levels")
+        for r in evaluate_policy(
+            model, kwargs, case["speeds"], a_rsts, deterministic=True, av_scales=levels
+        ):
+            rows.append(
+                dict(
+                    {"av_scale": case["av_scale"]},
+                    **r,
+                    method=method,
+                    condition=case["condition"],
+                    case=case["case"],
+                    seed=case["seed"],
+                )
+            )
     elapsed = time.perf_counter() - t0
     out_csv = Path(args.out) if args.out else policy / "evaluation.csv"
     out_csv.parent.mkdir(parents=True, exist_ok=True)
@@ -178,6 +213,24 @@ def evaluate(args: argparse.Namespace) -> List[Dict[str, Any]]:
     print(summary)
     print(f"wrote {out_csv} and {md}")
     return rows
+
+
+def graded_groups(cases: Sequence[Dict[str, Any]]) -> List[Dict[str, Any]]:
+    """``cases`` with the ``graded`` ones of one seed merged into one entry whose ``levels``
+    are stepped in one vector env (the av_scale reset option) on the seed's configuration."""
+    out: List[Dict[str, Any]] = []
+    merged: Dict[Any, Dict[str, Any]] = {}
+    for c in cases:
+        if c["case"] != "graded":
+            out.append(c)
+            continue
+        key = c["seed"]
+        if key not in merged:
+            config = {k: v for k, v in c["config"].items() if k != "irregularity.av_scale"}
+            merged[key] = dict(c, config=config, levels=[])
+            out.append(merged[key])
+        merged[key]["levels"].append(c["av_scale"])
+    return out
 
 
 def read_rows(path: Path) -> List[Dict[str, str]]:

@@ -10,6 +10,10 @@ SB3_ALGOS = ("ppo", "sac")
 RLLIB_ALGOS = ("rllib-ppo",)
 ALGOS = SB3_ALGOS + RLLIB_ALGOS
 ACTION_MODES = ("gains", "voltage")
+#: The training tasks: ``smooth`` (the env defaults: the smooth guideway, the ``ems`` law) and
+#: ``graded`` (``maglev_gym.GRADED``: graded PSD track, the ``lqr`` gain vector, the
+#: benchmark's reward).
+TASKS = ("smooth", "graded")
 
 RL_EXTRA_HINT = (
     "the experiments need the rl extra (stable-baselines3, tqdm, rich): "
@@ -48,23 +52,41 @@ def _a_rst_json(a_rst: Union[float, Tuple[float, float]]) -> Union[float, List[f
 
 
 # The env's reward weights that train (and benchmark, for its voltage-mode runs) can set.
-REWARD_WEIGHTS = ("w_acc", "w_exceed", "w_effort")
+REWARD_WEIGHTS = ("w_acc", "w_exceed", "w_effort", "w_peak", "w_gap")
 
 
 def _add_reward_weight_flags(parser: argparse.ArgumentParser, which: str) -> None:
     for name in REWARD_WEIGHTS:
         parser.add_argument(
             "--" + name.replace("_", "-"), type=float, default=None,
-            help=f"the env's reward weight {name} {which}(default the env's: w_acc 1, w_exceed 1, w_effort 0.1)",
+            help=f"the env's reward weight {name} {which}(default the task's: smooth w_acc 1, "
+            "w_exceed 1, w_effort 0.1, w_peak 0, w_gap 0; graded maglev_gym.GRADED)",
         )
 
 
+def task_a_rst(args: argparse.Namespace) -> Union[float, Tuple[float, float]]:
+    """``--a-rst``, or the task's default: 0.10 (smooth) or (0.05, 0.20) (graded)."""
+    from .. import GRADED
+    from .._core import DEFAULT_A_RST
+
+    if getattr(args, "a_rst", None) is not None:
+        return args.a_rst
+    return tuple(GRADED["a_rst"]) if getattr(args, "task", "smooth") == "graded" else DEFAULT_A_RST
+
+
 def _env_kwargs(args: argparse.Namespace) -> Dict[str, Any]:
-    env_kwargs: Dict[str, Any] = dict(
+    from .. import GRADED
+
+    env_kwargs: Dict[str, Any] = {}
+    if getattr(args, "task", "smooth") == "graded":
+        env_kwargs.update(GRADED)
+        env_kwargs["av_scale"] = list(GRADED["av_scale"])
+    else:
+        env_kwargs["irregularity"] = args.irregularity
+    env_kwargs.update(
         preset=args.preset,
         speed_kmh=(args.speed_min, args.speed_max),
-        a_rst=_a_rst_json(args.a_rst),
-        irregularity=args.irregularity,
+        a_rst=_a_rst_json(task_a_rst(args)),
         control_period=args.control_period,
         action_mode=args.action_mode,
     )

@@ -13,7 +13,7 @@ from typing import Any, Dict
 
 import numpy as np
 
-from .options import _a_rst_json, _env_kwargs
+from .options import _a_rst_json, _env_kwargs, task_a_rst
 
 
 def rllib_ppo_config(
@@ -131,7 +131,7 @@ def train_rllib(args: argparse.Namespace) -> Dict[str, Any]:
         vectorize_mode="vector_entry_point",
         env_runner_envs=list(env_classes),
         train_batch_size=batch,
-        a_rst=_a_rst_json(args.a_rst),
+        a_rst=_a_rst_json(task_a_rst(args)),
         env_kwargs=env_kwargs,
         checkpoint=str(checkpoint),
         train_seconds=round(elapsed, 2),

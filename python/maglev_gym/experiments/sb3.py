@@ -11,8 +11,38 @@ from typing import Any, Dict
 
 import numpy as np
 
-from .options import RLLIB_ALGOS, _a_rst_json, _env_kwargs, _require_rl
+from .options import RLLIB_ALGOS, _a_rst_json, _env_kwargs, _require_rl, task_a_rst
 from .rllib import train_rllib
+
+#: The columns of a run's ``learning.csv``: one row per finished training episode.
+LEARNING_COLUMNS = (
+    "timesteps", "episode_return", "episode_steps", "a_v_max", "a_rst", "av_scale",
+    "speed_kmh", "status", "left_gap_band",
+)
+
+
+def _learning_callback(rows: list) -> Any:
+    """An SB3 callback appending one row of :data:`LEARNING_COLUMNS` per finished episode
+    (VecMonitor's return and length, the env's statistics at the episode's end)."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class LearningCurve(BaseCallback):
+        def _on_step(self) -> bool:
+            for info in self.locals.get("infos", ()):
+                ep = info.get("episode")
+                if ep is None:
+                    continue
+                rows.append(
+                    (
+                        int(self.num_timesteps), float(ep["r"]), int(ep["l"]),
+                        float(info["a_v_max"]), float(info["a_rst"]),
+                        float(info.get("av_scale", float("nan"))), float(info["speed_kmh"]),
+                        str(info["status"]), int(info.get("left_gap_band", 0)),
+                    )
+                )
+            return True
+
+    return LearningCurve()
 
 
 def _algo_class(name: str) -> Any:
@@ -70,20 +100,30 @@ def train(args: argparse.Namespace) -> Dict[str, Any]:
             **common,
         )
     progress = (not args.no_progress) and _has_progress_bar()
+    curve: list = []
     t0 = time.perf_counter()
-    model.learn(total_timesteps=args.timesteps, progress_bar=progress)
+    model.learn(
+        total_timesteps=args.timesteps, progress_bar=progress, callback=_learning_callback(curve)
+    )
     elapsed = time.perf_counter() - t0
     model.save(out / "model")
+    import csv
+
+    with (out / "learning.csv").open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(LEARNING_COLUMNS)
+        w.writerows(curve)
     episodes = list(model.ep_info_buffer)
     meta = dict(
         algo=args.algo,
         action_mode=args.action_mode,
         method=f"rl-{args.algo}-{args.action_mode}",
+        task=getattr(args, "task", "smooth"),
         budget=dict(timesteps=args.timesteps),
         timesteps=int(model.num_timesteps),
         seed=args.seed,
         num_envs=num_envs,
-        a_rst=_a_rst_json(args.a_rst),
+        a_rst=_a_rst_json(task_a_rst(args)),
         env_kwargs=env_kwargs,
         train_seconds=round(elapsed, 2),
         steps_per_second=round(model.num_timesteps / max(elapsed, 1e-9), 1),

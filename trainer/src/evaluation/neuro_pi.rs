@@ -85,6 +85,7 @@ pub fn passage_row(
         v_rms_dev: None,
         saturated_fraction: None,
         gap_min_ratio: None,
+        gap_max_ratio: None,
         sperling_wz: None,
         iso2631_awk_rms: None,
         av_scale: if psd {

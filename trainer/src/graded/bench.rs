@@ -165,6 +165,7 @@ pub fn rows(
                     v_rms_dev: Some(o.v_rms_dev),
                     saturated_fraction: None,
                     gap_min_ratio: Some(o.gap_min_ratio),
+                    gap_max_ratio: Some(o.gap_max_ratio),
                     sperling_wz: None,
                     iso2631_awk_rms: None,
                     av_scale: case.av_scale,

@@ -48,6 +48,7 @@ struct Draws {
     speeds: Vec<f64>,
     seeds: Vec<u64>,
     a_rsts: Vec<f64>,
+    av_scales: Vec<f64>,
 }
 
 impl Draws {
@@ -58,6 +59,7 @@ impl Draws {
                 .collect(),
             seeds: (0..n).map(|i| (i + 10 * round) as u64).collect(),
             a_rsts: (0..n).map(|i| 0.05 + 0.01 * i as f64).collect(),
+            av_scales: (0..n).map(|i| [1.0, 0.1, 0.3][i % 3]).collect(),
         }
     }
 
@@ -66,6 +68,7 @@ impl Draws {
             speeds_kmh: &self.speeds,
             seeds: &self.seeds,
             a_rsts: &self.a_rsts,
+            av_scales: &self.av_scales,
         }
     }
 }
@@ -136,7 +139,12 @@ fn a_reset_mask_resets_only_its_environments() {
     assert_eq!(after.0[2 * d..], before.0[2 * d..]);
     // A plain reset leaves the rewards and the terminated flags.
     assert_eq!((&after.2, &after.3), (&before.2, &before.3));
-    let start = (again.speeds[1], again.seeds[1], again.a_rsts[1]);
+    let start = (
+        again.speeds[1],
+        again.seeds[1],
+        again.a_rsts[1],
+        again.av_scales[1],
+    );
     assert_eq!(vector.records().nth(1).unwrap().start, Some(start));
     assert_eq!(vector.episode(1).unwrap().steps(), 0);
     assert_eq!(vector.episode(0).unwrap().steps(), 1);

@@ -1,0 +1,252 @@
+"""The graded-track RL benchmark's yardsticks, curves and goals (``results/rl/README.md``).
+
+- :func:`baselines`: a search over constant actions of the action box (:data:`SEARCH_GRID`)
+  on the trainer's graded cases. The **best constant** is chosen on the database seeds
+  (``maglev_env::benchmark::GRADED_DATABASE_SEEDS``, 1-4): among the constants feasible on
+  every database case (status ok, gap in (0.3, 1.7) h0), the one with the least mean
+  a_v,max. It is then measured on the hold-out seeds (1001, 1002), where the **oracle schedule**
+  (an oracle: it knows the case) takes, per case, the feasible constant with the least a_v,max.
+  Both are also measured on a fixed sample of training-distribution episodes (the lines of
+  the learning curves).
+- :func:`learning_curves`: the PNG of mean episode return and mean a_v,max / a_rst against
+  env steps per algorithm (mean and min..max over the training seeds), with both lines.
+- :func:`goals`: the issue's goals on the graded hold-out rows of the policies.
+"""
+
+from __future__ import annotations
+
+import csv
+import itertools
+import json
+import math
+from pathlib import Path
+from typing import Any, Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from .. import _core
+from .cases import AV_SCALE_LEVELS, CASES, PSD_AV
+
+#: The constant actions searched, per law: each component's values (in its unit); every
+#: combination is one constant. ``lqr``: q_a x q_h x lambda_c (60, the trainer's `graded` lqr
+#: settings among them); ``ems``: Ki x lambda_c x beta (48).
+SEARCH_GRID: Dict[str, List[List[float]]] = {
+    "lqr": [[1e6, 1e7, 1e8, 1e9, 1e10], [1e5, 1e6, 1e7, 1e8], [20.0, 40.0, 100.0]],
+    "ems": [[0.25, 0.56, 2.28, 10.0], [20.0, 40.0, 100.0], [0.0, 0.02, 0.05, 0.1]],
+}
+#: The database seeds (the best constant is chosen on them) and the hold-out seeds.
+DATABASE_SEEDS: List[int] = list(_core.GRADED_DATABASE_SEEDS)
+HOLDOUT_SEEDS: List[int] = list(_core.GRADED_SEEDS)
+#: The gap band of feasibility (x h0).
+GAP_BAND = (0.3, 1.7)
+#: Training-distribution episodes of the learning curves' lines, and their draw seed.
+CURVE_EPISODES = 192
+CURVE_SEED = 20261221
+
+
+def to_unit(component: Dict[str, Any], value: float) -> float:
+    """The action coordinate in [-1, 1] of ``value`` for an action component of
+    ``spec["action"]`` (the inverse of the env's mapping)."""
+    lo, hi = component["low"], component["high"]
+    x = min(max(value, lo), hi)
+    if component["scale"] == "log":
+        s = (math.log(x) - math.log(lo)) / (math.log(hi) - math.log(lo))
+    else:
+        s = (x - lo) / (hi - lo)
+    return 2.0 * s - 1.0
+
+
+def constants(spec: Dict[str, Any]) -> List[Tuple[List[float], np.ndarray]]:
+    """The searched constants of the env's law: (values, action) pairs."""
+    grid = SEARCH_GRID[spec["law"]]
+    comps = spec["action"]
+    out = []
+    for values in itertools.product(*grid):
+        action = np.array([to_unit(c, v) for c, v in zip(comps, values)], dtype=np.float32)
+        out.append((list(values), action))
+    return out
+
+
+def feasible(row: Dict[str, Any]) -> bool:
+    """Status ok and the gap inside :data:`GAP_BAND` throughout."""
+    return (
+        row["status"] == "ok"
+        and row["gap_min_ratio"] is not None
+        and row["gap_min_ratio"] > GAP_BAND[0]
+        and row["gap_max_ratio"] < GAP_BAND[1]
+    )
+
+
+def _graded_passages(policy: Any, env_kwargs: Dict[str, Any], seeds: Sequence[int], a_rsts: Sequence[float]) -> List[Dict[str, Any]]:
+    """``policy`` on every graded case of ``seeds`` at each a_rst: one row per passage with
+    seed, av_scale, speed, a_rst and the outcome."""
+    from .cases import case_env_kwargs
+    from .evaluate import evaluate_policy
+
+    speeds = CASES["graded"][0]
+    rows = []
+    for seed in seeds:
+        config = {"irregularity.kind": "psd", "irregularity.seed": int(seed), "irregularity.av": PSD_AV}
+        kwargs = case_env_kwargs(env_kwargs, config)
+        for r in evaluate_policy(policy, kwargs, speeds, a_rsts, True, av_scales=AV_SCALE_LEVELS):
+            rows.append(dict(r, seed=seed))
+    return rows
+
+
+def _curve_episodes(env_kwargs: Dict[str, Any], policy: Any) -> List[Dict[str, Any]]:
+    """``policy`` on :data:`CURVE_EPISODES` training-distribution episodes (the env's own
+    draws from :data:`CURVE_SEED`), with the training env's reward: return, a_v,max / a_rst
+    and feasibility per episode, in draw order."""
+    from gymnasium.vector import AutoresetMode
+
+    from ..vector import MaglevVectorEnv
+
+    n = CURVE_EPISODES
+    venv = MaglevVectorEnv(n, autoreset_mode=AutoresetMode.DISABLED, **env_kwargs)
+    obs, info = venv.reset(seed=CURVE_SEED)
+    done = np.zeros(n, dtype=bool)
+    ret = np.zeros(n)
+    final: List[Optional[Dict[str, Any]]] = [None] * n
+    while not done.all():
+        action, _ = policy.predict(obs, deterministic=True)
+        obs, rew, term, trunc, info = venv.step(action)
+        live = ~done
+        ret[live] += rew[live]
+        for i in np.flatnonzero(live & (term | trunc)):
+            final[i] = {k: info[k][i] for k in ("status", "a_v_max", "a_rst", "left_gap_band", "gap_excursion")}
+        done |= term | trunc
+    out = []
+    for i in range(n):
+        f = final[i]
+        ok = f["status"] == "ok" and not f["left_gap_band"] and f["gap_excursion"] < GAP_BAND[1] - 1.0
+        out.append(dict(ret=float(ret[i]), ratio=float(f["a_v_max"] / f["a_rst"]), feasible=bool(ok)))
+    return out
+
+
+def baselines(env_kwargs: Dict[str, Any], out: Path, log: Any = print) -> Dict[str, Any]:
+    """The search of constant actions (module doc); writes ``out`` (JSON) and returns it."""
+    from .evaluate import ConstantPolicy
+    from ..vector import MaglevVectorEnv
+
+    spec = MaglevVectorEnv(1, **env_kwargs).core.spec
+    cands = constants(spec)
+    a_rst = [0.1]
+    per: List[Dict[str, Any]] = []
+    for j, (values, action) in enumerate(cands):
+        policy = ConstantPolicy(action)
+        db = _graded_passages(policy, env_kwargs, DATABASE_SEEDS, a_rst)
+        ho = _graded_passages(policy, env_kwargs, HOLDOUT_SEEDS, a_rst)
+        curve = _curve_episodes(env_kwargs, policy)
+        per.append(dict(values=values, action=action.tolist(), database=db, holdout=ho, curve=curve))
+        log(f"constant {j + 1}/{len(cands)} {values}: database feasible "
+            f"{sum(map(feasible, db))}/{len(db)}, mean a_v_max {np.mean([r['a_v_max'] for r in db]):.4f}")
+    ok = [c for c in per if all(map(feasible, c["database"]))]
+    best = min(ok, key=lambda c: np.mean([r["a_v_max"] for r in c["database"]])) if ok else None
+    key = lambda r: (r["seed"], r["av_scale"], r["speed_kmh"])  # noqa: E731
+    cases = [key(r) for r in per[0]["holdout"]]
+    oracle = []
+    for i, k in enumerate(cases):
+        options = [(c["holdout"][i]["a_v_max"], j) for j, c in enumerate(per) if feasible(c["holdout"][i])]
+        a, j = min(options) if options else (float("nan"), -1)
+        oracle.append(dict(seed=k[0], av_scale=k[1], speed_kmh=k[2], a_v_max=a, constant=j))
+    curve_oracle = []
+    for i in range(CURVE_EPISODES):
+        options = [c["curve"][i] for c in per if c["curve"][i]["feasible"]]
+        curve_oracle.append(
+            dict(ret=max(o["ret"] for o in options), ratio=min(o["ratio"] for o in options))
+            if options else dict(ret=float("nan"), ratio=float("nan"))
+        )
+    result = dict(
+        law=spec["law"],
+        search_grid=SEARCH_GRID[spec["law"]],
+        constants=len(per),
+        database_seeds=DATABASE_SEEDS,
+        holdout_seeds=HOLDOUT_SEEDS,
+        feasible_on_database=len(ok),
+        best_constant=None if best is None else dict(
+            values=best["values"], action=best["action"],
+            database_mean_a_v_max=float(np.mean([r["a_v_max"] for r in best["database"]])),
+            holdout=[dict(seed=r["seed"], av_scale=r["av_scale"], speed_kmh=r["speed_kmh"],
+                          a_v_max=r["a_v_max"], feasible=feasible(r)) for r in best["holdout"]],
+            curve_mean_return=float(np.mean([e["ret"] for e in best["curve"]])),
+            curve_mean_ratio=float(np.mean([e["ratio"] for e in best["curve"]])),
+        ),
+        oracle_schedule=oracle,
+        oracle_curve_mean_return=float(np.nanmean([e["ret"] for e in curve_oracle])),
+        oracle_curve_mean_ratio=float(np.nanmean([e["ratio"] for e in curve_oracle])),
+        constants_table=[
+            dict(values=c["values"],
+                 database_feasible=sum(map(feasible, c["database"])),
+                 database_mean_a_v_max=float(np.mean([r["a_v_max"] for r in c["database"]])),
+                 holdout_feasible=sum(map(feasible, c["holdout"])),
+                 holdout_mean_a_v_max=float(np.mean([r["a_v_max"] for r in c["holdout"]])),
+                 curve_mean_return=float(np.mean([e["ret"] for e in c["curve"]])))
+            for c in per
+        ],
+    )
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(result, indent=1) + "\n")
+    return result
+
+
+def _read_learning(path: Path) -> Dict[str, np.ndarray]:
+    with path.open() as fh:
+        rows = list(csv.DictReader(fh))
+    return dict(
+        t=np.array([float(r["timesteps"]) for r in rows]),
+        ret=np.array([float(r["episode_return"]) for r in rows]),
+        ratio=np.array([float(r["a_v_max"]) / float(r["a_rst"]) for r in rows]),
+    )
+
+
+def learning_curves(folder: Path, base: Dict[str, Any], png: Path, bins: int = 20) -> Dict[str, Any]:
+    """The learning-curve PNG of ``folder/learning-<method>-seed<N>.csv``: per method, the mean
+    episode return and the mean a_v,max / a_rst of the episodes finished in each of ``bins``
+    equal spans of env steps, mean over seeds and min..max band; the best constant and the
+    oracle schedule of ``base`` (:func:`baselines`) as horizontal lines. Returns the binned
+    data (also written beside the PNG as JSON)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    runs: Dict[str, List[Dict[str, np.ndarray]]] = {}
+    for path in sorted(folder.glob("learning-*-seed*.csv")):
+        method = path.stem[len("learning-"):].rpartition("-seed")[0]
+        runs.setdefault(method, []).append(_read_learning(path))
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
+    data: Dict[str, Any] = {}
+    for method, seeds in sorted(runs.items()):
+        top = max(s["t"].max() for s in seeds)
+        edges = np.linspace(0, top, bins + 1)
+        mids = 0.5 * (edges[1:] + edges[:-1])
+        panel = {}
+        for ax, key, name in ((axes[0], "ret", "mean episode return"), (axes[1], "ratio", "mean a_v,max / a_rst")):
+            per_seed = []
+            for s in seeds:
+                idx = np.digitize(s["t"], edges[1:-1])
+                per_seed.append([float(np.mean(s[key][idx == b])) if np.any(idx == b) else np.nan for b in range(bins)])
+            m = np.array(per_seed)
+            mean, lo, hi = np.nanmean(m, 0), np.nanmin(m, 0), np.nanmax(m, 0)
+            line, = ax.plot(mids, mean, label=f"{method} ({len(seeds)} seeds)")
+            ax.fill_between(mids, lo, hi, color=line.get_color(), alpha=0.2)
+            ax.set_xlabel("env steps")
+            ax.set_ylabel(name)
+            panel[key] = dict(steps=mids.tolist(), mean=mean.tolist(), low=lo.tolist(), high=hi.tolist())
+        data[method] = panel
+    b = base.get("best_constant")
+    for ax, key, okey in ((axes[0], "curve_mean_return", "oracle_curve_mean_return"), (axes[1], "curve_mean_ratio", "oracle_curve_mean_ratio")):
+        if b is not None:
+            ax.axhline(b[key], color="k", ls="--", label="best constant action")
+        ax.axhline(base[okey], color="k", ls=":", label="oracle schedule (per episode)")
+    axes[1].set_yscale("log")
+    axes[0].set_yscale("symlog", linthresh=1.0)
+    axes[0].legend(fontsize=8)
+    axes[0].set_title("Maglev graded track: return")
+    axes[1].set_title("a_v,max / a_rst (every episode, failures included)")
+    fig.tight_layout()
+    png.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
+    png.with_suffix(".json").write_text(json.dumps(data, indent=1) + "\n")
+    return data
