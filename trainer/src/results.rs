@@ -505,7 +505,7 @@ mod tests {
         );
         assert!(text.starts_with(
             "method,condition,a_rst,speed_kmh,kp,ki,a_v_max,a_g_max,status,seed,energy_j,\
-             v_rms_dev,saturated_fraction,gap_min_ratio,sperling_wz,iso2631_awk_rms"
+             v_rms_dev,saturated_fraction,gap_min_ratio,gap_max_ratio,sperling_wz,iso2631_awk_rms"
         ));
     }
 

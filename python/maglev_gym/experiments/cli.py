@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence
 
 from .._core import DEFAULT_A_RST
-from .cases import CONDITIONS, EVALUATION_A_RST
+from .cases import ALL_CONDITIONS, CONDITIONS, EVALUATION_A_RST
 from .evaluate import evaluate, summary_table
 from .options import (
     ACTION_MODES,
@@ -57,7 +57,7 @@ def benchmark(args: argparse.Namespace) -> List[Dict[str, Any]]:
                 train_argv = [
                     "train", "--algo", algo, "--action-mode", mode, "--a-rst", args.a_rst,
                     "--timesteps", str(steps), "--seed", str(seed), "--out", str(policy),
-                    "--no-progress",
+                    "--no-progress", "--task", args.task,
                 ]
                 if mode == "voltage" and args.voltage_limit is not None:
                     train_argv += ["--voltage-limit", str(args.voltage_limit)]
@@ -66,18 +66,27 @@ def benchmark(args: argparse.Namespace) -> List[Dict[str, Any]]:
                     if mode == "voltage" and value is not None:
                         train_argv += ["--" + name.replace("_", "-"), str(value)]
                 eval_argv = ["evaluate", "--policy", str(policy), "--out", str(csv_path)]
+                if args.task == "graded":
+                    eval_argv += ["--conditions", *CONDITIONS, "graded"]
                 t0 = time.perf_counter()
                 main(train_argv)
                 t1 = time.perf_counter()
                 main(eval_argv)
                 t2 = time.perf_counter()
                 meta = json.loads((policy / "experiment.json").read_text())
+                curve = policy / "learning.csv"
+                if curve.exists():
+                    # Beside, not among, the evaluation tables the trainer merges.
+                    (out / "learning").mkdir(exist_ok=True)
+                    (out / "learning" / f"{method}-seed{seed}.csv").write_text(curve.read_text())
                 done.append(
                     dict(
                         method=method,
                         seed=seed,
                         timesteps=meta["timesteps"],
                         train_seconds=meta["train_seconds"],
+                        task=args.task,
+                        steps_per_second=meta.get("steps_per_second"),
                         train_wall_seconds=round(t1 - t0, 1),
                         evaluate_wall_seconds=round(t2 - t1, 1),
                         train="python -m maglev_gym.experiments " + " ".join(train_argv),
@@ -134,8 +143,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     e.add_argument("--policy", required=True, help="directory written by train")
     e.add_argument("--out", default=None, help="CSV path (default POLICY/evaluation.csv)")
     e.add_argument(
-        "--conditions", nargs="+", choices=CONDITIONS, default=list(CONDITIONS),
-        help="which cases (default all three: training, unseen, irregular)",
+        "--conditions", nargs="+", choices=ALL_CONDITIONS, default=list(CONDITIONS),
+        help="which cases (default the three of the neuro-PI benchmark: training, unseen, "
+        "irregular; graded: the trainer's graded track, 6 levels x hold-out seeds)",
     )
     e.add_argument(
         "--a-rst-values", type=float, nargs="+", default=list(EVALUATION_A_RST),
@@ -147,6 +157,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     b.add_argument("--algos", nargs="+", choices=SB3_ALGOS, default=list(SB3_ALGOS))
     b.add_argument("--action-modes", nargs="+", choices=ACTION_MODES, default=list(ACTION_MODES))
     b.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    b.add_argument("--task", choices=TASKS, default="smooth", help="the training task (see train --task)")
     b.add_argument("--ppo-timesteps", type=int, default=200_000)
     b.add_argument("--sac-timesteps", type=int, default=40_000)
     b.add_argument("--a-rst", default="0.05:0.20", help="the training a_rst (number or LOW:HIGH)")
@@ -157,6 +168,16 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     _add_reward_weight_flags(b, "of the voltage-mode runs ")
     m = sub.add_parser("summarize", help="the Markdown table of a folder of benchmark CSVs")
     m.add_argument("folder")
+    m.add_argument(
+        "--graded", action="store_true",
+        help="also the graded-track goals and learning curves (needs FOLDER/graded_baselines.json)",
+    )
+    g = sub.add_parser(
+        "graded-baselines",
+        help="search the constant actions of the graded task's box: best constant, oracle schedule",
+    )
+    g.add_argument("--out", default="results/rl/graded_baselines.json")
+    g.add_argument("--law", default=None, choices=["ems", "lqr"], help="default the task's (lqr)")
     args = p.parse_args(argv)
     if args.command == "train":
         if args.timesteps < 1:
@@ -172,6 +193,18 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     elif args.command == "benchmark":
         parse_a_rst(args.a_rst)
         benchmark(args)
+    elif args.command == "graded-baselines":
+        from .. import GRADED
+        from .graded import baselines
+
+        env_kwargs = dict(GRADED)
+        if args.law:
+            env_kwargs["law"] = args.law
+        baselines(env_kwargs, Path(args.out))
     else:
         print(summary_table(Path(args.folder)), end="")
+        if args.graded:
+            from .graded import graded_summary
+
+            print(graded_summary(Path(args.folder)), end="")
     return 0

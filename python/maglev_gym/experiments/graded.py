@@ -200,7 +200,7 @@ def _read_learning(path: Path) -> Dict[str, np.ndarray]:
 
 
 def learning_curves(folder: Path, base: Dict[str, Any], png: Path, bins: int = 20) -> Dict[str, Any]:
-    """The learning-curve PNG of ``folder/learning-<method>-seed<N>.csv``: per method, the mean
+    """The learning-curve PNG of ``folder/learning/<method>-seed<N>.csv``: per method, the mean
     episode return and the mean a_v,max / a_rst of the episodes finished in each of ``bins``
     equal spans of env steps, mean over seeds and min..max band; the best constant and the
     oracle schedule of ``base`` (:func:`baselines`) as horizontal lines. Returns the binned
@@ -211,8 +211,8 @@ def learning_curves(folder: Path, base: Dict[str, Any], png: Path, bins: int = 2
     import matplotlib.pyplot as plt
 
     runs: Dict[str, List[Dict[str, np.ndarray]]] = {}
-    for path in sorted(folder.glob("learning-*-seed*.csv")):
-        method = path.stem[len("learning-"):].rpartition("-seed")[0]
+    for path in sorted((folder / "learning").glob("*-seed*.csv")):
+        method = path.stem.rpartition("-seed")[0]
         runs.setdefault(method, []).append(_read_learning(path))
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
     data: Dict[str, Any] = {}
@@ -250,3 +250,98 @@ def learning_curves(folder: Path, base: Dict[str, Any], png: Path, bins: int = 2
     plt.close(fig)
     png.with_suffix(".json").write_text(json.dumps(data, indent=1) + "\n")
     return data
+
+
+def _policy_rows(folder: Path) -> Dict[str, List[Tuple[int, List[Dict[str, Any]]]]]:
+    """The ``graded`` rows of every ``folder/<method>-seed<N>.csv``, per method and seed."""
+    out: Dict[str, List[Tuple[int, List[Dict[str, Any]]]]] = {}
+    for path in sorted(folder.glob("*-seed*.csv")):
+        method, _, seed = path.stem.rpartition("-seed")
+        with path.open() as fh:
+            rows = [r for r in csv.DictReader(fh) if r.get("condition") == "graded"]
+        if not rows:
+            continue
+        parsed = []
+        for r in rows:
+            num = lambda k: float(r[k]) if r.get(k) not in (None, "") else None  # noqa: E731
+            parsed.append(dict(
+                seed=int(r["seed"]), av_scale=num("av_scale"), speed_kmh=num("speed_kmh"),
+                a_rst=num("a_rst"), status=r["status"], a_v_max=num("a_v_max"),
+                gap_min_ratio=num("gap_min_ratio"), gap_max_ratio=num("gap_max_ratio"),
+            ))
+        out.setdefault(method, []).append((int(seed), parsed))
+    return out
+
+
+def goals(folder: Path, base: Dict[str, Any]) -> Dict[str, Any]:
+    """The issue's goals per policy method (every training seed pooled) on the graded hold-out
+    rows, against the best constant action of the same box and the oracle schedule of
+    ``base`` (:func:`baselines`)."""
+    best = base.get("best_constant")
+    levels = sorted({r["av_scale"] for r in base["oracle_schedule"]})
+    oracle = {s: float(np.mean([r["a_v_max"] for r in base["oracle_schedule"] if r["av_scale"] == s])) for s in levels}
+    const = None
+    if best is not None:
+        const = {s: float(np.mean([r["a_v_max"] for r in best["holdout"] if r["av_scale"] == s])) for s in levels}
+    out: Dict[str, Any] = dict(levels=levels, oracle=oracle, best_constant=const, methods={})
+    for method, seeds in _policy_rows(folder).items():
+        rows = [r for _, rs in seeds for r in rs]
+        bad = [r for r in rows if not feasible(r)]
+        per_level = {s: float(np.mean([r["a_v_max"] for r in rows if r["av_scale"] == s])) for s in levels}
+        per_seed = {seed: float(np.mean([r["a_v_max"] for r in rs])) for seed, rs in seeds}
+        m: Dict[str, Any] = dict(
+            seeds=sorted(per_seed), passages=len(rows), infeasible=len(bad),
+            infeasible_cases=[(r["seed"], r["av_scale"], r["speed_kmh"], r["a_rst"], r["status"]) for r in bad][:20],
+            per_level=per_level, per_seed_mean=per_seed,
+        )
+        if const is not None:
+            good = [s for s in levels if s <= 0.03]
+            m["ratio_to_best_constant"] = {s: per_level[s] / const[s] for s in levels}
+            m["ratio_good_track"] = float(np.mean([per_level[s] for s in good]) / np.mean([const[s] for s in good]))
+        m["at_or_below_oracle"] = [s for s in levels if per_level[s] <= oracle[s]]
+        m["goal_feasible"] = len(bad) == 0
+        m["goal_good_track"] = const is not None and m["ratio_good_track"] <= 0.6 and all(
+            m["ratio_to_best_constant"][s] <= 1.0 for s in levels
+        )
+        m["goal_oracle"] = bool(m["at_or_below_oracle"])
+        out["methods"][method] = m
+    return out
+
+
+def graded_summary(folder: Path) -> str:
+    """The graded-track tables and goals of ``folder`` (Markdown), and its learning-curve PNG
+    (``folder/learning_curves.png``)."""
+    base = json.loads((folder / "graded_baselines.json").read_text())
+    curves = learning_curves(folder, base, folder / "learning_curves.png") if (folder / "learning").is_dir() else {}
+    g = goals(folder, base)
+    (folder / "graded_goals.json").write_text(json.dumps(g, indent=1) + "\n")
+    levels = g["levels"]
+    head = "| method | " + " | ".join(f"av_scale {s:g}" for s in levels) + " | infeasible |"
+    lines = ["", "Graded track, hold-out seeds " + ", ".join(map(str, base["holdout_seeds"]))
+             + ": mean a_v,max (m/s^2) per level (11 speeds x 2 seeds; the policies also x 4 a_rst and x their training seeds)",
+             "", head, "|---|" + "---:|" * (len(levels) + 1)]
+    b = base.get("best_constant")
+    if g["best_constant"] is not None:
+        nb = sum(not r["feasible"] for r in b["holdout"])
+        lines.append(f"| best constant action {b['values']} (chosen on seeds {base['database_seeds']}) | "
+                     + " | ".join(f"{g['best_constant'][s]:.4f}" for s in levels) + f" | {nb} of {len(b['holdout'])} |")
+    lines.append("| oracle schedule (per case, an oracle) | " + " | ".join(f"{g['oracle'][s]:.4f}" for s in levels) + " | 0 |")
+    for method, m in sorted(g["methods"].items()):
+        lines.append(f"| {method} (seeds {','.join(map(str, m['seeds']))}) | "
+                     + " | ".join(f"{m['per_level'][s]:.4f}" for s in levels)
+                     + f" | {m['infeasible']} of {m['passages']} |")
+    lines += ["", "Goals (each policy method pooled over its training seeds):", ""]
+    for method, m in sorted(g["methods"].items()):
+        spread = ", ".join(f"seed {k}: {v:.4f}" for k, v in sorted(m["per_seed_mean"].items()))
+        ratio = m.get("ratio_good_track")
+        worst = max(m.get("ratio_to_best_constant", {0: float("nan")}).values())
+        lines += [
+            f"- {method}: zero infeasible: {'met' if m['goal_feasible'] else 'not met'} ({m['infeasible']} of {m['passages']});"
+            f" a_v,max on levels <= 0.03 at most 0.6x the best constant and never above it: "
+            f"{'met' if m['goal_good_track'] else 'not met'} ({ratio if ratio is None else round(ratio, 3)}x; worst level {worst:.3f}x);"
+            f" at or below the oracle schedule on a level: {'met' if m['goal_oracle'] else 'not met'} ({m['at_or_below_oracle'] or 'none'});"
+            f" spread over training seeds (mean a_v,max): {spread}.",
+        ]
+    if curves:
+        lines += ["", "Learning curves: `learning_curves.png` (binned data in `learning_curves.json`)."]
+    return "\n".join(lines) + "\n"
