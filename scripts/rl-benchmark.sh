@@ -1,27 +1,28 @@
 #!/usr/bin/env bash
-# The RL benchmark rows (issue 11, item 6): PPO and SAC, each in the gains and the voltage
-# action mode, trained on a_rst in [0.05, 0.20] and 100..600 km/h (smooth guideway, the default
-# ems law) with the seeds 0, 1 and 2 (12 runs, one at a time, on one core), each evaluated on the
-# trainer's neuro-PI cases: results/rl/{method}-seed{N}.csv, results/rl/runs.json (commands,
-# budgets, wall times; entries of other methods already there are kept); the policies go to
-# runs/rl/. The voltage-mode runs use a voltage correction of at most VOLTAGE_LIMIT (40 V) per
-# vehicle and the env's default reward weights (w_acc 1, w_exceed 1, w_effort 0.1).
-# Note: the observation has 5 + 7 N channels since the car_body_velocity, suspension_stroke and
-# magnet_velocity channels were added; the committed gains-mode rows were trained with the
-# earlier 5 + 4 N observation, so re-running the gains mode here gives new (different) rows.
-# Usage: bash scripts/rl-benchmark.sh [PPO_TIMESTEPS [SAC_TIMESTEPS [VOLTAGE_LIMIT [MODES]]]]
-#   (from the repository root, with maglev_gym and the rl extra installed; MODES defaults to
-#   "gains voltage"; the committed voltage rows: bash scripts/rl-benchmark.sh 400000 60000 40 voltage)
+# The RL benchmark on the graded track (issue 22): PPO and SAC (stable-baselines3) in the `gains`
+# action mode on `MaglevGraded-v0` (maglev_gym.GRADED: a fresh PSD guideway per episode at one of
+# the av_scale levels 0, 0.01, 0.03, 0.1, 0.3, 1; 100..600 km/h; a_rst 0.05..0.20; the `lqr` law
+# with its gain vector (q_a, q_h, lambda_c) as the action; reward a_v,max / a_rst under the gap
+# band), training seeds 0, 1 and 2, each evaluated on the trainer's cases (training, unseen,
+# irregular and graded: results/rl/{method}-seed{N}.csv), with the learning curves
+# (results/rl/learning/, learning_curves.png), the constant-action search that gives the best
+# constant and the oracle schedule (results/rl/graded_baselines.json, made once and kept) and the
+# goals (results/rl/graded_goals.json, printed). Commands, budgets, seeds and wall times:
+# results/rl/runs.json (entries of other methods kept); the policies: runs/rl/.
+# Usage: bash scripts/rl-benchmark.sh [PPO_TIMESTEPS [SAC_TIMESTEPS [JOBS]]]
+#   (from the repository root, with maglev_gym and the rl extra installed:
+#   pip install "./python[rl]"; JOBS trainings at once, one core each; FORCE=1 redoes the search)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-PPO_TIMESTEPS="${1:-400000}"
-SAC_TIMESTEPS="${2:-60000}"
-VOLTAGE_LIMIT="${3:-40}"
-MODES="${4:-gains voltage}"
-export OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 RAYON_NUM_THREADS=1
-# shellcheck disable=SC2086  # MODES is a list
-nice python -m maglev_gym.experiments benchmark --out results/rl --runs runs/rl \
-  --algos ppo sac --action-modes $MODES --seeds 0 1 2 --a-rst 0.05:0.20 \
-  --ppo-timesteps "$PPO_TIMESTEPS" --sac-timesteps "$SAC_TIMESTEPS" \
-  --voltage-limit "$VOLTAGE_LIMIT"
-python -m maglev_gym.experiments summarize results/rl
+PPO_TIMESTEPS="${1:-1000000}"
+SAC_TIMESTEPS="${2:-100000}"
+JOBS="${3:-2}"
+export OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
+RAYON_NUM_THREADS=1 nice python -m maglev_gym.experiments benchmark --task graded \
+  --out results/rl --runs runs/rl --algos ppo sac --action-modes gains --seeds 0 1 2 \
+  --a-rst 0.05:0.20 --ppo-timesteps "$PPO_TIMESTEPS" --sac-timesteps "$SAC_TIMESTEPS" \
+  --jobs "$JOBS"
+if [ ! -f results/rl/graded_baselines.json ] || [ "${FORCE:-0}" = 1 ]; then
+  nice python -m maglev_gym.experiments graded-baselines --out results/rl/graded_baselines.json
+fi
+python -m maglev_gym.experiments summarize results/rl --graded

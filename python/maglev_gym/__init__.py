@@ -55,10 +55,11 @@ GRADED_ENV_ID = "MaglevGraded-v0"
 #: The options of the graded-track task (``MaglevGraded-v0``): a fresh PSD guideway per
 #: episode at one of the trainer's track-quality levels (``av_scale`` 0 .. 1, the printed Av at
 #: 1), speeds 100 .. 600 km/h and a_rst 0.05 .. 0.20 m/s^2 drawn per episode, the ``lqr`` law
-#: with its gain vector (q_a, q_h, lambda_c) as the action, and the reward of the benchmark's
-#: question: a_v,max / a_rst (w_peak 1) under the gap band (0.3, 1.7) h0 (gap_limit 0.7: leaving
-#: it fails the episode; w_gap 1 from 0.5 h0), with small RMS (w_acc 0.002) and effort
-#: (w_effort 0.001) terms; cost_cap 5 and loss_penalty 50 keep a failure worse than any
+#: with its gain vector (q_a, q_h, lambda_c) as the action every 50 ms (a gain schedule, not a
+#: servo: 40-240 steps per passage), and the reward of the benchmark's question: a_v,max / a_rst
+#: (w_peak 1) under the gap band (0.3, 1.7) h0 (gap_limit 0.7: leaving it fails the episode;
+#: w_gap 10 from 0.3 h0, a warning before the edge), with small RMS (w_acc 0.002) and effort
+#: (w_effort 0.001) terms; cost_cap 2 and loss_penalty 100 keep a failure worse than any
 #: passage. Why these weights: ``results/rl/README.md``.
 GRADED: dict = dict(
     irregularity="psd",
@@ -67,15 +68,16 @@ GRADED: dict = dict(
     a_rst=(0.05, 0.20),
     law="lqr",
     action_mode="gains",
+    control_period=0.05,
     w_acc=0.002,
     w_exceed=0.0,
     w_effort=0.001,
     w_peak=1.0,
-    w_gap=1.0,
-    gap_margin=0.5,
+    w_gap=10.0,
+    gap_margin=0.3,
     gap_limit=0.7,
-    cost_cap=5.0,
-    loss_penalty=50.0,
+    cost_cap=2.0,
+    loss_penalty=100.0,
 )
 
 __all__ = [

@@ -7,6 +7,7 @@ import numpy.typing as npt
 from typing_extensions import final
 
 __all__ = [
+    "AV_SCALE_LEVELS",
     "CASES",
     "CONDITIONS",
     "ConfigError",
@@ -15,6 +16,8 @@ __all__ = [
     "EFFORT_COLUMNS",
     "EVALUATION_A_RST",
     "EXTERNAL_COLUMNS",
+    "GRADED_DATABASE_SEEDS",
+    "GRADED_SEEDS",
     "KI_RANGE",
     "MemoryLimitError",
     "NEURO_PI_COLUMNS",
@@ -50,6 +53,9 @@ UNSEEN_SPEEDS: Tuple[float, ...]
 PSD_SPEEDS: Tuple[float, ...]
 PSD_SEEDS: Tuple[int, ...]
 PSD_AV: float
+AV_SCALE_LEVELS: Tuple[float, ...]
+GRADED_SEEDS: Tuple[int, ...]
+GRADED_DATABASE_SEEDS: Tuple[int, ...]
 CONDITIONS: Tuple[str, ...]
 CASES: Dict[str, Tuple[Tuple[float, ...], Tuple[Optional[int], ...]]]
 NEURO_PI_COLUMNS: Tuple[str, ...]

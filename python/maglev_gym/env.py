@@ -126,9 +126,9 @@ class MaglevEnv(gym.Env[np.ndarray, np.ndarray]):
     w_exceed = 1, w_effort = 0.1, w_peak = 0, w_gap = 0, gap_margin = 0.5, gap_limit = 1 (only a
     lost levitation fails), cost_cap = 10, loss_penalty = 100, a_rst = 0.10 m/s^2 (the
     episode's a_rst, channel 4). ``MaglevGraded-v0`` sets the weights of the graded task
-    (``maglev_gym.GRADED``: w_acc 0.01, w_exceed 0, w_effort 0.001, w_peak 1, w_gap 1,
-    gap_limit 0.7, the band (0.3, 1.7) h0 of the benchmark's feasibility; why:
-    ``results/rl/README.md``).
+    (``maglev_gym.GRADED``: w_acc 0.002, w_exceed 0, w_effort 0.001, w_peak 1, w_gap 10 from
+    gap_margin 0.3, gap_limit 0.7, the band (0.3, 1.7) h0 of the benchmark's feasibility,
+    cost_cap 2, loss_penalty 100, control_period 0.05 s; why: ``results/rl/README.md``).
 
     ## Starting State
 

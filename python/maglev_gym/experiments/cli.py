@@ -36,6 +36,23 @@ def _merge_runs(old: Sequence[Dict[str, Any]], new: Sequence[Dict[str, Any]]) ->
     return [merged[k] for k in sorted(merged)]
 
 
+def _train_argv(args: argparse.Namespace, algo: str, mode: str, seed: int, runs: Path) -> List[str]:
+    """The ``train`` command line of one benchmark run."""
+    steps = args.ppo_timesteps if algo == "ppo" else args.sac_timesteps
+    argv = [
+        "train", "--algo", algo, "--action-mode", mode, "--a-rst", args.a_rst,
+        "--timesteps", str(steps), "--seed", str(seed), "--out", str(runs / f"rl-{algo}-{mode}-seed{seed}"),
+        "--no-progress", "--task", args.task,
+    ]
+    if mode == "voltage" and args.voltage_limit is not None:
+        argv += ["--voltage-limit", str(args.voltage_limit)]
+    for name in REWARD_WEIGHTS:
+        value = getattr(args, name)
+        if (mode == "voltage" or args.task == "graded") and value is not None:
+            argv += ["--" + name.replace("_", "-"), str(value)]
+    return argv
+
+
 def benchmark(args: argparse.Namespace) -> List[Dict[str, Any]]:
     """Train and evaluate every (algo, action mode, seed) of the benchmark, one at a time:
     ``OUT/{method}-seed{N}.csv`` (the trainer's ``results/rl``), the policies under ``--runs``,
@@ -47,29 +64,38 @@ def benchmark(args: argparse.Namespace) -> List[Dict[str, Any]]:
     # runs.json keeps the entries of earlier benchmark calls (other methods or seeds).
     old_path = out / "runs.json"
     old = json.loads(old_path.read_text()) if old_path.exists() else []
+    planned = [
+        (algo, mode, seed) for algo in args.algos for mode in args.action_modes for seed in args.seeds
+    ]
+    trained: Dict[Any, float] = {}
+    if args.jobs > 1:
+        # Train in parallel processes (one core each), then evaluate one at a time below.
+        import subprocess
+
+        procs = []
+        for algo, mode, seed in planned:
+            argv = _train_argv(args, algo, mode, seed, runs)
+            while len([p for p in procs if p[1].poll() is None]) >= args.jobs:
+                time.sleep(1.0)
+            procs.append(((algo, mode, seed), subprocess.Popen([sys.executable, "-m", __package__, *argv]), time.perf_counter()))
+        for key, proc, t0 in procs:
+            if proc.wait() != 0:
+                raise SystemExit(f"training {key} failed (exit code {proc.returncode})")
+            meta = json.loads((runs / f"rl-{key[0]}-{key[1]}-seed{key[2]}" / "experiment.json").read_text())
+            trained[key] = meta["train_seconds"]
     for algo in args.algos:
-        steps = args.ppo_timesteps if algo == "ppo" else args.sac_timesteps
         for mode in args.action_modes:
             for seed in args.seeds:
                 method = f"rl-{algo}-{mode}"
                 policy = runs / f"{method}-seed{seed}"
                 csv_path = out / f"{method}-seed{seed}.csv"
-                train_argv = [
-                    "train", "--algo", algo, "--action-mode", mode, "--a-rst", args.a_rst,
-                    "--timesteps", str(steps), "--seed", str(seed), "--out", str(policy),
-                    "--no-progress", "--task", args.task,
-                ]
-                if mode == "voltage" and args.voltage_limit is not None:
-                    train_argv += ["--voltage-limit", str(args.voltage_limit)]
-                for name in REWARD_WEIGHTS:
-                    value = getattr(args, name)
-                    if mode == "voltage" and value is not None:
-                        train_argv += ["--" + name.replace("_", "-"), str(value)]
+                train_argv = _train_argv(args, algo, mode, seed, runs)
                 eval_argv = ["evaluate", "--policy", str(policy), "--out", str(csv_path)]
                 if args.task == "graded":
                     eval_argv += ["--conditions", *CONDITIONS, "graded"]
                 t0 = time.perf_counter()
-                main(train_argv)
+                if (algo, mode, seed) not in trained:
+                    main(train_argv)
                 t1 = time.perf_counter()
                 main(eval_argv)
                 t2 = time.perf_counter()
@@ -87,7 +113,8 @@ def benchmark(args: argparse.Namespace) -> List[Dict[str, Any]]:
                         train_seconds=meta["train_seconds"],
                         task=args.task,
                         steps_per_second=meta.get("steps_per_second"),
-                        train_wall_seconds=round(t1 - t0, 1),
+                        train_wall_seconds=round(t1 - t0, 1) if (algo, mode, seed) not in trained else None,
+                        parallel_jobs=args.jobs,
                         evaluate_wall_seconds=round(t2 - t1, 1),
                         train="python -m maglev_gym.experiments " + " ".join(train_argv),
                         evaluate="python -m maglev_gym.experiments " + " ".join(eval_argv),
@@ -113,6 +140,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     _add_reward_weight_flags(t, "")
     t.add_argument("--timesteps", type=int, default=100_000)
     t.add_argument(
+        "--gamma", type=float, default=None,
+        help="discount factor (default 0.99 smooth, 0.999 graded: a passage is up to 1,188 steps)",
+    )
+    t.add_argument(
         "--task", choices=TASKS, default="smooth",
         help="smooth: the env defaults (smooth guideway, ems); graded: maglev_gym.GRADED "
         "(graded PSD track, the lqr gain vector, the benchmark's reward)",
@@ -130,7 +161,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     t.add_argument("--irregularity", default="none", choices=["none", "psd"])
     t.add_argument("--speed-min", type=float, default=100.0)
     t.add_argument("--speed-max", type=float, default=600.0)
-    t.add_argument("--control-period", type=float, default=0.01)
+    t.add_argument(
+        "--control-period", type=float, default=None,
+        help="simulated seconds per env step (default 0.01 smooth, 0.05 graded)",
+    )
     t.add_argument("--tensorboard", default=None, help="TensorBoard log directory (off by default)")
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
     r = t.add_argument_group("rllib-ppo (the ray extra)")
@@ -158,6 +192,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     b.add_argument("--action-modes", nargs="+", choices=ACTION_MODES, default=list(ACTION_MODES))
     b.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     b.add_argument("--task", choices=TASKS, default="smooth", help="the training task (see train --task)")
+    b.add_argument("--jobs", type=int, default=1, help="trainings run at once (processes, one core each)")
     b.add_argument("--ppo-timesteps", type=int, default=200_000)
     b.add_argument("--sac-timesteps", type=int, default=40_000)
     b.add_argument("--a-rst", default="0.05:0.20", help="the training a_rst (number or LOW:HIGH)")

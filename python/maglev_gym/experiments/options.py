@@ -52,7 +52,9 @@ def _a_rst_json(a_rst: Union[float, Tuple[float, float]]) -> Union[float, List[f
 
 
 # The env's reward weights that train (and benchmark, for its voltage-mode runs) can set.
-REWARD_WEIGHTS = ("w_acc", "w_exceed", "w_effort", "w_peak", "w_gap")
+REWARD_WEIGHTS = (
+    "w_acc", "w_exceed", "w_effort", "w_peak", "w_gap", "gap_margin", "cost_cap", "loss_penalty",
+)
 
 
 def _add_reward_weight_flags(parser: argparse.ArgumentParser, which: str) -> None:
@@ -87,9 +89,12 @@ def _env_kwargs(args: argparse.Namespace) -> Dict[str, Any]:
         preset=args.preset,
         speed_kmh=(args.speed_min, args.speed_max),
         a_rst=_a_rst_json(task_a_rst(args)),
-        control_period=args.control_period,
         action_mode=args.action_mode,
     )
+    if args.control_period is not None:
+        env_kwargs["control_period"] = args.control_period
+    elif getattr(args, "task", "smooth") != "graded":
+        env_kwargs["control_period"] = 0.01
     if args.voltage_limit is not None:
         env_kwargs["voltage_limit"] = args.voltage_limit
     for name in REWARD_WEIGHTS:

@@ -14,6 +14,16 @@ import numpy as np
 from .options import RLLIB_ALGOS, _a_rst_json, _env_kwargs, _require_rl, task_a_rst
 from .rllib import train_rllib
 
+#: The discount of the graded task: its objective is a passage's a_v,max (undiscounted), and a
+#: passage is 40-240 steps of 50 ms, so 0.99 (a horizon of 100 steps) would discount a late
+#: failure.
+GRADED_GAMMA = 0.995
+#: PPO's initial log standard deviation of the action on the graded task: exp(-1) = 0.37 of the
+#: box's half-width. SB3's default (0: a std of the whole half-width) clips most samples to the
+#: box's corners, and a policy learnt under that noise does worse deterministically than
+#: sampled (measured: 96 training-distribution episodes, 30 vs 15 failures).
+GRADED_PPO_LOG_STD = -1.0
+
 #: The columns of a run's ``learning.csv``: one row per finished training episode.
 LEARNING_COLUMNS = (
     "timesteps", "episode_return", "episode_steps", "a_v_max", "a_rst", "av_scale",
@@ -77,6 +87,9 @@ def train(args: argparse.Namespace) -> Dict[str, Any]:
     venv.seed(args.seed)
     cls = _algo_class(args.algo)
     common = dict(seed=args.seed, device="cpu", verbose=0, tensorboard_log=args.tensorboard)
+    gamma = getattr(args, "gamma", None)
+    if gamma is None:
+        gamma = GRADED_GAMMA if getattr(args, "task", "smooth") == "graded" else 0.99
     if args.algo == "ppo":
         model = cls(
             "MlpPolicy",
@@ -85,8 +98,10 @@ def train(args: argparse.Namespace) -> Dict[str, Any]:
             batch_size=512,
             n_epochs=10,
             learning_rate=3e-4,
-            gamma=0.99,
-            policy_kwargs=dict(net_arch=[64, 64]),
+            gamma=gamma,
+            policy_kwargs=dict(net_arch=[64, 64], **(
+                dict(log_std_init=GRADED_PPO_LOG_STD) if getattr(args, "task", "smooth") == "graded" else {}
+            )),
             **common,
         )
     else:
@@ -95,7 +110,7 @@ def train(args: argparse.Namespace) -> Dict[str, Any]:
             venv,
             learning_starts=1000,
             batch_size=256,
-            gamma=0.99,
+            gamma=gamma,
             policy_kwargs=dict(net_arch=[64, 64]),
             **common,
         )
@@ -120,6 +135,7 @@ def train(args: argparse.Namespace) -> Dict[str, Any]:
         method=f"rl-{args.algo}-{args.action_mode}",
         task=getattr(args, "task", "smooth"),
         budget=dict(timesteps=args.timesteps),
+        gamma=gamma,
         timesteps=int(model.num_timesteps),
         seed=args.seed,
         num_envs=num_envs,

@@ -470,8 +470,9 @@ pub fn rl_training(inputs: &Inputs, _summary: &ReportSummary, s: &mut String) {
         s,
         "`trainer reproduce` runs everything but RL (which needs Python and torch) and merges \
          every `{EXTRA_DIR}/*.csv` it finds (a file `<method>-seed<N>.csv` is training seed N). \
-         To make them: `bash scripts/rl-benchmark.sh` (stable-baselines3 PPO and SAC, action \
-         modes `gains` and `voltage`, three training seeds, a_rst sampled in the observation), \
+         To make them: `bash scripts/rl-benchmark.sh` (stable-baselines3 PPO and SAC on the \
+         graded track `MaglevGraded-v0`, the `lqr` gain vector as the action, three training \
+         seeds, with the learning curves, the best constant action and the oracle schedule), \
          then `trainer reproduce` again."
     );
     md!(s);
@@ -484,7 +485,9 @@ pub fn rl_training(inputs: &Inputs, _summary: &ReportSummary, s: &mut String) {
             md!(s, "From `{EXTRA_DIR}/README.md`:");
             md!(s);
             for line in text.lines() {
-                // Demote the headings below this section's.
+                // Demote the headings below this section's; the README's relative links
+                // (the learning-curve figure) point into its folder.
+                let line = rebase_links(line, EXTRA_DIR);
                 if line.starts_with('#') {
                     md!(s, "###{line}");
                 } else {
@@ -496,10 +499,40 @@ pub fn rl_training(inputs: &Inputs, _summary: &ReportSummary, s: &mut String) {
     }
 }
 
+/// `line` with every relative Markdown link target `](file)` rebased to `](dir/file)` (targets
+/// with a scheme, an absolute path or an anchor are left).
+fn rebase_links(line: &str, dir: &str) -> String {
+    let mut out = String::with_capacity(line.len());
+    let mut rest = line;
+    while let Some(i) = rest.find("](") {
+        out.push_str(&rest[..i + 2]);
+        rest = &rest[i + 2..];
+        let keep = rest.starts_with('#')
+            || rest.starts_with('/')
+            || rest.starts_with("../")
+            || rest.split(')').next().is_some_and(|t| t.contains("://"));
+        if !keep {
+            out.push_str(dir);
+            out.push('/');
+        }
+    }
+    out.push_str(rest);
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::results::Status;
+
+    #[test]
+    fn readme_links_are_rebased_into_its_folder() {
+        assert_eq!(
+            rebase_links("![curves](learning_curves.png) and [x](https://a.b/c) [y](#z)", "rl"),
+            "![curves](rl/learning_curves.png) and [x](https://a.b/c) [y](#z)"
+        );
+        assert_eq!(rebase_links("no link", "rl"), "no link");
+    }
 
     fn run(ki: f64, status: Status, saturated: Option<f64>) -> NeuroPiRow {
         NeuroPiRow {
