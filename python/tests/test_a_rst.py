@@ -11,14 +11,16 @@ from maglev_gym import MaglevEnv, MaglevVectorEnv
 
 SMALL = {"config": {"train.count": 3}}
 A_RST = 4  # the a_rst channel
-BODY_1 = 6  # car_body_acceleration_1
+BODY_1 = 7  # car_body_acceleration_1 (after the 6 train channels and gap_deviation_1)
 
 
 def test_channel_layout_and_bounds():
     env = MaglevEnv(**SMALL)
     names = env.observation_names
-    assert len(names) == 5 + 7 * 3
-    assert names[:5] == ["speed", "position", "mid_span_deflection", "mid_span_acceleration", "a_rst"]
+    assert len(names) == 6 + 7 * 3
+    assert names[:6] == [
+        "speed", "position", "mid_span_deflection", "mid_span_acceleration", "a_rst", "roughness_index"
+    ]
     assert names[BODY_1] == "car_body_acceleration_1"
     assert (env.observation_space.low[A_RST], env.observation_space.high[A_RST]) == (0.0, 10.0)
     assert maglev_gym.OPTIONS["a_rst"] == maglev_gym._core.DEFAULT_A_RST == 0.1
@@ -83,7 +85,7 @@ def test_channel_and_cost_follow_the_episode_a_rst():
     for a in (0.05, 0.2):
         env.reset(seed=0, options={"a_rst": a, "speed_kmh": 360.0})
         for _ in range(60):
-            obs, reward, _, _, info = env.step(np.array([0.3, -0.2], np.float32))
+            obs, reward, _, _, info = env.step(np.array([0.3, -0.2, 0.1], np.float32))
         out[a] = (obs, info)
     (o1, i1), (o2, i2) = out[0.05], out[0.2]
     # Same passage: a_rst only scales the body channel and the acceleration cost.
@@ -103,7 +105,7 @@ def test_vector_env_equals_single_env_bit_for_bit_with_an_a_rst_range():
         assert o.tobytes() == obs[i].tobytes() and inf["a_rst"] == info["a_rst"][i]
     rng = np.random.default_rng(0)
     for t in range(80):
-        a = rng.uniform(-1, 1, (3, 2)).astype(np.float32)
+        a = rng.uniform(-1, 1, envs.action_space.shape).astype(np.float32)
         obs, rew, term, _, info = envs.step(a)
         for i, env in enumerate(singles):
             o, r, te, _, inf = env.step(a[i])
@@ -118,9 +120,9 @@ def test_a_rst_survives_pickle_and_copy():
     env = MaglevEnv(a_rst=(0.05, 0.20), **SMALL)
     env.reset(seed=5)
     for _ in range(20):
-        env.step(np.array([0.1, 0.4], np.float32))
+        env.step(np.array([0.1, 0.4, -0.2], np.float32))
     clone = pickle.loads(pickle.dumps(env))
-    a = np.array([-0.3, 0.2], np.float32)
+    a = np.array([-0.3, 0.2, 0.6], np.float32)
     o1, r1, *_, i1 = env.step(a)
     o2, r2, *_, i2 = clone.step(a)
     assert o1.tobytes() == o2.tobytes() and r1 == r2 and i1 == i2
@@ -153,7 +155,7 @@ def test_bad_a_rst_reset_options():
         env.reset(options={"a_rst": float("nan")})
     with pytest.raises(ValueError, match="a_rst"):
         env.reset(options={"a_rst": "much"})
-    with pytest.raises(ValueError, match="only 'speed_kmh' and 'a_rst'"):
+    with pytest.raises(ValueError, match="only 'speed_kmh', 'a_rst' and 'av_scale'"):
         env.reset(options={"a_rts": 0.1})
 
 
@@ -188,7 +190,7 @@ def test_zero_voltage_correction_on_the_psd_guideway_is_simulate(seed):
 
 
 def test_velocity_and_stroke_channels():
-    """Channels 9-11 + 7k: car_body_velocity (y2' / 0.01 m/s), suspension_stroke
+    """Channels 10-12 + 7k: car_body_velocity (y2' / 0.01 m/s), suspension_stroke
     ((y2 - y1) / 1 mm), magnet_velocity (y1' / 0.01 m/s); they move during a passage, stay
     inside their bounds and respond to a voltage correction (the Rust test
     `velocity_and_stroke_channels_are_the_simulations_dofs_scaled` checks them against the
@@ -196,7 +198,7 @@ def test_velocity_and_stroke_channels():
     env = MaglevEnv(action_mode="voltage", voltage_limit=40.0, speed_kmh=360.0, **SMALL)
     names = env.observation_names
     for k in range(3):
-        base = 5 + 7 * k
+        base = 6 + 7 * k
         assert names[base + 4 : base + 7] == [
             f"car_body_velocity_{k + 1}",
             f"suspension_stroke_{k + 1}",

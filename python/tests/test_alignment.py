@@ -16,23 +16,42 @@ def run_constant(env, action):
     return info
 
 
+def gain_overrides(env, info):
+    """The configuration overrides of the gains in force (``info``): each component of the
+    gains action (``spec["action"]``) under its configuration key, whose last part is the
+    ``info`` key. Under ``ems`` Kp is the configuration's (``control.kp`` when set, as in
+    ``tr06``, else the paper's rule at the configured zeta), so no override; under the laws
+    with a zeta component (``paper``, ``gap-feedback``) Kp is derived from the action's zeta."""
+    overrides = {}
+    for c in env.core.spec["action"]:
+        if c["key"]:
+            overrides[c["key"]] = info[c["key"].split(".")[-1]]
+    if env.core.spec["law"] in ("paper", "gap-feedback"):
+        overrides["control.zeta"] = info["zeta"]
+        overrides["control.kp"] = None  # derived: 2 zeta sqrt(Gamma0 Ki), as the env does
+    return overrides
+
+
 @pytest.mark.parametrize(
-    "preset, config, speed, action",
+    "preset, config, speed, law, action",
     [
-        ("resonance", None, None, (0.0, 0.0)),
-        ("resonance", None, 250.0, (0.6, -0.5)),
-        ("resonance", {"train.count": 6}, 500.0, (-1.0, 1.0)),
-        ("tr06", None, None, (0.3, 0.3)),
+        ("resonance", None, None, None, (0.0, 0.0, 0.0)),
+        ("resonance", None, 250.0, None, (0.6, -0.5, 0.2)),
+        ("resonance", {"train.count": 6}, 500.0, None, (-1.0, 1.0, -1.0)),
+        ("tr06", None, None, None, (0.3, 0.3, 0.3)),
+        ("resonance", {"train.count": 4}, 300.0, "lqr", (0.4, -0.3, 0.5)),
+        ("resonance", {"train.count": 4}, None, "gap-feedback", (0.6, -0.5)),
     ],
 )
-def test_constant_gain_episode_matches_simulate(preset, config, speed, action):
+def test_constant_gain_episode_matches_simulate(preset, config, speed, law, action):
     a = np.array(action, np.float32)
-    env = MaglevEnv(preset=preset, config=config, speed_kmh=speed)
+    env = MaglevEnv(preset=preset, config=config, speed_kmh=speed, law=law)
+    assert env.action_space.shape == a.shape
     info = run_constant(env, a)
     overrides = dict(config or {})
-    overrides["control.ki"] = info["ki"]
-    overrides["control.zeta"] = info["zeta"]
-    overrides["control.kp"] = None  # derived: 2 zeta sqrt(Gamma0 Ki), as the env does
+    overrides.update(gain_overrides(env, info))
+    if law is not None:
+        overrides["control.law"] = law
     if speed is not None:
         overrides["train.speed_kmh"] = speed
     ref = maglev_gym.simulate(preset, overrides)
@@ -66,3 +85,25 @@ def test_simulate_errors():
         maglev_gym.simulate("resonance", {"control.ki": 0})
     with pytest.raises(ValueError, match="preset"):
         maglev_gym.simulate("nope")
+
+
+@pytest.mark.parametrize("av_scale", [0.0, 0.03, 0.3])
+def test_an_episode_at_a_track_level_matches_simulate_of_that_level(av_scale):
+    """An episode on the PSD guideway at track quality av_scale (forced at reset, drawn levels
+    otherwise) is maglev_gym.simulate with irregularity.av_scale and the episode's PSD seed."""
+    env = MaglevEnv(irregularity="psd", av_scale=[0.01, 1.0], config={"train.count": 3},
+                    action_mode="voltage")
+    env.reset(seed=4, options={"av_scale": av_scale})
+    seed = env.episode_params()["irregularity"]["seed"]
+    done = False
+    while not done:
+        _, _, done, _, info = env.step(np.zeros(3, np.float32))
+    assert info["av_scale"] == av_scale
+    ref = maglev_gym.simulate(
+        "resonance",
+        {"train.count": 3, "irregularity.kind": "psd", "irregularity.seed": seed,
+         "irregularity.av_scale": av_scale},
+    )
+    assert info["status"] == ref["status"] and info["a_v_max"] == ref["a_v_max"]
+    assert info["roughness_index"] == ref["roughness_index"]
+    assert env.summary() == ref

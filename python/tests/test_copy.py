@@ -90,11 +90,11 @@ def test_wrapped_env_from_make_pickles_and_summaries_agree():
     env = gym.make("Maglev-v0", **OPTIONS)
     env.reset(seed=2)
     for _ in range(9):
-        env.step(np.array([0.3, -0.4], np.float32))
+        env.step(np.array([0.3, -0.4, 0.2], np.float32))
     clone = pickle.loads(pickle.dumps(env))
     assert clone.unwrapped.summary() == env.unwrapped.summary()
     for _ in range(5):
-        step_both(env, clone, np.array([-0.7, 0.9], np.float32))
+        step_both(env, clone, np.array([-0.7, 0.9, -0.1], np.float32))
     assert clone.unwrapped.summary() == env.unwrapped.summary()
 
 
@@ -137,12 +137,19 @@ def test_vector_env_copy_continues_bit_for_bit(how, mode):
 
 def test_a_corrupt_or_foreign_state_is_refused():
     core = _core.Core(2, {"config": OPTIONS["config"]})
-    core.reset(np.ones(2, bool), np.array([300.0, 350.0]), np.zeros(2, np.uint64), np.full(2, 0.1))
+    core.reset(
+        np.ones(2, bool), np.array([300.0, 350.0]), np.zeros(2, np.uint64), np.full(2, 0.1),
+        np.array([1.0, 0.3]),
+    )
     for _ in range(5):
         core.step(
-            np.full((2, 2), 0.5, np.float32), np.zeros(2, bool), np.zeros(2), np.zeros(2, np.uint64), np.zeros(2)
+            np.full((2, 3), 0.5, np.float32), np.zeros(2, bool), np.zeros(2), np.zeros(2, np.uint64),
+            np.zeros(2), np.zeros(2),
         )
     state = core.__getstate__()
+    assert state["format"] == 3
+    # A record is the episode's start (speed, seed, a_rst, av_scale) and its actions.
+    assert [r[0] for r in state["records"]] == [(300.0, 0, 0.1, 1.0), (350.0, 0, 0.1, 0.3)]
     args = core.__getnewargs__()
     tampered = dict(state)
     start, actions = state["records"][1]
@@ -154,6 +161,7 @@ def test_a_corrupt_or_foreign_state_is_refused():
         fresh.__setstate__(tampered)
     for key, value, match in [
         ("format", 99, "format 99"),
+        ("format", 2, "format 2"),  # the records before av_scale
         ("records", state["records"][:1], "1 records for 2 environments"),
         ("obs", np.zeros((2, 3), np.float32), "buffer shapes"),
     ]:
@@ -161,7 +169,7 @@ def test_a_corrupt_or_foreign_state_is_refused():
             _core.Core(*args).__setstate__({**state, key: value})
     with pytest.raises(ValueError, match="whole number of actions"):
         _core.Core(*args).__setstate__(
-            {**state, "records": [(start, np.zeros(3, np.float32))] * 2}
+            {**state, "records": [(start, np.zeros(4, np.float32))] * 2}
         )
     good = _core.Core(*args)
     good.__setstate__(state)

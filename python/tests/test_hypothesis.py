@@ -67,7 +67,16 @@ kwargs = st.fixed_dictionaries(
             st.none(), near, any_float, st.tuples(near, near), st.lists(near, max_size=3), junk
         ),
         "irregularity": st.one_of(st.sampled_from(["none", "psd", None]), junk),
-        "law": st.one_of(st.sampled_from(["ems", "paper", "gap-feedback", None]), junk),
+        "law": st.one_of(st.sampled_from(["ems", "paper", "gap-feedback", "lqr", None]), junk),
+        "av_scale": st.one_of(
+            st.none(),
+            st.floats(-1.0, 2000.0),
+            any_float,
+            st.tuples(st.floats(-0.5, 2.0), st.floats(-0.5, 2.0)),
+            st.lists(st.floats(-0.5, 2.0), max_size=4),
+            st.dictionaries(st.sampled_from(["levels", "lvls"]), st.lists(st.floats(0, 1), max_size=3), max_size=1),
+            junk,
+        ),
         "a_rst": st.one_of(
             st.floats(1e-7, 1e4), any_float, st.tuples(st.floats(1e-4, 3), st.floats(1e-4, 3)), junk
         ),
@@ -75,6 +84,10 @@ kwargs = st.fixed_dictionaries(
         "action_mode": st.one_of(st.sampled_from(["gains", "voltage"]), junk),
         "voltage_limit": st.one_of(st.floats(0, 1e7), any_float, junk),
         "w_acc": st.one_of(st.floats(0, 1e10), any_float, junk),
+        "w_peak": st.one_of(st.floats(0, 1e10), any_float, junk),
+        "w_gap": st.one_of(st.floats(0, 1e10), any_float, junk),
+        "gap_margin": st.one_of(st.floats(-0.5, 1.5), any_float, junk),
+        "gap_limit": st.one_of(st.floats(-0.5, 1.5), any_float, junk),
         "cost_cap": st.one_of(st.floats(0, 1e10), any_float, junk),
         "loss_penalty": st.one_of(st.floats(0, 1e13), any_float, junk),
         "render_mode": st.one_of(st.sampled_from([None, "rgb_array", "human"]), junk),
@@ -116,25 +129,27 @@ def test_any_make_arguments_build_an_env_or_raise_value_error(kw):
 
 
 SMALL = dict(config={"train.count": 2, "guideway.length": 20.0, "train.spacing": 10.0})
-shape2 = st.sampled_from([(2,), (1,), (3,), (), (2, 1), (1, 2), (0,)])
+# The default (ems) gains action has 3 components.
+shape3 = st.sampled_from([(3,), (2,), (1,), (4,), (), (3, 1), (1, 3), (0,)])
 action = st.one_of(
-    hnp.arrays(np.float32, (2,), elements=st.floats(width=32)),
-    hnp.arrays(np.float32, (2,), elements=st.floats(-1.5, 1.5, width=32)),
-    hnp.arrays(hnp.floating_dtypes() | hnp.integer_dtypes() | hnp.boolean_dtypes(), shape2),
-    hnp.arrays(hnp.complex_number_dtypes(), (2,)),
-    st.lists(st.one_of(any_float, st.integers(-(2**40), 2**40)), max_size=3),
+    hnp.arrays(np.float32, (3,), elements=st.floats(width=32)),
+    hnp.arrays(np.float32, (3,), elements=st.floats(-1.5, 1.5, width=32)),
+    hnp.arrays(hnp.floating_dtypes() | hnp.integer_dtypes() | hnp.boolean_dtypes(), shape3),
+    hnp.arrays(hnp.complex_number_dtypes(), (3,)),
+    st.lists(st.one_of(any_float, st.integers(-(2**40), 2**40)), max_size=4),
+    st.tuples(st.floats(-2, 2), st.floats(-2, 2), st.floats(-2, 2)),
     st.tuples(st.floats(-2, 2), st.floats(-2, 2)),
     junk,
 )
 
 
 def valid(a):
-    """Whether `a` is an action the env must take: two finite real numbers."""
+    """Whether `a` is an action the env must take: three finite real numbers."""
     try:
         arr = np.asarray(a)
     except Exception:
         return False
-    if arr.dtype.kind not in "fiu" or arr.shape != (2,):
+    if arr.dtype.kind not in "fiu" or arr.shape != (3,):
         return False
     with np.errstate(over="ignore", invalid="ignore"):
         return bool(np.isfinite(arr.astype(np.float32)).all())
@@ -166,8 +181,8 @@ def test_any_actions_step_in_the_space_or_raise_value_error_without_effect(actio
 @settings(max_examples=150, **SETTINGS)
 @given(
     st.one_of(
-        hnp.arrays(np.float32, (3, 2), elements=st.floats(width=32)),
-        hnp.arrays(np.float64, st.sampled_from([(3, 2), (2, 3), (3,), (6,)])),
+        hnp.arrays(np.float32, (3, 3), elements=st.floats(width=32)),
+        hnp.arrays(np.float64, st.sampled_from([(3, 3), (3, 2), (2, 3), (3,), (9,)])),
         junk,
     ),
     st.integers(0, 5),
@@ -176,14 +191,14 @@ def test_any_vector_actions_step_or_raise_without_effect(actions, warmup):
     envs, twin = MaglevVectorEnv(3, **SMALL), MaglevVectorEnv(3, **SMALL)
     envs.reset(seed=0)
     twin.reset(seed=0)
-    good = np.zeros((3, 2), np.float32)
+    good = np.zeros((3, 3), np.float32)
     for _ in range(warmup):
         envs.step(good)
         twin.step(good)
     with np.errstate(over="ignore", invalid="ignore"):
         ok = (
             isinstance(actions, np.ndarray)
-            and actions.shape == (3, 2)
+            and actions.shape == (3, 3)
             and np.isfinite(actions.astype(np.float32)).all()
         )
     if ok:
@@ -202,4 +217,35 @@ def test_an_action_beyond_float32_is_named_not_warned():
     env.reset(seed=0)
     with np.errstate(all="raise"):
         with pytest.raises(ValueError, match=r"action\[1\] = -1e\+300 is beyond the float32 range"):
-            env.step(np.array([0.0, -1e300]))
+            env.step(np.array([0.0, -1e300, 0.0]))
+
+
+level = st.floats(0.0, 1000.0)
+
+
+@settings(max_examples=120, **SETTINGS)
+@given(
+    st.one_of(
+        level,
+        st.tuples(level, level),
+        st.lists(level, min_size=1, max_size=5),
+        st.floats(-10.0, 2000.0),
+        st.tuples(st.floats(-1.0, 1e4), st.floats(-1.0, 1e4)),
+        st.lists(st.one_of(st.floats(-1.0, 1e4), any_float), max_size=4),
+    ),
+    st.integers(0, 2**32 - 1),
+)
+def test_any_av_scale_draws_inside_what_was_given_or_raises_config_error(av_scale, seed):
+    try:
+        env = MaglevEnv(av_scale=av_scale, irregularity="psd", **SMALL)
+    except maglev_gym.ConfigError as e:
+        assert e.field.startswith("av_scale") and e.allowed
+        return
+    for k in range(3):
+        drawn = env.reset(seed=seed + k)[1]["av_scale"]
+        if isinstance(av_scale, list):
+            assert drawn in av_scale
+        elif isinstance(av_scale, tuple):
+            assert av_scale[0] <= drawn <= av_scale[1]
+        else:
+            assert drawn == av_scale

@@ -23,15 +23,36 @@ def test_make_with_module_prefix_without_import():
         "print(type(env.unwrapped).__name__, obs.shape)\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.split() == ["MaglevEnv", "(89,)"]
+    assert out.stdout.split() == ["MaglevEnv", "(90,)"]
 
 
 def test_import_registers_once():
     spec = gym.spec("Maglev-v0")
-    assert spec.entry_point == "maglev_gym.env:MaglevEnv"
-    assert spec.vector_entry_point == "maglev_gym.vector:MaglevVectorEnv"
+    graded = gym.spec("MaglevGraded-v0")
+    for s in (spec, graded):
+        assert s.entry_point == "maglev_gym.env:MaglevEnv"
+        assert s.vector_entry_point == "maglev_gym.vector:MaglevVectorEnv"
+    assert graded.kwargs == maglev_gym.GRADED
     maglev_gym._register()  # idempotent, no override warning
-    assert gym.spec("Maglev-v0") is spec
+    assert gym.spec("Maglev-v0") is spec and gym.spec("MaglevGraded-v0") is graded
+
+
+def test_the_cores_graded_catalog():
+    """The graded study's lists (maglev_env::benchmark): the track levels, the graded case's
+    speeds and hold-out seeds, the database seeds; the evaluation conditions are unchanged; the
+    benchmark header has gap_max_ratio right after gap_min_ratio."""
+    assert _core.AV_SCALE_LEVELS == (0.0, 0.01, 0.03, 0.1, 0.3, 1.0)
+    assert maglev_gym.GRADED["av_scale"] == list(_core.AV_SCALE_LEVELS)
+    assert _core.CONDITIONS == ("training", "unseen", "irregular")
+    assert set(_core.CASES) == {*_core.CONDITIONS, "graded"}
+    speeds, seeds = _core.CASES["graded"]
+    assert speeds == tuple(float(v) for v in range(100, 601, 50))
+    assert seeds == _core.GRADED_SEEDS and len(seeds) >= 1
+    assert len(_core.GRADED_DATABASE_SEEDS) >= 1
+    assert not set(_core.GRADED_DATABASE_SEEDS) & set(_core.GRADED_SEEDS)  # hold-out seeds
+    for columns in (_core.EXTERNAL_COLUMNS, _core.EFFORT_COLUMNS):
+        i = columns.index("gap_min_ratio")
+        assert columns[i + 1] == "gap_max_ratio"
 
 
 def test_py_typed_and_stub_present():

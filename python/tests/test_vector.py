@@ -25,11 +25,11 @@ def test_make_vec_vector_entry_point():
     envs = gym.make_vec("Maglev-v0", num_envs=64, vectorization_mode="vector_entry_point")
     assert isinstance(envs.unwrapped, MaglevVectorEnv)
     assert envs.num_envs == 64
-    assert envs.observation_space.shape == (64, 89)
-    assert envs.action_space.shape == (64, 2)
+    assert envs.observation_space.shape == (64, 90)
+    assert envs.action_space.shape == (64, 3)
     assert envs.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
     obs, info = envs.reset(seed=0)
-    assert obs.shape == (64, 89) and obs.dtype == np.float32
+    assert obs.shape == (64, 90) and obs.dtype == np.float32
     obs, rew, term, trunc, info = envs.step(envs.action_space.sample())
     assert rew.shape == (64,) and rew.dtype == np.float64
     assert term.dtype == np.bool_ and trunc.dtype == np.bool_
@@ -47,7 +47,7 @@ def test_vector_api_checks():
         warnings.simplefilter("error")
         envs = MaglevVectorEnv(4, speed_kmh=(100, 600), **SMALL)
         assert isinstance(envs, gym.vector.VectorEnv)
-        assert envs.single_observation_space.shape == (19,)
+        assert envs.single_observation_space.shape == (20,)  # 6 + 7 * 2
         assert envs.observation_space == batch_space(envs.single_observation_space, 4)
         assert envs.action_space == batch_space(envs.single_action_space, 4)
         assert isinstance(envs.metadata["autoreset_mode"], AutoresetMode)
@@ -85,22 +85,25 @@ def test_vector_api_checks():
 )
 def test_native_matches_sync_vector_env_of_single_envs(mode):
     """Identical to Gymnasium's SyncVectorEnv over MaglevEnv: observations, rewards,
-    terminations, truncations, infos, autoreset (several episodes per sub-env)."""
-    kw = dict(speed_kmh=(200, 600), irregularity="psd")
+    terminations, truncations, infos, autoreset (several episodes per sub-env), with a track
+    quality drawn per episode from levels."""
+    kw = dict(speed_kmh=(200, 600), irregularity="psd", av_scale=[0.01, 0.1, 1.0])
     native, sync = make_pair(3, mode, **kw)
     o1, i1 = native.reset(seed=11)
     o2, i2 = sync.reset(seed=11)
     assert np.array_equal(o1, o2)
     assert np.array_equal(i1["speed_kmh"], i2["speed_kmh"])
+    assert np.array_equal(i1["av_scale"], i2["av_scale"])
     rng = np.random.default_rng(0)
     ends = 0
     for t in range(400):
-        a = rng.uniform(-1, 1, size=(3, 2)).astype(np.float32)
+        a = rng.uniform(-1, 1, size=(3, 3)).astype(np.float32)
         r1 = native.step(a)
         r2 = sync.step(a)
         for x, y in zip(r1[:4], r2[:4]):
             assert np.array_equal(x, y), t
-        for k in ("status", "a_v_max", "a_g_max", "ki", "kp", "zeta", "speed_kmh"):
+        for k in ("status", "a_v_max", "a_g_max", "ki", "kp", "zeta", "speed_kmh", "av_scale",
+                  "roughness_index", "track_wavelength", "body_feedback"):
             assert np.array_equal(r1[4][k][r2[4][f"_{k}"]], r2[4][k][r2[4][f"_{k}"]]), (t, k)
         if mode == AutoresetMode.SAME_STEP and "final_obs" in r2[4]:
             assert np.array_equal(r1[4]["_final_obs"], r2[4]["_final_obs"])
@@ -128,7 +131,7 @@ def test_vector_sub_env_matches_single_env():
     done = [False] * 4
     resets = 0
     for _ in range(300):
-        a = rng.uniform(-1, 1, (4, 2)).astype(np.float32)
+        a = rng.uniform(-1, 1, (4, 3)).astype(np.float32)
         obs, rew, term, *_ = envs.step(a)
         for i, e in enumerate(singles):
             if done[i]:  # next-step autoreset
@@ -149,7 +152,7 @@ def test_vector_same_seed_identical_different_seed_differs():
         rng = np.random.default_rng(0)
         out = []
         for _ in range(150):
-            out.append(envs.step(rng.uniform(-1, 1, (3, 2)).astype(np.float32))[0])
+            out.append(envs.step(rng.uniform(-1, 1, (3, 3)).astype(np.float32))[0])
         return np.array(out)
 
     a, b, c = run(3), run(3), run(4)
@@ -190,9 +193,9 @@ def test_truncation_with_max_episode_steps():
     envs = MaglevVectorEnv(2, max_episode_steps=5, **SMALL)
     envs.reset(seed=0)
     for t in range(5):
-        _, _, term, trunc, _ = envs.step(np.zeros((2, 2), np.float32))
+        _, _, term, trunc, _ = envs.step(np.zeros((2, 3), np.float32))
     assert trunc.all() and not term.any()
-    _, _, _, trunc, info = envs.step(np.zeros((2, 2), np.float32))
+    _, _, _, trunc, info = envs.step(np.zeros((2, 3), np.float32))
     assert not trunc.any() and (info["time"] == 0).all()
 
 
@@ -200,18 +203,20 @@ def test_vector_bad_actions():
     envs = MaglevVectorEnv(2, **SMALL)
     envs.reset(seed=0)
     with pytest.raises(ValueError, match="shape"):
-        envs.step(np.zeros((3, 2), np.float32))
+        envs.step(np.zeros((3, 3), np.float32))
+    with pytest.raises(ValueError, match="shape"):
+        envs.step(np.zeros((2, 2), np.float32))  # the (Ki, zeta) action of the paper law
     with pytest.raises(ValueError, match="not finite"):
-        envs.step(np.array([[0, 0], [np.nan, 0]], np.float32))
+        envs.step(np.array([[0, 0, 0], [np.nan, 0, 0]], np.float32))
     with pytest.raises(ValueError, match="dtype"):
-        envs.step(np.array([["a", "b"], ["c", "d"]]))
+        envs.step(np.array([["a", "b", "c"], ["d", "e", "f"]]))
     with pytest.raises(ValueError, match="num_envs"):
         MaglevVectorEnv(0)
     with pytest.raises(ValueError, match="autoreset_mode"):
         MaglevVectorEnv(2, autoreset_mode="sometimes")
     with pytest.raises(ValueError, match="count"):
         MaglevVectorEnv(2, config={"train.count": -1})
-    envs.step(np.zeros((2, 2), np.float64))  # still usable, float64 accepted
+    envs.step(np.zeros((2, 3), np.float64))  # still usable, float64 accepted
 
 
 def test_vector_render():
@@ -254,3 +259,74 @@ def test_refused_step_has_no_side_effect():
     obs_b, rew_b, _, _, info_b = b.step(zero)
     assert np.array_equal(obs_a, obs_b) and np.array_equal(rew_a, rew_b)
     assert np.array_equal(info_a["speed_kmh"], info_b["speed_kmh"])
+
+
+# ---------------------------------------------------------------------- track quality (av_scale)
+@pytest.mark.parametrize("av_scale", [[0.0, 0.03, 0.3, 1.0], (0.01, 0.5)])
+def test_vector_with_av_scale_is_the_single_env_bit_for_bit(av_scale):
+    """With av_scale levels (or a range) each sub-env draws its episode's track quality from its
+    own generator as the single env does (speed, a_rst, av_scale, seed), through next-step
+    autoresets: observations, rewards, terminations and the drawn levels agree bit for bit."""
+    kw = dict(speed_kmh=(300, 600), a_rst=(0.05, 0.2), av_scale=av_scale, irregularity="psd",
+              law="lqr", **SMALL)
+    envs = MaglevVectorEnv(4, **kw)
+    assert envs.single_action_space.shape == (3,)
+    singles = [MaglevEnv(**kw) for _ in range(4)]
+    obs, info = envs.reset(seed=20)
+    for i, env in enumerate(singles):
+        o, inf = env.reset(seed=20 + i)
+        assert o.tobytes() == obs[i].tobytes()
+        assert inf["av_scale"] == info["av_scale"][i] and inf["speed_kmh"] == info["speed_kmh"][i]
+    drawn = set(info["av_scale"])
+    rng = np.random.default_rng(2)
+    done = [False] * 4
+    resets = 0
+    for t in range(250):
+        a = rng.uniform(-1, 1, (4, 3)).astype(np.float32)
+        obs, rew, term, _, info = envs.step(a)
+        for i, env in enumerate(singles):
+            if done[i]:  # next-step autoreset: the single env draws the next episode alike
+                o, inf = env.reset()
+                r, te = 0.0, False
+                resets += 1
+            else:
+                o, r, te, _, inf = env.step(a[i])
+            done[i] = te
+            assert obs[i].tobytes() == o.tobytes(), (t, i)
+            assert rew[i] == r and term[i] == te
+            assert info["av_scale"][i] == inf["av_scale"] and info["roughness_index"][i] == inf["roughness_index"]
+            drawn.add(inf["av_scale"])
+    assert resets >= 4
+    if isinstance(av_scale, list):
+        assert drawn <= set(av_scale) and len(drawn) >= 2
+    else:
+        assert all(0.01 <= s <= 0.5 for s in drawn)
+
+
+def test_vector_av_scale_reset_options():
+    envs = MaglevVectorEnv(3, av_scale=[0.01, 0.1], irregularity="psd", **SMALL)
+    _, info = envs.reset(seed=0, options={"av_scale": [0.0, 0.3, 7.0]})
+    assert list(info["av_scale"]) == [0.0, 0.3, 7.0]
+    single = MaglevEnv(av_scale=[0.01, 0.1], irregularity="psd", **SMALL)
+    obs, info = envs.reset(seed=5, options={"av_scale": 0.3})
+    assert list(info["av_scale"]) == [0.3] * 3 and obs.shape == (3, 20)
+    assert obs[1].tobytes() == single.reset(seed=6, options={"av_scale": 0.3})[0].tobytes()
+    _, info = envs.reset(options={"av_scale": [None, 0.5, None]})  # None: drawn
+    assert info["av_scale"][1] == 0.5 and set(info["av_scale"][[0, 2]]) <= {0.01, 0.1}
+    with pytest.raises(ValueError, match="3 entries"):
+        envs.reset(options={"av_scale": [0.1, 0.2]})
+    with pytest.raises(maglev_gym.ConfigError) as e:
+        envs.reset(options={"av_scale": -1.0})
+    assert e.value.field == "av_scale"
+    with pytest.raises(maglev_gym.ConfigError) as e:
+        MaglevVectorEnv(2, av_scale=[0.1, -1.0], **SMALL)
+    assert e.value.field == "av_scale (level)"
+
+
+def test_make_vec_graded():
+    envs = gym.make_vec("MaglevGraded-v0", num_envs=3, vectorization_mode="vector_entry_point")
+    assert isinstance(envs.unwrapped, MaglevVectorEnv)
+    assert envs.unwrapped.core.options == MaglevEnv(**maglev_gym.GRADED).core.options
+    assert envs.action_space.shape == (3, 3) and envs.observation_space.shape == (3, 90)
+    _, info = envs.reset(seed=0)
+    assert set(info["av_scale"]) <= set(maglev_gym.GRADED["av_scale"])
