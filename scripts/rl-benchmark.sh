@@ -6,8 +6,9 @@
 # band), training seeds 0, 1 and 2, each evaluated on the trainer's cases (training, unseen,
 # irregular and graded: results/rl/{method}-seed{N}.csv), with the learning curves
 # (results/rl/learning/, learning_curves.png), the constant-action search that gives the best
-# constant and the oracle schedule (results/rl/graded_baselines.json, made once and kept) and the
-# goals (results/rl/graded_goals.json, printed). Commands, budgets, seeds and wall times:
+# constant and the oracle schedule (results/rl/graded_baselines.json, made once and kept), the
+# confirmation on graded seeds never used to choose anything (results/rl/graded_confirm.json) and
+# the goals (results/rl/graded_goals.json, printed). Commands, budgets, seeds and wall times:
 # results/rl/runs.json (entries of other methods kept); the policies: runs/rl/.
 # Usage: bash scripts/rl-benchmark.sh [PPO_TIMESTEPS [SAC_TIMESTEPS [JOBS]]]
 #   (from the repository root, with maglev_gym and the rl extra installed:
@@ -25,4 +26,6 @@ RAYON_NUM_THREADS=1 nice python -m maglev_gym.experiments benchmark --task grade
 if [ ! -f results/rl/graded_baselines.json ] || [ "${FORCE:-0}" = 1 ]; then
   nice python -m maglev_gym.experiments graded-baselines --out results/rl/graded_baselines.json
 fi
+nice python -m maglev_gym.experiments graded-confirm --out results/rl/graded_confirm.json \
+  --policies runs/rl/rl-ppo-gains-seed{0,1,2} runs/rl/rl-sac-gains-seed{0,1,2}
 python -m maglev_gym.experiments summarize results/rl --graded

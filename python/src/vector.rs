@@ -17,6 +17,9 @@ use pyo3::types::{PyDict, PyList, PyTuple};
 /// The environment variable that bounds the memory of a `Core` (bytes, or with K, M, G, T).
 const MEMORY_VARIABLE: &str = "MAGLEV_GYM_MAX_MEMORY";
 
+/// A pickled record: the start (speed km/h, PSD seed, a_rst, av_scale) and the actions.
+type PickledRecord<'py> = (Option<(f64, u64, f64, f64)>, PyReadonlyArray1<'py, f32>);
+
 /// Version of the pickled state of a Core (3: the record start has av_scale).
 const STATE_FORMAT: u32 = 3;
 
@@ -187,6 +190,8 @@ impl Core {
 
     /// Step every environment with its row of `actions`; those with `reset_mask` true are
     /// reset (speed, seed, a_rst) instead (reward 0, not terminated).
+    // The Python signature: the actions, the reset mask and one array per start field.
+    #[allow(clippy::too_many_arguments)]
     fn step(
         &mut self,
         py: Python<'_>,
@@ -326,7 +331,7 @@ impl Core {
         }
         let record = |entry: Bound<'_, PyAny>| -> Result<Record> {
             let entry = entry.cast_into::<PyTuple>().map_err(|_| bad("a record"))?;
-            let (start, actions): (Option<(f64, u64, f64, f64)>, PyReadonlyArray1<'_, f32>) =
+            let (start, actions): PickledRecord<'_> =
                 entry.extract().map_err(|_| bad("a record"))?;
             let actions = actions.as_slice()?.to_vec();
             Ok(Record { start, actions })

@@ -69,6 +69,7 @@ fn stepping_allocates_nothing() {
             speed_kmh: 360.0,
             seed: 0,
             a_rst: 0.1,
+            av_scale: 1.0,
         };
         ep.reset(&env, start).unwrap();
         let mut obs = vec![0.0f32; env.spec().observation.len()];
@@ -106,9 +107,9 @@ fn reset_allocates_nothing() {
     sim.advance(500);
     sim.set_gains(0.3, 3.0).unwrap();
     let before = allocations();
-    sim.reset(360.0, 0).unwrap();
+    sim.reset(360.0, 0, 1.0).unwrap();
     sim.advance(100);
-    sim.reset(360.0, 0).unwrap();
+    sim.reset(360.0, 0, 1.0).unwrap();
     let after = allocations();
     assert_eq!(after - before, 0, "{} allocations in reset", after - before);
 }

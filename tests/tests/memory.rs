@@ -49,6 +49,7 @@ fn measured_per_episode(options: &EnvOptions, n: usize) -> u64 {
             speed_kmh: hi,
             seed: i as u64,
             a_rst: 0.1,
+            av_scale: 1.0,
         };
         r.reset(&env, start).unwrap();
         r.step(&env, &action).unwrap();

@@ -395,6 +395,7 @@ fn any_finite_actions_keep_observations_finite_and_in_the_space() {
                 speed_kmh: lo + u * (hi - lo),
                 seed,
                 a_rst: a_lo + u * (a_hi - a_lo),
+                av_scale: u,
             };
             env.reset(&mut ep, start).unwrap();
             let (low, high) = (&spec.observation.low, &spec.observation.high);

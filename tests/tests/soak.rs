@@ -109,6 +109,8 @@ fn soak(options: EnvOptions, steps: usize, seed: u64) -> Tally {
                 speed_kmh: lo + (hi - lo) * rng.uniform(),
                 seed: rng.next(),
                 a_rst: a_lo + (a_hi - a_lo) * rng.uniform(),
+                // The graded track's levels (used where the guideway is PSD).
+                av_scale: [0.0, 0.03, 0.3, 1.0][(rng.next() % 4) as usize],
             };
             env.reset(&mut ep, start).unwrap();
             tally.episodes += 1;

@@ -213,6 +213,13 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     )
     g.add_argument("--out", default="results/rl/graded_baselines.json")
     g.add_argument("--law", default=None, choices=["ems", "lqr"], help="default the task's (lqr)")
+    c = sub.add_parser(
+        "graded-confirm",
+        help="trained policies, the best constant and the oracle on graded seeds never used (2001, 2002)",
+    )
+    c.add_argument("--policies", nargs="+", required=True, help="folders written by train")
+    c.add_argument("--baselines", default="results/rl/graded_baselines.json")
+    c.add_argument("--out", default="results/rl/graded_confirm.json")
     args = p.parse_args(argv)
     if args.command == "train":
         if args.timesteps < 1:
@@ -228,6 +235,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     elif args.command == "benchmark":
         parse_a_rst(args.a_rst)
         benchmark(args)
+    elif args.command == "graded-confirm":
+        from .graded import confirm, confirm_table
+
+        base = json.loads(Path(args.baselines).read_text())
+        print(confirm_table(confirm([Path(p) for p in args.policies], base, Path(args.out))), end="")
     elif args.command == "graded-baselines":
         from .. import GRADED
         from .graded import baselines

@@ -344,4 +344,80 @@ def graded_summary(folder: Path) -> str:
         ]
     if curves:
         lines += ["", "Learning curves: `learning_curves.png` (binned data in `learning_curves.json`)."]
+    text = "\n".join(lines) + "\n"
+    if (folder / "graded_confirm.json").exists():
+        text += confirm_table(json.loads((folder / "graded_confirm.json").read_text()))
+    return text
+
+
+#: Seeds of the confirmation (never used for choosing anything: not the database's, not the
+#: hold-out's on which the reward and the budgets were looked at).
+CONFIRM_SEEDS: List[int] = [2001, 2002]
+
+
+def confirm(policies: Sequence[Path], base: Dict[str, Any], out: Path, log: Any = print) -> Dict[str, Any]:
+    """The trained ``policies`` (folders written by ``train``), the best constant of ``base``
+    and the oracle schedule over :data:`SEARCH_GRID`, on the graded cases of
+    :data:`CONFIRM_SEEDS` (at the benchmark's four a_rst for the policies): per level the mean
+    a_v,max and the infeasible passages. Writes ``out`` (JSON) and returns it."""
+    from .. import GRADED
+    from .cases import EVALUATION_A_RST
+    from .evaluate import ConstantPolicy, load_policy
+    from ..vector import MaglevVectorEnv
+
+    kwargs = dict(GRADED, law=base["law"])
+    spec = MaglevVectorEnv(1, **kwargs).core.spec
+    levels = list(AV_SCALE_LEVELS)
+
+    def per_level(rows: List[Dict[str, Any]]) -> Dict[str, Any]:
+        return dict(
+            mean=[float(np.mean([r["a_v_max"] for r in rows if r["av_scale"] == s])) for s in levels],
+            infeasible=[sum(not feasible(r) for r in rows if r["av_scale"] == s) for s in levels],
+            passages=len(rows),
+        )
+
+    grid = []
+    for values, action in constants(spec):
+        grid.append(_graded_passages(ConstantPolicy(action), kwargs, CONFIRM_SEEDS, [0.1]))
+    result: Dict[str, Any] = dict(seeds=CONFIRM_SEEDS, levels=levels, methods={})
+    b = base.get("best_constant")
+    if b is not None:
+        rows = _graded_passages(ConstantPolicy(b["action"]), kwargs, CONFIRM_SEEDS, [0.1])
+        result["best_constant"] = per_level(rows)
+    oracle = []
+    for i, r in enumerate(grid[0]):
+        options = [g[i]["a_v_max"] for g in grid if feasible(g[i])]
+        oracle.append(dict(r, a_v_max=min(options) if options else float("nan"), status="ok" if options else "none"))
+    result["oracle_schedule"] = dict(
+        mean=[float(np.nanmean([r["a_v_max"] for r in oracle if r["av_scale"] == s])) for s in levels],
+        cases_without_a_feasible_constant=sum(r["status"] == "none" for r in oracle),
+    )
+    for policy in policies:
+        meta = json.loads((Path(policy) / "experiment.json").read_text())
+        model = load_policy(Path(policy))
+        rows = _graded_passages(model, dict(meta["env_kwargs"]), CONFIRM_SEEDS, EVALUATION_A_RST)
+        result["methods"].setdefault(meta["method"], {})[str(meta["seed"])] = per_level(rows)
+        log(f"confirmed {policy}")
+    out.write_text(json.dumps(result, indent=1) + "\n")
+    return result
+
+
+def confirm_table(c: Dict[str, Any]) -> str:
+    """The Markdown table of :func:`confirm`'s result."""
+    levels = c["levels"]
+    lines = ["", f"Confirmation on seeds {', '.join(map(str, c['seeds']))} (never used to choose anything): "
+             "mean a_v,max (m/s^2) per level, infeasible passages in brackets", "",
+             "| method | " + " | ".join(f"av_scale {s:g}" for s in levels) + " |",
+             "|---|" + "---:|" * len(levels)]
+    cell = lambda m, j: f"{m['mean'][j]:.4f} ({m['infeasible'][j]})"  # noqa: E731
+    if "best_constant" in c:
+        lines.append("| best constant action | " + " | ".join(cell(c["best_constant"], j) for j in range(len(levels))) + " |")
+    o = c["oracle_schedule"]
+    lines.append("| oracle schedule (an oracle) | " + " | ".join(f"{o['mean'][j]:.4f}" for j in range(len(levels))) + " |")
+    for method, seeds in sorted(c["methods"].items()):
+        pooled = dict(
+            mean=[float(np.mean([s["mean"][j] for s in seeds.values()])) for j in range(len(levels))],
+            infeasible=[sum(s["infeasible"][j] for s in seeds.values()) for j in range(len(levels))],
+        )
+        lines.append(f"| {method} (seeds {','.join(sorted(seeds))}) | " + " | ".join(cell(pooled, j) for j in range(len(levels))) + " |")
     return "\n".join(lines) + "\n"

@@ -528,7 +528,10 @@ mod tests {
     #[test]
     fn readme_links_are_rebased_into_its_folder() {
         assert_eq!(
-            rebase_links("![curves](learning_curves.png) and [x](https://a.b/c) [y](#z)", "rl"),
+            rebase_links(
+                "![curves](learning_curves.png) and [x](https://a.b/c) [y](#z)",
+                "rl"
+            ),
             "![curves](rl/learning_curves.png) and [x](https://a.b/c) [y](#z)"
         );
         assert_eq!(rebase_links("no link", "rl"), "no link");
