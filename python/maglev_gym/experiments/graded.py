@@ -19,6 +19,7 @@ import csv
 import itertools
 import json
 import math
+import warnings
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
@@ -199,10 +200,10 @@ def _read_learning(path: Path) -> Dict[str, np.ndarray]:
     )
 
 
-def learning_curves(folder: Path, base: Dict[str, Any], png: Path, bins: int = 20) -> Dict[str, Any]:
+def learning_curves(folder: Path, base: Dict[str, Any], png: Path, bins: int = 16) -> Dict[str, Any]:
     """The learning-curve PNG of ``folder/learning/<method>-seed<N>.csv``: per method, the mean
     episode return and the mean a_v,max / a_rst of the episodes finished in each of ``bins``
-    equal spans of env steps, mean over seeds and min..max band; the best constant and the
+    spans of env steps (equal on a log axis), mean over seeds and min..max band; the best constant and the
     oracle schedule of ``base`` (:func:`baselines`) as horizontal lines. Returns the binned
     data (also written beside the PNG as JSON)."""
     import matplotlib
@@ -218,16 +219,21 @@ def learning_curves(folder: Path, base: Dict[str, Any], png: Path, bins: int = 2
     data: Dict[str, Any] = {}
     for method, seeds in sorted(runs.items()):
         top = max(s["t"].max() for s in seeds)
-        edges = np.linspace(0, top, bins + 1)
-        mids = 0.5 * (edges[1:] + edges[:-1])
+        # 2.5 decades: the first span also holds the first few episodes (mostly early failures).
+        low = top / 300.0
+        edges = np.geomspace(low, top * (1 + 1e-9), bins + 1)
+        mids = np.sqrt(edges[1:] * edges[:-1])
         panel = {}
         for ax, key, name in ((axes[0], "ret", "mean episode return"), (axes[1], "ratio", "mean a_v,max / a_rst")):
             per_seed = []
             for s in seeds:
-                idx = np.digitize(s["t"], edges[1:-1])
+                idx = np.clip(np.digitize(s["t"], edges[1:-1]), 0, bins - 1)
                 per_seed.append([float(np.mean(s[key][idx == b])) if np.any(idx == b) else np.nan for b in range(bins)])
             m = np.array(per_seed)
-            mean, lo, hi = np.nanmean(m, 0), np.nanmin(m, 0), np.nanmax(m, 0)
+            with warnings.catch_warnings():
+                # A span where no seed finished an episode stays empty (NaN), not drawn.
+                warnings.simplefilter("ignore", RuntimeWarning)
+                mean, lo, hi = np.nanmean(m, 0), np.nanmin(m, 0), np.nanmax(m, 0)
             line, = ax.plot(mids, mean, label=f"{method} ({len(seeds)} seeds)")
             ax.fill_between(mids, lo, hi, color=line.get_color(), alpha=0.2)
             ax.set_xlabel("env steps")
@@ -240,7 +246,9 @@ def learning_curves(folder: Path, base: Dict[str, Any], png: Path, bins: int = 2
             ax.axhline(b[key], color="k", ls="--", label="best constant action")
         ax.axhline(base[okey], color="k", ls=":", label="oracle schedule (per episode)")
     axes[1].set_yscale("log")
-    axes[0].set_yscale("symlog", linthresh=1.0)
+    for ax in axes:
+        # PPO and SAC budgets differ by 10x: both readable on a log axis of env steps.
+        ax.set_xscale("log")
     axes[0].legend(fontsize=8)
     axes[0].set_title("Maglev graded track: return")
     axes[1].set_title("a_v,max / a_rst (every episode, failures included)")
@@ -288,11 +296,12 @@ def goals(folder: Path, base: Dict[str, Any]) -> Dict[str, Any]:
         rows = [r for _, rs in seeds for r in rs]
         bad = [r for r in rows if not feasible(r)]
         per_level = {s: float(np.mean([r["a_v_max"] for r in rows if r["av_scale"] == s])) for s in levels}
+        bad_level = {s: sum(not feasible(r) for r in rows if r["av_scale"] == s) for s in levels}
         per_seed = {seed: float(np.mean([r["a_v_max"] for r in rs])) for seed, rs in seeds}
         m: Dict[str, Any] = dict(
             seeds=sorted(per_seed), passages=len(rows), infeasible=len(bad),
             infeasible_cases=[(r["seed"], r["av_scale"], r["speed_kmh"], r["a_rst"], r["status"]) for r in bad][:20],
-            per_level=per_level, per_seed_mean=per_seed,
+            per_level=per_level, infeasible_per_level=bad_level, per_seed_mean=per_seed,
         )
         if const is not None:
             good = [s for s in levels if s <= 0.03]
@@ -318,17 +327,22 @@ def graded_summary(folder: Path) -> str:
     levels = g["levels"]
     head = "| method | " + " | ".join(f"av_scale {s:g}" for s in levels) + " | infeasible |"
     lines = ["", "Graded track, hold-out seeds " + ", ".join(map(str, base["holdout_seeds"]))
-             + ": mean a_v,max (m/s^2) per level (11 speeds x 2 seeds; the policies also x 4 a_rst and x their training seeds)",
+             + ": mean a_v,max (m/s^2) per level over every passage (11 speeds x 2 seeds; the policies also "
+             "x 4 a_rst and x their 3 training seeds), and in brackets the passages that lost levitation "
+             "or left the band (0.3, 1.7) h0: a level with any is failed, whatever its mean",
              "", head, "|---|" + "---:|" * (len(levels) + 1)]
     b = base.get("best_constant")
     if g["best_constant"] is not None:
         nb = sum(not r["feasible"] for r in b["holdout"])
-        lines.append(f"| best constant action {b['values']} (chosen on seeds {base['database_seeds']}) | "
-                     + " | ".join(f"{g['best_constant'][s]:.4f}" for s in levels) + f" | {nb} of {len(b['holdout'])} |")
-    lines.append("| oracle schedule (per case, an oracle) | " + " | ".join(f"{g['oracle'][s]:.4f}" for s in levels) + " | 0 |")
+        nbl = {s: sum(not r["feasible"] for r in b["holdout"] if r["av_scale"] == s) for s in levels}
+        lines.append(f"| best constant action (q_a, q_h, lambda_c) = {tuple(b['values'])} (chosen on seeds "
+                     f"{', '.join(map(str, base['database_seeds']))}) | "
+                     + " | ".join(f"{g['best_constant'][s]:.4f} ({nbl[s]})" for s in levels) + f" | {nb} of {len(b['holdout'])} |")
+    lines.append(f"| oracle schedule (per case the best feasible of the {base['constants']} constants; an oracle) | "
+                 + " | ".join(f"{g['oracle'][s]:.4f} (0)" for s in levels) + " | 0 |")
     for method, m in sorted(g["methods"].items()):
         lines.append(f"| {method} (seeds {','.join(map(str, m['seeds']))}) | "
-                     + " | ".join(f"{m['per_level'][s]:.4f}" for s in levels)
+                     + " | ".join(f"{m['per_level'][s]:.4f} ({m['infeasible_per_level'][s]})" for s in levels)
                      + f" | {m['infeasible']} of {m['passages']} |")
     lines += ["", "Goals (each policy method pooled over its training seeds):", ""]
     for method, m in sorted(g["methods"].items()):
