@@ -28,10 +28,11 @@ class MaglevVectorEnv(VectorEnv):
     itself). ``reset(seed=s)`` seeds sub-environment i with ``s + i`` (or with ``seed[i]`` for a
     list), exactly as a :class:`~gymnasium.vector.SyncVectorEnv` of ``MaglevEnv`` does, so that
     sub-environment i reproduces the single environment reset with the same seed, bit for bit.
-    Each sub-environment draws its own speed (for a speed range), a_rst (for an a_rst range) and
-    irregularity seed from its own generator. ``reset(options=...)`` accepts ``"reset_mask"``
-    (bool array), ``"speed_kmh"`` (a speed or one per sub-environment) and ``"a_rst"`` (an
-    a_rst or one per sub-environment, m/s^2).
+    Each sub-environment draws its own speed (for a speed range), a_rst (for an a_rst range),
+    av_scale (for a range or levels) and irregularity seed from its own generator.
+    ``reset(options=...)`` accepts ``"reset_mask"`` (bool array), ``"speed_kmh"`` (a speed or
+    one per sub-environment), ``"a_rst"`` (an a_rst or one per sub-environment, m/s^2) and
+    ``"av_scale"`` (a track quality or one per sub-environment).
 
     ``infos`` hold numpy arrays (with the ``_key`` masks), one key per statistic
     (``maglev_gym.STAT_NAMES``, as the single environment's ``info``). Observations are written
