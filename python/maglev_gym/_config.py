@@ -51,6 +51,13 @@ def av_scale_option(value: Any) -> Any:
     value = plain(value)
     if isinstance(value, list):
         return {"levels": value}
+    if isinstance(value, tuple) and len(value) != 2:
+        allowed = "a number, a (low, high) tuple, or a list of levels"
+        err = _core.ConfigError(
+            f"invalid configuration: av_scale = {value!r}: expected {allowed}"
+        )
+        err.field, err.value, err.allowed = "av_scale", repr(value), allowed
+        raise err
     return value
 
 

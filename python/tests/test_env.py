@@ -616,6 +616,9 @@ def test_av_scale_reset_option_forces_the_episodes_level():
         ([], "av_scale"),
         ([0.1, -1.0], "av_scale (level)"),
         ({"lvls": [0.1]}, "av_scale"),
+        # A tuple is a (low, high) range: three values are refused, not read as levels.
+        ((0.1, 0.2, 0.3), "av_scale"),
+        ((0.1,), "av_scale"),
     ],
 )
 def test_bad_av_scale_raises_config_error_naming_the_field(av_scale, field):
