@@ -31,6 +31,47 @@ class ConstantPolicy:
         return np.broadcast_to(self.action, (obs.shape[0], self.action.size)).copy(), None
 
 
+class Episodes:
+    """What :func:`run_to_end` saw of each sub-environment's episode."""
+
+    def __init__(self, n: int, sums: Sequence[str]) -> None:
+        #: The return (sum of rewards).
+        self.returns = np.zeros(n)
+        #: ``info[key]`` at the episode's last step, per key asked for.
+        self.final: List[Dict[str, Any]] = [{} for _ in range(n)]
+        #: The sum over the episode's steps of ``info[key]``, per key asked for.
+        self.sums: Dict[str, np.ndarray] = {k: np.zeros(n) for k in sums}
+        #: The episode's steps.
+        self.steps = np.zeros(n)
+
+
+def run_to_end(
+    venv: MaglevVectorEnv,
+    model: Any,
+    obs: np.ndarray,
+    keys: Sequence[str],
+    deterministic: bool = True,
+    sums: Sequence[str] = (),
+) -> Episodes:
+    """Step every sub-environment of ``venv`` (autoreset disabled, just reset to ``obs``) with
+    ``model.predict`` until each episode has ended."""
+    n = venv.num_envs
+    ep = Episodes(n, sums)
+    done = np.zeros(n, dtype=bool)
+    while not done.all():
+        action, _ = model.predict(obs, deterministic=deterministic)
+        obs, rew, term, trunc, info = venv.step(action)
+        live = ~done
+        ep.returns[live] += rew[live]
+        for k in sums:
+            ep.sums[k][live] += info[k][live]
+        ep.steps[live] += 1
+        for i in np.flatnonzero(live & (term | trunc)):
+            ep.final[i] = {k: info[k][i] for k in keys}
+        done |= term | trunc
+    return ep
+
+
 def evaluate_policy(
     model: Any,
     env_kwargs: Dict[str, Any],
@@ -54,8 +95,6 @@ def evaluate_policy(
     kwargs = dict(env_kwargs)
     kwargs["speed_kmh"] = (min(speeds), max(speeds))
     kwargs["gap_limit"] = 1.0
-    if kwargs.get("gap_margin", 0.5) >= 1.0:
-        kwargs["gap_margin"] = 0.5
     n = len(pairs)
     venv = MaglevVectorEnv(n, autoreset_mode=AutoresetMode.DISABLED, **kwargs)
     voltage = venv.core.spec["action_mode"] == "voltage"
@@ -64,21 +103,8 @@ def evaluate_policy(
         options["av_scale"] = [s for _, s, _ in triples]
     obs, info = venv.reset(seed=0, options=options)
     start_ki, start_kp = info["ki"].copy(), info["kp"].copy()
-    done = np.zeros(n, dtype=bool)
-    sum_ki = np.zeros(n)
-    sum_kp = np.zeros(n)
-    steps = np.zeros(n)
-    final: List[Optional[Dict[str, Any]]] = [None] * n
-    while not done.all():
-        action, _ = model.predict(obs, deterministic=deterministic)
-        obs, _, term, trunc, info = venv.step(action)
-        live = ~done
-        sum_ki[live] += info["ki"][live]
-        sum_kp[live] += info["kp"][live]
-        steps[live] += 1
-        for i in np.flatnonzero(live & (term | trunc)):
-            final[i] = {k: info[k][i] for k in ("status", "a_v_max", "a_g_max", "a_rst")}
-        done |= term | trunc
+    ep = run_to_end(venv, model, obs, ("status", "a_v_max", "a_g_max", "a_rst"), deterministic, ("ki", "kp"))
+    final, sum_ki, sum_kp, steps = ep.final, ep.sums["ki"], ep.sums["kp"], ep.steps
     h0 = float(venv.core.spec["h0"])
     rows = []
     for i, (a_rst, level, v) in enumerate(triples):

@@ -21,7 +21,7 @@ import json
 import math
 import warnings
 from pathlib import Path
-from typing import Any, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Dict, List, Sequence, Tuple
 
 import numpy as np
 
@@ -101,24 +101,17 @@ def _curve_episodes(env_kwargs: Dict[str, Any], policy: Any) -> List[Dict[str, A
     from gymnasium.vector import AutoresetMode
 
     from ..vector import MaglevVectorEnv
+    from .evaluate import run_to_end
 
     n = CURVE_EPISODES
     venv = MaglevVectorEnv(n, autoreset_mode=AutoresetMode.DISABLED, **env_kwargs)
-    obs, info = venv.reset(seed=CURVE_SEED)
-    done = np.zeros(n, dtype=bool)
-    ret = np.zeros(n)
-    final: List[Optional[Dict[str, Any]]] = [None] * n
-    while not done.all():
-        action, _ = policy.predict(obs, deterministic=True)
-        obs, rew, term, trunc, info = venv.step(action)
-        live = ~done
-        ret[live] += rew[live]
-        for i in np.flatnonzero(live & (term | trunc)):
-            final[i] = {k: info[k][i] for k in ("status", "a_v_max", "a_rst", "left_gap_band", "gap_excursion")}
-        done |= term | trunc
+    obs, _ = venv.reset(seed=CURVE_SEED)
+    keys = ("status", "a_v_max", "a_rst", "left_gap_band", "gap_excursion")
+    ep = run_to_end(venv, policy, obs, keys)
+    ret = ep.returns
     out = []
     for i in range(n):
-        f = final[i]
+        f = ep.final[i]
         ok = f["status"] == "ok" and not f["left_gap_band"] and f["gap_excursion"] < GAP_BAND[1] - 1.0
         out.append(dict(ret=float(ret[i]), ratio=float(f["a_v_max"] / f["a_rst"]), feasible=bool(ok)))
     return out
