@@ -127,6 +127,13 @@ impl Profile {
         self.samples.is_empty()
     }
 
+    /// Whether x (m) lies within the tabulated range (a smooth profile covers everything).
+    #[inline]
+    pub fn covers(&self, x: f64) -> bool {
+        self.samples.is_empty()
+            || (x >= self.x0 && (x - self.x0) * self.inv_dx <= (self.samples.len() - 1) as f64)
+    }
+
     /// [r, dr/dx, d2r/dx2] at x (m, -, 1/m); held constant beyond the tabulated range.
     #[inline]
     pub fn at(&self, x: f64) -> [f64; 3] {

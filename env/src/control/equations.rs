@@ -56,7 +56,10 @@ pub fn velocity_form(v: &Vehicle, kp: f64, ki: f64, g: &OuterGains) -> (Mat3, Ma
 /// `ud` over the rail `c`. `g` are the outer gains in force (all zero for a coil at its
 /// voltage limit, whose e-row is the open coil); `filtered` is the rail filter's state
 /// (rho_f, rho_f', rho_f'') when the law acts on the filtered rail (`docs/model.md` 5.4),
-/// `None` for the measured gap and for an open coil.
+/// `None` for the measured gap and for an open coil. `feedforward_rate` is the rate V_ff' (V/s)
+/// of a feed-forward voltage added to the law's (the `lqr` preview, `docs/model.md` 5.13; zero
+/// otherwise and for an open coil): the e-row carries the law's V' on its left, so V_ff' enters
+/// the pseudo-force as -V_ff'.
 #[inline]
 pub fn pseudo_force(
     v: &Vehicle,
@@ -64,6 +67,7 @@ pub fn pseudo_force(
     c: &Contact,
     g: &OuterGains,
     filtered: Option<&[f64; 3]>,
+    feedforward_rate: f64,
 ) -> [f64; 3] {
     match v.model {
         VehicleModel::Maglev => {
@@ -92,6 +96,9 @@ pub fn pseudo_force(
             };
             if g.ka != 0.0 {
                 f3 += g.ka * v.flux_acceleration * e * ed;
+            }
+            if feedforward_rate != 0.0 {
+                f3 -= feedforward_rate;
             }
             [f1, 0.0, f3]
         }

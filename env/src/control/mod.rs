@@ -13,7 +13,9 @@
 //!   acceleration (an accelerometer), y2' the car body's absolute velocity, dh_f = y1 - rho_f
 //!   the gap to the low-passed rail position (`docs/model.md` 5.4), and the outer gains placed
 //!   from (Kp, Ki) by [`ems::ems_gains`] (`docs/model.md` 5.3);
-//! - [`lqr`]: full-state LQR feedback designed on the linearised vehicle (`docs/model.md` 5.9).
+//! - [`lqr`]: full-state LQR feedback designed on the linearised vehicle (`docs/model.md` 5.9),
+//!   with the optimal feed-forward of the rail ahead when `control.preview` is on ([`preview`],
+//!   `docs/model.md` 5.13).
 //!
 //! [`equations`] writes the vehicle's matrices and pseudo-forces with a law's terms;
 //! [`stability`] analyses the linearised closed loop. A new law is one new file here plus one
@@ -32,6 +34,7 @@ pub mod gains;
 pub mod gap_feedback;
 pub mod lqr;
 pub mod paper;
+pub mod preview;
 pub mod stability;
 
 use ems::EmsRule;

@@ -210,6 +210,48 @@ pub struct ControlParams {
     pub lqr_gap_weight: f64,
     /// `lqr` weight q_I on the gap integral: the cost term q_I (int dh dt / (h0 * 1 s))^2.
     pub lqr_integral_weight: f64,
+    /// Preview of the rail ahead for the `lqr` law (`docs/model.md` 5.13): `none`, `train`
+    /// (each vehicle uses the rail the vehicle ahead of it sensed; the lead vehicle has none)
+    /// or `map` (the surveyed irregularity r(x) ahead, without the span's deflection).
+    #[serde(default)]
+    pub preview: PreviewSource,
+    /// Preview horizon T_p (s): the optimal preview feed-forward integrates the rail rate over
+    /// (t, t + T_p); `train` is limited to the spacing, d / v (`docs/model.md` 5.13).
+    #[serde(default = "default_preview_horizon")]
+    pub preview_horizon: f64,
+}
+
+/// What the `lqr` law knows of the rail ahead (`control.preview`, `docs/model.md` 5.13).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PreviewSource {
+    /// No preview: the feedback law alone.
+    #[default]
+    None,
+    /// The rail position rho = y1 - dh the vehicle ahead sensed, recorded along x.
+    Train,
+    /// The surveyed irregularity profile r(x) (the rail irregularity, not the span's
+    /// deflection).
+    Map,
+}
+
+impl PreviewSource {
+    /// The configuration name.
+    pub fn name(self) -> &'static str {
+        match self {
+            PreviewSource::None => "none",
+            PreviewSource::Train => "train",
+            PreviewSource::Map => "map",
+        }
+    }
+}
+
+/// The default preview horizon T_p (s): 0.5 s covers the decay of the preview kernel of the
+/// `lqr` designs in use (`docs/model.md` 5.13).
+pub const DEFAULT_PREVIEW_HORIZON: f64 = 0.5;
+
+fn default_preview_horizon() -> f64 {
+    DEFAULT_PREVIEW_HORIZON
 }
 
 /// Kind of guideway irregularity.

@@ -3,7 +3,8 @@
 
 use super::{
     ConfigError, ControlLaw, ControlParams, GuidewayParams, IrregularityKind, IrregularityParams,
-    Params, SolverParams, TrainParams, VehicleModel, VehicleParams,
+    Params, PreviewSource, SolverParams, TrainParams, VehicleModel, VehicleParams,
+    DEFAULT_PREVIEW_HORIZON,
 };
 
 /// The names of the embedded presets.
@@ -121,6 +122,8 @@ impl Params {
                 lqr_body_weight: DEFAULT_LQR_BODY_WEIGHT,
                 lqr_gap_weight: DEFAULT_LQR_GAP_WEIGHT,
                 lqr_integral_weight: DEFAULT_LQR_INTEGRAL_WEIGHT,
+                preview: PreviewSource::None,
+                preview_horizon: DEFAULT_PREVIEW_HORIZON,
             },
             irregularity: default_irregularity(),
             solver: default_solver(),
@@ -178,6 +181,8 @@ impl Params {
                 lqr_body_weight: DEFAULT_LQR_BODY_WEIGHT,
                 lqr_gap_weight: DEFAULT_LQR_GAP_WEIGHT,
                 lqr_integral_weight: DEFAULT_LQR_INTEGRAL_WEIGHT,
+                preview: PreviewSource::None,
+                preview_horizon: DEFAULT_PREVIEW_HORIZON,
             },
             irregularity: default_irregularity(),
             solver: default_solver(),

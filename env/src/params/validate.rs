@@ -2,7 +2,7 @@
 //! configured law can be built (the `lqr` design's Riccati solve) is the control's check,
 //! [`crate::control::check`], which the model applies after this one.
 
-use super::{ConfigError, Params};
+use super::{ConfigError, ControlLaw, Params, PreviewSource, VehicleModel};
 
 impl Params {
     /// Check every field; the first violation is returned with its field, value and range.
@@ -50,6 +50,17 @@ impl Params {
             1e-6,
             1e12,
         )?;
+        range("control.preview_horizon", c.preview_horizon, 0.0, 10.0)?;
+        if c.preview != PreviewSource::None
+            && (c.law != ControlLaw::Lqr || self.vehicle.model != VehicleModel::Maglev)
+        {
+            return Err(ConfigError::new(
+                "control.preview",
+                c.preview.name(),
+                "none unless control.law = lqr on a maglev vehicle (the preview feed-forward \
+                 is the lqr design's, docs/model.md 5.13)",
+            ));
+        }
         let r = &self.irregularity;
         non_negative("irregularity.av", r.av)?;
         range("irregularity.av_scale", r.av_scale, 0.0, 1e3)?;

@@ -19,7 +19,7 @@ use super::options::EnvOptions;
 use super::snapshot::Recorded;
 use super::stats::STATS;
 use crate::irregularity::Profile;
-use crate::params::{ConfigError, IrregularityKind, Params};
+use crate::params::{ConfigError, IrregularityKind, Params, PreviewSource};
 use crate::simulation::{Model, Simulation};
 use serde::Serialize;
 use std::mem::size_of;
@@ -64,7 +64,14 @@ impl MemoryEstimate {
         options.validate_reward()?;
         let count = base.train.count as u64;
         let modes = base.guideway.modes as u64;
-        let model = model_bytes(&slow).max(model_bytes(&fast));
+        // The preview memory (`docs/model.md` 5.13): (rho', rho'') per vehicle over the grid,
+        // the horizon (`map`) or the spacing at the lowest speed (`train`), and its weights.
+        let preview_points = match base.control.preview {
+            PreviewSource::None => 0,
+            PreviewSource::Map => (base.control.preview_horizon / base.solver.dt) as u64 + 2,
+            PreviewSource::Train => (base.train.spacing / slow.speed() / base.solver.dt) as u64 + 2,
+        };
+        let model = model_bytes(&slow).max(model_bytes(&fast)) + 8 * preview_points;
         let psd = base.irregularity.kind == IrregularityKind::Psd;
         let own_model = psd || hi > lo;
         let act_dim = match options.action_mode {
@@ -73,10 +80,12 @@ impl MemoryEstimate {
         };
         let steps = slow.steps().max(fast.steps()).div_ceil(substeps) as u64;
         let simulation = size_of::<Simulation>() as u64
-            // Per vehicle: 47 f64 of state, workspace and observers (2 of them the sensed
-            // rail of the roughness index), 2 per mode of shapes and slopes.
-            + 8 * ((47 + 2 * modes) * count + 10 * modes)
-            + 4 * count;
+            // Per vehicle: 49 f64 of state, workspace and observers (2 of them the sensed
+            // rail of the roughness index, 2 the preview's feed-forward rate), 2 per mode of
+            // shapes and slopes.
+            + 8 * ((49 + 2 * modes) * count + 10 * modes)
+            + 4 * count
+            + 16 * preview_points * count;
         let episode = size_of::<Recorded>() as u64
             + simulation
             + 8 * count

@@ -82,34 +82,42 @@ impl Simulation {
         }
     }
 
-    /// The outer gains and filtered rail that vehicle k's pseudo-force sees: none for an open
-    /// coil; `trial` to read the trial rail filter.
+    /// The outer gains, filtered rail and preview feed-forward rate that vehicle k's
+    /// pseudo-force sees: none for an open coil; `trial` to read the trial rail filter and the
+    /// feed-forward at t + dt.
     #[inline]
-    fn law_inputs(&self, k: usize, open: bool, trial: bool) -> (&OuterGains, Option<&[f64; 3]>) {
+    fn law_inputs(
+        &self,
+        k: usize,
+        open: bool,
+        trial: bool,
+    ) -> (&OuterGains, Option<&[f64; 3]>, f64) {
         if open {
-            return (&OPEN_COIL, None);
+            return (&OPEN_COIL, None, 0.0);
         }
-        let rail = if trial {
-            &self.work.rail[k]
+        let (rail, feedforward) = if trial {
+            (&self.work.rail[k], self.work.feedforward_rate[k])
         } else {
-            &self.state.rail[k]
+            (&self.state.rail[k], self.state.feedforward_rate[k])
         };
         (
             &self.controller.outer,
             self.rail_filter.as_ref().map(|_| rail),
+            feedforward,
         )
     }
 
     /// The pseudo-force of vehicle k at its committed state, `open` for the open coil.
     pub(super) fn committed_pseudo_force(&self, k: usize, open: bool) -> [f64; 3] {
         let d = &self.state.vehicles[k];
-        let (g, filtered) = self.law_inputs(k, open, false);
+        let (g, filtered, feedforward) = self.law_inputs(k, open, false);
         pseudo_force(
             &self.model.vehicle,
             (&d.u, &d.ud),
             &self.work.contact[k],
             g,
             filtered,
+            feedforward,
         )
     }
 
@@ -125,7 +133,7 @@ impl Simulation {
         let mut norm2 = 0.0;
         for k in 0..model.count {
             let open = self.state.saturation[k] != 0;
-            let (g, filtered) = self.law_inputs(k, open, true);
+            let (g, filtered, feedforward) = self.law_inputs(k, open, true);
             let d = &self.work.vehicles[k];
             let f = pseudo_force(
                 &model.vehicle,
@@ -133,6 +141,7 @@ impl Simulation {
                 &self.work.contact[k],
                 g,
                 filtered,
+                feedforward,
             );
             let law = if open { &self.law_sat } else { &self.law };
             let unbalanced = if first {

@@ -22,6 +22,7 @@ mod coil;
 mod iteration;
 mod model;
 mod observe;
+mod preview;
 mod state;
 mod workspace;
 
@@ -143,7 +144,12 @@ impl Simulation {
         self.update_contacts_committed();
         self.start_on_profile();
         self.update_contacts_committed();
+        self.start_preview();
         self.refresh_vehicle_accelerations();
+        if self.model.preview.is_some() {
+            // V_ff(0) may ask for more than the amplifier gives.
+            self.apply_amplifier_limit();
+        }
         self.observe_gaps();
         self.observe_rail();
         for k in 0..n {
@@ -229,6 +235,14 @@ impl Simulation {
                 "control.law",
                 controller.law.name(),
                 format!("the law in force, {}", self.controller.law.name()),
+            ));
+        }
+        if self.model.preview.is_some() && controller.outer != self.controller.outer {
+            return Err(ConfigError::new(
+                "control.preview",
+                self.model.params.control.preview.name(),
+                "none for a change of the lqr gains between steps (the preview feed-forward is \
+                 that of the configured design)",
             ));
         }
         let previous = self.controller;
@@ -483,6 +497,7 @@ impl Simulation {
             self.work.u_rate_old[k] = self.work.contact[k].u_rate;
         }
         self.locate_vehicles(&model, t1);
+        self.prepare_preview(&model, self.state.steps + 1);
         // Predictor (Eq. 16-17) with the increment extrapolated from the last two steps
         // (`docs/model.md`, "Predictor"); the iteration then corrects it (Eq. 19-22).
         let (m, t) = (&self.state.modal, &mut self.work.modal);
@@ -544,6 +559,7 @@ impl Simulation {
         self.state.time = t1;
         self.state.steps += 1;
         self.update_contacts(&model, false);
+        self.record_preview(&model);
         self.apply_support_kinks(&model);
         self.apply_amplifier_limit();
         if !norm2.is_finite() {

@@ -2,10 +2,11 @@
 //! constants, the configured controller), built once from validated [`Params`] and shared by
 //! every (re)start of a [`super::Simulation`].
 
+use crate::control::preview::PreviewPlan;
 use crate::control::{self, Controller};
 use crate::guideway::Guideway;
 use crate::irregularity::Profile;
-use crate::params::{ConfigError, IrregularityKind, Params};
+use crate::params::{ConfigError, IrregularityKind, Params, PreviewSource};
 use crate::solver::Newmark;
 use crate::vehicle::Vehicle;
 use std::sync::Arc;
@@ -34,6 +35,8 @@ pub struct Model {
     /// The configured controller (its gains derived once per model: the `lqr` design solves a
     /// Riccati equation); every (re)start of a simulation begins with it.
     pub controller: Controller,
+    /// The `lqr` law's preview feed-forward (`control.preview`, `docs/model.md` 5.13), when on.
+    pub preview: Option<PreviewPlan>,
 }
 
 impl Model {
@@ -65,15 +68,21 @@ impl Model {
             spacing: params.train.spacing,
             steps: params.steps(),
             controller: Controller::new(params),
+            preview: PreviewPlan::of(params)?,
         })
     }
 
-    /// The stretch of track [x_min, x_max] (m) that any vehicle visits during the run.
+    /// The stretch of track [x_min, x_max] (m) that any vehicle visits during the run, and
+    /// with `map` preview the horizon beyond it that the lead vehicle previews.
     pub fn track_range(params: &Params) -> (f64, f64) {
         let n = params.train.count as f64;
+        let ahead = match params.control.preview {
+            PreviewSource::Map => params.control.preview_horizon,
+            PreviewSource::None | PreviewSource::Train => 0.0,
+        };
         (
             -(n - 1.0) * params.train.spacing - 1.0,
-            params.speed() * params.t_end() + 1.0,
+            params.speed() * (params.t_end() + ahead) + 1.0,
         )
     }
 

@@ -93,6 +93,14 @@ pub struct State {
     pub voltage: Vec<f64>,
     /// The predictor's memory.
     pub increments: Increments,
+    /// The preview memory (`docs/model.md` 5.13), `ring` samples per vehicle (flat, vehicle
+    /// by vehicle), each the rail rate and acceleration (rho', rho'') (m/s, m/s^2): `map`, the
+    /// profile ahead of the vehicle at the steps n..n + J; `train`, what the vehicle sensed at
+    /// its last `ring` steps. Step m is in slot m mod `ring`. Empty without preview.
+    pub preview: Vec<[f64; 2]>,
+    /// The preview feed-forward's rate V_ff' (V/s) per vehicle at the committed time (zero
+    /// without preview).
+    pub feedforward_rate: Vec<f64>,
 }
 
 impl State {
@@ -107,6 +115,8 @@ impl State {
             saturation: vec![0; vehicles],
             voltage: vec![0.0; vehicles],
             increments: Increments::new(modes, vehicles),
+            preview: Vec::new(),
+            feedforward_rate: vec![0.0; vehicles],
         }
     }
 
@@ -120,5 +130,7 @@ impl State {
         self.saturation.iter_mut().for_each(|s| *s = 0);
         self.voltage.iter_mut().for_each(|v| *v = 0.0);
         self.increments.reset();
+        self.preview.iter_mut().for_each(|s| *s = [0.0; 2]);
+        self.feedforward_rate.iter_mut().for_each(|v| *v = 0.0);
     }
 }

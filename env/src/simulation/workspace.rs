@@ -81,6 +81,8 @@ pub(super) struct Workspace {
     pub load: Vec<f64>,
     /// The pseudo-force of each vehicle at its last correction in this step.
     pub pseudo_force: Vec<[f64; 3]>,
+    /// The preview feed-forward's rate V_ff' (V/s) per vehicle at the trial time t + dt.
+    pub feedforward_rate: Vec<f64>,
 }
 
 impl Workspace {
@@ -101,6 +103,7 @@ impl Workspace {
             volts: vec![0.0; n],
             load: vec![0.0; modes],
             pseudo_force: vec![[0.0; 3]; n],
+            feedforward_rate: vec![0.0; n],
         }
     }
 }
