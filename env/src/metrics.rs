@@ -87,6 +87,13 @@ pub struct Summary {
     pub comfort: Option<Comfort>,
     /// Set when status is not `ok`.
     pub failure: Option<Failure>,
+    /// MPC solves (vehicles x control periods) so far; `None` without MPC
+    /// (`docs/model.md` 5.14).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mpc_solves: Option<u64>,
+    /// MPC solves that failed and fell back to the plain `lqr` action; `None` without MPC.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mpc_fallbacks: Option<u64>,
 }
 
 /// Time histories recorded each step: t, u_mid, a_mid, the running roughness index, then per

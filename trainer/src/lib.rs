@@ -19,3 +19,4 @@ pub mod nn;
 pub mod plots;
 pub mod report;
 pub mod results;
+pub mod rough;

@@ -33,6 +33,7 @@ pub mod equations;
 pub mod gains;
 pub mod gap_feedback;
 pub mod lqr;
+pub mod mpc;
 pub mod paper;
 pub mod preview;
 pub mod stability;

@@ -49,7 +49,8 @@ impl PreviewPlan {
     /// weights when the `lqr` design has no solution.
     pub fn of(p: &Params) -> Result<Option<PreviewPlan>, ConfigError> {
         let c = &p.control;
-        if c.preview == PreviewSource::None {
+        // With MPC on, the rail ahead is the MPC's (`docs/model.md` 5.14): no feed-forward.
+        if c.preview == PreviewSource::None || c.mpc_horizon > 0.0 {
             return Ok(None);
         }
         let kernel = Kernel::of(p)?;

@@ -219,6 +219,22 @@ pub struct ControlParams {
     /// (t, t + T_p); `train` is limited to the spacing, d / v (`docs/model.md` 5.13).
     #[serde(default = "default_preview_horizon")]
     pub preview_horizon: f64,
+    /// Horizon of the model-predictive control on top of the `lqr` law (s; 0, the default,
+    /// switches it off): the gap band a softened state constraint, the amplifier an input
+    /// constraint, the map's rail ahead with `control.preview = map` (`docs/model.md` 5.14).
+    #[serde(default)]
+    pub mpc_horizon: f64,
+    /// Control period of the MPC (s): a correction held over each period, rounded to whole
+    /// solver steps.
+    #[serde(default = "default_mpc_period")]
+    pub mpc_period: f64,
+}
+
+/// The default MPC control period (s).
+pub const DEFAULT_MPC_PERIOD: f64 = 0.01;
+
+fn default_mpc_period() -> f64 {
+    DEFAULT_MPC_PERIOD
 }
 
 /// What the `lqr` law knows of the rail ahead (`control.preview`, `docs/model.md` 5.13).

@@ -4,7 +4,7 @@
 use super::{
     ConfigError, ControlLaw, ControlParams, GuidewayParams, IrregularityKind, IrregularityParams,
     Params, PreviewSource, SolverParams, TrainParams, VehicleModel, VehicleParams,
-    DEFAULT_PREVIEW_HORIZON,
+    DEFAULT_MPC_PERIOD, DEFAULT_PREVIEW_HORIZON,
 };
 
 /// The names of the embedded presets.
@@ -124,6 +124,8 @@ impl Params {
                 lqr_integral_weight: DEFAULT_LQR_INTEGRAL_WEIGHT,
                 preview: PreviewSource::None,
                 preview_horizon: DEFAULT_PREVIEW_HORIZON,
+                mpc_horizon: 0.0,
+                mpc_period: DEFAULT_MPC_PERIOD,
             },
             irregularity: default_irregularity(),
             solver: default_solver(),
@@ -183,6 +185,8 @@ impl Params {
                 lqr_integral_weight: DEFAULT_LQR_INTEGRAL_WEIGHT,
                 preview: PreviewSource::None,
                 preview_horizon: DEFAULT_PREVIEW_HORIZON,
+                mpc_horizon: 0.0,
+                mpc_period: DEFAULT_MPC_PERIOD,
             },
             irregularity: default_irregularity(),
             solver: default_solver(),

@@ -51,6 +51,27 @@ impl Params {
             1e12,
         )?;
         range("control.preview_horizon", c.preview_horizon, 0.0, 10.0)?;
+        range("control.mpc_horizon", c.mpc_horizon, 0.0, 2.0)?;
+        range("control.mpc_period", c.mpc_period, 1e-6, 0.1)?;
+        if c.mpc_horizon > 0.0 {
+            let lqr = c.law == ControlLaw::Lqr && self.vehicle.model == VehicleModel::Maglev;
+            if !lqr || c.track_wavelength != 0.0 || c.preview == PreviewSource::Train {
+                return Err(ConfigError::new(
+                    "control.mpc_horizon",
+                    c.mpc_horizon,
+                    "0 unless control.law = lqr on a maglev vehicle with control.track_wavelength \
+                     = 0 (the MPC's state is the true gap) and control.preview = none or map \
+                     (docs/model.md 5.14)",
+                ));
+            }
+            if c.mpc_horizon / c.mpc_period > 200.5 {
+                return Err(ConfigError::new(
+                    "control.mpc_horizon",
+                    c.mpc_horizon,
+                    format!("at most 200 control periods of {} s", c.mpc_period),
+                ));
+            }
+        }
         if c.preview != PreviewSource::None
             && (c.law != ControlLaw::Lqr || self.vehicle.model != VehicleModel::Maglev)
         {

@@ -21,6 +21,7 @@ use std::sync::Arc;
 mod coil;
 mod iteration;
 mod model;
+mod mpc;
 mod observe;
 mod preview;
 mod state;
@@ -81,6 +82,8 @@ pub struct Simulation {
     observer: Observer,
     status: Status,
     failure: Option<Failure>,
+    /// The MPC's scratch and counters (`docs/model.md` 5.14).
+    mpc: mpc::MpcRuntime,
 }
 
 impl Simulation {
@@ -106,6 +109,7 @@ impl Simulation {
             observer: Observer::new(n),
             status: Status::Ok,
             failure: None,
+            mpc: mpc::MpcRuntime::default(),
             model,
         };
         sim.start();
@@ -137,6 +141,7 @@ impl Simulation {
             LawMatrices::new(&nm, control::saturated_matrices(&model.vehicle)).unwrap_or_default();
         self.status = Status::Ok;
         self.failure = None;
+        self.mpc.reset();
         if let Err(e) = self.rebuild_matrices() {
             self.fail(Status::NotConverged, None, e.to_string());
         }
@@ -235,6 +240,14 @@ impl Simulation {
                 "control.law",
                 controller.law.name(),
                 format!("the law in force, {}", self.controller.law.name()),
+            ));
+        }
+        if self.model.mpc.is_some() && controller.outer != self.controller.outer {
+            return Err(ConfigError::new(
+                "control.mpc_horizon",
+                self.model.params.control.mpc_horizon,
+                "0 for a change of the lqr gains between steps (the MPC is that of the \
+                 configured design)",
             ));
         }
         if self.model.preview.is_some() && controller.outer != self.controller.outer {
@@ -480,6 +493,8 @@ impl Simulation {
                 .as_ref()
                 .and_then(|h| h.comfort(self.model.newmark.dt)),
             failure: self.failure.clone(),
+            mpc_solves: self.model.mpc.is_some().then_some(self.mpc.solves),
+            mpc_fallbacks: self.model.mpc.is_some().then_some(self.mpc.fallbacks),
         }
     }
 
@@ -490,6 +505,7 @@ impl Simulation {
             return self.outcome();
         }
         let model = Arc::clone(&self.model);
+        self.mpc_update(&model);
         let nm = model.newmark;
         let t1 = (self.state.steps + 1) as f64 * nm.dt;
         for k in 0..model.count {

@@ -2,6 +2,7 @@
 //! constants, the configured controller), built once from validated [`Params`] and shared by
 //! every (re)start of a [`super::Simulation`].
 
+use crate::control::mpc::MpcDesign;
 use crate::control::preview::PreviewPlan;
 use crate::control::{self, Controller};
 use crate::guideway::Guideway;
@@ -37,6 +38,9 @@ pub struct Model {
     pub controller: Controller,
     /// The `lqr` law's preview feed-forward (`control.preview`, `docs/model.md` 5.13), when on.
     pub preview: Option<PreviewPlan>,
+    /// The model-predictive control on top of the `lqr` law (`control.mpc_horizon`,
+    /// `docs/model.md` 5.14), when on.
+    pub mpc: Option<MpcDesign>,
 }
 
 impl Model {
@@ -69,6 +73,7 @@ impl Model {
             steps: params.steps(),
             controller: Controller::new(params),
             preview: PreviewPlan::of(params)?,
+            mpc: MpcDesign::of(params)?,
         })
     }
 
@@ -77,7 +82,10 @@ impl Model {
     pub fn track_range(params: &Params) -> (f64, f64) {
         let n = params.train.count as f64;
         let ahead = match params.control.preview {
-            PreviewSource::Map => params.control.preview_horizon,
+            PreviewSource::Map => params
+                .control
+                .preview_horizon
+                .max(params.control.mpc_horizon + params.control.mpc_period),
             PreviewSource::None | PreviewSource::Train => 0.0,
         };
         (

@@ -6,6 +6,7 @@ pub mod graded;
 pub mod neuro_pi;
 pub mod report;
 pub mod reproduce;
+pub mod rough;
 pub mod simulate;
 pub mod stability;
 pub mod train;
@@ -126,6 +127,9 @@ pub enum Command {
     Reproduce(reproduce::ReproduceArgs),
     /// Gains that adapt to the track: the graded database, models and benchmark.
     Graded(graded::GradedArgs),
+    /// The rough track: the clairvoyant bound, lqr with train and map preview, and the best
+    /// constant feedback setting, chosen on tuning seeds and run on hold-out seeds.
+    Rough(rough::RoughArgs),
 }
 
 /// The results and models folders of the steps that read or write both.
@@ -184,5 +188,6 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Report(args) => report::run(&args),
         Command::Reproduce(args) => reproduce::run(&args),
         Command::Graded(args) => graded::run(&args),
+        Command::Rough(args) => rough::run(&args),
     }
 }

@@ -3,6 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
+use super::ranking::ROUGH_DIR;
 use super::ReportError;
 use crate::results::ModelKind;
 use crate::results::{
@@ -54,6 +55,8 @@ pub struct Inputs {
     pub constant_box: Option<Vec<NeuroPiRow>>,
     /// `results/rl/README.md`: how the RL rows were trained (budgets, seeds, wall times).
     pub rl_readme: Option<String>,
+    /// `results/rough/rough.md`: the rough-track study (`trainer rough`).
+    pub rough: Option<String>,
     /// `(label, history)` of the histories found.
     pub histories: Vec<(String, History)>,
     /// The history files not found (`histories/<file>`).
@@ -77,6 +80,7 @@ impl Inputs {
         let gain_lever = results::read_csv_optional(&results.join(GAIN_LEVER_FILE))?;
         let constant_box = results::read_csv_optional(&results.join(CONSTANT_BOX_FILE))?;
         let rl_readme = std::fs::read_to_string(results.join(EXTRA_DIR).join("README.md")).ok();
+        let rough = std::fs::read_to_string(results.join(ROUGH_DIR).join("rough.md")).ok();
         let mut histories = Vec::new();
         let mut missing_histories = Vec::new();
         for (file, gains) in history_specs() {
@@ -113,6 +117,7 @@ impl Inputs {
             gain_lever,
             constant_box,
             rl_readme,
+            rough,
             histories,
             missing_histories,
             evaluations,

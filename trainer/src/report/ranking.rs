@@ -499,6 +499,34 @@ pub fn rl_training(inputs: &Inputs, _summary: &ReportSummary, s: &mut String) {
     }
 }
 
+/// The folder of the rough-track study inside the results folder (`trainer rough --out`).
+pub const ROUGH_DIR: &str = "rough";
+
+/// The rough-track study (`results/rough/rough.md`, written by `trainer rough`): the bound,
+/// `lqr` with preview and the best constant feedback setting on hold-out seeds.
+pub fn rough_track(inputs: &Inputs, _summary: &ReportSummary, s: &mut String) {
+    match &inputs.rough {
+        None => {
+            md!(
+                s,
+                "## The rough track: the bound, preview and the best constant feedback"
+            );
+            md!(s);
+            md!(
+                s,
+                "No `{ROUGH_DIR}/rough.md`: run `trainer rough --bound` (about 10 minutes on 2 \
+                 cores) and `trainer report` again."
+            );
+        }
+        Some(text) => {
+            for line in text.lines() {
+                md!(s, "{}", rebase_links(line, ROUGH_DIR));
+            }
+        }
+    }
+    md!(s);
+}
+
 /// `line` with every relative Markdown link target `](file)` rebased to `](dir/file)` (targets
 /// with a scheme, an absolute path or an anchor are left).
 fn rebase_links(line: &str, dir: &str) -> String {

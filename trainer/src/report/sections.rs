@@ -24,12 +24,13 @@ macro_rules! md {
 pub type Section = fn(&Inputs, &ReportSummary, &mut String);
 
 /// Every section, in report order.
-pub const SECTIONS: [Section; 10] = [
+pub const SECTIONS: [Section; 11] = [
     introduction,
     super::lever::section,
     figures,
     super::ranking::goals,
     graded,
+    super::ranking::rough_track,
     super::ranking::benchmark,
     super::ranking::rl_training,
     infeasibility,

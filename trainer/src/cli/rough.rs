@@ -1,0 +1,546 @@
+//! `trainer rough`: the rough-track study (`docs/model.md` 5.13, [`crate::rough`]): the
+//! families searched on tuning seeds, the chosen settings on hold-out seeds, the clairvoyant
+//! bound of every hold-out case, the tables (`rough.md`, CSV), the goals (`rough_goals.json`)
+//! and the figure (`rough.png`).
+
+use super::{CliError, ConfigArgs, Context};
+use crate::database::progress;
+use crate::plots::{self, Figure, Panel, Series, SeriesKind};
+use crate::results::{read_csv_optional, write_csv};
+use crate::rough::{
+    choose, mean, settings, BoundRow, Choice, RoughCase, RoughRow, RoughSetting, FAMILIES,
+    FEEDBACK, MPC, MPC_MAP, PREVIEW_FAMILIES, TUNING_SEEDS,
+};
+use clap::Args;
+use maglev_env::benchmark::{parse_range, PSD_SEEDS, PSD_SPEEDS};
+use maglev_env::bound::{self, BoundOptions};
+use maglev_env::{batch, Params, Simulation};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// The tuning rows (every setting on every tuning case).
+pub const TUNING_FILE: &str = "rough_tuning.csv";
+/// The hold-out rows of the chosen settings.
+pub const HOLDOUT_FILE: &str = "rough.csv";
+/// The bound of every hold-out case.
+pub const BOUND_FILE: &str = "rough_bound.csv";
+/// The goals.
+pub const GOALS_FILE: &str = "rough_goals.json";
+/// The section.
+pub const SECTION_FILE: &str = "rough.md";
+/// The figure.
+pub const FIGURE_FILE: &str = "rough.png";
+
+/// The share by which a run may lie below the bound (`docs/model.md` 5.11: the linearised
+/// amplifier and the deflection of another run move the bound by at most 8.5 % of it on the
+/// cases measured there; 9 % is asked).
+pub const BOUND_TOLERANCE: f64 = 0.09;
+
+/// Arguments of `trainer rough`.
+#[derive(Debug, Clone, Args)]
+pub struct RoughArgs {
+    /// Base configuration (default: the resonance preset; the cases set the PSD guideway,
+    /// the seed and the speed).
+    #[command(flatten)]
+    pub config: ConfigArgs,
+    /// Output folder.
+    #[arg(long, default_value = "results/rough")]
+    pub out: PathBuf,
+    /// Speeds (km/h).
+    #[arg(long, default_value = PSD_SPEEDS)]
+    pub speeds: String,
+    /// Tuning seeds (the settings are chosen on these).
+    #[arg(long = "tuning-seeds", value_delimiter = ',', default_values_t = TUNING_SEEDS)]
+    pub tuning_seeds: Vec<u64>,
+    /// Hold-out seeds (never used for a choice).
+    #[arg(long, value_delimiter = ',', default_values_t = PSD_SEEDS)]
+    pub seeds: Vec<u64>,
+    /// Compute the clairvoyant bound of every hold-out case (about a minute per case on 2
+    /// cores); without it, a `rough_bound.csv` in the output folder is reused.
+    #[arg(long)]
+    pub bound: bool,
+}
+
+/// The goals of the study, met or not, with their numbers.
+#[derive(Debug, Clone, Serialize)]
+pub struct Goals {
+    /// Hold-out cases with a bound.
+    pub cases_with_bound: usize,
+    /// The least ratio a_v,max / bound over every feasible hold-out run of every family
+    /// (train maximum).
+    pub least_ratio_to_bound: f64,
+    /// The tolerance below the bound allowed ([`BOUND_TOLERANCE`]).
+    pub bound_tolerance: f64,
+    /// Whether no run lies below the bound by more than the tolerance.
+    pub bound_below_every_run: bool,
+    /// The best causal reference: the preview family with the fewest hold-out failures, then
+    /// the least mean.
+    pub best_causal: String,
+    /// Its hold-out failures.
+    pub best_causal_infeasible: usize,
+    /// Its mean a_v,max over the hold-out cases (m/s^2).
+    pub best_causal_mean: f64,
+    /// The best constant feedback setting's (m/s^2).
+    pub feedback_mean: f64,
+    /// best causal / feedback.
+    pub ratio_to_feedback: f64,
+    /// The bound's mean over the hold-out cases (m/s^2).
+    pub bound_mean: f64,
+    /// best causal / bound.
+    pub ratio_to_bound: f64,
+    /// Zero failures and (ratio_to_feedback <= 0.6 or ratio_to_bound <= 1.3).
+    pub causal_goal_met: bool,
+    /// The stepper's time per vehicle and step with the best causal reference (us), the whole
+    /// step of which the law is part (360 km/h, one thread, the least of three passages).
+    pub step_us_per_vehicle: f64,
+    /// The same for the best constant feedback setting (us).
+    pub feedback_step_us_per_vehicle: f64,
+    /// The best MPC family's median solve time per vehicle and control period (us; NaN
+    /// without MPC rows), from the same passages.
+    pub mpc_median_solve_us: f64,
+    /// The MPC family it was measured on.
+    pub mpc_family: String,
+    /// Whether the real-time goal is met: the best causal reference's step, and the MPC's
+    /// median solve, under 1 ms per vehicle.
+    pub real_time_goal_met: bool,
+}
+
+/// Entry point of `trainer rough`.
+pub fn run(args: &RoughArgs) -> Result<(), CliError> {
+    let base = args.config.load()?;
+    let speeds = parse_range(&args.speeds)
+        .map_err(|e| CliError::Input(format!("invalid argument: --speeds: {e}")))?;
+    if let Some(s) = args.seeds.iter().find(|s| args.tuning_seeds.contains(s)) {
+        return Err(CliError::Input(format!(
+            "invalid argument: --seeds: seed {s} is also a tuning seed (the hold-out seeds must be \
+             ones the choice never saw)"
+        )));
+    }
+    if args.seeds.is_empty() || args.tuning_seeds.is_empty() {
+        return Err(CliError::Input(
+            "invalid argument: --seeds and --tuning-seeds need at least one seed each".into(),
+        ));
+    }
+    std::fs::create_dir_all(&args.out)
+        .runtime(|| format!("cannot create {}", args.out.display()))?;
+    let all = settings()?;
+    let tuning_cases = RoughCase::grid(&speeds, &args.tuning_seeds);
+    let holdout_cases = RoughCase::grid(&speeds, &args.seeds);
+    let started = Instant::now();
+    let tuning = run_rows(&base, &all, &tuning_cases, "rough: tuning")?;
+    write_csv(&args.out.join(TUNING_FILE), &tuning)?;
+    let choices: Vec<Choice> = FAMILIES.iter().filter_map(|f| choose(&tuning, f)).collect();
+    let chosen: Vec<RoughSetting> = choices
+        .iter()
+        .map(|c| RoughSetting {
+            family: c.family.clone(),
+            index: c.index,
+            settings: c.settings.clone(),
+        })
+        .collect();
+    let holdout = run_rows(&base, &chosen, &holdout_cases, "rough: hold-out")?;
+    write_csv(&args.out.join(HOLDOUT_FILE), &holdout)?;
+    let bound_path = args.out.join(BOUND_FILE);
+    let bounds = if args.bound {
+        let rows = bounds(&base, &holdout_cases)?;
+        write_csv(&bound_path, &rows)?;
+        rows
+    } else {
+        read_csv_optional::<BoundRow>(&bound_path)?
+            .unwrap_or_default()
+            .into_iter()
+            .filter(|b| {
+                holdout_cases
+                    .iter()
+                    .any(|c| c.speed_kmh == b.speed_kmh && c.seed == b.seed)
+            })
+            .collect()
+    };
+    let timing = |family: &str| -> Result<(f64, f64), CliError> {
+        let Some(s) = chosen.iter().find(|s| s.family == family) else {
+            return Ok((f64::NAN, f64::NAN));
+        };
+        step_cost(&base, s)
+    };
+    let goals = goals(&holdout, &bounds, &holdout_cases, &timing)?;
+    let text = serde_json::to_string_pretty(&goals).runtime(|| "cannot write the goals")?;
+    crate::io::write_atomically(&args.out.join(GOALS_FILE), |w| w.write_all(text.as_bytes()))
+        .runtime(|| format!("cannot write {}", args.out.join(GOALS_FILE).display()))?;
+    let md = section(&choices, &holdout, &bounds, &speeds, &goals);
+    crate::io::write_atomically(&args.out.join(SECTION_FILE), |w| w.write_all(md.as_bytes()))
+        .runtime(|| format!("cannot write {}", args.out.join(SECTION_FILE).display()))?;
+    plots::render::render_png(
+        &args.out.join(FIGURE_FILE),
+        &figure(&holdout, &bounds, &speeds),
+    )
+    .runtime(|| format!("cannot draw {}", args.out.join(FIGURE_FILE).display()))?;
+    print!("{md}");
+    eprintln!(
+        "rough: {} tuning and {} hold-out passages, {} bounds, {:.0} s; written to {}",
+        tuning.len(),
+        holdout.len(),
+        bounds.len(),
+        started.elapsed().as_secs_f64(),
+        args.out.display()
+    );
+    Ok(())
+}
+
+/// Every setting on every case, in parallel: rows in the order (setting, case).
+fn run_rows(
+    base: &Params,
+    settings: &[RoughSetting],
+    cases: &[RoughCase],
+    what: &str,
+) -> Result<Vec<RoughRow>, CliError> {
+    let mut params = Vec::with_capacity(settings.len() * cases.len());
+    for s in settings {
+        for c in cases {
+            params.push(c.with_setting(base, s)?);
+        }
+    }
+    let bar = progress(params.len(), what);
+    let summaries = batch::run(&params, batch::Options::default(), &|_| bar.inc(1));
+    bar.finish_and_clear();
+    let h0 = base.vehicle.h0;
+    let mut rows = Vec::with_capacity(params.len());
+    for (i, s) in summaries.into_iter().enumerate() {
+        let (setting, case) = (&settings[i / cases.len()], &cases[i % cases.len()]);
+        rows.push(RoughRow::of(setting, case, &s?, h0));
+    }
+    Ok(rows)
+}
+
+/// The clairvoyant bound of each case (the rail from the base law's passage).
+fn bounds(base: &Params, cases: &[RoughCase]) -> Result<Vec<BoundRow>, CliError> {
+    let bar = progress(cases.len(), "rough: bounds");
+    let mut out = Vec::with_capacity(cases.len());
+    for c in cases {
+        let b = bound::bound(&c.params(base), &BoundOptions::default()).map_err(|e| {
+            CliError::Runtime(format!(
+                "bound at {} km/h, seed {}: {e}",
+                c.speed_kmh, c.seed
+            ))
+        })?;
+        let of = |v: &bound::VehicleBound| v.a_v_max_bound.unwrap_or(f64::NAN);
+        out.push(BoundRow {
+            speed_kmh: c.speed_kmh,
+            seed: c.seed,
+            a_v_max_bound: b.a_v_max_bound.unwrap_or(f64::NAN),
+            a_v_max_bound_lead: b.vehicles.first().map_or(f64::NAN, of),
+            a_v_max_bound_followers: b.vehicles.iter().skip(1).map(of).fold(0.0, f64::max),
+            amplifier_active: b.vehicles.iter().any(|v| v.amplifier_active),
+            solve_seconds: b.solve_seconds,
+        });
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    Ok(out)
+}
+
+/// The stepper's time per vehicle and step (us) under `setting` at 360 km/h on seed 1001's
+/// track, the least of three passages on this thread; and with MPC the median of its solves
+/// over them (us, NaN without).
+fn step_cost(base: &Params, setting: &RoughSetting) -> Result<(f64, f64), CliError> {
+    let case = RoughCase {
+        speed_kmh: 360.0,
+        seed: PSD_SEEDS[0],
+    };
+    let p = case.with_setting(base, setting)?;
+    let model = std::sync::Arc::new(maglev_env::Model::new(&p)?);
+    let mut best = f64::INFINITY;
+    let mut solves = Vec::new();
+    for _ in 0..3 {
+        let mut sim = Simulation::new(std::sync::Arc::clone(&model));
+        let t = Instant::now();
+        let s = sim.run_to_end();
+        let per = t.elapsed().as_secs_f64() / (s.steps.max(1) * model.count) as f64;
+        best = best.min(per * 1e6);
+        solves.extend_from_slice(sim.mpc_solve_seconds());
+    }
+    solves.sort_by(f64::total_cmp);
+    let median = solves.get(solves.len() / 2).map_or(f64::NAN, |s| s * 1e6);
+    Ok((best, median))
+}
+
+/// The rows of `family`.
+fn of_family<'a>(rows: &'a [RoughRow], family: &'a str) -> impl Iterator<Item = &'a RoughRow> {
+    rows.iter().filter(move |r| r.family == family)
+}
+
+/// The goals from the hold-out rows and bounds.
+fn goals(
+    holdout: &[RoughRow],
+    bounds: &[BoundRow],
+    cases: &[RoughCase],
+    timing: &dyn Fn(&str) -> Result<(f64, f64), CliError>,
+) -> Result<Goals, CliError> {
+    let bound_of = |speed: f64, seed: u64| {
+        bounds
+            .iter()
+            .find(|b| b.speed_kmh == speed && b.seed == seed)
+            .map(|b| b.a_v_max_bound)
+            .filter(|b| b.is_finite())
+    };
+    let least_ratio_to_bound = holdout
+        .iter()
+        .filter(|r| r.feasible)
+        .filter_map(|r| bound_of(r.speed_kmh, r.seed).map(|b| r.a_v_max / b))
+        .fold(f64::INFINITY, f64::min);
+    let family_stats = |f: &str| {
+        let rows: Vec<&RoughRow> = of_family(holdout, f).collect();
+        let bad = rows.iter().filter(|r| !r.feasible).count();
+        let m = mean(&rows.iter().map(|r| r.a_v_max).collect::<Vec<_>>());
+        (bad, m)
+    };
+    let best_causal = PREVIEW_FAMILIES
+        .iter()
+        .map(|f| (*f, family_stats(f)))
+        .min_by(|a, b| a.1 .0.cmp(&b.1 .0).then(a.1 .1.total_cmp(&b.1 .1)))
+        .map(|(f, _)| f)
+        .unwrap_or(PREVIEW_FAMILIES[0]);
+    let (bad, causal_mean) = family_stats(best_causal);
+    let (_, feedback_mean) = family_stats(FEEDBACK);
+    let bound_values: Vec<f64> = cases
+        .iter()
+        .filter_map(|c| bound_of(c.speed_kmh, c.seed))
+        .collect();
+    let bound_mean = if bound_values.len() == cases.len() {
+        mean(&bound_values)
+    } else {
+        f64::NAN
+    };
+    let ratio_to_feedback = causal_mean / feedback_mean;
+    let ratio_to_bound = causal_mean / bound_mean;
+    let (step, _) = timing(best_causal)?;
+    let mpc_family = [MPC, MPC_MAP]
+        .into_iter()
+        .map(|f| (f, family_stats(f)))
+        .filter(|(_, (_, m))| m.is_finite())
+        .min_by(|a, b| a.1 .0.cmp(&b.1 .0).then(a.1 .1.total_cmp(&b.1 .1)))
+        .map(|(f, _)| f);
+    let mpc_median_solve_us = match mpc_family {
+        Some(f) => timing(f)?.1,
+        None => f64::NAN,
+    };
+    Ok(Goals {
+        cases_with_bound: bound_values.len(),
+        least_ratio_to_bound,
+        bound_tolerance: BOUND_TOLERANCE,
+        bound_below_every_run: !bound_values.is_empty()
+            && least_ratio_to_bound >= 1.0 - BOUND_TOLERANCE,
+        best_causal: best_causal.to_string(),
+        best_causal_infeasible: bad,
+        best_causal_mean: causal_mean,
+        feedback_mean,
+        ratio_to_feedback,
+        bound_mean,
+        ratio_to_bound,
+        causal_goal_met: bad == 0 && (ratio_to_feedback <= 0.6 || ratio_to_bound <= 1.3),
+        step_us_per_vehicle: step,
+        feedback_step_us_per_vehicle: timing(FEEDBACK)?.0,
+        mpc_median_solve_us,
+        mpc_family: mpc_family.unwrap_or("-").to_string(),
+        real_time_goal_met: step < 1000.0 && !(mpc_median_solve_us >= 1000.0),
+    })
+}
+
+/// A cell: the mean over the seeds of `values` when every run was feasible, else the failures.
+fn cell(rows: &[&RoughRow], value: impl Fn(&RoughRow) -> f64) -> String {
+    if rows.is_empty() {
+        return "-".into();
+    }
+    let bad = rows.iter().filter(|r| !r.feasible).count();
+    if bad > 0 {
+        return format!("failed {bad}/{}", rows.len());
+    }
+    format!(
+        "{:.4}",
+        mean(&rows.iter().map(|r| value(r)).collect::<Vec<_>>())
+    )
+}
+
+/// The Markdown section.
+fn section(
+    choices: &[Choice],
+    holdout: &[RoughRow],
+    bounds: &[BoundRow],
+    speeds: &[f64],
+    g: &Goals,
+) -> String {
+    let mut out = String::from(
+        "## The rough track: the bound, preview and the best constant feedback\n\n\
+         The paper's irregular guideway (Eq. 26 as printed), 12 vehicles; each family's setting \
+         is chosen on the tuning seeds (feasible on every case first, then the least mean \
+         a_v,max) and run on hold-out seeds it never saw. Feasible: status ok and the gap within \
+         (0.3, 1.7) h0; a failed run is shown as a failure, never averaged. The bound is the \
+         clairvoyant one (`trainer bound`, docs/model.md 5.11: the whole rail known, the gap \
+         band and the 440 V amplifier): an oracle, not a law.\n\n\
+         | family | chosen setting | tuning: feasible settings / searched | tuning mean a_v,max (m/s^2) |\n|---|---|---|---|\n",
+    );
+    for c in choices {
+        out.push_str(&format!(
+            "| {} | `{}` | {} / {} | {:.4}{} |\n",
+            c.family,
+            c.settings,
+            c.feasible_settings,
+            c.searched,
+            c.tuning_mean,
+            if c.tuning_infeasible > 0 {
+                format!(" ({} failed)", c.tuning_infeasible)
+            } else {
+                String::new()
+            }
+        ));
+    }
+    out.push_str(
+        "\nHold-out a_v,max of the train (m/s^2, mean over the seeds):\n\n| speed (km/h) | bound |",
+    );
+    for f in FAMILIES {
+        out.push_str(&format!(" {f} |"));
+    }
+    out.push_str("\n|---|---|");
+    out.push_str(&"---|".repeat(FAMILIES.len()));
+    out.push('\n');
+    for &v in speeds {
+        let b: Vec<f64> = bounds
+            .iter()
+            .filter(|b| b.speed_kmh == v)
+            .map(|b| b.a_v_max_bound)
+            .collect();
+        out.push_str(&format!(
+            "| {v} | {} |",
+            if b.is_empty() {
+                "-".into()
+            } else {
+                format!("{:.4}", mean(&b))
+            }
+        ));
+        for f in FAMILIES {
+            let rows: Vec<&RoughRow> = of_family(holdout, f).filter(|r| r.speed_kmh == v).collect();
+            out.push_str(&format!(" {} |", cell(&rows, |r| r.a_v_max)));
+        }
+        out.push('\n');
+    }
+    out.push_str("\nThe lead vehicle (no `train` preview) and the others apart, over every hold-out case (m/s^2, mean of the per-case maxima):\n\n| | lead vehicle | vehicles 2..N | failures |\n|---|---|---|---|\n");
+    let lead: Vec<f64> = bounds.iter().map(|b| b.a_v_max_bound_lead).collect();
+    let rest: Vec<f64> = bounds.iter().map(|b| b.a_v_max_bound_followers).collect();
+    if !bounds.is_empty() {
+        out.push_str(&format!(
+            "| bound | {:.4} | {:.4} | - |\n",
+            mean(&lead),
+            mean(&rest)
+        ));
+    }
+    for f in FAMILIES {
+        let rows: Vec<&RoughRow> = of_family(holdout, f).collect();
+        let bad = rows.iter().filter(|r| !r.feasible).count();
+        out.push_str(&format!(
+            "| {f} | {} | {} | {bad} / {} |\n",
+            cell_all(&rows, |r| r.a_v_max_lead),
+            cell_all(&rows, |r| r.a_v_max_followers),
+            rows.len()
+        ));
+    }
+    let yes = |b: bool| if b { "met" } else { "not met" };
+    out.push_str(&format!(
+        "\nGoals (hold-out seeds):\n\
+         - the bound below every run within {:.0} %: **{}** (least a_v,max / bound {:.3} over {} cases with a bound);\n\
+         - the best causal reference (`{}`): {} failures, mean a_v,max {:.4} m/s^2 = {:.2}x the best constant feedback setting's {:.4} and {:.2}x the bound's mean {:.4}: **{}** (asked: no failure and at most 0.6x, or within 1.3x of the bound);\n\
+         - its step costs {:.2} us per vehicle (the feedback setting's {:.2} us; the whole stepper, one thread, 360 km/h), and the MPC's median solve per vehicle and control period (`{}`) {:.0} us: **{}** (asked: under 1 ms).\n",
+        g.bound_tolerance * 100.0,
+        yes(g.bound_below_every_run),
+        g.least_ratio_to_bound,
+        g.cases_with_bound,
+        g.best_causal,
+        g.best_causal_infeasible,
+        g.best_causal_mean,
+        g.ratio_to_feedback,
+        g.feedback_mean,
+        g.ratio_to_bound,
+        g.bound_mean,
+        yes(g.causal_goal_met),
+        g.step_us_per_vehicle,
+        g.feedback_step_us_per_vehicle,
+        g.mpc_family,
+        g.mpc_median_solve_us,
+        yes(g.real_time_goal_met),
+    ));
+    out.push_str(&format!("\n![a_v,max against speed]({FIGURE_FILE})\n"));
+    out
+}
+
+/// The mean over every row, failures included (the count is shown beside it).
+fn cell_all(rows: &[&RoughRow], value: impl Fn(&RoughRow) -> f64) -> String {
+    let ok: Vec<f64> = rows
+        .iter()
+        .filter(|r| r.feasible)
+        .map(|r| value(r))
+        .collect();
+    if ok.is_empty() {
+        return "-".into();
+    }
+    format!("{:.4} (feasible runs)", mean(&ok))
+}
+
+/// a_v,max against speed: the bound as a dashed line, each family's mean where every seed was
+/// feasible, and its failures as crosses on the axis.
+fn figure(holdout: &[RoughRow], bounds: &[BoundRow], speeds: &[f64]) -> Figure {
+    let mut panel = Panel::new(
+        "Hold-out a_v,max of the train on the printed-Av track (mean over the seeds)",
+        "speed (km/h)",
+        "a_v,max (m/s^2)",
+    );
+    let bound_points: Vec<(f64, f64)> = speeds
+        .iter()
+        .filter_map(|&v| {
+            let b: Vec<f64> = bounds
+                .iter()
+                .filter(|b| b.speed_kmh == v)
+                .map(|b| b.a_v_max_bound)
+                .collect();
+            (!b.is_empty()).then(|| (v, mean(&b)))
+        })
+        .collect();
+    if !bound_points.is_empty() {
+        panel.series.push(Series {
+            label: "clairvoyant bound (oracle)".into(),
+            points: bound_points,
+            kind: SeriesKind::Dashed,
+            color: None,
+        });
+    }
+    for (i, f) in FAMILIES.iter().enumerate() {
+        let mut ok = Vec::new();
+        let mut failed = Vec::new();
+        for &v in speeds {
+            let rows: Vec<&RoughRow> = of_family(holdout, f).filter(|r| r.speed_kmh == v).collect();
+            if rows.is_empty() {
+                continue;
+            }
+            if rows.iter().all(|r| r.feasible) {
+                ok.push((v, mean(&rows.iter().map(|r| r.a_v_max).collect::<Vec<_>>())));
+            } else {
+                failed.push((v, 0.0));
+            }
+        }
+        panel
+            .series
+            .push(Series::new(*f, ok, SeriesKind::LinePoints, i));
+        if !failed.is_empty() {
+            panel.series.push(Series::new(
+                format!("{f}: failed"),
+                failed,
+                SeriesKind::Points,
+                i,
+            ));
+        }
+    }
+    Figure::single("Rough track: bound, preview, feedback", panel)
+}
+
+/// Whether `path`'s folder exists (for the report).
+pub fn exists(path: &Path) -> bool {
+    path.join(SECTION_FILE).is_file()
+}
