@@ -1,5 +1,8 @@
 //! One Section 5.2 passage: 360 km/h, 16 modes, 12 vehicles, dt = 1 ms, 3300 steps, under the
-//! default `ems` law, under `gap-feedback` and `lqr`, and on the printed-Av PSD guideway.
+//! default `ems` law, under `gap-feedback` and `lqr`, and on the printed-Av PSD guideway; and
+//! on that guideway the references of the rough-track study (`docs/model.md` 5.13-5.14): `ems`,
+//! `lqr` on the true gap alone, with `train` and `map` preview, and with MPC (0.1 s of 10 ms
+//! periods) on the map, beside each other.
 use criterion::{criterion_group, criterion_main, Criterion};
 use maglev_env::{Params, Simulation};
 use std::hint::black_box;
@@ -37,5 +40,53 @@ fn passage(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, passage);
+/// The rough-track references on the printed-Av guideway (seed 1): a soft `lqr` design on the
+/// true gap (q_a 1e7, q_h 1e4, q_I 1e8) alone, with preview, with MPC; `ems` beside them.
+fn rough_track(c: &mut Criterion) {
+    let mut psd = Params::resonance();
+    psd.irregularity.kind = maglev_env::IrregularityKind::Psd;
+    let mut lqr = psd.clone();
+    lqr.control.law = maglev_env::ControlLaw::Lqr;
+    lqr.control.track_wavelength = 0.0;
+    lqr.control.lqr_body_weight = 1e7;
+    lqr.control.lqr_gap_weight = 1e4;
+    lqr.control.lqr_integral_weight = 1e8;
+    let with = |f: &dyn Fn(&mut Params)| {
+        let mut p = lqr.clone();
+        f(&mut p);
+        Arc::new(maglev_env::Model::new(&p).expect("valid configuration"))
+    };
+    let cases = [
+        (
+            "rough_passage_ems",
+            Arc::new(maglev_env::Model::new(&psd).expect("valid")),
+        ),
+        ("rough_passage_lqr_true_gap", with(&|_| {})),
+        (
+            "rough_passage_lqr_preview_train",
+            with(&|p| p.control.preview = maglev_env::PreviewSource::Train),
+        ),
+        (
+            "rough_passage_lqr_preview_map",
+            with(&|p| p.control.preview = maglev_env::PreviewSource::Map),
+        ),
+        (
+            "rough_passage_mpc_map",
+            with(&|p| {
+                p.control.preview = maglev_env::PreviewSource::Map;
+                p.control.mpc_horizon = 0.1;
+            }),
+        ),
+    ];
+    let mut group = c.benchmark_group("rough");
+    group.sample_size(10);
+    for (name, model) in cases {
+        group.bench_function(name, |b| {
+            b.iter(|| black_box(Simulation::new(Arc::clone(&model)).run_to_end()))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, passage, rough_track);
 criterion_main!(benches);

@@ -47,7 +47,7 @@ pub use comfort::Comfort;
 pub use control::stability::{stability, StabilityReport};
 pub use control::Controller;
 pub use metrics::{History, Status, Summary};
-pub use params::{ConfigError, ControlLaw, IrregularityKind, Params, VehicleModel};
+pub use params::{ConfigError, ControlLaw, IrregularityKind, Params, PreviewSource, VehicleModel};
 pub use simulation::{Maxima, Model, Outcome, Simulation, State};
 
 /// Run `params` to the end and summarise (validation errors are returned, never panics).

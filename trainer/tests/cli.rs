@@ -486,3 +486,111 @@ fn bound_json_has_the_documented_fields_and_exit_codes() {
     assert_eq!(out.status.code(), Some(3));
     assert!(String::from_utf8_lossy(&out.stderr).contains("levitation_lost"));
 }
+
+/// `trainer rough` on a tiny grid (2 vehicles, one speed, one tuning and one hold-out seed):
+/// the tables, the goals and the figure are written, every family has its hold-out row, and
+/// the hold-out rows re-simulate from their settings with `trainer simulate`; seeds shared
+/// between tuning and hold-out are bad input (exit 2, one line). `simulate --json` with MPC
+/// reports its solves and fallbacks.
+#[test]
+fn rough_runs_on_a_tiny_grid_and_refuses_shared_seeds() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().join("rough");
+    let out = out_dir.to_str().unwrap();
+    let common = [
+        "--set",
+        "train.count=2",
+        "--speeds",
+        "300",
+        "--tuning-seeds",
+        "1",
+        "--seeds",
+        "1001",
+        "--out",
+        out,
+    ];
+    let mut args = vec!["rough"];
+    args.extend(common);
+    run_ok(&args);
+    for f in [
+        "rough.md",
+        "rough.csv",
+        "rough_tuning.csv",
+        "rough_goals.json",
+        "rough.png",
+    ] {
+        assert!(out_dir.join(f).is_file(), "{f}");
+    }
+    let goals: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("rough_goals.json")).unwrap())
+            .unwrap();
+    for key in [
+        "least_ratio_to_bound",
+        "best_causal",
+        "ratio_to_feedback",
+        "causal_goal_met",
+        "mpc_median_solve_us",
+        "real_time_goal_met",
+    ] {
+        assert!(goals.get(key).is_some(), "missing {key}");
+    }
+    let text = std::fs::read_to_string(out_dir.join("rough.csv")).unwrap();
+    let mut rows = csv::Reader::from_reader(text.as_bytes());
+    let headers = rows.headers().unwrap().clone();
+    let col = |name: &str| headers.iter().position(|h| h == name).unwrap();
+    let mut families = Vec::new();
+    for r in rows.records() {
+        let r = r.unwrap();
+        families.push(r[col("family")].to_string());
+        let mut a = vec![
+            "simulate".to_string(),
+            "--json".into(),
+            "--set".into(),
+            "train.count=2".into(),
+            "--set".into(),
+            "train.speed_kmh=300".into(),
+            "--set".into(),
+            "irregularity.kind=psd".into(),
+            "--set".into(),
+            "irregularity.seed=1001".into(),
+        ];
+        for s in r[col("settings")].split_whitespace() {
+            a.push("--set".into());
+            a.push(s.into());
+        }
+        let o = trainer().args(&a).output().unwrap();
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let want: f64 = r[col("a_v_max")].parse().unwrap();
+        assert_eq!(
+            v["a_v_max"].as_f64().unwrap(),
+            want,
+            "{}",
+            &r[col("settings")]
+        );
+        assert_eq!(
+            v.get("mpc_fallbacks").is_some(),
+            r[col("settings")].contains("mpc_horizon"),
+            "{v}"
+        );
+    }
+    assert_eq!(
+        families,
+        ["feedback", "lqr-train", "lqr-map", "mpc", "mpc-map"]
+    );
+    let bad = trainer()
+        .args([
+            "rough",
+            "--tuning-seeds",
+            "1,2",
+            "--seeds",
+            "2",
+            "--out",
+            out,
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(err.contains("--seeds"), "{err}");
+}

@@ -76,6 +76,15 @@ pub struct MpcDesign {
     u_x: DMatrix<f64>,
     u_d: DMatrix<f64>,
     u_w: DMatrix<f64>,
+    /// Ld_N^T (N x 6): the terminal state's dependence on the corrections, for the preview
+    /// term of the cost-to-go.
+    ld_n_t: DMatrix<f64>,
+    /// The preview costate's kernel (6 x (J + 1)): xi(t_N) = sum_j col_j w(t_N + j dt), the
+    /// columns exp(A_cl^T s_j) P E dt (trapezoid, s_j = j dt up to `control.preview_horizon`)
+    /// with `map` preview; empty without.
+    xi_kernel: DMatrix<f64>,
+    /// The solver's step dt (s): the spacing of the kernel's points.
+    pub dt: f64,
     /// The inverse of the condensed Hessian H: the unconstrained optimum d = -H^-1 f, tried
     /// first (exact when it meets every constraint).
     h_inv: DMatrix<f64>,
@@ -122,7 +131,7 @@ impl MpcDesign {
         ));
         let p_riccati = &d_inv * &sol.p * &d_inv;
         let nominal = vehicle.r0 * vehicle.i0;
-        Ok(Some(MpcDesign::build(
+        let mut design = MpcDesign::build(
             &model,
             &k,
             &p_riccati,
@@ -132,7 +141,50 @@ impl MpcDesign {
             nominal,
             vehicle.h0,
             c.v_max,
-        )))
+        );
+        design.dt = dt;
+        if c.preview == crate::params::PreviewSource::Map {
+            // exp(A_cl^T s_j) P E dt, trapezoid, s_j = j dt (forward in s: contracting).
+            let acl_t = model.closed_loop(&k).transpose();
+            let pe = &p_riccati * &model.rail;
+            let points = (c.preview_horizon / dt + 1e-9).floor() as usize + 1;
+            let step = (&acl_t * dt).exp();
+            let mut y = pe.clone();
+            let mut xi = DMatrix::<f64>::zeros(STATES, points);
+            for j in 0..points {
+                if j > 0 {
+                    y = &step * &y;
+                }
+                let weight = if points < 2 {
+                    0.0
+                } else if j == 0 || j == points - 1 {
+                    0.5 * dt
+                } else {
+                    dt
+                };
+                xi.column_mut(j).copy_from(&(&y * weight));
+            }
+            design.xi_kernel = xi;
+        }
+        Ok(Some(design))
+    }
+
+    /// The preview costate at the end of the horizon, xi(t_N) = int_0^T_p exp(A_cl^T s) P E
+    /// w(t_N + s) ds (trapezoid), from the rail rate `w_at(s)` (m/s) at s = j dt after t_N;
+    /// zero without `map` preview. The cost-to-go of the `lqr` law with the rail ahead is
+    /// x^T P x + 2 xi^T x + const (`docs/model.md` 5.14), so the MPC's terminal cost carries
+    /// the preview beyond its horizon.
+    pub fn terminal_costate(&self, w_at: impl Fn(f64) -> f64) -> [f64; STATES] {
+        let mut xi = [0.0; STATES];
+        for j in 0..self.xi_kernel.ncols() {
+            let w = w_at(j as f64 * self.dt);
+            if w != 0.0 {
+                for (i, x) in xi.iter_mut().enumerate() {
+                    *x += self.xi_kernel[(i, j)] * w;
+                }
+            }
+        }
+        xi
     }
 
     /// The condensed QP of the design model `m` with gain `k` and Riccati solution `p_riccati`
@@ -282,6 +334,9 @@ impl MpcDesign {
             u_x,
             u_d,
             u_w,
+            ld_n_t: ld[n].transpose(),
+            xi_kernel: DMatrix::zeros(STATES, 0),
+            dt: 0.0,
             h_inv: h
                 .clone()
                 .cholesky()
@@ -295,10 +350,13 @@ impl MpcDesign {
     /// Solve for the state `x0` (the design's x, physical units) and the mean rail rates `w`
     /// (m/s) of the N periods ahead: the correction delta_0 (V) to hold over the next period.
     /// `cache` holds the vehicle's solver between solves (made on first use).
+    /// `terminal` is the preview costate at the horizon's end ([`MpcDesign::terminal_costate`];
+    /// zeros without preview).
     pub fn solve(
         &self,
         x0: &[f64; STATES],
         w: &[f64],
+        terminal: &[f64; STATES],
         cache: &mut Option<DefaultSolver<f64>>,
     ) -> MpcAction {
         let started = std::time::Instant::now();
@@ -306,7 +364,10 @@ impl MpcDesign {
         let x = DVector::from_row_slice(x0);
         let w = DVector::from_row_slice(w);
         let mut q = vec![SLACK_LINEAR; 2 * n];
-        let lin = &self.f_x * &x + &self.f_w * &w;
+        // The terminal cost's preview term 2 xi^T x_N adds 2 Ld_N^T xi to the gradient.
+        let lin = &self.f_x * &x
+            + &self.f_w * &w
+            + &self.ld_n_t * DVector::from_row_slice(terminal) * 2.0;
         q[..n].copy_from_slice(lin.as_slice());
         let gap = &self.g_x * &x + &self.g_w * &w;
         let volt = &self.u_x * &x + &self.u_w * &w;
@@ -484,7 +545,9 @@ mod tests {
                     })
                     .collect();
                 let x0: [f64; STATES] = std::array::from_fn(|q| x[q]);
-                let a = design.solve(&x0, &ws, &mut cache);
+                let t_n = t + design.horizon as f64 * design.period;
+                let terminal = |_: f64| design.terminal_costate(|s| w(t_n + s));
+                let a = design.solve(&x0, &ws, &terminal(t), &mut cache);
                 assert!(!a.fallback, "fallback at {t}");
                 delta = a.correction;
             }
@@ -518,7 +581,7 @@ mod tests {
             eprintln!("q_a = {body:e}: |F_x| / |F_w| = {ratio:.2e}");
             assert!(ratio < 1e-6, "{ratio}");
             let x = [1e-7, 1e-4, -1e-5, 1e-4, -1e-4, 1e-3];
-            let a = d.solve(&x, &vec![0.0; d.horizon], &mut None);
+            let a = d.solve(&x, &vec![0.0; d.horizon], &[0.0; STATES], &mut None);
             assert!(!a.fallback && a.correction.abs() < 1e-6, "{a:?}");
         }
     }

@@ -82,10 +82,16 @@ impl Model {
     pub fn track_range(params: &Params) -> (f64, f64) {
         let n = params.train.count as f64;
         let ahead = match params.control.preview {
-            PreviewSource::Map => params
-                .control
-                .preview_horizon
-                .max(params.control.mpc_horizon + params.control.mpc_period),
+            // With MPC the map is read to the horizon's end and the preview beyond it.
+            PreviewSource::Map => {
+                let c = &params.control;
+                let mpc = if c.mpc_horizon > 0.0 {
+                    c.mpc_horizon + c.mpc_period
+                } else {
+                    0.0
+                };
+                c.preview_horizon + mpc
+            }
             PreviewSource::None | PreviewSource::Train => 0.0,
         };
         (

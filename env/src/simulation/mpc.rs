@@ -107,7 +107,16 @@ impl Simulation {
                 }
             }
             let x = self.mpc_state(k, design);
-            let action = design.solve(&x, &w, &mut self.mpc.solvers.0[k]);
+            // The rail rate beyond the horizon, for the preview term of the cost-to-go.
+            let t_n = t + design.horizon as f64 * design.period;
+            let terminal = design.terminal_costate(|s| {
+                let x0 = model.position(k, t_n + s);
+                if !model.profile.covers(x0) {
+                    return 0.0;
+                }
+                -model.speed * model.profile.at(x0)[1]
+            });
+            let action = design.solve(&x, &w, &terminal, &mut self.mpc.solvers.0[k]);
             self.mpc.solves += 1;
             self.mpc.fallbacks += u64::from(action.fallback);
             self.mpc.seconds.push(action.seconds);
@@ -185,7 +194,7 @@ mod tests {
 
     /// The soft design loses levitation on the printed-Av track without MPC (300 km/h, seed
     /// 1, the first second); with it (horizon 0.1 s) the passage completes with the smallest
-    /// gap above 0.2 h0 (measured 0.229 h0: the MPC holds 0.6 h0 in its model, and what the
+    /// gap above 0.2 h0 (measured 0.257 h0: the MPC holds 0.6 h0 in its model, and what the
     /// model leaves out, the span's deflection ahead, the force's nonlinearity and the gap
     /// between the period points, costs the rest; `docs/model.md` 5.14), and no solve falls
     /// back; a clone taken mid-passage (which makes its own solvers) continues bit for bit.

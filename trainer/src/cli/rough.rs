@@ -81,8 +81,11 @@ pub struct Goals {
     pub best_causal_infeasible: usize,
     /// Its mean a_v,max over the hold-out cases (m/s^2).
     pub best_causal_mean: f64,
-    /// The best constant feedback setting's (m/s^2).
+    /// The best constant feedback setting's mean over every hold-out case, its failures
+    /// included (m/s^2).
     pub feedback_mean: f64,
+    /// Its hold-out failures.
+    pub feedback_infeasible: usize,
     /// best causal / feedback.
     pub ratio_to_feedback: f64,
     /// The bound's mean over the hold-out cases (m/s^2).
@@ -269,12 +272,15 @@ fn of_family<'a>(rows: &'a [RoughRow], family: &'a str) -> impl Iterator<Item = 
     rows.iter().filter(move |r| r.family == family)
 }
 
+/// The step cost (us per vehicle) and the MPC's median solve (us) of a family's chosen setting.
+type Timing<'a> = dyn Fn(&str) -> Result<(f64, f64), CliError> + 'a;
+
 /// The goals from the hold-out rows and bounds.
 fn goals(
     holdout: &[RoughRow],
     bounds: &[BoundRow],
     cases: &[RoughCase],
-    timing: &dyn Fn(&str) -> Result<(f64, f64), CliError>,
+    timing: &Timing<'_>,
 ) -> Result<Goals, CliError> {
     let bound_of = |speed: f64, seed: u64| {
         bounds
@@ -301,7 +307,7 @@ fn goals(
         .map(|(f, _)| f)
         .unwrap_or(PREVIEW_FAMILIES[0]);
     let (bad, causal_mean) = family_stats(best_causal);
-    let (_, feedback_mean) = family_stats(FEEDBACK);
+    let (feedback_infeasible, feedback_mean) = family_stats(FEEDBACK);
     let bound_values: Vec<f64> = cases
         .iter()
         .filter_map(|c| bound_of(c.speed_kmh, c.seed))
@@ -334,6 +340,7 @@ fn goals(
         best_causal_infeasible: bad,
         best_causal_mean: causal_mean,
         feedback_mean,
+        feedback_infeasible,
         ratio_to_feedback,
         bound_mean,
         ratio_to_bound,
@@ -342,7 +349,8 @@ fn goals(
         feedback_step_us_per_vehicle: timing(FEEDBACK)?.0,
         mpc_median_solve_us,
         mpc_family: mpc_family.unwrap_or("-").to_string(),
-        real_time_goal_met: step < 1000.0 && !(mpc_median_solve_us >= 1000.0),
+        real_time_goal_met: step < 1000.0
+            && (mpc_median_solve_us.is_nan() || mpc_median_solve_us < 1000.0),
     })
 }
 
@@ -447,7 +455,7 @@ fn section(
     out.push_str(&format!(
         "\nGoals (hold-out seeds):\n\
          - the bound below every run within {:.0} %: **{}** (least a_v,max / bound {:.3} over {} cases with a bound);\n\
-         - the best causal reference (`{}`): {} failures, mean a_v,max {:.4} m/s^2 = {:.2}x the best constant feedback setting's {:.4} and {:.2}x the bound's mean {:.4}: **{}** (asked: no failure and at most 0.6x, or within 1.3x of the bound);\n\
+         - the best causal reference (`{}`): {} failures, mean a_v,max {:.4} m/s^2 = {:.2}x the best constant feedback setting's {:.4} (its mean over every case, {} of which it failed) and {:.2}x the bound's mean {:.4}: **{}** (asked: no failure and at most 0.6x, or within 1.3x of the bound);\n\
          - its step costs {:.2} us per vehicle (the feedback setting's {:.2} us; the whole stepper, one thread, 360 km/h), and the MPC's median solve per vehicle and control period (`{}`) {:.0} us: **{}** (asked: under 1 ms).\n",
         g.bound_tolerance * 100.0,
         yes(g.bound_below_every_run),
@@ -458,6 +466,7 @@ fn section(
         g.best_causal_mean,
         g.ratio_to_feedback,
         g.feedback_mean,
+        g.feedback_infeasible,
         g.ratio_to_bound,
         g.bound_mean,
         yes(g.causal_goal_met),
