@@ -412,3 +412,26 @@ fn gain_lever_csv() -> String {
     }
     s
 }
+
+/// The rough-track study's section (`results/rough/rough.md`, written by `trainer rough`) is in
+/// the report, its figure link rebased into its folder; without it the report says which
+/// command makes it.
+#[test]
+fn rough_track_section_is_included_with_its_figure() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (results, artifacts) = full_inputs(tmp.path());
+    write_report(&results, &artifacts).unwrap();
+    let md = fs::read_to_string(results.join(REPORT_FILE)).unwrap();
+    assert!(md.contains("No `rough/rough.md`: run `trainer rough --bound`"), "{md}");
+    fs::create_dir_all(results.join("rough")).unwrap();
+    fs::write(
+        results.join("rough").join("rough.md"),
+        "## The rough track: test\n\n| speed | bound |\n|---|---|\n| 100 | 0.03 |\n\n![a_v,max](rough.png)\n",
+    )
+    .unwrap();
+    write_report(&results, &artifacts).unwrap();
+    let md = fs::read_to_string(results.join(REPORT_FILE)).unwrap();
+    assert!(md.contains("## The rough track: test"), "{md}");
+    assert!(md.contains("| 100 | 0.03 |"));
+    assert!(md.contains("![a_v,max](rough/rough.png)"));
+}
