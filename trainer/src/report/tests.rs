@@ -422,7 +422,10 @@ fn rough_track_section_is_included_with_its_figure() {
     let (results, artifacts) = full_inputs(tmp.path());
     write_report(&results, &artifacts).unwrap();
     let md = fs::read_to_string(results.join(REPORT_FILE)).unwrap();
-    assert!(md.contains("No `rough/rough.md`: run `trainer rough --bound`"), "{md}");
+    assert!(
+        md.contains("No `rough/rough.md`: run `trainer rough --bound`"),
+        "{md}"
+    );
     fs::create_dir_all(results.join("rough")).unwrap();
     fs::write(
         results.join("rough").join("rough.md"),
