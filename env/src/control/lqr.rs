@@ -163,6 +163,16 @@ impl DesignModel {
         Ok((k, sol))
     }
 
+    /// The Riccati solution P in physical units, P = D^-1 P_s D^-1, from the scaled solution
+    /// of [`DesignModel::solve`] (x = D x_s): the cost-to-go x^T P x of the law.
+    pub fn physical_riccati(&self, sol: &CareSolution) -> DMatrix<f64> {
+        let d_inv = DMatrix::from_diagonal(&DVector::from_iterator(
+            STATES,
+            self.scale.iter().map(|s| 1.0 / s),
+        ));
+        &d_inv * &sol.p * &d_inv
+    }
+
     /// The closed-loop state matrix A - B K.
     pub fn closed_loop(&self, k: &DMatrix<f64>) -> DMatrix<f64> {
         &self.a - &self.b * k
@@ -266,14 +276,15 @@ pub fn matrices(vehicle: &Vehicle, g: &OuterGains) -> (Mat3, Mat3, Mat3) {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::control::stability::stability;
     use crate::control::{self, Controller};
     use crate::linalg::care_residual;
     use crate::params::ControlLaw;
 
-    fn lqr(body: f64) -> Params {
+    /// `resonance` under `lqr` with the car-body weight `body` (the other tests' design too).
+    pub(crate) fn lqr(body: f64) -> Params {
         let mut p = Params::resonance();
         p.control.law = ControlLaw::Lqr;
         p.control.lqr_body_weight = body;

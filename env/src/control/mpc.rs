@@ -125,11 +125,7 @@ impl MpcDesign {
             )
         };
         let (k, sol) = model.solve().map_err(|e| fail(&e.to_string()))?;
-        let d_inv = DMatrix::from_diagonal(&DVector::from_iterator(
-            STATES,
-            model.scale.iter().map(|s| 1.0 / s),
-        ));
-        let p_riccati = &d_inv * &sol.p * &d_inv;
+        let p_riccati = model.physical_riccati(&sol);
         let nominal = vehicle.r0 * vehicle.i0;
         let mut design = MpcDesign::build(
             &model,

@@ -26,7 +26,7 @@
 //! preview. Before t = 0 the vehicle ahead rode the rigid approach, so its record there is the
 //! profile.
 
-use super::lqr::{DesignModel, Weights, STATES};
+use super::lqr::{DesignModel, Weights};
 use crate::params::{ConfigError, Params, PreviewSource};
 use crate::vehicle::Vehicle;
 use nalgebra::{DMatrix, DVector};
@@ -150,12 +150,7 @@ impl Kernel {
     /// The kernel of the design model `m`; `None` when its Riccati equation has no solution.
     pub fn new(m: &DesignModel) -> Option<Kernel> {
         let (k, sol) = m.solve().ok()?;
-        // P = D^-1 P_s D^-1 in physical units (x = D x_s).
-        let d_inv = DMatrix::from_diagonal(&DVector::from_iterator(
-            STATES,
-            m.scale.iter().map(|s| 1.0 / s),
-        ));
-        let p = &d_inv * &sol.p * &d_inv;
+        let p = m.physical_riccati(&sol);
         let pe = (&p * &m.rail).column(0).into_owned();
         let out = (-(m.b.transpose() / m.r[(0, 0)])).row(0).transpose();
         Some(Kernel {
@@ -198,14 +193,9 @@ impl Kernel {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::control::lqr::tests::lqr;
+    use crate::control::lqr::STATES;
     use crate::params::ControlLaw;
-
-    fn lqr(body: f64) -> Params {
-        let mut p = Params::resonance();
-        p.control.law = ControlLaw::Lqr;
-        p.control.lqr_body_weight = body;
-        p
-    }
 
     /// The closed loop of the design model driven by the rail rate `w` (m/s, a function of t)
     /// with dV = -K x + alpha u_ff(t), integrated by RK4 at h = 0.5 ms over (0, 8 s) (an
