@@ -442,31 +442,6 @@ impl MpcDesign {
         )
         .ok()
     }
-
-    /// The predicted gaps dh_j / h0 (j = 1..N) of the corrections `d` (V) from `x0` and `w`.
-    pub fn predicted_gaps(&self, x0: &[f64; STATES], d: &[f64], w: &[f64]) -> Vec<f64> {
-        let x = DVector::from_row_slice(x0);
-        let d = DVector::from_iterator(d.len(), d.iter().map(|v| v / self.nominal));
-        let w = DVector::from_row_slice(w);
-        (&self.g_x * x + &self.g_d * d + &self.g_w * w)
-            .iter()
-            .copied()
-            .collect()
-    }
-}
-
-impl MpcDesign {
-    /// The predicted voltages R0 i0 + dV_j (V, j = 0..N-1) of the corrections `d` (V) from
-    /// `x0` and `w`.
-    pub fn predicted_voltages(&self, x0: &[f64; STATES], d: &[f64], w: &[f64]) -> Vec<f64> {
-        let x = DVector::from_row_slice(x0);
-        let d = DVector::from_iterator(d.len(), d.iter().map(|v| v / self.nominal));
-        let w = DVector::from_row_slice(w);
-        (&self.u_x * x + &self.u_d * d + &self.u_w * w)
-            .iter()
-            .map(|u| self.nominal * (1.0 + u))
-            .collect()
-    }
 }
 
 /// A dense matrix in compressed-column form (its upper triangle when `upper`), exact zeros

@@ -16,7 +16,7 @@ use maglev_env::benchmark::{parse_range, PSD_SEEDS, PSD_SPEEDS};
 use maglev_env::bound::{self, BoundOptions};
 use maglev_env::{batch, Params, Simulation};
 use serde::Serialize;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 /// The tuning rows (every setting on every tuning case).
@@ -547,9 +547,4 @@ fn figure(holdout: &[RoughRow], bounds: &[BoundRow], speeds: &[f64]) -> Figure {
         }
     }
     Figure::single("Rough track: bound, preview, feedback", panel)
-}
-
-/// Whether `path`'s folder exists (for the report).
-pub fn exists(path: &Path) -> bool {
-    path.join(SECTION_FILE).is_file()
 }
