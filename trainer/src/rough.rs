@@ -304,13 +304,9 @@ pub struct BoundRow {
     pub solve_seconds: f64,
 }
 
-/// The mean of `xs`, NaN when empty.
+/// The mean of `xs`, NaN when empty (a table cell; [`crate::evaluation::benchmark::mean`]).
 pub fn mean(xs: &[f64]) -> f64 {
-    if xs.is_empty() {
-        f64::NAN
-    } else {
-        xs.iter().sum::<f64>() / xs.len() as f64
-    }
+    crate::evaluation::benchmark::mean(xs).unwrap_or(f64::NAN)
 }
 
 #[cfg(test)]
