@@ -351,7 +351,7 @@ def main() -> None:
     )
     args = p.parse_args()
     s = 1.0 if args.quick and args.seconds == 3.0 else args.seconds
-    zero2 = np.zeros(2, dtype=np.float32)
+    zero_action = np.zeros(gym.make("Maglev-v0").action_space.shape, dtype=np.float32)
     load = os.getloadavg()
     results: Dict[str, Any] = {
         "machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores",
@@ -380,7 +380,7 @@ def main() -> None:
         "cartpole_make_steps_per_s",
         bench_single("CartPole-v1", s, pooled("CartPole-v1")),
     )
-    put("maglev_make_steps_per_s_constant_action", bench_single("Maglev-v0", s, lambda e: zero2))
+    put("maglev_make_steps_per_s_constant_action", bench_single("Maglev-v0", s, lambda e: zero_action))
     put(
         "maglev_make_steps_per_s_random_action",
         bench_single("Maglev-v0", s, pooled("Maglev-v0")),

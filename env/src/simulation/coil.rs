@@ -96,14 +96,15 @@ impl Simulation {
         }
     }
 
-    /// Correct the trial rail filter of every vehicle to the rail under it (the filter is
-    /// linear and driven by the guideway only: one correction solves it exactly).
-    pub(super) fn correct_rail_filter(&mut self) {
+    /// Correct the trial rail filter of the vehicles before `active` to the rail under them
+    /// (the filter is linear and driven by the guideway only: one correction solves it
+    /// exactly).
+    pub(super) fn correct_rail_filter(&mut self, active: usize) {
         let Some([stiffness, damping, k_eq_inv]) = self.rail_filter else {
             return;
         };
         let nm = self.model.newmark;
-        for (r, c) in self.work.rail.iter_mut().zip(&self.work.contact) {
+        for (r, c) in self.work.rail[..active].iter_mut().zip(&self.work.contact) {
             let rho = c.u - c.r;
             let unbalanced = stiffness * rho - (r[2] + damping * r[1] + stiffness * r[0]);
             let d = unbalanced * k_eq_inv;
@@ -149,12 +150,18 @@ impl Simulation {
     /// back inside the range. Re-derives the accelerations of the vehicles it changed, and
     /// leaves every coil voltage in the workspace for the observers.
     pub(super) fn apply_amplifier_limit(&mut self) {
+        self.limit_amplifiers(self.model.count);
+    }
+
+    /// [`Simulation::apply_amplifier_limit`] for the vehicles before `active`; those behind
+    /// are at rest ([`Simulation::resting_from`]) and keep the voltage they had.
+    pub(super) fn limit_amplifiers(&mut self, active: usize) {
         if self.model.vehicle.model != VehicleModel::Maglev {
             return;
         }
         let limit = self.controller.v_max;
         let mut changed = false;
-        for k in 0..self.model.count {
+        for k in 0..active {
             let v = self.voltage(k);
             self.work.volts[k] = v;
             let side = self.state.saturation[k];

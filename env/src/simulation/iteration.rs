@@ -121,17 +121,18 @@ impl Simulation {
         )
     }
 
-    /// Equilibrium check and correction of every vehicle; returns its part of the squared
+    /// Equilibrium check and correction of the vehicles before `active` (those behind are at
+    /// rest, [`Simulation::resting_from`]); returns their part of the squared
     /// acceleration-equivalent norm. In the first iteration the unbalanced force is
     /// f - ([m_v] u'' + [c_v] u' + [k_v] u) at the trial state (Eq. 21c-d). A correction
     /// du = K_eq^-1 (f - L) makes the linear part L equal to that f (L grows by K_eq du), so in
     /// later iterations the unbalance is f(new) - f(previous), with no matrix products
     /// (`docs/model.md` 7; the same equations, rounded differently).
-    pub(super) fn correct_vehicles(&mut self, model: &Model, first: bool) -> f64 {
+    pub(super) fn correct_vehicles(&mut self, model: &Model, active: usize, first: bool) -> f64 {
         let nm = model.newmark;
         let e_to_length = model.vehicle.h0 * model.vehicle.inv_gamma0;
         let mut norm2 = 0.0;
-        for k in 0..model.count {
+        for k in 0..active {
             let open = self.state.saturation[k] != 0;
             let (g, filtered, feedforward) = self.law_inputs(k, open, true);
             let d = &self.work.vehicles[k];

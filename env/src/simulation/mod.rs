@@ -84,6 +84,9 @@ pub struct Simulation {
     failure: Option<Failure>,
     /// The MPC's scratch and counters (`docs/model.md` 5.14).
     mpc: mpc::MpcRuntime,
+    /// Whether [`Simulation::step`] leaves out the vehicles at rest before the span
+    /// ([`Simulation::resting_from`]); off only to test that leaving them out changes nothing.
+    skip_resting: bool,
 }
 
 impl Simulation {
@@ -110,6 +113,7 @@ impl Simulation {
             status: Status::Ok,
             failure: None,
             mpc: mpc::MpcRuntime::default(),
+            skip_resting: true,
             model,
         };
         sim.start();
@@ -514,6 +518,12 @@ impl Simulation {
         }
         self.locate_vehicles(&model, t1);
         self.prepare_preview(&model, self.state.steps + 1);
+        // The vehicles from `active` on stay at rest through this step: their trial state is
+        // the rest state (zeros of positive sign, as stepping the rest state leaves them), and
+        // nothing below touches them.
+        let active = self.resting_from(&model, t1);
+        self.work.vehicles[active..].fill(Dofs::default());
+        self.work.rail[active..].fill([0.0; 3]);
         // Predictor (Eq. 16-17) with the increment extrapolated from the last two steps
         // (`docs/model.md`, "Predictor"); the iteration then corrects it (Eq. 19-22).
         let (m, t) = (&self.state.modal, &mut self.work.modal);
@@ -521,12 +531,10 @@ impl Simulation {
             (t.q[n], t.qd[n], t.qdd[n]) =
                 nm.predict_with(m.q[n], m.qd[n], m.qdd[n], Increments::extrapolate(*inc));
         }
-        let increments = &self.state.increments.vehicles;
-        for ((trial, d), inc) in self
-            .work
-            .vehicles
+        let increments = &self.state.increments.vehicles[..active];
+        for ((trial, d), inc) in self.work.vehicles[..active]
             .iter_mut()
-            .zip(&self.state.vehicles)
+            .zip(&self.state.vehicles[..active])
             .zip(increments)
         {
             for i in 0..3 {
@@ -535,7 +543,10 @@ impl Simulation {
                     nm.predict_with(d.u[i], d.ud[i], d.udd[i], guess);
             }
         }
-        for (trial, r) in self.work.rail.iter_mut().zip(&self.state.rail) {
+        for (trial, r) in self.work.rail[..active]
+            .iter_mut()
+            .zip(&self.state.rail[..active])
+        {
             let (a, b, c) = nm.predict(r[0], r[1], r[2]);
             *trial = [a, b, c];
         }
@@ -545,8 +556,9 @@ impl Simulation {
         for iteration in 0..model.params.solver.max_iterations {
             self.observer.maxima.iterations += 1;
             self.update_contacts(&model, true);
-            self.correct_rail_filter();
-            norm2 = self.correct_vehicles(&model, iteration == 0) + self.correct_guideway(&model);
+            self.correct_rail_filter(active);
+            norm2 = self.correct_vehicles(&model, active, iteration == 0)
+                + self.correct_guideway(&model);
             if !norm2.is_finite() {
                 break;
             }
@@ -557,8 +569,7 @@ impl Simulation {
         }
         // Commit t + dt, remembering the increments for the next prediction.
         let inc = &mut self.state.increments;
-        for ((i, new), old) in inc
-            .vehicles
+        for ((i, new), old) in inc.vehicles[..active]
             .iter_mut()
             .zip(&self.work.vehicles)
             .zip(&self.state.vehicles)
@@ -577,7 +588,7 @@ impl Simulation {
         self.update_contacts(&model, false);
         self.record_preview(&model);
         self.apply_support_kinks(&model);
-        self.apply_amplifier_limit();
+        self.limit_amplifiers(active);
         if !norm2.is_finite() {
             self.fail(
                 Status::LevitationLost,
@@ -603,6 +614,49 @@ impl Simulation {
         self.outcome()
     }
 
+    /// The first of the vehicles that stay at rest through the step to t1 (s), all behind it
+    /// too: `model.count` when none does. A vehicle stays at rest when it is still before the
+    /// span at t1 on a smooth approach and its committed state is the rest state: zero
+    /// displacements, rates and accelerations, predictor memory, rail filter and voltage
+    /// correction, amplifier linear. Its inputs (rail, irregularity, preview) are then zero,
+    /// so every correction the step would compute for it is zero and its state stays exactly
+    /// the rest state (`docs/model.md` 7, "Vehicles at rest"); leaving it out changes no
+    /// result (tested bit for bit). Never with preview or MPC, whose inputs look ahead.
+    pub(super) fn resting_from(&self, model: &Model, t1: f64) -> usize {
+        let n = model.count;
+        if !self.skip_resting
+            || !model.profile.is_smooth()
+            || model.preview.is_some()
+            || model.mpc.is_some()
+        {
+            return n;
+        }
+        let s = &self.state;
+        let mut first = n;
+        while first > 0 {
+            let k = first - 1;
+            let d = &s.vehicles[k];
+            let [last, before] = &s.increments.vehicles[k];
+            let rest = model.position(k, t1) < 0.0
+                && s.saturation[k] == 0
+                && s.voltage[k] == 0.0
+                && s.feedforward_rate[k] == 0.0
+                && d.u
+                    .iter()
+                    .chain(&d.ud)
+                    .chain(&d.udd)
+                    .chain(last)
+                    .chain(before)
+                    .chain(&s.rail[k])
+                    .all(|x| *x == 0.0);
+            if !rest {
+                break;
+            }
+            first = k;
+        }
+        first
+    }
+
     fn fail(&mut self, status: Status, vehicle: Option<usize>, reason: String) {
         self.status = status;
         self.failure = Some(Failure {
@@ -615,6 +669,14 @@ impl Simulation {
     /// The law in force.
     pub fn law(&self) -> ControlLaw {
         self.controller.law
+    }
+}
+
+#[cfg(test)]
+impl Simulation {
+    /// Step every vehicle, those at rest too (the reference of the bit-for-bit tests).
+    pub(crate) fn step_resting_vehicles(&mut self) {
+        self.skip_resting = false;
     }
 }
 

@@ -181,3 +181,79 @@ fn set_controller_keeps_the_voltage_and_acts() {
         assert_eq!(sim.controller().law, law);
     }
 }
+
+/// The vehicles at rest before the span are left out of the step (`Simulation::resting_from`),
+/// and leaving them out changes nothing: at every step every vehicle's (y1, y2, e) and rates,
+/// coil voltage and force on the guideway, and every history row and the summary are the same
+/// bits as those of a run that steps every vehicle (which the observations of the RL env are
+/// made of), and the final state is equal (the unused rail filter of a stepped vehicle at rest
+/// may hold -0.0 where the skipped one holds 0.0: the predictor's -a3 * 0), under every law and
+/// vehicle model, with the rail filter, at three speeds, and with a voltage step and a gain
+/// change that reach vehicles still waiting before the span (which then are stepped).
+#[test]
+fn vehicles_at_rest_are_left_out_bit_for_bit() {
+    let base = Params::resonance();
+    let cases: [&[&str]; 9] = [
+        &[],
+        &["train.speed_kmh=100"],
+        &["control.law=gap-feedback"],
+        &["control.law=lqr"],
+        &["control.law=paper"],
+        &["control.track_wavelength=40"],
+        &["vehicle.model=sprung-mass"],
+        &["vehicle.model=moving-force"],
+        &["control.law=gap-feedback", "train.speed_kmh=200"],
+    ];
+    let observed = |sim: &Simulation| -> Vec<u64> {
+        let mut bits = Vec::new();
+        for k in 0..sim.model().count {
+            let (u, ud, udd) = sim.vehicle_state(k);
+            let more = [sim.voltage(k), sim.guideway_force(k)];
+            bits.extend(
+                u.iter()
+                    .chain(&ud)
+                    .chain(&udd)
+                    .chain(&more)
+                    .map(|x| x.to_bits()),
+            );
+        }
+        bits
+    };
+    for (i, sets) in cases.iter().enumerate() {
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        let p = base.with_overrides(&sets).unwrap();
+        let run = |skip: bool| {
+            let mut sim = Simulation::from_params(&p).unwrap();
+            if !skip {
+                sim.step_resting_vehicles();
+            }
+            sim.record_history();
+            let n = sim.model().count;
+            if skip && i == 0 {
+                // At the first step only the lead vehicle is on its way onto the span.
+                let model = Arc::clone(sim.model());
+                assert_eq!(sim.resting_from(&model, model.newmark.dt), 1);
+            }
+            let mut bits = observed(&sim);
+            while sim.step().is_running() {
+                bits.extend(observed(&sim));
+                if i == 0 && sim.steps_taken() == 400 {
+                    // A voltage step on vehicle 5, still waiting.
+                    let mut volts = vec![0.0; n];
+                    volts[5] = 3.0;
+                    sim.set_voltage_correction(&volts).unwrap();
+                }
+                if i == 0 && sim.steps_taken() == 600 {
+                    sim.set_gains(0.4, 6.0).unwrap();
+                }
+            }
+            let summary = sim.summary();
+            bits.extend(sim.history().unwrap().data.iter().map(|x| x.to_bits()));
+            (format!("{summary:?}"), sim.state().clone(), bits)
+        };
+        let (skipped, stepped) = (run(true), run(false));
+        assert_eq!(skipped.0, stepped.0, "case {i} {sets:?}: summary");
+        assert_eq!(skipped.1, stepped.1, "case {i} {sets:?}: final state");
+        assert!(skipped.2 == stepped.2, "case {i} {sets:?}: observed bits");
+    }
+}
