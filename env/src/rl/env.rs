@@ -446,11 +446,12 @@ impl Env {
                 break;
             }
             if ep.sim.step().status() == Status::Ok {
-                for k in 0..self.spec.count {
-                    peak = peak.max(ep.sim.car_body_acceleration(k).abs());
-                    if self.scales.maglev {
-                        gap = gap.max((ep.sim.gap(k) - h0).abs() / h0);
-                    }
+                // The largest |y2''| and |h - h0| over the vehicles at the new state, from the
+                // stepper's observer (the same values as a pass over the vehicles here).
+                let now = ep.sim.maxima();
+                peak = peak.max(now.a_v_now);
+                if self.scales.maglev {
+                    gap = gap.max(now.gap_deviation_now / h0);
                 }
                 if gap >= self.spec.gap_limit && self.spec.gap_limit < 1.0 {
                     ep.left_band = true;

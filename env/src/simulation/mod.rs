@@ -159,12 +159,10 @@ impl Simulation {
             // V_ff(0) may ask for more than the amplifier gives.
             self.apply_amplifier_limit();
         }
-        self.observe_gaps();
-        self.observe_rail();
         for k in 0..n {
             self.work.volts[k] = self.voltage(k);
         }
-        self.observe_voltages(true);
+        self.observe_start();
         self.record_row();
     }
 

@@ -40,6 +40,11 @@ pub struct Maxima {
     pub rail_acceleration_samples: usize,
     /// Committed states whose sensed rail positions have been observed (t = 0 included).
     pub rail_states: usize,
+    /// Largest |y2''| over the vehicles at the last committed state (m/s^2); 0 at t = 0.
+    pub a_v_now: f64,
+    /// Largest gap deviation |h - h0| over the vehicles at the last committed state (m); 0 at
+    /// t = 0 and without a gap.
+    pub gap_deviation_now: f64,
 }
 
 impl Maxima {
@@ -77,6 +82,8 @@ impl Default for Maxima {
             rail_acceleration_sq: 0.0,
             rail_acceleration_samples: 0,
             rail_states: 0,
+            a_v_now: 0.0,
+            gap_deviation_now: 0.0,
         }
     }
 }
@@ -113,104 +120,141 @@ impl Observer {
     }
 }
 
-impl Simulation {
-    /// The coil voltages' extremes, the amplifier's use and the electrical energy, from the
-    /// voltages that [`Simulation::apply_amplifier_limit`] left in the workspace. `first` at
-    /// t = 0 (no energy interval yet).
-    pub(super) fn observe_voltages(&mut self, first: bool) {
-        if self.model.vehicle.model != VehicleModel::Maglev {
-            return;
+impl Maxima {
+    /// One vehicle's coil voltage `volts` (V) and current `current` (A) at a committed state:
+    /// the largest |V|, the squared deviation from the nominal `nominal` = R0 i0 (V), the
+    /// saturated count; returns its power V i (W), which the caller sums over the vehicles.
+    #[inline]
+    fn observe_voltage(&mut self, volts: f64, current: f64, nominal: f64, saturated: bool) -> f64 {
+        self.v_max_used = self.v_max_used.max(volts.abs());
+        self.voltage_deviation_sq += (volts - nominal).powi(2);
+        if saturated {
+            self.saturated_steps += 1;
         }
+        volts * current
+    }
+
+    /// The vehicles' total power `power` (W) at a committed state of `vehicles` voltage
+    /// samples, and the energy over the step dt (s) before it by the trapezoid (none at t = 0).
+    #[inline]
+    fn observe_power(&mut self, power: f64, vehicles: usize, dt: Option<f64>) {
+        self.voltage_samples += vehicles;
+        if let Some(dt) = dt {
+            self.energy += 0.5 * dt * (self.power + power);
+        }
+        self.power = power;
+    }
+}
+
+impl Observer {
+    /// Vehicle k's sensed rail position `rho` (m) at a committed state after `states` earlier
+    /// ones: its second time difference (times `inv_dt2` = 1/dt^2) into the roughness index.
+    #[inline]
+    fn observe_rail(&mut self, k: usize, rho: f64, states: usize, inv_dt2: f64) {
+        let [last, before] = self.rail[k];
+        if states >= 2 {
+            let a = (rho - 2.0 * last + before) * inv_dt2;
+            self.maxima.rail_acceleration_sq += a * a;
+            self.maxima.rail_acceleration_samples += 1;
+        }
+        self.rail[k] = [rho, last];
+    }
+}
+
+impl Simulation {
+    /// The state at t = 0: the gap extremes, the sensed rail positions and the coil voltages
+    /// (left in the workspace by [`Simulation::apply_amplifier_limit`]).
+    pub(super) fn observe_start(&mut self) {
         let v = &self.model.vehicle;
-        let nominal = v.r0 * v.i0;
+        let (maglev, h0, nominal) = (v.model == VehicleModel::Maglev, v.h0, v.r0 * v.i0);
+        let inv_dt2 = 1.0 / (self.model.newmark.dt * self.model.newmark.dt);
+        let states = self.observer.maxima.rail_states;
         let mut power = 0.0;
         for k in 0..self.model.count {
-            let volts = self.work.volts[k];
-            let current = self.gap(k) * (v.gamma0 - self.state.vehicles[k].u[2]);
-            power += volts * current;
-            let m = &mut self.observer.maxima;
-            m.v_max_used = m.v_max_used.max(volts.abs());
-            m.voltage_deviation_sq += (volts - nominal).powi(2);
-            if self.state.saturation[k] != 0 {
-                m.saturated_steps += 1;
+            let h = self.gap(k);
+            let d = &self.state.vehicles[k];
+            let obs = &mut self.observer;
+            obs.observe_rail(k, d.u[0] - (h - h0), states, inv_dt2);
+            if maglev {
+                let m = &mut obs.maxima;
+                m.gap_min = m.gap_min.min(h);
+                m.gap_max = m.gap_max.max(h);
+                let current = h * (v.gamma0 - d.u[2]);
+                let saturated = self.state.saturation[k] != 0;
+                power += m.observe_voltage(self.work.volts[k], current, nominal, saturated);
             }
         }
         let m = &mut self.observer.maxima;
-        m.voltage_samples += self.model.count;
-        if !first {
-            m.energy += 0.5 * self.model.newmark.dt * (m.power + power);
-        }
-        m.power = power;
-    }
-
-    /// The sensed rail position rho_k = y1_k - (h_k - h0) of every vehicle at the committed
-    /// state, and its second time difference into the roughness index
-    /// ([`Maxima::roughness_index`]).
-    pub(super) fn observe_rail(&mut self) {
-        let h0 = self.model.vehicle.h0;
-        let inv_dt2 = 1.0 / (self.model.newmark.dt * self.model.newmark.dt);
-        let states = self.observer.maxima.rail_states;
-        for k in 0..self.model.count {
-            let rho = self.state.vehicles[k].u[0] - (self.gap(k) - h0);
-            let obs = &mut self.observer;
-            let [last, before] = obs.rail[k];
-            if states >= 2 {
-                let a = (rho - 2.0 * last + before) * inv_dt2;
-                obs.maxima.rail_acceleration_sq += a * a;
-                obs.maxima.rail_acceleration_samples += 1;
-            }
-            obs.rail[k] = [rho, last];
-        }
-        self.observer.maxima.rail_states += 1;
-    }
-
-    pub(super) fn observe_gaps(&mut self) {
-        if self.model.vehicle.model != VehicleModel::Maglev {
-            return;
-        }
-        for k in 0..self.model.count {
-            let h = self.gap(k);
-            let m = &mut self.observer.maxima;
-            m.gap_min = m.gap_min.min(h);
-            m.gap_max = m.gap_max.max(h);
+        m.rail_states += 1;
+        if maglev {
+            m.observe_power(power, self.model.count, None);
         }
     }
 
-    /// Update the running maxima and check levitation.
+    /// Observe the committed state after a step: the running maxima, the roughness index, the
+    /// coil voltages and energy, and the levitation check, in one pass over the vehicles (the
+    /// gap computed once per vehicle). A gap outside (0, 2 h0) fails the run at the first such
+    /// vehicle: the gap extremes keep the vehicles before it, and the voltages of this state
+    /// are not observed.
     pub(super) fn observe(&mut self, model: &Model) {
-        self.observe_rail();
-        let obs = &mut self.observer;
-        for (peak, d) in obs.a_v_max.iter_mut().zip(&self.state.vehicles) {
+        let v = &model.vehicle;
+        let (maglev, h0, nominal) = (v.model == VehicleModel::Maglev, v.h0, v.r0 * v.i0);
+        let inv_dt2 = 1.0 / (model.newmark.dt * model.newmark.dt);
+        let states = self.observer.maxima.rail_states;
+        // The voltage observations of this state, committed only if no vehicle lost
+        // levitation (each accumulator summed in the order of the vehicles).
+        let mut volts = self.observer.maxima;
+        let mut power = 0.0;
+        let (mut a_v_now, mut gap_deviation_now) = (0.0f64, 0.0f64);
+        let mut lost = None;
+        for k in 0..model.count {
+            let h = self.gap(k);
+            let d = &self.state.vehicles[k];
+            let obs = &mut self.observer;
+            obs.observe_rail(k, d.u[0] - (h - h0), states, inv_dt2);
             let a = d.udd[1].abs();
-            if a > *peak {
-                *peak = a;
+            if a > obs.a_v_max[k] {
+                obs.a_v_max[k] = a;
             }
             obs.maxima.a_v_max = obs.maxima.a_v_max.max(a);
+            a_v_now = a_v_now.max(a);
+            if !maglev || lost.is_some() {
+                continue;
+            }
+            if !(h > 0.0 && h < 2.0 * h0) {
+                lost = Some((k, h));
+                continue;
+            }
+            let m = &mut obs.maxima;
+            m.gap_min = m.gap_min.min(h);
+            m.gap_max = m.gap_max.max(h);
+            gap_deviation_now = gap_deviation_now.max((h - h0).abs());
+            let current = h * (v.gamma0 - d.u[2]);
+            let saturated = self.state.saturation[k] != 0;
+            power += volts.observe_voltage(self.work.volts[k], current, nominal, saturated);
         }
+        let obs = &mut self.observer;
+        obs.maxima.rail_states += 1;
+        obs.maxima.a_v_now = a_v_now;
+        obs.maxima.gap_deviation_now = gap_deviation_now;
         let g = &model.guideway;
         let m = &mut obs.maxima;
         m.a_g_max = m
             .a_g_max
             .max(g.mid_span_acceleration(&self.state.modal.qdd).abs());
         m.u_mid_max = m.u_mid_max.max(g.mid_span(&self.state.modal.q).abs());
-        if model.vehicle.model == VehicleModel::Maglev {
-            let h0 = model.vehicle.h0;
-            for k in 0..model.count {
-                let h = self.gap(k);
-                if !(h > 0.0 && h < 2.0 * h0) {
-                    let reason = if h.is_finite() {
-                        format!("gap {h:.5} m left (0, {:.5}) m", 2.0 * h0)
-                    } else {
-                        "gap became non-finite".to_string()
-                    };
-                    self.fail(Status::LevitationLost, Some(k), reason);
-                    return;
-                }
-                let m = &mut self.observer.maxima;
-                m.gap_min = m.gap_min.min(h);
-                m.gap_max = m.gap_max.max(h);
-            }
-            self.observe_voltages(false);
+        if let Some((k, h)) = lost {
+            let reason = if h.is_finite() {
+                format!("gap {h:.5} m left (0, {:.5}) m", 2.0 * h0)
+            } else {
+                "gap became non-finite".to_string()
+            };
+            self.fail(Status::LevitationLost, Some(k), reason);
+        } else if maglev {
+            let m = &mut self.observer.maxima;
+            (m.v_max_used, m.voltage_deviation_sq) = (volts.v_max_used, volts.voltage_deviation_sq);
+            m.saturated_steps = volts.saturated_steps;
+            m.observe_power(power, model.count, Some(model.newmark.dt));
         }
     }
 
