@@ -76,7 +76,9 @@ def stats_info(stats: np.ndarray) -> dict:
         info = dict(zip(STAT_NAMES, stats.tolist()))
         info["status"] = STATUS_NAMES[int(info["status"])]
         return info
-    info = {name: stats[:, j].copy() for j, name in enumerate(STAT_NAMES)}
+    # One copy of the batch, column by column: each entry is a row of it (its own memory).
+    columns = np.ascontiguousarray(stats.T)
+    info = dict(zip(STAT_NAMES, columns))
     info["status"] = _STATUS[stats[:, STAT_STATUS].astype(np.intp)]
     return info
 

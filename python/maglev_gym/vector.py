@@ -178,12 +178,15 @@ class MaglevVectorEnv(VectorEnv):
 
     def _infos(self, mask: Optional[np.ndarray] = None) -> dict:
         m = self._all if mask is None else mask
+        info = stats_info(self._stats)
+        # One array of masks, a row per entry (each its own memory, as separate copies).
+        masks = np.repeat(m[None, :], len(info), axis=0)
         out: dict = {}
-        for k, v in stats_info(self._stats).items():
+        for (k, v), m_k in zip(info.items(), masks):
             if mask is not None:
                 v[~m] = None if v.dtype == object else 0
             out[k] = v
-            out[f"_{k}"] = m.copy()
+            out[f"_{k}"] = m_k
         return out
 
     # ------------------------------------------------------------------ API

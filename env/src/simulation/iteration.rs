@@ -83,34 +83,23 @@ impl Simulation {
     }
 
     /// The outer gains, filtered rail and preview feed-forward rate that vehicle k's
-    /// pseudo-force sees: none for an open coil; `trial` to read the trial rail filter and the
-    /// feed-forward at t + dt.
+    /// pseudo-force sees at the committed state ([`law_inputs`]).
     #[inline]
-    fn law_inputs(
-        &self,
-        k: usize,
-        open: bool,
-        trial: bool,
-    ) -> (&OuterGains, Option<&[f64; 3]>, f64) {
-        if open {
-            return (&OPEN_COIL, None, 0.0);
-        }
-        let (rail, feedforward) = if trial {
-            (&self.work.rail[k], self.work.feedforward_rate[k])
-        } else {
-            (&self.state.rail[k], self.state.feedforward_rate[k])
-        };
-        (
+    fn law_inputs(&self, k: usize, open: bool) -> (&OuterGains, Option<&[f64; 3]>, f64) {
+        let s = &self.state;
+        law_inputs(
+            open,
             &self.controller.outer,
-            self.rail_filter.as_ref().map(|_| rail),
-            feedforward,
+            self.rail_filter.is_some(),
+            &s.rail[k],
+            s.feedforward_rate[k],
         )
     }
 
     /// The pseudo-force of vehicle k at its committed state, `open` for the open coil.
     pub(super) fn committed_pseudo_force(&self, k: usize, open: bool) -> [f64; 3] {
         let d = &self.state.vehicles[k];
-        let (g, filtered, feedforward) = self.law_inputs(k, open, false);
+        let (g, filtered, feedforward) = self.law_inputs(k, open);
         pseudo_force(
             &self.model.vehicle,
             (&d.u, &d.ud),
@@ -130,21 +119,25 @@ impl Simulation {
     /// (`docs/model.md` 7; the same equations, rounded differently).
     pub(super) fn correct_vehicles(&mut self, model: &Model, active: usize, first: bool) -> f64 {
         let nm = model.newmark;
-        let e_to_length = model.vehicle.h0 * model.vehicle.inv_gamma0;
+        let v = &model.vehicle;
+        let e_to_length = v.h0 * v.inv_gamma0;
+        let (outer, filter) = (&self.controller.outer, self.rail_filter.is_some());
+        let (law_linear, law_open) = (&self.law, &self.law_sat);
+        let w = &mut self.work;
+        let rows = w.vehicles[..active]
+            .iter_mut()
+            .zip(&w.contact)
+            .zip(&w.rail)
+            .zip(&w.feedforward_rate)
+            .zip(&mut w.pseudo_force)
+            .zip(&mut w.force)
+            .zip(&self.state.saturation);
         let mut norm2 = 0.0;
-        for k in 0..active {
-            let open = self.state.saturation[k] != 0;
-            let (g, filtered, feedforward) = self.law_inputs(k, open, true);
-            let d = &self.work.vehicles[k];
-            let f = pseudo_force(
-                &model.vehicle,
-                (&d.u, &d.ud),
-                &self.work.contact[k],
-                g,
-                filtered,
-                feedforward,
-            );
-            let law = if open { &self.law_sat } else { &self.law };
+        for ((((((d, c), rail), feedforward), before), force), saturation) in rows {
+            let open = *saturation != 0;
+            let (g, filtered, feedforward) = law_inputs(open, outer, filter, rail, *feedforward);
+            let f = pseudo_force(v, (&d.u, &d.ud), c, g, filtered, feedforward);
+            let law = if open { law_open } else { law_linear };
             let unbalanced = if first {
                 let (ma, cv, ku) = (mul(&law.m, &d.udd), mul(&law.c, &d.ud), mul(&law.k, &d.u));
                 [
@@ -153,12 +146,10 @@ impl Simulation {
                     f[2] - ma[2] - cv[2] - ku[2],
                 ]
             } else {
-                let before = &self.work.pseudo_force[k];
                 [f[0] - before[0], f[1] - before[1], f[2] - before[2]]
             };
-            self.work.pseudo_force[k] = f;
+            *before = f;
             let delta = mul(&law.k_eq_inv, &unbalanced);
-            let d = &mut self.work.vehicles[k];
             for (i, x) in delta.iter().enumerate() {
                 d.u[i] += x;
                 d.ud[i] += nm.a1 * x;
@@ -167,8 +158,8 @@ impl Simulation {
             let scaled = [delta[0], delta[1], delta[2] * e_to_length];
             norm2 += scaled.iter().map(|d| (nm.a0 * d).powi(2)).sum::<f64>();
             // The force on the guideway at the corrected state.
-            let (rho, rho_rate) = self.work.contact[k].rail();
-            self.work.force[k] = model.vehicle.guideway_force(&d.u, &d.ud, rho, rho_rate);
+            let (rho, rho_rate) = c.rail();
+            *force = v.guideway_force(&d.u, &d.ud, rho, rho_rate);
         }
         norm2
     }
@@ -224,6 +215,24 @@ impl Simulation {
             ];
             d.udd = mul(&law.m_inv, &rhs);
         }
+    }
+}
+
+/// The outer gains, filtered rail and preview feed-forward rate (V/s) that a vehicle's
+/// pseudo-force sees: none for an open coil (at its voltage limit); else the law's gains
+/// `outer`, its rail filter `rail` when `filter` is on, and its feed-forward rate.
+#[inline]
+fn law_inputs<'a>(
+    open: bool,
+    outer: &'a OuterGains,
+    filter: bool,
+    rail: &'a [f64; 3],
+    feedforward: f64,
+) -> (&'a OuterGains, Option<&'a [f64; 3]>, f64) {
+    if open {
+        (&OPEN_COIL, None, 0.0)
+    } else {
+        (outer, filter.then_some(rail), feedforward)
     }
 }
 

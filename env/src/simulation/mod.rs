@@ -525,9 +525,12 @@ impl Simulation {
         // Predictor (Eq. 16-17) with the increment extrapolated from the last two steps
         // (`docs/model.md`, "Predictor"); the iteration then corrects it (Eq. 19-22).
         let (m, t) = (&self.state.modal, &mut self.work.modal);
-        for (n, inc) in self.state.increments.modes.iter().enumerate() {
-            (t.q[n], t.qd[n], t.qdd[n]) =
-                nm.predict_with(m.q[n], m.qd[n], m.qdd[n], Increments::extrapolate(*inc));
+        let committed = m.q.iter().zip(&m.qd).zip(&m.qdd);
+        let trial = t.q.iter_mut().zip(&mut t.qd).zip(&mut t.qdd);
+        for ((((q, qd), qdd), ((q0, qd0), qdd0)), inc) in
+            trial.zip(committed).zip(&self.state.increments.modes)
+        {
+            (*q, *qd, *qdd) = nm.predict_with(*q0, *qd0, *qdd0, Increments::extrapolate(*inc));
         }
         let increments = &self.state.increments.vehicles[..active];
         for ((trial, d), inc) in self.work.vehicles[..active]
@@ -575,8 +578,13 @@ impl Simulation {
             i[1] = i[0];
             i[0] = std::array::from_fn(|j| new.u[j] - old.u[j]);
         }
-        for (n, i) in inc.modes.iter_mut().enumerate() {
-            *i = [self.work.modal.q[n] - self.state.modal.q[n], i[0]];
+        for ((i, new), old) in inc
+            .modes
+            .iter_mut()
+            .zip(&self.work.modal.q)
+            .zip(&self.state.modal.q)
+        {
+            *i = [new - old, i[0]];
         }
         std::mem::swap(&mut self.state.modal, &mut self.work.modal);
         std::mem::swap(&mut self.state.vehicles, &mut self.work.vehicles);
