@@ -204,6 +204,33 @@ def sweep_vector(values: Sequence[int], seconds: float, rounds: int) -> List[Dic
     return rows
 
 
+def sweep_vector_threads(
+    values: Sequence[int], seconds: float, rounds: int, threads: int
+) -> List[Dict[str, Any]]:
+    """:func:`sweep_vector` in a fresh interpreter whose rayon pool has ``threads`` threads
+    (``RAYON_NUM_THREADS``: the pool is sized once per process)."""
+    import subprocess
+
+    env = dict(os.environ, RAYON_NUM_THREADS=str(threads))
+    code = (
+        "import json, sys; sys.path.insert(0, sys.argv[1]); import scaling; "
+        "rows = scaling.sweep_vector(json.loads(sys.argv[2]), float(sys.argv[3]), int(sys.argv[4])); "
+        "print(json.dumps(rows))"
+    )
+    here = os.path.dirname(os.path.abspath(__file__))
+    out = subprocess.run(
+        [sys.executable, "-c", code, here, json.dumps(list(values)), str(seconds), str(rounds)],
+        env=env,
+        check=True,
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    rows = json.loads(out.stdout.strip().splitlines()[-1])
+    for r in rows:
+        r["threads"] = threads
+    return rows
+
+
 def markdown(results: Dict[str, Any]) -> str:
     m = results["meta"]
     out = [
@@ -277,6 +304,31 @@ def markdown(results: Dict[str, Any]) -> str:
         f"| **fitted exponent** | **{fe['exponent']:.2f}** | {-fe['exponent']:.2f} | **{fc['exponent']:.2f}** | |",
         f"| **fitted exponent, sizes >= 64** | **{f64['exponent']:.2f}** | | | |",
         "",
+    ]
+    by_threads = results.get("vector_threads") or {}
+    if by_threads:
+        counts = sorted(by_threads, key=int)
+        one = {r["x"]: r for r in by_threads[counts[0]]}
+        out += [
+            "**The same against the number of rayon threads** (`RAYON_NUM_THREADS`, one process "
+            "per count; wall-clock env-steps/s, and the speed-up over "
+            f"{counts[0]} thread{'s' if int(counts[0]) > 1 else ''}):",
+            "",
+            "| envs | " + " | ".join(f"{t} thread{'s' if int(t) > 1 else ''}" for t in counts)
+            + " | " + " | ".join(f"speed-up, {t}" for t in counts[1:]) + " |",
+            "|---:|" + "---:|" * (2 * len(counts) - 1),
+        ]
+        for r0 in by_threads[counts[0]]:
+            n = r0["x"]
+            rows_n = [{r["x"]: r for r in by_threads[t]}[n] for t in counts]
+            rates = [r["env_steps_per_s"] for r in rows_n]
+            out.append(
+                f"| {n} | " + " | ".join(f"{x:,.0f}" for x in rates) + " | "
+                + " | ".join(f"{x / one[n]['env_steps_per_s']:.2f}x" for x in rates[1:]) + " |"
+            )
+        out.append("")
+    out += [
+        "",
         "Exponents are least-squares slopes of log y on log x over each sweep (largest deviation "
         f"of a point from the fitted line: vehicles {fv['max_dev']:.0%}, modes {fm['max_dev']:.0%}, "
         f"vector env {fe['max_dev']:.0%}).",
@@ -326,6 +378,17 @@ def figure(results: Dict[str, Any], path: str) -> None:
         ax.loglog(x, y, "o", color="C0", label="measured (best of runs)")
         xs = np.geomspace(x.min(), x.max(), 50)
         if key == "vector":
+            for j, (t, trows) in enumerate(sorted((results.get("vector_threads") or {}).items())):
+                if int(t) == results["meta"]["cores"]:
+                    continue
+                ax.loglog(
+                    [r["x"] for r in trows],
+                    [r["env_steps_per_s"] for r in trows],
+                    "s--",
+                    color=f"C{4 + j}",
+                    ms=4,
+                    label=f"{t} thread{'s' if int(t) > 1 else ''} (wall)",
+                )
             yc = np.array([r["env_steps_per_cpu_s"] for r in rows])
             fcpu = results["fits"]["vector_cpu"]
             ax.loglog(x, yc, "^", color="C3", ms=4, label="env-steps per CPU-second")
@@ -402,6 +465,12 @@ def main(argv: Optional[List[str]] = None) -> int:
     p.add_argument(
         "--rounds", type=int, default=None, help="passes over each sweep, best kept (default 3)"
     )
+    p.add_argument(
+        "--threads",
+        default=None,
+        help="comma-separated rayon thread counts for the vector env sweep (default 1 and the "
+        "number of cores; each in its own process)",
+    )
     p.add_argument("--out-md", default=None, help="also write the Markdown table here")
     p.add_argument("--out-png", default=None, help="write the three-panel figure here")
     p.add_argument("--json", default=None, help="also write the raw figures as JSON")
@@ -430,8 +499,14 @@ def main(argv: Optional[List[str]] = None) -> int:
     v_rows = sweep_passages("train.count", vehicles, min_time, rounds)
     print("modes sweep", file=sys.stderr)
     m_rows = sweep_passages("guideway.modes", modes, min_time, rounds)
-    print("vector env sweep", file=sys.stderr)
-    e_rows = sweep_vector(num_envs, env_seconds, rounds)
+    cores = os.cpu_count() or 1
+    threads = parse_list(args.threads, sorted({1, cores}))
+    vector_threads = {}
+    for t in threads:
+        print(f"vector env sweep, {t} rayon thread(s)", file=sys.stderr)
+        vector_threads[str(t)] = sweep_vector_threads(num_envs, env_seconds, rounds, t)
+    # The main table and fits: all cores (or the most threads measured).
+    e_rows = vector_threads[str(cores if cores in threads else max(threads))]
     load = os.getloadavg()
     meta["load_end"] = f"{load[0]:.2f} {load[1]:.2f} {load[2]:.2f}"
     meta["seconds"] = time.perf_counter() - t_start
@@ -444,6 +519,7 @@ def main(argv: Optional[List[str]] = None) -> int:
         vehicles=v_rows,
         modes=m_rows,
         vector=e_rows,
+        vector_threads=vector_threads,
         fits=dict(
             vehicles_passage=fit_exponent(xs(v_rows), [r["ms"] for r in v_rows]),
             vehicles_step=fit_exponent(xs(v_rows), [r["us_per_step"] for r in v_rows]),

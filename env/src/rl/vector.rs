@@ -12,8 +12,8 @@
 //!
 //! Environments are independent and deterministic, so stepping a batch gives, row for row,
 //! what stepping each environment alone gives, bit for bit, whatever the thread count. The
-//! batch is cut into one contiguous chunk of environments per worker thread, not a task per
-//! environment.
+//! batch is cut into contiguous chunks of environments, eight per worker thread, not a task
+//! per environment.
 //!
 //! ```
 //! use maglev_env::rl::{Buffers, EnvOptions, Starts, VectorEnv, Env};
@@ -330,8 +330,10 @@ impl VectorEnv {
             let rows = rows
                 .zip(stats.par_chunks_mut(STATS))
                 .zip(rewards.par_iter_mut());
-            // One contiguous chunk of environments per worker thread, not a task per env.
-            let chunk = n.div_ceil(rayon::current_num_threads().max(1));
+            // Contiguous chunks of environments, eight per worker thread (not a task per
+            // env): episodes at different phases cost different amounts, and idle workers
+            // steal the chunks left.
+            let chunk = n.div_ceil(8 * rayon::current_num_threads().max(1));
             rows.zip(terminated.par_iter_mut())
                 .enumerate()
                 .with_min_len(chunk)
