@@ -3,6 +3,7 @@ over the cores (rayon)."""
 
 from __future__ import annotations
 
+import functools
 from typing import Any, List, Optional, Sequence, Tuple, Union
 
 import gymnasium as gym
@@ -14,6 +15,12 @@ from gymnasium.vector.utils import batch_space
 
 from . import _core
 from ._config import STAT_STEPS, as_actions, av_scale_option, draw_episode, plain, stats_info
+
+
+@functools.lru_cache(maxsize=4)
+def _info_keys(names: Tuple[str, ...]) -> Tuple[str, ...]:
+    """The keys of a vector info: each statistic's name, then its mask's (``_name``)."""
+    return tuple(k for name in names for k in (name, f"_{name}"))
 from .render import render_side_view
 
 __all__ = ["MaglevVectorEnv"]
@@ -179,15 +186,14 @@ class MaglevVectorEnv(VectorEnv):
     def _infos(self, mask: Optional[np.ndarray] = None) -> dict:
         m = self._all if mask is None else mask
         info = stats_info(self._stats)
-        # One array of masks, a row per entry (each its own memory, as separate copies).
-        masks = np.repeat(m[None, :], len(info), axis=0)
-        out: dict = {}
-        for (k, v), m_k in zip(info.items(), masks):
-            if mask is not None:
+        if mask is not None:
+            for v in info.values():
                 v[~m] = None if v.dtype == object else 0
-            out[k] = v
-            out[f"_{k}"] = m_k
-        return out
+        # One array of masks, a row per entry (each its own memory, as separate copies); the
+        # keys name, _name, ... in the order of the statistics.
+        masks = np.repeat(m[None, :], len(info), axis=0)
+        values = [x for pair in zip(info.values(), masks) for x in pair]
+        return dict(zip(_info_keys(tuple(info)), values))
 
     # ------------------------------------------------------------------ API
     def reset(
