@@ -637,24 +637,27 @@ impl Simulation {
         {
             return n;
         }
+        // Whether every one of `xs` is a zero (of either sign), without a branch per value.
+        fn zeros<const N: usize>(xs: &[f64; N]) -> bool {
+            xs.iter().fold(0u64, |bits, x| bits | (x.to_bits() << 1)) == 0
+        }
         let s = &self.state;
         let mut first = n;
         while first > 0 {
             let k = first - 1;
+            if model.position(k, t1) >= 0.0 || s.saturation[k] != 0 {
+                break;
+            }
             let d = &s.vehicles[k];
             let [last, before] = &s.increments.vehicles[k];
-            let rest = model.position(k, t1) < 0.0
-                && s.saturation[k] == 0
-                && s.voltage[k] == 0.0
-                && s.feedforward_rate[k] == 0.0
-                && d.u
-                    .iter()
-                    .chain(&d.ud)
-                    .chain(&d.udd)
-                    .chain(last)
-                    .chain(before)
-                    .chain(&s.rail[k])
-                    .all(|x| *x == 0.0);
+            let scalars = [s.voltage[k], s.feedforward_rate[k]];
+            let rest = zeros(&d.u)
+                && zeros(&d.ud)
+                && zeros(&d.udd)
+                && zeros(last)
+                && zeros(before)
+                && zeros(&s.rail[k])
+                && zeros(&scalars);
             if !rest {
                 break;
             }
