@@ -62,6 +62,30 @@ impl Maxima {
             (self.rail_acceleration_sq / self.rail_acceleration_samples as f64).sqrt()
         }
     }
+
+    /// One vehicle's coil voltage `volts` (V) and current `current` (A) at a committed state:
+    /// the largest |V|, the squared deviation from the nominal `nominal` = R0 i0 (V), the
+    /// saturated count; returns its power V i (W), which the caller sums over the vehicles.
+    #[inline]
+    fn observe_voltage(&mut self, volts: f64, current: f64, nominal: f64, saturated: bool) -> f64 {
+        self.v_max_used = self.v_max_used.max(volts.abs());
+        self.voltage_deviation_sq += (volts - nominal).powi(2);
+        if saturated {
+            self.saturated_steps += 1;
+        }
+        volts * current
+    }
+
+    /// The vehicles' total power `power` (W) at a committed state of `vehicles` voltage
+    /// samples, and the energy over the step dt (s) before it by the trapezoid (none at t = 0).
+    #[inline]
+    fn observe_power(&mut self, power: f64, vehicles: usize, dt: Option<f64>) {
+        self.voltage_samples += vehicles;
+        if let Some(dt) = dt {
+            self.energy += 0.5 * dt * (self.power + power);
+        }
+        self.power = power;
+    }
 }
 
 impl Default for Maxima {
@@ -118,35 +142,7 @@ impl Observer {
             h.data.clear();
         }
     }
-}
 
-impl Maxima {
-    /// One vehicle's coil voltage `volts` (V) and current `current` (A) at a committed state:
-    /// the largest |V|, the squared deviation from the nominal `nominal` = R0 i0 (V), the
-    /// saturated count; returns its power V i (W), which the caller sums over the vehicles.
-    #[inline]
-    fn observe_voltage(&mut self, volts: f64, current: f64, nominal: f64, saturated: bool) -> f64 {
-        self.v_max_used = self.v_max_used.max(volts.abs());
-        self.voltage_deviation_sq += (volts - nominal).powi(2);
-        if saturated {
-            self.saturated_steps += 1;
-        }
-        volts * current
-    }
-
-    /// The vehicles' total power `power` (W) at a committed state of `vehicles` voltage
-    /// samples, and the energy over the step dt (s) before it by the trapezoid (none at t = 0).
-    #[inline]
-    fn observe_power(&mut self, power: f64, vehicles: usize, dt: Option<f64>) {
-        self.voltage_samples += vehicles;
-        if let Some(dt) = dt {
-            self.energy += 0.5 * dt * (self.power + power);
-        }
-        self.power = power;
-    }
-}
-
-impl Observer {
     /// Vehicle k's sensed rail position `rho` (m) at a committed state after `states` earlier
     /// ones: its second time difference (times `inv_dt2` = 1/dt^2) into the roughness index.
     #[inline]
