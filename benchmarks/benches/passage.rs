@@ -93,53 +93,15 @@ fn rough_track(c: &mut Criterion) {
 /// stepped in one batch with random gain actions from a pool and next-step autoreset, as
 /// `gym_speed.py` steps it through Python (without Python); throughput in env-steps.
 fn vector_env(c: &mut Criterion) {
-    use maglev_env::rl::{Buffers, Env, EnvOptions, Starts, VectorEnv, STATS};
     let num = 64;
-    let env = Env::new(EnvOptions::default()).expect("default options");
-    let (d, a) = (env.spec().observation.len(), env.spec().act_dim);
-    let mut vector = VectorEnv::new(env, num).expect("64 environments");
-    let (mut obs, mut stats) = (vec![0.0f32; num * d], vec![0.0; num * STATS]);
-    let (mut rewards, mut terminated) = (vec![0.0; num], vec![false; num]);
-    let speeds = vec![360.0; num];
-    let (seeds, a_rsts, av_scales) = (vec![0u64; num], vec![0.1; num], vec![1.0; num]);
-    let starts = Starts {
-        speeds_kmh: &speeds,
-        seeds: &seeds,
-        a_rsts: &a_rsts,
-        av_scales: &av_scales,
-    };
-    let mut buffers = Buffers {
-        obs: &mut obs,
-        stats: &mut stats,
-        rewards: &mut rewards,
-        terminated: &mut terminated,
-    };
-    vector
-        .reset(&vec![true; num], &starts, &mut buffers)
-        .expect("reset");
-    // Actions in [-1, 1] from a fixed linear congruential sequence.
-    let mut state = 12345u64;
-    let pool: Vec<Vec<f32>> = (0..16)
-        .map(|_| {
-            (0..num * a)
-                .map(|_| {
-                    state = state
-                        .wrapping_mul(6364136223846793005)
-                        .wrapping_add(1442695040888963407);
-                    ((state >> 40) as f32 / (1u64 << 24) as f32) * 2.0 - 1.0
-                })
-                .collect()
-        })
-        .collect();
+    let mut run = maglev_benchmarks::VectorRun::new(vec![360.0; num]);
+    let pool = maglev_benchmarks::action_pool(16, num * run.act_dim());
     let mut group = c.benchmark_group("vector");
     group.throughput(criterion::Throughput::Elements(num as u64));
-    let (mut i, mut mask) = (0usize, vec![false; num]);
+    let mut i = 0usize;
     group.bench_function("vector_env_64_random_actions", |b| {
         b.iter(|| {
-            vector
-                .step(&pool[i % 16], &mask, &starts, &mut buffers)
-                .expect("valid actions");
-            mask.copy_from_slice(buffers.terminated);
+            run.step(Some(&pool[i % 16]));
             i += 1;
         })
     });

@@ -1,8 +1,8 @@
 //! Fingerprints of a set of runs (summary without comfort, every history row, bit for bit),
 //! one line per case: the check that a change of the stepper leaves every result unchanged.
-//! `cargo run --release -p maglev-env --example fingerprint > before.txt`, change, run again,
+//! `cargo run --release -p maglev-benchmarks --bin fingerprint > before.txt`, change, run again,
 //! `diff`. Also the RL vector env's observations and rewards over 300 steps.
-use maglev_env::rl::{Buffers, Env, EnvOptions, Starts, VectorEnv, STATS};
+use maglev_benchmarks::{action_pool, VectorRun};
 use maglev_env::{Params, Simulation};
 
 fn fnv(bits: impl Iterator<Item = u64>) -> u64 {
@@ -80,45 +80,14 @@ fn main() {
             .build()
             .unwrap();
         let line = pool.install(|| {
-            let env = Env::new(EnvOptions::default()).unwrap();
-            let (d, a) = (env.spec().observation.len(), env.spec().act_dim);
-            let num = 8;
-            let mut vector = VectorEnv::new(env, num).unwrap();
-            let (mut obs, mut stats) = (vec![0.0f32; num * d], vec![0.0; num * STATS]);
-            let (mut rewards, mut terminated) = (vec![0.0; num], vec![false; num]);
-            let speeds: Vec<f64> = (0..num).map(|i| 150.0 + 30.0 * i as f64).collect();
-            let seeds: Vec<u64> = (0..num as u64).collect();
-            let (a_rsts, av) = (vec![0.1; num], vec![1.0; num]);
-            let starts = Starts {
-                speeds_kmh: &speeds,
-                seeds: &seeds,
-                a_rsts: &a_rsts,
-                av_scales: &av,
-            };
-            let mut b = Buffers {
-                obs: &mut obs,
-                stats: &mut stats,
-                rewards: &mut rewards,
-                terminated: &mut terminated,
-            };
-            vector.reset(&vec![true; num], &starts, &mut b).unwrap();
-            let mut state = 12345u64;
-            let mut mask = vec![false; num];
+            let speeds = (0..8).map(|i| 150.0 + 30.0 * i as f64).collect();
+            let mut run = VectorRun::new(speeds);
             let mut bits = Vec::new();
-            for _ in 0..300 {
-                let act: Vec<f32> = (0..num * a)
-                    .map(|_| {
-                        state = state
-                            .wrapping_mul(6364136223846793005)
-                            .wrapping_add(1442695040888963407);
-                        ((state >> 40) as f32 / (1u64 << 24) as f32) * 2.0 - 1.0
-                    })
-                    .collect();
-                vector.step(&act, &mask, &starts, &mut b).unwrap();
-                mask.copy_from_slice(b.terminated);
-                bits.extend(b.obs.iter().map(|x| x.to_bits() as u64));
-                bits.extend(b.rewards.iter().map(|x| x.to_bits()));
-                bits.extend(b.stats.iter().map(|x| x.to_bits()));
+            for actions in action_pool(300, 8 * run.act_dim()) {
+                run.step(Some(&actions));
+                bits.extend(run.obs.iter().map(|x| x.to_bits() as u64));
+                bits.extend(run.rewards.iter().map(|x| x.to_bits()));
+                bits.extend(run.stats.iter().map(|x| x.to_bits()));
             }
             format!(
                 "vector env ({threads} threads): {:016x}",
