@@ -91,13 +91,14 @@ fn profiles(params: &[Params], valid: &[Result<(), ConfigError>]) -> Vec<Arc<Pro
             continue;
         }
         let (from, to) = Model::track_range(p);
-        let key = format!("{:?} {}", p.irregularity, from.to_bits());
+        let fade = Model::fade_start(p).map(|x| (x.to_bits(), p.fade_length().to_bits()));
+        let key = format!("{:?} {} {fade:?}", p.irregularity, from.to_bits());
         let g = groups.entry(key).or_insert((i, from, to, Vec::new()));
         g.2 = g.2.max(to);
         g.3.push(i);
     }
     for (first, from, to, members) in groups.into_values() {
-        let profile = Arc::new(Profile::generate(&params[first].irregularity, from, to));
+        let profile = Arc::new(Model::profile(&params[first], from, to));
         for i in members {
             out[i] = Arc::clone(&profile);
         }

@@ -194,6 +194,21 @@ pub struct BoundOptions {
     pub rms: bool,
     /// The vehicles to bound (0-based); `None` for all.
     pub vehicles: Option<Vec<usize>>,
+    /// The state at t = 0: free (the default; the bound then holds for a run from any start,
+    /// the run-in included), or the sensed passage's own.
+    pub start: BoundStart,
+}
+
+/// The state the program starts from at t = 0.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum BoundStart {
+    /// Any state: the program chooses it, within the band, the peak counted from t = 0. A
+    /// lower bound of every run whatever came before the window (`docs/model.md` 5.11).
+    #[default]
+    Free,
+    /// The sensed passage's state at t = 0 (y1, y2, y1', y2', e).
+    Passage,
 }
 
 impl Default for BoundOptions {
@@ -204,6 +219,7 @@ impl Default for BoundOptions {
             stride: 1,
             rms: false,
             vehicles: None,
+            start: BoundStart::Free,
         }
     }
 }
@@ -432,6 +448,8 @@ struct Program {
     nominal: f64,
     band: f64,
     amplifier: bool,
+    /// Whether the state at t = 0 is free ([`BoundStart::Free`]).
+    free_start: bool,
 }
 
 impl Program {
@@ -468,6 +486,7 @@ impl Program {
             nominal,
             band: opt.band,
             amplifier: opt.amplifier,
+            free_start: opt.start == BoundStart::Free,
         }
     }
 
@@ -515,7 +534,7 @@ impl Program {
                 let volts = 1.0 + r + c.iter().map(|&(i, c)| c * x[i]).sum::<f64>();
                 v_used = v_used.max(volts.abs());
             }
-            if n == 0 {
+            if n == 0 && !self.free_start {
                 continue;
             }
             let dh = x[n * PER_STEP + Y1] - rho[n] / self.h0;
@@ -583,14 +602,19 @@ impl Program {
         let n_var = t_var + usize::from(peak);
         let mut rows = Triplets::default();
         let mut b = Vec::new();
-        // Equalities (the zero cone): the initial state, then the average-acceleration rule.
-        for (j, x) in init[..4].iter().enumerate() {
-            rows.row(&[(ix(0, j), 1.0)]);
-            b.push(x / self.h0);
+        // Equalities (the zero cone): the initial state (unless free), then the
+        // average-acceleration rule.
+        if !self.free_start {
+            for (j, x) in init[..4].iter().enumerate() {
+                rows.row(&[(ix(0, j), 1.0)]);
+                b.push(x / self.h0);
+            }
         }
         if self.amplifier {
-            rows.row(&[(ix(0, E), 1.0)]);
-            b.push(init[4] / self.e_unit);
+            if !self.free_start {
+                rows.row(&[(ix(0, E), 1.0)]);
+                b.push(init[4] / self.e_unit);
+            }
         } else {
             // The last interval's force does not exist.
             rows.row(&[(ix(n_steps, S), 1.0)]);
@@ -629,8 +653,9 @@ impl Program {
             }
         }
         let equalities = b.len();
-        // Inequalities A x <= b (the nonnegative cone).
-        for n in 1..=n_steps {
+        // Inequalities A x <= b (the nonnegative cone); from t = 0 when the start is free.
+        let first = usize::from(!self.free_start);
+        for n in first..=n_steps {
             let p = rho[n] / self.h0;
             rows.row(&[(ix(n, Y1), 1.0)]);
             b.push(p + self.band);
@@ -650,7 +675,7 @@ impl Program {
         let mut q = vec![0.0; n_var];
         let mut pm = Triplets::default();
         if peak {
-            for n in 1..=n_steps {
+            for n in first..=n_steps {
                 // a2 - t <= 0 and -a2 - t <= 0.
                 let a2 = state_part(n, &self.a2);
                 let mut r = a2.to_vec();
@@ -666,7 +691,7 @@ impl Program {
         } else {
             // 1/2 x' P x = (1/N) sum_n a2_n^2: P = (2/N) sum_n c c' (upper triangle).
             let w = 2.0 / n_steps as f64;
-            for n in 1..=n_steps {
+            for n in first..=n_steps {
                 let c = state_part(n, &self.a2);
                 for (i, &(ci, cc)) in c.iter().enumerate() {
                     for &(cj, dc) in &c[i..] {

@@ -122,6 +122,41 @@ impl Profile {
         }
     }
 
+    /// Fade the profile in over the approach (`docs/model.md` 4, "Start"): r becomes w r
+    /// with w = 0 up to `start` (m), rising to 1 over `length` (m) by the C2 ramp
+    /// w(s) = 10 s^3 - 15 s^4 + 6 s^5, s = (x - start) / length (w' and w'' zero at both
+    /// ends), and r', r'' follow by the product rule: (w r)' = w' r + w r',
+    /// (w r)'' = w'' r + 2 w' r' + w r''. Samples at or before `start` become exact zeros (of
+    /// positive sign), those at or past `start + length` are unchanged. Applied to the
+    /// samples once: the run reads the faded table as it reads any other.
+    pub fn fade_in(&mut self, start: f64, length: f64) {
+        let dx = 1.0 / self.inv_dx;
+        for (i, sample) in self.samples.iter_mut().enumerate() {
+            let x = self.x0 + i as f64 * dx;
+            if x <= start {
+                *sample = [0.0; 3];
+                continue;
+            }
+            if x >= start + length {
+                break;
+            }
+            let s = (x - start) / length;
+            let w = s * s * s * (10.0 + s * (-15.0 + 6.0 * s));
+            let w1 = 30.0 * s * s * (1.0 - s) * (1.0 - s) / length;
+            let w2 = 60.0 * s * (1.0 - s) * (1.0 - 2.0 * s) / (length * length);
+            let [r, r1, r2] = *sample;
+            *sample = [w * r, w1 * r + w * r1, w2 * r + 2.0 * w1 * r1 + w * r2];
+        }
+    }
+
+    /// The grid spacing of a profile drawn for `p` (m), and hence where its samples lie:
+    /// x_from + i dx.
+    pub fn grid_spacing(p: &IrregularityParams) -> f64 {
+        let d_omega = (p.omega_max - p.omega_min) / p.components as f64;
+        let n_fft = fft_size((16.0 * p.omega_max / d_omega).ceil() as usize).max(p.components);
+        2.0 * PI / (d_omega * n_fft as f64)
+    }
+
     /// Whether the profile is identically zero.
     pub fn is_smooth(&self) -> bool {
         self.samples.is_empty()

@@ -39,6 +39,24 @@ pub struct Failure {
     pub reason: String,
 }
 
+/// What the run-in before the window did (`train.run_in`, `docs/model.md` 4, "Start"),
+/// reported apart from the passage's window maxima.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunIn {
+    /// Distance the lead vehicle ran before the span (m): R + (N - 1) d, to whole steps.
+    pub distance: f64,
+    /// Newmark steps taken in the run-in.
+    pub steps: usize,
+    /// Largest |y2''| of any vehicle during the run-in (m/s^2).
+    pub a_v_max: f64,
+    /// Smallest gap of any vehicle during the run-in (m); `None` without a gap.
+    pub gap_min: Option<f64>,
+    /// Largest gap of any vehicle during the run-in (m); `None` without a gap.
+    pub gap_max: Option<f64>,
+    /// Set when the passage failed in the run-in (its time negative).
+    pub failure: Option<Failure>,
+}
+
 /// Running maxima over vehicles and time.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
@@ -87,6 +105,10 @@ pub struct Summary {
     pub comfort: Option<Comfort>,
     /// Set when status is not `ok`.
     pub failure: Option<Failure>,
+    /// The run-in before the window, when the passage had one; every other field is over the
+    /// window (t = 0 to t_end) alone.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub run_in: Option<RunIn>,
     /// MPC solves (vehicles x control periods) so far; `None` without MPC
     /// (`docs/model.md` 5.14).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -104,6 +126,8 @@ pub struct History {
     pub vehicles: usize,
     /// Row-major values, `GLOBAL + 3 vehicles` per row.
     pub data: Vec<f64>,
+    /// The first row of the window (t = 0); the rows before it are the run-in (t < 0).
+    pub window_start: usize,
 }
 
 impl History {
@@ -144,8 +168,9 @@ impl History {
     /// every `dt` (s); `None` without vehicles or with fewer than 16 rows.
     pub fn comfort(&self, dt: f64) -> Option<Comfort> {
         let width = self.width();
-        Comfort::of_columns(self.vehicles, self.rows(), dt, |k| {
-            self.data
+        let start = self.window_start.min(self.rows());
+        Comfort::of_columns(self.vehicles, self.rows() - start, dt, |k| {
+            self.data[start * width..]
                 .chunks(width)
                 .map(move |r| r[Self::GLOBAL + 3 * k + 1])
         })

@@ -203,7 +203,8 @@ fn magnet_energy_balances_the_coil_equation() {
             let e = h.column(&format!("flux_error_{k}")).unwrap();
             let gamma: Vec<f64> = e.iter().map(|e| v.gamma0 - e).collect();
             let i: Vec<f64> = gap.iter().zip(&gamma).map(|(h, g)| h * g).collect();
-            for j in 1..t.len() {
+            // The window only: the energy is counted from t = 0 (the run-in's rows come first).
+            for j in h.window_start + 1..t.len() {
                 let dt = t[j] - t[j - 1];
                 balance += 0.5 * dt * v.r0 * (i[j] * i[j] + i[j - 1] * i[j - 1])
                     + v.inductance * 0.5 * (i[j] + i[j - 1]) * (gamma[j] - gamma[j - 1]);
@@ -232,11 +233,13 @@ fn magnet_energy_balances_the_coil_equation() {
     assert_eq!((s.energy_j, s.v_rms_dev), (None, None));
 }
 
-/// Vehicles start in equilibrium on the profile: every gap is h0 and no gap rate at t = 0.
+/// The paper's start (`train.run_in = 0`): vehicles start in equilibrium on the profile,
+/// every gap is h0 and no gap rate at t = 0.
 #[test]
 fn vehicles_start_in_equilibrium_on_the_profile() {
     let mut p = Params::resonance();
     p.irregularity.kind = IrregularityKind::Psd;
+    p.train.run_in = 0.0;
     let sim = Simulation::from_params(&p).unwrap();
     for k in 0..sim.model().count {
         assert!(

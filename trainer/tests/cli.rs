@@ -464,10 +464,26 @@ fn bound_json_has_the_documented_fields_and_exit_codes() {
             b >= 0.0 && b <= w["a_v_max_passage"].as_f64().unwrap(),
             "{w}"
         );
-        assert!(w["a_v_rms_bound"].as_f64().unwrap() <= b + 1e-9, "{w}");
+        // The free start makes both bounds zero on the (0.3, 1.7) h0 band, to the solvers'
+        // tolerances (the QP's is 1e-6 m/s^2 here).
+        assert!(w["a_v_rms_bound"].as_f64().unwrap() <= b + 1e-6, "{w}");
         train = train.max(b);
     }
     assert_eq!(v["a_v_max_bound"].as_f64().unwrap(), train);
+    // A narrow band (0.1 h0, narrower than the rail's excursions) makes it positive, and
+    // still below the passage.
+    let mut args = vec!["bound", "--json", "--gap-band", "0.1"];
+    args.extend(case);
+    let narrow: serde_json::Value =
+        serde_json::from_slice(&run_ok(&args).stdout).expect("stdout is one JSON object");
+    assert_eq!(narrow["gap_band"].as_f64(), Some(0.1));
+    for w in narrow["vehicles"].as_array().unwrap() {
+        let b = w["a_v_max_bound"].as_f64().unwrap();
+        assert!(
+            b > 1e-3 && b <= w["a_v_max_passage"].as_f64().unwrap(),
+            "{w}"
+        );
+    }
     for bad in [
         vec!["bound", "--vehicle", "3"],
         vec!["bound", "--stride", "0"],

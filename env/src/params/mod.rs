@@ -128,6 +128,30 @@ pub struct TrainParams {
     pub spacing: f64,
     /// Speed v (km/h).
     pub speed_kmh: f64,
+    /// Run-in R (m): on an irregular guideway the train starts at rest on the rigid approach
+    /// and runs in before the window: every vehicle has run at least R metres of the approach
+    /// rail when the lead vehicle reaches the span at t = 0 (`docs/model.md` 4, "Start"). 0
+    /// keeps the paper's start, each vehicle launched riding the profile at t = 0. No effect on
+    /// a smooth guideway, whose approach is the rest state.
+    #[serde(default = "default_run_in")]
+    pub run_in: f64,
+    /// Fade-in length F (m): the approach's irregularity rises from zero, where the lead
+    /// vehicle starts, to the full profile over min(F, R) (a C2 ramp).
+    #[serde(default = "default_fade_in")]
+    pub fade_in: f64,
+}
+
+/// The default run-in R (m): [`TrainParams::run_in`].
+pub const RUN_IN: f64 = 600.0;
+/// The default fade-in F (m): [`TrainParams::fade_in`].
+pub const FADE_IN: f64 = 300.0;
+
+fn default_run_in() -> f64 {
+    RUN_IN
+}
+
+fn default_fade_in() -> f64 {
+    FADE_IN
 }
 
 /// Which control law sets the coil voltage.
@@ -394,6 +418,58 @@ impl Params {
     /// Number of Newmark steps of the run: ceil(t_end / dt).
     pub fn steps(&self) -> usize {
         (self.t_end() / self.solver.dt - 1e-9).ceil().max(1.0) as usize
+    }
+
+    /// Whether the passage runs in before the window: a run-in R > 0 on an irregular
+    /// guideway (a smooth approach is the rest state).
+    pub fn has_run_in(&self) -> bool {
+        self.train.run_in > 0.0 && self.irregularity.kind == IrregularityKind::Psd
+    }
+
+    /// Newmark steps of the run-in before t = 0 (0 without one): the lead vehicle starts at
+    /// rest where the approach's irregularity begins, R + (N - 1) d before the span (so that
+    /// the last vehicle too has run R metres when the lead reaches the span), and with a law
+    /// that reads the rail ahead that much earlier again ([`Params::lookahead`]); rounded up
+    /// to whole steps.
+    pub fn run_in_steps(&self) -> usize {
+        if !self.has_run_in() {
+            return 0;
+        }
+        let distance = self.train.run_in
+            + (self.train.count as f64 - 1.0) * self.train.spacing
+            + self.speed() * self.lookahead();
+        (distance / (self.speed() * self.solver.dt) - 1e-9)
+            .ceil()
+            .max(1.0) as usize
+    }
+
+    /// How far ahead of a vehicle its law reads the surveyed rail (s): the `map` preview's
+    /// horizon, and the MPC's on top; 0 otherwise. A run-in starts that much earlier, so that
+    /// at its start every vehicle's input, the rail ahead included, is zero.
+    pub fn lookahead(&self) -> f64 {
+        let c = &self.control;
+        match c.preview {
+            PreviewSource::Map => {
+                let mpc = if c.mpc_horizon > 0.0 {
+                    c.mpc_horizon + c.mpc_period
+                } else {
+                    0.0
+                };
+                c.preview_horizon + mpc
+            }
+            PreviewSource::None | PreviewSource::Train => 0.0,
+        }
+    }
+
+    /// The fade-in actually used (m): min(F, R).
+    pub fn fade_length(&self) -> f64 {
+        self.train.fade_in.min(self.train.run_in)
+    }
+
+    /// Where the lead vehicle starts its run-in (m, negative; 0 without a run-in), within one
+    /// step before the start of the approach's faded-in irregularity.
+    pub fn run_in_start(&self) -> f64 {
+        -(self.run_in_steps() as f64) * self.solver.dt * self.speed()
     }
 }
 

@@ -4,7 +4,7 @@
 use super::{
     ConfigError, ControlLaw, ControlParams, GuidewayParams, IrregularityKind, IrregularityParams,
     Params, PreviewSource, SolverParams, TrainParams, VehicleModel, VehicleParams,
-    DEFAULT_MPC_PERIOD, DEFAULT_PREVIEW_HORIZON,
+    DEFAULT_MPC_PERIOD, DEFAULT_PREVIEW_HORIZON, FADE_IN, RUN_IN,
 };
 
 /// The names of the embedded presets.
@@ -101,6 +101,8 @@ impl Params {
                 count: 12,
                 spacing: 25.0,
                 speed_kmh: 360.0,
+                run_in: RUN_IN,
+                fade_in: FADE_IN,
             },
             control: ControlParams {
                 law: ControlLaw::Ems,
@@ -163,6 +165,8 @@ impl Params {
                 count: 8,
                 spacing: 3.0,
                 speed_kmh: 400.0,
+                run_in: RUN_IN,
+                fade_in: FADE_IN,
             },
             control: ControlParams {
                 law: ControlLaw::Ems,
@@ -220,6 +224,8 @@ impl Params {
             count: 1,
             spacing: 25.0,
             speed_kmh: 100.0,
+            run_in: RUN_IN,
+            fade_in: FADE_IN,
         };
         p
     }

@@ -28,6 +28,8 @@ impl Params {
         int_range("train.count", t.count, 1, 1000)?;
         positive("train.spacing", t.spacing)?;
         range("train.speed_kmh", t.speed_kmh, 1.0, 2000.0)?;
+        range("train.run_in", t.run_in, 0.0, 100_000.0)?;
+        range("train.fade_in", t.fade_in, 0.0, 100_000.0)?;
         let c = &self.control;
         range("control.ki", c.ki, 1e-6, 1e6)?;
         if let Some(kp) = c.kp {

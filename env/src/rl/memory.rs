@@ -140,12 +140,13 @@ impl MemoryEstimate {
 }
 
 /// A model built from `p`: its constants and, for a PSD guideway, the tabulated profile
-/// (24 bytes per sample, a sample every 1/16 of the shortest wavelength over the track).
+/// (24 bytes per sample, a sample every 1/16.7 of the shortest wavelength over the track,
+/// the run-in's approach included).
 fn model_bytes(p: &Params) -> u64 {
     let modes = p.guideway.modes as u64;
     let samples = if p.irregularity.kind == IrregularityKind::Psd {
         let (from, to) = Model::track_range(p);
-        let dx = 2.0 * std::f64::consts::PI / p.irregularity.omega_max / 16.0;
+        let dx = Profile::grid_spacing(&p.irregularity);
         // Saturating float-to-int conversion: an absurd table stays absurd, never wraps.
         ((to - from) / dx).ceil() as u64 + 2
     } else {

@@ -296,7 +296,7 @@ mod tests {
     fn leaving_the_gap_band_fails_the_episode() {
         let env = Env::new(EnvOptions {
             irregularity: Some(crate::IrregularityKind::Psd),
-            gap_limit: 0.2,
+            gap_limit: 0.35,
             gap_margin: 0.05,
             w_gap: 1.0,
             ..EnvOptions::default()

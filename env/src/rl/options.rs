@@ -193,6 +193,10 @@ pub struct EnvOptions {
     pub av_scale: Option<AvScaleOption>,
     /// Control law; `None`: the configuration's.
     pub law: Option<ControlLaw>,
+    /// Run-in R (m) before each episode's window on an irregular guideway (`train.run_in`:
+    /// reset plays it, so the first observation is a train that has been running); `None`:
+    /// the configuration's (600 m in every preset); 0: the paper's launch riding the profile.
+    pub run_in: Option<f64>,
     /// Prescribed car-body acceleration a_rst (m/s^2), fixed or a range sampled per episode
     /// (each value in [`A_RST_BOUNDS`]).
     pub a_rst: ARstOption,
@@ -236,6 +240,7 @@ impl Default for EnvOptions {
             irregularity: Some(IrregularityKind::None),
             av_scale: None,
             law: None,
+            run_in: None,
             a_rst: RangeOption::Fixed(crate::benchmark::DEFAULT_A_RST),
             control_period: 0.01,
             action_mode: ActionMode::Gains,
@@ -259,6 +264,9 @@ impl EnvOptions {
         let mut p = configure(&self.preset, self.config.as_ref())?;
         if let Some(law) = self.law {
             p.control.law = law;
+        }
+        if let Some(run_in) = self.run_in {
+            p.train.run_in = run_in;
         }
         if self.irregularity == Some(IrregularityKind::Psd) {
             p.irregularity.kind = IrregularityKind::Psd;

@@ -13,7 +13,7 @@
 //! the tolerance.
 
 use crate::control::{self, Controller};
-use crate::metrics::{Failure, History, Status, Summary};
+use crate::metrics::{Failure, History, RunIn, Status, Summary};
 use crate::params::{ConfigError, ControlLaw, IrregularityKind, Params, VehicleModel};
 use crate::vehicle::Dofs;
 use std::sync::Arc;
@@ -24,6 +24,7 @@ mod model;
 mod mpc;
 mod observe;
 mod preview;
+mod run_in;
 mod state;
 mod workspace;
 
@@ -87,6 +88,18 @@ pub struct Simulation {
     /// Whether [`Simulation::step`] leaves out the vehicles at rest before the span
     /// ([`Simulation::resting_from`]); off only to test that leaving them out changes nothing.
     skip_resting: bool,
+    /// The step index of the committed state less `state.steps`: -(run-in steps) during the
+    /// run-in, whose steps have negative times, and 0 in the window (t >= 0).
+    clock: i64,
+    /// What the run-in of this passage did (`None` without one).
+    run_in: Option<RunIn>,
+    /// Whether the run-in may step the lead vehicle alone ([`run_in`]); off only to test it
+    /// against the whole train's.
+    lead_run_in: bool,
+    /// The steps of the run-in whose state of vehicle 0 is kept (the lead vehicle's run-in
+    /// of [`run_in`]), ascending, and the states kept.
+    taps: Vec<i64>,
+    taps_taken: Vec<run_in::Tap>,
 }
 
 impl Simulation {
@@ -97,6 +110,12 @@ impl Simulation {
 
     /// Start a simulation of `model` at rest (static equilibrium) at t = 0.
     pub fn new(model: Arc<Model>) -> Simulation {
+        Simulation::build(model, false, Vec::new())
+    }
+
+    /// [`Simulation::new`], recording the history from the start when `history`, keeping the
+    /// run-in's states of vehicle 0 at the steps `taps` (ascending).
+    fn build(model: Arc<Model>, history: bool, taps: Vec<i64>) -> Simulation {
         let modes = model.guideway.modes();
         let n = model.count;
         let mut sim = Simulation {
@@ -114,8 +133,20 @@ impl Simulation {
             failure: None,
             mpc: mpc::MpcRuntime::default(),
             skip_resting: true,
+            clock: 0,
+            run_in: None,
+            lead_run_in: true,
+            taps_taken: Vec::with_capacity(taps.len()),
+            taps,
             model,
         };
+        if history {
+            sim.observer.history = Some(History {
+                vehicles: sim.model.count,
+                data: Vec::new(),
+                window_start: 0,
+            });
+        }
         sim.start();
         sim
     }
@@ -132,6 +163,9 @@ impl Simulation {
             self.observer.rail = vec![[0.0; 2]; n];
         }
         self.state.reset();
+        // The trial modal state too: the run-in does not step the modes, and the kinematics
+        // of a vehicle at the support read it (at rest, as in a fresh simulation).
+        self.work.modal.reset();
         self.observer.reset();
         self.controller = model.controller;
         let (g, nm) = (&model.guideway, model.newmark);
@@ -150,9 +184,15 @@ impl Simulation {
             self.fail(Status::NotConverged, None, e.to_string());
         }
         self.rebuild_rail_filter();
+        let run_in = model.run_in_steps;
+        self.clock = -(run_in as i64);
+        self.state.time = self.clock as f64 * model.newmark.dt;
+        self.run_in = None;
         self.update_contacts_committed();
-        self.start_on_profile();
-        self.update_contacts_committed();
+        if run_in == 0 {
+            self.start_on_profile();
+            self.update_contacts_committed();
+        }
         self.start_preview();
         self.refresh_vehicle_accelerations();
         if self.model.preview.is_some() {
@@ -164,6 +204,24 @@ impl Simulation {
         }
         self.observe_start();
         self.record_row();
+        if run_in > 0 {
+            if self.taps.is_empty() {
+                self.run_in_to_window(run_in);
+            } else {
+                self.run_in_tapped(run_in);
+            }
+        }
+    }
+
+    /// What the run-in did: its extremes and any failure (`None` without a run-in).
+    pub fn run_in(&self) -> Option<&RunIn> {
+        self.run_in.as_ref()
+    }
+
+    /// The step index of the committed state: negative during the run-in, 0 at t = 0.
+    #[inline]
+    fn index(&self) -> i64 {
+        self.state.steps as i64 + self.clock
     }
 
     /// Start a new passage at `speed_kmh` (km/h) and, on an irregular guideway, with the
@@ -190,15 +248,22 @@ impl Simulation {
         Ok(())
     }
 
-    /// Record time histories from now on (one row per step, plus the current state).
+    /// Record time histories from now on (one row per step, plus the current state). A
+    /// passage that runs in is started over so that its history carries the run-in (rows of
+    /// t < 0; the window starts at row [`History::window_start`]); the start is deterministic,
+    /// so the state is the same.
     pub fn record_history(&mut self) {
+        let rows = self.model.run_in_steps + self.model.steps + 1;
         self.observer.history = Some(History {
             vehicles: self.model.count,
-            data: Vec::with_capacity(
-                (self.model.steps + 1) * (History::GLOBAL + 3 * self.model.count),
-            ),
+            data: Vec::with_capacity(rows * (History::GLOBAL + 3 * self.model.count)),
+            window_start: 0,
         });
-        self.record_row();
+        if self.model.run_in_steps > 0 && (self.state.steps == 0 || self.clock < 0) {
+            self.start();
+        } else {
+            self.record_row();
+        }
     }
 
     /// The recorded histories, if [`Simulation::record_history`] was called.
@@ -322,12 +387,12 @@ impl Simulation {
 
     /// Whether the run is over: failed, or the passage complete (t >= t_end).
     pub fn is_done(&self) -> bool {
-        self.status != Status::Ok || self.state.steps >= self.model.steps
+        self.status != Status::Ok || self.index() >= self.model.steps as i64
     }
 
     /// Whether the passage is complete without failure.
     pub fn is_complete(&self) -> bool {
-        self.status == Status::Ok && self.state.steps >= self.model.steps
+        self.status == Status::Ok && self.index() >= self.model.steps as i64
     }
 
     /// The outcome of the run so far, as [`Simulation::step`] would report it now.
@@ -335,7 +400,7 @@ impl Simulation {
         match self.status {
             Status::LevitationLost => Outcome::LevitationLost,
             Status::NotConverged => Outcome::NotConverged,
-            Status::Ok if self.state.steps >= self.model.steps => Outcome::Complete,
+            Status::Ok if self.index() >= self.model.steps as i64 => Outcome::Complete,
             Status::Ok => Outcome::Advanced,
         }
     }
@@ -495,6 +560,7 @@ impl Simulation {
                 .as_ref()
                 .and_then(|h| h.comfort(self.model.newmark.dt)),
             failure: self.failure.clone(),
+            run_in: self.run_in.clone(),
             mpc_solves: self.model.mpc.is_some().then_some(self.mpc.solves),
             mpc_fallbacks: self.model.mpc.is_some().then_some(self.mpc.fallbacks),
         }
@@ -509,13 +575,17 @@ impl Simulation {
         let model = Arc::clone(&self.model);
         self.mpc_update(&model);
         let nm = model.newmark;
-        let t1 = (self.state.steps + 1) as f64 * nm.dt;
+        let index = self.index() + 1;
+        let t1 = index as f64 * nm.dt;
+        // In the run-in (t1 <= 0) no vehicle is on the span and the guideway is at rest: its
+        // modes are left out (their corrections would be exact zeros).
+        let guideway = self.clock == 0;
         for k in 0..model.count {
             self.work.was_on_span[k] = self.work.on_span[k];
             self.work.u_rate_old[k] = self.work.contact[k].u_rate;
         }
         self.locate_vehicles(&model, t1);
-        self.prepare_preview(&model, self.state.steps + 1);
+        self.prepare_preview(&model, index);
         // The vehicles from `active` on stay at rest through this step: their trial state is
         // the rest state (zeros of positive sign, as stepping the rest state leaves them), and
         // nothing below touches them.
@@ -527,10 +597,12 @@ impl Simulation {
         let (m, t) = (&self.state.modal, &mut self.work.modal);
         let committed = m.q.iter().zip(&m.qd).zip(&m.qdd);
         let trial = t.q.iter_mut().zip(&mut t.qd).zip(&mut t.qdd);
-        for ((((q, qd), qdd), ((q0, qd0), qdd0)), inc) in
-            trial.zip(committed).zip(&self.state.increments.modes)
-        {
-            (*q, *qd, *qdd) = nm.predict_with(*q0, *qd0, *qdd0, Increments::extrapolate(*inc));
+        if guideway {
+            for ((((q, qd), qdd), ((q0, qd0), qdd0)), inc) in
+                trial.zip(committed).zip(&self.state.increments.modes)
+            {
+                (*q, *qd, *qdd) = nm.predict_with(*q0, *qd0, *qdd0, Increments::extrapolate(*inc));
+            }
         }
         let increments = &self.state.increments.vehicles[..active];
         for ((trial, d), inc) in self.work.vehicles[..active]
@@ -558,8 +630,10 @@ impl Simulation {
             self.observer.maxima.iterations += 1;
             self.update_contacts(&model, true);
             self.correct_rail_filter(active);
-            norm2 = self.correct_vehicles(&model, active, iteration == 0)
-                + self.correct_guideway(&model);
+            norm2 = self.correct_vehicles(&model, active, iteration == 0);
+            if guideway {
+                norm2 += self.correct_guideway(&model);
+            }
             if !norm2.is_finite() {
                 break;
             }
@@ -578,15 +652,17 @@ impl Simulation {
             i[1] = i[0];
             i[0] = std::array::from_fn(|j| new.u[j] - old.u[j]);
         }
-        for ((i, new), old) in inc
-            .modes
-            .iter_mut()
-            .zip(&self.work.modal.q)
-            .zip(&self.state.modal.q)
-        {
-            *i = [new - old, i[0]];
+        if guideway {
+            for ((i, new), old) in inc
+                .modes
+                .iter_mut()
+                .zip(&self.work.modal.q)
+                .zip(&self.state.modal.q)
+            {
+                *i = [new - old, i[0]];
+            }
+            std::mem::swap(&mut self.state.modal, &mut self.work.modal);
         }
-        std::mem::swap(&mut self.state.modal, &mut self.work.modal);
         std::mem::swap(&mut self.state.vehicles, &mut self.work.vehicles);
         std::mem::swap(&mut self.state.rail, &mut self.work.rail);
         self.state.time = t1;
@@ -630,11 +706,16 @@ impl Simulation {
     /// result (tested bit for bit). Never with preview or MPC, whose inputs look ahead.
     pub(super) fn resting_from(&self, model: &Model, t1: f64) -> usize {
         let n = model.count;
-        if !self.skip_resting
-            || !model.profile.is_smooth()
-            || model.preview.is_some()
-            || model.mpc.is_some()
-        {
+        // The rail is an exact zero before the span on a smooth guideway, and before the
+        // fade-in of a run-in's approach.
+        let quiet = if model.profile.is_smooth() {
+            0.0
+        } else if let Some(start) = Model::fade_start(&model.params) {
+            start
+        } else {
+            return n;
+        };
+        if !self.skip_resting || model.preview.is_some() || model.mpc.is_some() {
             return n;
         }
         // Whether every one of `xs` is a zero (of either sign), without a branch per value.
@@ -645,7 +726,7 @@ impl Simulation {
         let mut first = n;
         while first > 0 {
             let k = first - 1;
-            if model.position(k, t1) >= 0.0 || s.saturation[k] != 0 {
+            if model.position(k, t1) >= quiet || s.saturation[k] != 0 {
                 break;
             }
             let d = &s.vehicles[k];
@@ -686,6 +767,12 @@ impl Simulation {
     /// Step every vehicle, those at rest too (the reference of the bit-for-bit tests).
     pub(crate) fn step_resting_vehicles(&mut self) {
         self.skip_resting = false;
+    }
+
+    /// Start over with the run-in of the whole train (the reference of the lead's run-in).
+    pub(crate) fn restart_with_whole_train_run_in(&mut self) {
+        self.lead_run_in = false;
+        self.start();
     }
 }
 

@@ -7,7 +7,7 @@ use crate::control::preview::PreviewPlan;
 use crate::control::{self, Controller};
 use crate::guideway::Guideway;
 use crate::irregularity::Profile;
-use crate::params::{ConfigError, IrregularityKind, Params, PreviewSource};
+use crate::params::{ConfigError, IrregularityKind, Params};
 use crate::solver::Newmark;
 use crate::vehicle::Vehicle;
 use std::sync::Arc;
@@ -31,8 +31,10 @@ pub struct Model {
     pub count: usize,
     /// Spacing d (m).
     pub spacing: f64,
-    /// Number of steps of a full run.
+    /// Number of steps of a full run (the window, t = 0 to t_end).
     pub steps: usize,
+    /// Number of steps of the run-in before t = 0 (`train.run_in`; 0 without one).
+    pub run_in_steps: usize,
     /// The configured controller (its gains derived once per model: the `lqr` design solves a
     /// Riccati equation); every (re)start of a simulation begins with it.
     pub controller: Controller,
@@ -51,7 +53,7 @@ impl Model {
             IrregularityKind::None => Profile::smooth(),
             IrregularityKind::Psd => {
                 let (from, to) = Model::track_range(params);
-                Profile::generate(&params.irregularity, from, to)
+                Model::profile(params, from, to)
             }
         };
         Model::with_profile(params, Arc::new(profile))
@@ -71,33 +73,51 @@ impl Model {
             count: params.train.count,
             spacing: params.train.spacing,
             steps: params.steps(),
+            run_in_steps: params.run_in_steps(),
             controller: Controller::new(params),
             preview: PreviewPlan::of(params)?,
             mpc: MpcDesign::of(params)?,
         })
     }
 
+    /// The PSD profile of `params` drawn over [from, to] (m), faded in over the approach when
+    /// the passage runs in ([`Model::fade_start`], [`Profile::fade_in`]).
+    pub fn profile(params: &Params, from: f64, to: f64) -> Profile {
+        let mut profile = Profile::generate(&params.irregularity, from, to);
+        if let Some(start) = Model::fade_start(params) {
+            profile.fade_in(start, params.fade_length());
+        }
+        profile
+    }
+
+    /// Where the approach's irregularity starts to fade in (m) when the passage runs in:
+    /// x_a = -(R + (N - 1) d), whatever the speed, so that every vehicle has run at least R
+    /// metres of rail at t = 0 (the lead vehicle starts at rest within one step before it).
+    pub fn fade_start(params: &Params) -> Option<f64> {
+        params.has_run_in().then(|| {
+            -(params.train.run_in + (params.train.count as f64 - 1.0) * params.train.spacing)
+        })
+    }
+
     /// The stretch of track [x_min, x_max] (m) that any vehicle visits during the run, and
-    /// with `map` preview the horizon beyond it that the lead vehicle previews.
+    /// with `map` preview the horizon beyond it that the lead vehicle previews. With a run-in
+    /// it starts 1 m before the fade-in ([`Model::fade_start`]), on the grid of the profile
+    /// without one, so that the samples on the span lie where they lie without a run-in.
     pub fn track_range(params: &Params) -> (f64, f64) {
         let n = params.train.count as f64;
-        let ahead = match params.control.preview {
-            // With MPC the map is read to the horizon's end and the preview beyond it.
-            PreviewSource::Map => {
-                let c = &params.control;
-                let mpc = if c.mpc_horizon > 0.0 {
-                    c.mpc_horizon + c.mpc_period
-                } else {
-                    0.0
-                };
-                c.preview_horizon + mpc
+        // With MPC the map is read to the horizon's end and the preview beyond it.
+        let ahead = params.lookahead();
+        let from = -(n - 1.0) * params.train.spacing - 1.0;
+        let from = match Model::fade_start(params) {
+            Some(_) => {
+                // Where the lead starts its run-in, with every vehicle behind it.
+                let start = params.run_in_start() - (n - 1.0) * params.train.spacing;
+                let dx = Profile::grid_spacing(&params.irregularity);
+                from - ((from - (start - 1.0)) / dx).ceil().max(0.0) * dx
             }
-            PreviewSource::None | PreviewSource::Train => 0.0,
+            None => from,
         };
-        (
-            -(n - 1.0) * params.train.spacing - 1.0,
-            params.speed() * (params.t_end() + ahead) + 1.0,
-        )
+        (from, params.speed() * (params.t_end() + ahead) + 1.0)
     }
 
     /// Position x_k (m) of vehicle k (0-based) at time t: it enters at t_k = k d / v.

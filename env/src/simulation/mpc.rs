@@ -81,7 +81,7 @@ impl Simulation {
         let Some(design) = &model.mpc else {
             return;
         };
-        if !self.state.steps.is_multiple_of(design.period_steps) {
+        if self.index().rem_euclid(design.period_steps as i64) != 0 {
             return;
         }
         let n = model.count;
@@ -193,7 +193,7 @@ mod tests {
     }
 
     /// The soft design loses levitation on the printed-Av track without MPC (300 km/h, seed
-    /// 1, the first second); with it (horizon 0.1 s) the passage completes with the smallest
+    /// 1, the first second, launched riding the profile at t = 0: `train.run_in = 0`); with it (horizon 0.1 s) the passage completes with the smallest
     /// gap above 0.2 h0 (measured 0.257 h0: the MPC holds 0.6 h0 in its model, and what the
     /// model leaves out, the span's deflection ahead, the force's nonlinearity and the gap
     /// between the period points, costs the rest; `docs/model.md` 5.14), and no solve falls
@@ -201,6 +201,9 @@ mod tests {
     #[test]
     fn mpc_holds_the_soft_design_and_clones_continue() {
         let mut p = soft_mpc(300.0);
+        // The paper's launch riding the profile (no run-in), which the plain design does not
+        // survive.
+        p.train.run_in = 0.0;
         p.control.mpc_horizon = 0.1;
         p.solver.t_end = Some(1.0);
         let mut plain = p.clone();

@@ -140,6 +140,18 @@ impl Observer {
         self.a_v_max.iter_mut().for_each(|a| *a = 0.0);
         if let Some(h) = &mut self.history {
             h.data.clear();
+            h.window_start = 0;
+        }
+    }
+
+    /// Start the window's observations (t = 0 after a run-in): the extremes and counters
+    /// start over; the history goes on, its window starting at the row of t = 0 (the last
+    /// recorded).
+    pub fn reset_window(&mut self) {
+        self.maxima = Maxima::default();
+        self.a_v_max.iter_mut().for_each(|a| *a = 0.0);
+        if let Some(h) = &mut self.history {
+            h.window_start = h.rows().saturating_sub(1);
         }
     }
 

@@ -71,6 +71,18 @@ impl Simulation {
     /// its V_ff(0) (the law's voltage at t = 0 includes it; the velocity form carries only its
     /// rate afterwards). Nothing without preview.
     pub(super) fn start_preview(&mut self) {
+        self.fill_preview(true);
+    }
+
+    /// At t = 0 after a run-in by the lead vehicle: the preview memory and the feed-forward
+    /// rates, the coil voltages left as they are (the states carry the feed-forward).
+    pub(super) fn start_preview_memory(&mut self) {
+        self.fill_preview(false);
+    }
+
+    /// Size and fill the preview memory at the committed step and put the feed-forward rate
+    /// in force; step each coil's voltage by its V_ff when `step_voltage`.
+    fn fill_preview(&mut self, step_voltage: bool) {
         let model = std::sync::Arc::clone(&self.model);
         let n = model.count;
         self.state
@@ -85,35 +97,40 @@ impl Simulation {
         let len = ring_len(plan);
         self.state.preview.clear();
         self.state.preview.resize(n * len, [0.0; 2]);
+        // The step of the start: 0, or the first of the run-in (negative).
+        let base = self.index();
         for k in 0..n {
             let ring = &mut self.state.preview[k * len..(k + 1) * len];
             match plan.source {
                 PreviewSource::Map => {
-                    for m in 0..len as i64 {
+                    for m in base..base + len as i64 {
                         ring[slot(m, len)] = Simulation::map_sample(&model, k, m);
                     }
                 }
                 PreviewSource::Train => {
-                    // Before t = 0 the vehicle rode the rigid approach in equilibrium on the
-                    // profile: what it sensed is the profile; at t = 0 its own contact.
-                    for m in 1 - len as i64..0 {
+                    // Before the start the vehicle rode the rigid approach in equilibrium on
+                    // the profile (at rest on the zero rail before a run-in): what it sensed
+                    // is the profile; at the start its own contact.
+                    for m in base + 1 - len as i64..base {
                         ring[slot(m, len)] = Simulation::map_sample(&model, k, m);
                     }
                     let c = &self.work.contact[k];
-                    ring[slot(0, len)] = [c.u_rate - c.r_rate, c.u_acc - c.r_acc];
+                    ring[slot(base, len)] = [c.u_rate - c.r_rate, c.u_acc - c.r_acc];
                 }
                 PreviewSource::None => {}
             }
         }
         for k in 0..n {
-            let Some((v0, rate)) = self
-                .preview_ring_of(plan, k, len)
-                .map(|ring| (feedforward(plan, ring, 0, 0), feedforward(plan, ring, 0, 1)))
-            else {
+            let Some((v0, rate)) = self.preview_ring_of(plan, k, len).map(|ring| {
+                (
+                    feedforward(plan, ring, base, 0),
+                    feedforward(plan, ring, base, 1),
+                )
+            }) else {
                 continue;
             };
             self.state.feedforward_rate[k] = rate;
-            if v0 != 0.0 {
+            if step_voltage && v0 != 0.0 {
                 self.step_voltage(k, v0);
             }
         }
@@ -138,12 +155,11 @@ impl Simulation {
     /// Before the iteration of the step to t_(n+1) = `target` dt: the map sample that enters
     /// the horizon, and each vehicle's feed-forward rate at t_(n+1) (fixed during the
     /// iteration: it reads committed records and the map only).
-    pub(super) fn prepare_preview(&mut self, model: &Model, target: usize) {
+    pub(super) fn prepare_preview(&mut self, model: &Model, target: i64) {
         let Some(plan) = &model.preview else {
             return;
         };
         let len = ring_len(plan);
-        let target = target as i64;
         if plan.source == PreviewSource::Map {
             let newest = target + len as i64 - 1;
             for k in 0..model.count {
@@ -167,7 +183,7 @@ impl Simulation {
         };
         if plan.source == PreviewSource::Train {
             let len = ring_len(plan);
-            let s = slot(self.state.steps as i64, len);
+            let s = slot(self.index(), len);
             for (k, c) in self.work.contact.iter().enumerate() {
                 self.state.preview[k * len + s] = [c.u_rate - c.r_rate, c.u_acc - c.r_acc];
             }
@@ -187,7 +203,7 @@ impl Simulation {
             return 0.0;
         };
         let len = ring_len(plan);
-        let target = self.state.steps as i64;
+        let target = self.index();
         self.preview_ring_of(plan, k, len)
             .map_or(0.0, |ring| feedforward(plan, ring, target, 0))
     }

@@ -4,7 +4,7 @@
 
 use super::{CliError, ConfigArgs};
 use clap::Args;
-use maglev_env::bound::{self, Bound, BoundError, BoundOptions};
+use maglev_env::bound::{self, Bound, BoundError, BoundOptions, BoundStart};
 use serde::Serialize;
 
 /// Arguments of `trainer bound`. Exit codes: 0 when every program was solved (an infeasible
@@ -33,6 +33,14 @@ pub struct BoundArgs {
     /// the same rail is a feasible point).
     #[arg(long)]
     pub no_amplifier: bool,
+    /// Half-width of the gap band as a fraction of h0: |h - h0| <= B h0 (0.7: the band
+    /// (0.3, 1.7) h0 of every table; 0.3, 0.2, 0.1 are the narrower bands of the rough study).
+    #[arg(long = "gap-band", value_name = "B", default_value_t = bound::GAP_BAND)]
+    pub gap_band: f64,
+    /// Start from the passage's own state at t = 0 instead of a free one (the free start
+    /// bounds every run whatever its run-in; `docs/model.md` 5.11).
+    #[arg(long)]
+    pub passage_start: bool,
 }
 
 /// What `--json` prints.
@@ -51,6 +59,10 @@ pub struct BoundReport<'a> {
     pub amplifier: bool,
     /// V_max (V).
     pub v_max: f64,
+    /// The gap band's half-width (fraction of h0).
+    pub gap_band: f64,
+    /// The start: `free` or `passage`.
+    pub start: BoundStart,
 }
 
 /// Entry point of `trainer bound`.
@@ -68,6 +80,12 @@ pub fn run(args: &BoundArgs) -> Result<(), CliError> {
         Some(args.vehicles.iter().map(|k| k - 1).collect())
     };
     let opt = BoundOptions {
+        band: args.gap_band,
+        start: if args.passage_start {
+            BoundStart::Passage
+        } else {
+            BoundStart::Free
+        },
         amplifier: !args.no_amplifier,
         stride: args.stride,
         rms: args.rms,
@@ -90,6 +108,8 @@ pub fn run(args: &BoundArgs) -> Result<(), CliError> {
             .fold(0.0, f64::max),
         amplifier: opt.amplifier,
         v_max: params.control.v_max,
+        gap_band: opt.band,
+        start: opt.start,
     };
     if args.json {
         let text = serde_json::to_string(&report).map_err(|e| CliError::Runtime(e.to_string()))?;
@@ -108,11 +128,17 @@ fn fmt_opt(x: Option<f64>, digits: usize) -> String {
 pub fn markdown(r: &BoundReport) -> String {
     let b = r.bound;
     let mut out = format!(
-        "Clairvoyant bound at {} km/h: rail from the `{}` passage ({} samples, control period {} ms), gap band (0.3, 1.7) h0, amplifier {}\n\n",
+        "Clairvoyant bound at {} km/h: rail from the `{}` passage ({} samples, control period {} ms), gap band ({}, {}) h0, start {}, amplifier {}\n\n",
         r.speed_kmh,
         r.law,
         b.samples,
         b.period_s * 1e3,
+        1.0 - r.gap_band,
+        1.0 + r.gap_band,
+        match r.start {
+            BoundStart::Free => "free",
+            BoundStart::Passage => "the passage's",
+        },
         if r.amplifier {
             format!("|V| <= {} V", r.v_max)
         } else {
