@@ -196,6 +196,10 @@ class MaglevEnv(gym.Env[np.ndarray, np.ndarray]):
     * ``a_rst``: prescribed car-body acceleration (m/s^2), default ``_core.DEFAULT_A_RST``
       (0.10), or a ``(low, high)`` range sampled uniformly per episode; each value in
       [0.001, 2] m/s^2.
+    * ``run_in``: metres the train runs in on the approach before each episode on an irregular
+      guideway (``train.run_in``; ``None``: the configuration's, 600 m; 0: the paper's launch
+      riding the profile). ``reset`` plays the run-in, so the first observation is a train in
+      steady motion at t = 0, the lead vehicle at the span.
     * ``control_period``: simulated seconds per environment step, a multiple of dt (default 0.01).
     * ``action_mode``: ``"gains"`` (default) or ``"voltage"``; ``voltage_limit`` (V, default 5).
     * ``w_acc``, ``w_exceed``, ``w_effort``, ``w_peak``, ``w_gap``, ``cost_cap``,
@@ -218,6 +222,7 @@ class MaglevEnv(gym.Env[np.ndarray, np.ndarray]):
         irregularity: Optional[str] = "none",
         av_scale: AvScaleArg = None,
         law: Optional[str] = None,
+        run_in: Optional[float] = None,
         a_rst: ARstArg = _core.DEFAULT_A_RST,
         control_period: float = 0.01,
         action_mode: str = "gains",
