@@ -671,7 +671,8 @@ def test_gap_term_and_leaving_the_gap_band():
     """w_gap charges the gap excursion beyond gap_margin, linearly up to gap_limit; leaving the
     band (1 -/+ gap_limit) h0 ends the episode with the failure penalty and left_gap_band = 1,
     where the default (gap_limit 1: only a lost levitation fails) goes on."""
-    kw = dict(irregularity="psd", speed_kmh=500.0, config={"train.count": 3})
+    # The paper's launch (run_in 0): the gaps start at h0 and the band is left mid-episode.
+    kw = dict(irregularity="psd", speed_kmh=500.0, config={"train.count": 3}, run_in=0.0)
     push = np.ones(3, np.float32)
     margin, limit = 0.1, 0.2
     env = MaglevEnv(w_gap=1.0, gap_margin=margin, gap_limit=limit, **kw)

@@ -352,8 +352,8 @@ fn irregular_guideway_full_grid() {
         }
     }
     println!("cells out of (0.3, 1.7) h0 or lost: {failures}");
-    // docs/model.md 5.7 reports 22 `tr06` cells out (of 88), all above 450 km/h.
-    assert_eq!(failures, 22, "update docs/model.md 5.7 with the new count");
+    // docs/model.md 5.7 reports 20 `tr06` cells out (of 88) with the run-in (22 launched).
+    assert_eq!(failures, 20, "update docs/model.md 5.7 with the new count");
 }
 
 /// Why `tr06` stops at about 500 km/h (`docs/model.md` 5.7): at 600 km/h on the paper's
@@ -376,6 +376,9 @@ fn tr06_ceiling_at_600_kmh_is_the_amplifier() {
         if let Some(seed) = seed {
             p.irregularity.kind = IrregularityKind::Psd;
             p.irregularity.seed = seed;
+            // The finding was measured with the paper's start (every vehicle launched riding
+            // the profile); docs/model.md 5.7.
+            p.train.run_in = 0.0;
         }
         let s = maglev_env::simulate(&p).unwrap();
         let h0 = p.vehicle.h0;

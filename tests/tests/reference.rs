@@ -309,6 +309,8 @@ fn stepper_agrees_on_the_irregular_guideway() {
     p.train.speed_kmh = 200.0;
     p.irregularity.kind = IrregularityKind::Psd;
     p.irregularity.seed = 7;
+    // The paper's start, riding the profile at t = 0, which the reference starts from too.
+    p.train.run_in = 0.0;
     assert_agree(&p, "ems, printed-Av guideway, 200 km/h", 0.02);
 }
 
