@@ -90,7 +90,6 @@ pub fn run(args: &BoundArgs) -> Result<(), CliError> {
         stride: args.stride,
         rms: args.rms,
         vehicles,
-        ..BoundOptions::default()
     };
     let b = bound::bound(&params, &opt).map_err(|e| match e {
         BoundError::Config(c) => CliError::Input(c.to_string()),
