@@ -285,13 +285,40 @@ pub fn choose(rows: &[RoughRow], family: &str) -> Option<Choice> {
         })
 }
 
-/// The clairvoyant bound of one hold-out case (a row of `rough_bound.csv`).
+/// The gap bands the bound is computed for (half-widths as fractions of h0): the (0.3, 1.7) h0
+/// band of every table first, then narrower ones (`docs/model.md` 5.11).
+pub const BOUND_BANDS: [f64; 4] = [0.7, 0.3, 0.2, 0.1];
+
+/// A bound below this (m/s^2) is zero to the solver's tolerance: never shown as a ratio.
+pub const ZERO_BOUND: f64 = 1e-6;
+
+/// The band of [`BOUND_BANDS`] a run with the largest gap excursion `excursion` (|h - h0| / h0)
+/// kept: the narrowest listed band that holds it (the widest when none does).
+pub fn band_of(excursion: f64) -> f64 {
+    BOUND_BANDS
+        .iter()
+        .rev()
+        .copied()
+        .find(|&b| excursion <= b)
+        .unwrap_or(BOUND_BANDS[0])
+}
+
+impl RoughRow {
+    /// The largest gap excursion |h - h0| / h0 of the run.
+    pub fn gap_excursion(&self) -> f64 {
+        (1.0 - self.gap_min_ratio).max(self.gap_max_ratio - 1.0)
+    }
+}
+
+/// The clairvoyant bound of one hold-out case and band (a row of `rough_bound.csv`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BoundRow {
     /// Speed (km/h).
     pub speed_kmh: f64,
     /// Irregularity seed.
     pub seed: u64,
+    /// The gap band's half-width (fraction of h0).
+    pub band: f64,
     /// The train's bound (m/s^2; NaN when a program was infeasible).
     pub a_v_max_bound: f64,
     /// The lead vehicle's bound (m/s^2).

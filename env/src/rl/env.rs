@@ -506,9 +506,12 @@ impl Env {
     }
 
     /// One step: transition, reward, termination. Stepping a finished episode does nothing
-    /// (reward 0, terminated).
+    /// (reward 0, terminated). An episode whose passage failed in the run-in (before any
+    /// action: `train.run_in`) takes its first step as a failure (the failure penalty,
+    /// terminated), so that no failure goes unpenalised.
     pub fn step(&self, ep: &mut Episode, action: &[f32]) -> Result<Step, Error> {
-        if self.terminal(ep) {
+        let failed_in_run_in = ep.steps == 0 && ep.sim.status() != Status::Ok;
+        if self.terminal(ep) && !failed_in_run_in {
             check_action(action, self.spec.act_dim)?;
             return Ok(Step {
                 reward: 0.0,

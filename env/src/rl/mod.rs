@@ -324,6 +324,31 @@ mod tests {
         assert!(env.step(&mut ep, &[0.0; 3]).unwrap().terminated);
     }
 
+    /// A passage that fails in the run-in (the paper's open-loop unstable law) is an episode
+    /// whose first step is the failure: terminated with the failure penalty, one step taken.
+    #[test]
+    fn a_failure_in_the_run_in_is_the_first_step() {
+        let env = Env::new(EnvOptions {
+            irregularity: Some(crate::IrregularityKind::Psd),
+            law: Some(ControlLaw::Paper),
+            ..EnvOptions::default()
+        })
+        .unwrap();
+        let mut ep = env.initial();
+        env.reset(&mut ep, start(360.0)).unwrap();
+        let run_in = ep.simulation().run_in().cloned().unwrap();
+        assert!(
+            run_in.failure.as_ref().is_some_and(|f| f.time < 0.0),
+            "{run_in:?}"
+        );
+        let act = vec![0.0; env.spec().act_dim];
+        let step = env.step(&mut ep, &act).unwrap();
+        assert!(step.terminated && step.terms.failed && step.reward <= -100.0);
+        assert_eq!(ep.steps(), 1);
+        let again = env.step(&mut ep, &act).unwrap();
+        assert!(again.terminated && again.reward == 0.0);
+    }
+
     #[test]
     fn reset_reproduces_and_psd_seeds_differ() {
         let env = Env::new(EnvOptions {
