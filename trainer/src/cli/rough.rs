@@ -407,7 +407,7 @@ fn goals(
         least_ratio_to_bound,
         bound_tolerance: BOUND_TOLERANCE,
         bound_below_every_run: !bounds.is_empty()
-            && !(least_ratio_to_bound < 1.0 - BOUND_TOLERANCE),
+            && (least_ratio_to_bound.is_nan() || least_ratio_to_bound >= 1.0 - BOUND_TOLERANCE),
         best_causal: best_causal.to_string(),
         best_causal_infeasible: bad,
         best_causal_mean: causal_mean,
