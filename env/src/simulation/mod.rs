@@ -667,7 +667,12 @@ impl Simulation {
         std::mem::swap(&mut self.state.rail, &mut self.work.rail);
         self.state.time = t1;
         self.state.steps += 1;
-        self.update_contacts(&model, false);
+        if guideway {
+            self.update_contacts(&model, false);
+        } else {
+            // The run-in: no vehicle on the span, so no kinematics and no force on it (the
+            // contacts under the vehicles were set by `locate_vehicles`).
+        }
         self.record_preview(&model);
         self.apply_support_kinks(&model);
         self.limit_amplifiers(active);
@@ -690,7 +695,11 @@ impl Simulation {
             );
         }
         if self.status == Status::Ok {
-            self.observe(&model);
+            if guideway {
+                self.observe(&model);
+            } else {
+                self.observe_run_in(&model);
+            }
         }
         self.record_row();
         self.outcome()

@@ -266,6 +266,37 @@ impl Simulation {
         }
     }
 
+    /// Observe a committed state of the run-in: what [`crate::RunIn`] reports (a_v,max and
+    /// the gap extremes) and the levitation check, nothing of the window's indices.
+    pub(super) fn observe_run_in(&mut self, model: &Model) {
+        let v = &model.vehicle;
+        let (maglev, h0) = (v.model == VehicleModel::Maglev, v.h0);
+        for k in 0..model.count {
+            let a = self.state.vehicles[k].udd[1].abs();
+            let obs = &mut self.observer;
+            if a > obs.a_v_max[k] {
+                obs.a_v_max[k] = a;
+            }
+            obs.maxima.a_v_max = obs.maxima.a_v_max.max(a);
+            if !maglev {
+                continue;
+            }
+            let h = self.gap(k);
+            if !(h > 0.0 && h < 2.0 * h0) {
+                let reason = if h.is_finite() {
+                    format!("gap {h:.5} m left (0, {:.5}) m in the run-in", 2.0 * h0)
+                } else {
+                    "gap became non-finite in the run-in".to_string()
+                };
+                self.fail(Status::LevitationLost, Some(k), reason);
+                return;
+            }
+            let m = &mut self.observer.maxima;
+            m.gap_min = m.gap_min.min(h);
+            m.gap_max = m.gap_max.max(h);
+        }
+    }
+
     /// Append the current row (t, u_mid, a_mid, roughness index, then gap, y2'', e per
     /// vehicle) to the history.
     pub(super) fn record_row(&mut self) {

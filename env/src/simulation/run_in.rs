@@ -103,6 +103,8 @@ impl Simulation {
         self.clock = 0;
         self.state.steps = 0;
         self.state.time = 0.0;
+        // The forces on the guideway at t = 0 (the run-in computes none).
+        self.update_contacts_committed();
         self.observer.reset_window();
         self.observe_start();
     }
