@@ -132,8 +132,11 @@ class MaglevEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Starting State
 
-    All vehicles at static equilibrium on the undeflected guideway, the lead vehicle at the
-    span entrance (x = 0), gains as configured (Ki = 2.28, Kp = 0.24 for ``resonance``). The speed
+    The lead vehicle at the span entrance (x = 0, t = 0) on the undeflected guideway. On a
+    smooth guideway every vehicle is at static equilibrium; on an irregular one each is in
+    steady motion: ``reset`` has played the run-in (``run_in`` metres, 600 by default, from rest
+    with the irregularity faded in; ``run_in=0`` launches each vehicle riding the profile as
+    the paper does). Gains as configured (Ki = 2.28, Kp = 0.24 for ``resonance``). The speed
     is fixed, or drawn uniformly per episode from ``speed_kmh = (low, high)`` with the
     environment's ``np_random``; so is a_rst from ``a_rst = (low, high)``; with
     ``irregularity="psd"`` a fresh irregularity profile (Eq. 26 of the paper) is generated per
