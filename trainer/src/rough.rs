@@ -340,6 +340,26 @@ pub fn mean(xs: &[f64]) -> f64 {
 mod tests {
     use super::*;
 
+    /// A run is set beside the narrowest listed band that holds its largest excursion (the
+    /// widest when none does), and the excursion is the larger of the two sides.
+    #[test]
+    fn a_run_is_set_beside_the_band_it_kept() {
+        for (x, band) in [
+            (0.05, 0.1),
+            (0.1, 0.1),
+            (0.15, 0.2),
+            (0.25, 0.3),
+            (0.31, 0.7),
+            (0.9, 0.7),
+        ] {
+            assert_eq!(band_of(x), band, "{x}");
+        }
+        let mut r = row("feedback", 0, true, 0.1);
+        (r.gap_min_ratio, r.gap_max_ratio) = (0.8, 1.25);
+        assert!((r.gap_excursion() - 0.25).abs() < 1e-12);
+        assert_eq!(band_of(r.gap_excursion()), 0.3);
+    }
+
     fn row(family: &str, index: usize, feasible: bool, a: f64) -> RoughRow {
         RoughRow {
             family: family.into(),
