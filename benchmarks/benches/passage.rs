@@ -1,5 +1,6 @@
 //! One Section 5.2 passage: 360 km/h, 16 modes, 12 vehicles, dt = 1 ms, 3300 steps, under the
-//! default `ems` law, under `gap-feedback` and `lqr`, and on the printed-Av PSD guideway; and
+//! default `ems` law, under `gap-feedback` and `lqr`, and on the printed-Av PSD guideway (with
+//! its run-in, and launched riding the profile as the paper starts: the run-in's yardstick); and
 //! on that guideway the references of the rough-track study (`docs/model.md` 5.13-5.14): `ems`,
 //! `lqr` on the true gap alone, with `train` and `map` preview, and with MPC (0.1 s of 10 ms
 //! periods) on the map, beside each other; and one batch step of the native vector env of 64
@@ -35,6 +36,17 @@ fn passage(c: &mut Criterion) {
     let model_psd = Arc::new(maglev_env::Model::new(&psd).expect("preset is valid"));
     c.bench_function("section_5_2_passage_psd_guideway", |b| {
         b.iter(|| black_box(Simulation::new(Arc::clone(&model_psd)).run_to_end()))
+    });
+    // The yardstick of the run-in's cost: the same passage launched riding the profile at
+    // t = 0 (the paper's start, `train.run_in = 0`), on the same profile.
+    let mut launched = psd.clone();
+    launched.train.run_in = 0.0;
+    let model_launched = Arc::new(
+        maglev_env::Model::with_profile(&launched, Arc::clone(&model_psd.profile))
+            .expect("preset is valid"),
+    );
+    c.bench_function("section_5_2_passage_psd_guideway_launched", |b| {
+        b.iter(|| black_box(Simulation::new(Arc::clone(&model_launched)).run_to_end()))
     });
     c.bench_function("model_build_psd_profile", |b| {
         b.iter(|| black_box(maglev_env::Model::new(&psd)))
