@@ -627,7 +627,8 @@ fn figure(holdout: &[RoughRow], bounds: &[BoundRow], speeds: &[f64]) -> Figure {
         "speed (km/h)",
         "a_v,max (m/s^2)",
     );
-    for band in BOUND_BANDS {
+    // Each band's bound dashed in its own colour after the families' (black for the widest).
+    for (i, band) in BOUND_BANDS.into_iter().enumerate() {
         let bound_points: Vec<(f64, f64)> = speeds
             .iter()
             .filter_map(|&v| {
@@ -644,7 +645,7 @@ fn figure(holdout: &[RoughRow], bounds: &[BoundRow], speeds: &[f64]) -> Figure {
                 label: format!("clairvoyant bound, band {band} h0 (oracle)"),
                 points: bound_points,
                 kind: SeriesKind::Dashed,
-                color: None,
+                color: (i > 0).then_some(FAMILIES.len() + i),
             });
         }
     }
