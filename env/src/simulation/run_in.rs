@@ -127,15 +127,17 @@ impl Simulation {
         let model = Arc::clone(&self.model);
         let n = model.count;
         let lead_model = self.lead_model();
-        // The steps whose lead states the vehicles need, ascending (the last vehicle first).
+        // The steps whose lead states the vehicles need, ascending and each once (vehicles
+        // less than a step apart share them).
         let mut taps: Vec<i64> = Vec::with_capacity(2 * n);
-        for k in (1..n).rev() {
+        for k in 1..n {
             let (i0, theta) = shift(&model, k);
             taps.push(i0);
             if theta > 0.0 {
                 taps.push(i0 + 1);
             }
         }
+        taps.sort_unstable();
         taps.dedup();
         let lead = Simulation::build(lead_model, self.observer.history.is_some(), taps);
         debug_assert_eq!(lead.model.run_in_steps, steps);
@@ -350,6 +352,19 @@ mod tests {
     /// the 1 m wavelengths, 10 samples a period at 350 km/h, alias differently). The run-in's extremes are the lead's, whose run-in holds every other
     /// vehicle's: within 1e-3 of the train's, the peaks of vehicle k sampled at another
     /// phase of the step (measured 2e-5, 2e-3 with map preview at 350 km/h).
+    /// Vehicles closer than one step (0.05 m at 360 km/h, 0.5 step) share the lead's kept
+    /// states: the run-in still gives each its own, as the whole train's does (1e-6).
+    #[test]
+    fn vehicles_closer_than_a_step_share_the_kept_states() {
+        let mut p = rough(360.0, ControlLaw::Ems, PreviewSource::None, 3);
+        (p.train.count, p.train.spacing) = (4, 0.05);
+        let (a, b) = both(&p);
+        for (x, y) in a.a_v_max_per_vehicle.iter().zip(&b.a_v_max_per_vehicle) {
+            assert!((x - y).abs() <= 1e-6 * y, "{x} vs {y}");
+        }
+        assert!(a.a_v_max_per_vehicle.iter().all(|x| *x > 0.0));
+    }
+
     #[test]
     fn lead_run_in_equals_the_whole_train_run_in() {
         for (speed, law, preview, tol) in [
