@@ -134,6 +134,15 @@ impl History {
     /// Values per row before the vehicles' (t, u_mid, a_mid, roughness_index).
     pub const GLOBAL: usize = 4;
 
+    /// An empty history of `vehicles` vehicles with room for `rows` rows.
+    pub fn new(vehicles: usize, rows: usize) -> History {
+        History {
+            vehicles,
+            data: Vec::with_capacity(rows * (Self::GLOBAL + 3 * vehicles)),
+            window_start: 0,
+        }
+    }
+
     /// Values per row.
     pub fn width(&self) -> usize {
         Self::GLOBAL + 3 * self.vehicles

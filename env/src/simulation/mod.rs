@@ -141,11 +141,7 @@ impl Simulation {
             model,
         };
         if history {
-            sim.observer.history = Some(History {
-                vehicles: sim.model.count,
-                data: Vec::new(),
-                window_start: 0,
-            });
+            sim.observer.history = Some(History::new(sim.model.count, 0));
         }
         sim.start();
         sim
@@ -254,11 +250,7 @@ impl Simulation {
     /// so the state is the same.
     pub fn record_history(&mut self) {
         let rows = self.model.run_in_steps + self.model.steps + 1;
-        self.observer.history = Some(History {
-            vehicles: self.model.count,
-            data: Vec::with_capacity(rows * (History::GLOBAL + 3 * self.model.count)),
-            window_start: 0,
-        });
+        self.observer.history = Some(History::new(self.model.count, rows));
         if self.model.run_in_steps > 0 && (self.state.steps == 0 || self.clock < 0) {
             self.start();
         } else {
@@ -667,11 +659,10 @@ impl Simulation {
         std::mem::swap(&mut self.state.rail, &mut self.work.rail);
         self.state.time = t1;
         self.state.steps += 1;
+        // In the run-in no vehicle is on the span: no kinematics and no force on it (the
+        // contacts under the vehicles were set by `locate_vehicles`).
         if guideway {
             self.update_contacts(&model, false);
-        } else {
-            // The run-in: no vehicle on the span, so no kinematics and no force on it (the
-            // contacts under the vehicles were set by `locate_vehicles`).
         }
         self.record_preview(&model);
         self.apply_support_kinks(&model);
@@ -719,7 +710,7 @@ impl Simulation {
         // fade-in of a run-in's approach.
         let quiet = if model.profile.is_smooth() {
             0.0
-        } else if let Some(start) = Model::fade_start(&model.params) {
+        } else if let Some(start) = model.fade_from {
             start
         } else {
             return n;

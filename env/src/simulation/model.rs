@@ -35,6 +35,9 @@ pub struct Model {
     pub steps: usize,
     /// Number of steps of the run-in before t = 0 (`train.run_in`; 0 without one).
     pub run_in_steps: usize,
+    /// Where the approach's irregularity starts to fade in (m; [`Model::fade_start`]), when
+    /// the passage runs in: the rail is an exact zero before it.
+    pub fade_from: Option<f64>,
     /// The configured controller (its gains derived once per model: the `lqr` design solves a
     /// Riccati equation); every (re)start of a simulation begins with it.
     pub controller: Controller,
@@ -74,6 +77,7 @@ impl Model {
             spacing: params.train.spacing,
             steps: params.steps(),
             run_in_steps: params.run_in_steps(),
+            fade_from: Model::fade_start(params),
             controller: Controller::new(params),
             preview: PreviewPlan::of(params)?,
             mpc: MpcDesign::of(params)?,

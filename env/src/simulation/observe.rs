@@ -136,8 +136,7 @@ impl Observer {
 
     /// Forget everything observed, keeping the buffers (a recording history stays on, empty).
     pub fn reset(&mut self) {
-        self.maxima = Maxima::default();
-        self.a_v_max.iter_mut().for_each(|a| *a = 0.0);
+        self.reset_extremes();
         if let Some(h) = &mut self.history {
             h.data.clear();
             h.window_start = 0;
@@ -148,11 +147,15 @@ impl Observer {
     /// start over; the history goes on, its window starting at the row of t = 0 (the last
     /// recorded).
     pub fn reset_window(&mut self) {
-        self.maxima = Maxima::default();
-        self.a_v_max.iter_mut().for_each(|a| *a = 0.0);
+        self.reset_extremes();
         if let Some(h) = &mut self.history {
             h.window_start = h.rows().saturating_sub(1);
         }
+    }
+
+    fn reset_extremes(&mut self) {
+        self.maxima = Maxima::default();
+        self.a_v_max.iter_mut().for_each(|a| *a = 0.0);
     }
 
     /// Vehicle k's sensed rail position `rho` (m) at a committed state after `states` earlier
@@ -166,6 +169,16 @@ impl Observer {
             self.maxima.rail_acceleration_samples += 1;
         }
         self.rail[k] = [rho, last];
+    }
+}
+
+/// Why levitation was lost at a gap `h` (m) out of (0, 2 h0), `when` appended (" in the
+/// run-in" or nothing).
+fn gap_lost(h: f64, h0: f64, when: &str) -> String {
+    if h.is_finite() {
+        format!("gap {h:.5} m left (0, {:.5}) m{when}", 2.0 * h0)
+    } else {
+        format!("gap became non-finite{when}")
     }
 }
 
@@ -252,12 +265,7 @@ impl Simulation {
             .max(g.mid_span_acceleration(&self.state.modal.qdd).abs());
         m.u_mid_max = m.u_mid_max.max(g.mid_span(&self.state.modal.q).abs());
         if let Some((k, h)) = lost {
-            let reason = if h.is_finite() {
-                format!("gap {h:.5} m left (0, {:.5}) m", 2.0 * h0)
-            } else {
-                "gap became non-finite".to_string()
-            };
-            self.fail(Status::LevitationLost, Some(k), reason);
+            self.fail(Status::LevitationLost, Some(k), gap_lost(h, h0, ""));
         } else if maglev {
             let m = &mut self.observer.maxima;
             (m.v_max_used, m.voltage_deviation_sq) = (volts.v_max_used, volts.voltage_deviation_sq);
@@ -283,12 +291,11 @@ impl Simulation {
             }
             let h = self.gap(k);
             if !(h > 0.0 && h < 2.0 * h0) {
-                let reason = if h.is_finite() {
-                    format!("gap {h:.5} m left (0, {:.5}) m in the run-in", 2.0 * h0)
-                } else {
-                    "gap became non-finite in the run-in".to_string()
-                };
-                self.fail(Status::LevitationLost, Some(k), reason);
+                self.fail(
+                    Status::LevitationLost,
+                    Some(k),
+                    gap_lost(h, h0, " in the run-in"),
+                );
                 return;
             }
             let m = &mut self.observer.maxima;

@@ -246,10 +246,12 @@ impl Simulation {
         };
         keep(self, &mut next);
         for _ in 0..steps {
-            if !self.step().is_running() && self.index() < 0 {
+            // The last step (to t = 0) completes the lead's model: it is kept all the same.
+            let outcome = self.step();
+            keep(self, &mut next);
+            if !outcome.is_running() {
                 break;
             }
-            keep(self, &mut next);
         }
         self.taps = taps;
     }
