@@ -7,9 +7,10 @@
 //! with the vehicle's equations under a law and their stability ([`control`]), the dense
 //! Riccati and Lyapunov solvers of the `lqr` design ([`linalg`]), guideway irregularity
 //! ([`irregularity`]), the Newmark constants ([`solver`]), the stepper ([`simulation`]), what a
-//! run reports ([`metrics`]) and its ride comfort ([`comfort`]); the one runner of batches of
-//! passages ([`batch`]), parameter studies on it ([`study`]), the benchmark's cases, defaults and
-//! result rows ([`benchmark`]) and the reinforcement-learning environment with its vector env
+//! run reports ([`metrics`]), how it is judged ([`outcome`]: the gap band, feasibility) and its
+//! ride comfort ([`comfort`]); the one runner of batches of passages ([`batch`]), parameter
+//! studies on it ([`study`]), the benchmark's cases, defaults and result rows ([`benchmark`]) and
+//! the reinforcement-learning environment with its vector env
 //! ([`rl`]) build on them, and so does the clairvoyant bound of a passage ([`bound`]: the least
 //! peak car-body acceleration any control could reach knowing the rail, a Clarabel LP).
 //!
@@ -36,6 +37,7 @@ pub mod guideway;
 pub mod irregularity;
 pub mod linalg;
 pub mod metrics;
+pub mod outcome;
 pub mod params;
 pub mod rl;
 pub mod simulation;
@@ -47,6 +49,7 @@ pub use comfort::Comfort;
 pub use control::stability::{stability, StabilityReport};
 pub use control::Controller;
 pub use metrics::{History, Status, Summary};
+pub use outcome::{GapBand, GAP_BAND};
 pub use params::{ConfigError, ControlLaw, IrregularityKind, Params, PreviewSource, VehicleModel};
 pub use simulation::{Maxima, Model, Outcome, Simulation, State};
 

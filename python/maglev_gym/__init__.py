@@ -75,7 +75,7 @@ GRADED: dict = dict(
     w_peak=1.0,
     w_gap=10.0,
     gap_margin=0.3,
-    gap_limit=0.7,
+    gap_limit=_core.GAP_BAND[1] - 1.0,
     cost_cap=2.0,
     loss_penalty=100.0,
 )

@@ -16,6 +16,7 @@ __all__ = [
     "EFFORT_COLUMNS",
     "EVALUATION_A_RST",
     "EXTERNAL_COLUMNS",
+    "GAP_BAND",
     "GRADED_DATABASE_SEEDS",
     "GRADED_SEEDS",
     "KI_RANGE",
@@ -33,7 +34,9 @@ __all__ = [
     "UNSEEN_SPEEDS",
     "ZETA_RANGE",
     "__version__",
+    "choose_constant",
     "gains_from_action",
+    "is_feasible",
     "params",
     "simulate",
     "simulate_batch",
@@ -84,6 +87,20 @@ def params(
     preset: str = "resonance", overrides: Optional[Mapping[str, Any]] = None
 ) -> Dict[str, Any]: ...
 def gains_from_action(a0: float, a1: float) -> Tuple[float, float]: ...
+
+# How a passage is judged (maglev_env::outcome; python/src/outcome.rs).
+GAP_BAND: Tuple[float, float]
+"""The band (lower, upper) of a feasible passage's gaps, fractions of h0: (0.3, 1.7)."""
+
+def is_feasible(
+    status: str, gap_min_ratio: Optional[float], gap_max_ratio: Optional[float]
+) -> bool:
+    """Status ok and every gap strictly inside GAP_BAND (None: not recorded, not feasible)."""
+
+def choose_constant(outcomes: Sequence[Sequence[Tuple[bool, float]]]) -> Optional[Dict[str, Any]]:
+    """The feasibility-first choice: outcomes[j] lists setting j's (feasible, a_v_max) pairs;
+    the fewest infeasible, then the least mean a_v_max, then the lowest index, as a dict with
+    index, infeasible, mean_a_v_max and feasible_settings; None without outcomes."""
 
 @final
 class Core:

@@ -5,12 +5,14 @@
 //! - [`errors`]: the exceptions and the one conversion of every error into them;
 //! - [`catalog`]: the study's cases, defaults and column lists, read by the package;
 //! - [`convert`]: Python values to and from Rust;
+//! - [`outcome`]: the gap band, feasibility and the chooser of constants;
 //! - [`simulate`]: the module functions (`simulate`, `simulate_batch`, `params`, ...);
 //! - [`vector`]: the class `Core`.
 
 mod catalog;
 mod convert;
 mod errors;
+mod outcome;
 mod simulate;
 mod vector;
 
@@ -24,6 +26,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     errors::register(m)?;
     catalog::register(m)?;
+    outcome::register(m)?;
     m.add("KI_RANGE", rl::KI_RANGE)?;
     m.add("ZETA_RANGE", rl::ZETA_RANGE)?;
     m.add("PRESETS", maglev_env::params::PRESETS.to_vec())?;

@@ -17,9 +17,9 @@
 //! (0.3, 1.7) h0), then by the least mean a_v,max over the tuning cases. On the hold-out cases
 //! a failed run is a failure in every table, never averaged.
 
-use crate::graded::database::GAP_BAND;
 use crate::graded::gain_box;
 use maglev_env::control::gains::apply_settings;
+use maglev_env::outcome::choose_constant;
 use maglev_env::{ConfigError, Params, Status, Summary};
 use serde::{Deserialize, Serialize};
 
@@ -223,9 +223,7 @@ impl RoughRow {
             speed_kmh: case.speed_kmh,
             seed: case.seed,
             status: s.status,
-            feasible: s.status == Status::Ok
-                && gap_min_ratio > GAP_BAND.0
-                && gap_max_ratio < GAP_BAND.1,
+            feasible: maglev_env::outcome::is_feasible(s.status, gap_min_ratio, gap_max_ratio),
             a_v_max: s.a_v_max,
             a_v_max_lead: s.a_v_max_first,
             a_v_max_followers: followers,
@@ -262,27 +260,26 @@ pub struct Choice {
 /// has no rows.
 pub fn choose(rows: &[RoughRow], family: &str) -> Option<Choice> {
     use std::collections::BTreeMap;
-    let mut by: BTreeMap<usize, (usize, f64, usize, String)> = BTreeMap::new();
+    let mut by: BTreeMap<usize, (Vec<&RoughRow>, &str)> = BTreeMap::new();
     for r in rows.iter().filter(|r| r.family == family) {
-        let e = by.entry(r.index).or_insert((0, 0.0, 0, r.settings.clone()));
-        e.0 += usize::from(!r.feasible);
-        e.1 += r.a_v_max;
-        e.2 += 1;
+        by.entry(r.index)
+            .or_insert((Vec::new(), &r.settings))
+            .0
+            .push(r);
     }
-    let feasible_settings = by.values().filter(|e| e.0 == 0).count();
-    let searched = by.len();
-    by.into_iter()
-        .map(|(index, (bad, sum, n, settings))| (index, bad, sum / n as f64, settings))
-        .min_by(|a, b| a.1.cmp(&b.1).then(a.2.total_cmp(&b.2)).then(a.0.cmp(&b.0)))
-        .map(|(index, bad, mean, settings)| Choice {
-            family: family.to_string(),
-            index,
-            settings,
-            tuning_infeasible: bad,
-            tuning_mean: mean,
-            feasible_settings,
-            searched,
-        })
+    let c = choose_constant(
+        by.iter()
+            .map(|(&i, (rows, _))| (i, rows.iter().map(|r| (r.feasible, r.a_v_max)))),
+    )?;
+    Some(Choice {
+        family: family.to_string(),
+        index: c.index,
+        settings: by[&c.index].1.to_string(),
+        tuning_infeasible: c.infeasible,
+        tuning_mean: c.mean_a_v_max,
+        feasible_settings: c.feasible_settings,
+        searched: by.len(),
+    })
 }
 
 /// The gap bands the bound is computed for (half-widths as fractions of h0): the (0.3, 1.7) h0

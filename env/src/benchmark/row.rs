@@ -165,6 +165,21 @@ impl NeuroPiRow {
         self.status == Status::Ok
     }
 
+    /// Feasible: status ok and every gap inside [`crate::GAP_BAND`]. A row without its gap
+    /// columns (an older table: the voltage-mode RL rows of `results/rl/`) cannot be checked
+    /// against the band and is judged by its status alone.
+    pub fn is_feasible(&self) -> bool {
+        match (self.gap_min_ratio, self.gap_max_ratio) {
+            (Some(lo), Some(hi)) => crate::outcome::is_feasible(self.status, lo, hi),
+            _ => self.is_ok(),
+        }
+    }
+
+    /// Meets `a_rst` (m/s²): feasible and a_v,max <= a_rst ([`crate::outcome::Outcome::meets`]).
+    pub fn meets(&self, a_rst: f64) -> bool {
+        self.is_feasible() && self.a_v_max <= a_rst
+    }
+
     /// This row with the effort columns set to `e`.
     pub fn with_effort(self, e: Effort) -> NeuroPiRow {
         NeuroPiRow {
@@ -180,7 +195,8 @@ impl NeuroPiRow {
     }
 
     /// A row for tests: `method` meeting nothing in particular, on the training condition
-    /// at 300 km/h, Kp 0.2, Ki 1, a_g,max 1, status ok, every optional column empty.
+    /// at 300 km/h, Kp 0.2, Ki 1, a_g,max 1, status ok, the gap at h0 throughout (feasible),
+    /// every other optional column empty.
     pub fn example(method: &str, a_rst: f64, a_v_max: f64) -> NeuroPiRow {
         NeuroPiRow {
             method: method.into(),
@@ -196,8 +212,8 @@ impl NeuroPiRow {
             energy_j: None,
             v_rms_dev: None,
             saturated_fraction: None,
-            gap_min_ratio: None,
-            gap_max_ratio: None,
+            gap_min_ratio: Some(1.0),
+            gap_max_ratio: Some(1.0),
             sperling_wz: None,
             iso2631_awk_rms: None,
             av_scale: 0.0,
@@ -211,6 +227,29 @@ impl NeuroPiRow {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn meeting_a_rst_needs_the_gap_band() {
+        let r = NeuroPiRow::example("m", 0.1, 0.05);
+        assert!(r.is_feasible() && r.meets(0.1) && !r.meets(0.04));
+        let out = NeuroPiRow {
+            gap_min_ratio: Some(0.25),
+            ..r.clone()
+        };
+        assert!(!out.is_feasible() && !out.meets(0.1));
+        let lost = NeuroPiRow {
+            status: Status::LevitationLost,
+            ..r.clone()
+        };
+        assert!(!lost.meets(0.1));
+        // Without gap columns only the status can be judged.
+        let old = NeuroPiRow {
+            gap_min_ratio: None,
+            gap_max_ratio: None,
+            ..r
+        };
+        assert!(old.meets(0.1));
+    }
 
     #[test]
     fn the_header_is_the_field_order() {

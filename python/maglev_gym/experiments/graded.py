@@ -38,8 +38,8 @@ SEARCH_GRID: Dict[str, List[List[float]]] = {
 #: The database seeds (the best constant is chosen on them) and the hold-out seeds.
 DATABASE_SEEDS: List[int] = list(_core.GRADED_DATABASE_SEEDS)
 HOLDOUT_SEEDS: List[int] = list(_core.GRADED_SEEDS)
-#: The gap band of feasibility (x h0).
-GAP_BAND = (0.3, 1.7)
+#: The gap band of feasibility (fractions of h0): ``maglev_env::GAP_BAND``, (0.3, 1.7).
+GAP_BAND: Tuple[float, float] = tuple(_core.GAP_BAND)
 #: Training-distribution episodes of the learning curves' lines, and their draw seed.
 CURVE_EPISODES = 192
 CURVE_SEED = 20261221
@@ -69,13 +69,8 @@ def constants(spec: Dict[str, Any]) -> List[Tuple[List[float], np.ndarray]]:
 
 
 def feasible(row: Dict[str, Any]) -> bool:
-    """Status ok and the gap inside :data:`GAP_BAND` throughout."""
-    return (
-        row["status"] == "ok"
-        and row["gap_min_ratio"] is not None
-        and row["gap_min_ratio"] > GAP_BAND[0]
-        and row["gap_max_ratio"] < GAP_BAND[1]
-    )
+    """Status ok and the gap inside :data:`GAP_BAND` throughout (``_core.is_feasible``)."""
+    return _core.is_feasible(row["status"], row["gap_min_ratio"], row["gap_max_ratio"])
 
 
 def _graded_passages(policy: Any, env_kwargs: Dict[str, Any], seeds: Sequence[int], a_rsts: Sequence[float]) -> List[Dict[str, Any]]:
@@ -135,7 +130,10 @@ def baselines(env_kwargs: Dict[str, Any], out: Path, log: Any = print) -> Dict[s
         log(f"constant {j + 1}/{len(cands)} {values}: database feasible "
             f"{sum(map(feasible, db))}/{len(db)}, mean a_v_max {np.mean([r['a_v_max'] for r in db]):.4f}")
     ok = [c for c in per if all(map(feasible, c["database"]))]
-    best = min(ok, key=lambda c: np.mean([r["a_v_max"] for r in c["database"]])) if ok else None
+    # The one feasibility-first chooser of constants (maglev_env::outcome::choose_constant):
+    # the best constant only if some constant kept every database case.
+    choice = _core.choose_constant([[(feasible(r), r["a_v_max"]) for r in c["database"]] for c in per])
+    best = per[choice["index"]] if choice is not None and choice["infeasible"] == 0 else None
     key = lambda r: (r["seed"], r["av_scale"], r["speed_kmh"])  # noqa: E731
     cases = [key(r) for r in per[0]["holdout"]]
     oracle = []

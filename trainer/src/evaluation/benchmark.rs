@@ -26,7 +26,8 @@ pub struct BenchmarkRow {
     pub method: String,
     /// Runs (speeds) of this method, condition and `a_rst`.
     pub n_runs: usize,
-    /// Runs with status `ok` and `a_v_max <= a_rst`.
+    /// Runs meeting a_rst: feasible (status `ok`, every gap in `maglev_env::GAP_BAND`) and
+    /// `a_v_max <= a_rst`.
     pub n_met: usize,
     /// `n_met / n_runs` (0 when there are no runs).
     pub share_met: f64,
@@ -123,7 +124,7 @@ fn finite(v: impl Iterator<Item = Option<f64>>) -> Vec<f64> {
 }
 
 fn meets(r: &NeuroPiRow, a_rst: f64) -> bool {
-    r.is_ok() && r.a_v_max <= a_rst
+    r.meets(a_rst)
 }
 
 fn row(

@@ -67,10 +67,7 @@ struct Score {
 fn score(runs: &[&NeuroPiRow], a_rst: f64) -> Score {
     let energy: Vec<f64> = runs.iter().filter_map(|r| r.energy_j).collect();
     Score {
-        met: runs
-            .iter()
-            .filter(|r| r.is_ok() && r.a_v_max <= a_rst)
-            .count(),
+        met: runs.iter().filter(|r| r.meets(a_rst)).count(),
         ok: -(runs.iter().filter(|r| !r.is_ok()).count() as isize),
         thrift: if energy.len() == runs.len() && !energy.is_empty() {
             -energy.iter().sum::<f64>() / energy.len() as f64

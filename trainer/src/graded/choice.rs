@@ -2,7 +2,7 @@
 //! setting), the database's target per case and a_rst, and the schedules a method is compared
 //! with (`docs/model.md` 5.10).
 //!
-//! - **feasible**: status ok and every gap in (0.3, 1.7) h0 ([`super::database::GAP_BAND`]);
+//! - **feasible**: status ok and every gap in (0.3, 1.7) h0 ([`maglev_env::GAP_BAND`]);
 //! - **robust** on a set of passages: feasible on every one with the gap excursion
 //!   |h / h0 - 1| at most a limit below the band's 0.7, chosen on the database by
 //!   leave-one-seed-out ([`excursion_limit`]): the margin the seeds a choice has not seen need;
@@ -22,6 +22,7 @@
 use std::collections::BTreeMap;
 
 use super::database::{Features, GradedCase, GradedRow, Outcome};
+use maglev_env::outcome::choose_constant;
 
 /// The candidate limits of the gap excursion |h / h0 - 1| of a robust choice, loosest first
 /// (the band is 0.7): [`excursion_limit`] takes the loosest that the leave-one-seed-out check
@@ -283,14 +284,17 @@ pub fn oracle_schedule(table: &Table) -> BTreeMap<GroupKey, usize> {
         .groups()
         .into_iter()
         .map(|(key, cases)| {
-            let s = argmin(0..table.settings, |s| {
-                let failed = cases
-                    .iter()
-                    .filter(|&&c| !table.at(c, s).is_feasible())
-                    .count();
-                (failed, OrderedMean(table.mean(&cases, s, |o| o.a_v_max)))
-            })
-            .unwrap_or(0);
+            let settings = (0..table.settings).map(|s| {
+                let cases = &cases;
+                (
+                    s,
+                    cases.iter().map(move |&c| {
+                        let o = table.at(c, s);
+                        (o.is_feasible(), o.a_v_max)
+                    }),
+                )
+            });
+            let s = choose_constant(settings).map_or(0, |c| c.index);
             (key, s)
         })
         .collect()

@@ -5,11 +5,9 @@ use super::Setting;
 use crate::database::{point_params, progress};
 use maglev_env::benchmark::{lenient_f64, REFERENCE_GAINS};
 use maglev_env::control::gains::apply_settings;
-use maglev_env::{batch, ConfigError, IrregularityKind, Params, Status, Summary};
+pub use maglev_env::outcome::Outcome;
+use maglev_env::{batch, ConfigError, IrregularityKind, Params, Status};
 use serde::{Deserialize, Serialize};
-
-/// The gap band of a feasible passage: every gap within (0.3, 1.7) h0.
-pub const GAP_BAND: (f64, f64) = (0.3, 1.7);
 
 /// One case of the study: a speed on one realisation of one track quality.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -60,66 +58,6 @@ pub struct Features {
     pub a_g_max: f64,
     /// Roughness index of the reference run (m/s²).
     pub roughness_index: f64,
-}
-
-/// The outcome of one passage, as the study keeps it.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Outcome {
-    /// How the run ended.
-    pub status: Status,
-    /// a_v,max (m/s²).
-    #[serde(deserialize_with = "lenient_f64")]
-    pub a_v_max: f64,
-    /// a_g,max (m/s²).
-    #[serde(deserialize_with = "lenient_f64")]
-    pub a_g_max: f64,
-    /// Smallest gap over h0 (NaN without a gap).
-    #[serde(deserialize_with = "lenient_f64")]
-    pub gap_min_ratio: f64,
-    /// Largest gap over h0.
-    #[serde(deserialize_with = "lenient_f64")]
-    pub gap_max_ratio: f64,
-    /// RMS deviation of the coil voltage from R0 i0 (V): the control used.
-    #[serde(deserialize_with = "lenient_f64")]
-    pub v_rms_dev: f64,
-    /// Roughness index of this passage (m/s²).
-    #[serde(deserialize_with = "lenient_f64")]
-    pub roughness_index: f64,
-}
-
-impl Outcome {
-    /// From a run's summary with nominal gap `h0` (m).
-    pub fn of(s: &Summary, h0: f64) -> Outcome {
-        Outcome {
-            status: s.status,
-            a_v_max: s.a_v_max,
-            a_g_max: s.a_g_max,
-            gap_min_ratio: s.gap_min.map_or(f64::NAN, |g| g / h0),
-            gap_max_ratio: s.gap_max.map_or(f64::NAN, |g| g / h0),
-            v_rms_dev: s.v_rms_dev.unwrap_or(f64::NAN),
-            roughness_index: s.roughness_index,
-        }
-    }
-
-    /// Feasible: status ok and every gap inside [`GAP_BAND`] (x h0).
-    pub fn is_feasible(&self) -> bool {
-        self.status == Status::Ok
-            && self.gap_min_ratio > GAP_BAND.0
-            && self.gap_max_ratio < GAP_BAND.1
-    }
-
-    /// The largest gap excursion |h / h0 - 1| (1 and more for a lost passage).
-    pub fn excursion(&self) -> f64 {
-        if self.status != Status::Ok {
-            return 1.0;
-        }
-        (1.0 - self.gap_min_ratio).max(self.gap_max_ratio - 1.0)
-    }
-
-    /// Whether the passage is feasible and meets `a_rst` (m/s²).
-    pub fn meets(&self, a_rst: f64) -> bool {
-        self.is_feasible() && self.a_v_max <= a_rst
-    }
 }
 
 /// One row of `graded_database.csv`.

@@ -159,14 +159,15 @@ pub fn headline(inputs: &Inputs, summary: &ReportSummary) -> String {
 pub fn benchmark(inputs: &Inputs, summary: &ReportSummary, s: &mut String) {
     md!(s, "## Benchmark");
     md!(s);
+    let (gap_lo, gap_hi) = (maglev_env::GAP_BAND.lower, maglev_env::GAP_BAND.upper);
     md!(
         s,
         "The paper's question: does a method hold a_v,max at a_rst with no more control than \
          needed? Conditions: `training` (the database speeds, smooth guideway), `unseen` \
          (off-grid speeds, smooth guideway) and `irregular` (the paper's guideway, Eq. 26 as \
          printed, seeds the database never used); every method runs the same speeds and seeds. \
-         Columns: runs; runs meeting a_rst (status ok and a_v,max <= a_rst; a run that was not \
-         ok never meets); runs meeting a_rst with less magnet energy than the largest constant \
+         Columns: runs; runs meeting a_rst (feasible: status ok and every gap in ({gap_lo}, {gap_hi}) h0, \
+         and a_v,max <= a_rst; a run that was not feasible never meets); runs meeting a_rst with less magnet energy than the largest constant \
          gain (`{CONSTANT_HIGH}`, Ki = 10) on the same case; the mean and worst a_v,max/a_rst \
          over the ok runs; the mean energy (sum over magnets of int V i dt) relative to \
          `{CONSTANT_HIGH}` on the same case; the RMS coil-voltage deviation from R0 i0; the \

@@ -1,0 +1,43 @@
+"""How a passage is judged comes from Rust (maglev_env::outcome): the gap band, feasibility and
+the feasibility-first chooser of constants; Python computes none of them."""
+
+import pytest
+
+import maglev_gym
+from maglev_gym import GRADED, _core
+from maglev_gym.experiments import graded
+
+
+def test_the_band_is_declared_once():
+    assert _core.GAP_BAND == (0.3, 1.7)
+    assert graded.GAP_BAND == _core.GAP_BAND
+    # The graded task's gap_limit is the band's half-width, exactly.
+    assert GRADED["gap_limit"] == 0.7
+
+
+def test_feasibility_of_a_simulated_passage():
+    s = _core.simulate("resonance", {"train.speed_kmh": 200.0})
+    h0 = _core.params("resonance")["vehicle"]["h0"]
+    lo, hi = s["gap_min"] / h0, s["gap_max"] / h0
+    assert _core.is_feasible(s["status"], lo, hi) is True
+    assert graded.feasible(dict(status=s["status"], gap_min_ratio=lo, gap_max_ratio=hi))
+    # Out of the band, lost, or without gaps: not feasible.
+    assert not _core.is_feasible("ok", 0.3, hi)
+    assert not _core.is_feasible("ok", lo, 1.7)
+    assert not _core.is_feasible("levitation_lost", lo, hi)
+    assert not _core.is_feasible("ok", None, None)
+
+
+def test_the_chooser_puts_feasibility_first():
+    c = _core.choose_constant([[(True, 0.3), (True, 0.3)], [(False, 0.01), (True, 0.01)], [(True, 0.2), (True, 0.2)]])
+    assert c == dict(index=2, infeasible=0, mean_a_v_max=0.2, feasible_settings=2)
+    c = _core.choose_constant([[(False, 0.1)], [(False, 0.05)]])
+    assert (c["index"], c["infeasible"], c["feasible_settings"]) == (1, 1, 0)
+    assert _core.choose_constant([]) is None
+
+
+def test_bad_input_raises_the_packages_error():
+    with pytest.raises(maglev_gym.ConfigError, match="status"):
+        _core.is_feasible("lost", 0.5, 1.0)
+    with pytest.raises(maglev_gym.ConfigError):
+        _core.choose_constant([[("yes", "no")]])
