@@ -4,6 +4,7 @@
 
 use super::{BoundError, BoundOptions, BoundStart, Objective, Optimum};
 use crate::control::lqr::{state, DesignModel, Weights};
+use crate::linalg::sparse::Triplets;
 use crate::params::{ConfigError, Params};
 use crate::vehicle::Vehicle;
 use clarabel::algebra::CscMatrix;
@@ -315,34 +316,4 @@ pub(super) struct Qp {
     pub(super) a: CscMatrix<f64>,
     pub(super) b: Vec<f64>,
     pub(super) equalities: usize,
-}
-
-/// A sparse matrix under construction, row by row.
-#[derive(Debug, Default)]
-struct Triplets {
-    rows: Vec<usize>,
-    cols: Vec<usize>,
-    vals: Vec<f64>,
-    next_row: usize,
-}
-
-impl Triplets {
-    fn row(&mut self, entries: &[(usize, f64)]) {
-        for &(j, v) in entries {
-            self.rows.push(self.next_row);
-            self.cols.push(j);
-            self.vals.push(v);
-        }
-        self.next_row += 1;
-    }
-
-    fn push(&mut self, i: usize, j: usize, v: f64) {
-        self.rows.push(i);
-        self.cols.push(j);
-        self.vals.push(v);
-    }
-
-    fn csc(self, m: usize, n: usize) -> CscMatrix<f64> {
-        CscMatrix::new_from_triplets(m, n, self.rows, self.cols, self.vals)
-    }
 }

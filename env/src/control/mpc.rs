@@ -30,6 +30,7 @@
 //! K_z, which also carries what the amplifier's clamping did to the integrator.
 
 use super::lqr::{state, DesignModel, Weights, STATES};
+use crate::linalg::sparse::dense_csc;
 use crate::params::{ConfigError, Params};
 use crate::vehicle::Vehicle;
 use clarabel::algebra::CscMatrix;
@@ -338,8 +339,8 @@ impl MpcDesign {
                 .cholesky()
                 .map(|c| c.inverse())
                 .unwrap_or_else(|| DMatrix::zeros(n, n)),
-            p_qp: csc(&p_dense, true),
-            a_qp: csc(&a_dense, false),
+            p_qp: dense_csc(&p_dense, true),
+            a_qp: dense_csc(&a_dense, false),
         }
     }
 
@@ -442,30 +443,6 @@ impl MpcDesign {
         )
         .ok()
     }
-}
-
-/// A dense matrix in compressed-column form (its upper triangle when `upper`), exact zeros
-/// left out.
-fn csc(m: &DMatrix<f64>, upper: bool) -> CscMatrix<f64> {
-    let (rows, cols) = m.shape();
-    let mut colptr = Vec::with_capacity(cols + 1);
-    let mut rowval = Vec::new();
-    let mut nzval = Vec::new();
-    colptr.push(0);
-    for j in 0..cols {
-        for i in 0..rows {
-            if upper && i > j {
-                break;
-            }
-            let v = m[(i, j)];
-            if v != 0.0 {
-                rowval.push(i);
-                nzval.push(v);
-            }
-        }
-        colptr.push(rowval.len());
-    }
-    CscMatrix::new(rows, cols, colptr, rowval, nzval)
 }
 
 #[cfg(test)]

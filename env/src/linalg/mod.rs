@@ -10,8 +10,13 @@
 //! sign(H) by the Newton iteration Z <- (c Z + (c Z)^-1) / 2 with determinant scaling; the
 //! stable invariant subspace is the null space of sign(H) + I, from which P follows by least
 //! squares. Failure is a [`CareError`], never a panic or a NaN.
+//!
+//! The sparse side, in `sparse` (crate-internal): the compressed-column matrices of the
+//! Clarabel programs (the clairvoyant bound's and the MPC's).
 
 use nalgebra::{DMatrix, DVector};
+
+pub(crate) mod sparse;
 
 /// Why the Riccati equation could not be solved.
 #[derive(Debug, Clone, PartialEq)]
