@@ -523,7 +523,7 @@ class NumpyPassage:
         self.failure = dict(time=self.time, vehicle=vehicle, reason=reason)
 
     def step(self) -> None:
-        """One Newmark step t -> t + dt (simulation/mod.rs ``Simulation::step``)."""
+        """One Newmark step t -> t + dt (simulation/step.rs ``Simulation::step``)."""
         if self.status != "ok":
             return
         n = self.count

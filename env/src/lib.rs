@@ -48,7 +48,7 @@ pub use control::stability::{stability, StabilityReport};
 pub use control::Controller;
 pub use metrics::{History, Status, Summary};
 pub use params::{ConfigError, ControlLaw, IrregularityKind, Params, PreviewSource, VehicleModel};
-pub use simulation::{Maxima, Model, Outcome, Simulation, State};
+pub use simulation::{Maxima, Model, Simulation, State, StepOutcome};
 
 /// Run `params` to the end and summarise (validation errors are returned, never panics).
 pub fn simulate(params: &Params) -> Result<Summary, ConfigError> {

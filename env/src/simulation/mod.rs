@@ -11,10 +11,14 @@
 //!
 //! until the acceleration-equivalent norm of the corrections (Eq. 22, `docs/model.md`) is below
 //! the tolerance.
+//!
+//! The files: this one the [`Simulation`] and its accessors; `start.rs` its start at t = 0 and
+//! [`Simulation::reset`]; `step.rs` the step itself ([`Simulation::step`], [`StepOutcome`]);
+//! the others the parts a step calls, each said in its module doc.
 
-use crate::control::{self, Controller};
+use crate::control::Controller;
 use crate::metrics::{Failure, History, RunIn, Status, Summary};
-use crate::params::{ConfigError, ControlLaw, IrregularityKind, Params, VehicleModel};
+use crate::params::{ConfigError, ControlLaw, VehicleModel};
 use crate::vehicle::Dofs;
 use std::sync::Arc;
 
@@ -25,43 +29,17 @@ mod mpc;
 mod observe;
 mod preview;
 mod run_in;
+mod start;
 mod state;
+mod step;
 mod workspace;
 
 pub use model::Model;
 pub use observe::Maxima;
 use observe::Observer;
 pub use state::{Increments, ModalState, State};
+pub use step::StepOutcome;
 use workspace::{LawMatrices, Workspace};
-
-/// What one [`Simulation::step`] did.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Outcome {
-    /// Advanced by dt; the passage goes on.
-    Advanced,
-    /// The passage is complete (t >= t_end) without failure; stepping further does nothing.
-    Complete,
-    /// Levitation was lost (a gap left (0, 2 h0), or a state became non-finite).
-    LevitationLost,
-    /// The iteration did not converge within `solver.max_iterations`.
-    NotConverged,
-}
-
-impl Outcome {
-    /// The run's status after this outcome.
-    pub fn status(self) -> Status {
-        match self {
-            Outcome::Advanced | Outcome::Complete => Status::Ok,
-            Outcome::LevitationLost => Status::LevitationLost,
-            Outcome::NotConverged => Status::NotConverged,
-        }
-    }
-
-    /// Whether the run can take another step.
-    pub fn is_running(self) -> bool {
-        self == Outcome::Advanced
-    }
-}
 
 /// One run: the model (constants), the controller in force, the committed [`State`], the step
 /// workspace and the observers. [`Simulation::step`] allocates nothing;
@@ -103,112 +81,6 @@ pub struct Simulation {
 }
 
 impl Simulation {
-    /// Build a model from `params` and start a simulation at rest at t = 0.
-    pub fn from_params(params: &Params) -> Result<Simulation, ConfigError> {
-        Ok(Simulation::new(Arc::new(Model::new(params)?)))
-    }
-
-    /// Start a simulation of `model` at rest (static equilibrium) at t = 0.
-    pub fn new(model: Arc<Model>) -> Simulation {
-        Simulation::build(model, false, Vec::new())
-    }
-
-    /// [`Simulation::new`], recording the history from the start when `history`, keeping the
-    /// run-in's states of vehicle 0 at the steps `taps` (ascending).
-    fn build(model: Arc<Model>, history: bool, taps: Vec<i64>) -> Simulation {
-        let modes = model.guideway.modes();
-        let n = model.count;
-        let mut sim = Simulation {
-            controller: model.controller,
-            law: LawMatrices::default(),
-            // Validated masses and Gamma0 > 0 make the open-coil matrices regular.
-            law_sat: LawMatrices::new(&model.newmark, control::saturated_matrices(&model.vehicle))
-                .unwrap_or_default(),
-            rail_filter: None,
-            beam_k_eq_inv: Vec::with_capacity(modes),
-            state: State::new(modes, n),
-            work: Workspace::new(modes, n),
-            observer: Observer::new(n),
-            status: Status::Ok,
-            failure: None,
-            mpc: mpc::MpcRuntime::default(),
-            skip_resting: true,
-            clock: 0,
-            run_in: None,
-            lead_run_in: true,
-            taps_taken: Vec::with_capacity(taps.len()),
-            taps,
-            model,
-        };
-        if history {
-            sim.observer.history = Some(History::new(sim.model.count, 0));
-        }
-        sim.start();
-        sim
-    }
-
-    /// Start over at t = 0 on `model`'s configuration: state, observers, controller (the
-    /// configured gains) and status. Buffers are reused when the sizes are unchanged.
-    fn start(&mut self) {
-        let model = Arc::clone(&self.model);
-        let (modes, n) = (model.guideway.modes(), model.count);
-        if self.state.modal.q.len() != modes || self.state.vehicles.len() != n {
-            self.state = State::new(modes, n);
-            self.work = Workspace::new(modes, n);
-            self.observer.a_v_max = vec![0.0; n];
-            self.observer.rail = vec![[0.0; 2]; n];
-        }
-        self.state.reset();
-        // The trial modal state too: the run-in does not step the modes, and the kinematics
-        // of a vehicle at the support read it (at rest, as in a fresh simulation).
-        self.work.modal.reset();
-        self.observer.reset();
-        self.controller = model.controller;
-        let (g, nm) = (&model.guideway, model.newmark);
-        self.beam_k_eq_inv.clear();
-        self.beam_k_eq_inv.extend(
-            g.stiffness
-                .iter()
-                .map(|k| 1.0 / (nm.a0 * g.mass + nm.a1 * g.damping + k)),
-        );
-        self.law_sat =
-            LawMatrices::new(&nm, control::saturated_matrices(&model.vehicle)).unwrap_or_default();
-        self.status = Status::Ok;
-        self.failure = None;
-        self.mpc.reset();
-        if let Err(e) = self.rebuild_matrices() {
-            self.fail(Status::NotConverged, None, e.to_string());
-        }
-        self.rebuild_rail_filter();
-        let run_in = model.run_in_steps;
-        self.clock = -(run_in as i64);
-        self.state.time = self.clock as f64 * model.newmark.dt;
-        self.run_in = None;
-        self.update_contacts_committed();
-        if run_in == 0 {
-            self.start_on_profile();
-            self.update_contacts_committed();
-        }
-        self.start_preview();
-        self.refresh_vehicle_accelerations();
-        if self.model.preview.is_some() {
-            // V_ff(0) may ask for more than the amplifier gives.
-            self.apply_amplifier_limit();
-        }
-        for k in 0..n {
-            self.work.volts[k] = self.voltage(k);
-        }
-        self.observe_start();
-        self.record_row();
-        if run_in > 0 {
-            if self.taps.is_empty() {
-                self.run_in_to_window(run_in);
-            } else {
-                self.run_in_tapped(run_in);
-            }
-        }
-    }
-
     /// What the run-in did: its extremes and any failure (`None` without a run-in).
     pub fn run_in(&self) -> Option<&RunIn> {
         self.run_in.as_ref()
@@ -218,44 +90,6 @@ impl Simulation {
     #[inline]
     fn index(&self) -> i64 {
         self.state.steps as i64 + self.clock
-    }
-
-    /// Start a new passage at `speed_kmh` (km/h) and, on an irregular guideway, with the
-    /// profile of `seed` scaled by `av_scale` (`irregularity.av_scale`, Eq. 26; ignored on a
-    /// smooth guideway), at t = 0 with the configured gains; a history being recorded starts
-    /// over. Every buffer of the simulation is reused; the model is rebuilt only when the speed
-    /// or the profile changes (in place when this simulation is its only owner).
-    pub fn reset(&mut self, speed_kmh: f64, seed: u64, av_scale: f64) -> Result<(), ConfigError> {
-        let p = &self.model.params;
-        let psd = p.irregularity.kind == IrregularityKind::Psd;
-        if speed_kmh != p.train.speed_kmh
-            || (psd && (seed != p.irregularity.seed || av_scale != p.irregularity.av_scale))
-        {
-            let mut params = p.clone();
-            params.train.speed_kmh = speed_kmh;
-            if psd {
-                params.irregularity.seed = seed;
-                params.irregularity.av_scale = av_scale;
-            }
-            params.validate()?;
-            self.model = Arc::new(Model::new(&params)?);
-        }
-        self.start();
-        Ok(())
-    }
-
-    /// Record time histories from now on (one row per step, plus the current state). A
-    /// passage that runs in is started over so that its history carries the run-in (rows of
-    /// t < 0; the window starts at row [`History::window_start`]); the start is deterministic,
-    /// so the state is the same.
-    pub fn record_history(&mut self) {
-        let rows = self.model.run_in_steps + self.model.steps + 1;
-        self.observer.history = Some(History::new(self.model.count, rows));
-        if self.model.run_in_steps > 0 && (self.state.steps == 0 || self.clock < 0) {
-            self.start();
-        } else {
-            self.record_row();
-        }
     }
 
     /// The recorded histories, if [`Simulation::record_history`] was called.
@@ -388,12 +222,12 @@ impl Simulation {
     }
 
     /// The outcome of the run so far, as [`Simulation::step`] would report it now.
-    pub fn outcome(&self) -> Outcome {
+    pub fn outcome(&self) -> StepOutcome {
         match self.status {
-            Status::LevitationLost => Outcome::LevitationLost,
-            Status::NotConverged => Outcome::NotConverged,
-            Status::Ok if self.index() >= self.model.steps as i64 => Outcome::Complete,
-            Status::Ok => Outcome::Advanced,
+            Status::LevitationLost => StepOutcome::LevitationLost,
+            Status::NotConverged => StepOutcome::NotConverged,
+            Status::Ok if self.index() >= self.model.steps as i64 => StepOutcome::Complete,
+            Status::Ok => StepOutcome::Advanced,
         }
     }
 
@@ -556,195 +390,6 @@ impl Simulation {
             mpc_solves: self.model.mpc.is_some().then_some(self.mpc.solves),
             mpc_fallbacks: self.model.mpc.is_some().then_some(self.mpc.fallbacks),
         }
-    }
-
-    /// One Newmark step t -> t + dt by the incremental-iterative scheme; does nothing once the
-    /// run has failed or is complete. Allocation-free.
-    pub fn step(&mut self) -> Outcome {
-        if self.is_done() {
-            return self.outcome();
-        }
-        let model = Arc::clone(&self.model);
-        self.mpc_update(&model);
-        let nm = model.newmark;
-        let index = self.index() + 1;
-        let t1 = index as f64 * nm.dt;
-        // In the run-in (t1 <= 0) no vehicle is on the span and the guideway is at rest: its
-        // modes are left out (their corrections would be exact zeros).
-        let guideway = self.clock == 0;
-        for k in 0..model.count {
-            self.work.was_on_span[k] = self.work.on_span[k];
-            self.work.u_rate_old[k] = self.work.contact[k].u_rate;
-        }
-        self.locate_vehicles(&model, t1);
-        self.prepare_preview(&model, index);
-        // The vehicles from `active` on stay at rest through this step: their trial state is
-        // the rest state (zeros of positive sign, as stepping the rest state leaves them), and
-        // nothing below touches them.
-        let active = self.resting_from(&model, t1);
-        self.work.vehicles[active..].fill(Dofs::default());
-        self.work.rail[active..].fill([0.0; 3]);
-        // Predictor (Eq. 16-17) with the increment extrapolated from the last two steps
-        // (`docs/model.md`, "Predictor"); the iteration then corrects it (Eq. 19-22).
-        let (m, t) = (&self.state.modal, &mut self.work.modal);
-        let committed = m.q.iter().zip(&m.qd).zip(&m.qdd);
-        let trial = t.q.iter_mut().zip(&mut t.qd).zip(&mut t.qdd);
-        if guideway {
-            for ((((q, qd), qdd), ((q0, qd0), qdd0)), inc) in
-                trial.zip(committed).zip(&self.state.increments.modes)
-            {
-                (*q, *qd, *qdd) = nm.predict_with(*q0, *qd0, *qdd0, Increments::extrapolate(*inc));
-            }
-        }
-        let increments = &self.state.increments.vehicles[..active];
-        for ((trial, d), inc) in self.work.vehicles[..active]
-            .iter_mut()
-            .zip(&self.state.vehicles[..active])
-            .zip(increments)
-        {
-            for i in 0..3 {
-                let guess = Increments::extrapolate([inc[0][i], inc[1][i]]);
-                (trial.u[i], trial.ud[i], trial.udd[i]) =
-                    nm.predict_with(d.u[i], d.ud[i], d.udd[i], guess);
-            }
-        }
-        for (trial, r) in self.work.rail[..active]
-            .iter_mut()
-            .zip(&self.state.rail[..active])
-        {
-            let (a, b, c) = nm.predict(r[0], r[1], r[2]);
-            *trial = [a, b, c];
-        }
-        let tol2 = model.params.solver.tolerance.powi(2);
-        let mut converged = false;
-        let mut norm2 = 0.0;
-        for iteration in 0..model.params.solver.max_iterations {
-            self.observer.maxima.iterations += 1;
-            self.update_contacts(&model, true);
-            self.correct_rail_filter(active);
-            norm2 = self.correct_vehicles(&model, active, iteration == 0);
-            if guideway {
-                norm2 += self.correct_guideway(&model);
-            }
-            if !norm2.is_finite() {
-                break;
-            }
-            if norm2 <= tol2 {
-                converged = true;
-                break;
-            }
-        }
-        // Commit t + dt, remembering the increments for the next prediction.
-        let inc = &mut self.state.increments;
-        for ((i, new), old) in inc.vehicles[..active]
-            .iter_mut()
-            .zip(&self.work.vehicles)
-            .zip(&self.state.vehicles)
-        {
-            i[1] = i[0];
-            i[0] = std::array::from_fn(|j| new.u[j] - old.u[j]);
-        }
-        if guideway {
-            for ((i, new), old) in inc
-                .modes
-                .iter_mut()
-                .zip(&self.work.modal.q)
-                .zip(&self.state.modal.q)
-            {
-                *i = [new - old, i[0]];
-            }
-            std::mem::swap(&mut self.state.modal, &mut self.work.modal);
-        }
-        std::mem::swap(&mut self.state.vehicles, &mut self.work.vehicles);
-        std::mem::swap(&mut self.state.rail, &mut self.work.rail);
-        self.state.time = t1;
-        self.state.steps += 1;
-        // In the run-in no vehicle is on the span: no kinematics and no force on it (the
-        // contacts under the vehicles were set by `locate_vehicles`).
-        if guideway {
-            self.update_contacts(&model, false);
-        }
-        self.record_preview(&model);
-        self.apply_support_kinks(&model);
-        self.limit_amplifiers(active);
-        if !norm2.is_finite() {
-            self.fail(
-                Status::LevitationLost,
-                None,
-                "a state became non-finite".to_string(),
-            );
-        } else if !converged {
-            self.fail(
-                Status::NotConverged,
-                None,
-                format!(
-                    "unbalance {:.3e} m/s^2 above tolerance {:.3e} after {} iterations",
-                    norm2.sqrt(),
-                    model.params.solver.tolerance,
-                    model.params.solver.max_iterations
-                ),
-            );
-        }
-        if self.status == Status::Ok {
-            if guideway {
-                self.observe(&model);
-            } else {
-                self.observe_run_in(&model);
-            }
-        }
-        self.record_row();
-        self.outcome()
-    }
-
-    /// The first of the vehicles that stay at rest through the step to t1 (s), all behind it
-    /// too: `model.count` when none does. A vehicle stays at rest when it is still before the
-    /// span at t1 on a smooth approach and its committed state is the rest state: zero
-    /// displacements, rates and accelerations, predictor memory, rail filter and voltage
-    /// correction, amplifier linear. Its inputs (rail, irregularity, preview) are then zero,
-    /// so every correction the step would compute for it is zero and its state stays exactly
-    /// the rest state (`docs/model.md` 7, "Vehicles at rest"); leaving it out changes no
-    /// result (tested bit for bit). Never with preview or MPC, whose inputs look ahead.
-    pub(super) fn resting_from(&self, model: &Model, t1: f64) -> usize {
-        let n = model.count;
-        // The rail is an exact zero before the span on a smooth guideway, and before the
-        // fade-in of a run-in's approach.
-        let quiet = if model.profile.is_smooth() {
-            0.0
-        } else if let Some(start) = model.fade_from {
-            start
-        } else {
-            return n;
-        };
-        if !self.skip_resting || model.preview.is_some() || model.mpc.is_some() {
-            return n;
-        }
-        // Whether every one of `xs` is a zero (of either sign), without a branch per value.
-        fn zeros<const N: usize>(xs: &[f64; N]) -> bool {
-            xs.iter().fold(0u64, |bits, x| bits | (x.to_bits() << 1)) == 0
-        }
-        let s = &self.state;
-        let mut first = n;
-        while first > 0 {
-            let k = first - 1;
-            if model.position(k, t1) >= quiet || s.saturation[k] != 0 {
-                break;
-            }
-            let d = &s.vehicles[k];
-            let [last, before] = &s.increments.vehicles[k];
-            let scalars = [s.voltage[k], s.feedforward_rate[k]];
-            let rest = zeros(&d.u)
-                && zeros(&d.ud)
-                && zeros(&d.udd)
-                && zeros(last)
-                && zeros(before)
-                && zeros(&s.rail[k])
-                && zeros(&scalars);
-            if !rest {
-                break;
-            }
-            first = k;
-        }
-        first
     }
 
     fn fail(&mut self, status: Status, vehicle: Option<usize>, reason: String) {

@@ -212,7 +212,7 @@ impl Simulation {
 #[cfg(test)]
 mod tests {
     use crate::params::{ControlLaw, IrregularityKind, Params, PreviewSource};
-    use crate::simulation::{Outcome, Simulation};
+    use crate::simulation::{Simulation, StepOutcome};
 
     /// `lqr` on the true gap (no rail filter, the design's own measurement) at q_a = 1e7 over
     /// the irregular track of seed 1, scaled by `av_scale`, with `preview`.
@@ -248,8 +248,8 @@ mod tests {
                     + c.lqr_integral_weight * (z / v.h0).powi(2)
                     + dv * dv);
             match sim.step() {
-                Outcome::Advanced => {}
-                Outcome::Complete => return j,
+                StepOutcome::Advanced => {}
+                StepOutcome::Complete => return j,
                 o => panic!("{o:?} at {} s", sim.time()),
             }
         }

@@ -1,6 +1,8 @@
 //! Tests of the stepper: reset against a fresh simulation, and the outcomes of a step.
 
 use super::*;
+use crate::control;
+use crate::params::{IrregularityKind, Params};
 
 /// A reset simulation is indistinguishable from a fresh one: same state after the reset,
 /// and the same run to the end, bit for bit (smooth and irregular guideway, after gain and
@@ -41,25 +43,25 @@ fn step_reports_its_outcome() {
     let mut sim = Simulation::from_params(&p).unwrap();
     let steps = sim.model().steps;
     for i in 1..steps {
-        assert_eq!(sim.step(), Outcome::Advanced, "step {i}");
+        assert_eq!(sim.step(), StepOutcome::Advanced, "step {i}");
     }
-    assert_eq!(sim.step(), Outcome::Complete);
+    assert_eq!(sim.step(), StepOutcome::Complete);
     let state = sim.state().clone();
-    assert_eq!(sim.step(), Outcome::Complete);
+    assert_eq!(sim.step(), StepOutcome::Complete);
     assert_eq!(sim.state(), &state, "a complete run does not move");
     assert_eq!(sim.steps_taken(), steps);
 
     p.control.law = ControlLaw::Paper;
     p.solver.t_end = None;
     let mut sim = Simulation::from_params(&p).unwrap();
-    let mut outcome = Outcome::Advanced;
-    while outcome == Outcome::Advanced {
+    let mut outcome = StepOutcome::Advanced;
+    while outcome == StepOutcome::Advanced {
         outcome = sim.step();
     }
-    assert_eq!(outcome, Outcome::LevitationLost);
+    assert_eq!(outcome, StepOutcome::LevitationLost);
     assert_eq!(outcome.status(), sim.status());
     let t = sim.time();
-    assert_eq!(sim.step(), Outcome::LevitationLost);
+    assert_eq!(sim.step(), StepOutcome::LevitationLost);
     assert_eq!(sim.time(), t);
 }
 
