@@ -51,7 +51,7 @@ pub use control::Controller;
 pub use metrics::{History, Status, Summary};
 pub use outcome::{GapBand, GAP_BAND};
 pub use params::{ConfigError, ControlLaw, IrregularityKind, Params, PreviewSource, VehicleModel};
-pub use simulation::{Maxima, Model, Outcome, Simulation, State};
+pub use simulation::{Maxima, Model, Simulation, State, StepOutcome};
 
 /// Run `params` to the end and summarise (validation errors are returned, never panics).
 pub fn simulate(params: &Params) -> Result<Summary, ConfigError> {
