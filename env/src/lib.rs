@@ -49,7 +49,7 @@ pub use comfort::Comfort;
 pub use control::stability::{stability, StabilityReport};
 pub use control::Controller;
 pub use metrics::{History, Status, Summary};
-pub use outcome::{GapBand, GAP_BAND};
+pub use outcome::{GapBand, Outcome, GAP_BAND};
 pub use params::{ConfigError, ControlLaw, IrregularityKind, Params, PreviewSource, VehicleModel};
 pub use simulation::{Maxima, Model, Simulation, State, StepOutcome};
 

@@ -284,7 +284,7 @@ pub fn choose(rows: &[RoughRow], family: &str) -> Option<Choice> {
 
 /// The gap bands the bound is computed for (half-widths as fractions of h0): the (0.3, 1.7) h0
 /// band of every table first, then narrower ones (`docs/model.md` 5.11).
-pub const BOUND_BANDS: [f64; 4] = [0.7, 0.3, 0.2, 0.1];
+pub const BOUND_BANDS: [f64; 4] = [maglev_env::GAP_BAND.half_width(), 0.3, 0.2, 0.1];
 
 /// A bound below this (m/s^2) is zero to the solver's tolerance: never shown as a ratio.
 pub const ZERO_BOUND: f64 = 1e-6;

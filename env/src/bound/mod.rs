@@ -58,10 +58,6 @@ mod tests;
 
 pub use rail::{sense_rail, SensedRail};
 
-/// The gap band as a fraction of h0: |h - h0| <= 0.7 h0, i.e. h in (0.3, 1.7) h0 (the
-/// feasibility rule of the benchmark and `docs/model.md` 5.7).
-pub const GAP_BAND: f64 = 0.7;
-
 /// The largest program accepted: samples per vehicle ((N + 1) steps; at 7 variables a step).
 pub const MAX_SAMPLES: usize = 200_000;
 
@@ -103,7 +99,7 @@ pub enum Objective {
 /// Options of the program.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BoundOptions {
-    /// Half-width of the gap band as a fraction of h0 ([`GAP_BAND`] = 0.7).
+    /// Half-width of the gap band as a fraction of h0 (default [`crate::GAP_BAND`]'s, 0.7).
     pub band: f64,
     /// Impose the amplifier limit |R0 i0 + dV| <= V_max (linearised); off gives the program
     /// of which every simulated run on the same rail is an exactly feasible point.
@@ -134,7 +130,7 @@ pub enum BoundStart {
 impl Default for BoundOptions {
     fn default() -> BoundOptions {
         BoundOptions {
-            band: GAP_BAND,
+            band: crate::GAP_BAND.half_width(),
             amplifier: true,
             stride: 1,
             rms: false,

@@ -252,7 +252,7 @@ fn check_case(p: &Params, vehicles: &[usize], settings: &[Setting]) -> CaseCheck
     };
     let b = bound_on_rail(p, &reference, &nominal).unwrap();
     let relaxed = BoundOptions {
-        band: GAP_BAND + delta / h0,
+        band: crate::GAP_BAND.half_width() + delta / h0,
         amplifier: false,
         ..nominal
     };

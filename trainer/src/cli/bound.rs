@@ -35,7 +35,7 @@ pub struct BoundArgs {
     pub no_amplifier: bool,
     /// Half-width of the gap band as a fraction of h0: |h - h0| <= B h0 (0.7: the band
     /// (0.3, 1.7) h0 of every table; 0.3, 0.2, 0.1 are the narrower bands of the rough study).
-    #[arg(long = "gap-band", value_name = "B", default_value_t = bound::GAP_BAND)]
+    #[arg(long = "gap-band", value_name = "B", default_value_t = maglev_env::GAP_BAND.half_width())]
     pub gap_band: f64,
     /// Start from the passage's own state at t = 0 instead of a free one (the free start
     /// bounds every run whatever its run-in; `docs/model.md` 5.11).
