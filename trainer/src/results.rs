@@ -32,6 +32,9 @@ pub const NEURO_PI_FILE: &str = "neuro_pi.csv";
 pub const CONSTANT_BOX_FILE: &str = "constant_box.csv";
 /// The Fig. 13-14 check inside [`RESULTS_DIR`].
 pub const FIG13_CHECK_FILE: &str = "fig13_check.csv";
+/// The per-pattern predictions of every gain model on its protocols' test patterns (Fig. 12)
+/// inside [`RESULTS_DIR`], written by the training commands.
+pub const FIG12_PREDICTIONS_FILE: &str = "fig12_predictions.csv";
 /// The report inside [`RESULTS_DIR`].
 pub const REPORT_FILE: &str = "REPORT.md";
 /// The lever of the PI gains at the resonant speed inside [`RESULTS_DIR`].
@@ -163,6 +166,38 @@ impl CheckRow {
     pub fn is_ok(&self) -> bool {
         self.status == Status::Ok
     }
+}
+
+/// One row of `results/fig12_predictions.csv`: a gain model, trained under one evaluation
+/// protocol, fed with one of that protocol's test patterns (Fig. 12, the scatter of predicted
+/// against target gains).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PredictionRow {
+    /// The model.
+    pub model: ModelKind,
+    /// The protocol whose split gave the training and test patterns.
+    pub protocol: ProtocolName,
+    /// Input: speed v (km/h).
+    #[serde(deserialize_with = "lenient_f64")]
+    pub speed_kmh: f64,
+    /// Input: maximum vehicle acceleration a_v,max of the pattern (m/s²).
+    #[serde(deserialize_with = "lenient_f64")]
+    pub a_v_max: f64,
+    /// Input: maximum guideway mid-span acceleration a_g,max of the pattern (m/s²).
+    #[serde(deserialize_with = "lenient_f64")]
+    pub a_g_max: f64,
+    /// Target Kp: the pattern's proportional gain (V m/A).
+    #[serde(deserialize_with = "lenient_f64")]
+    pub kp_target: f64,
+    /// Target Ki: the pattern's integral gain (V m/A/s).
+    #[serde(deserialize_with = "lenient_f64")]
+    pub ki_target: f64,
+    /// Kp predicted by the model from the inputs (V m/A).
+    #[serde(deserialize_with = "lenient_f64")]
+    pub kp_pred: f64,
+    /// Ki predicted likewise (V m/A/s).
+    #[serde(deserialize_with = "lenient_f64")]
+    pub ki_pred: f64,
 }
 
 /// The gain models the `trainer` command trains.
@@ -316,6 +351,7 @@ pub fn made_by(path: &Path) -> Option<String> {
     match name {
         DATABASE_FILE => Some("trainer database".into()),
         NEURO_PI_FILE | FIG13_CHECK_FILE => Some("trainer neuro-pi".into()),
+        FIG12_PREDICTIONS_FILE => Some("trainer bpn".into()),
         GAIN_LEVER_FILE => Some("trainer report".into()),
         _ if parent == HISTORIES_DIR => Some("trainer report".into()),
         _ => model,

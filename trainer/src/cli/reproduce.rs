@@ -10,7 +10,7 @@ use super::{CliError, ConfigArgs, Folders};
 use crate::database::DatabaseMeta;
 use crate::defaults::TRAIN_SEED;
 use crate::results::ModelKind;
-use crate::results::{self, meta_path, DATABASE_FILE, REPORT_FILE};
+use crate::results::{self, meta_path, DATABASE_FILE, FIG12_PREDICTIONS_FILE, REPORT_FILE};
 use clap::Args;
 use maglev_env::benchmark::{
     AV_SCALE_LEVELS, A_RST, DATABASE_SEEDS, GRADED_DATABASE_SEEDS, GRADED_SEEDS, GRADED_SPEEDS,
@@ -87,6 +87,7 @@ pub fn run(args: &ReproduceArgs) -> Result<(), CliError> {
             out: Some(args.folders.artifacts.join(kind.name())),
             epochs: args.epochs,
             seed: TRAIN_SEED,
+            predictions: args.folders.results.join(FIG12_PREDICTIONS_FILE),
         };
         train(*kind, &t)?;
     }

@@ -1,16 +1,21 @@
 //! `trainer bpn | mlp | surrogate`: train a gain model on the learning database, score it on
-//! the paper's protocol and the honest one, and save weights, config and metrics.
+//! the paper's protocol and the honest one, and save weights, config and metrics, and the
+//! model's per-pattern predictions on both protocols' test patterns (its rows of
+//! `results/fig12_predictions.csv`, Fig. 12).
 
 use super::{CliError, Context};
 use crate::defaults::TRAIN_SEED;
 use crate::nn::artifact::{Architecture, Trained};
 use crate::nn::bpn::{BpnArchitecture, BpnConfig};
 use crate::nn::data::{ok_rows, read_database};
-use crate::nn::metrics::{run_protocol, Protocol};
+use crate::nn::metrics::{run_protocol_predicting, Protocol};
 use crate::nn::mlp::{MlpArchitecture, MlpConfig};
 use crate::nn::surrogate::{SurrogateArchitecture, SurrogateConfig};
 use crate::nn::{GainModel, KpRule, NnError};
-use crate::results::{self, DatabaseRow, Evaluation, ModelKind, EVALUATION_FILE};
+use crate::results::{
+    self, DatabaseRow, Evaluation, ModelKind, PredictionRow, EVALUATION_FILE,
+    FIG12_PREDICTIONS_FILE,
+};
 use clap::Args;
 use std::path::{Path, PathBuf};
 
@@ -29,6 +34,15 @@ pub struct TrainArgs {
     /// Seed of the initial weights, the noise and the shuffling.
     #[arg(long, default_value_t = TRAIN_SEED)]
     pub seed: u64,
+    /// The per-pattern predictions on the test patterns (Fig. 12): this model's rows are
+    /// replaced, the other models' kept.
+    #[arg(long, default_value_os_t = default_predictions())]
+    pub predictions: PathBuf,
+}
+
+/// The default predictions file, `results/fig12_predictions.csv`.
+pub fn default_predictions() -> PathBuf {
+    Path::new(results::RESULTS_DIR).join(FIG12_PREDICTIONS_FILE)
 }
 
 impl From<NnError> for CliError {
@@ -96,10 +110,13 @@ where
     let config = A::cli_config(args, KpRule::of_database(&args.database));
     let fit = |r: &[DatabaseRow]| Trained::<A>::train(&config, r);
     let mut protocols = Vec::new();
+    let mut predictions = Vec::new();
     for protocol in [Protocol::paper(), Protocol::honest()] {
-        let report = run_protocol(&rows, &protocol, |r| {
+        let run = run_protocol_predicting(&rows, &protocol, |r| {
             fit(r).map(|m| Box::new(m) as Box<dyn GainModel>)
         })?;
+        predictions.extend(run.prediction_rows(A::KIND));
+        let report = run.report;
         eprintln!(
             "{name} {:>6} protocol: rho_Kp = {:.4}, rho_Ki = {:.4} on {} test rows ({} train, {:.2} s)",
             report.protocol.as_str(),
@@ -128,8 +145,32 @@ where
             &evaluation,
         )?)
     })?;
-    eprintln!("{name} saved to {}", out.display());
+    update_predictions(&args.predictions, A::KIND, predictions)?;
+    eprintln!(
+        "{name} saved to {}, its test-pattern predictions to {}",
+        out.display(),
+        args.predictions.display()
+    );
     Ok(out)
+}
+
+/// Replace the rows of model `kind` in the predictions file `path` by `rows` (the other
+/// models' rows are kept; a missing file is created), ordered by model, then protocol, then
+/// test pattern.
+pub fn update_predictions(
+    path: &Path,
+    kind: ModelKind,
+    rows: Vec<PredictionRow>,
+) -> Result<(), CliError> {
+    let mut all: Vec<PredictionRow> = results::read_csv_optional(path)?
+        .unwrap_or_default()
+        .into_iter()
+        .filter(|r: &PredictionRow| r.model != kind)
+        .collect();
+    all.extend(rows);
+    let rank = |m: ModelKind| ModelKind::ALL.iter().position(|k| *k == m);
+    all.sort_by_key(|r| (rank(r.model), r.protocol));
+    results::write_csv(path, &all).runtime(|| format!("cannot write {}", path.display()))
 }
 
 /// Fill a fresh sibling folder of `out` with `fill`, then swap it in: a crash never leaves half
@@ -144,4 +185,103 @@ fn save_folder(
     fill(&staging).map_err(|e| CliError::Runtime(e.to_string()))?;
     let _ = std::fs::remove_dir_all(out);
     std::fs::rename(&staging, out).runtime(|| format!("cannot move model to {}", out.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::nn::bpn::Bpn;
+    use crate::nn::data::write_database;
+    use crate::nn::metrics::{inputs, split};
+    use crate::nn::{grid, synthetic_database};
+    use crate::results::ProtocolName;
+
+    fn row(model: ModelKind, ki_pred: f64) -> PredictionRow {
+        PredictionRow {
+            model,
+            protocol: ProtocolName::Paper,
+            speed_kmh: 100.0,
+            a_v_max: 0.1,
+            a_g_max: 0.5,
+            kp_target: 0.1,
+            ki_target: 1.0,
+            kp_pred: 0.1,
+            ki_pred,
+        }
+    }
+
+    /// `trainer bpn` on a small database writes, beside its metrics, one row per test pattern
+    /// of each protocol, in split order, holding the pattern's inputs and target gains and
+    /// the gains predicted by the model trained on the protocol's training rows, bit for bit
+    /// (the paper protocol trains on every row, so its rows are also the saved model's
+    /// predictions); the other models' rows are kept.
+    #[test]
+    fn training_writes_the_test_pattern_predictions() {
+        let tmp = tempfile::tempdir().unwrap();
+        let (speeds, kis) = grid(50.0, 1.0);
+        let database = tmp.path().join("results").join("database.csv");
+        write_database(&database, &synthetic_database(&speeds, &kis)).unwrap();
+        let args = TrainArgs {
+            database: database.clone(),
+            out: Some(tmp.path().join("artifacts").join("bpn")),
+            epochs: Some(30),
+            seed: TRAIN_SEED,
+            predictions: tmp.path().join("results").join(FIG12_PREDICTIONS_FILE),
+        };
+        // Stale rows: the BPN's are replaced, the MLP's kept.
+        update_predictions(
+            &args.predictions,
+            ModelKind::Mlp,
+            vec![row(ModelKind::Mlp, 1.5)],
+        )
+        .unwrap();
+        update_predictions(
+            &args.predictions,
+            ModelKind::Bpn,
+            vec![row(ModelKind::Bpn, 9.0)],
+        )
+        .unwrap();
+        let out = train(ModelKind::Bpn, &args).unwrap();
+
+        let written: Vec<PredictionRow> = results::read_csv(&args.predictions).unwrap();
+        let evaluation: Evaluation = results::read_json(&out.join(EVALUATION_FILE)).unwrap();
+        let rows = ok_rows(&read_database(&database).unwrap());
+        let config = BpnArchitecture::cli_config(&args, KpRule::of_database(&database));
+        let saved = Bpn::load(&out).unwrap();
+        let bits = |x: [f64; 5]| x.map(f64::to_bits);
+        let mut n_bpn = 0;
+        for (protocol, report) in [Protocol::paper(), Protocol::honest()]
+            .iter()
+            .zip(&evaluation.protocols)
+        {
+            assert_eq!(report.protocol, protocol.name());
+            let split = split(&rows, protocol);
+            let mine: Vec<&PredictionRow> = written
+                .iter()
+                .filter(|r| r.model == ModelKind::Bpn && r.protocol == protocol.name())
+                .collect();
+            assert_eq!(mine.len(), split.test.len(), "{protocol:?}");
+            assert_eq!(mine.len(), report.n_test, "{protocol:?}");
+            n_bpn += mine.len();
+            let model = Bpn::train(&config, &split.train).unwrap();
+            let want = model.predict_batch(&inputs(&split.test));
+            for ((r, t), w) in mine.iter().zip(&split.test).zip(&want) {
+                assert_eq!(
+                    bits([r.speed_kmh, r.a_v_max, r.a_g_max, r.kp_target, r.ki_target]),
+                    bits([t.speed_kmh, t.a_v_max, t.a_g_max, t.kp, t.ki])
+                );
+                assert_eq!(
+                    (r.kp_pred.to_bits(), r.ki_pred.to_bits()),
+                    (w.0.to_bits(), w.1.to_bits()),
+                    "{protocol:?}: {r:?} vs {w:?}"
+                );
+            }
+            if protocol.name() == ProtocolName::Paper {
+                assert_eq!(saved.predict_batch(&inputs(&split.test)), want);
+            }
+        }
+        assert!(n_bpn > rows.len(), "both protocols' test patterns");
+        assert_eq!(written.len(), n_bpn + 1);
+        assert_eq!(written.last(), Some(&row(ModelKind::Mlp, 1.5)));
+    }
 }

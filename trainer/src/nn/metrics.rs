@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 
 use super::data::{ok_rows, NnError};
 use super::GainModel;
-use crate::results::{DatabaseRow, ProtocolName, ProtocolReport};
+use crate::results::{DatabaseRow, ModelKind, PredictionRow, ProtocolName, ProtocolReport};
 
 /// Correlation coefficient of Eq. 27,
 /// `rho = sum (T_i - T̄)(P_i - P̄) / ((n - 1) sigma_T sigma_P)` with sample standard deviations.
@@ -68,14 +68,21 @@ pub struct Scores {
     pub rmse_ki: f64,
 }
 
-/// Score `model` on `test` rows: inputs `(v, a_v_max, a_g_max)`, targets `(Kp, Ki)`.
-pub fn evaluate(model: &dyn GainModel, test: &[DatabaseRow]) -> Scores {
-    let inputs: Vec<[f64; 3]> = test
-        .iter()
+/// The model inputs `[v, a_v_max, a_g_max]` of `rows`.
+pub fn inputs(rows: &[DatabaseRow]) -> Vec<[f64; 3]> {
+    rows.iter()
         .map(|r| [r.speed_kmh, r.a_v_max, r.a_g_max])
-        .collect();
-    let pred = model.predict_batch(&inputs);
-    let (pk, pi): (Vec<f64>, Vec<f64>) = pred.into_iter().unzip();
+        .collect()
+}
+
+/// The gains `(Kp, Ki)` `model` predicts for each of `test` (one batched forward pass).
+pub fn predict(model: &dyn GainModel, test: &[DatabaseRow]) -> Vec<(f64, f64)> {
+    model.predict_batch(&inputs(test))
+}
+
+/// Score the predictions `pred` of `test` rows (in order) against their targets `(Kp, Ki)`.
+pub fn scores(test: &[DatabaseRow], pred: &[(f64, f64)]) -> Scores {
+    let (pk, pi): (Vec<f64>, Vec<f64>) = pred.iter().copied().unzip();
     let tk: Vec<f64> = test.iter().map(|r| r.kp).collect();
     let ti: Vec<f64> = test.iter().map(|r| r.ki).collect();
     Scores {
@@ -84,6 +91,11 @@ pub fn evaluate(model: &dyn GainModel, test: &[DatabaseRow]) -> Scores {
         rmse_kp: rmse(&tk, &pk),
         rmse_ki: rmse(&ti, &pi),
     }
+}
+
+/// Score `model` on `test` rows: inputs `(v, a_v_max, a_g_max)`, targets `(Kp, Ki)`.
+pub fn evaluate(model: &dyn GainModel, test: &[DatabaseRow]) -> Scores {
+    scores(test, &predict(model, test))
 }
 
 /// How to split a database into training and test rows.
@@ -187,6 +199,40 @@ pub fn split(rows: &[DatabaseRow], protocol: &Protocol) -> Split {
     }
 }
 
+/// A protocol run: its scores and, per test row in split order, the row and the gains the
+/// model trained on the protocol's training rows predicted for it (the data of Fig. 12).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ProtocolRun {
+    /// The scores, computed from [`ProtocolRun::predictions`].
+    pub report: ProtocolReport,
+    /// The protocol's test rows (inputs and target gains), in [`split`] order.
+    pub test: Vec<DatabaseRow>,
+    /// The predicted gains `(Kp, Ki)` of each test row.
+    pub predictions: Vec<(f64, f64)>,
+}
+
+impl ProtocolRun {
+    /// The rows of `results/fig12_predictions.csv` for this run of model `kind`: one per test
+    /// row, in split order.
+    pub fn prediction_rows(&self, kind: ModelKind) -> Vec<PredictionRow> {
+        self.test
+            .iter()
+            .zip(&self.predictions)
+            .map(|(r, &(kp, ki))| PredictionRow {
+                model: kind,
+                protocol: self.report.protocol,
+                speed_kmh: r.speed_kmh,
+                a_v_max: r.a_v_max,
+                a_g_max: r.a_g_max,
+                kp_target: r.kp,
+                ki_target: r.ki,
+                kp_pred: kp,
+                ki_pred: ki,
+            })
+            .collect()
+    }
+}
+
 /// Split `rows` by `protocol`, train a model with `train` on the training rows (timed) and
 /// score it on the test rows.
 pub fn run_protocol<F>(
@@ -194,6 +240,18 @@ pub fn run_protocol<F>(
     protocol: &Protocol,
     train: F,
 ) -> Result<ProtocolReport, NnError>
+where
+    F: FnOnce(&[DatabaseRow]) -> Result<Box<dyn GainModel>, NnError>,
+{
+    run_protocol_predicting(rows, protocol, train).map(|run| run.report)
+}
+
+/// [`run_protocol`], also returning the test rows and the model's predictions for them.
+pub fn run_protocol_predicting<F>(
+    rows: &[DatabaseRow],
+    protocol: &Protocol,
+    train: F,
+) -> Result<ProtocolRun, NnError>
 where
     F: FnOnce(&[DatabaseRow]) -> Result<Box<dyn GainModel>, NnError>,
 {
@@ -209,8 +267,9 @@ where
     let start = Instant::now();
     let model = train(&split.train)?;
     let train_seconds = start.elapsed().as_secs_f64();
-    let scores = evaluate(model.as_ref(), &split.test);
-    Ok(ProtocolReport {
+    let predictions = predict(model.as_ref(), &split.test);
+    let scores = scores(&split.test, &predictions);
+    let report = ProtocolReport {
         protocol: protocol.name(),
         model: model.name().into(),
         rho_kp: scores.rho_kp,
@@ -220,6 +279,11 @@ where
         n_train: split.train.len(),
         n_test: split.test.len(),
         train_seconds,
+    };
+    Ok(ProtocolRun {
+        report,
+        test: split.test,
+        predictions,
     })
 }
 
