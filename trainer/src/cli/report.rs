@@ -93,7 +93,8 @@ mod tests {
         let mut s = ReportSummary {
             report: PathBuf::from("results/REPORT.md"),
             figures: vec![PathBuf::from("a.png"); 8],
-            skipped: vec!["fig12: not reproduced".into()],
+            captions: Vec::new(),
+            skipped: vec!["fig13_gains_vs_speed.png: missing fig13_check.csv".into()],
             benchmark: Vec::new(),
             infeasible: Vec::new(),
             metrics: Vec::new(),

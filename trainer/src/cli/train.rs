@@ -194,6 +194,7 @@ mod tests {
     use crate::nn::data::write_database;
     use crate::nn::metrics::{inputs, split};
     use crate::nn::{grid, synthetic_database};
+    use crate::report::figures::predictions;
     use crate::results::ProtocolName;
 
     fn row(model: ModelKind, ki_pred: f64) -> PredictionRow {
@@ -214,9 +215,10 @@ mod tests {
     /// of each protocol, in split order, holding the pattern's inputs and target gains and
     /// the gains predicted by the model trained on the protocol's training rows, bit for bit
     /// (the paper protocol trains on every row, so its rows are also the saved model's
-    /// predictions); the other models' rows are kept.
+    /// predictions); the Eq. 27 rho and the RMSE of the rows are the saved metrics, the other
+    /// models' rows are kept, and Fig. 12 draws every series.
     #[test]
-    fn training_writes_the_test_pattern_predictions() {
+    fn training_writes_the_test_pattern_predictions_and_fig12_draws_them() {
         let tmp = tempfile::tempdir().unwrap();
         let (speeds, kis) = grid(50.0, 1.0);
         let database = tmp.path().join("results").join("database.csv");
@@ -279,9 +281,24 @@ mod tests {
             if protocol.name() == ProtocolName::Paper {
                 assert_eq!(saved.predict_batch(&inputs(&split.test)), want);
             }
+            assert_eq!(
+                predictions::gain_scores(&mine, 0),
+                (report.rho_kp, report.rmse_kp)
+            );
+            assert_eq!(
+                predictions::gain_scores(&mine, 1),
+                (report.rho_ki, report.rmse_ki)
+            );
         }
         assert!(n_bpn > rows.len(), "both protocols' test patterns");
         assert_eq!(written.len(), n_bpn + 1);
         assert_eq!(written.last(), Some(&row(ModelKind::Mlp, 1.5)));
+
+        let fig = predictions::figure(&written);
+        assert_eq!(fig.panels.len(), 4);
+        crate::plots::check_series_drawn(&fig).unwrap();
+        let png = tmp.path().join("results").join(predictions::FILE);
+        crate::plots::render::render_png(&png, &fig).unwrap();
+        assert!(std::fs::read(&png).unwrap().starts_with(b"\x89PNG"));
     }
 }

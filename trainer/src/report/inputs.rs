@@ -7,8 +7,9 @@ use super::ranking::ROUGH_DIR;
 use super::ReportError;
 use crate::results::ModelKind;
 use crate::results::{
-    self, CheckRow, DatabaseRow, Evaluation, GainLeverRow, CONSTANT_BOX_FILE, DATABASE_FILE,
-    EVALUATION_FILE, EXTRA_DIR, FIG13_CHECK_FILE, GAIN_LEVER_FILE, HISTORIES_DIR, NEURO_PI_FILE,
+    self, CheckRow, DatabaseRow, Evaluation, GainLeverRow, PredictionRow, CONSTANT_BOX_FILE,
+    DATABASE_FILE, EVALUATION_FILE, EXTRA_DIR, FIG12_PREDICTIONS_FILE, FIG13_CHECK_FILE,
+    GAIN_LEVER_FILE, HISTORIES_DIR, NEURO_PI_FILE,
 };
 use maglev_env::benchmark::{NeuroPiRow, LOW_GAINS, REFERENCE_GAINS};
 
@@ -47,6 +48,8 @@ pub struct Inputs {
     pub neuro: Vec<NeuroPiRow>,
     /// `results/database.csv`.
     pub database: Option<Vec<DatabaseRow>>,
+    /// `results/fig12_predictions.csv`: the models' predictions on the test patterns.
+    pub predictions: Option<Vec<PredictionRow>>,
     /// `results/fig13_check.csv`.
     pub check: Option<Vec<CheckRow>>,
     /// `results/gain_lever.csv`.
@@ -76,6 +79,7 @@ impl Inputs {
         }
         let neuro = results::read_csv(&neuro_path)?;
         let database = results::read_csv_optional(&results.join(DATABASE_FILE))?;
+        let predictions = results::read_csv_optional(&results.join(FIG12_PREDICTIONS_FILE))?;
         let check = results::read_csv_optional(&results.join(FIG13_CHECK_FILE))?;
         let gain_lever = results::read_csv_optional(&results.join(GAIN_LEVER_FILE))?;
         let constant_box = results::read_csv_optional(&results.join(CONSTANT_BOX_FILE))?;
@@ -113,6 +117,7 @@ impl Inputs {
             artifacts: artifacts.to_path_buf(),
             neuro,
             database,
+            predictions,
             check,
             gain_lever,
             constant_box,

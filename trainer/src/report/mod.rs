@@ -76,6 +76,8 @@ pub struct ReportSummary {
     pub report: PathBuf,
     /// Paths of the PNG figures written, in report order.
     pub figures: Vec<PathBuf>,
+    /// `(path, caption)` of the figures written with a caption.
+    pub captions: Vec<(PathBuf, String)>,
     /// Figures and sections skipped, each with the reason (missing inputs).
     pub skipped: Vec<String>,
     /// The benchmark-table rows, by condition, then `a_rst`, then method.
@@ -97,6 +99,7 @@ pub struct ReportSummary {
 pub fn write_report(results: &Path, artifacts: &Path) -> Result<ReportSummary, ReportError> {
     let inputs = Inputs::read(results, artifacts)?;
     let mut figures = Vec::new();
+    let mut captions = Vec::new();
     let mut skipped = Vec::new();
     for group in figures::FIGURES {
         let drawn = group(&inputs);
@@ -105,12 +108,19 @@ pub fn write_report(results: &Path, artifacts: &Path) -> Result<ReportSummary, R
             plots::render::render_png(&path, &fig)?;
             figures.push(path);
         }
+        captions.extend(
+            drawn
+                .captions
+                .into_iter()
+                .map(|(n, c)| (results.join(n), c)),
+        );
         skipped.extend(drawn.skipped);
     }
     skipped.extend(sections::skip_notes(&inputs));
     let summary = ReportSummary {
         report: results.join(REPORT_FILE),
         figures,
+        captions,
         skipped,
         benchmark: benchmark::summarise(&inputs.neuro),
         infeasible: inputs

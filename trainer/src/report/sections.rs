@@ -171,6 +171,10 @@ fn figures(inputs: &Inputs, summary: &ReportSummary, s: &mut String) {
         let r = rel(&inputs.results, f);
         md!(s, "![{r}]({r})");
         md!(s);
+        for (_, caption) in summary.captions.iter().filter(|(p, _)| p == f) {
+            md!(s, "*{caption}*");
+            md!(s);
+        }
     }
     if !summary.skipped.is_empty() {
         md!(s, "### Skipped");

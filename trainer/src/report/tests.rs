@@ -89,6 +89,29 @@ fn fig13() -> String {
     s
 }
 
+/// Two models x two protocols x 3 test patterns; the BPN's Ki is exact on the paper protocol.
+fn fig12() -> String {
+    let mut s = String::from(
+        "model,protocol,speed_kmh,a_v_max,a_g_max,kp_target,ki_target,kp_pred,ki_pred\n",
+    );
+    for (model, off) in [("bpn", 0.0), ("mlp", 0.5)] {
+        for (protocol, noise) in [("paper", 0.0), ("honest", 0.3)] {
+            for (i, ki) in [1.0_f64, 2.0, 4.0].into_iter().enumerate() {
+                let kp = 0.16 * ki.sqrt();
+                let err = off + noise * i as f64;
+                let _ = writeln!(
+                    s,
+                    "{model},{protocol},{},0.1,0.5,{kp},{ki},{},{}",
+                    100.0 * (i + 1) as f64,
+                    kp + 0.01 * err,
+                    ki + err
+                );
+            }
+        }
+    }
+    s
+}
+
 const METRICS: &str = r#"{"model":"bpn","database":"results/database.csv","protocols":[
     {"protocol":"paper","model":"bpn","rho_kp":0.99,"rho_ki":0.98,"rmse_kp":0.01,
      "rmse_ki":0.2,"n_train":2040,"n_test":1020,"train_seconds":1.5},
@@ -108,6 +131,7 @@ fn full_inputs(root: &Path) -> (PathBuf, PathBuf) {
     write(&results.join("database.csv"), &database());
     write(&results.join("neuro_pi.csv"), &neuro_pi());
     write(&results.join("fig13_check.csv"), &fig13());
+    write(&results.join("fig12_predictions.csv"), &fig12());
     write(&results.join("histories/resonance_low.csv"), &history());
     write(&results.join("histories/resonance_high.csv"), &history());
     write(&artifacts.join("bpn/evaluation.json"), METRICS);
@@ -136,6 +160,7 @@ fn full_report_writes_markdown_figures_and_right_numbers() {
         "fig09_vehicle_acceleration.png",
         "fig10_database_a_g.png",
         "fig11_database_a_v.png",
+        "fig12_predicted_vs_target.png",
         "fig13_gains_vs_speed.png",
         "fig14_a_v_check.png",
         "fig15_gains_vs_speed.png",
@@ -150,6 +175,25 @@ fn full_report_writes_markdown_figures_and_right_numbers() {
         assert!(bytes.starts_with(b"\x89PNG"), "{n} is not a PNG");
         assert!(md.contains(&format!("![{n}]({n})")), "{n} not embedded");
     }
+    // Fig. 12 has its caption, with the Eq. 27 rho and RMSE of each model and protocol,
+    // right under it; nothing is skipped for it.
+    let fig12 = "![fig12_predicted_vs_target.png](fig12_predicted_vs_target.png)\n\n\
+                 *Fig. 12: predicted against target Kp and Ki on the test patterns";
+    assert!(md.contains(fig12), "{md}");
+    assert!(
+        md.contains("; honest protocol (held-out speeds and gains) 3 patterns: bpn rho "),
+        "{md}"
+    );
+    // bpn's Ki on the paper protocol is exact: rho 1, RMSE 0.
+    assert!(md.contains(
+        "table: paper protocol (test patterns seen in training) 3 patterns: \
+         bpn rho 1.000 / 1.000, RMSE 0.000 / 0.000; mlp"
+    ));
+    assert!(
+        !s.skipped.iter().any(|k| k.contains("fig12")),
+        "{:?}",
+        s.skipped
+    );
     // No temp files left behind.
     for e in fs::read_dir(&results).unwrap() {
         let n = e.unwrap().file_name().to_string_lossy().into_owned();
@@ -265,6 +309,7 @@ fn missing_optional_inputs_are_reported_not_errors() {
     );
     for needle in [
         "fig10_database_a_g.png: missing database.csv",
+        "fig12_predicted_vs_target.png: missing fig12_predictions.csv",
         "fig13_gains_vs_speed.png: missing fig13_check.csv",
         "histories/resonance_low.csv",
         "Skipped: database.csv is missing.",
@@ -357,6 +402,7 @@ fn every_figure_draws_all_its_series() {
     for want in [
         "fig08_mid_span_acceleration.png",
         "fig10_database_a_g.png",
+        "fig12_predicted_vs_target.png",
         "fig16_a_v_vs_speed.png",
         "fig17_a_v_vs_a_rst.png",
         "fig_gain_lever.png",

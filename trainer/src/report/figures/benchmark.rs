@@ -64,6 +64,7 @@ pub(super) fn methods_vs_a_rst(inputs: &Inputs) -> Drawn {
             },
         )],
         skipped: Vec::new(),
+        captions: Vec::new(),
     }
 }
 

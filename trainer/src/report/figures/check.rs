@@ -1,23 +1,11 @@
-//! Figs. 12-14: the BPN fed with the response of the reference constant PI (Fig. 12 is not
-//! reproduced; Figs. 13-14 from `results/fig13_check.csv`).
+//! Figs. 13-14: the BPN fed with the response of the reference constant PI (from
+//! `results/fig13_check.csv`; Fig. 12 is [`super::predictions`]).
 
 use super::{sorted, Drawn, SPEED};
 use crate::plots::{Figure, Panel, Series, SeriesKind, DEFAULT_SIZE};
 use crate::report::inputs::Inputs;
 use crate::results::{CheckRow, FIG13_CHECK_FILE};
 use maglev_env::benchmark::REFERENCE_GAINS;
-
-/// Fig. 12 is not reproduced; say why.
-pub(super) fn fig12_note(_inputs: &Inputs) -> Drawn {
-    Drawn {
-        figures: Vec::new(),
-        skipped: vec![
-            "fig12 (scatter of predicted vs target gains on the test patterns): not reproduced, \
-             the per-pattern predictions are not in the result CSVs (see the metrics table)"
-                .into(),
-        ],
-    }
-}
 
 /// Figs. 13-14: the BPN fed with the reference constant PI's response.
 pub(super) fn reference_check(inputs: &Inputs) -> Drawn {
@@ -29,6 +17,7 @@ pub(super) fn reference_check(inputs: &Inputs) -> Drawn {
                 (FILES[1], fig14_figure(rows)),
             ],
             skipped: Vec::new(),
+            captions: Vec::new(),
         },
         None => Drawn::skip_all(&FILES, &format!("missing {FIG13_CHECK_FILE}")),
     }

@@ -15,6 +15,7 @@ pub(super) fn learning_database(inputs: &Inputs) -> Drawn {
                 (FILES[1], fig_database(db, false)),
             ],
             skipped: Vec::new(),
+            captions: Vec::new(),
         },
         None => Drawn::skip_all(&FILES, &format!("missing {DATABASE_FILE}")),
     }

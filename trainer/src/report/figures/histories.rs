@@ -19,6 +19,7 @@ pub(super) fn resonance_histories(inputs: &Inputs) -> Drawn {
     let mut drawn = Drawn {
         figures: vec![(FILES[0], fig08(h)), (FILES[1], fig09(h))],
         skipped: Vec::new(),
+        captions: Vec::new(),
     };
     if !inputs.missing_histories.is_empty() {
         drawn.skipped.push(format!(

@@ -14,6 +14,7 @@ pub(super) fn figure(inputs: &Inputs) -> Drawn {
         return Drawn {
             figures: Vec::new(),
             skipped: vec![format!("{FILE}: missing {GAIN_LEVER_FILE}")],
+            captions: Vec::new(),
         };
     };
     let cells = cells(rows);
@@ -73,5 +74,6 @@ pub(super) fn figure(inputs: &Inputs) -> Drawn {
             },
         )],
         skipped: Vec::new(),
+        captions: Vec::new(),
     }
 }

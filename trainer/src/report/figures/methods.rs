@@ -26,6 +26,7 @@ pub(super) fn methods_vs_speed(inputs: &Inputs) -> Drawn {
             (FILES[1], fig16_figure(neuro, &methods)),
         ],
         skipped: Vec::new(),
+        captions: Vec::new(),
     }
 }
 

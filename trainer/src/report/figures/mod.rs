@@ -1,11 +1,12 @@
 //! The report's figures (Figs. 8-16 analogues and the benchmark's Figs. 17-18), each built
 //! from the inputs, one file per family: [`histories`] (Figs. 8-9), [`database`] (10-11),
-//! [`check`] (12-14), [`methods`] (15-16), [`benchmark`] (17-18) and [`lever`] (the gain
-//! lever).
+//! [`predictions`] (12), [`check`] (13-14), [`methods`] (15-16), [`benchmark`] (17-18) and
+//! [`lever`] (the gain lever).
 //!
 //! A figure group is a [`FigureGroup`] in [`FIGURES`]: it returns the figures it can draw (file
-//! name and [`Figure`]) and the notes of what it skips. To add a figure, write a group
-//! function and add it to [`FIGURES`]; the report embeds whatever is drawn, in list order.
+//! name and [`Figure`]), their captions and the notes of what it skips. To add a figure, write
+//! a group function and add it to [`FIGURES`]; the report embeds whatever is drawn, in list
+//! order, each figure followed by its caption if it has one.
 
 mod benchmark;
 mod check;
@@ -13,17 +14,22 @@ mod database;
 mod histories;
 mod lever;
 mod methods;
+pub(crate) mod predictions;
 
 use super::inputs::Inputs;
 use crate::plots::Figure;
 
-/// What a figure group produced: the figures to write and the notes of what was skipped.
+/// What a figure group produced: the figures to write, their captions and the notes of what
+/// was skipped.
 #[derive(Debug, Default)]
 pub struct Drawn {
     /// `(file name under results/, figure)`, in report order.
     pub figures: Vec<(&'static str, Figure)>,
     /// One note per figure (or part) skipped, with the reason.
     pub skipped: Vec<String>,
+    /// `(file name, one-line caption)` of the figures that have one (written under the figure
+    /// in the report).
+    pub captions: Vec<(&'static str, String)>,
 }
 
 impl Drawn {
@@ -31,6 +37,7 @@ impl Drawn {
         Drawn {
             figures: Vec::new(),
             skipped: files.iter().map(|f| format!("{f}: {reason}")).collect(),
+            captions: Vec::new(),
         }
     }
 }
@@ -43,7 +50,7 @@ pub const FIGURES: [FigureGroup; 8] = [
     lever::figure,
     histories::resonance_histories,
     database::learning_database,
-    check::fig12_note,
+    predictions::fig12,
     check::reference_check,
     methods::methods_vs_speed,
     benchmark::methods_vs_a_rst,
