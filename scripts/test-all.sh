@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Every test of the project: Rust (fast and slow), lint, and the Python package in its own venv.
+# Every test of the project: Rust (fast and slow) and the Python package in its own venv. The
+# lint (rustfmt, clippy) is scripts/lint.sh; CI (.ci/run) runs both.
 # Usage: bash scripts/test-all.sh        (from the repository root; needs cargo and python3)
 #
 # It reuses the main command's release build: every cargo step below runs in the release profile
@@ -29,13 +30,6 @@ if [ -f python/pyproject.toml ]; then
   ) > target/pip-install.log 2>&1 &
   pip_pid=$!
 fi
-
-echo "== cargo fmt --check"
-cargo fmt --all -- --check
-
-echo "== cargo clippy (release profile: the build scripts and proc-macros of the main build)"
-cargo clippy --release --all-targets -- -D warnings
-cargo clippy --release -p maglev-gym-core --features pyo3/extension-module -- -D warnings
 
 echo "== cargo test --release (fast and slow tests; shares the build of the main command)"
 cargo test --release -- --include-ignored 2>&1 | tee target/rust-tests.log

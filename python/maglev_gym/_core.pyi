@@ -34,7 +34,9 @@ __all__ = [
     "UNSEEN_SPEEDS",
     "ZETA_RANGE",
     "__version__",
+    "action_of_gains",
     "choose_constant",
+    "evaluation_cases",
     "gains_from_action",
     "is_feasible",
     "params",
@@ -87,6 +89,12 @@ def params(
     preset: str = "resonance", overrides: Optional[Mapping[str, Any]] = None
 ) -> Dict[str, Any]: ...
 def gains_from_action(a0: float, a1: float) -> Tuple[float, float]: ...
+def action_of_gains(law: str, values: Sequence[float]) -> List[float]:
+    """The gains action in [-1, 1]^n of the gain vector ``values`` of ``law`` (ems, lqr)."""
+
+def evaluation_cases(conditions: Sequence[str]) -> List[Dict[str, Any]]:
+    """The benchmark's guideways of ``conditions`` (names of CASES), one dict each: condition,
+    speeds (km/h), seed (None: smooth), av_scale and config (the overrides)."""
 
 # How a passage is judged (maglev_env::outcome; python/src/outcome.rs).
 GAP_BAND: Tuple[float, float]

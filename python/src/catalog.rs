@@ -1,11 +1,28 @@
 //! The study's lists and defaults as constants of `maglev_gym._core`, read from
 //! [`maglev_env::benchmark`] and the row types, so that the Python package copies none of
 //! them: the benchmark's cases and a_rst, the default a_rst, the header of `neuro_pi.csv` and
-//! the result columns of a study.
+//! the result columns of a study, and the evaluation cases (`evaluation_cases`).
 
 use maglev_env::benchmark::{self, Condition, Conditions, Effort, NeuroPiRow};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
+
+/// The evaluation cases of the trainer's neuro-PI benchmark on `conditions` (names of
+/// `CASES`), one dict per guideway (`maglev_env::benchmark::Conditions::guideways`):
+/// `condition`, `speeds` (km/h), `seed` (None: smooth), `av_scale` and `config` (its overrides).
+#[pyfunction]
+fn evaluation_cases<'py>(
+    py: Python<'py>,
+    conditions: &Bound<'py, PyAny>,
+) -> crate::errors::Result<Bound<'py, PyAny>> {
+    let conditions: Vec<Condition> = crate::convert::from_py(conditions, "conditions")?;
+    let all = Conditions::default();
+    let out: Vec<_> = conditions
+        .into_iter()
+        .flat_map(|c| all.guideways(c))
+        .collect();
+    crate::convert::to_py(py, &out)
+}
 
 /// Add the catalogue's constants to the module `m`.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -56,6 +73,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "EFFORT_COLUMNS",
         PyTuple::new(py, Effort::columns().iter().copied())?,
     )?;
+    m.add_function(wrap_pyfunction!(evaluation_cases, m)?)?;
     m.add(
         "STUDY_COLUMNS",
         PyTuple::new(py, maglev_env::study::columns().collect::<Vec<_>>())?,

@@ -37,6 +37,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate::simulate_batch, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::params, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::gains_from_action, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate::action_of_gains, m)?)?;
     m.add_class::<vector::Core>()?;
     Ok(())
 }

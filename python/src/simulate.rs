@@ -1,10 +1,12 @@
 //! The module functions: one passage (`simulate`), a batch of passages (`simulate_batch`, on
 //! `maglev_env::batch` through `maglev_env::study`), the resolved configuration (`params`) and
-//! the gains of a `gains` action.
+//! the gains of a `gains` action and the action of a gain vector (`action_of_gains`).
 
 use crate::convert::{configure, from_py, to_py};
 use crate::errors::{value_error, Result};
+use maglev_env::control::gains;
 use maglev_env::params::Overrides;
+use maglev_env::ControlLaw;
 use maglev_env::{rl, study};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -62,4 +64,31 @@ pub fn gains_from_action(a0: f64, a1: f64) -> Result<(f64, f64)> {
         return Err(value_error(msg));
     }
     Ok(rl::gains_from_action(a0, a1))
+}
+
+/// The `gains` action in [-1, 1]^n of the gain vector `values` of `law` (`ems`, `lqr`; the
+/// units of `maglev_env::control::gains`): each value clipped to its box, then mapped as the
+/// env maps an action back (the inverse of `GainComponent::from_unit`).
+#[pyfunction]
+pub fn action_of_gains(law: &Bound<'_, PyAny>, values: Vec<f64>) -> Result<Vec<f64>> {
+    let law: ControlLaw = from_py(law, "law")?;
+    let vector = gains::gain_vector(law);
+    if vector.is_empty() {
+        let msg = format!("law {law:?}: it has no gain vector (ems and lqr have one)");
+        return Err(value_error(msg));
+    }
+    if values.len() != vector.len() || !values.iter().all(|v| v.is_finite()) {
+        let names: Vec<&str> = vector.iter().map(|c| c.name).collect();
+        let msg = format!(
+            "values {values:?}: expected {} finite numbers ({})",
+            vector.len(),
+            names.join(", ")
+        );
+        return Err(value_error(msg));
+    }
+    Ok(vector
+        .iter()
+        .zip(&values)
+        .map(|(c, &v)| c.to_unit(v))
+        .collect())
 }

@@ -41,3 +41,32 @@ def test_bad_input_raises_the_packages_error():
         _core.is_feasible("lost", 0.5, 1.0)
     with pytest.raises(maglev_gym.ConfigError):
         _core.choose_constant([[("yes", "no")]])
+
+
+def test_the_action_of_a_gain_vector_is_the_envs_inverse():
+    from maglev_gym.vector import MaglevVectorEnv
+
+    spec = MaglevVectorEnv(1, **GRADED).core.spec
+    comps = spec["action"]
+    assert _core.action_of_gains("lqr", [c["low"] for c in comps]) == [-1.0] * len(comps)
+    assert _core.action_of_gains("lqr", [c["high"] * 10 for c in comps]) == [1.0] * len(comps)
+    mid = _core.action_of_gains("lqr", [1e7, 1e6, 40.0])
+    assert all(-1.0 < u < 1.0 for u in mid)
+    with pytest.raises(ValueError, match="expected 3"):
+        _core.action_of_gains("lqr", [1.0])
+    with pytest.raises(maglev_gym.ConfigError):
+        _core.action_of_gains("nope", [1.0, 2.0, 3.0])
+
+
+def test_the_evaluation_cases_come_from_rust():
+    from maglev_gym.experiments.cases import CASES, evaluation_cases
+
+    cases = evaluation_cases(("training", "irregular", "graded"))
+    assert [c["case"] for c in cases[:2]] == ["training", "irregular"]
+    assert len(cases) == 1 + len(CASES["irregular"][1]) + len(CASES["graded"][1]) * len(_core.AV_SCALE_LEVELS)
+    assert cases[0]["config"] == {"irregularity.kind": "none"} and cases[0]["av_scale"] == 0.0
+    g = cases[-1]
+    assert g["config"]["irregularity.av_scale"] == g["av_scale"] == 1.0
+    assert isinstance(g["config"]["irregularity.seed"], int)
+    with pytest.raises(ValueError, match="condition"):
+        evaluation_cases(("nope",))

@@ -7,8 +7,11 @@ use std::fmt;
 
 use serde::{Deserialize, Serialize};
 
-use super::{parse_range, PAPER_SPEEDS, PSD_AV, PSD_SEEDS, PSD_SPEEDS, UNSEEN_SPEEDS};
+use super::{
+    parse_range, AV_SCALE_LEVELS, PAPER_SPEEDS, PSD_AV, PSD_SEEDS, PSD_SPEEDS, UNSEEN_SPEEDS,
+};
 use crate::{IrregularityKind, Params};
+use std::collections::BTreeMap;
 
 /// The guideway condition of a neuro-PI case (a table without the column is `training`).
 #[derive(
@@ -146,9 +149,101 @@ impl Conditions {
     }
 }
 
+/// One guideway of a condition: the speeds run on it, its irregularity seed and track quality,
+/// and the configuration overrides that make it from the base configuration (what Python's
+/// evaluation reads, `_core.evaluation_cases`, so that it rebuilds none of it).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CaseGuideway {
+    /// The condition (the `condition` column of `neuro_pi.csv`).
+    pub condition: Condition,
+    /// Speeds run on this guideway (km/h).
+    pub speeds: Vec<f64>,
+    /// Irregularity seed (None: the smooth guideway).
+    pub seed: Option<u64>,
+    /// Track quality: the factor `irregularity.av_scale` on Av (0 on the smooth guideway, 1 on
+    /// `irregular`, each of [`AV_SCALE_LEVELS`] on `graded`).
+    pub av_scale: f64,
+    /// The overrides (`section.key` -> value) of this guideway.
+    pub config: BTreeMap<String, toml::Value>,
+}
+
+impl Conditions {
+    /// The guideways of `condition`, seeds outer and (on `graded`) levels inner: one entry per
+    /// guideway, as [`Conditions::cases`] builds them (and the graded study's hold-out cases).
+    pub fn guideways(&self, condition: Condition) -> Vec<CaseGuideway> {
+        let levels: &[f64] = if condition == Condition::Graded {
+            &AV_SCALE_LEVELS
+        } else {
+            &[1.0]
+        };
+        let mut out = Vec::new();
+        for seed in self.seeds(condition) {
+            for &level in levels {
+                let mut config = BTreeMap::new();
+                let kind = if seed.is_some() { "psd" } else { "none" };
+                config.insert("irregularity.kind".into(), toml::Value::from(kind));
+                if let Some(seed) = seed {
+                    let seed = i64::try_from(seed).unwrap_or(i64::MAX);
+                    config.insert("irregularity.seed".into(), toml::Value::from(seed));
+                    config.insert("irregularity.av".into(), toml::Value::from(self.psd_av));
+                    if condition == Condition::Graded {
+                        config.insert("irregularity.av_scale".into(), toml::Value::from(level));
+                    }
+                }
+                out.push(CaseGuideway {
+                    condition,
+                    speeds: self.speeds(condition).to_vec(),
+                    seed,
+                    av_scale: if seed.is_some() { level } else { 0.0 },
+                    config,
+                });
+            }
+        }
+        out
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_guideways_make_the_cases() {
+        let base = Params::preset("resonance").unwrap();
+        let c = Conditions::default();
+        let cases = c.cases(&base);
+        let mut from_guideways = Vec::new();
+        for condition in Condition::ALL {
+            for g in c.guideways(condition) {
+                let pairs: Vec<(&str, toml::Value)> = g
+                    .config
+                    .iter()
+                    .map(|(k, v)| (k.as_str(), v.clone()))
+                    .collect();
+                let o = crate::params::Overrides::from_values(&pairs);
+                let p = crate::params::configure("resonance", Some(&o)).unwrap();
+                for &v in &g.speeds {
+                    from_guideways.push((condition, v, p.irregularity.clone()));
+                }
+            }
+        }
+        assert_eq!(from_guideways.len(), cases.len());
+        for (case, (condition, v, irregularity)) in cases.iter().zip(&from_guideways) {
+            assert_eq!((case.condition, case.speed_kmh), (*condition, *v));
+            assert_eq!(case.params.irregularity, *irregularity);
+        }
+        // graded: every level of every hold-out seed.
+        let graded = c.guideways(Condition::Graded);
+        assert_eq!(
+            graded.len(),
+            super::super::GRADED_SEEDS.len() * AV_SCALE_LEVELS.len()
+        );
+        assert_eq!(graded[1].av_scale, AV_SCALE_LEVELS[1]);
+        assert_eq!(
+            graded[1].config["irregularity.av_scale"],
+            toml::Value::from(AV_SCALE_LEVELS[1])
+        );
+    }
 
     #[test]
     fn the_default_cases_are_the_benchmarks() {

@@ -42,39 +42,19 @@ CONDITION_COLUMN: Dict[str, str] = {name: name for name in ALL_CONDITIONS}
 
 
 def evaluation_cases(conditions: Sequence[str] = CONDITIONS) -> List[Dict[str, Any]]:
-    """The evaluation cases of the trainer's neuro-PI benchmark (``maglev_env::benchmark``,
-    :data:`CASES`), one entry per guideway: ``condition`` (the CSV's word),
-    ``case`` (training, unseen, irregular or graded), ``speeds`` (km/h), ``seed`` (PSD seed or
-    None), ``av_scale`` (the track quality: 0 on the smooth guideway, 1 on ``irregular``, each
-    of :data:`AV_SCALE_LEVELS` on ``graded``) and ``config`` (the configuration overrides of
-    that guideway)."""
-    out: List[Dict[str, Any]] = []
+    """The evaluation cases of the trainer's neuro-PI benchmark, built by the Rust core
+    (``maglev_env::benchmark::Conditions::guideways`` through ``_core.evaluation_cases``), one
+    entry per guideway: ``condition`` (the CSV's word), ``case`` (training, unseen, irregular
+    or graded), ``speeds`` (km/h), ``seed`` (PSD seed or None), ``av_scale`` (the track
+    quality: 0 on the smooth guideway, 1 on ``irregular``, each of :data:`AV_SCALE_LEVELS` on
+    ``graded``) and ``config`` (the configuration overrides of that guideway)."""
     for name in conditions:
         if name not in CASES:
             raise ValueError(f"condition {name!r}: expected one of {list(CASES)}")
-        speeds, seeds = CASES[name]
-        levels = AV_SCALE_LEVELS if name == "graded" else [1.0]
-        for seed in seeds:
-            for level in levels:
-                config: Dict[str, Any] = {"irregularity.kind": "none"}
-                if seed is not None:
-                    config = {
-                        "irregularity.kind": "psd",
-                        "irregularity.seed": int(seed),
-                        "irregularity.av": PSD_AV,
-                    }
-                    if name == "graded":
-                        config["irregularity.av_scale"] = float(level)
-                out.append(
-                    dict(
-                        case=name,
-                        condition=CONDITION_COLUMN[name],
-                        speeds=list(speeds),
-                        seed=seed,
-                        av_scale=0.0 if seed is None else float(level),
-                        config=config,
-                    )
-                )
+    out = _core.evaluation_cases(list(conditions))
+    for g in out:
+        g["case"] = g["condition"]
+        g["condition"] = CONDITION_COLUMN[g["case"]]
     return out
 
 

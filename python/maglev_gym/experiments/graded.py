@@ -18,7 +18,6 @@ from __future__ import annotations
 import csv
 import itertools
 import json
-import math
 import warnings
 from pathlib import Path
 from typing import Any, Dict, List, Sequence, Tuple
@@ -45,25 +44,13 @@ CURVE_EPISODES = 192
 CURVE_SEED = 20261221
 
 
-def to_unit(component: Dict[str, Any], value: float) -> float:
-    """The action coordinate in [-1, 1] of ``value`` for an action component of
-    ``spec["action"]`` (the inverse of the env's mapping)."""
-    lo, hi = component["low"], component["high"]
-    x = min(max(value, lo), hi)
-    if component["scale"] == "log":
-        s = (math.log(x) - math.log(lo)) / (math.log(hi) - math.log(lo))
-    else:
-        s = (x - lo) / (hi - lo)
-    return 2.0 * s - 1.0
-
-
 def constants(spec: Dict[str, Any]) -> List[Tuple[List[float], np.ndarray]]:
     """The searched constants of the env's law: (values, action) pairs."""
     grid = SEARCH_GRID[spec["law"]]
-    comps = spec["action"]
     out = []
     for values in itertools.product(*grid):
-        action = np.array([to_unit(c, v) for c, v in zip(comps, values)], dtype=np.float32)
+        # The env's own inverse of its action mapping (GainComponent::to_unit).
+        action = np.array(_core.action_of_gains(spec["law"], list(values)), dtype=np.float32)
         out.append((list(values), action))
     return out
 
