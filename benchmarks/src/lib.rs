@@ -35,10 +35,9 @@ pub struct VectorRun {
     pub rewards: Vec<f64>,
     /// Whether the last step ended each episode: those are reset at the next step.
     pub terminated: Vec<bool>,
-    speeds: Vec<f64>,
     seeds: Vec<u64>,
-    a_rsts: Vec<f64>,
-    av_scales: Vec<f64>,
+    /// Each environment's draws (speed km/h, a_rst, av_scale: `maglev_env::rl::DRAWS`).
+    draws: Vec<f64>,
     mask: Vec<bool>,
 }
 
@@ -54,10 +53,8 @@ impl VectorRun {
             stats: vec![0.0; num * STATS],
             rewards: vec![0.0; num],
             terminated: vec![false; num],
-            speeds: speeds_kmh,
             seeds: (0..num as u64).collect(),
-            a_rsts: vec![0.1; num],
-            av_scales: vec![1.0; num],
+            draws: speeds_kmh.iter().flat_map(|&v| [v, 0.1, 1.0]).collect(),
             mask: vec![true; num],
         };
         run.step(None);
@@ -73,10 +70,8 @@ impl VectorRun {
     /// last step reset instead; `None` resets those of the mask alone.
     pub fn step(&mut self, actions: Option<&[f32]>) {
         let starts = Starts {
-            speeds_kmh: &self.speeds,
             seeds: &self.seeds,
-            a_rsts: &self.a_rsts,
-            av_scales: &self.av_scales,
+            draws: &self.draws,
         };
         let mut buffers = Buffers {
             obs: &mut self.obs,

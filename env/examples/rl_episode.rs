@@ -8,11 +8,10 @@ use maglev_env::rl::{status_names, Env, EnvOptions, EpisodeStart, Stat, STATS};
 fn main() -> Result<(), maglev_env::rl::Error> {
     let env = Env::new(EnvOptions::default())?;
     let spec = env.spec();
+    // Each draw (speed, a_rst, av_scale) at the low end of its range.
     let start = EpisodeStart {
-        speed_kmh: spec.speed_range.0,
         seed: 0,
-        a_rst: spec.a_rst_range.0,
-        av_scale: spec.av_scale_range.0,
+        draws: std::array::from_fn(|i| spec.draws[i].range.0),
     };
     let mut episode = env.initial();
     env.reset(&mut episode, start)?;
@@ -32,7 +31,7 @@ fn main() -> Result<(), maglev_env::rl::Error> {
     println!(
         "Maglev-v0, preset {}, {} km/h",
         env.options().preset,
-        start.speed_kmh
+        start.value(&maglev_env::rl::SPEED_KMH)
     );
     println!("steps {}, return {ret:.6}", episode.steps());
     println!("final info:");

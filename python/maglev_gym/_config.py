@@ -5,7 +5,7 @@ read here."""
 
 from __future__ import annotations
 
-from typing import Any, Dict, Mapping, Optional, Sequence, Tuple, Union
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -92,17 +92,39 @@ def _reset_number(name: str, value: Any) -> float:
         raise ValueError(f"reset option {name} = {value!r}: expected a number") from None
 
 
-def _draw(
-    name: str, value_range: Tuple[float, float], option: Optional[float], rng: np.random.Generator
-) -> float:
-    """The reset option ``option`` if given (checked), else a uniform draw from ``rng`` over
-    ``value_range``, or its value when the range is one point (no draw)."""
-    lo, hi = value_range
-    if option is not None:
-        return _reset_number(name, option)
-    if hi > lo:
-        return float(rng.uniform(lo, hi))
-    return lo
+def known_names(names: Sequence[str]) -> str:
+    """``names`` quoted for a message: ``'a', 'b' and 'c'``."""
+    quoted = [repr(n) for n in names]
+    return quoted[0] if len(quoted) == 1 else ", ".join(quoted[:-1]) + " and " + quoted[-1]
+
+
+def draw_start(
+    rng: np.random.Generator,
+    draws: Sequence[Mapping[str, Any]],
+    psd: bool,
+    forced: Optional[Mapping[str, Any]] = None,
+) -> Tuple[int, List[float]]:
+    """The PSD seed and the draws of a new episode (a value per entry of ``draws``, the
+    environment's ``spec["draws"]``: speed km/h, a_rst m/s^2, av_scale), drawn from ``rng`` in
+    table order, then the seed (only with PSD). A draw given in ``forced`` (by name; ``None``:
+    not given) is that number, checked, and draws nothing; else a draw with levels draws one
+    by ``rng.integers``, a range draws uniformly, and a fixed value draws nothing (so an
+    environment without, say, track grading draws as before it existed)."""
+    values = []
+    for d in draws:
+        name, option = d["name"], None if forced is None else forced.get(d["name"])
+        lo, hi = d["range"]
+        levels = d["levels"]
+        if option is not None:
+            values.append(_reset_number(name, option))
+        elif len(levels) > 0:
+            values.append(float(levels[int(rng.integers(0, len(levels)))]))
+        elif hi > lo:
+            values.append(float(rng.uniform(lo, hi)))
+        else:
+            values.append(lo)
+    seed = int(rng.integers(0, 2**63 - 1)) if psd else 0
+    return seed, values
 
 
 def draw_episode(
@@ -116,18 +138,16 @@ def draw_episode(
     av_scale_levels: Sequence[float] = (),
     av_scale_option: Optional[float] = None,
 ) -> Tuple[float, int, float, float]:
-    """The speed (km/h), PSD seed, a_rst (m/s^2) and av_scale of a new episode, drawn from
-    ``rng`` in a fixed order: the speed (only for a range, and only when not given), then a_rst
-    (likewise), then av_scale (a level by ``rng.integers``, or uniform over a range; likewise),
-    then the seed (only with PSD). A fixed speed, a_rst and av_scale draw nothing, so an
-    environment without track grading draws as before it existed."""
-    speed = _draw("speed_kmh", speed_range, speed_option, rng)
-    a_rst = _draw("a_rst", a_rst_range, a_rst_option, rng)
-    if av_scale_option is None and len(av_scale_levels) > 0:
-        av_scale = float(av_scale_levels[int(rng.integers(0, len(av_scale_levels)))])
-    else:
-        av_scale = _draw("av_scale", av_scale_range, av_scale_option, rng)
-    seed = int(rng.integers(0, 2**63 - 1)) if psd else 0
+    """The speed (km/h), PSD seed, a_rst (m/s^2) and av_scale of a new episode: what
+    :func:`draw_start` draws for the three draws of ``Maglev-v0`` with these ranges, levels and
+    forced values (the same draws from ``rng``, in the same order)."""
+    table = [
+        {"name": "speed_kmh", "range": speed_range, "levels": ()},
+        {"name": "a_rst", "range": a_rst_range, "levels": ()},
+        {"name": "av_scale", "range": av_scale_range, "levels": av_scale_levels},
+    ]
+    forced = {"speed_kmh": speed_option, "a_rst": a_rst_option, "av_scale": av_scale_option}
+    seed, (speed, a_rst, av_scale) = draw_start(rng, table, psd, forced)
     return speed, seed, a_rst, av_scale
 
 

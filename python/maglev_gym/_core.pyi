@@ -123,24 +123,25 @@ class Core:
     def rewards(self) -> npt.NDArray[np.float64]: ...
     @property
     def terminated(self) -> npt.NDArray[np.bool_]: ...
-    def reset1(self, speed_kmh: float, seed: int, a_rst: float, av_scale: float) -> None: ...
+    def reset1(self, seed: int, draws: Sequence[float]) -> None:
+        """Reset environment 0 with the PSD seed and a value per ``spec["draws"]`` entry."""
+        ...
     def step1(self, action: npt.NDArray[np.float32]) -> Tuple[float, bool]: ...
     def reset(
         self,
         mask: npt.NDArray[np.bool_],
-        speeds: npt.NDArray[np.float64],
         seeds: npt.NDArray[np.uint64],
-        a_rsts: npt.NDArray[np.float64],
-        av_scales: npt.NDArray[np.float64],
-    ) -> None: ...
+        draws: npt.NDArray[np.float64],
+    ) -> None:
+        """Reset the masked environments: ``seeds`` (num_envs,), ``draws`` (num_envs,
+        len(spec["draws"])), a column per draw (speed_kmh, a_rst, av_scale)."""
+        ...
     def step(
         self,
         actions: npt.NDArray[np.float32],
         reset_mask: npt.NDArray[np.bool_],
-        speeds: npt.NDArray[np.float64],
         seeds: npt.NDArray[np.uint64],
-        a_rsts: npt.NDArray[np.float64],
-        av_scales: npt.NDArray[np.float64],
+        draws: npt.NDArray[np.float64],
     ) -> None: ...
     def summary(self, i: int) -> Dict[str, Any]: ...
     def episode_params(self, i: int) -> Dict[str, Any]: ...

@@ -14,7 +14,8 @@ from ._config import (
     AvScaleArg,
     SpeedArg,
     as_actions,
-    draw_episode,
+    draw_start,
+    known_names,
     pick_options,
     stats_info,
 )
@@ -255,10 +256,8 @@ class MaglevEnv(gym.Env[np.ndarray, np.ndarray]):
         self._act_shape: Tuple[int, ...] = (spec["act_dim"],)
         self._obs = core.obs[0]
         self._stats = core.stats[0]
-        self._speed_range: Tuple[float, float] = tuple(spec["speed_range"])
-        self._a_rst_range: Tuple[float, float] = tuple(spec["a_rst_range"])
-        self._av_scale_range: Tuple[float, float] = tuple(spec["av_scale_range"])
-        self._av_scale_levels: Tuple[float, ...] = tuple(spec["av_scale_levels"])
+        # The episode draws (speed, a_rst, av_scale): their names are the reset options.
+        self._draw_names: Tuple[str, ...] = tuple(d["name"] for d in spec["draws"])
         self.metadata = dict(self.metadata, render_fps=round(1.0 / (spec["substeps"] * spec["dt"])))
 
     # ------------------------------------------------------------------ properties
@@ -282,33 +281,19 @@ class MaglevEnv(gym.Env[np.ndarray, np.ndarray]):
         if isinstance(seed, np.integer):
             seed = int(seed)
         super().reset(seed=seed)
-        speed_option = a_rst_option = av_scale_option = None
         if options is not None and not isinstance(options, dict):
             raise ValueError(
                 f"reset options {options!r}: a dict such as {{'speed_kmh': 300.0}} or None"
             )
         if options:
-            unknown = set(options) - {"speed_kmh", "a_rst", "av_scale"}
+            unknown = set(options) - set(self._draw_names)
             if unknown:
                 names = sorted(map(repr, unknown))
                 raise ValueError(
-                    f"reset options {names}: only 'speed_kmh', 'a_rst' and 'av_scale' are known"
+                    f"reset options {names}: only {known_names(self._draw_names)} are known"
                 )
-            speed_option = options.get("speed_kmh")
-            a_rst_option = options.get("a_rst")
-            av_scale_option = options.get("av_scale")
-        speed, psd_seed, a_rst, av_scale = draw_episode(
-            self.np_random,
-            self._speed_range,
-            self._spec["psd"],
-            speed_option,
-            self._a_rst_range,
-            a_rst_option,
-            self._av_scale_range,
-            self._av_scale_levels,
-            av_scale_option,
-        )
-        self._core.reset1(speed, psd_seed, a_rst, av_scale)
+        psd_seed, draws = draw_start(self.np_random, self._spec["draws"], self._spec["psd"], options)
+        self._core.reset1(psd_seed, draws)
         return self._obs.copy(), stats_info(self._stats)
 
     def step(self, action: np.ndarray) -> Tuple[np.ndarray, SupportsFloat, bool, bool, dict]:

@@ -14,7 +14,15 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from . import _core
-from ._config import STAT_STEPS, as_actions, av_scale_option, draw_episode, plain, stats_info
+from ._config import (
+    STAT_STEPS,
+    as_actions,
+    av_scale_option,
+    draw_start,
+    known_names,
+    plain,
+    stats_info,
+)
 
 
 @functools.lru_cache(maxsize=4)
@@ -105,18 +113,16 @@ class MaglevVectorEnv(VectorEnv):
         self._terminated = core.terminated
         self._stats = core.stats
         self._truncated = np.zeros(n, dtype=np.bool_)
-        self._speeds = np.zeros(n, dtype=np.float64)
+        # Each sub-environment's start: its PSD seed and a row of draws (spec["draws"]: speed,
+        # a_rst, av_scale), as the core reads them.
+        self._draw_specs: List[dict] = spec["draws"]
+        self._draw_names: Tuple[str, ...] = tuple(d["name"] for d in self._draw_specs)
         self._seeds = np.zeros(n, dtype=np.uint64)
-        self._a_rsts = np.zeros(n, dtype=np.float64)
-        self._av_scales = np.zeros(n, dtype=np.float64)
+        self._draws = np.zeros((n, len(self._draw_specs)), dtype=np.float64)
         self._autoreset = np.zeros(n, dtype=np.bool_)
         self._no_reset = np.zeros(n, dtype=np.bool_)
         self._all = np.ones(n, dtype=np.bool_)
         self._rngs: List[Optional[np.random.Generator]] = [None] * n
-        self._speed_range: Tuple[float, float] = tuple(spec["speed_range"])
-        self._a_rst_range: Tuple[float, float] = tuple(spec["a_rst_range"])
-        self._av_scale_range: Tuple[float, float] = tuple(spec["av_scale_range"])
-        self._av_scale_levels: Tuple[float, ...] = tuple(spec["av_scale_levels"])
         self._psd: bool = spec["psd"]
 
     # ------------------------------------------------------------------ helpers
@@ -125,63 +131,35 @@ class MaglevVectorEnv(VectorEnv):
         """The native core."""
         return self._core
 
-    def _draw(
-        self,
-        mask: np.ndarray,
-        speed_option: Any = None,
-        a_rst_option: Any = None,
-        av_scale_option: Any = None,
-    ) -> None:
+    def _draw(self, mask: np.ndarray, forced: Optional[dict] = None) -> None:
+        """Draw the starts of the masked sub-envs, each from its own generator; ``forced``
+        maps a draw's name to a value or one value per sub-environment (or None)."""
+        given = {k: v for k, v in (forced or {}).items() if v is not None}
         for i in np.flatnonzero(mask):
             rng = self._rngs[i]
             if rng is None:
                 rng, _ = seeding.np_random(None)
                 self._rngs[i] = rng
-            opt = a_opt = s_opt = None
-            if speed_option is not None:
-                opt = speed_option if np.ndim(speed_option) == 0 else speed_option[i]
-            if a_rst_option is not None:
-                a_opt = a_rst_option if np.ndim(a_rst_option) == 0 else a_rst_option[i]
-            if av_scale_option is not None:
-                s_opt = av_scale_option if np.ndim(av_scale_option) == 0 else av_scale_option[i]
-            (
-                self._speeds[i],
-                self._seeds[i],
-                self._a_rsts[i],
-                self._av_scales[i],
-            ) = draw_episode(
-                rng,
-                self._speed_range,
-                self._psd,
-                opt,
-                self._a_rst_range,
-                a_opt,
-                self._av_scale_range,
-                self._av_scale_levels,
-                s_opt,
-            )
+            here = {k: v if np.ndim(v) == 0 else v[i] for k, v in given.items()}
+            self._seeds[i], self._draws[i] = draw_start(rng, self._draw_specs, self._psd, here)
 
     def _snapshot(self, mask: np.ndarray) -> list:
-        """What `_draw(mask)` changes: each masked sub-env's generator state, speed, seed and
-        a_rst."""
+        """What `_draw(mask)` changes: each masked sub-env's generator state, seed and draws."""
         saved = []
         for i in np.flatnonzero(mask):
             rng = self._rngs[i]
             state = None if rng is None else rng.bit_generator.state
-            saved.append(
-                (i, state, self._speeds[i], self._seeds[i], self._a_rsts[i], self._av_scales[i])
-            )
+            saved.append((i, state, self._seeds[i], self._draws[i].copy()))
         return saved
 
     def _restore(self, saved: list) -> None:
-        for i, state, speed, seed, a_rst, av_scale in saved:
+        for i, state, seed, draws in saved:
             rng = self._rngs[i]
             if state is None or rng is None:
                 self._rngs[i] = None
             else:
                 rng.bit_generator.state = state
-            self._speeds[i], self._seeds[i], self._a_rsts[i] = speed, seed, a_rst
-            self._av_scales[i] = av_scale
+            self._seeds[i], self._draws[i] = seed, draws
 
     def _infos(self, mask: Optional[np.ndarray] = None) -> dict:
         m = self._all if mask is None else mask
@@ -217,14 +195,10 @@ class MaglevVectorEnv(VectorEnv):
                 )
         options = dict(options or {})
         mask = options.pop("reset_mask", None)
-        speed_option = options.pop("speed_kmh", None)
-        a_rst_option = options.pop("a_rst", None)
-        av_scale_option = options.pop("av_scale", None)
+        forced = {name: options.pop(name, None) for name in self._draw_names}
         if options:
-            raise ValueError(
-                f"reset options {sorted(options)}: only 'reset_mask', 'speed_kmh', 'a_rst' and "
-                "'av_scale' are known"
-            )
+            known = known_names(("reset_mask",) + self._draw_names)
+            raise ValueError(f"reset options {sorted(options)}: only {known} are known")
         if mask is None:
             mask = self._all
         else:
@@ -232,29 +206,18 @@ class MaglevVectorEnv(VectorEnv):
                 raise ValueError(f"options['reset_mask'] must be a bool array of shape ({n},)")
             if not mask.any():
                 raise ValueError("options['reset_mask'] must contain at least one True value")
-        if speed_option is not None and np.ndim(speed_option) not in (0, 1):
-            raise ValueError("options['speed_kmh'] must be a speed or one speed per sub-environment")
-        if speed_option is not None and np.ndim(speed_option) == 1 and len(speed_option) != n:
-            raise ValueError(f"options['speed_kmh'] must have {n} entries")
-        if a_rst_option is not None and np.ndim(a_rst_option) not in (0, 1):
-            raise ValueError("options['a_rst'] must be an a_rst or one a_rst per sub-environment")
-        if a_rst_option is not None and np.ndim(a_rst_option) == 1 and len(a_rst_option) != n:
-            raise ValueError(f"options['a_rst'] must have {n} entries")
-        if av_scale_option is not None and np.ndim(av_scale_option) not in (0, 1):
-            raise ValueError(
-                "options['av_scale'] must be an av_scale or one av_scale per sub-environment"
-            )
-        if (
-            av_scale_option is not None
-            and np.ndim(av_scale_option) == 1
-            and len(av_scale_option) != n
-        ):
-            raise ValueError(f"options['av_scale'] must have {n} entries")
+        for name, value in forced.items():
+            if value is not None and np.ndim(value) not in (0, 1):
+                raise ValueError(
+                    f"options[{name!r}] must be a number or one number per sub-environment"
+                )
+            if value is not None and np.ndim(value) == 1 and len(value) != n:
+                raise ValueError(f"options[{name!r}] must have {n} entries")
         for i in np.flatnonzero(mask):
             if seeds[i] is not None:
                 self._rngs[i], _ = seeding.np_random(seeds[i])
-        self._draw(mask, speed_option, a_rst_option, av_scale_option)
-        self._core.reset(mask, self._speeds, self._seeds, self._a_rsts, self._av_scales)
+        self._draw(mask, forced)
+        self._core.reset(mask, self._seeds, self._draws)
         self._autoreset[mask] = False
         self._terminated[mask] = False
         self._truncated[mask] = False
@@ -273,7 +236,7 @@ class MaglevVectorEnv(VectorEnv):
         else:
             mask = self._no_reset
         try:
-            self._core.step(a, mask, self._speeds, self._seeds, self._a_rsts, self._av_scales)
+            self._core.step(a, mask, self._seeds, self._draws)
         except Exception:
             # A refused step (a bad action) has no side effect: the episode draws of the
             # sub-envs due to reset are undone, so a retry draws the same speeds and seeds.
@@ -294,7 +257,7 @@ class MaglevVectorEnv(VectorEnv):
                 final_obs[i] = self._obs[i].copy()
             final_info = self._infos(done)
             self._draw(done)
-            self._core.reset(done, self._speeds, self._seeds, self._a_rsts, self._av_scales)
+            self._core.reset(done, self._seeds, self._draws)
             infos = self._infos()
             infos["final_obs"] = final_obs
             infos["_final_obs"] = done.copy()
@@ -324,7 +287,7 @@ class MaglevVectorEnv(VectorEnv):
 
     # ------------------------------------------------------------------ copy and pickle
     # As MaglevEnv: the views of the core's buffers are re-taken from the copied core; the
-    # generators, speeds, seeds, a_rsts and autoreset flags are copied with the rest of the dict.
+    # generators, seeds, draws and autoreset flags are copied with the rest of the dict.
     _VIEWS = ("_obs", "_rewards", "_terminated", "_stats")
 
     def __getstate__(self) -> dict:

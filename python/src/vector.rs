@@ -5,20 +5,70 @@
 use crate::convert::{copy1, copy2, from_py, to_py};
 use crate::errors::{value_error, Error, Result};
 use maglev_env::rl::{
-    self, check_num_envs, Buffers, Env, EnvOptions, MemoryEstimate, Record, Starts, VectorEnv,
-    VectorError, STATS,
+    self, check_num_envs, Buffers, Env, EnvOptions, EpisodeStart, MemoryEstimate, Record, Starts,
+    VectorEnv, VectorError, N_DRAWS, STATS,
 };
 use numpy::{
     PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
 };
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList, PyTuple};
+use pyo3::types::{PyDict, PyFloat, PyInt, PyList, PyTuple};
 
 /// The environment variable that bounds the memory of a `Core` (bytes, or with K, M, G, T).
 const MEMORY_VARIABLE: &str = "MAGLEV_GYM_MAX_MEMORY";
 
-/// A pickled record: the start (speed km/h, PSD seed, a_rst, av_scale) and the actions.
-type PickledRecord<'py> = (Option<(f64, u64, f64, f64)>, PyReadonlyArray1<'py, f32>);
+/// A pickled record: the start (speed km/h, PSD seed, a_rst, av_scale: the first draw, the
+/// seed, the other draws, see [`pickled_start`]) and the actions.
+type PickledRecord<'py> = (Option<Bound<'py, PyTuple>>, PyReadonlyArray1<'py, f32>);
+
+/// A start as a pickled record holds it: the first draw (the speed), the PSD seed, then the
+/// other draws (a_rst, av_scale): the tuple of format 3.
+fn pickled_start<'py>(py: Python<'py>, start: &EpisodeStart) -> Result<Bound<'py, PyTuple>> {
+    let (first, rest) = start.draws.split_first().expect("at least one draw");
+    let mut items = vec![
+        PyFloat::new(py, *first).into_any(),
+        PyInt::new(py, start.seed).into_any(),
+    ];
+    items.extend(rest.iter().map(|&x| PyFloat::new(py, x).into_any()));
+    Ok(PyTuple::new(py, items)?)
+}
+
+/// The start of a pickled record ([`pickled_start`]'s tuple), or `None` if malformed.
+fn unpickled_start(tuple: &Bound<'_, PyTuple>) -> Option<EpisodeStart> {
+    if tuple.len() != N_DRAWS + 1 {
+        return None;
+    }
+    let mut draws = [0.0; N_DRAWS];
+    for (j, d) in draws.iter_mut().enumerate() {
+        *d = tuple
+            .get_item(if j == 0 { 0 } else { j + 1 })
+            .ok()?
+            .extract()
+            .ok()?;
+    }
+    let seed = tuple.get_item(1).ok()?.extract().ok()?;
+    Some(EpisodeStart { seed, draws })
+}
+
+/// The starts of `num_envs` environments: `seeds` (num_envs) and `draws` (num_envs x N_DRAWS,
+/// as `spec["draws"]`), checked for shape.
+fn starts<'a>(
+    num_envs: usize,
+    seeds: &'a PyReadonlyArray1<'_, u64>,
+    draws: &'a PyReadonlyArray2<'_, f64>,
+) -> Result<Starts<'a>> {
+    let want = [num_envs, N_DRAWS];
+    if draws.shape() != want {
+        let got = draws.shape();
+        return Err(value_error(format!(
+            "draws have shape {got:?}, expected {want:?} (one row per environment, a column per spec[\"draws\"] entry)"
+        )));
+    }
+    Ok(Starts {
+        seeds: seeds.as_slice()?,
+        draws: draws.as_slice()?,
+    })
+}
 
 /// Version of the pickled state of a Core (3: the record start has av_scale).
 const STATE_FORMAT: u32 = 3;
@@ -102,7 +152,8 @@ impl Core {
     fn num_envs(&self) -> usize {
         self.vector.num_envs()
     }
-    /// What the environment is (dict: observation names and bounds, act_dim, speed_range...).
+    /// What the environment is (dict: observation names and bounds, act_dim, `draws` (each
+    /// draw's name, unit, bounds, range and levels), speed_range...).
     #[getter]
     fn spec<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyAny>> {
         to_py(py, self.vector.env().spec())
@@ -129,22 +180,19 @@ impl Core {
         self.terminated.bind(py).clone()
     }
 
-    /// Reset environment 0 at `speed_kmh` with the PSD seed `seed` and the prescribed
-    /// acceleration `a_rst` (m/s^2); writes row 0.
-    fn reset1(
-        &mut self,
-        py: Python<'_>,
-        speed_kmh: f64,
-        seed: u64,
-        a_rst: f64,
-        av_scale: f64,
-    ) -> Result<()> {
-        let (speeds_kmh, seeds, a_rsts, av_scales) = ([speed_kmh], [seed], [a_rst], [av_scale]);
+    /// Reset environment 0 with the PSD seed `seed` and the draws `draws` (a value per
+    /// `spec["draws"]` entry: speed km/h, a_rst m/s^2, av_scale); writes row 0.
+    fn reset1(&mut self, py: Python<'_>, seed: u64, draws: Vec<f64>) -> Result<()> {
+        if draws.len() != N_DRAWS {
+            return Err(value_error(format!(
+                "draws has {} values, expected {N_DRAWS} (one per spec[\"draws\"] entry)",
+                draws.len()
+            )));
+        }
+        let seeds = [seed];
         let starts = Starts {
-            speeds_kmh: &speeds_kmh,
             seeds: &seeds,
-            a_rsts: &a_rsts,
-            av_scales: &av_scales,
+            draws: &draws,
         };
         self.with_buffers(py, |v, b| v.reset(&[true], &starts, b))
     }
@@ -167,40 +215,30 @@ impl Core {
         Ok((step.reward, step.terminated))
     }
 
-    /// Reset the environments where `mask` is true with their speed, seed and a_rst (the
-    /// others are left untouched).
+    /// Reset the environments where `mask` is true with their PSD seed (`seeds`, num_envs)
+    /// and draws (`draws`, num_envs x len(spec["draws"])); the others are left untouched.
     fn reset(
         &mut self,
         py: Python<'_>,
         mask: PyReadonlyArray1<'_, bool>,
-        speeds: PyReadonlyArray1<'_, f64>,
         seeds: PyReadonlyArray1<'_, u64>,
-        a_rsts: PyReadonlyArray1<'_, f64>,
-        av_scales: PyReadonlyArray1<'_, f64>,
+        draws: PyReadonlyArray2<'_, f64>,
     ) -> Result<()> {
-        let starts = Starts {
-            speeds_kmh: speeds.as_slice()?,
-            seeds: seeds.as_slice()?,
-            a_rsts: a_rsts.as_slice()?,
-            av_scales: av_scales.as_slice()?,
-        };
+        let starts = starts(self.vector.num_envs(), &seeds, &draws)?;
         let mask = mask.as_slice()?;
         self.with_buffers(py, |v, b| v.reset(mask, &starts, b))
     }
 
     /// Step every environment with its row of `actions`; those with `reset_mask` true are
-    /// reset (speed, seed, a_rst) instead (reward 0, not terminated).
-    // The Python signature: the actions, the reset mask and one array per start field.
-    #[allow(clippy::too_many_arguments)]
+    /// reset at their start (`seeds`, `draws` as for `reset`) instead (reward 0, not
+    /// terminated).
     fn step(
         &mut self,
         py: Python<'_>,
         actions: PyReadonlyArray2<'_, f32>,
         reset_mask: PyReadonlyArray1<'_, bool>,
-        speeds: PyReadonlyArray1<'_, f64>,
         seeds: PyReadonlyArray1<'_, u64>,
-        a_rsts: PyReadonlyArray1<'_, f64>,
-        av_scales: PyReadonlyArray1<'_, f64>,
+        draws: PyReadonlyArray2<'_, f64>,
     ) -> Result<()> {
         let want = [self.vector.num_envs(), self.vector.env().spec().act_dim];
         if actions.shape() != want {
@@ -209,12 +247,7 @@ impl Core {
                 "actions have shape {got:?}, expected {want:?}"
             )));
         }
-        let starts = Starts {
-            speeds_kmh: speeds.as_slice()?,
-            seeds: seeds.as_slice()?,
-            a_rsts: a_rsts.as_slice()?,
-            av_scales: av_scales.as_slice()?,
-        };
+        let starts = starts(self.vector.num_envs(), &seeds, &draws)?;
         let (actions, mask) = (actions.as_slice()?, reset_mask.as_slice()?);
         self.with_buffers(py, |v, b| v.step(actions, mask, &starts, b))
     }
@@ -291,12 +324,17 @@ impl Core {
     }
 
     /// The pickled state: a dict of the format version, each episode's replay record
-    /// (start (speed, seed, a_rst) or None, the actions as float32 array) and copies of the buffers.
+    /// (start (speed, seed, a_rst, av_scale) or None, the actions as float32 array) and
+    /// copies of the buffers.
     fn __getstate__<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyDict>> {
         let records = self
             .vector
             .records()
-            .map(|r| (r.start, PyArray1::from_slice(py, &r.actions)));
+            .map(|r| {
+                let start = r.start.as_ref().map(|s| pickled_start(py, s)).transpose()?;
+                Ok((start, PyArray1::from_slice(py, &r.actions)))
+            })
+            .collect::<Result<Vec<_>>>()?;
         let state = PyDict::new(py);
         state.set_item("format", STATE_FORMAT)?;
         state.set_item("records", PyList::new(py, records)?)?;
@@ -333,6 +371,10 @@ impl Core {
             let entry = entry.cast_into::<PyTuple>().map_err(|_| bad("a record"))?;
             let (start, actions): PickledRecord<'_> =
                 entry.extract().map_err(|_| bad("a record"))?;
+            let start = match start {
+                None => None,
+                Some(t) => Some(unpickled_start(&t).ok_or_else(|| bad("a record start"))?),
+            };
             let actions = actions.as_slice()?.to_vec();
             Ok(Record { start, actions })
         };

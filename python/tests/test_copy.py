@@ -137,14 +137,12 @@ def test_vector_env_copy_continues_bit_for_bit(how, mode):
 
 def test_a_corrupt_or_foreign_state_is_refused():
     core = _core.Core(2, {"config": OPTIONS["config"]})
-    core.reset(
-        np.ones(2, bool), np.array([300.0, 350.0]), np.zeros(2, np.uint64), np.full(2, 0.1),
-        np.array([1.0, 0.3]),
-    )
+    # The draws of each start, a column per spec["draws"] entry (speed_kmh, a_rst, av_scale).
+    assert [d["name"] for d in core.spec["draws"]] == ["speed_kmh", "a_rst", "av_scale"]
+    core.reset(np.ones(2, bool), np.zeros(2, np.uint64), np.array([[300.0, 0.1, 1.0], [350.0, 0.1, 0.3]]))
     for _ in range(5):
         core.step(
-            np.full((2, 3), 0.5, np.float32), np.zeros(2, bool), np.zeros(2), np.zeros(2, np.uint64),
-            np.zeros(2), np.zeros(2),
+            np.full((2, 3), 0.5, np.float32), np.zeros(2, bool), np.zeros(2, np.uint64), np.zeros((2, 3)),
         )
     state = core.__getstate__()
     assert state["format"] == 3

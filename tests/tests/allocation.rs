@@ -66,10 +66,8 @@ fn stepping_allocates_nothing() {
         let a = env.spec().act_dim;
         let mut ep = Recorded::new(&env);
         let start = EpisodeStart {
-            speed_kmh: 360.0,
             seed: 0,
-            a_rst: 0.1,
-            av_scale: 1.0,
+            draws: [360.0, 0.1, 1.0],
         };
         ep.reset(&env, start).unwrap();
         let mut obs = vec![0.0f32; env.spec().observation.len()];

@@ -5,7 +5,7 @@
 
 use maglev_env::params::Overrides;
 use maglev_env::rl::{
-    ActionMode, Env, EnvOptions, EpisodeStart, MemoryEstimate, Recorded, SpeedOption,
+    ActionMode, Env, EnvOptions, EpisodeStart, MemoryEstimate, Recorded, SpeedOption, SPEED_KMH,
 };
 use maglev_env::IrregularityKind;
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -39,17 +39,15 @@ fn options(entries: &[(&str, toml::Value)]) -> EnvOptions {
 /// longest track) and stepped once, measured over `n` of them.
 fn measured_per_episode(options: &EnvOptions, n: usize) -> u64 {
     let env = Env::new(options.clone()).unwrap();
-    let (_, hi) = env.spec().speed_range;
+    let (_, hi) = env.spec().draw(&SPEED_KMH).range;
     let action = vec![0.25f32; env.spec().act_dim];
     let before = LIVE.load(Ordering::SeqCst);
     let mut episodes: Vec<Recorded> = Vec::with_capacity(n);
     for i in 0..n {
         let mut r = Recorded::new(&env);
         let start = EpisodeStart {
-            speed_kmh: hi,
             seed: i as u64,
-            a_rst: 0.1,
-            av_scale: 1.0,
+            draws: [hi, 0.1, 1.0],
         };
         r.reset(&env, start).unwrap();
         r.step(&env, &action).unwrap();

@@ -15,7 +15,9 @@
 //! seeding, so CI runs the same cases every time.
 
 use maglev_env::params::{ConfigError, Override, Overrides, Params, PRESETS, SECTION_KEYS};
-use maglev_env::rl::{ActionMode, Env, EnvOptions, EpisodeStart, RangeOption, SpeedOption, STATS};
+use maglev_env::rl::{
+    ActionMode, Env, EnvOptions, EpisodeStart, RangeOption, SpeedOption, A_RST, SPEED_KMH, STATS,
+};
 use maglev_env::{ControlLaw, IrregularityKind, Status};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
@@ -388,14 +390,12 @@ fn any_finite_actions_keep_observations_finite_and_in_the_space() {
             };
             built.set(built.get() + 1);
             let spec = env.spec();
-            let (lo, hi) = spec.speed_range;
+            let (lo, hi) = spec.draw(&SPEED_KMH).range;
             let mut ep = env.initial();
-            let (a_lo, a_hi) = spec.a_rst_range;
+            let (a_lo, a_hi) = spec.draw(&A_RST).range;
             let start = EpisodeStart {
-                speed_kmh: lo + u * (hi - lo),
                 seed,
-                a_rst: a_lo + u * (a_hi - a_lo),
-                av_scale: u,
+                draws: [lo + u * (hi - lo), a_lo + u * (a_hi - a_lo), u],
             };
             env.reset(&mut ep, start).unwrap();
             let (low, high) = (&spec.observation.low, &spec.observation.high);

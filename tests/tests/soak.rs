@@ -6,7 +6,9 @@
 //! levitation losses must really occur (the paper law always loses it).
 
 use maglev_env::params::Overrides;
-use maglev_env::rl::{ActionMode, Env, EnvOptions, EpisodeStart, SpeedOption, Stat, STATS};
+use maglev_env::rl::{
+    ActionMode, Env, EnvOptions, EpisodeStart, SpeedOption, Stat, A_RST, SPEED_KMH, STATS,
+};
 use maglev_env::{ControlLaw, IrregularityKind};
 use std::time::Instant;
 
@@ -94,7 +96,7 @@ fn soak(options: EnvOptions, steps: usize, seed: u64) -> Tally {
     let env = Env::new(options).unwrap();
     let spec = env.spec();
     let (low, high) = (&spec.observation.low, &spec.observation.high);
-    let (lo, hi) = spec.speed_range;
+    let (lo, hi) = spec.draw(&SPEED_KMH).range;
     let mut rng = Rng(seed);
     let mut ep = env.initial();
     let mut obs = vec![0.0f32; spec.observation.len()];
@@ -104,13 +106,16 @@ fn soak(options: EnvOptions, steps: usize, seed: u64) -> Tally {
     let mut running = false;
     while tally.steps < steps {
         if !running {
-            let (a_lo, a_hi) = spec.a_rst_range;
+            let (a_lo, a_hi) = spec.draw(&A_RST).range;
+            // Drawn in this order: speed, seed, a_rst, av_scale.
+            let speed_kmh = lo + (hi - lo) * rng.uniform();
+            let seed = rng.next();
+            let a_rst = a_lo + (a_hi - a_lo) * rng.uniform();
+            // The graded track's levels (used where the guideway is PSD).
+            let av_scale = [0.0, 0.03, 0.3, 1.0][(rng.next() % 4) as usize];
             let start = EpisodeStart {
-                speed_kmh: lo + (hi - lo) * rng.uniform(),
-                seed: rng.next(),
-                a_rst: a_lo + (a_hi - a_lo) * rng.uniform(),
-                // The graded track's levels (used where the guideway is PSD).
-                av_scale: [0.0, 0.03, 0.3, 1.0][(rng.next() % 4) as usize],
+                seed,
+                draws: [speed_kmh, a_rst, av_scale],
             };
             env.reset(&mut ep, start).unwrap();
             tally.episodes += 1;

@@ -3,8 +3,10 @@
 //! `transition`, `observation`, `reward` and `terminal`, and `step` composing them.
 
 use super::action::{check_action, voltage_from_action, ActionError, GainAction};
+use super::draws::{serialize_draws, DrawSpec, EpisodeDraw, EpisodeStart, DRAWS};
+use super::draws::{AV_SCALE, A_RST, SPEED_KMH};
 use super::observation::{write_observation, ObservationScales, ObservationSpec};
-use super::options::{ActionMode, EnvOptions, AV_SCALE_BOUNDS, A_RST_BOUNDS};
+use super::options::{ActionMode, EnvOptions};
 use super::reward::{control_effort, Measured, RewardTerms, RewardWeights};
 use super::stats::{status_code, Stat, STATS};
 use crate::metrics::Status;
@@ -39,8 +41,11 @@ pub struct EnvSpec {
     pub action: Vec<ActionComponent>,
     /// What the action sets.
     pub action_mode: ActionMode,
-    /// Speed range (low, high) of the episodes (km/h); equal ends for a fixed speed.
-    pub speed_range: (f64, f64),
+    /// The episode draws, as [`DRAWS`]: each one's range and levels (serialised as `draws`
+    /// and, per draw, `<stem>_range` and `<stem>_levels`: `speed_range`, `a_rst_range`,
+    /// `av_scale_levels`, ...).
+    #[serde(flatten, serialize_with = "serialize_draws")]
+    pub draws: Vec<DrawSpec>,
     /// Whether each episode gets a fresh PSD irregularity realisation (seed at reset): the
     /// option `irregularity = psd`. Otherwise the episodes run on the configuration's
     /// irregularity (`irregularity.kind`, `irregularity.seed` of the configuration), whatever
@@ -60,12 +65,6 @@ pub struct EnvSpec {
     pub u_ref: f64,
     /// Nominal coil voltage R0 i0 (V).
     pub nominal_voltage: f64,
-    /// a_rst range (low, high) of the episodes (m/s^2); equal ends for a fixed a_rst.
-    pub a_rst_range: (f64, f64),
-    /// av_scale range (low, high) of the episodes; equal ends for a fixed factor.
-    pub av_scale_range: (f64, f64),
-    /// The av_scale levels drawn from (empty: the range is drawn uniformly).
-    pub av_scale_levels: Vec<f64>,
     /// The gap band as a fraction of h0 (the option `gap_limit`).
     pub gap_limit: f64,
     /// Bound of the voltage correction (V).
@@ -102,22 +101,6 @@ impl ActionComponent {
             scale,
         }
     }
-}
-
-/// How an episode starts: its speed, its irregularity seed, its a_rst and its track quality.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct EpisodeStart {
-    /// Train speed v (km/h), normally drawn from [`EnvSpec::speed_range`].
-    pub speed_kmh: f64,
-    /// Seed of the PSD realisation (used only when [`EnvSpec::psd`]).
-    pub seed: u64,
-    /// Prescribed car-body acceleration a_rst (m/s^2), normally drawn from
-    /// [`EnvSpec::a_rst_range`]; any value in [`super::options::A_RST_BOUNDS`].
-    pub a_rst: f64,
-    /// Track quality av_scale (the factor on Av, Eq. 26), normally drawn from
-    /// [`EnvSpec::av_scale_range`] or [`EnvSpec::av_scale_levels`]; any value in
-    /// [`super::options::AV_SCALE_BOUNDS`]. Used on a PSD guideway only.
-    pub av_scale: f64,
 }
 
 /// What one transition did: the input of [`Env::reward`].
@@ -231,18 +214,23 @@ impl Episode {
     }
 }
 
+impl EnvSpec {
+    /// The range and levels of `draw`.
+    pub fn draw(&self, draw: &EpisodeDraw) -> &DrawSpec {
+        &self.draws[draw.index]
+    }
+}
+
 impl Env {
     /// Validate `options` and derive the environment.
     pub fn new(options: EnvOptions) -> Result<Env, ConfigError> {
         let mut params = options.params()?;
-        let speed_range = options.speed_range(&params)?;
-        params.train.speed_kmh = speed_range.0;
+        let draws = options.draws(&params)?;
+        params.train.speed_kmh = draws[SPEED_KMH.index].range.0;
         params.validate()?;
         let substeps = options.substeps(params.solver.dt)?;
         options.validate_reward()?;
-        let a_rst_range = options.a_rst_range()?;
-        let (av_scale_range, av_scale_levels) = options.av_scale_draw(&params)?;
-        params.irregularity.av_scale = av_scale_range.0;
+        params.irregularity.av_scale = draws[AV_SCALE.index].range.0;
         params.validate()?;
         let count = params.train.count;
         let gains = GainAction::new(&params);
@@ -278,7 +266,7 @@ impl Env {
             act_dim: action.len(),
             action,
             action_mode: options.action_mode,
-            speed_range,
+            draws,
             psd: options.irregularity == Some(IrregularityKind::Psd),
             substeps,
             dt: params.solver.dt,
@@ -287,9 +275,6 @@ impl Env {
             h0: params.vehicle.h0,
             u_ref: params.reference_deflection(),
             nominal_voltage: params.nominal_voltage(),
-            a_rst_range,
-            av_scale_range,
-            av_scale_levels,
             gap_limit: options.gap_limit,
             voltage_limit: options.voltage_limit,
             max_episode_steps: params.steps().div_ceil(substeps),
@@ -335,7 +320,7 @@ impl Env {
             gain_values: [f64::NAN; 3],
             terms: RewardTerms::default(),
             steps: 0,
-            a_rst: self.spec.a_rst_range.0,
+            a_rst: self.spec.draw(&A_RST).range.0,
             av_scale: self.params.irregularity.av_scale,
             running_peak: 0.0,
             left_band: false,
@@ -348,45 +333,17 @@ impl Env {
     /// model are reused). Without [`EnvSpec::psd`] the seed of `start` is not used: the
     /// episode runs on the configuration's irregularity.
     pub fn reset(&self, ep: &mut Episode, start: EpisodeStart) -> Result<(), ConfigError> {
-        let EpisodeStart {
-            speed_kmh,
-            seed,
-            a_rst,
-            av_scale,
-        } = start;
-        if !(speed_kmh.is_finite() && speed_kmh > 0.0) {
-            let (lo, hi) = self.spec.speed_range;
-            return Err(ConfigError::new(
-                "speed_kmh",
-                speed_kmh,
-                format!("a finite speed, configured range [{lo}, {hi}] km/h"),
-            ));
-        }
-        let (a_lo, a_hi) = A_RST_BOUNDS;
-        if !(a_rst.is_finite() && (a_lo..=a_hi).contains(&a_rst)) {
-            let (lo, hi) = self.spec.a_rst_range;
-            return Err(ConfigError::new(
-                "a_rst",
-                a_rst,
-                format!("a finite number in [{a_lo}, {a_hi}] m/s^2, configured range [{lo}, {hi}]"),
-            ));
-        }
-        let (s_lo, s_hi) = AV_SCALE_BOUNDS;
-        if !(av_scale.is_finite() && (s_lo..=s_hi).contains(&av_scale)) {
-            let (lo, hi) = self.spec.av_scale_range;
-            return Err(ConfigError::new(
-                "av_scale",
-                av_scale,
-                format!("a finite number in [{s_lo}, {s_hi}], configured range [{lo}, {hi}]"),
-            ));
+        for (draw, (&value, spec)) in DRAWS.iter().zip(start.draws.iter().zip(&self.spec.draws)) {
+            draw.check(value, spec.range)?;
         }
         let seed = if self.spec.psd {
-            seed
+            start.seed
         } else {
             self.params.irregularity.seed
         };
+        let (speed_kmh, av_scale) = (start.value(&SPEED_KMH), start.value(&AV_SCALE));
         ep.sim.reset(speed_kmh, seed, av_scale)?;
-        ep.a_rst = a_rst;
+        ep.a_rst = start.value(&A_RST);
         ep.av_scale = ep.sim.model().params.irregularity.av_scale;
         ep.running_peak = 0.0;
         ep.left_band = false;

@@ -53,7 +53,7 @@ impl MemoryEstimate {
     /// does, without building anything).
     pub fn new(options: &EnvOptions, num_envs: usize) -> Result<MemoryEstimate, ConfigError> {
         let base = options.params()?;
-        let (lo, hi) = options.speed_range(&base)?;
+        let (lo, hi) = options.draws(&base)?[super::SPEED_KMH.index].range;
         let at = |speed_kmh: f64| {
             let mut p = base.clone();
             p.train.speed_kmh = speed_kmh;

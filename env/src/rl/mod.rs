@@ -15,7 +15,8 @@
 //! use maglev_env::rl::{Env, EnvOptions, EpisodeStart};
 //! let env = Env::new(EnvOptions::default()).unwrap();
 //! let mut episode = env.initial();
-//! let start = EpisodeStart { speed_kmh: 360.0, seed: 0, a_rst: 0.1, av_scale: 1.0 };
+//! // The draws in table order (rl::DRAWS): speed_kmh, a_rst, av_scale.
+//! let start = EpisodeStart { seed: 0, draws: [360.0, 0.1, 1.0] };
 //! env.reset(&mut episode, start).unwrap();
 //! let mut obs = vec![0.0f32; env.spec().observation.len()];
 //! let step = env.step(&mut episode, &[0.0; 3]).unwrap();
@@ -24,6 +25,7 @@
 //! ```
 
 pub mod action;
+pub mod draws;
 pub mod env;
 pub mod memory;
 pub mod observation;
@@ -34,7 +36,11 @@ pub mod stats;
 pub mod vector;
 
 pub use action::{gains_from_action, ActionError, KI_RANGE, ZETA_RANGE};
-pub use env::{Env, EnvSpec, Episode, EpisodeStart, Error, SideView, Step, Transition};
+pub use draws::{
+    DrawOption, DrawSpec, EpisodeDraw, EpisodeStart, AV_SCALE, A_RST, DRAWS, N_DRAWS, SPEED_KMH,
+    SPEED_KMH_BOUNDS,
+};
+pub use env::{Env, EnvSpec, Episode, Error, SideView, Step, Transition};
 pub use memory::MemoryEstimate;
 pub use observation::ObservationSpec;
 pub use options::{

@@ -61,7 +61,7 @@ pub const DEFLECTION: Channel = Channel::new("mid_span_deflection", -20.0, 20.0)
 /// Mid-span guideway acceleration / (1 m/s^2).
 pub const GUIDEWAY_ACCELERATION: Channel = Channel::new("mid_span_acceleration", -20.0, 20.0);
 /// The episode's prescribed car-body acceleration a_rst / 0.2 m/s^2: bounds [0, 10], i.e.
-/// a_rst up to 2 m/s^2, the upper end of [`super::options::A_RST_BOUNDS`] (never clipped).
+/// a_rst up to 2 m/s^2, the upper end of [`super::draws::A_RST_BOUNDS`] (never clipped).
 pub const A_RST: Channel = Channel::new("a_rst", 0.0, 10.0);
 /// The roughness index so far, ln(1 + roughness_index / 0.1 m/s^2): the RMS over the
 /// vehicles and the steps so far of the second time difference of the sensed rail position
@@ -216,7 +216,7 @@ mod tests {
         assert_eq!((s.low[7], s.high[7]), (-20.0, 20.0));
         assert_eq!((s.low[8], s.high[8]), (-2.0, 2.0));
         // The largest a_rst accepted is at the channel's upper bound, not beyond.
-        let top = super::super::options::A_RST_BOUNDS.1 / A_RST_SCALE;
+        let top = super::super::draws::A_RST_BOUNDS.1 / A_RST_SCALE;
         assert_eq!(A_RST.clip(top), A_RST.high);
         assert_eq!(A_RST.high as f64, top);
     }

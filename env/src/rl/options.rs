@@ -4,6 +4,8 @@
 //! table, ...); [`EnvOptions::default`] gives every default and [`crate::rl::Env::new`]
 //! validates, so that an option is spelled here and in the caller's signature only.
 
+use super::draws::{DrawOption, DrawSpec, EpisodeDraw, DRAWS, SPEED_KMH};
+pub use super::draws::{AV_SCALE_BOUNDS, A_RST_BOUNDS};
 use crate::params::{
     configure, finite_in, ConfigError, ControlLaw, IrregularityKind, Overrides, Params, PRESETS,
 };
@@ -36,10 +38,6 @@ pub type SpeedOption = RangeOption;
 /// The prescribed car-body acceleration a_rst of the episodes (m/s^2): fixed, or a
 /// `(low, high)` range sampled per episode.
 pub type ARstOption = RangeOption;
-
-/// The values a_rst may take (m/s^2), fixed, at either end of a range or given at reset: the
-/// `a_rst` observation channel (a_rst / 0.2 m/s^2, bounds [0, 10]) holds them unclipped.
-pub const A_RST_BOUNDS: (f64, f64) = (1e-3, 2.0);
 
 impl RangeOption {
     /// The range (low, high); equal ends for a fixed value.
@@ -107,9 +105,6 @@ pub enum AvScaleOption {
     /// Each episode with one of these factors, drawn with equal probability by the caller.
     Levels(Vec<f64>),
 }
-
-/// The values av_scale may take (the range of `irregularity.av_scale`).
-pub const AV_SCALE_BOUNDS: (f64, f64) = (0.0, 1000.0);
 
 impl Serialize for AvScaleOption {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
@@ -275,93 +270,54 @@ impl EnvOptions {
         Ok(p)
     }
 
+    /// What the options ask of `draw`; `base`'s value when not set.
+    pub fn draw_option(&self, draw: &EpisodeDraw, base: &Params) -> DrawOption<'_> {
+        let range = |r: RangeOption| match r {
+            RangeOption::Fixed(v) => DrawOption::Fixed(v),
+            RangeOption::Range(lo, hi) => DrawOption::Range(lo, hi),
+        };
+        match draw.name {
+            "speed_kmh" => self
+                .speed_kmh
+                .map_or(DrawOption::Fixed(base.train.speed_kmh), range),
+            "a_rst" => range(self.a_rst),
+            "av_scale" => match &self.av_scale {
+                None => DrawOption::Fixed(base.irregularity.av_scale),
+                Some(AvScaleOption::Fixed(v)) => DrawOption::Fixed(*v),
+                Some(AvScaleOption::Range(lo, hi)) => DrawOption::Range(*lo, *hi),
+                Some(AvScaleOption::Levels(levels)) => DrawOption::Levels(levels),
+            },
+            _ => DrawOption::Fixed(f64::NAN),
+        }
+    }
+
+    /// The draw `draw` of the episodes, checked ([`EpisodeDraw::resolve`]; each end of a
+    /// speed range also a valid `train.speed_kmh` of `base`).
+    pub fn draw(&self, draw: &EpisodeDraw, base: &Params) -> Result<DrawSpec, ConfigError> {
+        let spec = draw.resolve(self.draw_option(draw, base))?;
+        if draw.index == SPEED_KMH.index {
+            for (name, v) in [
+                ("speed_kmh (low)", spec.range.0),
+                ("speed_kmh (high)", spec.range.1),
+            ] {
+                let mut p = base.clone();
+                p.train.speed_kmh = v;
+                p.validate().map_err(|e| {
+                    ConfigError::new(name, v, format!("a valid train.speed_kmh ({})", e.allowed))
+                })?;
+            }
+        }
+        Ok(spec)
+    }
+
+    /// Every draw of the episodes, in [`DRAWS`] order, checked.
+    pub fn draws(&self, base: &Params) -> Result<Vec<DrawSpec>, ConfigError> {
+        DRAWS.iter().map(|d| self.draw(d, base)).collect()
+    }
+
     /// The speed range (low, high) in km/h, each end a valid `train.speed_kmh` of `base`.
     pub fn speed_range(&self, base: &Params) -> Result<(f64, f64), ConfigError> {
-        let speed = base.train.speed_kmh;
-        let range = self.speed_kmh.map_or((speed, speed), SpeedOption::range);
-        for (name, v) in [("speed_kmh (low)", range.0), ("speed_kmh (high)", range.1)] {
-            let mut p = base.clone();
-            p.train.speed_kmh = v;
-            p.validate().map_err(|e| {
-                ConfigError::new(name, v, format!("a valid train.speed_kmh ({})", e.allowed))
-            })?;
-        }
-        if range.1 < range.0 {
-            return Err(ConfigError::new(
-                "speed_kmh",
-                format!("({}, {})", range.0, range.1),
-                "a (low, high) range with low <= high",
-            ));
-        }
-        Ok(range)
-    }
-
-    /// The a_rst range (low, high) in m/s^2, each end in [`A_RST_BOUNDS`].
-    pub fn a_rst_range(&self) -> Result<(f64, f64), ConfigError> {
-        let (lo, hi) = A_RST_BOUNDS;
-        let range = match self.a_rst {
-            RangeOption::Fixed(v) => {
-                finite_in("a_rst", v, lo, hi)?;
-                (v, v)
-            }
-            RangeOption::Range(a, b) => {
-                finite_in("a_rst (low)", a, lo, hi)?;
-                finite_in("a_rst (high)", b, lo, hi)?;
-                (a, b)
-            }
-        };
-        if range.1 < range.0 {
-            return Err(ConfigError::new(
-                "a_rst",
-                format!("({}, {})", range.0, range.1),
-                "a (low, high) range with low <= high",
-            ));
-        }
-        Ok(range)
-    }
-
-    /// The av_scale of the episodes: (low, high) and the levels (empty unless levels are
-    /// given; then low and high are their extremes); `base`'s factor when not set.
-    pub fn av_scale_draw(&self, base: &Params) -> Result<((f64, f64), Vec<f64>), ConfigError> {
-        let (lo, hi) = AV_SCALE_BOUNDS;
-        let check = |name: &str, v: f64| finite_in(name, v, lo, hi).map(|_| v);
-        match &self.av_scale {
-            None => {
-                let v = base.irregularity.av_scale;
-                Ok(((v, v), Vec::new()))
-            }
-            Some(AvScaleOption::Fixed(v)) => {
-                check("av_scale", *v)?;
-                Ok(((*v, *v), Vec::new()))
-            }
-            Some(AvScaleOption::Range(a, b)) => {
-                check("av_scale (low)", *a)?;
-                check("av_scale (high)", *b)?;
-                if b < a {
-                    return Err(ConfigError::new(
-                        "av_scale",
-                        format!("({a}, {b})"),
-                        "a (low, high) range with low <= high",
-                    ));
-                }
-                Ok(((*a, *b), Vec::new()))
-            }
-            Some(AvScaleOption::Levels(levels)) => {
-                if levels.is_empty() {
-                    return Err(ConfigError::new(
-                        "av_scale",
-                        "{levels = []}",
-                        "at least one level",
-                    ));
-                }
-                for &v in levels {
-                    check("av_scale (level)", v)?;
-                }
-                let low = levels.iter().copied().fold(f64::INFINITY, f64::min);
-                let high = levels.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-                Ok(((low, high), levels.clone()))
-            }
-        }
+        Ok(self.draw(&SPEED_KMH, base)?.range)
     }
 
     /// Newmark steps per environment step: control_period / dt, a whole number.
@@ -379,10 +335,9 @@ impl EnvOptions {
         Ok(substeps)
     }
 
-    /// Check the reward options and the voltage bound.
+    /// Check the reward options and the voltage bound (a_rst: with the draws, [`Self::draws`]).
     pub fn validate_reward(&self) -> Result<(), ConfigError> {
         finite_in("voltage_limit", self.voltage_limit, 0.0, 1e6)?;
-        self.a_rst_range()?;
         finite_in("w_acc", self.w_acc, 0.0, 1e9)?;
         finite_in("w_exceed", self.w_exceed, 0.0, 1e9)?;
         finite_in("w_effort", self.w_effort, 0.0, 1e9)?;
@@ -410,9 +365,16 @@ impl EnvOptions {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::rl::draws::A_RST;
 
     fn toml_options(text: &str) -> EnvOptions {
         toml::from_str(text).unwrap()
+    }
+
+    impl EnvOptions {
+        fn a_rst_range(&self) -> Result<(f64, f64), ConfigError> {
+            Ok(self.draw(&A_RST, &Params::resonance())?.range)
+        }
     }
 
     #[test]

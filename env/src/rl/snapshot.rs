@@ -1,5 +1,5 @@
 //! Copies of an episode by deterministic replay: a [`Recorded`] episode keeps, beside the
-//! [`Episode`], its [`Record`]: how the current episode started (speed, PSD seed and a_rst) and every
+//! [`Episode`], its [`Record`]: how the current episode started (its PSD seed and draws) and every
 //! action applied since. The simulation is deterministic (same options, start and actions give
 //! bit-identical states), so [`Recorded::replay`] on an [`Env`] built from the same options
 //! rebuilds the state bit for bit from the record alone: this is how the Python bindings pickle
@@ -12,16 +12,17 @@
 //! reset, so that stepping a recorded episode allocates nothing.
 
 use super::action::check_action;
-use super::env::{Env, Episode, EpisodeStart, Error, Step};
+use super::draws::EpisodeStart;
+use super::env::{Env, Episode, Error, Step};
 use crate::params::ConfigError;
 use serde::{Deserialize, Serialize};
 
 /// How the current episode of a [`Recorded`] came about: what replays it.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Record {
-    /// The start (speed km/h, PSD seed, a_rst m/s^2, av_scale) of the current episode;
-    /// `None`: the initial episode of [`Env::initial`], never reset.
-    pub start: Option<(f64, u64, f64, f64)>,
+    /// The start (PSD seed and draws) of the current episode; `None`: the initial episode
+    /// of [`Env::initial`], never reset.
+    pub start: Option<EpisodeStart>,
     /// Every action applied to the current episode since its start, `act_dim` components
     /// each, concatenated (steps of a finished episode, which change nothing, are not kept).
     pub actions: Vec<f32>,
@@ -63,7 +64,7 @@ impl Recorded {
     /// [`Env::reset`], recorded: on success the record restarts at `start`.
     pub fn reset(&mut self, env: &Env, start: EpisodeStart) -> Result<(), ConfigError> {
         env.reset(&mut self.episode, start)?;
-        self.record.start = Some((start.speed_kmh, start.seed, start.a_rst, start.av_scale));
+        self.record.start = Some(start);
         self.record.actions.clear();
         let steps = self.episode.simulation().model().steps;
         let capacity = steps.div_ceil(env.spec().substeps) * env.spec().act_dim;
@@ -96,13 +97,7 @@ impl Recorded {
             .into());
         }
         let mut out = Recorded::new(env);
-        if let Some((speed_kmh, seed, a_rst, av_scale)) = record.start {
-            let start = EpisodeStart {
-                speed_kmh,
-                seed,
-                a_rst,
-                av_scale,
-            };
+        if let Some(start) = record.start {
             out.reset(env, start)?;
         }
         for action in record.actions.chunks_exact(a) {
@@ -133,6 +128,13 @@ mod tests {
     use crate::params::{Override, Overrides};
     use crate::rl::{ActionMode, EnvOptions, SpeedOption, STATS};
 
+    fn at(speed_kmh: f64, seed: u64, a_rst: f64, av_scale: f64) -> EpisodeStart {
+        EpisodeStart {
+            seed,
+            draws: [speed_kmh, a_rst, av_scale],
+        }
+    }
+
     fn state(env: &Env, r: &Recorded) -> (Vec<f32>, Vec<u64>, Vec<u64>) {
         let mut obs = vec![0.0f32; env.spec().observation.len()];
         let mut stats = vec![0.0f64; STATS];
@@ -157,12 +159,7 @@ mod tests {
         let env = Env::new(options).unwrap();
         let a = env.spec().act_dim;
         let mut original = Recorded::new(&env);
-        let start = EpisodeStart {
-            speed_kmh: 287.5,
-            seed: 11,
-            a_rst: 0.137,
-            av_scale: 1.0,
-        };
+        let start = at(287.5, 11, 0.137, 1.0);
         original.reset(&env, start).unwrap();
         let act = |t: usize| (0..a).map(|j| action(t, j)).collect::<Vec<f32>>();
         for t in 0..60 {
@@ -171,7 +168,7 @@ mod tests {
         let copy_env = Env::new(env.options().clone()).unwrap();
         let mut copy = Recorded::replay(&copy_env, original.record()).unwrap();
         assert_eq!(copy.record(), original.record());
-        assert_eq!(original.record().start, Some((287.5, 11, 0.137, 1.0)));
+        assert_eq!(original.record().start, Some(start));
         assert_eq!(copy.episode().a_rst(), 0.137);
         assert_eq!(state(&env, &original), state(&copy_env, &copy));
         for t in 60..400 {
@@ -246,7 +243,7 @@ mod tests {
             Err(Error::Config(e)) if e.field == "record.actions"
         ));
         let nan = Record {
-            start: Some((300.0, 0, 0.1, 1.0)),
+            start: Some(at(300.0, 0, 0.1, 1.0)),
             actions: vec![0.0, f32::NAN, 0.0],
         };
         assert!(matches!(
@@ -254,7 +251,7 @@ mod tests {
             Err(Error::Action(_))
         ));
         let bad_speed = Record {
-            start: Some((-1.0, 0, 0.1, 1.0)),
+            start: Some(at(-1.0, 0, 0.1, 1.0)),
             actions: Vec::new(),
         };
         assert!(matches!(
@@ -262,7 +259,7 @@ mod tests {
             Err(Error::Config(e)) if e.field == "speed_kmh"
         ));
         let bad_av_scale = Record {
-            start: Some((300.0, 0, 0.1, -1.0)),
+            start: Some(at(300.0, 0, 0.1, -1.0)),
             actions: Vec::new(),
         };
         assert!(matches!(
@@ -270,7 +267,7 @@ mod tests {
             Err(Error::Config(e)) if e.field == "av_scale"
         ));
         let bad_a_rst = Record {
-            start: Some((300.0, 0, 0.0, 1.0)),
+            start: Some(at(300.0, 0, 0.0, 1.0)),
             actions: Vec::new(),
         };
         assert!(matches!(
@@ -278,7 +275,7 @@ mod tests {
             Err(Error::Config(e)) if e.field == "a_rst"
         ));
         let too_long = Record {
-            start: Some((360.0, 0, 0.1, 1.0)),
+            start: Some(at(360.0, 0, 0.1, 1.0)),
             actions: vec![0.0; 3 * 400],
         };
         assert!(matches!(

@@ -26,13 +26,16 @@ fn run_episode(env: &Env, start: EpisodeStart, action: &[f32]) -> (Episode, Vec<
     }
 }
 
-fn start(speed_kmh: f64) -> EpisodeStart {
+/// The start at `speed_kmh`, PSD seed `seed`, `a_rst` and `av_scale`.
+fn at(speed_kmh: f64, seed: u64, a_rst: f64, av_scale: f64) -> EpisodeStart {
     EpisodeStart {
-        speed_kmh,
-        seed: 0,
-        a_rst: 0.1,
-        av_scale: 1.0,
+        seed,
+        draws: [speed_kmh, a_rst, av_scale],
     }
+}
+
+fn start(speed_kmh: f64) -> EpisodeStart {
+    at(speed_kmh, 0, 0.1, 1.0)
 }
 
 #[test]
@@ -188,15 +191,11 @@ fn av_scale_grades_the_track_and_the_roughness_channel_senses_it() {
         ..EnvOptions::default()
     })
     .unwrap();
-    assert_eq!(env.spec().av_scale_levels, [0.0, 0.1, 1.0]);
-    assert_eq!(env.spec().av_scale_range, (0.0, 1.0));
+    assert_eq!(env.spec().draw(&AV_SCALE).levels, [0.0, 0.1, 1.0]);
+    assert_eq!(env.spec().draw(&AV_SCALE).range, (0.0, 1.0));
     let run = |av_scale: f64| {
         let mut ep = env.initial();
-        let s = EpisodeStart {
-            seed: 5,
-            av_scale,
-            ..start(300.0)
-        };
+        let s = at(300.0, 5, 0.1, av_scale);
         env.reset(&mut ep, s).unwrap();
         let mut obs = vec![0.0f32; env.spec().observation.len()];
         let mut stats = [0.0; STATS];
@@ -216,10 +215,7 @@ fn av_scale_grades_the_track_and_the_roughness_channel_senses_it() {
     let (smooth, fair, poor) = (run(0.0), run(0.1), run(1.0));
     assert!(smooth < fair && fair < poor, "{smooth} {fair} {poor}");
     let mut ep = env.initial();
-    let bad = EpisodeStart {
-        av_scale: -1.0,
-        ..start(300.0)
-    };
+    let bad = at(300.0, 0, 0.1, -1.0);
     assert_eq!(env.reset(&mut ep, bad).unwrap_err().field, "av_scale");
     let bad = |o: EnvOptions| Env::new(o).unwrap_err().field;
     let levels = |v: Vec<f64>| EnvOptions {
@@ -316,16 +312,7 @@ fn reset_reproduces_and_psd_seeds_differ() {
     assert!(env.spec().psd && env.spec().count == 2);
     let rollout = |seed: u64| {
         let mut ep = env.initial();
-        env.reset(
-            &mut ep,
-            EpisodeStart {
-                speed_kmh: 300.0,
-                seed,
-                a_rst: 0.1,
-                av_scale: 1.0,
-            },
-        )
-        .unwrap();
+        env.reset(&mut ep, at(300.0, seed, 0.1, 1.0)).unwrap();
         let mut obs = vec![0.0f32; env.spec().observation.len()];
         let mut out = Vec::new();
         for _ in 0..40 {
@@ -362,15 +349,7 @@ fn bad_options_actions_and_starts_are_errors() {
     let e = env.reset(&mut ep, start(f64::NAN)).unwrap_err();
     assert_eq!(e.field, "speed_kmh");
     for bad in [0.0, -0.1, f64::NAN, 2.5] {
-        let e = env
-            .reset(
-                &mut ep,
-                EpisodeStart {
-                    a_rst: bad,
-                    ..start(360.0)
-                },
-            )
-            .unwrap_err();
+        let e = env.reset(&mut ep, at(360.0, 0, bad, 1.0)).unwrap_err();
         assert_eq!(e.field, "a_rst");
         assert!(
             e.allowed.contains("configured range [0.1, 0.1]"),
@@ -473,17 +452,12 @@ fn a_rst_of_the_start_drives_the_channel_the_reward_and_the_stats() {
         ..EnvOptions::default()
     })
     .unwrap();
-    assert_eq!(env.spec().a_rst_range, (0.05, 0.2));
+    assert_eq!(env.spec().draw(&A_RST).range, (0.05, 0.2));
     assert_eq!(env.spec().observation.names[4], "a_rst");
     assert_eq!(env.spec().observation.len(), 6 + 7 * 12);
     let run = |a_rst: f64| {
         let mut ep = env.initial();
-        let s = EpisodeStart {
-            speed_kmh: 360.0,
-            seed: 0,
-            a_rst,
-            av_scale: 1.0,
-        };
+        let s = at(360.0, 0, a_rst, 1.0);
         env.reset(&mut ep, s).unwrap();
         let mut obs = vec![0.0f32; env.spec().observation.len()];
         let mut steps = Vec::new();
@@ -537,16 +511,7 @@ fn configured_psd_guideway_is_the_simulation_of_that_guideway() {
     })
     .unwrap();
     assert!(!env.spec().psd);
-    let (ep, _) = run_episode(
-        &env,
-        EpisodeStart {
-            speed_kmh: 450.0,
-            seed: 7,
-            a_rst: 0.1,
-            av_scale: 1.0,
-        },
-        &[0.0; 12],
-    );
+    let (ep, _) = run_episode(&env, at(450.0, 7, 0.1, 1.0), &[0.0; 12]);
     assert_eq!(ep.params().irregularity.seed, 1001);
     let mut p = crate::Params::resonance();
     p.irregularity.kind = crate::IrregularityKind::Psd;

@@ -7,8 +7,8 @@
 //! then a reset of the finished ones, disabled autoreset a step alone), per-environment action
 //! validation before anything moves, a single-environment path ([`VectorEnv::step_env`]) on the
 //! same code, and the restore of a snapshot by replay, verified bit for bit
-//! ([`VectorEnv::restore`]). The episode draws (speed, seed, a_rst per reset) are the caller's:
-//! the bindings draw them from each sub-environment's own generator.
+//! ([`VectorEnv::restore`]). The episode draws (seed, speed, a_rst, av_scale per reset) are the
+//! caller's: the bindings draw them from each sub-environment's own generator.
 //!
 //! Environments are independent and deterministic, so stepping a batch gives, row for row,
 //! what stepping each environment alone gives, bit for bit, whatever the thread count. The
@@ -24,16 +24,16 @@
 //! let (mut rewards, mut terminated) = (vec![0.0; 2], vec![false; 2]);
 //! let mut buffers = Buffers { obs: &mut obs, stats: &mut stats, rewards: &mut rewards,
 //!     terminated: &mut terminated };
-//! let starts = Starts {
-//!     speeds_kmh: &[300.0, 360.0], seeds: &[0, 0], a_rsts: &[0.1, 0.1], av_scales: &[1.0, 1.0],
-//! };
+//! // One row of draws (speed km/h, a_rst, av_scale: rl::DRAWS) per environment.
+//! let starts = Starts { seeds: &[0, 0], draws: &[300.0, 0.1, 1.0, 360.0, 0.1, 1.0] };
 //! vector.reset(&[true, true], &starts, &mut buffers).unwrap();
 //! vector.step(&[0.0; 6], &[false, false], &starts, &mut buffers).unwrap();
 //! assert!(rewards[0] <= 0.0 && !terminated[1]);
 //! ```
 
 use super::action::{check_action, ActionError};
-use super::env::{Env, Episode, EpisodeStart, Error, Step};
+use super::draws::{EpisodeStart, N_DRAWS};
+use super::env::{Env, Episode, Error, Step};
 use super::snapshot::{Record, Recorded};
 use super::stats::STATS;
 use crate::params::ConfigError;
@@ -102,23 +102,20 @@ pub struct Buffers<'a> {
 /// entries of the reset ones are read).
 #[derive(Debug, Clone, Copy)]
 pub struct Starts<'a> {
-    /// Train speeds v (km/h).
-    pub speeds_kmh: &'a [f64],
     /// PSD seeds.
     pub seeds: &'a [u64],
-    /// Prescribed car-body accelerations a_rst (m/s^2).
-    pub a_rsts: &'a [f64],
-    /// Track qualities av_scale (the factor on Av, Eq. 26).
-    pub av_scales: &'a [f64],
+    /// The draws, num_envs x [`N_DRAWS`] row-major: row `i` is environment `i`'s
+    /// [`EpisodeStart::draws`] (speed km/h, a_rst m/s^2, av_scale, as [`super::DRAWS`]).
+    pub draws: &'a [f64],
 }
 
 impl Starts<'_> {
     fn of(&self, i: usize) -> EpisodeStart {
+        let mut draws = [0.0; N_DRAWS];
+        draws.copy_from_slice(&self.draws[i * N_DRAWS..(i + 1) * N_DRAWS]);
         EpisodeStart {
-            speed_kmh: self.speeds_kmh[i],
             seed: self.seeds[i],
-            a_rst: self.a_rsts[i],
-            av_scale: self.av_scales[i],
+            draws,
         }
     }
 }
@@ -258,10 +255,8 @@ impl VectorEnv {
         check_len("obs", obs.len(), self.env.spec().observation.len())?;
         check_len("stats", stats.len(), STATS)?;
         let unused = EpisodeStart {
-            speed_kmh: 0.0,
             seed: 0,
-            a_rst: 0.0,
-            av_scale: 0.0,
+            draws: [0.0; N_DRAWS],
         };
         let (env, ep) = (&self.env, &mut self.episodes[i]);
         let step = advance(env, ep, Some(action), unused, obs, stats)?;
@@ -279,10 +274,8 @@ impl VectorEnv {
         let n = self.episodes.len();
         let (d, a) = (self.env.spec().observation.len(), self.env.spec().act_dim);
         check_len("reset mask", reset.len(), n)?;
-        check_len("speeds", starts.speeds_kmh.len(), n)?;
         check_len("seeds", starts.seeds.len(), n)?;
-        check_len("a_rsts", starts.a_rsts.len(), n)?;
-        check_len("av_scales", starts.av_scales.len(), n)?;
+        check_len("draws", starts.draws.len(), n * N_DRAWS)?;
         check_len("obs", buffers.obs.len(), n * d)?;
         check_len("stats", buffers.stats.len(), n * STATS)?;
         check_len("rewards", buffers.rewards.len(), n)?;

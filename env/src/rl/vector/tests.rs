@@ -3,7 +3,7 @@
 
 use super::*;
 use crate::params::Overrides;
-use crate::rl::{EnvOptions, SpeedOption, Stat};
+use crate::rl::{EnvOptions, EpisodeStart, SpeedOption, Stat};
 
 /// Owned buffers of `n` environments of `env`.
 struct Owned {
@@ -49,26 +49,36 @@ struct Draws {
     seeds: Vec<u64>,
     a_rsts: Vec<f64>,
     av_scales: Vec<f64>,
+    /// The draws as [`Starts::draws`] holds them.
+    rows: Vec<f64>,
 }
 
 impl Draws {
     fn new(n: usize, round: usize) -> Draws {
-        Draws {
+        let mut d = Draws {
             speeds: (0..n)
                 .map(|i| 200.0 + 37.0 * i as f64 + round as f64)
                 .collect(),
             seeds: (0..n).map(|i| (i + 10 * round) as u64).collect(),
             a_rsts: (0..n).map(|i| 0.05 + 0.01 * i as f64).collect(),
             av_scales: (0..n).map(|i| [1.0, 0.1, 0.3][i % 3]).collect(),
-        }
+            rows: Vec::new(),
+        };
+        d.rows();
+        d
+    }
+
+    /// Rebuild [`Draws::rows`] from the columns.
+    fn rows(&mut self) {
+        self.rows = (0..self.speeds.len())
+            .flat_map(|i| [self.speeds[i], self.a_rsts[i], self.av_scales[i]])
+            .collect();
     }
 
     fn starts(&self) -> Starts<'_> {
         Starts {
-            speeds_kmh: &self.speeds,
             seeds: &self.seeds,
-            a_rsts: &self.a_rsts,
-            av_scales: &self.av_scales,
+            draws: &self.rows,
         }
     }
 }
@@ -139,12 +149,10 @@ fn a_reset_mask_resets_only_its_environments() {
     assert_eq!(after.0[2 * d..], before.0[2 * d..]);
     // A plain reset leaves the rewards and the terminated flags.
     assert_eq!((&after.2, &after.3), (&before.2, &before.3));
-    let start = (
-        again.speeds[1],
-        again.seeds[1],
-        again.a_rsts[1],
-        again.av_scales[1],
-    );
+    let start = EpisodeStart {
+        seed: again.seeds[1],
+        draws: [again.speeds[1], again.a_rsts[1], again.av_scales[1]],
+    };
     assert_eq!(vector.records().nth(1).unwrap().start, Some(start));
     assert_eq!(vector.episode(1).unwrap().steps(), 0);
     assert_eq!(vector.episode(0).unwrap().steps(), 1);
@@ -230,6 +238,7 @@ fn a_malformed_action_or_length_is_an_error_and_nothing_moves() {
     // A bad start is the environment's configuration error.
     let mut bad = Draws::new(3, 0);
     bad.a_rsts[2] = 0.0;
+    bad.rows();
     let e = vector
         .reset(&[false, false, true], &bad.starts(), &mut out.buffers())
         .unwrap_err();
