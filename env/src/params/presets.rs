@@ -137,7 +137,9 @@ impl Params {
     /// Section 5.1: the TR06 vehicle as eight two-dof sets at d = 3 m on the 24.854 m concrete
     /// span at 400 km/h with (Ki, Kp) = (6.0, 0.01). The paper gives no guideway damping: we use
     /// 1 % of critical in mode 1 (EN 1991-2 for prestressed spans over 20 m): c = 2 (0.01) m w1.
+    /// What it does not set is `resonance`'s.
     pub fn tr06() -> Params {
+        let base = Self::resonance();
         let (length, ei, mass): (f64, f64, f64) = (24.854, 24.56e9, 3760.0);
         let omega1 = (std::f64::consts::PI / length).powi(2) * (ei / mass).sqrt();
         let damping = 2.0 * 0.01 * mass * omega1;
@@ -148,10 +150,9 @@ impl Params {
                 ei,
                 mass,
                 damping,
-                modes: 16,
+                ..base.guideway
             },
             vehicle: VehicleParams {
-                model: VehicleModel::Maglev,
                 m1: 4000.0,
                 m2: 3700.0,
                 cv: 10.6e3,
@@ -160,73 +161,60 @@ impl Params {
                 i0: 37.0,
                 r0: 1.10,
                 p0: None,
+                ..base.vehicle
             },
             train: TrainParams {
                 count: 8,
                 spacing: 3.0,
                 speed_kmh: 400.0,
-                run_in: RUN_IN,
-                fade_in: FADE_IN,
+                ..base.train
             },
+            // body_feedback as resonance's, 0.02 s: kv beta adds 16 % to the suspension
+            // damping (`docs/model.md` 5.3).
             control: ControlParams {
-                law: ControlLaw::Ems,
                 ki: 6.0,
                 kp: Some(0.01),
-                zeta: 0.4,
                 kg,
                 kd,
                 // omega_L = 41.8..66.3 rad/s over Ki = 0.25..10 (`docs/model.md` 5.7).
                 omega_0: 80.0,
                 bandwidth_exponent: 0.25,
-                rate_blend: 0.5,
-                // kv beta adds 16 % to the suspension damping (`docs/model.md` 5.3).
-                body_feedback: 0.02,
                 // The 8 mm gap cannot absorb the wavelengths a rail filter leaves: off.
                 track_wavelength: 0.0,
-                v_max: DEFAULT_V_MAX,
-                lqr_body_weight: DEFAULT_LQR_BODY_WEIGHT,
-                lqr_gap_weight: DEFAULT_LQR_GAP_WEIGHT,
-                lqr_integral_weight: DEFAULT_LQR_INTEGRAL_WEIGHT,
-                preview: PreviewSource::None,
-                preview_horizon: DEFAULT_PREVIEW_HORIZON,
-                mpc_horizon: 0.0,
-                mpc_period: DEFAULT_MPC_PERIOD,
+                ..base.control
             },
-            irregularity: default_irregularity(),
-            solver: default_solver(),
+            ..base
         }
     }
 
     /// The classic sprung-mass benchmark (Biggs; Yang, Yau and Wu 2004): L = 25 m,
     /// EI = 2.87e9 x 2.90 N m^2, m = 2303 kg/m, one 5750 kg mass on kv = 1595 kN/m at 100 km/h,
-    /// no damping anywhere.
+    /// no damping anywhere. What it does not set is `resonance`'s.
     pub fn biggs() -> Params {
-        let mut p = Self::resonance();
-        p.guideway = GuidewayParams {
-            length: 25.0,
-            ei: 2.87e9 * 2.90,
-            mass: 2303.0,
-            damping: 0.0,
-            modes: 16,
-        };
-        p.vehicle = VehicleParams {
-            model: VehicleModel::SprungMass,
-            m1: 1.0,
-            m2: 5750.0,
-            cv: 0.0,
-            kv: 1595e3,
-            h0: 0.01,
-            i0: 25.0,
-            r0: 0.8,
-            p0: None,
-        };
-        p.train = TrainParams {
-            count: 1,
-            spacing: 25.0,
-            speed_kmh: 100.0,
-            run_in: RUN_IN,
-            fade_in: FADE_IN,
-        };
-        p
+        let base = Self::resonance();
+        Params {
+            guideway: GuidewayParams {
+                length: 25.0,
+                ei: 2.87e9 * 2.90,
+                mass: 2303.0,
+                damping: 0.0,
+                ..base.guideway
+            },
+            vehicle: VehicleParams {
+                model: VehicleModel::SprungMass,
+                m1: 1.0,
+                m2: 5750.0,
+                cv: 0.0,
+                kv: 1595e3,
+                p0: None,
+                ..base.vehicle
+            },
+            train: TrainParams {
+                count: 1,
+                speed_kmh: 100.0,
+                ..base.train
+            },
+            ..base
+        }
     }
 }
