@@ -330,3 +330,21 @@ def test_make_vec_graded():
     assert envs.action_space.shape == (3, 3) and envs.observation_space.shape == (3, 90)
     _, info = envs.reset(seed=0)
     assert set(info["av_scale"]) <= set(maglev_gym.GRADED["av_scale"])
+
+
+def test_the_spec_lists_the_draws_and_the_core_takes_a_row_per_env():
+    envs = MaglevVectorEnv(2, config={"train.count": 2}, a_rst=(0.05, 0.2), av_scale=[0.0, 0.1])
+    draws = envs.core.spec["draws"]
+    assert [d["name"] for d in draws] == ["speed_kmh", "a_rst", "av_scale"]
+    assert [d["unit"] for d in draws] == ["km/h", "m/s^2", ""]
+    assert tuple(draws[1]["range"]) == (0.05, 0.2) and tuple(draws[1]["bounds"]) == (0.001, 2.0)
+    assert draws[2]["levels"] == [0.0, 0.1] and draws[0]["levels"] == []
+    # The former keys are the table's: <stem>_range, <stem>_levels.
+    assert tuple(envs.core.spec["speed_range"]) == tuple(draws[0]["range"])
+    with pytest.raises(ValueError, match=r"draws have shape \[2, 2\], expected \[2, 3\]"):
+        envs.core.reset(np.ones(2, bool), np.zeros(2, np.uint64), np.zeros((2, 2)))
+    with pytest.raises(ValueError, match="draws has 2 values, expected 3"):
+        envs.core.reset1(0, [300.0, 0.1])
+    with pytest.raises(maglev_gym.ConfigError) as e:
+        envs.core.reset(np.ones(2, bool), np.zeros(2, np.uint64), np.array([[300.0, 0.1, 0.0], [0.0, 0.1, 0.0]]))
+    assert e.value.field == "speed_kmh" and "[1, 2000] km/h" in e.value.allowed
