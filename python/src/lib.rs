@@ -27,8 +27,10 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
     catalog::register(m)?;
     outcome::register(m)?;
-    m.add("KI_RANGE", rl::KI_RANGE)?;
-    m.add("ZETA_RANGE", rl::ZETA_RANGE)?;
+    // The PI laws' gain vector (Ki, zeta) as the ranges of their `gains` action.
+    let [ki, zeta] = maglev_env::control::gains::PI_GAINS;
+    m.add("KI_RANGE", (ki.low, ki.high))?;
+    m.add("ZETA_RANGE", (zeta.low, zeta.high))?;
     m.add("PRESETS", maglev_env::params::PRESETS.to_vec())?;
     m.add("STAT_NAMES", rl::stat_names())?;
     m.add("STATUS_NAMES", rl::status_names())?;

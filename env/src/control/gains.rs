@@ -4,7 +4,8 @@
 //! - `ems`: the integral gain Ki (Kp follows by the paper's rule Kp = 2 zeta sqrt(Gamma0 Ki),
 //!   Eq. 10), the rail filter's cut-off wavelength lambda_c (`docs/model.md` 5.4) and the
 //!   car-body feedback beta (5.3);
-//! - `lqr`: the car-body acceleration weight q_a, the gap weight q_h (5.9) and lambda_c.
+//! - `lqr`: the car-body acceleration weight q_a, the gap weight q_h (5.9) and lambda_c;
+//! - `paper`, `gap-feedback`: (Ki, zeta), Kp by the same rule (the paper's PI box).
 //!
 //! A vector is a point of the box [low, high]^n; [`GainComponent::from_unit`] maps [-1, 1]
 //! onto a component (log-uniformly for the weights and Ki), and [`settings`] writes a point as
@@ -98,6 +99,15 @@ const KI: GainComponent = GainComponent {
     scale: GainScale::Log,
 };
 
+const ZETA: GainComponent = GainComponent {
+    key: "control.zeta",
+    name: "zeta",
+    unit: "-",
+    low: 0.2,
+    high: 1.0,
+    scale: GainScale::Linear,
+};
+
 const TRACK_WAVELENGTH: GainComponent = GainComponent {
     key: "control.track_wavelength",
     name: "track_wavelength",
@@ -139,13 +149,17 @@ pub const EMS_GAINS: [GainComponent; 3] = [KI, TRACK_WAVELENGTH, BODY_FEEDBACK];
 /// The `lqr` gain vector (q_a, q_h, lambda_c).
 pub const LQR_GAINS: [GainComponent; 3] = [LQR_BODY_WEIGHT, LQR_GAP_WEIGHT, TRACK_WAVELENGTH];
 
-/// The gain vector of `law` (empty for the laws without one: `paper` and `gap-feedback` are
-/// tuned by (Kp, Ki) alone, the paper's rows).
+/// The (Ki, zeta) box of the paper's PI laws (`paper`, `gap-feedback`): Ki log-uniform in
+/// [0.25, 10] V m/A/s, the damping ratio zeta of Eq. 10 linear in [0.2, 1], Kp by the rule
+/// Kp = 2 zeta sqrt(Gamma0 Ki). The `gains` action of those laws and the trainer's constant box.
+pub const PI_GAINS: [GainComponent; 2] = [KI, ZETA];
+
+/// The gain vector of `law`.
 pub fn gain_vector(law: ControlLaw) -> &'static [GainComponent] {
     match law {
         ControlLaw::Ems => &EMS_GAINS,
         ControlLaw::Lqr => &LQR_GAINS,
-        ControlLaw::Paper | ControlLaw::GapFeedback => &[],
+        ControlLaw::Paper | ControlLaw::GapFeedback => &PI_GAINS,
     }
 }
 
@@ -189,7 +203,7 @@ mod tests {
 
     #[test]
     fn unit_coordinates_map_onto_the_box_and_back() {
-        for law in [ControlLaw::Ems, ControlLaw::Lqr] {
+        for law in [ControlLaw::Ems, ControlLaw::Lqr, ControlLaw::Paper] {
             for c in gain_vector(law) {
                 assert_eq!(c.from_unit(-1.0), c.low);
                 assert_eq!(c.from_unit(1.0), c.high);
@@ -236,6 +250,9 @@ mod tests {
         assert!(e.allowed.contains("[0.25, 10]"), "{}", e.allowed);
         let e = settings(ControlLaw::Lqr, &[1e8]).unwrap_err();
         assert_eq!(e.field, "gains");
-        assert!(gain_vector(ControlLaw::Paper).is_empty());
+        let pi = settings(ControlLaw::Paper, &[2.5, 0.6]).unwrap();
+        assert_eq!(pi, "control.law=paper control.ki=2.5 control.zeta=0.6");
+        let p = apply_settings(&Params::resonance(), &pi).unwrap();
+        assert_eq!((p.control.ki, p.control.zeta), (2.5, 0.6));
     }
 }

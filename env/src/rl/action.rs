@@ -6,27 +6,27 @@
 //! Kp = 2 zeta sqrt(Gamma0 Ki) (Eq. 10) at the configured zeta; under `lqr`, (q_a, q_h,
 //! lambda_c), the weights snapped to [`LQR_STEPS_PER_DECADE`] points per decade so that each
 //! design is solved once per environment ([`LqrDesigns`]) and a constant action is exactly the
-//! `settings` text of its values. Under `paper` and `gap-feedback` (no gain vector):
-//! (a0, a1) -> (Ki, zeta) with Ki = 0.25 * 40^((a0 + 1) / 2) and zeta = 0.2 + 0.8 (a1 + 1) / 2.
+//! `settings` text of its values. Under `paper` and `gap-feedback`, their gain vector
+//! [`PI_GAINS`]: (a0, a1) -> (Ki, zeta) with Ki = 0.25 * 40^((a0 + 1) / 2) and
+//! zeta = 0.2 + 0.8 (a1 + 1) / 2.
 //! `voltage`: a_k -> a_k * voltage_limit (V), one correction per vehicle.
 
-use crate::control::gains::{gain_vector, GainComponent};
+use crate::control::gains::{gain_vector, GainComponent, PI_GAINS};
 use crate::control::{Controller, OuterGains};
 use crate::params::{kp_from_zeta, ControlLaw, Params};
 use crate::vehicle::Vehicle;
 use std::sync::{Arc, OnceLock};
 
-/// Ki range of the `gains` action (V m/A/s), mapped on a log scale.
-pub const KI_RANGE: (f64, f64) = (0.25, 10.0);
-/// zeta range of the `gains` action, mapped linearly.
-pub const ZETA_RANGE: (f64, f64) = (0.2, 1.0);
-
-/// (Ki, zeta) of a `gains` action (each component clipped to [-1, 1]).
+/// (Ki, zeta) of a `gains` action of the PI laws (each component clipped to [-1, 1]) on
+/// their box [`PI_GAINS`]. The ends are exp(ln low) and exp(ln high), not the bounds
+/// themselves as [`GainComponent::from_unit`] gives them: kept so, every (Ki, zeta) row of the
+/// benchmark re-simulates bit for bit.
 pub fn gains_from_action(a0: f64, a1: f64) -> (f64, f64) {
+    let [ki_box, zeta_box] = PI_GAINS;
     let s0 = 0.5 * (a0.clamp(-1.0, 1.0) + 1.0);
     let s1 = 0.5 * (a1.clamp(-1.0, 1.0) + 1.0);
-    let ki = (KI_RANGE.0.ln() + s0 * (KI_RANGE.1.ln() - KI_RANGE.0.ln())).exp();
-    let zeta = ZETA_RANGE.0 + s1 * (ZETA_RANGE.1 - ZETA_RANGE.0);
+    let ki = (ki_box.low.ln() + s0 * (ki_box.high.ln() - ki_box.low.ln())).exp();
+    let zeta = zeta_box.low + s1 * (zeta_box.high - zeta_box.low);
     (ki, zeta)
 }
 
@@ -118,18 +118,14 @@ impl GainAction {
         }
     }
 
-    /// The components of the action: the law's gain vector (empty for the laws without one,
-    /// which take (Ki, zeta)).
+    /// The components of the action: the law's gain vector ((Ki, zeta) for the PI laws).
     pub fn components(&self) -> &'static [GainComponent] {
         gain_vector(self.law)
     }
 
-    /// Number of action components: the gain vector's length, or 2 for (Ki, zeta).
+    /// Number of action components: the gain vector's length.
     pub fn len(&self) -> usize {
-        match self.components().len() {
-            0 => 2,
-            n => n,
-        }
+        self.components().len()
     }
 
     /// Never true.
@@ -142,7 +138,7 @@ impl GainAction {
     /// (Ki, zeta).
     pub fn values(&self, action: &[f32], values: &mut [f64]) {
         let vector = self.components();
-        if vector.is_empty() {
+        if matches!(self.law, ControlLaw::Paper | ControlLaw::GapFeedback) {
             (values[0], values[1]) = gains_from_action(action[0] as f64, action[1] as f64);
             return;
         }
@@ -251,10 +247,13 @@ mod tests {
 
     #[test]
     fn gain_mapping_covers_the_documented_ranges() {
+        let [k, z] = PI_GAINS;
+        let (ki_range, zeta_range) = ((k.low, k.high), (z.low, z.high));
+        assert_eq!((ki_range, zeta_range), ((0.25, 10.0), (0.2, 1.0)));
         let (ki, zeta) = gains_from_action(-1.0, -1.0);
-        assert!((ki - KI_RANGE.0).abs() < 1e-12 && (zeta - ZETA_RANGE.0).abs() < 1e-12);
+        assert!((ki - ki_range.0).abs() < 1e-12 && (zeta - zeta_range.0).abs() < 1e-12);
         let (ki, zeta) = gains_from_action(1.0, 1.0);
-        assert!((ki - KI_RANGE.1).abs() < 1e-9 && (zeta - ZETA_RANGE.1).abs() < 1e-12);
+        assert!((ki - ki_range.1).abs() < 1e-9 && (zeta - zeta_range.1).abs() < 1e-12);
         assert_eq!(gains_from_action(3.0, -9.0), gains_from_action(1.0, -1.0));
         let (ki, zeta) = gains_from_action(0.0, 0.0);
         assert!((ki - 2.5f64.sqrt()).abs() < 1e-12 && (zeta - 0.6).abs() < 1e-12);

@@ -235,13 +235,6 @@ impl Env {
         let count = params.train.count;
         let gains = GainAction::new(&params);
         let action: Vec<ActionComponent> = match options.action_mode {
-            ActionMode::Gains if gains.components().is_empty() => {
-                use super::action::{KI_RANGE, ZETA_RANGE};
-                vec![
-                    ActionComponent::new("ki", "control.ki", "V m/A/s", KI_RANGE, "log"),
-                    ActionComponent::new("zeta", "", "-", ZETA_RANGE, "linear"),
-                ]
-            }
             ActionMode::Gains => gains
                 .components()
                 .iter()

@@ -35,7 +35,7 @@ pub mod snapshot;
 pub mod stats;
 pub mod vector;
 
-pub use action::{gains_from_action, ActionError, KI_RANGE, ZETA_RANGE};
+pub use action::{gains_from_action, ActionError};
 pub use draws::{
     DrawOption, DrawSpec, EpisodeDraw, EpisodeStart, AV_SCALE, A_RST, DRAWS, N_DRAWS, SPEED_KMH,
     SPEED_KMH_BOUNDS,

@@ -1,7 +1,8 @@
 //! The strongest simple baseline: the best constant PI pair of the RL action box, found by
 //! search for each condition and `a_rst`.
 //!
-//! The box is the `gains` action of Maglev-v0 (`maglev_env::rl::action`): Ki in
+//! The box is the `gains` action of Maglev-v0, the PI laws' gain vector
+//! (`maglev_env::control::gains::PI_GAINS`): Ki in
 //! [0.25, 10] V m/A/s on a log scale and zeta in [0.2, 1], Kp = 2 zeta sqrt(Gamma0 Ki)
 //! (Eq. 10). Every pair of a [`BOX_KIS`] x [`BOX_ZETAS`] grid over it runs on every case
 //! (`results/constant_box.csv`); for a condition and an `a_rst` the best pair is the one that
@@ -13,7 +14,12 @@ use crate::evaluation::benchmark::same_a_rst;
 use crate::evaluation::neuro_pi::Method;
 use crate::nn::KpRule;
 use maglev_env::benchmark::{Case, Condition, NeuroPiRow};
-use maglev_env::rl::{KI_RANGE, ZETA_RANGE};
+use maglev_env::control::gains::PI_GAINS;
+
+/// The Ki range (V m/A/s) of the box: the PI gain vector's.
+const KI_RANGE: (f64, f64) = (PI_GAINS[0].low, PI_GAINS[0].high);
+/// The zeta range of the box: the PI gain vector's.
+const ZETA_RANGE: (f64, f64) = (PI_GAINS[1].low, PI_GAINS[1].high);
 
 /// Grid points in Ki over [`KI_RANGE`], log-spaced (Ki = 0.25 * 40^(j/8)).
 pub const BOX_KIS: usize = 9;

@@ -11,7 +11,10 @@ use crate::evaluation::best_constant::{best_at_speed, BEST_CONSTANT};
 use crate::evaluation::neuro_pi::{CONSTANT_HIGH, CONSTANT_LOW, DATABASE_BASELINE};
 use crate::results::{CONSTANT_BOX_FILE, EXTRA_DIR, NEURO_PI_FILE};
 use maglev_env::benchmark::{Condition, NeuroPiRow, A_RST};
-use maglev_env::rl::KI_RANGE;
+use maglev_env::control::gains::PI_GAINS;
+
+/// The Ki range (V m/A/s) of the PI gain vector (the RL `gains` box).
+const KI_RANGE: (f64, f64) = (PI_GAINS[0].low, PI_GAINS[0].high);
 
 macro_rules! md {
     ($dst:expr) => { $dst.push('\n') };
