@@ -8,8 +8,12 @@ use crate::defaults::TRAIN_SEED;
 use crate::graded::bench::{self, BEST_CONSTANT, LEVEL_SCHEDULE};
 use crate::graded::choice::{best_constant, excursion_limit, level_schedule, target, Table};
 use crate::graded::database::{self, GradedCase, GradedRow};
+use crate::graded::files::{
+    ARTIFACTS_DIR, DATABASE_FILE, FRONTIER_FIGURE, GOALS_FILE, HOLDOUT_FILE, LEVELS_FIGURE,
+    LEVELS_FILE, ROWS_FILE, SECTION_FILE,
+};
 use crate::graded::models::{Chooser, ChooserKind, Query};
-use crate::graded::report::{self, Section, FRONTIER_FIGURE, GRADED_SECTION, LEVELS_FIGURE};
+use crate::graded::report::{self, Section};
 use crate::graded::{gain_box, Setting};
 use crate::plots;
 use crate::results::{self, meta_path};
@@ -22,16 +26,6 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
 
-/// The graded database's file, beside `database.csv`.
-pub const GRADED_DATABASE_FILE: &str = "graded_database.csv";
-/// The hold-out table's file (every setting on every hold-out case).
-pub const GRADED_HOLDOUT_FILE: &str = "graded_holdout.csv";
-/// The benchmark rows (the `neuro_pi.csv` header, condition `graded`).
-pub const GRADED_FILE: &str = "graded.csv";
-/// The per-level summary.
-pub const GRADED_LEVELS_FILE: &str = "graded_levels.csv";
-/// The goals.
-pub const GRADED_GOALS_FILE: &str = "graded_goals.csv";
 /// The levels the honest protocol holds out of the models' training.
 pub const HELD_OUT_LEVELS: [f64; 2] = [0.03, 0.3];
 
@@ -214,7 +208,7 @@ pub fn run(args: &GradedArgs) -> Result<(), CliError> {
         gain_box.len()
     );
     let mut db = table(
-        &results_dir.join(GRADED_DATABASE_FILE),
+        &results_dir.join(DATABASE_FILE),
         &base,
         &db_cases,
         &gain_box,
@@ -222,7 +216,7 @@ pub fn run(args: &GradedArgs) -> Result<(), CliError> {
         "graded database",
     )?;
     let mut holdout = table(
-        &results_dir.join(GRADED_HOLDOUT_FILE),
+        &results_dir.join(HOLDOUT_FILE),
         &base,
         &hold_cases,
         &gain_box,
@@ -235,20 +229,20 @@ pub fn run(args: &GradedArgs) -> Result<(), CliError> {
     eprintln!("[graded 2/4] training the choosers");
     let choosers = train_all(&db, &gain_box, &args.a_rst, args.epochs)?;
     for ch in &choosers {
-        let dir = args.folders.artifacts.join("graded").join(ch.name());
+        let dir = args.folders.artifacts.join(ARTIFACTS_DIR).join(ch.name());
         ch.save(&dir)
             .map_err(|e| CliError::Runtime(e.to_string()))?;
     }
     eprintln!("[graded 3/4] benchmark and protocols");
     let choices = bench::choose(&base, &holdout, &db, &gain_box, &choosers, &args.a_rst);
     let rows = bench::rows(&base, &holdout, &gain_box, &choices, &args.a_rst);
-    results::write_csv(&results_dir.join(GRADED_FILE), &rows)?;
+    results::write_csv(&results_dir.join(ROWS_FILE), &rows)?;
     let level_rows = bench::by_level(&holdout, &choices, &args.a_rst, &args.levels);
-    results::write_csv(&results_dir.join(GRADED_LEVELS_FILE), &level_rows)?;
+    results::write_csv(&results_dir.join(LEVELS_FILE), &level_rows)?;
     let tight = args.a_rst.iter().copied().fold(f64::INFINITY, f64::min);
     let loose = args.a_rst.iter().copied().fold(0.0, f64::max);
     let goals = bench::goals(&level_rows, &args.levels, tight, loose);
-    results::write_csv(&results_dir.join(GRADED_GOALS_FILE), &goals)?;
+    results::write_csv(&results_dir.join(GOALS_FILE), &goals)?;
     // The honest protocol: without the held-out levels in training.
     let held: Vec<f64> = HELD_OUT_LEVELS
         .iter()
@@ -327,10 +321,10 @@ pub fn run(args: &GradedArgs) -> Result<(), CliError> {
             args.seeds
         ),
     };
-    crate::io::write_atomically(&results_dir.join(GRADED_SECTION), |w| {
+    crate::io::write_atomically(&results_dir.join(SECTION_FILE), |w| {
         w.write_all(report::markdown(&section).as_bytes())
     })
-    .map_err(|e| CliError::Runtime(format!("{}: {e}", GRADED_SECTION)))?;
+    .map_err(|e| CliError::Runtime(format!("{}: {e}", SECTION_FILE)))?;
     let render = |name: &str, fig: &plots::Figure| {
         plots::render::render_png(&results_dir.join(name), fig)
             .map_err(|e| CliError::Runtime(e.to_string()))
@@ -347,7 +341,7 @@ pub fn run(args: &GradedArgs) -> Result<(), CliError> {
         "[graded 4/4] done in {:.1} s: {} rows -> {}",
         start.elapsed().as_secs_f64(),
         rows.len(),
-        results_dir.join(GRADED_SECTION).display()
+        results_dir.join(SECTION_FILE).display()
     );
     for g in &goals {
         eprintln!(

@@ -20,6 +20,7 @@
 pub mod bench;
 pub mod choice;
 pub mod database;
+pub mod files;
 pub mod models;
 pub mod report;
 

@@ -5,15 +5,9 @@ use std::fmt::Write as _;
 
 use super::bench::{Goal, Kind, LevelRow};
 use super::choice::Table;
+use super::files::{FRONTIER_FIGURE, LEVELS_FIGURE};
 use super::Setting;
 use crate::plots::{Figure, Panel, Series, SeriesKind};
-
-/// The file name of the graded section, beside `REPORT.md`.
-pub const GRADED_SECTION: &str = "graded.md";
-/// Figure: mean a_v,max per level and method.
-pub const LEVELS_FIGURE: &str = "fig20_graded_levels.png";
-/// Figure: a_v,max against the smallest gap margin, per level.
-pub const FRONTIER_FIGURE: &str = "fig21_graded_frontier.png";
 
 fn cell(x: f64, digits: usize) -> String {
     if x.is_finite() {

@@ -3,7 +3,6 @@
 
 use std::path::{Path, PathBuf};
 
-use super::ranking::ROUGH_DIR;
 use super::ReportError;
 use crate::results::ModelKind;
 use crate::results::{
@@ -11,6 +10,7 @@ use crate::results::{
     DATABASE_FILE, EVALUATION_FILE, EXTRA_DIR, FIG12_PREDICTIONS_FILE, FIG13_CHECK_FILE,
     GAIN_LEVER_FILE, HISTORIES_DIR, NEURO_PI_FILE,
 };
+use crate::rough::files as rough_files;
 use maglev_env::benchmark::{NeuroPiRow, LOW_GAINS, REFERENCE_GAINS};
 
 /// A time history at the resonant speed: `t`, mid-span acceleration and each vehicle's `a_v`.
@@ -84,7 +84,12 @@ impl Inputs {
         let gain_lever = results::read_csv_optional(&results.join(GAIN_LEVER_FILE))?;
         let constant_box = results::read_csv_optional(&results.join(CONSTANT_BOX_FILE))?;
         let rl_readme = std::fs::read_to_string(results.join(EXTRA_DIR).join("README.md")).ok();
-        let rough = std::fs::read_to_string(results.join(ROUGH_DIR).join("rough.md")).ok();
+        let rough = std::fs::read_to_string(
+            results
+                .join(rough_files::DIR)
+                .join(rough_files::SECTION_FILE),
+        )
+        .ok();
         let mut histories = Vec::new();
         let mut missing_histories = Vec::new();
         for (file, gains) in history_specs() {

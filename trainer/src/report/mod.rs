@@ -14,6 +14,7 @@
 //! missing is skipped and the report says so. A malformed input is a [`ReportError`] naming the
 //! file. All outputs are written atomically.
 
+pub mod external;
 pub mod figures;
 pub mod inputs;
 mod lever;

@@ -30,9 +30,9 @@ pub const SECTIONS: [Section; 11] = [
     figures,
     super::ranking::goals,
     graded,
-    super::ranking::rough_track,
+    super::external::rough_track,
     super::ranking::benchmark,
-    super::ranking::rl_training,
+    super::external::rl_training,
     infeasibility,
     model_metrics,
     fig13_check,
@@ -43,12 +43,12 @@ pub fn skip_notes(inputs: &Inputs) -> Vec<String> {
     let mut out: Vec<String> = super::lever::skip_note(inputs).into_iter().collect();
     if !inputs
         .results
-        .join(crate::graded::report::GRADED_SECTION)
+        .join(crate::graded::files::SECTION_FILE)
         .is_file()
     {
         out.push(format!(
             "graded section: missing {} (run `trainer graded`)",
-            crate::graded::report::GRADED_SECTION
+            crate::graded::files::SECTION_FILE
         ));
     }
     if inputs.database.is_none() {
@@ -118,7 +118,7 @@ fn a_rst_list() -> String {
 
 /// The graded study's section, written by `trainer graded` (`results/graded.md`), as it is.
 fn graded(inputs: &Inputs, _summary: &ReportSummary, s: &mut String) {
-    let path = inputs.results.join(crate::graded::report::GRADED_SECTION);
+    let path = inputs.results.join(crate::graded::files::SECTION_FILE);
     if let Ok(text) = std::fs::read_to_string(path) {
         s.push_str(&text);
         md!(s);

@@ -17,6 +17,9 @@
 //! (0.3, 1.7) h0), then by the least mean a_v,max over the tuning cases. On the hold-out cases
 //! a failed run is a failure in every table, never averaged.
 
+pub mod files;
+pub mod report;
+
 use crate::graded::gain_box;
 use maglev_env::control::gains::apply_settings;
 use maglev_env::outcome::choose_constant;

@@ -1,0 +1,21 @@
+//! The graded study's file names, all in one place (`trainer graded` writes them in the
+//! results folder).
+
+/// The graded database's file, beside `database.csv`.
+pub const DATABASE_FILE: &str = "graded_database.csv";
+/// The hold-out table's file (every setting on every hold-out case).
+pub const HOLDOUT_FILE: &str = "graded_holdout.csv";
+/// The benchmark rows (the `neuro_pi.csv` header, condition `graded`).
+pub const ROWS_FILE: &str = "graded.csv";
+/// The per-level summary.
+pub const LEVELS_FILE: &str = "graded_levels.csv";
+/// The goals.
+pub const GOALS_FILE: &str = "graded_goals.csv";
+/// The section (included in `REPORT.md` by the report step).
+pub const SECTION_FILE: &str = "graded.md";
+/// Figure: mean a_v,max per level and method.
+pub const LEVELS_FIGURE: &str = "fig20_graded_levels.png";
+/// Figure: a_v,max against the smallest gap margin, per level.
+pub const FRONTIER_FIGURE: &str = "fig21_graded_frontier.png";
+/// The choosers' folder inside the models folder (one folder per chooser).
+pub const ARTIFACTS_DIR: &str = "graded";
