@@ -2,8 +2,6 @@
 //! passage per point, on the batch runner ([`maglev_env::batch`]), written atomically.
 
 use crate::results::DatabaseRow;
-use indicatif::{ProgressBar, ProgressStyle};
-use maglev_env::batch;
 use maglev_env::benchmark::{parse_range, PAPER_KIS, PAPER_SPEEDS, ZETA};
 use maglev_env::params::kp_from_zeta;
 use maglev_env::{ConfigError, IrregularityKind, Params};
@@ -51,18 +49,6 @@ pub fn point_params(base: &Params, speed_kmh: f64, kp: f64, ki: f64) -> Params {
     p
 }
 
-/// A progress bar on stderr (hidden when stderr is not a terminal).
-pub fn progress(len: usize, what: &str) -> ProgressBar {
-    let bar = ProgressBar::new(len as u64);
-    if let Ok(style) =
-        ProgressStyle::with_template("{msg} [{elapsed_precise}] {wide_bar} {pos}/{len} ({eta})")
-    {
-        bar.set_style(style);
-    }
-    bar.set_message(what.to_string());
-    bar
-}
-
 /// Run every grid point (in parallel) for each seed (`None`: the smooth guideway of `base`).
 /// Rows come in grid order (seed, speed, Ki); failures are rows with their status.
 pub fn run_grid(
@@ -88,9 +74,7 @@ pub fn run_grid(
             }
         }
     }
-    let bar = progress(points.len(), "database");
-    let summaries = batch::run(&params, batch::Options::default(), &|_| bar.inc(1));
-    bar.finish_and_clear();
+    let summaries = crate::study::run_batch(&params, "database");
     let rows = points.iter().zip(summaries).map(|(&(v, ki, kp), summary)| {
         let summary = summary?;
         Ok(DatabaseRow {

@@ -20,3 +20,4 @@ pub mod plots;
 pub mod report;
 pub mod results;
 pub mod rough;
+pub mod study;

@@ -9,13 +9,11 @@ use crate::graded::bench::{self, BEST_CONSTANT, LEVEL_SCHEDULE};
 use crate::graded::choice::{best_constant, excursion_limit, level_schedule, target, Table};
 use crate::graded::database::{self, GradedCase, GradedRow};
 use crate::graded::files::{
-    ARTIFACTS_DIR, DATABASE_FILE, FRONTIER_FIGURE, GOALS_FILE, HOLDOUT_FILE, LEVELS_FIGURE,
-    LEVELS_FILE, ROWS_FILE, SECTION_FILE,
+    ARTIFACTS_DIR, DATABASE_FILE, GOALS_FILE, HOLDOUT_FILE, LEVELS_FILE, ROWS_FILE, SECTION_FILE,
 };
 use crate::graded::models::{Chooser, ChooserKind, Query};
-use crate::graded::report::{self, Section};
+use crate::graded::report::{self, Report};
 use crate::graded::{gain_box, Setting};
-use crate::plots;
 use crate::results::{self, meta_path};
 use clap::Args;
 use maglev_env::benchmark::{
@@ -295,7 +293,7 @@ pub fn run(args: &GradedArgs) -> Result<(), CliError> {
             )),
         }
     }
-    let section = Section {
+    let section = report::section(&Report {
         levels_rows: &level_rows,
         goals: &goals,
         levels: &args.levels,
@@ -320,38 +318,18 @@ pub fn run(args: &GradedArgs) -> Result<(), CliError> {
             holdout.cases.len(),
             args.seeds
         ),
-    };
-    crate::io::write_atomically(&results_dir.join(SECTION_FILE), |w| {
-        w.write_all(report::markdown(&section).as_bytes())
-    })
-    .map_err(|e| CliError::Runtime(format!("{}: {e}", SECTION_FILE)))?;
-    let render = |name: &str, fig: &plots::Figure| {
-        plots::render::render_png(&results_dir.join(name), fig)
-            .map_err(|e| CliError::Runtime(e.to_string()))
-    };
-    render(
-        LEVELS_FIGURE,
-        &report::levels_figure(&level_rows, &args.levels, &[tight, loose]),
-    )?;
-    render(
-        FRONTIER_FIGURE,
-        &report::frontier_figure(&holdout, &gain_box, &args.levels),
-    )?;
+        holdout: &holdout,
+        figure_a_rst: [tight, loose],
+    });
+    section.write(results_dir, SECTION_FILE)?;
     eprintln!(
         "[graded 4/4] done in {:.1} s: {} rows -> {}",
         start.elapsed().as_secs_f64(),
         rows.len(),
         results_dir.join(SECTION_FILE).display()
     );
-    for g in &goals {
-        eprintln!(
-            "goal {} {}: {:.3} (mark {}) {}",
-            g.goal,
-            g.method,
-            g.value,
-            g.mark,
-            if g.met { "met" } else { "not met" }
-        );
+    for g in &section.goals {
+        eprintln!("{g}");
     }
     Ok(())
 }

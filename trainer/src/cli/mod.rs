@@ -67,6 +67,15 @@ impl CliError {
     }
 }
 
+impl From<crate::study::StudyError> for CliError {
+    fn from(e: crate::study::StudyError) -> Self {
+        match e {
+            crate::study::StudyError::Input(m) => CliError::Input(m),
+            crate::study::StudyError::Runtime(m) => CliError::Runtime(m),
+        }
+    }
+}
+
 impl From<FileError> for CliError {
     fn from(e: FileError) -> Self {
         CliError::classify(e.is_input(), e)

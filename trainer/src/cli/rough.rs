@@ -4,21 +4,18 @@
 //! and the figure (`rough.png`).
 
 use super::{CliError, ConfigArgs, Context};
-use crate::database::progress;
-use crate::plots;
 use crate::results::{read_csv_optional, write_csv};
-use crate::rough::files::{
-    BOUND_FILE, FIGURE_FILE, GOALS_FILE, HOLDOUT_FILE, SECTION_FILE, TUNING_FILE,
-};
-use crate::rough::report::{figure, goals, section};
+use crate::rough::files::{BOUND_FILE, GOALS_FILE, HOLDOUT_FILE, SECTION_FILE, TUNING_FILE};
+use crate::rough::report::{goals, section};
 use crate::rough::{
     choose, settings, BoundRow, Choice, RoughCase, RoughRow, RoughSetting, BOUND_BANDS, FAMILIES,
     TUNING_SEEDS,
 };
+use crate::study::{progress, run_rows as run_study_rows};
 use clap::Args;
 use maglev_env::benchmark::{parse_range, PSD_SEEDS, PSD_SPEEDS};
 use maglev_env::bound::{self, BoundOptions};
-use maglev_env::{batch, Params, Simulation};
+use maglev_env::{Params, Simulation};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -108,15 +105,12 @@ pub fn run(args: &RoughArgs) -> Result<(), CliError> {
     let text = serde_json::to_string_pretty(&goals).runtime(|| "cannot write the goals")?;
     crate::io::write_atomically(&args.out.join(GOALS_FILE), |w| w.write_all(text.as_bytes()))
         .runtime(|| format!("cannot write {}", args.out.join(GOALS_FILE).display()))?;
-    let md = section(&choices, &holdout, &bounds, &speeds, &goals);
-    crate::io::write_atomically(&args.out.join(SECTION_FILE), |w| w.write_all(md.as_bytes()))
-        .runtime(|| format!("cannot write {}", args.out.join(SECTION_FILE).display()))?;
-    plots::render::render_png(
-        &args.out.join(FIGURE_FILE),
-        &figure(&holdout, &bounds, &speeds),
-    )
-    .runtime(|| format!("cannot draw {}", args.out.join(FIGURE_FILE).display()))?;
-    print!("{md}");
+    let section = section(&choices, &holdout, &bounds, &speeds, &goals);
+    section.write(&args.out, SECTION_FILE)?;
+    print!("{}", section.markdown);
+    for g in &section.goals {
+        eprintln!("rough: {g}");
+    }
     eprintln!(
         "rough: {} tuning and {} hold-out passages, {} bounds, {:.0} s; written to {}",
         tuning.len(),
@@ -135,22 +129,14 @@ fn run_rows(
     cases: &[RoughCase],
     what: &str,
 ) -> Result<Vec<RoughRow>, CliError> {
-    let mut params = Vec::with_capacity(settings.len() * cases.len());
-    for s in settings {
-        for c in cases {
-            params.push(c.with_setting(base, s)?);
-        }
-    }
-    let bar = progress(params.len(), what);
-    let summaries = batch::run(&params, batch::Options::default(), &|_| bar.inc(1));
-    bar.finish_and_clear();
     let h0 = base.vehicle.h0;
-    let mut rows = Vec::with_capacity(params.len());
-    for (i, s) in summaries.into_iter().enumerate() {
-        let (setting, case) = (&settings[i / cases.len()], &cases[i % cases.len()]);
-        rows.push(RoughRow::of(setting, case, &s?, h0));
-    }
-    Ok(rows)
+    Ok(run_study_rows(
+        settings,
+        cases,
+        |s, c| c.with_setting(base, s),
+        what,
+        |s, c, _, summary| RoughRow::of(s, c, &summary, h0),
+    )?)
 }
 
 /// The clairvoyant bound of each case in each band of [`BOUND_BANDS`] (the rail from the base

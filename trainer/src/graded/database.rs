@@ -2,11 +2,12 @@
 //! box), on the batch runner, with each case's features from the reference run.
 
 use super::Setting;
-use crate::database::{point_params, progress};
+use crate::database::point_params;
+use crate::study::{run_batch, run_rows};
 use maglev_env::benchmark::{lenient_f64, REFERENCE_GAINS};
 use maglev_env::control::gains::apply_settings;
 pub use maglev_env::outcome::Outcome;
-use maglev_env::{batch, ConfigError, IrregularityKind, Params, Status};
+use maglev_env::{ConfigError, IrregularityKind, Params, Status};
 use serde::{Deserialize, Serialize};
 
 /// One case of the study: a speed on one realisation of one track quality.
@@ -142,10 +143,8 @@ pub fn features(base: &Params, cases: &[GradedCase]) -> Result<Vec<Features>, Co
         .iter()
         .map(|c| point_params(&c.params(base), c.speed_kmh, kp, ki))
         .collect();
-    let bar = progress(params.len(), "graded: reference runs");
-    let out = batch::run(&params, batch::Options::default(), &|_| bar.inc(1));
-    bar.finish_and_clear();
-    out.into_iter()
+    run_batch(&params, "graded: reference runs")
+        .into_iter()
         .map(|s| {
             s.map(|s| Features {
                 a_g_max: s.a_g_max,
@@ -174,32 +173,25 @@ pub fn run(
 ) -> Result<Vec<GradedRow>, ConfigError> {
     base.validate()?;
     let feats = features(base, cases)?;
-    let mut params = Vec::with_capacity(cases.len() * settings.len());
-    for case in cases {
-        for s in settings {
-            params.push(setting_params(base, case, s)?);
-        }
-    }
-    let bar = progress(params.len(), what);
-    let summaries = batch::run(&params, batch::Options::default(), &|_| bar.inc(1));
-    bar.finish_and_clear();
     let h0 = base.vehicle.h0;
-    let mut rows = Vec::with_capacity(params.len());
-    for (i, (p, s)) in params.iter().zip(summaries).enumerate() {
-        let (c, k) = (i / settings.len(), i % settings.len());
-        let s = s?;
-        rows.push(GradedRow {
-            speed_kmh: cases[c].speed_kmh,
-            av_scale: cases[c].av_scale,
-            seed: cases[c].seed,
+    let cases: Vec<(usize, &GradedCase)> = cases.iter().enumerate().collect();
+    let settings: Vec<(usize, &Setting)> = settings.iter().enumerate().collect();
+    run_rows(
+        &cases,
+        &settings,
+        |(_, case), (_, s)| setting_params(base, case, s),
+        what,
+        |&(c, case), &(k, _), p, s| GradedRow {
+            speed_kmh: case.speed_kmh,
+            av_scale: case.av_scale,
+            seed: case.seed,
             setting: k,
             ref_a_g_max: feats[c].a_g_max,
             ref_roughness_index: feats[c].roughness_index,
             settings: p.settings_from(base),
             ..GradedRow::with_outcome(&Outcome::of(&s, h0))
-        });
-    }
-    Ok(rows)
+        },
+    )
 }
 
 #[cfg(test)]

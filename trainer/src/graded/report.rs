@@ -8,6 +8,7 @@ use super::choice::Table;
 use super::files::{FRONTIER_FIGURE, LEVELS_FIGURE};
 use super::Setting;
 use crate::plots::{Figure, Panel, Series, SeriesKind};
+use crate::study::{self, Goal as StudyGoal};
 
 fn cell(x: f64, digits: usize) -> String {
     if x.is_finite() {
@@ -28,7 +29,7 @@ fn kind_word(k: Kind) -> &'static str {
 }
 
 /// Everything the section reports.
-pub struct Section<'a> {
+pub struct Report<'a> {
     /// The per-level rows of the hold-out benchmark.
     pub levels_rows: &'a [LevelRow],
     /// The goals.
@@ -52,10 +53,39 @@ pub struct Section<'a> {
     pub paper: Vec<(String, f64, usize, usize)>,
     /// Database and hold-out sizes and the seeds.
     pub sizes: String,
+    /// The hold-out table (every setting on every hold-out case), for the frontier figure.
+    pub holdout: &'a Table,
+    /// The a_rst of the levels figure's panels (the tightest and the loosest).
+    pub figure_a_rst: [f64; 2],
+}
+
+/// The study's section: the Markdown, the two figures and the goals.
+pub fn section(r: &Report) -> study::Section {
+    study::Section {
+        markdown: markdown(r),
+        figures: vec![
+            (
+                LEVELS_FIGURE,
+                levels_figure(r.levels_rows, r.levels, &r.figure_a_rst),
+            ),
+            (
+                FRONTIER_FIGURE,
+                frontier_figure(r.holdout, r.gain_box, r.levels),
+            ),
+        ],
+        goals: r
+            .goals
+            .iter()
+            .map(|g| StudyGoal {
+                text: format!("{} {}: {:.3} (mark {})", g.goal, g.method, g.value, g.mark),
+                met: g.met,
+            })
+            .collect(),
+    }
 }
 
 /// The Markdown of the section.
-pub fn markdown(s: &Section) -> String {
+pub fn markdown(s: &Report) -> String {
     let mut o = String::new();
     let _ = writeln!(o, "## Gains that adapt to the track (graded condition)\n");
     let _ = writeln!(

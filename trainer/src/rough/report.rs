@@ -7,6 +7,7 @@ use super::{
     MPC_MAP, PREVIEW_FAMILIES, ZERO_BOUND,
 };
 use crate::plots::{Figure, Panel, Series, SeriesKind};
+use crate::study::{self, Goal as StudyGoal};
 use serde::Serialize;
 
 /// The share by which a run may lie below the bound (`docs/model.md` 5.11: the linearised
@@ -226,8 +227,46 @@ fn cell(rows: &[&RoughRow], value: impl Fn(&RoughRow) -> f64) -> String {
     )
 }
 
-/// The Markdown section.
+/// The study's section: the Markdown, the figure and the goals.
 pub fn section(
+    choices: &[Choice],
+    holdout: &[RoughRow],
+    bounds: &[BoundRow],
+    speeds: &[f64],
+    g: &Goals,
+) -> study::Section {
+    study::Section {
+        markdown: markdown(choices, holdout, bounds, speeds, g),
+        figures: vec![(FIGURE_FILE, figure(holdout, bounds, speeds))],
+        goals: vec![
+            StudyGoal {
+                text: format!(
+                    "bound below every run within {:.0} % (least ratio {:.3})",
+                    g.bound_tolerance * 100.0,
+                    g.least_ratio_to_bound
+                ),
+                met: g.bound_below_every_run,
+            },
+            StudyGoal {
+                text: format!(
+                    "best causal `{}`: {} failures, {:.2}x the feedback setting",
+                    g.best_causal, g.best_causal_infeasible, g.ratio_to_feedback
+                ),
+                met: g.causal_goal_met,
+            },
+            StudyGoal {
+                text: format!(
+                    "real time: step {:.2} us, MPC median solve {:.0} us",
+                    g.step_us_per_vehicle, g.mpc_median_solve_us
+                ),
+                met: g.real_time_goal_met,
+            },
+        ],
+    }
+}
+
+/// The Markdown section.
+fn markdown(
     choices: &[Choice],
     holdout: &[RoughRow],
     bounds: &[BoundRow],
@@ -404,7 +443,7 @@ fn cell_all(rows: &[&RoughRow], value: impl Fn(&RoughRow) -> f64) -> String {
 
 /// a_v,max against speed: the bound as a dashed line, each family's mean where every seed was
 /// feasible, and its failures as crosses on the axis.
-pub fn figure(holdout: &[RoughRow], bounds: &[BoundRow], speeds: &[f64]) -> Figure {
+fn figure(holdout: &[RoughRow], bounds: &[BoundRow], speeds: &[f64]) -> Figure {
     let mut panel = Panel::new(
         "Hold-out a_v,max of the train on the printed-Av track (mean over the seeds)",
         "speed (km/h)",
