@@ -208,8 +208,8 @@ fn reproduce_runs_end_to_end_on_a_tiny_grid() {
         "fig13_check.csv",
         "REPORT.md",
         "fig16_a_v_vs_speed.png",
-        "graded.csv",
-        "graded.md",
+        "graded/graded.csv",
+        "graded/graded.md",
     ] {
         assert!(results.join(f).exists(), "missing {f}");
     }
@@ -377,9 +377,9 @@ fn graded_rows_re_simulate_from_their_settings() {
         "fig20_graded_levels.png",
         "fig21_graded_frontier.png",
     ] {
-        assert!(results.join(f).is_file(), "{f}");
+        assert!(results.join("graded").join(f).is_file(), "{f}");
     }
-    let text = std::fs::read_to_string(results.join("graded.csv")).unwrap();
+    let text = std::fs::read_to_string(results.join("graded/graded.csv")).unwrap();
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
     let col = |name: &str| header.iter().position(|h| *h == name).unwrap();

@@ -1,23 +1,13 @@
-//! `trainer rough`: the rough-track study (`docs/model.md` 5.13, [`crate::rough`]): the
-//! families searched on tuning seeds, the chosen settings on hold-out seeds, the clairvoyant
-//! bound of every hold-out case, the tables (`rough.md`, CSV), the goals (`rough_goals.json`)
-//! and the figure (`rough.png`).
+//! `trainer rough`: the arguments of the rough-track study (`docs/model.md` 5.13), checked and
+//! handed to [`crate::studies::rough::run`], which writes `results/rough/`.
 
-use super::{CliError, ConfigArgs, Context};
-use crate::results::{read_csv_optional, write_csv};
-use crate::rough::files::{BOUND_FILE, GOALS_FILE, HOLDOUT_FILE, SECTION_FILE, TUNING_FILE};
-use crate::rough::report::{goals, section};
-use crate::rough::{
-    choose, settings, BoundRow, Choice, RoughCase, RoughRow, RoughSetting, BOUND_BANDS, FAMILIES,
-    TUNING_SEEDS,
-};
-use crate::study::{progress, run_rows as run_study_rows};
+use super::{CliError, ConfigArgs};
+use crate::studies::rough::files::DEFAULT_OUT;
+use crate::studies::rough::run::{self, Study};
+use crate::studies::rough::TUNING_SEEDS;
 use clap::Args;
 use maglev_env::benchmark::{parse_range, PSD_SEEDS, PSD_SPEEDS};
-use maglev_env::bound::{self, BoundOptions};
-use maglev_env::{Params, Simulation};
 use std::path::PathBuf;
-use std::time::Instant;
 
 /// Arguments of `trainer rough`.
 #[derive(Debug, Clone, Args)]
@@ -27,7 +17,7 @@ pub struct RoughArgs {
     #[command(flatten)]
     pub config: ConfigArgs,
     /// Output folder.
-    #[arg(long, default_value = "results/rough")]
+    #[arg(long, default_value = DEFAULT_OUT)]
     pub out: PathBuf,
     /// Speeds (km/h).
     #[arg(long, default_value = PSD_SPEEDS)]
@@ -60,144 +50,17 @@ pub fn run(args: &RoughArgs) -> Result<(), CliError> {
             "invalid argument: --seeds and --tuning-seeds need at least one seed each".into(),
         ));
     }
-    std::fs::create_dir_all(&args.out)
-        .runtime(|| format!("cannot create {}", args.out.display()))?;
-    let all = settings()?;
-    let tuning_cases = RoughCase::grid(&speeds, &args.tuning_seeds);
-    let holdout_cases = RoughCase::grid(&speeds, &args.seeds);
-    let started = Instant::now();
-    let tuning = run_rows(&base, &all, &tuning_cases, "rough: tuning")?;
-    write_csv(&args.out.join(TUNING_FILE), &tuning)?;
-    let choices: Vec<Choice> = FAMILIES.iter().filter_map(|f| choose(&tuning, f)).collect();
-    let chosen: Vec<RoughSetting> = choices
-        .iter()
-        .map(|c| RoughSetting {
-            family: c.family.clone(),
-            index: c.index,
-            settings: c.settings.clone(),
-        })
-        .collect();
-    let holdout = run_rows(&base, &chosen, &holdout_cases, "rough: hold-out")?;
-    write_csv(&args.out.join(HOLDOUT_FILE), &holdout)?;
-    let bound_path = args.out.join(BOUND_FILE);
-    let bounds = if args.bound {
-        let rows = bounds(&base, &holdout_cases)?;
-        write_csv(&bound_path, &rows)?;
-        rows
-    } else {
-        read_csv_optional::<BoundRow>(&bound_path)?
-            .unwrap_or_default()
-            .into_iter()
-            .filter(|b| {
-                holdout_cases
-                    .iter()
-                    .any(|c| c.speed_kmh == b.speed_kmh && c.seed == b.seed)
-            })
-            .collect()
-    };
-    let timing = |family: &str| -> Result<(f64, f64), CliError> {
-        let Some(s) = chosen.iter().find(|s| s.family == family) else {
-            return Ok((f64::NAN, f64::NAN));
-        };
-        step_cost(&base, s)
-    };
-    let goals = goals(&holdout, &bounds, &holdout_cases, &timing)?;
-    let text = serde_json::to_string_pretty(&goals).runtime(|| "cannot write the goals")?;
-    crate::io::write_atomically(&args.out.join(GOALS_FILE), |w| w.write_all(text.as_bytes()))
-        .runtime(|| format!("cannot write {}", args.out.join(GOALS_FILE).display()))?;
-    let section = section(&choices, &holdout, &bounds, &speeds, &goals);
-    section.write(&args.out, SECTION_FILE)?;
+    let section = run::run(&Study {
+        base,
+        speeds,
+        tuning_seeds: args.tuning_seeds.clone(),
+        seeds: args.seeds.clone(),
+        bound: args.bound,
+        out: args.out.clone(),
+    })?;
     print!("{}", section.markdown);
     for g in &section.goals {
         eprintln!("rough: {g}");
     }
-    eprintln!(
-        "rough: {} tuning and {} hold-out passages, {} bounds, {:.0} s; written to {}",
-        tuning.len(),
-        holdout.len(),
-        bounds.len(),
-        started.elapsed().as_secs_f64(),
-        args.out.display()
-    );
     Ok(())
-}
-
-/// Every setting on every case, in parallel: rows in the order (setting, case).
-fn run_rows(
-    base: &Params,
-    settings: &[RoughSetting],
-    cases: &[RoughCase],
-    what: &str,
-) -> Result<Vec<RoughRow>, CliError> {
-    let h0 = base.vehicle.h0;
-    Ok(run_study_rows(
-        settings,
-        cases,
-        |s, c| c.with_setting(base, s),
-        what,
-        |s, c, _, summary| RoughRow::of(s, c, &summary, h0),
-    )?)
-}
-
-/// The clairvoyant bound of each case in each band of [`BOUND_BANDS`] (the rail from the base
-/// law's passage, sensed once per case; the start free).
-fn bounds(base: &Params, cases: &[RoughCase]) -> Result<Vec<BoundRow>, CliError> {
-    let bar = progress(cases.len() * BOUND_BANDS.len(), "rough: bounds");
-    let mut out = Vec::with_capacity(cases.len() * BOUND_BANDS.len());
-    for c in cases {
-        let p = c.params(base);
-        let failed = |e: bound::BoundError| {
-            CliError::Runtime(format!(
-                "bound at {} km/h, seed {}: {e}",
-                c.speed_kmh, c.seed
-            ))
-        };
-        let rail = bound::sense_rail(&p).map_err(failed)?;
-        for band in BOUND_BANDS {
-            let opt = BoundOptions {
-                band,
-                ..BoundOptions::default()
-            };
-            let b = bound::bound_on_rail(&p, &rail, &opt).map_err(failed)?;
-            let of = |v: &bound::VehicleBound| v.a_v_max_bound.unwrap_or(f64::NAN);
-            out.push(BoundRow {
-                speed_kmh: c.speed_kmh,
-                seed: c.seed,
-                band,
-                a_v_max_bound: b.a_v_max_bound.unwrap_or(f64::NAN),
-                a_v_max_bound_lead: b.vehicles.first().map_or(f64::NAN, of),
-                a_v_max_bound_followers: b.vehicles.iter().skip(1).map(of).fold(0.0, f64::max),
-                amplifier_active: b.vehicles.iter().any(|v| v.amplifier_active),
-                solve_seconds: b.solve_seconds,
-            });
-            bar.inc(1);
-        }
-    }
-    bar.finish_and_clear();
-    Ok(out)
-}
-
-/// The stepper's time per vehicle and step (us) under `setting` at 360 km/h on seed 1001's
-/// track, the least of three passages on this thread; and with MPC the median of its solves
-/// over them (us, NaN without).
-fn step_cost(base: &Params, setting: &RoughSetting) -> Result<(f64, f64), CliError> {
-    let case = RoughCase {
-        speed_kmh: 360.0,
-        seed: PSD_SEEDS[0],
-    };
-    let p = case.with_setting(base, setting)?;
-    let model = std::sync::Arc::new(maglev_env::Model::new(&p)?);
-    let mut best = f64::INFINITY;
-    let mut solves = Vec::new();
-    for _ in 0..3 {
-        let mut sim = Simulation::new(std::sync::Arc::clone(&model));
-        let t = Instant::now();
-        let s = sim.run_to_end();
-        let per = t.elapsed().as_secs_f64() / (s.steps.max(1) * model.count) as f64;
-        best = best.min(per * 1e6);
-        solves.extend_from_slice(sim.mpc_solve_seconds());
-    }
-    solves.sort_by(f64::total_cmp);
-    let median = solves.get(solves.len() / 2).map_or(f64::NAN, |s| s * 1e6);
-    Ok((best, median))
 }

@@ -1,12 +1,11 @@
 //! The sections of the report written by other steps and pasted in: how the RL rows were
-//! trained (`results/rl/README.md`) and the rough-track study (`results/rough/rough.md`).
+//! trained (`results/rl/README.md`) and every study's section (`results/<study>/<section>`).
 
 use std::fmt::Write as _;
 
 use super::inputs::Inputs;
 use super::ReportSummary;
 use crate::results::EXTRA_DIR;
-use crate::rough::files::{DIR, SECTION_FILE};
 
 macro_rules! md {
     ($dst:expr) => { $dst.push('\n') };
@@ -51,29 +50,46 @@ pub fn rl_training(inputs: &Inputs, _summary: &ReportSummary, s: &mut String) {
     }
 }
 
-/// The rough-track study (`results/rough/rough.md`, written by `trainer rough`): the bound,
-/// `lqr` with preview and the best constant feedback setting on hold-out seeds.
-pub fn rough_track(inputs: &Inputs, _summary: &ReportSummary, s: &mut String) {
-    match &inputs.rough {
-        None => {
-            md!(
-                s,
-                "## The rough track: the bound, preview and the best constant feedback"
-            );
-            md!(s);
-            md!(
-                s,
-                "No `{DIR}/{SECTION_FILE}`: run `trainer rough --bound` (about 10 minutes on 2 \
-                 cores) and `trainer report` again."
-            );
-        }
-        Some(text) => {
-            for line in text.lines() {
-                md!(s, "{}", rebase_links(line, DIR));
+/// Every study's section (`results/<study>/<section>`, written by the study's command), in
+/// the order of [`crate::studies::ALL`], each pasted the same way: its relative links rebased
+/// into its folder; a missing one says how to make it.
+pub fn studies(inputs: &Inputs, _summary: &ReportSummary, s: &mut String) {
+    for (study, text) in &inputs.studies {
+        match text {
+            None => {
+                md!(s, "## {}", study.title);
+                md!(s);
+                md!(
+                    s,
+                    "No `{}/{}`: run {} and `trainer report` again.",
+                    study.dir,
+                    study.section,
+                    study.make
+                );
+            }
+            Some(text) => {
+                for line in text.lines() {
+                    md!(s, "{}", rebase_links(line, study.dir));
+                }
             }
         }
+        md!(s);
     }
-    md!(s);
+}
+
+/// The notes of the studies whose section is missing, for the list of skipped items.
+pub fn skip_notes(inputs: &Inputs) -> Vec<String> {
+    inputs
+        .studies
+        .iter()
+        .filter(|(_, text)| text.is_none())
+        .map(|(st, _)| {
+            format!(
+                "{} section: missing {}/{} (run {})",
+                st.dir, st.dir, st.section, st.make
+            )
+        })
+        .collect()
 }
 
 /// `line` with every relative Markdown link target `](file)` rebased to `](dir/file)` (targets

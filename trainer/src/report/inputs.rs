@@ -10,7 +10,8 @@ use crate::results::{
     DATABASE_FILE, EVALUATION_FILE, EXTRA_DIR, FIG12_PREDICTIONS_FILE, FIG13_CHECK_FILE,
     GAIN_LEVER_FILE, HISTORIES_DIR, NEURO_PI_FILE,
 };
-use crate::rough::files as rough_files;
+use crate::studies::{Study, ALL};
+use crate::study;
 use maglev_env::benchmark::{NeuroPiRow, LOW_GAINS, REFERENCE_GAINS};
 
 /// A time history at the resonant speed: `t`, mid-span acceleration and each vehicle's `a_v`.
@@ -58,8 +59,9 @@ pub struct Inputs {
     pub constant_box: Option<Vec<NeuroPiRow>>,
     /// `results/rl/README.md`: how the RL rows were trained (budgets, seeds, wall times).
     pub rl_readme: Option<String>,
-    /// `results/rough/rough.md`: the rough-track study (`trainer rough`).
-    pub rough: Option<String>,
+    /// Every study of [`crate::studies::ALL`] with its section (`results/<study>/<section>`,
+    /// `None` when missing).
+    pub studies: Vec<(Study, Option<String>)>,
     /// `(label, history)` of the histories found.
     pub histories: Vec<(String, History)>,
     /// The history files not found (`histories/<file>`).
@@ -84,12 +86,13 @@ impl Inputs {
         let gain_lever = results::read_csv_optional(&results.join(GAIN_LEVER_FILE))?;
         let constant_box = results::read_csv_optional(&results.join(CONSTANT_BOX_FILE))?;
         let rl_readme = std::fs::read_to_string(results.join(EXTRA_DIR).join("README.md")).ok();
-        let rough = std::fs::read_to_string(
-            results
-                .join(rough_files::DIR)
-                .join(rough_files::SECTION_FILE),
-        )
-        .ok();
+        let studies = ALL
+            .iter()
+            .map(|st| {
+                let path = study::folder(results, st.dir).join(st.section);
+                (*st, std::fs::read_to_string(path).ok())
+            })
+            .collect();
         let mut histories = Vec::new();
         let mut missing_histories = Vec::new();
         for (file, gains) in history_specs() {
@@ -127,7 +130,7 @@ impl Inputs {
             gain_lever,
             constant_box,
             rl_readme,
-            rough,
+            studies,
             histories,
             missing_histories,
             evaluations,

@@ -24,13 +24,12 @@ macro_rules! md {
 pub type Section = fn(&Inputs, &ReportSummary, &mut String);
 
 /// Every section, in report order.
-pub const SECTIONS: [Section; 11] = [
+pub const SECTIONS: [Section; 10] = [
     introduction,
     super::lever::section,
     figures,
     super::ranking::goals,
-    graded,
-    super::external::rough_track,
+    super::external::studies,
     super::ranking::benchmark,
     super::external::rl_training,
     infeasibility,
@@ -41,16 +40,7 @@ pub const SECTIONS: [Section; 11] = [
 /// The notes of the sections whose inputs are missing, for the list of skipped items.
 pub fn skip_notes(inputs: &Inputs) -> Vec<String> {
     let mut out: Vec<String> = super::lever::skip_note(inputs).into_iter().collect();
-    if !inputs
-        .results
-        .join(crate::graded::files::SECTION_FILE)
-        .is_file()
-    {
-        out.push(format!(
-            "graded section: missing {} (run `trainer graded`)",
-            crate::graded::files::SECTION_FILE
-        ));
-    }
+    out.extend(super::external::skip_notes(inputs));
     if inputs.database.is_none() {
         out.push(format!("infeasibility section: missing {DATABASE_FILE}"));
     }
@@ -113,15 +103,6 @@ fn a_rst_list() -> String {
         Some((last, [])) => last.clone(),
         Some((last, rest)) => format!("{} and {last}", rest.join(", ")),
         None => String::new(),
-    }
-}
-
-/// The graded study's section, written by `trainer graded` (`results/graded.md`), as it is.
-fn graded(inputs: &Inputs, _summary: &ReportSummary, s: &mut String) {
-    let path = inputs.results.join(crate::graded::files::SECTION_FILE);
-    if let Ok(text) = std::fs::read_to_string(path) {
-        s.push_str(&text);
-        md!(s);
     }
 }
 

@@ -459,11 +459,11 @@ fn gain_lever_csv() -> String {
     s
 }
 
-/// The rough-track study's section (`results/rough/rough.md`, written by `trainer rough`) is in
-/// the report, its figure link rebased into its folder; without it the report says which
-/// command makes it.
+/// Every study's section (`results/<study>/<section>`, written by `trainer graded` and
+/// `trainer rough`) is in the report the same way, in order, its figure links rebased into
+/// its folder; without it the report says which command makes it.
 #[test]
-fn rough_track_section_is_included_with_its_figure() {
+fn study_sections_are_included_with_their_figures() {
     let tmp = tempfile::tempdir().unwrap();
     let (results, artifacts) = full_inputs(tmp.path());
     write_report(&results, &artifacts).unwrap();
@@ -472,10 +472,18 @@ fn rough_track_section_is_included_with_its_figure() {
         md.contains("No `rough/rough.md`: run `trainer rough --bound`"),
         "{md}"
     );
+    assert!(md.contains("No `graded/graded.md`: run `trainer graded`"));
+    assert!(md.contains("- graded section: missing graded/graded.md"));
     fs::create_dir_all(results.join("rough")).unwrap();
     fs::write(
         results.join("rough").join("rough.md"),
         "## The rough track: test\n\n| speed | bound |\n|---|---|\n| 100 | 0.03 |\n\n![a_v,max](rough.png)\n",
+    )
+    .unwrap();
+    fs::create_dir_all(results.join("graded")).unwrap();
+    fs::write(
+        results.join("graded").join("graded.md"),
+        "## Graded: test\n\n![graded levels](fig20_graded_levels.png)\n",
     )
     .unwrap();
     write_report(&results, &artifacts).unwrap();
@@ -483,4 +491,7 @@ fn rough_track_section_is_included_with_its_figure() {
     assert!(md.contains("## The rough track: test"), "{md}");
     assert!(md.contains("| 100 | 0.03 |"));
     assert!(md.contains("![a_v,max](rough/rough.png)"));
+    assert!(md.contains("![graded levels](graded/fig20_graded_levels.png)"));
+    assert!(md.find("## Graded: test") < md.find("## The rough track: test"));
+    assert!(!md.contains("graded section: missing"));
 }

@@ -197,7 +197,7 @@ pub fn run(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::graded::gain_box;
+    use crate::studies::graded::gain_box;
 
     /// Two settings on two cases: rows in order, the features shared per case, and every
     /// row's `settings` re-simulate it bit for bit (as `trainer simulate --set` would).

@@ -19,8 +19,9 @@
 
 pub mod files;
 pub mod report;
+pub mod run;
 
-use crate::graded::gain_box;
+use crate::studies::graded::gain_box;
 use maglev_env::control::gains::apply_settings;
 use maglev_env::outcome::choose_constant;
 use maglev_env::{ConfigError, Params, Status, Summary};

@@ -1,11 +1,11 @@
-//! The graded study's report: `results/graded.md` (included in `REPORT.md` by the report
-//! step) and its figures.
+//! The graded study's report: `results/graded/graded.md` (included in `REPORT.md` by the
+//! report step) and its figures.
 
 use std::fmt::Write as _;
 
 use super::bench::{Goal, Kind, LevelRow};
 use super::choice::Table;
-use super::files::{FRONTIER_FIGURE, LEVELS_FIGURE};
+use super::files::{DIR, FRONTIER_FIGURE, LEVELS_FIGURE, ROWS_FILE};
 use super::Setting;
 use crate::plots::{Figure, Panel, Series, SeriesKind};
 use crate::study::{self, Goal as StudyGoal};
@@ -93,7 +93,7 @@ pub fn markdown(s: &Report) -> String {
         "The gain box holds {} settings of the `ems` and `lqr` comfort gain vectors \
          (`maglev_env::control::gains`); the track is graded by `irregularity.av_scale` over \
          the levels {:?} (0: smooth, 1: Eq. 26 as printed). {} Every row of the table is a \
-         passage of its setting on a hold-out case: `results/graded.csv` (the `neuro_pi.csv` \
+         passage of its setting on a hold-out case: `results/{DIR}/{ROWS_FILE}` (the `neuro_pi.csv` \
          header, condition `graded`) has its `settings`, which `trainer simulate --set` \
          re-simulates bit for bit. Feasible: status ok and every gap in (0.3, 1.7) h0; an \
          infeasible case counts as failed and is never averaged (means are over feasible \

@@ -1,6 +1,8 @@
-//! The graded study's file names, all in one place (`trainer graded` writes them in the
-//! results folder).
+//! The graded study's file names, all in one place: its folder inside the results folder and
+//! the files `trainer graded` writes there.
 
+/// The study's folder inside the results folder (`results/graded/`).
+pub const DIR: &str = "graded";
 /// The graded database's file, beside `database.csv`.
 pub const DATABASE_FILE: &str = "graded_database.csv";
 /// The hold-out table's file (every setting on every hold-out case).

@@ -3,6 +3,8 @@
 
 /// The study's folder inside the results folder (`results/rough`, `trainer rough --out`).
 pub const DIR: &str = "rough";
+/// The default output folder of `trainer rough` (`results/` + [`DIR`]).
+pub const DEFAULT_OUT: &str = "results/rough";
 /// The tuning rows (every setting on every tuning case).
 pub const TUNING_FILE: &str = "rough_tuning.csv";
 /// The hold-out rows of the chosen settings.

@@ -424,7 +424,7 @@ fn surrogate_choice(pred: &[Vec<f64>], a_rst: f64, limit: f64, v_nominal: f64) -
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::graded::gain_box;
+    use crate::studies::graded::gain_box;
 
     #[test]
     fn projection_returns_each_setting_for_its_own_coordinates() {

@@ -1,0 +1,37 @@
+//! The studies beside the paper's, each on the frame of [`crate::study`] and each in its own
+//! folder of the results: [`graded`] (gains that adapt to the track, `results/graded/`) and
+//! [`rough`] (the rough track: the bound, preview and the best constant feedback,
+//! `results/rough/`). Each holds its cases, rows, choice, report and file names (`files`);
+//! the report pastes every study's section in the order of [`ALL`].
+
+pub mod graded;
+pub mod rough;
+
+/// What the report needs to know of a study: where its section is and how to make it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Study {
+    /// The study's folder inside the results folder.
+    pub dir: &'static str,
+    /// Its section file inside that folder.
+    pub section: &'static str,
+    /// The section's title (shown when the section is missing).
+    pub title: &'static str,
+    /// How to make the section (shown when it is missing).
+    pub make: &'static str,
+}
+
+/// Every study, in report order.
+pub const ALL: [Study; 2] = [
+    Study {
+        dir: graded::files::DIR,
+        section: graded::files::SECTION_FILE,
+        title: "Gains that adapt to the track (graded condition)",
+        make: "`trainer graded` (in `trainer reproduce`)",
+    },
+    Study {
+        dir: rough::files::DIR,
+        section: rough::files::SECTION_FILE,
+        title: "The rough track: the bound, preview and the best constant feedback",
+        make: "`trainer rough --bound` (about 10 minutes on 2 cores)",
+    },
+];
