@@ -17,7 +17,11 @@
 //! (0.3, 1.7) h0), then by the least mean a_v,max over the tuning cases. On the hold-out cases
 //! a failed run is a failure in every table, never averaged.
 
-use crate::graded::gain_box;
+pub mod files;
+pub mod report;
+pub mod run;
+
+use crate::studies::graded::gain_box;
 use maglev_env::control::gains::apply_settings;
 use maglev_env::outcome::choose_constant;
 use maglev_env::{ConfigError, Params, Status, Summary};

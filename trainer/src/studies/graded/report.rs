@@ -1,19 +1,14 @@
-//! The graded study's report: `results/graded.md` (included in `REPORT.md` by the report
-//! step) and its figures.
+//! The graded study's report: `results/graded/graded.md` (included in `REPORT.md` by the
+//! report step) and its figures.
 
 use std::fmt::Write as _;
 
 use super::bench::{Goal, Kind, LevelRow};
 use super::choice::Table;
+use super::files::{DIR, FRONTIER_FIGURE, LEVELS_FIGURE, ROWS_FILE};
 use super::Setting;
 use crate::plots::{Figure, Panel, Series, SeriesKind};
-
-/// The file name of the graded section, beside `REPORT.md`.
-pub const GRADED_SECTION: &str = "graded.md";
-/// Figure: mean a_v,max per level and method.
-pub const LEVELS_FIGURE: &str = "fig20_graded_levels.png";
-/// Figure: a_v,max against the smallest gap margin, per level.
-pub const FRONTIER_FIGURE: &str = "fig21_graded_frontier.png";
+use crate::study::{self, Goal as StudyGoal};
 
 fn cell(x: f64, digits: usize) -> String {
     if x.is_finite() {
@@ -34,7 +29,7 @@ fn kind_word(k: Kind) -> &'static str {
 }
 
 /// Everything the section reports.
-pub struct Section<'a> {
+pub struct Report<'a> {
     /// The per-level rows of the hold-out benchmark.
     pub levels_rows: &'a [LevelRow],
     /// The goals.
@@ -58,10 +53,39 @@ pub struct Section<'a> {
     pub paper: Vec<(String, f64, usize, usize)>,
     /// Database and hold-out sizes and the seeds.
     pub sizes: String,
+    /// The hold-out table (every setting on every hold-out case), for the frontier figure.
+    pub holdout: &'a Table,
+    /// The a_rst of the levels figure's panels (the tightest and the loosest).
+    pub figure_a_rst: [f64; 2],
+}
+
+/// The study's section: the Markdown, the two figures and the goals.
+pub fn section(r: &Report) -> study::Section {
+    study::Section {
+        markdown: markdown(r),
+        figures: vec![
+            (
+                LEVELS_FIGURE,
+                levels_figure(r.levels_rows, r.levels, &r.figure_a_rst),
+            ),
+            (
+                FRONTIER_FIGURE,
+                frontier_figure(r.holdout, r.gain_box, r.levels),
+            ),
+        ],
+        goals: r
+            .goals
+            .iter()
+            .map(|g| StudyGoal {
+                text: format!("{} {}: {:.3} (mark {})", g.goal, g.method, g.value, g.mark),
+                met: g.met,
+            })
+            .collect(),
+    }
 }
 
 /// The Markdown of the section.
-pub fn markdown(s: &Section) -> String {
+pub fn markdown(s: &Report) -> String {
     let mut o = String::new();
     let _ = writeln!(o, "## Gains that adapt to the track (graded condition)\n");
     let _ = writeln!(
@@ -69,7 +93,7 @@ pub fn markdown(s: &Section) -> String {
         "The gain box holds {} settings of the `ems` and `lqr` comfort gain vectors \
          (`maglev_env::control::gains`); the track is graded by `irregularity.av_scale` over \
          the levels {:?} (0: smooth, 1: Eq. 26 as printed). {} Every row of the table is a \
-         passage of its setting on a hold-out case: `results/graded.csv` (the `neuro_pi.csv` \
+         passage of its setting on a hold-out case: `results/{DIR}/{ROWS_FILE}` (the `neuro_pi.csv` \
          header, condition `graded`) has its `settings`, which `trainer simulate --set` \
          re-simulates bit for bit. Feasible: status ok and every gap in (0.3, 1.7) h0; an \
          infeasible case counts as failed and is never averaged (means are over feasible \

@@ -20,8 +20,10 @@
 pub mod bench;
 pub mod choice;
 pub mod database;
+pub mod files;
 pub mod models;
 pub mod report;
+pub mod run;
 
 use maglev_env::control::gains::{gain_vector, settings};
 use maglev_env::{ConfigError, ControlLaw};
