@@ -48,7 +48,7 @@ pub fn gain_lever(
     let rows = cases.iter().zip(&params).zip(summaries);
     rows.map(|((&(guideway, seed, ki), p), s)| {
         let s = s?;
-        let h0 = p.vehicle.h0;
+        let outcome = maglev_env::Outcome::of(&s, p.vehicle.h0);
         let comfort = s.comfort;
         Ok(GainLeverRow {
             guideway,
@@ -58,8 +58,8 @@ pub fn gain_lever(
             ki,
             status: s.status,
             a_v_max: s.a_v_max,
-            gap_min_ratio: s.gap_min.map_or(f64::NAN, |g| g / h0),
-            gap_max_ratio: s.gap_max.map_or(f64::NAN, |g| g / h0),
+            gap_min_ratio: outcome.gap_min_ratio,
+            gap_max_ratio: outcome.gap_max_ratio,
             v_max_used: s.v_max_used.unwrap_or(f64::NAN),
             saturated_fraction: s.saturated_fraction,
             sperling_wz: comfort.map_or(f64::NAN, |c| c.sperling_wz),

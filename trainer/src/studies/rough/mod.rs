@@ -213,8 +213,8 @@ pub struct RoughRow {
 impl RoughRow {
     /// The row of `setting` on `case` from its summary (`h0` in m).
     pub fn of(setting: &RoughSetting, case: &RoughCase, s: &Summary, h0: f64) -> RoughRow {
-        let gap_min_ratio = s.gap_min.map_or(f64::NAN, |g| g / h0);
-        let gap_max_ratio = s.gap_max.map_or(f64::NAN, |g| g / h0);
+        let outcome = maglev_env::Outcome::of(s, h0);
+        let (gap_min_ratio, gap_max_ratio) = (outcome.gap_min_ratio, outcome.gap_max_ratio);
         let followers = s
             .a_v_max_per_vehicle
             .iter()
@@ -227,7 +227,7 @@ impl RoughRow {
             speed_kmh: case.speed_kmh,
             seed: case.seed,
             status: s.status,
-            feasible: maglev_env::outcome::is_feasible(s.status, gap_min_ratio, gap_max_ratio),
+            feasible: outcome.is_feasible(),
             a_v_max: s.a_v_max,
             a_v_max_lead: s.a_v_max_first,
             a_v_max_followers: followers,
