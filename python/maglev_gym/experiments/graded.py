@@ -94,7 +94,8 @@ def _curve_episodes(env_kwargs: Dict[str, Any], policy: Any) -> List[Dict[str, A
     out = []
     for i in range(n):
         f = ep.final[i]
-        ok = f["status"] == "ok" and not f["left_gap_band"] and f["gap_excursion"] < GAP_BAND[1] - 1.0
+        e = f["gap_excursion"]  # the largest |h / h0 - 1| of the episode
+        ok = not f["left_gap_band"] and _core.is_feasible(f["status"], 1.0 - e, 1.0 + e)
         out.append(dict(ret=float(ret[i]), ratio=float(f["a_v_max"] / f["a_rst"]), feasible=bool(ok)))
     return out
 
