@@ -1,8 +1,8 @@
 //! `trainer database`: the learning database of Section 5.3.
 
 use super::{CliError, ConfigArgs, Context};
-use crate::database::{run_grid, DatabaseMeta, Grid};
 use crate::results::{self, meta_path};
+use crate::studies::paper::database::{run_grid, DatabaseMeta, Grid};
 use clap::{Args, ValueEnum};
 use maglev_env::benchmark::{parse_range, DATABASE_SEEDS, PAPER_KIS, PAPER_SPEEDS, ZETA};
 use std::path::PathBuf;

@@ -1,18 +1,17 @@
 //! `trainer neuro-pi`: the Figs. 13-16 evaluation of every method, written under `results/`.
 
 use super::{CliError, ConfigArgs, Context, Folders};
-use crate::evaluation::baseline::DatabaseBaseline;
-use crate::evaluation::benchmark;
-use crate::evaluation::best_constant;
-use crate::evaluation::neuro_pi::{
+use crate::results::{self, ModelKind};
+use crate::studies::paper::evaluation::baseline::DatabaseBaseline;
+use crate::studies::paper::evaluation::benchmark;
+use crate::studies::paper::evaluation::best_constant;
+use crate::studies::paper::evaluation::neuro_pi::{
     evaluate, methods, reference_check, Method, NamedModel, DATABASE_BASELINE,
 };
-use crate::nn::artifact::CONFIG_FILE;
-use crate::nn::data::{ok_rows, read_database};
-use crate::nn::{load_gain_model, KpRule};
-use crate::results::{
-    self, ModelKind, CONSTANT_BOX_FILE, EXTRA_DIR, FIG13_CHECK_FILE, NEURO_PI_FILE,
-};
+use crate::studies::paper::files::{CONSTANT_BOX_FILE, EXTRA_DIR, FIG13_CHECK_FILE, NEURO_PI_FILE};
+use crate::studies::paper::nn::artifact::CONFIG_FILE;
+use crate::studies::paper::nn::data::{ok_rows, read_database};
+use crate::studies::paper::nn::{load_gain_model, KpRule};
 use clap::Args;
 use maglev_env::benchmark::{
     parse_range, Conditions, NeuroPiRow, A_RST, LQR_BODY_WEIGHTS, PAPER_SPEEDS, PSD_AV, PSD_SEEDS,

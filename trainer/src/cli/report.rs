@@ -2,9 +2,9 @@
 
 use super::{CliError, ConfigArgs, Context, Folders};
 use crate::cli::simulate::run_passage;
-use crate::evaluation::lever::LEVER_KIS;
 use crate::report::inputs::history_specs;
-use crate::results::{GAIN_LEVER_FILE, HISTORIES_DIR, NEURO_PI_FILE};
+use crate::studies::paper::evaluation::lever::LEVER_KIS;
+use crate::studies::paper::files::{GAIN_LEVER_FILE, HISTORIES_DIR, NEURO_PI_FILE};
 use clap::Args;
 use maglev_env::benchmark::PSD_SEEDS;
 
@@ -36,10 +36,10 @@ pub fn write_histories(args: &ReportArgs) -> Result<(), CliError> {
     Ok(())
 }
 
-/// The lever of the PI gains at the configured speed (`crate::evaluation::lever`), smooth and irregular.
+/// The lever of the PI gains at the configured speed (`crate::studies::paper::evaluation::lever`), smooth and irregular.
 pub fn write_gain_lever(args: &ReportArgs) -> Result<(), CliError> {
     let base = args.config.load()?;
-    let rows = crate::evaluation::lever::gain_lever(&base, &LEVER_KIS, &PSD_SEEDS)?;
+    let rows = crate::studies::paper::evaluation::lever::gain_lever(&base, &LEVER_KIS, &PSD_SEEDS)?;
     let path = args.folders.results.join(GAIN_LEVER_FILE);
     crate::results::write_csv(&path, &rows).runtime(|| format!("cannot write {}", path.display()))
 }

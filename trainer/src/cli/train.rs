@@ -5,17 +5,15 @@
 
 use super::{CliError, Context};
 use crate::defaults::TRAIN_SEED;
-use crate::nn::artifact::{Architecture, Trained};
-use crate::nn::bpn::{BpnArchitecture, BpnConfig};
-use crate::nn::data::{ok_rows, read_database};
-use crate::nn::metrics::{run_protocol_predicting, Protocol};
-use crate::nn::mlp::{MlpArchitecture, MlpConfig};
-use crate::nn::surrogate::{SurrogateArchitecture, SurrogateConfig};
-use crate::nn::{GainModel, KpRule, NnError};
-use crate::results::{
-    self, DatabaseRow, Evaluation, ModelKind, PredictionRow, EVALUATION_FILE,
-    FIG12_PREDICTIONS_FILE,
-};
+use crate::results::{self, DatabaseRow, Evaluation, ModelKind, PredictionRow};
+use crate::studies::paper::files::{EVALUATION_FILE, FIG12_PREDICTIONS_FILE};
+use crate::studies::paper::nn::artifact::{Architecture, Trained};
+use crate::studies::paper::nn::bpn::{BpnArchitecture, BpnConfig};
+use crate::studies::paper::nn::data::{ok_rows, read_database};
+use crate::studies::paper::nn::metrics::{run_protocol_predicting, Protocol};
+use crate::studies::paper::nn::mlp::{MlpArchitecture, MlpConfig};
+use crate::studies::paper::nn::surrogate::{SurrogateArchitecture, SurrogateConfig};
+use crate::studies::paper::nn::{GainModel, KpRule, NnError};
 use clap::Args;
 use std::path::{Path, PathBuf};
 
@@ -190,12 +188,12 @@ fn save_folder(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::nn::bpn::Bpn;
-    use crate::nn::data::write_database;
-    use crate::nn::metrics::{inputs, split};
-    use crate::nn::{grid, synthetic_database};
     use crate::report::figures::predictions;
     use crate::results::ProtocolName;
+    use crate::studies::paper::nn::bpn::Bpn;
+    use crate::studies::paper::nn::data::write_database;
+    use crate::studies::paper::nn::metrics::{inputs, split};
+    use crate::studies::paper::nn::{grid, synthetic_database};
 
     fn row(model: ModelKind, ki_pred: f64) -> PredictionRow {
         PredictionRow {

@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 
 use super::inputs::Inputs;
 use super::ReportSummary;
-use crate::results::EXTRA_DIR;
+use crate::studies::paper::files::EXTRA_DIR;
 
 macro_rules! md {
     ($dst:expr) => { $dst.push('\n') };

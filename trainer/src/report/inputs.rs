@@ -5,10 +5,10 @@ use std::path::{Path, PathBuf};
 
 use super::ReportError;
 use crate::results::ModelKind;
-use crate::results::{
-    self, CheckRow, DatabaseRow, Evaluation, GainLeverRow, PredictionRow, CONSTANT_BOX_FILE,
-    DATABASE_FILE, EVALUATION_FILE, EXTRA_DIR, FIG12_PREDICTIONS_FILE, FIG13_CHECK_FILE,
-    GAIN_LEVER_FILE, HISTORIES_DIR, NEURO_PI_FILE,
+use crate::results::{self, CheckRow, DatabaseRow, Evaluation, GainLeverRow, PredictionRow};
+use crate::studies::paper::files::{
+    CONSTANT_BOX_FILE, DATABASE_FILE, EVALUATION_FILE, EXTRA_DIR, FIG12_PREDICTIONS_FILE,
+    FIG13_CHECK_FILE, GAIN_LEVER_FILE, HISTORIES_DIR, NEURO_PI_FILE,
 };
 use crate::studies::{Study, ALL};
 use crate::study;

@@ -6,7 +6,8 @@ use std::fmt::Write as _;
 
 use super::inputs::Inputs;
 use super::ReportSummary;
-use crate::results::{GainLeverRow, Guideway, GAIN_LEVER_FILE};
+use crate::results::{GainLeverRow, Guideway};
+use crate::studies::paper::files::GAIN_LEVER_FILE;
 use maglev_env::Status;
 
 /// Per Ki: the smooth row and the irregular rows (all seeds).

@@ -7,7 +7,7 @@
 //! - [`inputs`]: what is read;
 //! - [`figures`]: the figure groups ([`figures::FIGURES`]);
 //! - [`tables`]: the tables computed from the inputs (the benchmark is
-//!   [`crate::evaluation::benchmark`]);
+//!   [`crate::studies::paper::evaluation::benchmark`]);
 //! - [`sections`]: the Markdown sections ([`sections::SECTIONS`]).
 //!
 //! Every input except `results/neuro_pi.csv` is optional: a figure or section whose inputs are
@@ -28,9 +28,9 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use crate::evaluation::benchmark::{self, BenchmarkRow};
 use crate::plots;
 use crate::results::{FileError, REPORT_FILE};
+use crate::studies::paper::evaluation::benchmark::{self, BenchmarkRow};
 use inputs::Inputs;
 use tables::{Fig13Summary, InfeasibleSpeeds, MetricsRow};
 

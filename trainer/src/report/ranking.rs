@@ -6,10 +6,12 @@ use std::fmt::Write as _;
 
 use super::inputs::Inputs;
 use super::ReportSummary;
-use crate::evaluation::benchmark::{a_rst_values, mean, num, same_a_rst, BenchmarkRow};
-use crate::evaluation::best_constant::{best_at_speed, BEST_CONSTANT};
-use crate::evaluation::neuro_pi::{CONSTANT_HIGH, CONSTANT_LOW, DATABASE_BASELINE};
-use crate::results::{CONSTANT_BOX_FILE, EXTRA_DIR, NEURO_PI_FILE};
+use crate::studies::paper::evaluation::benchmark::{
+    a_rst_values, mean, num, same_a_rst, BenchmarkRow,
+};
+use crate::studies::paper::evaluation::best_constant::{best_at_speed, BEST_CONSTANT};
+use crate::studies::paper::evaluation::neuro_pi::{CONSTANT_HIGH, CONSTANT_LOW, DATABASE_BASELINE};
+use crate::studies::paper::files::{CONSTANT_BOX_FILE, EXTRA_DIR, NEURO_PI_FILE};
 use maglev_env::benchmark::{Condition, NeuroPiRow, A_RST};
 use maglev_env::control::gains::PI_GAINS;
 
@@ -302,7 +304,7 @@ pub fn goals(inputs: &Inputs, summary: &ReportSummary, s: &mut String) {
     s.push_str(&headline(inputs, summary));
     md!(s, "## Goals of the benchmark, met or not");
     md!(s);
-    let methods = crate::evaluation::benchmark::methods(&inputs.neuro);
+    let methods = crate::studies::paper::evaluation::benchmark::methods(&inputs.neuro);
     let learned: Vec<&String> = methods
         .iter()
         .filter(|m| role(m, Condition::Training) == Role::Learned)

@@ -10,8 +10,8 @@ use std::path::Path;
 use super::inputs::Inputs;
 use super::tables::{by_speed, value, InfeasibleSpeeds};
 use super::ReportSummary;
-use crate::evaluation::benchmark::{methods, num};
-use crate::results::{DATABASE_FILE, EVALUATION_FILE, FIG13_CHECK_FILE};
+use crate::studies::paper::evaluation::benchmark::{methods, num};
+use crate::studies::paper::files::{DATABASE_FILE, EVALUATION_FILE, FIG13_CHECK_FILE};
 use maglev_env::benchmark::{Condition, A_RST, REFERENCE_GAINS};
 
 /// Append a line to a `String` (writing to a `String` cannot fail).

@@ -1,13 +1,13 @@
 //! The report's tables, computed from the inputs: the infeasible database speeds, the model
-//! metrics and the Fig. 13-14 check summary (the benchmark is [`crate::evaluation::benchmark`]).
+//! metrics and the Fig. 13-14 check summary (the benchmark is [`crate::studies::paper::evaluation::benchmark`]).
 
 use std::collections::BTreeMap;
 
 use serde::Serialize;
 
-use crate::evaluation::benchmark::{max, mean};
 use crate::results::ModelKind;
 use crate::results::{CheckRow, DatabaseRow, Evaluation, ProtocolReport};
+use crate::studies::paper::evaluation::benchmark::{max, mean};
 use maglev_env::benchmark::A_RST;
 
 /// The database speeds at which no gain meets one `a_rst`.

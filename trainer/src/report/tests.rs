@@ -2,9 +2,9 @@
 
 use super::tables::value;
 use super::*;
-use crate::evaluation::benchmark::same_a_rst;
 use crate::results::ModelKind;
 use crate::results::ProtocolName;
+use crate::studies::paper::evaluation::benchmark::same_a_rst;
 use maglev_env::benchmark::Condition;
 use maglev_env::benchmark::A_RST;
 use std::fmt::Write as _;

@@ -1,6 +1,8 @@
 //! Every file format the trainer writes and reads, written once: the learning database, the
 //! Fig. 13-14 check and a model's `evaluation.json`, as serde types with typed [`Status`]; the
-//! file names; and the CSV/JSON readers and writers (atomic writes, errors naming file, line,
+//! names every study shares (the results and models folders, the report; each study's own file
+//! names are in its `files`, the paper's in [`crate::studies::paper::files`]); and the CSV/JSON
+//! readers and writers (atomic writes, errors naming file, line,
 //! field and value). The row of the neuro-PI table (also the format of the external, e.g. RL,
 //! tables merged by `--extra`) is [`maglev_env::benchmark::NeuroPiRow`], which Python reads
 //! the header of.
@@ -17,34 +19,19 @@ use serde::{Deserialize, Serialize};
 use maglev_env::benchmark::lenient_f64;
 pub use maglev_env::Status;
 
+use crate::studies::paper::files::{
+    DATABASE_FILE, FIG12_PREDICTIONS_FILE, FIG13_CHECK_FILE, GAIN_LEVER_FILE, HISTORIES_DIR,
+    NEURO_PI_FILE,
+};
+
 /// The results folder of the `trainer` subcommands.
 pub const RESULTS_DIR: &str = "results";
 /// The models folder (`bpn/`, `mlp/`, `surrogate/`).
 pub const ARTIFACTS_DIR: &str = "artifacts";
-/// The learning database inside [`RESULTS_DIR`].
-pub const DATABASE_FILE: &str = "database.csv";
 /// Suffix of the metadata file beside a database (`database.csv.meta.json`).
 pub const META_SUFFIX: &str = ".meta.json";
-/// The neuro-PI table inside [`RESULTS_DIR`].
-pub const NEURO_PI_FILE: &str = "neuro_pi.csv";
-/// Every pair of the constant-PI box on every neuro-PI case inside [`RESULTS_DIR`]
-/// (`crate::evaluation::best_constant`; `a_rst` empty: one passage serves every `a_rst`).
-pub const CONSTANT_BOX_FILE: &str = "constant_box.csv";
-/// The Fig. 13-14 check inside [`RESULTS_DIR`].
-pub const FIG13_CHECK_FILE: &str = "fig13_check.csv";
-/// The per-pattern predictions of every gain model on its protocols' test patterns (Fig. 12)
-/// inside [`RESULTS_DIR`], written by the training commands.
-pub const FIG12_PREDICTIONS_FILE: &str = "fig12_predictions.csv";
 /// The report inside [`RESULTS_DIR`].
 pub const REPORT_FILE: &str = "REPORT.md";
-/// The lever of the PI gains at the resonant speed inside [`RESULTS_DIR`].
-pub const GAIN_LEVER_FILE: &str = "gain_lever.csv";
-/// The folder of the Section 5.2 time histories inside [`RESULTS_DIR`].
-pub const HISTORIES_DIR: &str = "histories";
-/// The folder of external (RL) tables inside [`RESULTS_DIR`]; every `*.csv` there is merged.
-pub const EXTRA_DIR: &str = "rl";
-/// A model's protocol scores inside its artifacts folder.
-pub const EVALUATION_FILE: &str = "evaluation.json";
 
 /// The default database path, `results/database.csv`.
 pub fn default_database() -> PathBuf {
@@ -72,7 +59,7 @@ pub enum Guideway {
 }
 
 /// One row of `results/gain_lever.csv`: one constant PI pair at the resonant speed on the
-/// smooth or the irregular guideway (`crate::evaluation::lever`).
+/// smooth or the irregular guideway (`crate::studies::paper::evaluation::lever`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GainLeverRow {
     /// Smooth or irregular.

@@ -1,10 +1,13 @@
-//! The studies beside the paper's, each on the frame of [`crate::study`] and each in its own
-//! folder of the results: [`graded`] (gains that adapt to the track, `results/graded/`) and
-//! [`rough`] (the rough track: the bound, preview and the best constant feedback,
-//! `results/rough/`). Each holds its cases, rows, choice, report and file names (`files`);
-//! the report pastes every study's section in the order of [`ALL`].
+//! The studies beside each other, each on the frame of [`crate::study`]: [`paper`] (the
+//! paper's: the learning database, the neural gain models and the neuro-PI evaluation, its
+//! results at the top of the results folder), [`graded`] (gains that adapt to the track,
+//! `results/graded/`) and [`rough`] (the rough track: the bound, preview and the best constant
+//! feedback, `results/rough/`). Each holds its cases, rows, choice, report and file names
+//! (`files`); the report pastes the section of every study of [`ALL`] (the studies beside the
+//! paper's) in that order, after the paper's own sections.
 
 pub mod graded;
+pub mod paper;
 pub mod rough;
 
 /// What the report needs to know of a study: where its section is and how to make it.

@@ -2,10 +2,10 @@
 //! against a_rst and the Pareto front of a_v,max / a_rst against magnet energy.
 
 use super::{sorted, Drawn};
-use crate::evaluation::benchmark::{methods, same_a_rst, summarise, BenchmarkRow};
 use crate::plots::{merge_identical, Figure, Panel, Series, SeriesKind};
 use crate::report::inputs::Inputs;
 use crate::report::ranking::{role, Role};
+use crate::studies::paper::evaluation::benchmark::{methods, same_a_rst, summarise, BenchmarkRow};
 use maglev_env::benchmark::{Condition, A_RST};
 
 /// Fig. 17 (not in the paper): the benchmark's own axis, the worst a_v,max of each method

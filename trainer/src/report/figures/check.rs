@@ -4,7 +4,8 @@
 use super::{sorted, Drawn, SPEED};
 use crate::plots::{Figure, Panel, Series, SeriesKind, DEFAULT_SIZE};
 use crate::report::inputs::Inputs;
-use crate::results::{CheckRow, FIG13_CHECK_FILE};
+use crate::results::CheckRow;
+use crate::studies::paper::files::FIG13_CHECK_FILE;
 use maglev_env::benchmark::REFERENCE_GAINS;
 
 /// Figs. 13-14: the BPN fed with the reference constant PI's response.

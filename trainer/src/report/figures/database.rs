@@ -3,7 +3,8 @@
 use super::{sorted, Drawn, SPEED};
 use crate::plots::{merge_identical, Figure, Panel, Series, SeriesKind, DEFAULT_SIZE};
 use crate::report::inputs::Inputs;
-use crate::results::{DatabaseRow, DATABASE_FILE};
+use crate::results::DatabaseRow;
+use crate::studies::paper::files::DATABASE_FILE;
 
 /// Figs. 10-11: the learning database.
 pub(super) fn learning_database(inputs: &Inputs) -> Drawn {

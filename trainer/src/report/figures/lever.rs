@@ -5,7 +5,8 @@ use super::Drawn;
 use crate::plots::{Figure, Panel, Series, SeriesKind, DEFAULT_SIZE};
 use crate::report::inputs::Inputs;
 use crate::report::lever::{cells, mean, worst_gap};
-use crate::results::{GainLeverRow, GAIN_LEVER_FILE};
+use crate::results::GainLeverRow;
+use crate::studies::paper::files::GAIN_LEVER_FILE;
 
 /// The figure: a_v,max and the smallest gap against Ki, smooth and irregular.
 pub(super) fn figure(inputs: &Inputs) -> Drawn {

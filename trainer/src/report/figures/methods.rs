@@ -1,9 +1,9 @@
 //! Figs. 15-16: every method's gains and a_v,max against speed on the training condition.
 
 use super::{sorted, Drawn, SPEED};
-use crate::evaluation::benchmark::{methods, same_a_rst};
 use crate::plots::{merge_identical, Figure, Panel, Series, SeriesKind};
 use crate::report::inputs::Inputs;
+use crate::studies::paper::evaluation::benchmark::{methods, same_a_rst};
 use maglev_env::benchmark::{Condition, NeuroPiRow, FIGURE_A_RST};
 
 /// Figs. 15-16: every method's gains and a_v,max against speed.

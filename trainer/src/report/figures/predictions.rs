@@ -8,10 +8,11 @@
 //! computed the model-metrics table (same rows, same order, same functions).
 
 use super::Drawn;
-use crate::nn::metrics::{correlation, rmse};
 use crate::plots::{Figure, Panel, Series, SeriesKind};
 use crate::report::inputs::Inputs;
-use crate::results::{ModelKind, PredictionRow, ProtocolName, FIG12_PREDICTIONS_FILE};
+use crate::results::{ModelKind, PredictionRow, ProtocolName};
+use crate::studies::paper::files::FIG12_PREDICTIONS_FILE;
+use crate::studies::paper::nn::metrics::{correlation, rmse};
 
 /// The file name of Fig. 12.
 pub(crate) const FILE: &str = "fig12_predicted_vs_target.png";

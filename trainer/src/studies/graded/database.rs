@@ -2,7 +2,7 @@
 //! box), on the batch runner, with each case's features from the reference run.
 
 use super::Setting;
-use crate::database::point_params;
+use crate::studies::paper::database::point_params;
 use crate::study::{run_batch, run_rows};
 use maglev_env::benchmark::{lenient_f64, REFERENCE_GAINS};
 use maglev_env::control::gains::apply_settings;

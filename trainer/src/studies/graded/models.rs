@@ -27,9 +27,9 @@ use serde::Serialize;
 use super::choice::{group_key, target, Table};
 use super::database::Features;
 use super::{Setting, COORDINATES};
-use crate::nn::bpn::{pattern_fit_dims, BpnConfig, BpnNet};
-use crate::nn::mlp::{train_regression, MlpConfig, MlpNet};
-use crate::nn::{self, NnError, Normaliser, Scaling};
+use crate::studies::paper::nn::bpn::{pattern_fit_dims, BpnConfig, BpnNet};
+use crate::studies::paper::nn::mlp::{train_regression, MlpConfig, MlpNet};
+use crate::studies::paper::nn::{self, NnError, Normaliser, Scaling};
 
 /// Inputs of the inverse models.
 const INPUTS: usize = 4;

@@ -332,9 +332,9 @@ pub struct BoundRow {
     pub solve_seconds: f64,
 }
 
-/// The mean of `xs`, NaN when empty (a table cell; [`crate::evaluation::benchmark::mean`]).
+/// The mean of `xs`, NaN when empty (a table cell; [`crate::studies::paper::evaluation::benchmark::mean`]).
 pub fn mean(xs: &[f64]) -> f64 {
-    crate::evaluation::benchmark::mean(xs).unwrap_or(f64::NAN)
+    crate::studies::paper::evaluation::benchmark::mean(xs).unwrap_or(f64::NAN)
 }
 
 #[cfg(test)]

@@ -290,7 +290,7 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::nn::{grid, synthetic_database};
+    use crate::studies::paper::nn::{grid, synthetic_database};
 
     /// The Eq. 27 correlation of Ki that every model must reach on the synthetic grid under
     /// either protocol (measured: 0.9996-1.0 on the paper's, 0.9991-0.9998 on the honest one).
@@ -338,7 +338,7 @@ mod tests {
                 // invert the synthetic a_v = 0.5/(1+ki) * peak(v)
                 let peak = 1.0 + 0.5 * (-((v - 360.0) / 30.0f64).powi(2)).exp();
                 let ki = 0.5 * peak / a_v - 1.0;
-                (crate::nn::KpRule::paper().kp(ki), ki)
+                (crate::studies::paper::nn::KpRule::paper().kp(ki), ki)
             }
         }
         let (speeds, kis) = grid(50.0, 1.0);
@@ -361,10 +361,10 @@ mod tests {
     #[test]
     #[ignore = "slow: trains three models and the baseline under both protocols on 2040 rows"]
     fn both_protocols_for_all_models_on_the_paper_grid() {
-        use crate::evaluation::baseline::DatabaseBaseline;
-        use crate::nn::bpn::{Bpn, BpnConfig};
-        use crate::nn::mlp::{Mlp, MlpConfig};
-        use crate::nn::surrogate::{Surrogate, SurrogateConfig};
+        use crate::studies::paper::evaluation::baseline::DatabaseBaseline;
+        use crate::studies::paper::nn::bpn::{Bpn, BpnConfig};
+        use crate::studies::paper::nn::mlp::{Mlp, MlpConfig};
+        use crate::studies::paper::nn::surrogate::{Surrogate, SurrogateConfig};
         let (speeds, kis) = grid(10.0, 0.25);
         let rows = synthetic_database(&speeds, &kis);
         let run = |protocol: &Protocol| -> Vec<ProtocolReport> {

@@ -204,7 +204,7 @@ impl Architecture for MlpArchitecture {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::nn::{grid, synthetic_database, GainModel, NnError};
+    use crate::studies::paper::nn::{grid, synthetic_database, GainModel, NnError};
 
     fn small_db() -> Vec<DatabaseRow> {
         let (speeds, kis) = grid(50.0, 1.0);
@@ -222,7 +222,7 @@ mod tests {
             report.initial_loss,
             report.final_loss
         );
-        let scores = crate::nn::metrics::evaluate(&mlp, &rows);
+        let scores = crate::studies::paper::nn::metrics::evaluate(&mlp, &rows);
         assert!(scores.rho_ki > 0.9, "{scores:?}");
     }
 
@@ -240,7 +240,7 @@ mod tests {
             .collect();
         assert_eq!(mlp.predict_batch(&inputs), loaded.predict_batch(&inputs));
         assert_eq!(loaded.config().hidden, vec![64, 64]);
-        let err = crate::nn::bpn::Bpn::load(dir).unwrap_err();
+        let err = crate::studies::paper::nn::bpn::Bpn::load(dir).unwrap_err();
         assert!(matches!(err, NnError::ModelMismatch { .. }), "{err}");
     }
 

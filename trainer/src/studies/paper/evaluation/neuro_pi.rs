@@ -1,10 +1,10 @@
 //! The neuro-PI evaluation (Sections 5.3-5.4): gains from each method for (v, a_g,max, a_rst),
 //! a closed-loop passage with them, and the achieved a_v,max; plus the Fig. 13-14 check.
 
-use crate::database::point_params;
-use crate::evaluation::baseline::DatabaseBaseline;
-use crate::nn::{GainModel, KpRule};
 use crate::results::CheckRow;
+use crate::studies::paper::database::point_params;
+use crate::studies::paper::evaluation::baseline::DatabaseBaseline;
+use crate::studies::paper::nn::{GainModel, KpRule};
 use crate::study::progress;
 use indicatif::ProgressBar;
 use maglev_env::benchmark::{Case, Effort, NeuroPiRow, REFERENCE_GAINS};

@@ -10,9 +10,9 @@
 //! mean energy. It is chosen on the cases it is scored on, so it is tuned in hindsight (the
 //! report says so): a learned method is worth something only where it beats it.
 
-use crate::evaluation::benchmark::same_a_rst;
-use crate::evaluation::neuro_pi::Method;
-use crate::nn::KpRule;
+use crate::studies::paper::evaluation::benchmark::same_a_rst;
+use crate::studies::paper::evaluation::neuro_pi::Method;
+use crate::studies::paper::nn::KpRule;
 use maglev_env::benchmark::{Case, Condition, NeuroPiRow};
 use maglev_env::control::gains::PI_GAINS;
 
@@ -146,7 +146,7 @@ pub fn run_box(
     cases: &[Case],
 ) -> Result<Vec<NeuroPiRow>, maglev_env::ConfigError> {
     let methods = box_methods(base.gamma0_inductance());
-    crate::evaluation::neuro_pi::evaluate(base, cases, &methods, &[f64::NAN])
+    crate::studies::paper::evaluation::neuro_pi::evaluate(base, cases, &methods, &[f64::NAN])
 }
 
 #[cfg(test)]

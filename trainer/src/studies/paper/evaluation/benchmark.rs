@@ -9,7 +9,7 @@ use std::collections::HashMap;
 
 use serde::Serialize;
 
-use crate::evaluation::neuro_pi::CONSTANT_HIGH;
+use crate::studies::paper::evaluation::neuro_pi::CONSTANT_HIGH;
 use maglev_env::benchmark::{Condition, NeuroPiRow, A_RST};
 
 /// Tolerance when matching `a_rst` values read from CSV (m/s²).

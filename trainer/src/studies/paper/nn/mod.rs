@@ -57,9 +57,9 @@ impl KpRule {
 
     /// The rule a database was built with, from its metadata (the paper's without it).
     pub fn of_database(database: &Path) -> Self {
-        crate::results::read_json::<crate::database::DatabaseMeta>(&crate::results::meta_path(
-            database,
-        ))
+        crate::results::read_json::<crate::studies::paper::database::DatabaseMeta>(
+            &crate::results::meta_path(database),
+        )
         .map(|m| Self {
             zeta: m.grid.zeta,
             gamma0: m.params.gamma0_inductance(),
@@ -284,7 +284,7 @@ mod tests {
         check::<bpn::Bpn>();
         check::<mlp::Mlp>();
         check::<surrogate::Surrogate>();
-        check::<crate::evaluation::baseline::DatabaseBaseline>();
+        check::<crate::studies::paper::evaluation::baseline::DatabaseBaseline>();
     }
 
     #[test]

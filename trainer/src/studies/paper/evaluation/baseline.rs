@@ -6,9 +6,9 @@
 //! `met = false`, when none is), with its database `Kp`. On a grid speed the interpolation
 //! reproduces the database exactly; speeds outside the grid are clamped to its ends.
 
-use crate::nn::data::{ok_rows, NnError};
-use crate::nn::{GainChoice, GainModel};
 use crate::results::DatabaseRow;
+use crate::studies::paper::nn::data::{ok_rows, NnError};
+use crate::studies::paper::nn::{GainChoice, GainModel};
 
 /// The `a_v_max(v, Ki)` table of the `ok` rows of a learning database.
 #[derive(Debug, Clone, PartialEq)]
@@ -153,7 +153,7 @@ impl GainModel for DatabaseBaseline {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::nn::{grid, synthetic_a_v, synthetic_database};
+    use crate::studies::paper::nn::{grid, synthetic_a_v, synthetic_database};
 
     fn baseline() -> (DatabaseBaseline, Vec<DatabaseRow>) {
         let (speeds, kis) = grid(10.0, 0.25);

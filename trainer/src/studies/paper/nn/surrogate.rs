@@ -211,7 +211,9 @@ impl Surrogate {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::nn::{grid, synthetic_a_g, synthetic_a_v, synthetic_database, GainModel, NnError};
+    use crate::studies::paper::nn::{
+        grid, synthetic_a_g, synthetic_a_v, synthetic_database, GainModel, NnError,
+    };
 
     fn small_db() -> Vec<DatabaseRow> {
         let (speeds, kis) = grid(25.0, 0.5);
@@ -266,7 +268,7 @@ mod tests {
             .collect();
         assert_eq!(s.predict_batch(&inputs), loaded.predict_batch(&inputs));
         assert!(matches!(
-            crate::nn::mlp::Mlp::load(dir),
+            crate::studies::paper::nn::mlp::Mlp::load(dir),
             Err(NnError::ModelMismatch { .. })
         ));
     }
