@@ -6,12 +6,13 @@ use crate::plots::{merge_identical, Figure, Panel, Series, SeriesKind};
 use crate::report::inputs::Inputs;
 use crate::report::ranking::{role, Role};
 use crate::studies::paper::evaluation::benchmark::{methods, same_a_rst, summarise, BenchmarkRow};
+use crate::studies::paper::files::{pareto_figure, A_RST_FIGURE};
 use maglev_env::benchmark::{Condition, A_RST};
 
 /// Fig. 17 (not in the paper): the benchmark's own axis, the worst a_v,max of each method
 /// against the prescribed a_rst, per condition (training, unseen, irregular).
 pub(super) fn methods_vs_a_rst(inputs: &Inputs) -> Drawn {
-    const FILE: &str = "fig17_a_v_vs_a_rst.png";
+    const FILE: &str = A_RST_FIGURE;
     let rows = summarise(&inputs.neuro);
     let mut panels = Vec::new();
     for cond in Condition::ALL {
@@ -76,12 +77,7 @@ pub(super) fn pareto(inputs: &Inputs) -> Drawn {
     let names = methods(&inputs.neuro);
     let mut drawn = Drawn::default();
     for cond in Condition::ALL {
-        let file = match cond {
-            Condition::Training => "fig18_pareto_training.png",
-            Condition::Unseen => "fig18_pareto_unseen.png",
-            Condition::Irregular => "fig18_pareto_irregular.png",
-            Condition::Graded => "fig18_pareto_graded.png",
-        };
+        let file = pareto_figure(cond);
         let mut panels = Vec::new();
         for &a_rst in &A_RST {
             let here: Vec<_> = rows

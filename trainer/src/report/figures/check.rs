@@ -5,12 +5,13 @@ use super::{sorted, Drawn, SPEED};
 use crate::plots::{Figure, Panel, Series, SeriesKind, DEFAULT_SIZE};
 use crate::report::inputs::Inputs;
 use crate::results::CheckRow;
+use crate::studies::paper::files::CHECK_FIGURES;
 use crate::studies::paper::files::FIG13_CHECK_FILE;
 use maglev_env::benchmark::REFERENCE_GAINS;
 
 /// Figs. 13-14: the BPN fed with the reference constant PI's response.
 pub(super) fn reference_check(inputs: &Inputs) -> Drawn {
-    const FILES: [&str; 2] = ["fig13_gains_vs_speed.png", "fig14_a_v_check.png"];
+    const FILES: [&str; 2] = CHECK_FIGURES;
     match &inputs.check {
         Some(rows) => Drawn {
             figures: vec![

@@ -4,11 +4,12 @@ use super::{sorted, Drawn, SPEED};
 use crate::plots::{merge_identical, Figure, Panel, Series, SeriesKind, DEFAULT_SIZE};
 use crate::report::inputs::Inputs;
 use crate::results::DatabaseRow;
+use crate::studies::paper::files::DATABASE_FIGURES;
 use crate::studies::paper::files::DATABASE_FILE;
 
 /// Figs. 10-11: the learning database.
 pub(super) fn learning_database(inputs: &Inputs) -> Drawn {
-    const FILES: [&str; 2] = ["fig10_database_a_g.png", "fig11_database_a_v.png"];
+    const FILES: [&str; 2] = DATABASE_FIGURES;
     match &inputs.database {
         Some(db) => Drawn {
             figures: vec![

@@ -4,13 +4,11 @@
 use super::Drawn;
 use crate::plots::{Figure, Panel, Series, SeriesKind, DEFAULT_SIZE};
 use crate::report::inputs::{History, Inputs};
+use crate::studies::paper::files::HISTORY_FIGURES;
 
 /// Figs. 8-9: the Section 5.2 histories at the resonant speed.
 pub(super) fn resonance_histories(inputs: &Inputs) -> Drawn {
-    const FILES: [&str; 2] = [
-        "fig08_mid_span_acceleration.png",
-        "fig09_vehicle_acceleration.png",
-    ];
+    const FILES: [&str; 2] = HISTORY_FIGURES;
     let h = &inputs.histories;
     let missing = inputs.missing_histories.join(" and ");
     if h.is_empty() {

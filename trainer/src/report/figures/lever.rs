@@ -6,11 +6,12 @@ use crate::plots::{Figure, Panel, Series, SeriesKind, DEFAULT_SIZE};
 use crate::report::inputs::Inputs;
 use crate::report::lever::{cells, mean, worst_gap};
 use crate::results::GainLeverRow;
+use crate::studies::paper::files::GAIN_LEVER_FIGURE;
 use crate::studies::paper::files::GAIN_LEVER_FILE;
 
 /// The figure: a_v,max and the smallest gap against Ki, smooth and irregular.
 pub(super) fn figure(inputs: &Inputs) -> Drawn {
-    const FILE: &str = "fig_gain_lever.png";
+    const FILE: &str = GAIN_LEVER_FIGURE;
     let Some(rows) = &inputs.gain_lever else {
         return Drawn {
             figures: Vec::new(),

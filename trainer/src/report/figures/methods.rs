@@ -4,11 +4,12 @@ use super::{sorted, Drawn, SPEED};
 use crate::plots::{merge_identical, Figure, Panel, Series, SeriesKind};
 use crate::report::inputs::Inputs;
 use crate::studies::paper::evaluation::benchmark::{methods, same_a_rst};
+use crate::studies::paper::files::METHODS_FIGURES;
 use maglev_env::benchmark::{Condition, NeuroPiRow, FIGURE_A_RST};
 
 /// Figs. 15-16: every method's gains and a_v,max against speed.
 pub(super) fn methods_vs_speed(inputs: &Inputs) -> Drawn {
-    const FILES: [&str; 2] = ["fig15_gains_vs_speed.png", "fig16_a_v_vs_speed.png"];
+    const FILES: [&str; 2] = METHODS_FIGURES;
     let neuro = &inputs.neuro;
     let has_training = neuro.iter().any(|r| {
         r.condition == Condition::Training && FIGURE_A_RST.iter().any(|&a| same_a_rst(r.a_rst, a))

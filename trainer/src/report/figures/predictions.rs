@@ -12,10 +12,11 @@ use crate::plots::{Figure, Panel, Series, SeriesKind};
 use crate::report::inputs::Inputs;
 use crate::results::{ModelKind, PredictionRow, ProtocolName};
 use crate::studies::paper::files::FIG12_PREDICTIONS_FILE;
+use crate::studies::paper::files::PREDICTIONS_FIGURE;
 use crate::studies::paper::nn::metrics::{correlation, rmse};
 
 /// The file name of Fig. 12.
-pub(crate) const FILE: &str = "fig12_predicted_vs_target.png";
+pub(crate) const FILE: &str = PREDICTIONS_FIGURE;
 
 /// The protocols in drawing order.
 const PROTOCOLS: [ProtocolName; 2] = [ProtocolName::Paper, ProtocolName::Honest];
