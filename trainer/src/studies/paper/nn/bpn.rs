@@ -435,7 +435,7 @@ impl Architecture for BpnArchitecture {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::studies::paper::nn::{grid, synthetic_database, GainModel};
+    use crate::studies::paper::nn::{self, grid, synthetic_database, GainModel};
 
     /// What the 1000-epoch run must bring the loss down to, as a fraction of its start
     /// (measured: 0.12184 -> 0.00003, 2.5e-4; the training is seeded, so the same every run).
@@ -460,16 +460,8 @@ mod tests {
             report.final_loss
         );
         // Ki is a monotone function of a_v at a fixed speed: the fit must follow it.
-        let lo = bpn.predict_gains(
-            200.0,
-            crate::studies::paper::nn::synthetic_a_v(200.0, 8.0),
-            0.5,
-        );
-        let hi = bpn.predict_gains(
-            200.0,
-            crate::studies::paper::nn::synthetic_a_v(200.0, 2.0),
-            0.5,
-        );
+        let lo = bpn.predict_gains(200.0, nn::synthetic_a_v(200.0, 8.0), 0.5);
+        let hi = bpn.predict_gains(200.0, nn::synthetic_a_v(200.0, 2.0), 0.5);
         assert!(lo.1 > hi.1, "{lo:?} {hi:?}");
     }
 
@@ -508,12 +500,12 @@ mod tests {
         assert_eq!(loaded.report(), bpn.report());
 
         assert_eq!(loaded.fitted(), bpn.fitted());
-        let err = crate::studies::paper::nn::mlp::Mlp::load(dir).unwrap_err();
+        let err = nn::mlp::Mlp::load(dir).unwrap_err();
         assert!(matches!(err, NnError::ModelMismatch { .. }), "{err}");
         let msg = err.to_string();
         assert!(msg.contains("bpn") && msg.contains("mlp"), "{msg}");
 
-        let any = crate::studies::paper::nn::load_gain_model(dir).unwrap();
+        let any = nn::load_gain_model(dir).unwrap();
         assert_eq!(any.name(), "bpn");
     }
 
@@ -529,11 +521,7 @@ mod tests {
         let tmp = tempfile::tempdir().unwrap();
         bpn.save(tmp.path()).unwrap();
         let json: serde_json::Value = serde_json::from_str(
-            &std::fs::read_to_string(
-                tmp.path()
-                    .join(crate::studies::paper::nn::artifact::CONFIG_FILE),
-            )
-            .unwrap(),
+            &std::fs::read_to_string(tmp.path().join(nn::artifact::CONFIG_FILE)).unwrap(),
         )
         .unwrap();
         assert_eq!(json["kind"], "bpn");
@@ -541,11 +529,7 @@ mod tests {
         assert!(json["config"].get("input_norm").is_none(), "{json}");
         assert_eq!(json["fitted"]["input"]["min"].as_array().unwrap().len(), 3);
         // Weights missing: a clear error naming the file, not a panic.
-        std::fs::remove_file(
-            tmp.path()
-                .join(crate::studies::paper::nn::artifact::WEIGHTS_FILE),
-        )
-        .unwrap();
+        std::fs::remove_file(tmp.path().join(nn::artifact::WEIGHTS_FILE)).unwrap();
         let err = Bpn::load(tmp.path()).unwrap_err();
         assert!(err.to_string().contains("model.bpk"), "{err}");
     }
@@ -584,8 +568,8 @@ mod tests {
             "{tail:?}"
         );
         for v in [150.0, 300.0, 360.0, 450.0, 550.0] {
-            let lo = bpn.predict_gains(v, crate::studies::paper::nn::synthetic_a_v(v, 8.0), 0.5);
-            let hi = bpn.predict_gains(v, crate::studies::paper::nn::synthetic_a_v(v, 1.0), 0.5);
+            let lo = bpn.predict_gains(v, nn::synthetic_a_v(v, 8.0), 0.5);
+            let hi = bpn.predict_gains(v, nn::synthetic_a_v(v, 1.0), 0.5);
             eprintln!(
                 "{v} km/h: Ki {} at a_v(Ki = 1), {} at a_v(Ki = 8)",
                 hi.1, lo.1
