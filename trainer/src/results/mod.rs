@@ -1,6 +1,8 @@
 //! Every file format the trainer writes and reads, written once: the learning database, the
 //! Fig. 13-14 check and a model's `evaluation.json`, as serde types with typed [`Status`]; the
-//! file names; and the CSV/JSON readers and writers (atomic writes, errors naming file, line,
+//! names every study shares (the results and models folders, the report; each study's own file
+//! names are in its `files`, the paper's in [`crate::studies::paper::files`]); and the CSV/JSON
+//! readers and writers (atomic writes, errors naming file, line,
 //! field and value). The row of the neuro-PI table (also the format of the external, e.g. RL,
 //! tables merged by `--extra`) is [`maglev_env::benchmark::NeuroPiRow`], which Python reads
 //! the header of.
@@ -17,34 +19,19 @@ use serde::{Deserialize, Serialize};
 use maglev_env::benchmark::lenient_f64;
 pub use maglev_env::Status;
 
+use crate::studies::paper::files::{
+    DATABASE_FILE, FIG12_PREDICTIONS_FILE, FIG13_CHECK_FILE, GAIN_LEVER_FILE, HISTORIES_DIR,
+    NEURO_PI_FILE,
+};
+
 /// The results folder of the `trainer` subcommands.
 pub const RESULTS_DIR: &str = "results";
 /// The models folder (`bpn/`, `mlp/`, `surrogate/`).
 pub const ARTIFACTS_DIR: &str = "artifacts";
-/// The learning database inside [`RESULTS_DIR`].
-pub const DATABASE_FILE: &str = "database.csv";
 /// Suffix of the metadata file beside a database (`database.csv.meta.json`).
 pub const META_SUFFIX: &str = ".meta.json";
-/// The neuro-PI table inside [`RESULTS_DIR`].
-pub const NEURO_PI_FILE: &str = "neuro_pi.csv";
-/// Every pair of the constant-PI box on every neuro-PI case inside [`RESULTS_DIR`]
-/// (`crate::evaluation::best_constant`; `a_rst` empty: one passage serves every `a_rst`).
-pub const CONSTANT_BOX_FILE: &str = "constant_box.csv";
-/// The Fig. 13-14 check inside [`RESULTS_DIR`].
-pub const FIG13_CHECK_FILE: &str = "fig13_check.csv";
-/// The per-pattern predictions of every gain model on its protocols' test patterns (Fig. 12)
-/// inside [`RESULTS_DIR`], written by the training commands.
-pub const FIG12_PREDICTIONS_FILE: &str = "fig12_predictions.csv";
 /// The report inside [`RESULTS_DIR`].
 pub const REPORT_FILE: &str = "REPORT.md";
-/// The lever of the PI gains at the resonant speed inside [`RESULTS_DIR`].
-pub const GAIN_LEVER_FILE: &str = "gain_lever.csv";
-/// The folder of the Section 5.2 time histories inside [`RESULTS_DIR`].
-pub const HISTORIES_DIR: &str = "histories";
-/// The folder of external (RL) tables inside [`RESULTS_DIR`]; every `*.csv` there is merged.
-pub const EXTRA_DIR: &str = "rl";
-/// A model's protocol scores inside its artifacts folder.
-pub const EVALUATION_FILE: &str = "evaluation.json";
 
 /// The default database path, `results/database.csv`.
 pub fn default_database() -> PathBuf {
@@ -72,7 +59,7 @@ pub enum Guideway {
 }
 
 /// One row of `results/gain_lever.csv`: one constant PI pair at the resonant speed on the
-/// smooth or the irregular guideway (`crate::evaluation::lever`).
+/// smooth or the irregular guideway (`crate::studies::paper::evaluation::lever`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GainLeverRow {
     /// Smooth or irregular.
@@ -494,122 +481,4 @@ pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<(), FileError>
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use maglev_env::benchmark::{Condition, NeuroPiRow};
-
-    #[test]
-    fn rows_round_trip_with_typed_status_and_condition() {
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join(NEURO_PI_FILE);
-        let rows = vec![NeuroPiRow {
-            method: "bpn".into(),
-            condition: Condition::Unseen,
-            a_rst: 0.1,
-            speed_kmh: 355.0,
-            kp: 0.2,
-            ki: 2.5,
-            a_v_max: f64::NAN,
-            a_g_max: 1.0,
-            status: Status::LevitationLost,
-            seed: Some(1001),
-            energy_j: Some(19732.5),
-            v_rms_dev: Some(6.73),
-            saturated_fraction: Some(0.0),
-            gap_min_ratio: Some(0.76),
-            gap_max_ratio: Some(1.21),
-            sperling_wz: None,
-            iso2631_awk_rms: None,
-            av_scale: 1.0,
-            roughness_index: Some(2.5),
-            settings: "train.speed_kmh=355 control.ki=2.5".into(),
-            train_seed: None,
-        }];
-        write_csv(&path, &rows).unwrap();
-        let text = std::fs::read_to_string(&path).unwrap();
-        assert!(
-            text.contains(",unseen,") && text.contains(",levitation_lost,1001"),
-            "{text}"
-        );
-        let back: Vec<NeuroPiRow> = read_csv(&path).unwrap();
-        assert_eq!(back[0].condition, Condition::Unseen);
-        assert_eq!(back[0].status, Status::LevitationLost);
-        assert!(back[0].a_v_max.is_nan() && !back[0].is_ok());
-        assert_eq!(
-            (back[0].energy_j, back[0].gap_min_ratio, back[0].sperling_wz),
-            (Some(19732.5), Some(0.76), None)
-        );
-        assert!(text.starts_with(
-            "method,condition,a_rst,speed_kmh,kp,ki,a_v_max,a_g_max,status,seed,energy_j,\
-             v_rms_dev,saturated_fraction,gap_min_ratio,gap_max_ratio,sperling_wz,iso2631_awk_rms"
-        ));
-    }
-
-    #[test]
-    fn a_bad_value_names_file_line_column_value_and_allowed() {
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("db.csv");
-        std::fs::write(
-            &path,
-            "speed_kmh,a_v_max,a_g_max,kp,ki,status\n100,0.1,0.5,0.08,0.25,ok\n110,0.1,,0.08,0.25,fine\n",
-        )
-        .unwrap();
-        let msg = read_csv::<DatabaseRow>(&path).unwrap_err().to_string();
-        for needle in [
-            "db.csv",
-            "line 3",
-            "column `status`",
-            "fine",
-            "levitation_lost",
-        ] {
-            assert!(msg.contains(needle), "{needle}: {msg}");
-        }
-        assert!(matches!(
-            read_csv::<DatabaseRow>(&dir.path().join("none.csv")),
-            Err(FileError::Missing { .. })
-        ));
-    }
-
-    #[test]
-    fn extra_rows_ignore_other_columns_and_count_as_training() {
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("policy.csv");
-        std::fs::write(
-            &path,
-            "method,a_rst,speed_kmh,kp,ki,a_v_max,a_g_max,status,mean_ki\nrl,0.1,360,0.3,3,0.08,2.1,ok,3\n",
-        )
-        .unwrap();
-        let rows: Vec<NeuroPiRow> = read_csv(&path).unwrap();
-        let row = &rows[0];
-        assert_eq!((row.condition, row.seed), (Condition::Training, None));
-        assert!(row.is_ok());
-        assert_eq!(row.energy_j, None);
-        // The RL evaluation's table: the effort columns, the comfort indices empty.
-        std::fs::write(
-            &path,
-            "method,a_rst,speed_kmh,kp,ki,a_v_max,a_g_max,status,mean_ki,energy_j,v_rms_dev,\
-             saturated_fraction,gap_min_ratio,sperling_wz,iso2631_awk_rms\n\
-             rl,0.1,360,0.3,3,0.08,2.1,ok,3,19732.5,6.7,0.0,0.76,,\n",
-        )
-        .unwrap();
-        let rows: Vec<NeuroPiRow> = read_csv(&path).unwrap();
-        let row = &rows[0];
-        assert_eq!(
-            (
-                row.energy_j,
-                row.v_rms_dev,
-                row.gap_min_ratio,
-                row.sperling_wz
-            ),
-            (Some(19732.5), Some(6.7), Some(0.76), None)
-        );
-    }
-
-    #[test]
-    fn meta_path_is_beside_the_database() {
-        assert_eq!(
-            meta_path(Path::new("results/database.csv")),
-            Path::new("results/database.csv.meta.json")
-        );
-    }
-}
+mod tests;
