@@ -1,6 +1,7 @@
 //! The graded study's report: `results/graded/graded.md` (included in `REPORT.md` by the
 //! report step) and its figures.
 
+use maglev_env::GAP_BAND;
 use std::fmt::Write as _;
 
 use super::bench::{Goal, Kind, LevelRow};
@@ -88,6 +89,7 @@ pub fn section(r: &Report) -> study::Section {
 pub fn markdown(s: &Report) -> String {
     let mut o = String::new();
     let _ = writeln!(o, "## Gains that adapt to the track (graded condition)\n");
+    let (gap_lo, gap_hi) = (GAP_BAND.lower, GAP_BAND.upper);
     let _ = writeln!(
         o,
         "The gain box holds {} settings of the `ems` and `lqr` comfort gain vectors \
@@ -95,7 +97,7 @@ pub fn markdown(s: &Report) -> String {
          the levels {:?} (0: smooth, 1: Eq. 26 as printed). {} Every row of the table is a \
          passage of its setting on a hold-out case: `results/{DIR}/{ROWS_FILE}` (the `neuro_pi.csv` \
          header, condition `graded`) has its `settings`, which `trainer simulate --set` \
-         re-simulates bit for bit. Feasible: status ok and every gap in (0.3, 1.7) h0; an \
+         re-simulates bit for bit. Feasible: status ok and every gap in ({gap_lo}, {gap_hi}) h0; an \
          infeasible case counts as failed and is never averaged (means are over feasible \
          cases, the failures counted beside them).\n",
         s.gain_box.len(),
@@ -323,7 +325,10 @@ pub fn frontier_figure(holdout: &Table, gain_box: &[Setting], levels: &[f64]) ->
         };
         let mut p = Panel::new(
             format!("level x{l}"),
-            "smallest gap margin to the band (0.3, 1.7) h0 (h0)",
+            format!(
+                "smallest gap margin to the band ({}, {}) h0 (h0)",
+                GAP_BAND.lower, GAP_BAND.upper
+            ),
             "mean a_v,max (m/s²)",
         );
         p.log_y = true;
@@ -335,7 +340,7 @@ pub fn frontier_figure(holdout: &Table, gain_box: &[Setting], levels: &[f64]) ->
                 .iter()
                 .map(|o| {
                     if o.status == maglev_env::Status::Ok {
-                        (o.gap_min_ratio - 0.3).min(1.7 - o.gap_max_ratio)
+                        o.margin()
                     } else {
                         -0.3
                     }
