@@ -308,7 +308,7 @@ fn configuration_errors_name_the_key_in_plain_numbers_and_keep_toml_lines() {
 #[test]
 fn benchmark_rows_re_simulate_with_trainer_simulate_and_the_printed_gains() {
     use maglev_env::benchmark::Conditions;
-    use maglev_trainer::cli::neuro_pi::lqr_method;
+    use maglev_trainer::studies::paper::neuro_pi::lqr_method;
     use maglev_trainer::studies::paper::evaluation::neuro_pi::{evaluate, Method};
     let base = maglev_env::Params::resonance();
     let cases = Conditions {

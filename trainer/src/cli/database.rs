@@ -1,12 +1,12 @@
-//! `trainer database`: the learning database of Section 5.3.
+//! `trainer database`: the arguments of the learning database of Section 5.3, handed to
+//! [`crate::studies::paper::database::DatabaseMeta::build`].
 
 use super::{CliError, ConfigArgs, Context};
-use crate::results::{self, meta_path};
-use crate::studies::paper::database::{run_grid, DatabaseMeta, Grid};
+use crate::results;
+use crate::studies::paper::database::{DatabaseMeta, Grid};
 use clap::{Args, ValueEnum};
 use maglev_env::benchmark::{parse_range, DATABASE_SEEDS, PAPER_KIS, PAPER_SPEEDS, ZETA};
 use std::path::PathBuf;
-use std::time::Instant;
 
 /// Guideway condition of the database runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -69,32 +69,15 @@ impl DatabaseArgs {
     }
 }
 
-/// Build and write the database; returns its metadata.
-pub fn build(args: &DatabaseArgs) -> Result<DatabaseMeta, CliError> {
+/// Entry point of `trainer database`: build and write the database and its metadata.
+pub fn run(args: &DatabaseArgs) -> Result<(), CliError> {
     let params = args.config.load()?;
     let (grid, seeds) = args.grid()?;
-    let start = Instant::now();
-    let rows = run_grid(&params, &grid, &seeds)?;
-    let seconds = start.elapsed().as_secs_f64();
-    results::write_csv(&args.out, &rows)?;
-    let meta = DatabaseMeta {
+    DatabaseMeta {
         params,
         grid,
         seeds,
-    };
-    results::write_json(&meta_path(&args.out), &meta)?;
-    let failed = rows.iter().filter(|r| !r.is_ok()).count();
-    eprintln!(
-        "database: {} runs in {seconds:.2} s ({:.2} ms/run on {} threads), {failed} not ok -> {}",
-        rows.len(),
-        1e3 * seconds * rayon::current_num_threads() as f64 / rows.len().max(1) as f64,
-        rayon::current_num_threads(),
-        args.out.display()
-    );
-    Ok(meta)
-}
-
-/// Entry point of `trainer database`.
-pub fn run(args: &DatabaseArgs) -> Result<(), CliError> {
-    build(args).map(|_| ())
+    }
+    .build(&args.out)?;
+    Ok(())
 }

@@ -42,15 +42,21 @@ pub struct GradedArgs {
     pub force: bool,
 }
 
+/// The track levels `levels` of the flag `flag`: finite numbers >= 0.
+pub fn check_levels(flag: &str, levels: &[f64]) -> Result<(), CliError> {
+    match levels.iter().find(|l| !(l.is_finite() && **l >= 0.0)) {
+        Some(bad) => Err(CliError::Input(format!(
+            "invalid argument: {flag} {bad}: finite numbers >= 0 (factors on Av)"
+        ))),
+        None => Ok(()),
+    }
+}
+
 /// Entry point of `trainer graded`.
 pub fn run(args: &GradedArgs) -> Result<(), CliError> {
     let base = args.config.load()?;
     let speeds = parse_range(&args.speeds).input(|| "--speeds")?;
-    if let Some(bad) = args.levels.iter().find(|l| !(l.is_finite() && **l >= 0.0)) {
-        return Err(CliError::Input(format!(
-            "invalid argument: --levels {bad}: finite numbers >= 0 (factors on Av)"
-        )));
-    }
+    check_levels("--levels", &args.levels)?;
     if let Some(bad) = args.a_rst.iter().find(|a| !(a.is_finite() && **a > 0.0)) {
         return Err(CliError::Input(format!(
             "invalid argument: --a-rst {bad}: finite numbers > 0 (m/s^2)"

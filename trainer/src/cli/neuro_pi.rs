@@ -1,24 +1,15 @@
-//! `trainer neuro-pi`: the Figs. 13-16 evaluation of every method, written under `results/`.
+//! `trainer neuro-pi`: the arguments of the Figs. 13-16 evaluation of every method, checked
+//! and handed to [`crate::studies::paper::neuro_pi::run`], which writes under `results/`.
 
 use super::{CliError, ConfigArgs, Context, Folders};
-use crate::results::{self, ModelKind};
-use crate::studies::paper::evaluation::baseline::DatabaseBaseline;
-use crate::studies::paper::evaluation::benchmark;
-use crate::studies::paper::evaluation::best_constant;
-use crate::studies::paper::evaluation::neuro_pi::{
-    evaluate, methods, reference_check, Method, NamedModel, DATABASE_BASELINE,
-};
-use crate::studies::paper::files::{CONSTANT_BOX_FILE, EXTRA_DIR, FIG13_CHECK_FILE, NEURO_PI_FILE};
-use crate::studies::paper::nn::artifact::CONFIG_FILE;
-use crate::studies::paper::nn::data::{ok_rows, read_database};
-use crate::studies::paper::nn::{load_gain_model, KpRule};
+use crate::results;
+use crate::studies::paper::neuro_pi::{self, NeuroPi};
 use clap::Args;
 use maglev_env::benchmark::{
-    parse_range, Conditions, NeuroPiRow, A_RST, LQR_BODY_WEIGHTS, PAPER_SPEEDS, PSD_AV, PSD_SEEDS,
-    PSD_SPEEDS, UNSEEN_SPEEDS,
+    parse_range, A_RST, LQR_BODY_WEIGHTS, PAPER_SPEEDS, PSD_AV, PSD_SEEDS, PSD_SPEEDS,
+    UNSEEN_SPEEDS,
 };
 use std::path::PathBuf;
-use std::time::Instant;
 
 /// Arguments of `trainer neuro-pi`.
 #[derive(Debug, Clone, Args)]
@@ -66,68 +57,7 @@ pub struct NeuroPiArgs {
     pub extra: Vec<PathBuf>,
 }
 
-/// The model-based reference at car-body-acceleration weight `q_a`: `lqr-qa<q_a>`.
-pub fn lqr_method(q_a: f64) -> (String, Method<'static>) {
-    (
-        format!("lqr-qa{q_a:e}"),
-        Method::Configured(vec![
-            "control.law=lqr".into(),
-            format!("control.lqr_body_weight={q_a:e}"),
-        ]),
-    )
-}
-
-/// The training seed of a table named `<method>-seed<N>.csv` (one trained policy of several).
-pub fn train_seed_of(file: &std::path::Path) -> Option<u64> {
-    let stem = file.file_stem()?.to_str()?;
-    let (_, n) = stem.rsplit_once("-seed")?;
-    n.parse().ok()
-}
-
-/// The `--extra` tables and `<results>/rl/*.csv`, as neuro-PI rows (condition `training` where
-/// the column is missing; the training seed from a `<method>-seed<N>.csv` file name).
-fn extra_rows(args: &NeuroPiArgs) -> Result<Vec<NeuroPiRow>, CliError> {
-    let mut files = args.extra.clone();
-    if let Ok(dir) = std::fs::read_dir(args.folders.results.join(EXTRA_DIR)) {
-        let mut found: Vec<PathBuf> = dir
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.extension().is_some_and(|x| x == "csv"))
-            .collect();
-        found.sort();
-        files.extend(found);
-    }
-    let mut rows = Vec::new();
-    for file in files {
-        let extra: Vec<NeuroPiRow> = results::read_csv(&file).input(|| "invalid input: --extra")?;
-        let seed = train_seed_of(&file);
-        rows.extend(extra.into_iter().map(|r| NeuroPiRow {
-            train_seed: r.train_seed.or(seed),
-            ..r
-        }));
-        eprintln!("neuro-pi: added rows of {}", file.display());
-    }
-    Ok(rows)
-}
-
-fn load_models(args: &NeuroPiArgs) -> Result<Vec<NamedModel>, CliError> {
-    let dirs: Vec<PathBuf> = if args.models.is_empty() {
-        ModelKind::ALL
-            .iter()
-            .map(|k| args.folders.artifacts.join(k.name()))
-            .filter(|d| d.join(CONFIG_FILE).exists())
-            .collect()
-    } else {
-        args.models.clone()
-    };
-    dirs.iter()
-        .map(|d| {
-            let m = load_gain_model(d).input(|| "invalid input: model")?;
-            Ok((m.name().to_string(), m))
-        })
-        .collect()
-}
-
-/// Run the evaluation and write `neuro_pi.csv` and `fig13_check.csv` into `results`.
+/// Entry point of `trainer neuro-pi`.
 pub fn run(args: &NeuroPiArgs) -> Result<(), CliError> {
     if let Some(bad) = args.a_rst.iter().find(|a| !(a.is_finite() && **a > 0.0)) {
         return Err(CliError::Input(format!(
@@ -145,79 +75,20 @@ pub fn run(args: &NeuroPiArgs) -> Result<(), CliError> {
     let unseen = range("--unseen-speeds", &args.unseen_speeds)?;
     let psd_speeds = range("--psd-speeds", &args.psd_speeds)?;
     let base = args.config.load()?;
-    let rows = ok_rows(&read_database(&args.database)?);
-    let baseline = DatabaseBaseline::from_rows(&rows)?;
-    let kis = (baseline.kis()[0], baseline.kis()[baseline.kis().len() - 1]);
-    // The database's zeta with this configuration's Gamma0.
-    let rule = KpRule {
-        zeta: KpRule::of_database(&args.database).zeta,
-        gamma0: base.gamma0_inductance(),
-    };
-    let models = load_models(args)?;
-    let mut methods = methods(rule, kis, &baseline, &models);
-    methods.extend(args.lqr_weights.iter().map(|&w| lqr_method(w)));
-    let start = Instant::now();
-    let cases = Conditions {
-        training_speeds: speeds.clone(),
+    neuro_pi::run(&NeuroPi {
+        base,
+        a_rst: args.a_rst.clone(),
+        models: args.models.clone(),
+        database: args.database.clone(),
+        results: args.folders.results.clone(),
+        artifacts: args.folders.artifacts.clone(),
+        speeds,
         unseen_speeds: unseen,
         psd_speeds,
         psd_seeds: args.psd_seeds.clone(),
         psd_av: args.psd_av,
-    }
-    .cases(&base);
-    let mut table = evaluate(&base, &cases, &methods, &args.a_rst)?;
-    // The strongest simple baseline: the best pair of the action box per condition and a_rst.
-    let box_rows = best_constant::run_box(&base, &cases)?;
-    results::write_csv(&args.folders.results.join(CONSTANT_BOX_FILE), &box_rows)?;
-    let best = best_constant::best_constant(&box_rows, &args.a_rst);
-    let at = table
-        .iter()
-        .position(|r| r.method == DATABASE_BASELINE)
-        .unwrap_or(table.len());
-    table.splice(at..at, best);
-    let extra = extra_rows(args)?;
-    let n_extra = extra.len();
-    table.extend(extra);
-    let out = args.folders.results.join(NEURO_PI_FILE);
-    results::write_csv(&out, &table)?;
-    eprintln!(
-        "neuro-pi: {} methods and the best constant of {} box pairs x {} a_rst x {} cases: {} \
-         rows ({} from external tables) in {:.1} s -> {}",
-        methods.len(),
-        best_constant::box_pairs().len(),
-        args.a_rst.len(),
-        cases.len(),
-        table.len(),
-        n_extra,
-        start.elapsed().as_secs_f64(),
-        out.display()
-    );
-    if let Some((_, bpn)) = models.iter().find(|(n, _)| n == ModelKind::Bpn.name()) {
-        let mut smooth = base.clone();
-        smooth.irregularity.kind = maglev_env::IrregularityKind::None;
-        let check = reference_check(&smooth, &speeds, bpn.as_ref())?;
-        results::write_csv(&args.folders.results.join(FIG13_CHECK_FILE), &check)?;
-    }
-    print!("{}", benchmark::training_table(&table));
+        lqr_weights: args.lqr_weights.clone(),
+        extra: args.extra.clone(),
+    })?;
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::train_seed_of;
-    use std::path::Path;
-
-    #[test]
-    fn the_training_seed_comes_from_the_file_name() {
-        assert_eq!(
-            train_seed_of(Path::new("rl/rl-ppo-gains-seed2.csv")),
-            Some(2)
-        );
-        assert_eq!(
-            train_seed_of(Path::new("rl-sac-voltage-seed10.csv")),
-            Some(10)
-        );
-        assert_eq!(train_seed_of(Path::new("rl/policy.csv")), None);
-        assert_eq!(train_seed_of(Path::new("rl/x-seedy.csv")), None);
-    }
 }

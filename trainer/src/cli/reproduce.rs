@@ -2,10 +2,14 @@
 //! [`crate::studies::paper::run`] (database, gain models, neuro-PI evaluation, the graded
 //! study, report).
 
-use super::CliError;
-use super::{ConfigArgs, Folders};
+use super::graded::check_levels;
+use super::{CliError, ConfigArgs, Context, Folders};
+use crate::studies::paper::database::Grid;
+use crate::studies::paper::run::{self, Paper};
 use clap::Args;
-use maglev_env::benchmark::{AV_SCALE_LEVELS, GRADED_SPEEDS, PAPER_KIS, PAPER_SPEEDS};
+use maglev_env::benchmark::{
+    parse_range, AV_SCALE_LEVELS, GRADED_SPEEDS, PAPER_KIS, PAPER_SPEEDS, ZETA,
+};
 
 /// Arguments of `trainer reproduce`.
 #[derive(Debug, Clone, Args)]
@@ -38,5 +42,23 @@ pub struct ReproduceArgs {
 
 /// Entry point of `trainer reproduce`.
 pub fn run(args: &ReproduceArgs) -> Result<(), CliError> {
-    crate::studies::paper::run::run(args)
+    let grid = Grid {
+        speeds: parse_range(&args.speeds).input(|| "--speeds")?,
+        kis: parse_range(&args.kis).input(|| "--kis")?,
+        zeta: ZETA,
+    };
+    let base = args.config.load()?;
+    let graded_speeds = parse_range(&args.graded_speeds).input(|| "--graded-speeds")?;
+    check_levels("--graded-levels", &args.graded_levels)?;
+    run::run(&Paper {
+        base,
+        grid,
+        epochs: args.epochs,
+        force: args.force,
+        graded_speeds,
+        graded_levels: args.graded_levels.clone(),
+        results: args.folders.results.clone(),
+        artifacts: args.folders.artifacts.clone(),
+    })?;
+    Ok(())
 }

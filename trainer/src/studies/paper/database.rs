@@ -1,11 +1,14 @@
 //! The learning database of Section 5.3: a grid of speeds x integral gains, one closed-loop
 //! passage per point, on the batch runner ([`maglev_env::batch`]), written atomically.
 
-use crate::results::DatabaseRow;
+use crate::results::{self, meta_path, DatabaseRow};
+use crate::study::StudyError;
 use maglev_env::benchmark::{parse_range, PAPER_KIS, PAPER_SPEEDS, ZETA};
 use maglev_env::params::kp_from_zeta;
 use maglev_env::{ConfigError, IrregularityKind, Params};
 use serde::{Deserialize, Serialize};
+use std::path::Path;
+use std::time::Instant;
 
 /// A grid of speeds (km/h) and integral gains Ki, with Kp = 2 zeta sqrt(Gamma0 Ki).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -99,6 +102,27 @@ pub struct DatabaseMeta {
     pub grid: Grid,
     /// Irregularity seeds (`None`: smooth guideway).
     pub seeds: Vec<Option<u64>>,
+}
+
+impl DatabaseMeta {
+    /// Run every passage of this grid on every seed, write the rows to `out` and this metadata
+    /// beside it (`<out>.meta.json`).
+    pub fn build(&self, out: &Path) -> Result<(), StudyError> {
+        let start = Instant::now();
+        let rows = run_grid(&self.params, &self.grid, &self.seeds)?;
+        let seconds = start.elapsed().as_secs_f64();
+        results::write_csv(out, &rows)?;
+        results::write_json(&meta_path(out), self)?;
+        let failed = rows.iter().filter(|r| !r.is_ok()).count();
+        eprintln!(
+            "database: {} runs in {seconds:.2} s ({:.2} ms/run on {} threads), {failed} not ok -> {}",
+            rows.len(),
+            1e3 * seconds * rayon::current_num_threads() as f64 / rows.len().max(1) as f64,
+            rayon::current_num_threads(),
+            out.display()
+        );
+        Ok(())
+    }
 }
 
 #[cfg(test)]

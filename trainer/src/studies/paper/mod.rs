@@ -26,11 +26,46 @@
 //! (Figs. 13-16: the check and the gains and a_v,max against speed); Figs. 17-18 and the
 //! benchmark tables are the project's own.
 //!
-//! The pipeline, step by step, is [`run`]; its results stay at the top of the results folder
-//! (see [`files`]).
+//! The pipeline, step by step, is [`run`]; each step's work is its module ([`database`],
+//! [`train`], [`neuro_pi`], [`report`]), the `trainer` subcommands only parse their arguments;
+//! its results stay at the top of the results folder (see [`files`]).
 
 pub mod database;
 pub mod evaluation;
 pub mod files;
+pub mod neuro_pi;
 pub mod nn;
+pub mod report;
 pub mod run;
+pub mod train;
+
+use crate::study::StudyError;
+
+impl From<nn::NnError> for StudyError {
+    fn from(e: nn::NnError) -> Self {
+        if e.is_input() {
+            StudyError::Input(e.to_string())
+        } else {
+            StudyError::Runtime(e.to_string())
+        }
+    }
+}
+
+/// Context for a fallible step of the study: the error becomes a one-line [`StudyError`]
+/// `"{context}: {error}"` of the chosen class.
+pub(crate) trait Context<T> {
+    /// Bad input, described by `context`.
+    fn input<S: Into<String>>(self, context: impl FnOnce() -> S) -> Result<T, StudyError>;
+    /// A failure while running, described by `context`.
+    fn runtime<S: Into<String>>(self, context: impl FnOnce() -> S) -> Result<T, StudyError>;
+}
+
+impl<T, E: std::fmt::Display> Context<T> for Result<T, E> {
+    fn input<S: Into<String>>(self, context: impl FnOnce() -> S) -> Result<T, StudyError> {
+        self.map_err(|e| StudyError::Input(format!("{}: {e}", context().into())))
+    }
+
+    fn runtime<S: Into<String>>(self, context: impl FnOnce() -> S) -> Result<T, StudyError> {
+        self.map_err(|e| StudyError::Runtime(format!("{}: {e}", context().into())))
+    }
+}
