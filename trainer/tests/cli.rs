@@ -203,11 +203,12 @@ fn reproduce_runs_end_to_end_on_a_tiny_grid() {
         String::from_utf8_lossy(&out.stderr)
     );
     for f in [
-        "database.csv",
-        "neuro_pi.csv",
-        "fig13_check.csv",
+        "paper/database.csv",
+        "paper/neuro_pi.csv",
+        "paper/fig13_check.csv",
+        "paper/histories/resonance_low.csv",
         "REPORT.md",
-        "fig16_a_v_vs_speed.png",
+        "paper/fig16_a_v_vs_speed.png",
         "graded/graded.csv",
         "graded/graded.md",
     ] {
@@ -216,7 +217,7 @@ fn reproduce_runs_end_to_end_on_a_tiny_grid() {
     for m in ["bpn", "mlp", "surrogate"] {
         assert!(artifacts.join(m).join("config.json").exists());
     }
-    let db = std::fs::read_to_string(results.join("database.csv")).unwrap();
+    let db = std::fs::read_to_string(results.join("paper/database.csv")).unwrap();
     assert_eq!(db.lines().count(), 1 + 3 * 4);
     // A second run reuses the database and puts an external (RL) table beside the methods.
     std::fs::create_dir_all(results.join("rl")).unwrap();
@@ -232,19 +233,28 @@ fn reproduce_runs_end_to_end_on_a_tiny_grid() {
         String::from_utf8_lossy(&again.stderr)
     );
     assert!(String::from_utf8_lossy(&again.stderr).contains("reusing"));
-    assert!(std::fs::read_to_string(results.join("neuro_pi.csv"))
+    assert!(std::fs::read_to_string(results.join("paper/neuro_pi.csv"))
         .unwrap()
         .contains("rl-test,training,0.1,360"));
-    assert!(std::fs::read_to_string(results.join("REPORT.md"))
-        .unwrap()
-        .contains("rl-test"));
+    let report = std::fs::read_to_string(results.join("REPORT.md")).unwrap();
+    assert!(report.contains("rl-test"));
+    // The report stays at the top and links to the paper's figures in their folder.
+    assert!(report.contains("![paper/fig16_a_v_vs_speed.png](paper/fig16_a_v_vs_speed.png)"));
+    for f in [
+        "database.csv",
+        "neuro_pi.csv",
+        "fig16_a_v_vs_speed.png",
+        "histories",
+    ] {
+        assert!(!results.join(f).exists(), "{f} at the top of results/");
+    }
     // A malformed external table is bad input.
     std::fs::write(results.join("rl/policy.csv"), "method,a_rst\nrl-test,abc\n").unwrap();
     assert_eq!(reproduce().status.code(), Some(2));
 }
 
 /// In an empty folder every step that lacks its input says which command makes it, exits 2,
-/// and writes nothing (`trainer report` used to write `results/histories/` first).
+/// and writes nothing (`trainer report` used to write `results/paper/histories/` first).
 #[test]
 fn missing_inputs_name_the_command_that_makes_them_and_nothing_is_written() {
     for (args, needle) in [
@@ -308,8 +318,8 @@ fn configuration_errors_name_the_key_in_plain_numbers_and_keep_toml_lines() {
 #[test]
 fn benchmark_rows_re_simulate_with_trainer_simulate_and_the_printed_gains() {
     use maglev_env::benchmark::Conditions;
-    use maglev_trainer::studies::paper::neuro_pi::lqr_method;
     use maglev_trainer::studies::paper::evaluation::neuro_pi::{evaluate, Method};
+    use maglev_trainer::studies::paper::neuro_pi::lqr_method;
     let base = maglev_env::Params::resonance();
     let cases = Conditions {
         training_speeds: vec![360.0],

@@ -144,8 +144,8 @@ pub enum Command {
 /// The results and models folders of the steps that read or write both.
 #[derive(Debug, Clone, Args)]
 pub struct Folders {
-    /// Results folder: database.csv, neuro_pi.csv, fig13_check.csv, histories/, rl/,
-    /// REPORT.md and the figures.
+    /// Results folder: REPORT.md, rl/ and every study's folder (paper/: database.csv,
+    /// neuro_pi.csv, fig13_check.csv, histories/ and the figures; graded/; rough/).
     #[arg(long, default_value = crate::results::RESULTS_DIR)]
     pub results: PathBuf,
     /// Models folder: bpn/, mlp/, surrogate/.

@@ -26,8 +26,8 @@ pub struct NeuroPiArgs {
     /// The learning database (for the baseline and the constant-PI gains).
     #[arg(long, default_value_os_t = results::default_database())]
     pub database: PathBuf,
-    /// The results folder (neuro_pi.csv and fig13_check.csv are written there) and the models
-    /// folder.
+    /// The results folder (neuro_pi.csv and fig13_check.csv are written into its paper/) and
+    /// the models folder.
     #[command(flatten)]
     pub folders: Folders,
     /// Training-condition speeds (km/h).

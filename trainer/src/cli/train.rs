@@ -1,11 +1,11 @@
 //! `trainer bpn | mlp | surrogate`: the arguments of a training, handed to
 //! [`crate::studies::paper::train::train`] (the model's folder, its metrics and its rows of
-//! `results/fig12_predictions.csv`, Fig. 12).
+//! `results/paper/fig12_predictions.csv`, Fig. 12).
 
 use super::CliError;
 use crate::defaults::TRAIN_SEED;
 use crate::results::{self, ModelKind};
-use crate::studies::paper::files::FIG12_PREDICTIONS_FILE;
+use crate::studies::paper::files::{DIR, FIG12_PREDICTIONS_FILE};
 use crate::studies::paper::train::{self, Training};
 use clap::Args;
 use std::path::{Path, PathBuf};
@@ -31,9 +31,11 @@ pub struct TrainArgs {
     pub predictions: PathBuf,
 }
 
-/// The default predictions file, `results/fig12_predictions.csv`.
+/// The default predictions file, `results/paper/fig12_predictions.csv`.
 pub fn default_predictions() -> PathBuf {
-    Path::new(results::RESULTS_DIR).join(FIG12_PREDICTIONS_FILE)
+    Path::new(results::RESULTS_DIR)
+        .join(DIR)
+        .join(FIG12_PREDICTIONS_FILE)
 }
 
 /// Entry point of `trainer bpn`, `mlp` and `surrogate`: train `kind`.

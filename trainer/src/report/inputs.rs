@@ -7,7 +7,7 @@ use super::ReportError;
 use crate::results::ModelKind;
 use crate::results::{self, CheckRow, DatabaseRow, Evaluation, GainLeverRow, PredictionRow};
 use crate::studies::paper::files::{
-    CONSTANT_BOX_FILE, DATABASE_FILE, EVALUATION_FILE, EXTRA_DIR, FIG12_PREDICTIONS_FILE,
+    CONSTANT_BOX_FILE, DATABASE_FILE, DIR, EVALUATION_FILE, EXTRA_DIR, FIG12_PREDICTIONS_FILE,
     FIG13_CHECK_FILE, GAIN_LEVER_FILE, HISTORIES_DIR, NEURO_PI_FILE,
 };
 use crate::studies::{Study, ALL};
@@ -45,17 +45,17 @@ pub struct Inputs {
     pub results: PathBuf,
     /// The models folder.
     pub artifacts: PathBuf,
-    /// `results/neuro_pi.csv`.
+    /// `results/paper/neuro_pi.csv`.
     pub neuro: Vec<NeuroPiRow>,
-    /// `results/database.csv`.
+    /// `results/paper/database.csv`.
     pub database: Option<Vec<DatabaseRow>>,
-    /// `results/fig12_predictions.csv`: the models' predictions on the test patterns.
+    /// `results/paper/fig12_predictions.csv`: the models' predictions on the test patterns.
     pub predictions: Option<Vec<PredictionRow>>,
-    /// `results/fig13_check.csv`.
+    /// `results/paper/fig13_check.csv`.
     pub check: Option<Vec<CheckRow>>,
-    /// `results/gain_lever.csv`.
+    /// `results/paper/gain_lever.csv`.
     pub gain_lever: Option<Vec<GainLeverRow>>,
-    /// `results/constant_box.csv`: every pair of the constant-PI box on every case.
+    /// `results/paper/constant_box.csv`: every pair of the constant-PI box on every case.
     pub constant_box: Option<Vec<NeuroPiRow>>,
     /// `results/rl/README.md`: how the RL rows were trained (budgets, seeds, wall times).
     pub rl_readme: Option<String>,
@@ -75,16 +75,17 @@ pub struct Inputs {
 impl Inputs {
     /// Read the inputs from `results` and `artifacts`.
     pub fn read(results: &Path, artifacts: &Path) -> Result<Self, ReportError> {
-        let neuro_path = results.join(NEURO_PI_FILE);
+        let paper = study::folder(results, DIR);
+        let neuro_path = paper.join(NEURO_PI_FILE);
         if !neuro_path.is_file() {
             return Err(ReportError::MissingInput { path: neuro_path });
         }
         let neuro = results::read_csv(&neuro_path)?;
-        let database = results::read_csv_optional(&results.join(DATABASE_FILE))?;
-        let predictions = results::read_csv_optional(&results.join(FIG12_PREDICTIONS_FILE))?;
-        let check = results::read_csv_optional(&results.join(FIG13_CHECK_FILE))?;
-        let gain_lever = results::read_csv_optional(&results.join(GAIN_LEVER_FILE))?;
-        let constant_box = results::read_csv_optional(&results.join(CONSTANT_BOX_FILE))?;
+        let database = results::read_csv_optional(&paper.join(DATABASE_FILE))?;
+        let predictions = results::read_csv_optional(&paper.join(FIG12_PREDICTIONS_FILE))?;
+        let check = results::read_csv_optional(&paper.join(FIG13_CHECK_FILE))?;
+        let gain_lever = results::read_csv_optional(&paper.join(GAIN_LEVER_FILE))?;
+        let constant_box = results::read_csv_optional(&paper.join(CONSTANT_BOX_FILE))?;
         let rl_readme = std::fs::read_to_string(results.join(EXTRA_DIR).join("README.md")).ok();
         let studies = ALL
             .iter()
@@ -96,7 +97,7 @@ impl Inputs {
         let mut histories = Vec::new();
         let mut missing_histories = Vec::new();
         for (file, gains) in history_specs() {
-            let p = results.join(HISTORIES_DIR).join(file);
+            let p = paper.join(HISTORIES_DIR).join(file);
             if p.is_file() {
                 histories.push((gains_label(gains), read_history(&p)?));
             } else {

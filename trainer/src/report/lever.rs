@@ -1,4 +1,4 @@
-//! The lever of the PI gains at the resonant speed (`results/gain_lever.csv`): its rows per
+//! The lever of the PI gains at the resonant speed (`results/paper/gain_lever.csv`): its rows per
 //! Ki and the report's table of a_v,max, the gap margin and the coil voltage against Ki,
 //! smooth and irregular (the figure, `figures/lever.rs`, draws these rows).
 

@@ -10,7 +10,7 @@
 //!   [`crate::studies::paper::evaluation::benchmark`]);
 //! - [`sections`]: the Markdown sections ([`sections::SECTIONS`]).
 //!
-//! Every input except `results/neuro_pi.csv` is optional: a figure or section whose inputs are
+//! Every input except `results/paper/neuro_pi.csv` is optional: a figure or section whose inputs are
 //! missing is skipped and the report says so. A malformed input is a [`ReportError`] naming the
 //! file. All outputs are written atomically.
 
@@ -37,7 +37,7 @@ use tables::{Fig13Summary, InfeasibleSpeeds, MetricsRow};
 /// An error while writing the report; each variant names the file concerned.
 #[derive(Debug, thiserror::Error)]
 pub enum ReportError {
-    /// The one required input, `results/neuro_pi.csv`, is missing.
+    /// The one required input, `results/paper/neuro_pi.csv`, is missing.
     #[error("required input {path} is missing{}", crate::results::next_step(path))]
     MissingInput {
         /// The missing file.
@@ -92,29 +92,26 @@ pub struct ReportSummary {
 }
 
 /// Read the results in `results/` and the model metrics in `artifacts/<model>/evaluation.json`,
-/// write the PNG figures and `results/REPORT.md`, and return what was written.
+/// write the paper's PNG figures into `results/paper/` and `results/REPORT.md`, and return
+/// what was written.
 ///
-/// Only `results/neuro_pi.csv` is required ([`ReportError::MissingInput`] otherwise); every
+/// Only `results/paper/neuro_pi.csv` is required ([`ReportError::MissingInput`] otherwise); every
 /// other input may be missing, in which case its figure or section is skipped and listed
 /// in [`ReportSummary::skipped`] and in the report.
 pub fn write_report(results: &Path, artifacts: &Path) -> Result<ReportSummary, ReportError> {
     let inputs = Inputs::read(results, artifacts)?;
+    let paper = crate::study::folder(results, crate::studies::paper::files::DIR);
     let mut figures = Vec::new();
     let mut captions = Vec::new();
     let mut skipped = Vec::new();
     for group in figures::FIGURES {
         let drawn = group(&inputs);
         for (name, fig) in drawn.figures {
-            let path = results.join(name);
+            let path = paper.join(name);
             plots::render::render_png(&path, &fig)?;
             figures.push(path);
         }
-        captions.extend(
-            drawn
-                .captions
-                .into_iter()
-                .map(|(n, c)| (results.join(n), c)),
-        );
+        captions.extend(drawn.captions.into_iter().map(|(n, c)| (paper.join(n), c)));
         skipped.extend(drawn.skipped);
     }
     skipped.extend(sections::skip_notes(&inputs));

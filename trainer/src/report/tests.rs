@@ -128,12 +128,18 @@ const METRICS_MLP: &str = r#"{"model":"mlp","database":"db.csv","protocols":[
 fn full_inputs(root: &Path) -> (PathBuf, PathBuf) {
     let results = root.join("results");
     let artifacts = root.join("artifacts");
-    write(&results.join("database.csv"), &database());
-    write(&results.join("neuro_pi.csv"), &neuro_pi());
-    write(&results.join("fig13_check.csv"), &fig13());
-    write(&results.join("fig12_predictions.csv"), &fig12());
-    write(&results.join("histories/resonance_low.csv"), &history());
-    write(&results.join("histories/resonance_high.csv"), &history());
+    write(&results.join("paper/database.csv"), &database());
+    write(&results.join("paper/neuro_pi.csv"), &neuro_pi());
+    write(&results.join("paper/fig13_check.csv"), &fig13());
+    write(&results.join("paper/fig12_predictions.csv"), &fig12());
+    write(
+        &results.join("paper/histories/resonance_low.csv"),
+        &history(),
+    );
+    write(
+        &results.join("paper/histories/resonance_high.csv"),
+        &history(),
+    );
     write(&artifacts.join("bpn/evaluation.json"), METRICS);
     write(&artifacts.join("mlp/evaluation.json"), METRICS_MLP);
     (results, artifacts)
@@ -169,15 +175,18 @@ fn full_report_writes_markdown_figures_and_right_numbers() {
     ];
     assert_eq!(s.figures.len(), names.len());
     for n in names {
-        let p = results.join(n);
+        let p = results.join("paper").join(n);
         assert!(s.figures.contains(&p), "{n} not in summary");
         let bytes = fs::read(&p).unwrap();
         assert!(bytes.starts_with(b"\x89PNG"), "{n} is not a PNG");
-        assert!(md.contains(&format!("![{n}]({n})")), "{n} not embedded");
+        assert!(
+            md.contains(&format!("![paper/{n}](paper/{n})")),
+            "{n} not embedded"
+        );
     }
     // Fig. 12 has its caption, with the Eq. 27 rho and RMSE of each model and protocol,
     // right under it; nothing is skipped for it.
-    let fig12 = "![fig12_predicted_vs_target.png](fig12_predicted_vs_target.png)\n\n\
+    let fig12 = "![paper/fig12_predicted_vs_target.png](paper/fig12_predicted_vs_target.png)\n\n\
                  *Fig. 12: predicted against target Kp and Ki on the test patterns";
     assert!(md.contains(fig12), "{md}");
     assert!(
@@ -287,8 +296,11 @@ fn missing_optional_inputs_are_reported_not_errors() {
     let tmp = tempfile::tempdir().unwrap();
     let root = tmp.path();
     let results = root.join("results");
-    write(&results.join("neuro_pi.csv"), &neuro_pi());
-    write(&results.join("histories/resonance_high.csv"), &history());
+    write(&results.join("paper/neuro_pi.csv"), &neuro_pi());
+    write(
+        &results.join("paper/histories/resonance_high.csv"),
+        &history(),
+    );
     let s = write_report(&results, &root.join("no-artifacts")).unwrap();
     let md = fs::read_to_string(&s.report).unwrap();
     assert!(s.infeasible.is_empty() && s.metrics.is_empty() && s.fig13.is_none());
@@ -322,7 +334,7 @@ fn missing_optional_inputs_are_reported_not_errors() {
             "summary lacks {needle:?}"
         );
     }
-    assert!(!results.join("fig10_database_a_g.png").exists());
+    assert!(!results.join("paper/fig10_database_a_g.png").exists());
 }
 
 #[test]
@@ -348,7 +360,7 @@ fn malformed_csv_error_names_the_file() {
     let tmp = tempfile::tempdir().unwrap();
     let (results, artifacts) = full_inputs(tmp.path());
     write(
-        &results.join("database.csv"),
+        &results.join("paper/database.csv"),
         "speed_kmh,a_v_max,a_g_max,kp,ki,status\n100,abc,0.1,0.2,1,ok\n",
     );
     let err = write_report(&results, &artifacts).unwrap_err();
@@ -358,15 +370,18 @@ fn malformed_csv_error_names_the_file() {
     );
     assert!(err.to_string().contains("database.csv"), "{err}");
 
-    write(&results.join("database.csv"), &database());
+    write(&results.join("paper/database.csv"), &database());
     write(
-        &results.join("histories/resonance_low.csv"),
+        &results.join("paper/histories/resonance_low.csv"),
         "t,u_mid,a_mid,a_v_1\n0,0,x,0\n",
     );
     let err = write_report(&results, &artifacts).unwrap_err();
     assert!(err.to_string().contains("resonance_low.csv"), "{err}");
 
-    write(&results.join("histories/resonance_low.csv"), &history());
+    write(
+        &results.join("paper/histories/resonance_low.csv"),
+        &history(),
+    );
     write(&artifacts.join("bpn/evaluation.json"), "{not json");
     let err = write_report(&results, &artifacts).unwrap_err();
     assert!(matches!(err, ReportError::File(FileError::Json { .. })));
@@ -374,7 +389,7 @@ fn malformed_csv_error_names_the_file() {
 
     write(&artifacts.join("bpn/evaluation.json"), METRICS);
     write(
-        &results.join("neuro_pi.csv"),
+        &results.join("paper/neuro_pi.csv"),
         "method,condition\nx,training\n",
     );
     let err = write_report(&results, &artifacts).unwrap_err();
@@ -390,7 +405,7 @@ fn malformed_csv_error_names_the_file() {
 fn every_figure_draws_all_its_series() {
     let tmp = tempfile::tempdir().unwrap();
     let (results, artifacts) = full_inputs(tmp.path());
-    fs::write(results.join("gain_lever.csv"), gain_lever_csv()).unwrap();
+    fs::write(results.join("paper/gain_lever.csv"), gain_lever_csv()).unwrap();
     let inputs = Inputs::read(&results, &artifacts).unwrap();
     let mut names = Vec::new();
     for group in figures::FIGURES {
@@ -425,7 +440,7 @@ fn identical_methods_are_merged_and_labelled() {
     }
     let tmp = tempfile::tempdir().unwrap();
     let results = tmp.path().join("results");
-    write(&results.join("neuro_pi.csv"), &csv);
+    write(&results.join("paper/neuro_pi.csv"), &csv);
     let inputs = Inputs::read(&results, &tmp.path().join("artifacts")).unwrap();
     let fig16 = figures::FIGURES
         .iter()

@@ -20,8 +20,8 @@ use maglev_env::benchmark::lenient_f64;
 pub use maglev_env::Status;
 
 use crate::studies::paper::files::{
-    DATABASE_FILE, FIG12_PREDICTIONS_FILE, FIG13_CHECK_FILE, GAIN_LEVER_FILE, HISTORIES_DIR,
-    NEURO_PI_FILE,
+    DATABASE_FILE, DIR as PAPER_DIR, FIG12_PREDICTIONS_FILE, FIG13_CHECK_FILE, GAIN_LEVER_FILE,
+    HISTORIES_DIR, NEURO_PI_FILE,
 };
 
 /// The results folder of the `trainer` subcommands.
@@ -33,9 +33,9 @@ pub const META_SUFFIX: &str = ".meta.json";
 /// The report inside [`RESULTS_DIR`].
 pub const REPORT_FILE: &str = "REPORT.md";
 
-/// The default database path, `results/database.csv`.
+/// The default database path, `results/paper/database.csv`.
 pub fn default_database() -> PathBuf {
-    Path::new(RESULTS_DIR).join(DATABASE_FILE)
+    Path::new(RESULTS_DIR).join(PAPER_DIR).join(DATABASE_FILE)
 }
 
 /// Path of the metadata file beside a database.
@@ -58,7 +58,7 @@ pub enum Guideway {
     Irregular,
 }
 
-/// One row of `results/gain_lever.csv`: one constant PI pair at the resonant speed on the
+/// One row of `results/paper/gain_lever.csv`: one constant PI pair at the resonant speed on the
 /// smooth or the irregular guideway (`crate::studies::paper::evaluation::lever`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GainLeverRow {
@@ -119,7 +119,7 @@ impl DatabaseRow {
     }
 }
 
-/// One row of `results/fig13_check.csv`: the BPN fed with the response of the reference
+/// One row of `results/paper/fig13_check.csv`: the BPN fed with the response of the reference
 /// constant PI, and the passage re-simulated with its gains (Figs. 13-14).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CheckRow {
@@ -155,7 +155,7 @@ impl CheckRow {
     }
 }
 
-/// One row of `results/fig12_predictions.csv`: a gain model, trained under one evaluation
+/// One row of `results/paper/fig12_predictions.csv`: a gain model, trained under one evaluation
 /// protocol, fed with one of that protocol's test patterns (Fig. 12, the scatter of predicted
 /// against target gains).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

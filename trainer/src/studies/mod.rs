@@ -1,6 +1,6 @@
 //! The studies beside each other, each on the frame of [`crate::study`]: [`paper`] (the
 //! paper's: the learning database, the neural gain models and the neuro-PI evaluation, its
-//! results at the top of the results folder), [`graded`] (gains that adapt to the track,
+//! results in `results/paper/`), [`graded`] (gains that adapt to the track,
 //! `results/graded/`) and [`rough`] (the rough track: the bound, preview and the best constant
 //! feedback, `results/rough/`). Each holds its cases, rows, choice, report and file names
 //! (`files`); the report pastes the section of every study of [`ALL`] (the studies beside the

@@ -1,5 +1,5 @@
 //! Figs. 13-14: the BPN fed with the response of the reference constant PI (from
-//! `results/fig13_check.csv`; Fig. 12 is [`super::predictions`]).
+//! `results/paper/fig13_check.csv`; Fig. 12 is [`super::predictions`]).
 
 use super::{sorted, Drawn, SPEED};
 use crate::plots::{Figure, Panel, Series, SeriesKind, DEFAULT_SIZE};

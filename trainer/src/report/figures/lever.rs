@@ -1,5 +1,5 @@
 //! The figure of the gain lever at the resonant speed: a_v,max and the smallest gap against
-//! Ki, smooth and irregular (`results/gain_lever.csv`; the table is [`crate::report::lever`]).
+//! Ki, smooth and irregular (`results/paper/gain_lever.csv`; the table is [`crate::report::lever`]).
 
 use super::Drawn;
 use crate::plots::{Figure, Panel, Series, SeriesKind, DEFAULT_SIZE};

@@ -1,5 +1,5 @@
 //! Fig. 12: the scatter of predicted against target gains on the test patterns, from
-//! `results/fig12_predictions.csv` (written by the training commands).
+//! `results/paper/fig12_predictions.csv` (written by the training commands).
 //!
 //! One row of panels per evaluation protocol (the paper's, whose test patterns were seen in
 //! training, then the honest one's held-out speeds and gains), one column per gain, one colour

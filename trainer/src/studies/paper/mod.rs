@@ -28,7 +28,7 @@
 //!
 //! The pipeline, step by step, is [`run`]; each step's work is its module ([`database`],
 //! [`train`], [`neuro_pi`], [`report`]), the `trainer` subcommands only parse their arguments;
-//! its results stay at the top of the results folder (see [`files`]).
+//! its results are in `results/paper/` (see [`files`]).
 
 pub mod database;
 pub mod evaluation;

@@ -1,6 +1,6 @@
 //! The neuro-PI evaluation (`trainer neuro-pi`, step 3 of `trainer reproduce`; Section 5.4,
 //! Figs. 13-16) of every method, the constant box and the Fig. 13-14 check, written into the
-//! results folder.
+//! study's folder (`results/paper/`).
 
 use super::evaluation::baseline::DatabaseBaseline;
 use super::evaluation::benchmark;
@@ -8,13 +8,13 @@ use super::evaluation::best_constant;
 use super::evaluation::neuro_pi::{
     evaluate, methods, reference_check, Method, NamedModel, DATABASE_BASELINE,
 };
-use super::files::{CONSTANT_BOX_FILE, EXTRA_DIR, FIG13_CHECK_FILE, NEURO_PI_FILE};
+use super::files::{CONSTANT_BOX_FILE, DIR, EXTRA_DIR, FIG13_CHECK_FILE, NEURO_PI_FILE};
 use super::nn::artifact::CONFIG_FILE;
 use super::nn::data::{ok_rows, read_database};
 use super::nn::{load_gain_model, KpRule};
 use super::Context;
 use crate::results::{self, ModelKind};
-use crate::study::StudyError;
+use crate::study::{self, StudyError};
 use maglev_env::benchmark::{Conditions, NeuroPiRow};
 use maglev_env::Params;
 use std::path::PathBuf;
@@ -31,7 +31,8 @@ pub struct NeuroPi {
     pub models: Vec<PathBuf>,
     /// The learning database (for the baseline and the constant-PI gains).
     pub database: PathBuf,
-    /// The results folder (the tables are written there; `rl/*.csv` is read there).
+    /// The results folder (the tables are written into its `paper/`; `rl/*.csv` is read
+    /// there).
     pub results: PathBuf,
     /// The models folder.
     pub artifacts: PathBuf,
@@ -113,7 +114,7 @@ fn load_models(args: &NeuroPi) -> Result<Vec<NamedModel>, StudyError> {
 }
 
 /// Run the evaluation and write `neuro_pi.csv`, `constant_box.csv` and `fig13_check.csv`
-/// into the results folder.
+/// into `<results>/paper/`.
 pub fn run(args: &NeuroPi) -> Result<(), StudyError> {
     let base = &args.base;
     let rows = ok_rows(&read_database(&args.database)?);
@@ -139,7 +140,8 @@ pub fn run(args: &NeuroPi) -> Result<(), StudyError> {
     let mut table = evaluate(base, &cases, &methods, &args.a_rst)?;
     // The strongest simple baseline: the best pair of the action box per condition and a_rst.
     let box_rows = best_constant::run_box(base, &cases)?;
-    results::write_csv(&args.results.join(CONSTANT_BOX_FILE), &box_rows)?;
+    let dir = study::folder(&args.results, DIR);
+    results::write_csv(&dir.join(CONSTANT_BOX_FILE), &box_rows)?;
     let best = best_constant::best_constant(&box_rows, &args.a_rst);
     let at = table
         .iter()
@@ -149,7 +151,7 @@ pub fn run(args: &NeuroPi) -> Result<(), StudyError> {
     let extra = extra_rows(args)?;
     let n_extra = extra.len();
     table.extend(extra);
-    let out = args.results.join(NEURO_PI_FILE);
+    let out = dir.join(NEURO_PI_FILE);
     results::write_csv(&out, &table)?;
     eprintln!(
         "neuro-pi: {} methods and the best constant of {} box pairs x {} a_rst x {} cases: {} \
@@ -167,7 +169,7 @@ pub fn run(args: &NeuroPi) -> Result<(), StudyError> {
         let mut smooth = base.clone();
         smooth.irregularity.kind = maglev_env::IrregularityKind::None;
         let check = reference_check(&smooth, &args.speeds, bpn.as_ref())?;
-        results::write_csv(&args.results.join(FIG13_CHECK_FILE), &check)?;
+        results::write_csv(&dir.join(FIG13_CHECK_FILE), &check)?;
     }
     print!("{}", benchmark::training_table(&table));
     Ok(())

@@ -2,16 +2,16 @@
 //! and the gain lever, then `REPORT.md` and the PNG figures ([`crate::report`]).
 
 use super::evaluation::lever::{gain_lever, LEVER_KIS};
-use super::files::{GAIN_LEVER_FILE, HISTORIES_DIR, NEURO_PI_FILE};
+use super::files::{DIR, GAIN_LEVER_FILE, HISTORIES_DIR, NEURO_PI_FILE};
 use super::Context;
 use crate::report::inputs::history_specs;
-use crate::study::StudyError;
+use crate::study::{self, StudyError};
 use maglev_env::benchmark::PSD_SEEDS;
 use maglev_env::{Params, Simulation};
 use std::path::Path;
 
 /// Section 5.2's two constant PI pairs at the resonant speed: histories for Figs. 8-9, into
-/// `<results>/histories/`.
+/// `<results>/paper/histories/`.
 pub fn write_histories(base: &Params, results: &Path) -> Result<(), StudyError> {
     for (file, (kp, ki)) in history_specs() {
         let mut p = base.clone();
@@ -20,7 +20,7 @@ pub fn write_histories(base: &Params, results: &Path) -> Result<(), StudyError> 
         let mut sim = Simulation::from_params(&p)?;
         sim.record_history();
         sim.advance(usize::MAX);
-        let path = results.join(HISTORIES_DIR).join(file);
+        let path = study::folder(results, DIR).join(HISTORIES_DIR).join(file);
         if let Some(h) = sim.history() {
             crate::io::write_atomically(&path, |w| h.write_csv(w))
                 .runtime(|| format!("cannot write {}", path.display()))?;
@@ -30,17 +30,18 @@ pub fn write_histories(base: &Params, results: &Path) -> Result<(), StudyError> 
 }
 
 /// The lever of the PI gains at the configured speed ([`super::evaluation::lever`]), smooth
-/// and irregular.
+/// and irregular, into `<results>/paper/`.
 pub fn write_gain_lever(base: &Params, results: &Path) -> Result<(), StudyError> {
     let rows = gain_lever(base, &LEVER_KIS, &PSD_SEEDS)?;
-    let path = results.join(GAIN_LEVER_FILE);
+    let path = study::folder(results, DIR).join(GAIN_LEVER_FILE);
     crate::results::write_csv(&path, &rows).runtime(|| format!("cannot write {}", path.display()))
 }
 
-/// The report of `base`, `results` and `artifacts`. The one required input, `neuro_pi.csv`,
+/// The report of `base`, `results` and `artifacts`. The one required input,
+/// `paper/neuro_pi.csv`,
 /// is checked before anything is written.
 pub fn run(base: &Params, results: &Path, artifacts: &Path) -> Result<(), StudyError> {
-    let neuro = results.join(NEURO_PI_FILE);
+    let neuro = study::folder(results, DIR).join(NEURO_PI_FILE);
     if !neuro.is_file() {
         return Err(StudyError::Input(
             crate::report::ReportError::MissingInput { path: neuro }.to_string(),

@@ -2,17 +2,18 @@
 //! matching), the three gain models, the neuro-PI evaluation, the graded study (`trainer
 //! graded`, [`crate::studies::graded`]) and the report, each step the work of the subcommand
 //! of its name (`trainer database`, `bpn`/`mlp`/`surrogate`, `neuro-pi`, `graded`, `report`),
-//! in that order, writing the files of [`super::files`] at the top of the results folder.
+//! in that order, writing the files of [`super::files`] into `results/paper/` (the graded
+//! study into `results/graded/`, the report `results/REPORT.md`).
 
 use super::database::{DatabaseMeta, Grid};
-use super::files::{DATABASE_FILE, FIG12_PREDICTIONS_FILE};
+use super::files::{DATABASE_FILE, DIR, FIG12_PREDICTIONS_FILE};
 use super::neuro_pi::NeuroPi;
 use super::train::{train, Training};
 use super::Context;
 use crate::defaults::TRAIN_SEED;
 use crate::results::{self, meta_path, ModelKind, REPORT_FILE};
 use crate::studies::graded;
-use crate::study::StudyError;
+use crate::study::{self, StudyError};
 use maglev_env::benchmark::{
     parse_range, A_RST, GRADED_DATABASE_SEEDS, GRADED_SEEDS, LQR_BODY_WEIGHTS, PSD_AV, PSD_SEEDS,
     PSD_SPEEDS, UNSEEN_SPEEDS,
@@ -60,10 +61,10 @@ pub fn run(args: &Paper) -> Result<(), StudyError> {
     Ok(())
 }
 
-/// Step 1: the learning database `results/database.csv` (Section 5.3), reused when it exists
+/// Step 1: the learning database `results/paper/database.csv` (Section 5.3), reused when it exists
 /// and its metadata matches the configuration and the grid (unless `force`); its path.
 pub fn database(args: &Paper) -> Result<PathBuf, StudyError> {
-    let database = args.results.join(DATABASE_FILE);
+    let database = study::folder(&args.results, DIR).join(DATABASE_FILE);
     let wanted = DatabaseMeta {
         params: args.base.clone(),
         grid: args.grid.clone(),
@@ -96,7 +97,7 @@ pub fn train_models(args: &Paper, database: &Path) -> Result<(), StudyError> {
             out: args.artifacts.join(kind.name()),
             epochs: args.epochs,
             seed: TRAIN_SEED,
-            predictions: args.results.join(FIG12_PREDICTIONS_FILE),
+            predictions: study::folder(&args.results, DIR).join(FIG12_PREDICTIONS_FILE),
         };
         train(*kind, &t)?;
     }
@@ -145,7 +146,8 @@ pub fn graded(args: &Paper) -> Result<(), StudyError> {
     Ok(())
 }
 
-/// Step 5: the report (`results/REPORT.md`, the histories, the gain lever and the figures).
+/// Step 5: the report (`results/REPORT.md`; the histories, the gain lever and the figures in
+/// `results/paper/`).
 pub fn report(args: &Paper) -> Result<(), StudyError> {
     eprintln!("[5/6] report");
     super::report::run(&args.base, &args.results, &args.artifacts)

@@ -5,7 +5,7 @@
 //! (`maglev_env::control::gains::PI_GAINS`): Ki in
 //! [0.25, 10] V m/A/s on a log scale and zeta in [0.2, 1], Kp = 2 zeta sqrt(Gamma0 Ki)
 //! (Eq. 10). Every pair of a [`BOX_KIS`] x [`BOX_ZETAS`] grid over it runs on every case
-//! (`results/constant_box.csv`); for a condition and an `a_rst` the best pair is the one that
+//! (`results/paper/constant_box.csv`); for a condition and an `a_rst` the best pair is the one that
 //! meets `a_rst` at the most cases, then has the fewest runs that were not ok, then the least
 //! mean energy. It is chosen on the cases it is scored on, so it is tuned in hindsight (the
 //! report says so): a learned method is worth something only where it beats it.

@@ -212,7 +212,7 @@ pub struct ProtocolRun {
 }
 
 impl ProtocolRun {
-    /// The rows of `results/fig12_predictions.csv` for this run of model `kind`: one per test
+    /// The rows of `results/paper/fig12_predictions.csv` for this run of model `kind`: one per test
     /// row, in split order.
     pub fn prediction_rows(&self, kind: ModelKind) -> Vec<PredictionRow> {
         self.test
