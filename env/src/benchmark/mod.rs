@@ -1,6 +1,6 @@
 //! The study's benchmark as plain data (Sections 5.2-5.4): the paper's learning grid, the
 //! prescribed accelerations a_rst, the reference constant PI, the three guideway conditions
-//! with their speeds and seeds ([`Conditions`]), and the row of `results/neuro_pi.csv`
+//! with their speeds and seeds ([`Conditions`]), and the row of `results/paper/neuro_pi.csv`
 //! ([`NeuroPiRow`]). Each default is written here once: the trainer's command line takes its
 //! defaults from these constants and the Python package reads them from `maglev_gym._core`.
 

@@ -1,4 +1,4 @@
-//! The row of `results/neuro_pi.csv` ([`NeuroPiRow`]): a method's gains for one case and
+//! The row of `results/paper/neuro_pi.csv` ([`NeuroPiRow`]): a method's gains for one case and
 //! a_rst and the response of the closed-loop passage with them; the lenient float reading of
 //! the tables; a row type's CSV header is its serde field names ([`field_names`]).
 
@@ -26,7 +26,7 @@ pub fn nan() -> f64 {
     f64::NAN
 }
 
-/// One row of `results/neuro_pi.csv`: a method's gains for one case and `a_rst`, and the
+/// One row of `results/paper/neuro_pi.csv`: a method's gains for one case and `a_rst`, and the
 /// response of the closed-loop passage with them. The CSV header is the field names, in
 /// order ([`NeuroPiRow::columns`]).
 ///
