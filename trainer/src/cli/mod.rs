@@ -144,8 +144,8 @@ pub enum Command {
 /// The results and models folders of the steps that read or write both.
 #[derive(Debug, Clone, Args)]
 pub struct Folders {
-    /// Results folder: database.csv, neuro_pi.csv, fig13_check.csv, histories/, rl/,
-    /// REPORT.md and the figures.
+    /// Results folder: REPORT.md, rl/ and every study's folder (paper/: database.csv,
+    /// neuro_pi.csv, fig13_check.csv, histories/ and the figures; graded/; rough/).
     #[arg(long, default_value = crate::results::RESULTS_DIR)]
     pub results: PathBuf,
     /// Models folder: bpn/, mlp/, surrogate/.
@@ -190,9 +190,9 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Stability(args) => stability::run(&args),
         Command::Bound(args) => bound::run(&args),
         Command::Database(args) => database::run(&args),
-        Command::Bpn(args) => train::train(ModelKind::Bpn, &args).map(|_| ()),
-        Command::Mlp(args) => train::train(ModelKind::Mlp, &args).map(|_| ()),
-        Command::Surrogate(args) => train::train(ModelKind::Surrogate, &args).map(|_| ()),
+        Command::Bpn(args) => train::run(ModelKind::Bpn, &args),
+        Command::Mlp(args) => train::run(ModelKind::Mlp, &args),
+        Command::Surrogate(args) => train::run(ModelKind::Surrogate, &args),
         Command::NeuroPi(args) => neuro_pi::run(&args),
         Command::Report(args) => report::run(&args),
         Command::Reproduce(args) => reproduce::run(&args),
