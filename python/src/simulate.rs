@@ -66,25 +66,22 @@ pub fn gains_from_action(a0: f64, a1: f64) -> Result<(f64, f64)> {
     Ok(rl::gains_from_action(a0, a1))
 }
 
-/// The `gains` action in [-1, 1]^n of the gain vector `values` of `law` (`ems`, `lqr`; the
-/// units of `maglev_env::control::gains`): each value clipped to its box, then mapped as the
-/// env maps an action back (the inverse of `GainComponent::from_unit`).
+/// The `gains` action in [-1, 1]^n of the gain vector `values` of `law` (`paper`,
+/// `gap-feedback`, `ems`, `lqr`; the units of `maglev_env::control::gains`): each value clipped
+/// to its box, then mapped as the env maps an action back (the inverse of
+/// `GainComponent::from_unit`). A wrong length or a non-finite value is a `ConfigError`.
 #[pyfunction]
 pub fn action_of_gains(law: &Bound<'_, PyAny>, values: Vec<f64>) -> Result<Vec<f64>> {
     let law: ControlLaw = from_py(law, "law")?;
     let vector = gains::gain_vector(law);
-    if vector.is_empty() {
-        let msg = format!("law {law:?}: it has no gain vector (ems and lqr have one)");
-        return Err(value_error(msg));
-    }
     if values.len() != vector.len() || !values.iter().all(|v| v.is_finite()) {
         let names: Vec<&str> = vector.iter().map(|c| c.name).collect();
-        let msg = format!(
-            "values {values:?}: expected {} finite numbers ({})",
-            vector.len(),
-            names.join(", ")
-        );
-        return Err(value_error(msg));
+        return Err(maglev_env::ConfigError::new(
+            "values",
+            format!("{values:?}"),
+            format!("{} finite numbers ({})", vector.len(), names.join(", ")),
+        )
+        .into());
     }
     Ok(vector
         .iter()

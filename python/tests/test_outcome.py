@@ -52,8 +52,12 @@ def test_the_action_of_a_gain_vector_is_the_envs_inverse():
     assert _core.action_of_gains("lqr", [c["high"] * 10 for c in comps]) == [1.0] * len(comps)
     mid = _core.action_of_gains("lqr", [1e7, 1e6, 40.0])
     assert all(-1.0 < u < 1.0 for u in mid)
-    with pytest.raises(ValueError, match="expected 3"):
+    with pytest.raises(maglev_gym.ConfigError, match="3 finite numbers"):
         _core.action_of_gains("lqr", [1.0])
+    with pytest.raises(maglev_gym.ConfigError, match="values"):
+        _core.action_of_gains("ems", [1.0, float("nan"), 0.0])
+    # The PI laws' gain vector is (Ki, zeta).
+    assert _core.action_of_gains("paper", [0.25, 1.0]) == [-1.0, 1.0]
     with pytest.raises(maglev_gym.ConfigError):
         _core.action_of_gains("nope", [1.0, 2.0, 3.0])
 
