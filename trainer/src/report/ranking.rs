@@ -9,14 +9,10 @@ use super::ReportSummary;
 use crate::studies::paper::evaluation::benchmark::{
     a_rst_values, mean, num, same_a_rst, BenchmarkRow,
 };
-use crate::studies::paper::evaluation::best_constant::{best_at_speed, BEST_CONSTANT};
+use crate::studies::paper::evaluation::best_constant::{best_at_speed, BEST_CONSTANT, KI_RANGE};
 use crate::studies::paper::evaluation::neuro_pi::{CONSTANT_HIGH, CONSTANT_LOW, DATABASE_BASELINE};
 use crate::studies::paper::files::{CONSTANT_BOX_FILE, EXTRA_DIR, NEURO_PI_FILE};
 use maglev_env::benchmark::{Condition, NeuroPiRow, A_RST};
-use maglev_env::control::gains::PI_GAINS;
-
-/// The Ki range (V m/A/s) of the PI gain vector (the RL `gains` box).
-const KI_RANGE: (f64, f64) = (PI_GAINS[0].low, PI_GAINS[0].high);
 
 macro_rules! md {
     ($dst:expr) => { $dst.push('\n') };

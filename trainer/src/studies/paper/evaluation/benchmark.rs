@@ -123,10 +123,6 @@ fn finite(v: impl Iterator<Item = Option<f64>>) -> Vec<f64> {
     v.flatten().filter(|x| x.is_finite()).collect()
 }
 
-fn meets(r: &NeuroPiRow, a_rst: f64) -> bool {
-    r.meets(a_rst)
-}
-
 fn row(
     condition: Condition,
     a_rst: f64,
@@ -135,7 +131,7 @@ fn row(
     reference: &HashMap<CaseKey, f64>,
 ) -> BenchmarkRow {
     let ok: Vec<&&NeuroPiRow> = runs.iter().filter(|r| r.is_ok()).collect();
-    let n_met = runs.iter().filter(|r| meets(r, a_rst)).count();
+    let n_met = runs.iter().filter(|r| r.meets(a_rst)).count();
     let ratios: Vec<f64> = ok
         .iter()
         .map(|r| r.a_v_max / a_rst)
@@ -154,7 +150,7 @@ fn row(
     let energy_ratios = finite(runs.iter().map(|r| vs_high(r)));
     let below_high = runs
         .iter()
-        .filter(|r| meets(r, a_rst) && vs_high(r).is_some_and(|q| q < 1.0))
+        .filter(|r| r.meets(a_rst) && vs_high(r).is_some_and(|q| q < 1.0))
         .count();
     let mut seeds: Vec<Option<u64>> = runs.iter().map(|r| r.train_seed).collect();
     seeds.sort();
@@ -163,7 +159,7 @@ fn row(
         .iter()
         .map(|s| {
             let mine: Vec<_> = runs.iter().filter(|r| r.train_seed == *s).collect();
-            mine.iter().filter(|r| meets(r, a_rst)).count() as f64 / mine.len() as f64
+            mine.iter().filter(|r| r.meets(a_rst)).count() as f64 / mine.len() as f64
         })
         .collect();
     let share = |n: usize| {

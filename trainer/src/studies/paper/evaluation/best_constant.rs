@@ -16,8 +16,8 @@ use crate::studies::paper::nn::KpRule;
 use maglev_env::benchmark::{Case, Condition, NeuroPiRow};
 use maglev_env::control::gains::PI_GAINS;
 
-/// The Ki range (V m/A/s) of the box: the PI gain vector's.
-const KI_RANGE: (f64, f64) = (PI_GAINS[0].low, PI_GAINS[0].high);
+/// The Ki range (V m/A/s) of the box: the PI gain vector's (the RL `gains` box).
+pub const KI_RANGE: (f64, f64) = (PI_GAINS[0].low, PI_GAINS[0].high);
 /// The zeta range of the box: the PI gain vector's.
 const ZETA_RANGE: (f64, f64) = (PI_GAINS[1].low, PI_GAINS[1].high);
 
