@@ -50,7 +50,9 @@ pub use control::stability::{stability, StabilityReport};
 pub use control::Controller;
 pub use metrics::{History, Status, Summary};
 pub use outcome::{GapBand, Outcome, GAP_BAND};
-pub use params::{ConfigError, ControlLaw, IrregularityKind, Params, PreviewSource, VehicleModel};
+pub use params::{
+    ConfigError, ControlLaw, GuardMode, IrregularityKind, Params, PreviewSource, VehicleModel,
+};
 pub use simulation::{Maxima, Model, Simulation, State, StepOutcome};
 
 /// Run `params` to the end and summarise (validation errors are returned, never panics).

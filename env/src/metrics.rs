@@ -55,6 +55,11 @@ pub struct RunIn {
     pub gap_max: Option<f64>,
     /// Set when the passage failed in the run-in (its time negative).
     pub failure: Option<Failure>,
+    /// Share of the run-in's vehicle-steps in which the gap guard acted
+    /// (`docs/model.md` 5.16; the lead vehicle's when the run-in steps it alone); `None`
+    /// without the guard.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub guard_interventions: Option<f64>,
 }
 
 /// Running maxima over vehicles and time.
@@ -88,6 +93,10 @@ pub struct Summary {
     pub v_max_used: Option<f64>,
     /// Share of vehicle-steps with the coil amplifier at its limit (0 without a coil).
     pub saturated_fraction: f64,
+    /// Share of the window's vehicle-steps in which the gap guard acted
+    /// (`control.guard = band`, `docs/model.md` 5.16); `None` without the guard.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub guard_interventions: Option<f64>,
     /// Electrical energy delivered to the magnets, sum over vehicles of int V_k i_k dt (J), by the
     /// trapezoidal rule over the committed states; `None` without a coil. At rest each magnet
     /// takes R0 i0^2 (W).
@@ -119,12 +128,15 @@ pub struct Summary {
 }
 
 /// Time histories recorded each step: t, u_mid, a_mid, the running roughness index, then per
-/// vehicle (gap, a_v, e).
+/// vehicle (gap, a_v, e), and with the gap guard the number of coils it acts on.
 #[derive(Debug, Clone, Default)]
 pub struct History {
     /// Number of vehicles.
     pub vehicles: usize,
-    /// Row-major values, `GLOBAL + 3 vehicles` per row.
+    /// Whether each row ends with the number of coils the gap guard acts on (`guarded`,
+    /// `docs/model.md` 5.16): with `control.guard = band` only.
+    pub guard_column: bool,
+    /// Row-major values, `GLOBAL + 3 vehicles` (+ 1 with the guard column) per row.
     pub data: Vec<f64>,
     /// The first row of the window (t = 0); the rows before it are the run-in (t < 0).
     pub window_start: usize,
@@ -135,17 +147,20 @@ impl History {
     pub const GLOBAL: usize = 4;
 
     /// An empty history of `vehicles` vehicles with room for `rows` rows.
-    pub fn new(vehicles: usize, rows: usize) -> History {
+    /// An empty history of `vehicles` vehicles with room for `rows` rows, its rows ending with
+    /// the guard's count when `guard_column`.
+    pub fn new(vehicles: usize, rows: usize, guard_column: bool) -> History {
         History {
             vehicles,
-            data: Vec::with_capacity(rows * (Self::GLOBAL + 3 * vehicles)),
+            guard_column,
+            data: Vec::with_capacity(rows * (Self::GLOBAL + 3 * vehicles + 1)),
             window_start: 0,
         }
     }
 
     /// Values per row.
     pub fn width(&self) -> usize {
-        Self::GLOBAL + 3 * self.vehicles
+        Self::GLOBAL + 3 * self.vehicles + usize::from(self.guard_column)
     }
 
     /// Number of rows recorded.
@@ -154,7 +169,8 @@ impl History {
     }
 
     /// Column names: `t, u_mid, a_mid, roughness_index, gap_1, a_v_1, flux_error_1, ...`
-    /// (1-based vehicles; the roughness index is the running value, m/s^2).
+    /// (1-based vehicles; the roughness index is the running value, m/s^2), then `guarded`
+    /// with the guard column.
     pub fn header(&self) -> Vec<String> {
         let mut h: Vec<String> = ["t", "u_mid", "a_mid", "roughness_index"]
             .map(String::from)
@@ -163,6 +179,9 @@ impl History {
             h.push(format!("gap_{k}"));
             h.push(format!("a_v_{k}"));
             h.push(format!("flux_error_{k}"));
+        }
+        if self.guard_column {
+            h.push("guarded".to_string());
         }
         h
     }

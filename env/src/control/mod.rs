@@ -32,6 +32,7 @@ pub mod ems;
 pub mod equations;
 pub mod gains;
 pub mod gap_feedback;
+pub mod guard;
 pub mod lqr;
 pub mod mpc;
 pub mod paper;

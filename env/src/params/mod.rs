@@ -252,6 +252,56 @@ pub struct ControlParams {
     /// solver steps.
     #[serde(default = "default_mpc_period")]
     pub mpc_period: f64,
+    /// The gap guard under the law (`docs/model.md` 5.16): `none`, or `band`, which shifts a
+    /// coil's flux reference while its gap predicted `guard_horizon` ahead from its rate is
+    /// within `guard_margin` h0 of the edges of the gap band (0.3, 1.7) h0, in proportion to
+    /// the predicted excess (twice or no static flux at the band's edges).
+    #[serde(default)]
+    pub guard: GuardMode,
+    /// Margin m of the gap guard (fraction of h0): it acts on a coil whose predicted gap comes
+    /// within m h0 of the band's edges (`docs/model.md` 5.16).
+    #[serde(default = "default_guard_margin")]
+    pub guard_margin: f64,
+    /// Horizon T_g of the gap guard's prediction h + T_g h' (s).
+    #[serde(default = "default_guard_horizon")]
+    pub guard_horizon: f64,
+}
+
+/// The gap guard (`control.guard`, `docs/model.md` 5.16).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum GuardMode {
+    /// No guard: the law alone.
+    #[default]
+    None,
+    /// The gap band's guard: a flux reference near the band's edges.
+    Band,
+}
+
+impl GuardMode {
+    /// The configuration name.
+    pub fn name(self) -> &'static str {
+        match self {
+            GuardMode::None => "none",
+            GuardMode::Band => "band",
+        }
+    }
+}
+
+/// The default margin of the gap guard (fraction of h0): it acts from 0.1 h0 inside the band's
+/// edges, at predicted gaps below 0.4 or above 1.6 h0 (chosen on the tuning seeds,
+/// `docs/model.md` 5.16).
+pub const DEFAULT_GUARD_MARGIN: f64 = 0.1;
+
+/// The default horizon of the gap guard's prediction (s): 5 ms (`docs/model.md` 5.16).
+pub const DEFAULT_GUARD_HORIZON: f64 = 0.005;
+
+fn default_guard_margin() -> f64 {
+    DEFAULT_GUARD_MARGIN
+}
+
+fn default_guard_horizon() -> f64 {
+    DEFAULT_GUARD_HORIZON
 }
 
 /// The default MPC control period (s).

@@ -2,9 +2,10 @@
 //! (Section 5.1) and `biggs` (the sprung-mass benchmark), with the defaults they share.
 
 use super::{
-    ConfigError, ControlLaw, ControlParams, GuidewayParams, IrregularityKind, IrregularityParams,
-    Params, PreviewSource, SolverParams, TrainParams, VehicleModel, VehicleParams,
-    DEFAULT_MPC_PERIOD, DEFAULT_PREVIEW_HORIZON, FADE_IN, RUN_IN,
+    ConfigError, ControlLaw, ControlParams, GuardMode, GuidewayParams, IrregularityKind,
+    IrregularityParams, Params, PreviewSource, SolverParams, TrainParams, VehicleModel,
+    VehicleParams, DEFAULT_GUARD_HORIZON, DEFAULT_GUARD_MARGIN, DEFAULT_MPC_PERIOD,
+    DEFAULT_PREVIEW_HORIZON, FADE_IN, RUN_IN,
 };
 
 /// The names of the embedded presets.
@@ -128,6 +129,9 @@ impl Params {
                 preview_horizon: DEFAULT_PREVIEW_HORIZON,
                 mpc_horizon: 0.0,
                 mpc_period: DEFAULT_MPC_PERIOD,
+                guard: GuardMode::None,
+                guard_margin: DEFAULT_GUARD_MARGIN,
+                guard_horizon: DEFAULT_GUARD_HORIZON,
             },
             irregularity: default_irregularity(),
             solver: default_solver(),

@@ -2,7 +2,7 @@
 //! configured law can be built (the `lqr` design's Riccati solve) is the control's check,
 //! [`crate::control::check`], which the model applies after this one.
 
-use super::{ConfigError, ControlLaw, Params, PreviewSource, VehicleModel};
+use super::{ConfigError, ControlLaw, GuardMode, Params, PreviewSource, VehicleModel};
 
 impl Params {
     /// Check every field; the first violation is returned with its field, value and range.
@@ -73,6 +73,17 @@ impl Params {
                     format!("at most 200 control periods of {} s", c.mpc_period),
                 ));
             }
+        }
+        // The guard acts from (0.7 - m) h0 of deviation on: m in (0, 0.7).
+        range("control.guard_margin", c.guard_margin, 1e-3, 0.69)?;
+        range("control.guard_horizon", c.guard_horizon, 0.0, 1.0)?;
+        if c.guard != GuardMode::None && self.vehicle.model != VehicleModel::Maglev {
+            return Err(ConfigError::new(
+                "control.guard",
+                c.guard.name(),
+                "none unless vehicle.model = maglev (the guard keeps a magnet's gap in its band, \
+                 docs/model.md 5.16)",
+            ));
         }
         if c.preview != PreviewSource::None
             && (c.law != ControlLaw::Lqr || self.vehicle.model != VehicleModel::Maglev)

@@ -506,7 +506,7 @@ impl Env {
                 Stat::SpeedKmh => ep.sim.model().params.train.speed_kmh,
                 Stat::ARst => ep.a_rst,
                 Stat::Steps => ep.steps as f64,
-                Stat::Cost => t.cost,
+                Stat::RewardCost => t.cost,
                 Stat::CostAcceleration => t.acceleration,
                 Stat::CostExceedance => t.exceedance,
                 Stat::CostEffort => t.effort,
@@ -521,6 +521,10 @@ impl Env {
                 Stat::BodyFeedback => c.rule.map_or(0.0, |r| r.body_feedback),
                 Stat::LqrBodyWeight => lqr_weight(0),
                 Stat::LqrGapWeight => lqr_weight(1),
+                Stat::SafetyCost => t.safety,
+                Stat::GuardInterventions => ep.sim.model().guard.map_or(0.0, |_| {
+                    s.guarded_fraction(ep.sim.steps_taken(), ep.sim.model().count)
+                }),
             };
         }
     }

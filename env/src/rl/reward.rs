@@ -74,6 +74,11 @@ pub struct RewardTerms {
     pub failure: f64,
     /// Whether the step failed (levitation lost or not converged).
     pub failed: bool,
+    /// The constraint cost c_t of the step, apart from the reward (`info["cost"]`,
+    /// `docs/model.md` 5.12): the share of the gap margin used beyond gap_margin,
+    /// min(1, max(0, (G_t - gap_margin) / (gap_limit - gap_margin))), plus 1 on the step that
+    /// left the band or lost levitation; so 0 while every gap stays within gap_margin h0 of h0.
+    pub safety: f64,
 }
 
 impl RewardTerms {
@@ -103,6 +108,11 @@ impl RewardTerms {
         let peak = w.peak * (m.rise / a_rst);
         let used = (m.gap_excursion - w.gap_margin) / (w.gap_limit - w.gap_margin);
         let gap = w.gap * used.max(0.0);
+        let safety = if used.is_nan() {
+            1.0
+        } else {
+            used.clamp(0.0, 1.0)
+        };
         let cost = acceleration + exceedance + effort + peak + gap;
         RewardTerms {
             acceleration,
@@ -117,6 +127,7 @@ impl RewardTerms {
             },
             failure: 0.0,
             failed: false,
+            safety,
         }
     }
 
@@ -126,6 +137,7 @@ impl RewardTerms {
             cost: w.cost_cap,
             failure: w.loss_penalty + w.cost_cap * remaining as f64,
             failed: true,
+            safety: 2.0,
             ..RewardTerms::default()
         }
     }

@@ -26,8 +26,8 @@ pub enum Stat {
     ARst,
     /// Environment steps taken in the episode.
     Steps,
-    /// cost_t of the last step.
-    Cost,
+    /// cost_t of the last step: the reward's cost (reward_t = -cost_t on a completed step).
+    RewardCost,
     /// w_acc r^2 of the last step.
     CostAcceleration,
     /// w_exceed max(0, r - 1) of the last step.
@@ -57,6 +57,12 @@ pub enum Stat {
     LqrBodyWeight,
     /// LQR gap weight q_h in force, `lqr`; 0 otherwise.
     LqrGapWeight,
+    /// The constraint cost c_t of the last step (`docs/model.md` 5.12): the gap margin used
+    /// beyond gap_margin (0..1), plus 1 on the step that left the band; not in the reward.
+    SafetyCost,
+    /// Share of the episode's vehicle-steps (window) in which the gap guard acted
+    /// (`control.guard = band`, `docs/model.md` 5.16); 0 without the guard.
+    GuardInterventions,
 }
 
 /// Number of statistics.
@@ -64,7 +70,7 @@ pub const STATS: usize = Stat::ALL.len();
 
 impl Stat {
     /// Every statistic, in the order of the statistics row.
-    pub const ALL: [Stat; 25] = [
+    pub const ALL: [Stat; 27] = [
         Stat::AVMax,
         Stat::AGMax,
         Stat::Ki,
@@ -75,7 +81,7 @@ impl Stat {
         Stat::SpeedKmh,
         Stat::ARst,
         Stat::Steps,
-        Stat::Cost,
+        Stat::RewardCost,
         Stat::CostAcceleration,
         Stat::CostExceedance,
         Stat::CostEffort,
@@ -90,6 +96,8 @@ impl Stat {
         Stat::BodyFeedback,
         Stat::LqrBodyWeight,
         Stat::LqrGapWeight,
+        Stat::SafetyCost,
+        Stat::GuardInterventions,
     ];
 
     /// The key of the statistic in `info`.
@@ -105,7 +113,7 @@ impl Stat {
             Stat::SpeedKmh => "speed_kmh",
             Stat::ARst => "a_rst",
             Stat::Steps => "steps",
-            Stat::Cost => "cost",
+            Stat::RewardCost => "reward_cost",
             Stat::CostAcceleration => "cost_acceleration",
             Stat::CostExceedance => "cost_exceedance",
             Stat::CostEffort => "cost_effort",
@@ -120,6 +128,8 @@ impl Stat {
             Stat::BodyFeedback => "body_feedback",
             Stat::LqrBodyWeight => "lqr_body_weight",
             Stat::LqrGapWeight => "lqr_gap_weight",
+            Stat::SafetyCost => "cost",
+            Stat::GuardInterventions => "guard_interventions",
         }
     }
 

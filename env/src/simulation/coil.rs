@@ -49,15 +49,21 @@ impl Simulation {
             return Ok(());
         }
         for (k, &new) in volts.iter().enumerate() {
-            let jump = new - self.state.voltage[k];
-            if jump != 0.0 {
-                self.step_voltage(k, jump);
-                self.state.voltage[k] = new;
-            }
+            self.correct_voltage(k, new);
         }
         self.apply_amplifier_limit();
         self.refresh_vehicle_accelerations();
         Ok(())
+    }
+
+    /// Put vehicle k's voltage correction at `new` (V) by a voltage step of the difference. The
+    /// caller applies the amplifier limit and re-derives the accelerations afterwards.
+    pub(super) fn correct_voltage(&mut self, k: usize, new: f64) {
+        let jump = new - self.state.voltage[k];
+        if jump != 0.0 {
+            self.step_voltage(k, jump);
+            self.state.voltage[k] = new;
+        }
     }
 
     /// A step `jump` (V) in vehicle k's coil voltage: an impulse in V' of Eq. 10, so the flux

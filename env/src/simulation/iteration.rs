@@ -92,8 +92,17 @@ impl Simulation {
             &self.controller.outer,
             self.rail_filter.is_some(),
             &s.rail[k],
-            s.feedforward_rate[k],
+            s.feedforward_rate[k] - self.guard_flux_gain() * s.guard_flux[k],
         )
+    }
+
+    /// The law's gain G_k on the flux error e in its rate V' (V m/(A s)): the e-entry of its
+    /// e-row stiffness less the open coil's (Ki for the PI laws, 0 for `lqr`). With the gap
+    /// guard's flux reference e_g the law regulates e - e_g, which adds -G_k e_g to V'
+    /// (`docs/model.md` 5.16).
+    #[inline]
+    pub(super) fn guard_flux_gain(&self) -> f64 {
+        self.law.k[2][2] - self.law_sat.k[2][2]
     }
 
     /// The pseudo-force of vehicle k at its committed state, `open` for the open coil.
@@ -122,20 +131,22 @@ impl Simulation {
         let v = &model.vehicle;
         let e_to_length = v.h0 * v.inv_gamma0;
         let (outer, filter) = (&self.controller.outer, self.rail_filter.is_some());
+        let flux_gain = self.guard_flux_gain();
         let (law_linear, law_open) = (&self.law, &self.law_sat);
         let w = &mut self.work;
         let rows = w.vehicles[..active]
             .iter_mut()
             .zip(&w.contact)
             .zip(&w.rail)
-            .zip(&w.feedforward_rate)
+            .zip(w.feedforward_rate.iter().zip(&self.state.guard_flux))
             .zip(&mut w.pseudo_force)
             .zip(&mut w.force)
             .zip(&self.state.saturation);
         let mut norm2 = 0.0;
-        for ((((((d, c), rail), feedforward), before), force), saturation) in rows {
+        for ((((((d, c), rail), (feedforward, e_g)), before), force), saturation) in rows {
             let open = *saturation != 0;
-            let (g, filtered, feedforward) = law_inputs(open, outer, filter, rail, *feedforward);
+            let rate = *feedforward - flux_gain * e_g;
+            let (g, filtered, feedforward) = law_inputs(open, outer, filter, rail, rate);
             let f = pseudo_force(v, (&d.u, &d.ud), c, g, filtered, feedforward);
             let law = if open { law_open } else { law_linear };
             let unbalanced = if first {

@@ -23,6 +23,7 @@ use crate::vehicle::Dofs;
 use std::sync::Arc;
 
 mod coil;
+mod guard;
 mod iteration;
 mod model;
 mod mpc;
@@ -376,6 +377,10 @@ impl Simulation {
             } else {
                 0.0
             },
+            guard_interventions: self
+                .model
+                .guard
+                .map(|_| m.guarded_fraction(steps, self.model.count)),
             energy_j: has_gap.then_some(m.energy),
             v_rms_dev: (has_gap && m.voltage_samples > 0)
                 .then(|| (m.voltage_deviation_sq / m.voltage_samples as f64).sqrt()),

@@ -2,6 +2,7 @@
 //! constants, the configured controller), built once from validated [`Params`] and shared by
 //! every (re)start of a [`super::Simulation`].
 
+use crate::control::guard::GuardDesign;
 use crate::control::mpc::MpcDesign;
 use crate::control::preview::PreviewPlan;
 use crate::control::{self, Controller};
@@ -46,6 +47,8 @@ pub struct Model {
     /// The model-predictive control on top of the `lqr` law (`control.mpc_horizon`,
     /// `docs/model.md` 5.14), when on.
     pub mpc: Option<MpcDesign>,
+    /// The gap guard (`control.guard`, `docs/model.md` 5.16), when on.
+    pub guard: Option<GuardDesign>,
 }
 
 impl Model {
@@ -81,6 +84,7 @@ impl Model {
             controller: Controller::new(params),
             preview: PreviewPlan::of(params)?,
             mpc: MpcDesign::of(params)?,
+            guard: GuardDesign::of(params),
         })
     }
 

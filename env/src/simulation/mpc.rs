@@ -123,11 +123,7 @@ impl Simulation {
             *correction = action.correction;
         }
         for (k, &new) in corrections.iter().enumerate() {
-            let jump = new - self.state.voltage[k];
-            if jump != 0.0 {
-                self.step_voltage(k, jump);
-                self.state.voltage[k] = new;
-            }
+            self.correct_voltage(k, new);
         }
         self.mpc.w = w;
         self.mpc.corrections = corrections;

@@ -22,6 +22,8 @@ pub struct Maxima {
     pub v_max_used: f64,
     /// Vehicle-steps with the amplifier at its limit.
     pub saturated_steps: usize,
+    /// Vehicle-steps in which the gap guard acted (a non-zero guard voltage, `docs/model.md` 5.16).
+    pub guarded_steps: usize,
     /// Electrical energy delivered to the magnets so far, sum_k int V_k i_k dt (J, trapezoid).
     pub energy: f64,
     /// Total magnet power sum_k V_k i_k at the last committed state (W).
@@ -63,6 +65,16 @@ impl Maxima {
         }
     }
 
+    /// The share of `steps` steps of `vehicles` vehicles that the gap guard held (0 before a
+    /// step).
+    pub fn guarded_fraction(&self, steps: usize, vehicles: usize) -> f64 {
+        if steps == 0 {
+            0.0
+        } else {
+            self.guarded_steps as f64 / (steps * vehicles) as f64
+        }
+    }
+
     /// One vehicle's coil voltage `volts` (V) and current `current` (A) at a committed state:
     /// the largest |V|, the squared deviation from the nominal `nominal` = R0 i0 (V), the
     /// saturated count; returns its power V i (W), which the caller sums over the vehicles.
@@ -98,6 +110,7 @@ impl Default for Maxima {
             gap_max: f64::NEG_INFINITY,
             v_max_used: 0.0,
             saturated_steps: 0,
+            guarded_steps: 0,
             energy: 0.0,
             power: 0.0,
             voltage_deviation_sq: 0.0,
@@ -318,6 +331,10 @@ impl Simulation {
             h.data.push(self.gap(k));
             h.data.push(self.car_body_acceleration(k));
             h.data.push(self.flux_error(k));
+        }
+        if h.guard_column {
+            let held = self.state.guard_flux.iter().filter(|&&e| e != 0.0).count();
+            h.data.push(held as f64);
         }
         self.observer.history = Some(h);
     }

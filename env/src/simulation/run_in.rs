@@ -28,6 +28,7 @@ pub(super) struct Tap {
     rail: [f64; 3],
     increments: [[f64; 3]; 2],
     saturation: i8,
+    guard_flux: f64,
 }
 
 /// The fractional step index -k d / (v dt) of vehicle k's state in the lead's run-in, as a
@@ -96,7 +97,7 @@ impl Simulation {
             }
         }
         let m = self.observer.maxima;
-        self.run_in = Some(self.run_in_record(&m));
+        self.run_in = Some(self.run_in_record(&m, self.state.steps, self.model.count));
         if self.status != Status::Ok {
             return;
         }
@@ -109,8 +110,9 @@ impl Simulation {
         self.observe_start();
     }
 
-    /// The run-in record from the observers' extremes `m`.
-    fn run_in_record(&self, m: &super::Maxima) -> RunIn {
+    /// The run-in record from the observers' extremes `m` over `steps` steps of `vehicles`
+    /// vehicles.
+    fn run_in_record(&self, m: &super::Maxima, steps: usize, vehicles: usize) -> RunIn {
         let has_gap = self.model.vehicle.model == VehicleModel::Maglev;
         RunIn {
             distance: -self.model.params.run_in_start(),
@@ -119,6 +121,10 @@ impl Simulation {
             gap_min: has_gap.then_some(m.gap_min).filter(|x| x.is_finite()),
             gap_max: has_gap.then_some(m.gap_max).filter(|x| x.is_finite()),
             failure: self.failure.clone(),
+            guard_interventions: self
+                .model
+                .guard
+                .map(|_| m.guarded_fraction(steps, vehicles)),
         }
     }
 
@@ -144,7 +150,7 @@ impl Simulation {
         let m = lead.observer.maxima;
         self.status = lead.status;
         self.failure = lead.failure.clone();
-        self.run_in = Some(self.run_in_record(&m));
+        self.run_in = Some(self.run_in_record(&m, lead.state.steps, 1));
         if let (Some(h), Some(lead_history)) = (&mut self.observer.history, &lead.observer.history)
         {
             fill_history(h, lead_history, &model);
@@ -182,6 +188,7 @@ impl Simulation {
             s.rail[k] = tap.rail;
             s.increments.vehicles[k] = tap.increments;
             s.saturation[k] = tap.saturation;
+            s.guard_flux[k] = tap.guard_flux;
         }
         self.clock = 0;
         self.state.steps = 0;
@@ -229,6 +236,7 @@ impl Simulation {
             rail: s.rail[k],
             increments: s.increments.vehicles[k],
             saturation: s.saturation[k],
+            guard_flux: s.guard_flux[k],
         }
     }
 
@@ -282,13 +290,15 @@ fn interpolate(a: &Tap, b: &Tap, dt: f64, theta: f64) -> Tap {
         } else {
             b.saturation
         },
+        guard_flux: lerp(a.guard_flux, b.guard_flux),
     }
 }
 
 /// The run-in rows of the train's history from the lead's: vehicle k's columns at time t are
 /// the lead's at t - k d / v (linear between the lead's rows), its rest state before it
 /// started (gap h0, no acceleration, no flux error); u_mid and a_mid are zero (the span is at
-/// rest) and the roughness index is the lead's.
+/// rest) and the roughness index is the lead's; the guard's count sums the lead's flag at each
+/// vehicle's nearest row.
 fn fill_history(h: &mut History, lead: &History, model: &Model) {
     let rows = lead.rows();
     let (lw, w) = (lead.width(), h.width());
@@ -300,6 +310,7 @@ fn fill_history(h: &mut History, lead: &History, model: &Model) {
     for r in 0..rows {
         let row = lead_row(r);
         h.data.extend_from_slice(&[row[0], 0.0, 0.0, row[3]]);
+        let mut held = 0.0;
         for k in 0..model.count {
             let back = k as f64 * model.spacing / (model.speed * dt);
             let pos = r as f64 - back;
@@ -314,6 +325,12 @@ fn fill_history(h: &mut History, lead: &History, model: &Model) {
                 let (x, y) = (a[History::GLOBAL + j], b[History::GLOBAL + j]);
                 h.data.push(x + theta * (y - x));
             }
+            if h.guard_column {
+                held += if theta < 0.5 { a[lw - 1] } else { b[lw - 1] };
+            }
+        }
+        if h.guard_column {
+            h.data.push(held);
         }
     }
     h.window_start = rows.saturating_sub(1);

@@ -49,7 +49,8 @@ impl Simulation {
             model,
         };
         if history {
-            sim.observer.history = Some(History::new(sim.model.count, 0));
+            let guard = sim.model.guard.is_some();
+            sim.observer.history = Some(History::new(sim.model.count, 0, guard));
         }
         sim.start();
         sim
@@ -147,7 +148,8 @@ impl Simulation {
     /// so the state is the same.
     pub fn record_history(&mut self) {
         let rows = self.model.run_in_steps + self.model.steps + 1;
-        self.observer.history = Some(History::new(self.model.count, rows));
+        let guard = self.model.guard.is_some();
+        self.observer.history = Some(History::new(self.model.count, rows, guard));
         if self.model.run_in_steps > 0 && (self.state.steps == 0 || self.clock < 0) {
             self.start();
         } else {

@@ -89,6 +89,10 @@ pub struct State {
     /// Amplifier state per vehicle: 0 linear, +1 / -1 held at +V_max / -V_max
     /// (`docs/model.md` 5.6).
     pub saturation: Vec<i8>,
+    /// The gap guard's flux reference e_g per vehicle (A/m; `docs/model.md` 5.16): the law
+    /// regulates e - e_g in place of the flux error e; zero while the predicted gap is inside
+    /// the guard's band.
+    pub guard_flux: Vec<f64>,
     /// Voltage correction per vehicle (V), added to the control law's output.
     pub voltage: Vec<f64>,
     /// The predictor's memory.
@@ -113,6 +117,7 @@ impl State {
             vehicles: vec![Dofs::default(); vehicles],
             rail: vec![[0.0; 3]; vehicles],
             saturation: vec![0; vehicles],
+            guard_flux: vec![0.0; vehicles],
             voltage: vec![0.0; vehicles],
             increments: Increments::new(modes, vehicles),
             preview: Vec::new(),
@@ -128,6 +133,7 @@ impl State {
         self.vehicles.iter_mut().for_each(|d| *d = Dofs::default());
         self.rail.iter_mut().for_each(|r| *r = [0.0; 3]);
         self.saturation.iter_mut().for_each(|s| *s = 0);
+        self.guard_flux.iter_mut().for_each(|v| *v = 0.0);
         self.voltage.iter_mut().for_each(|v| *v = 0.0);
         self.increments.reset();
         self.preview.iter_mut().for_each(|s| *s = [0.0; 2]);

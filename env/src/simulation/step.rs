@@ -145,6 +145,7 @@ impl Simulation {
         }
         self.record_preview(&model);
         self.apply_support_kinks(&model);
+        self.apply_guard(active);
         self.limit_amplifiers(active);
         if !norm2.is_finite() {
             self.fail(
@@ -210,7 +211,7 @@ impl Simulation {
             }
             let d = &s.vehicles[k];
             let [last, before] = &s.increments.vehicles[k];
-            let scalars = [s.voltage[k], s.feedforward_rate[k]];
+            let scalars = [s.voltage[k], s.feedforward_rate[k], s.guard_flux[k]];
             let rest = zeros(&d.u)
                 && zeros(&d.ud)
                 && zeros(&d.udd)

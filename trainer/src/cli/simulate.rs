@@ -156,11 +156,30 @@ pub fn markdown(r: &SimulateReport) -> String {
         fmt_opt(s.v_max_used),
         s.saturated_fraction
     ));
+    if let Some(g) = s.guard_interventions {
+        out.push_str(&format!(
+            "| share of vehicle-steps under the gap guard | {g:.4} |\n"
+        ));
+    }
     out.push_str(&format!(
         "| magnet energy (J) | {} |\n| RMS coil-voltage deviation from R0 i0 (V) | {} |\n",
         fmt_opt(s.energy_j),
         fmt_opt(s.v_rms_dev)
     ));
+    if let Some(r) = &s.run_in {
+        out.push_str(&format!(
+            "| run-in ({:.0} m): a_v,max (m/s^2), gap min / max (m) | {:.6}, {} / {} |\n",
+            r.distance,
+            r.a_v_max,
+            fmt_opt(r.gap_min),
+            fmt_opt(r.gap_max)
+        ));
+        if let Some(g) = r.guard_interventions {
+            out.push_str(&format!(
+                "| run-in share of vehicle-steps under the gap guard | {g:.4} |\n"
+            ));
+        }
+    }
     if let Some(c) = &s.comfort {
         out.push_str(&format!(
             "| Sperling Wz worst / first / last | {:.3} / {:.3} / {:.3} |\n",
