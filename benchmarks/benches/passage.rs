@@ -101,6 +101,35 @@ fn rough_track(c: &mut Criterion) {
     group.finish();
 }
 
+/// The gap guard's cost (`control.guard = band`, `docs/model.md` 5.16), each passage beside
+/// the same passage without it: `ems` on the printed Av at 360 km/h (the guard never acts:
+/// what its check costs), and the comfort `lqr` design (q_a 1e10, q_h 1e7, lambda_c 100 m) on
+/// twice the printed Av at 360 km/h, seed 2, where it acts in the run-in and the window.
+fn guard(c: &mut Criterion) {
+    let mut ems = Params::resonance();
+    ems.irregularity.kind = maglev_env::IrregularityKind::Psd;
+    let mut comfort = ems.clone();
+    comfort.irregularity.seed = 2;
+    comfort.irregularity.av_scale = 2.0;
+    comfort.control.law = maglev_env::ControlLaw::Lqr;
+    comfort.control.lqr_body_weight = 1e10;
+    comfort.control.lqr_gap_weight = 1e7;
+    comfort.control.track_wavelength = 100.0;
+    let mut group = c.benchmark_group("guard");
+    group.sample_size(20);
+    for (name, base) in [("ems_printed_av", &ems), ("lqr_comfort_av2", &comfort)] {
+        for guard in [maglev_env::GuardMode::None, maglev_env::GuardMode::Band] {
+            let mut p = base.clone();
+            p.control.guard = guard;
+            let model = Arc::new(maglev_env::Model::new(&p).expect("valid configuration"));
+            group.bench_function(format!("{name}_guard_{}", guard.name()), |b| {
+                b.iter(|| black_box(Simulation::new(Arc::clone(&model)).run_to_end()))
+            });
+        }
+    }
+    group.finish();
+}
+
 /// The native vector env of 64 `Maglev-v0` defaults (12 vehicles, 10 ms control period),
 /// stepped in one batch with random gain actions from a pool and next-step autoreset, as
 /// `gym_speed.py` steps it through Python (without Python); throughput in env-steps.
@@ -120,5 +149,5 @@ fn vector_env(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, passage, rough_track, vector_env);
+criterion_group!(benches, passage, rough_track, guard, vector_env);
 criterion_main!(benches);

@@ -160,12 +160,18 @@ class MaglevEnv(gym.Env[np.ndarray, np.ndarray]):
     ``status`` ("ok", "levitation_lost", "not_converged"), ``a_v_max`` and ``a_g_max`` so far
     (m/s^2; the core's summary), the gains in use ``ki``, ``kp``, ``zeta``, the simulated
     ``time`` (s), ``speed_kmh``, ``a_rst`` (m/s^2), the environment ``steps``, and the reward terms of the last
-    step: ``cost`` and its terms ``cost_acceleration`` (w_acc r^2), ``cost_exceedance``
+    step: ``reward_cost`` and its terms ``cost_acceleration`` (w_acc r^2), ``cost_exceedance``
     (w_exceed max(0, r - 1)), ``cost_effort`` (w_effort E_t), ``cost_peak``, ``cost_gap``, and
     ``failure_penalty``; then the episode's ``av_scale``, the ``roughness_index`` so far
     (m/s^2), the ``gap_excursion`` so far (max |h - h0| / h0), ``left_gap_band`` (0 or 1), and
     the gain vector in force: ``track_wavelength`` (m), ``body_feedback`` (s, ``ems``),
-    ``lqr_body_weight`` and ``lqr_gap_weight`` (``lqr``; 0 under the other laws).
+    ``lqr_body_weight`` and ``lqr_gap_weight`` (``lqr``; 0 under the other laws). Then the
+    safe-RL signals: ``cost``, the step's constraint cost (not in the reward, the
+    Safety-Gymnasium convention): the gap margin used beyond ``gap_margin``,
+    min(1, max(0, (G_t - gap_margin) / (gap_limit - gap_margin))), plus 1 on the step that left
+    the band or lost levitation; and ``guard_interventions``, the share of the vehicle-steps so
+    far in which the gap guard acted (``config={"control.guard": "band"}``,
+    ``docs/model.md`` 5.16; 0 without it).
 
     ## Arguments
 

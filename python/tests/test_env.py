@@ -8,7 +8,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import maglev_gym
-from maglev_gym import MaglevEnv
+from maglev_gym import MaglevEnv, _core
 
 from conftest import rollout
 
@@ -352,7 +352,7 @@ def test_info_carries_the_reward_terms():
     for t in range(60):
         _, r, _, _, info = env.step(np.array([0.8, -0.9, 0.5], np.float32))
         terms = info["cost_acceleration"] + info["cost_exceedance"] + info["cost_effort"]
-        assert r == -info["cost"] == -min(terms, 10.0)
+        assert r == -info["reward_cost"] == -min(terms, 10.0)
         assert info["failure_penalty"] == 0.0 and info["steps"] == t + 1
         # w_peak = w_gap = 0 by default: the old reward.
         assert info["cost_peak"] == info["cost_gap"] == 0.0
@@ -362,7 +362,7 @@ def test_info_carries_the_reward_terms():
     while not done:
         _, r, done, _, info = env.step(np.zeros(2, np.float32))
     assert info["status"] == "levitation_lost"
-    assert r == -info["failure_penalty"] and info["cost"] == 10.0
+    assert r == -info["failure_penalty"] and info["reward_cost"] == 10.0
 
 
 def test_numpy_values_are_accepted():
@@ -407,11 +407,13 @@ def test_the_new_statistics_come_last():
     indices."""
     assert maglev_gym.STAT_NAMES[:15] == (
         "a_v_max", "a_g_max", "ki", "kp", "zeta", "time", "status", "speed_kmh", "a_rst",
-        "steps", "cost", "cost_acceleration", "cost_exceedance", "cost_effort", "failure_penalty",
+        "steps", "reward_cost", "cost_acceleration", "cost_exceedance", "cost_effort",
+        "failure_penalty",
     )
     assert maglev_gym.STAT_NAMES[15:] == (
         "cost_peak", "cost_gap", "av_scale", "roughness_index", "gap_excursion", "left_gap_band",
-        "track_wavelength", "body_feedback", "lqr_body_weight", "lqr_gap_weight",
+        "track_wavelength", "body_feedback", "lqr_body_weight", "lqr_gap_weight", "cost",
+        "guard_interventions",
     )
 
 
@@ -649,6 +651,36 @@ def test_roughness_index_channel_follows_the_track_quality():
     assert final[0] > 0.0 and all(a < b for a, b in zip(final, final[1:])), final
 
 
+def test_constraint_cost_and_the_gap_guard():
+    """info["cost"] is the band's constraint cost (Safety-Gymnasium's convention, not in the
+    reward): 0 while the gap stays within gap_margin h0 of h0, the margin used beyond it
+    (at most 1) otherwise, 2 on the step that leaves the band. With the gap guard in the
+    configuration the comfort lqr design, held constant on twice the printed Av at 100 km/h,
+    keeps the band it leaves without it, and info reports the guard's share of vehicle-steps."""
+    design = {"control.lqr_body_weight": 1e10, "control.lqr_gap_weight": 1e7,
+              "control.track_wavelength": 100.0}
+    action = np.array(_core.action_of_gains("lqr", [1e10, 1e7, 100.0]), np.float32)
+
+    def episode(guard):
+        env = MaglevEnv(law="lqr", speed_kmh=100.0, av_scale=2.0, gap_limit=0.7,
+                        gap_margin=0.3, w_gap=10.0,
+                        config={**design, "control.guard": guard, "irregularity.kind": "psd",
+                                "irregularity.seed": 2})
+        env.reset(seed=0)
+        done, costs = False, []
+        while not done:
+            _, _, done, _, info = env.step(action)
+            costs.append(info["cost"])
+        return costs, info
+
+    costs, info = episode("none")
+    assert info["left_gap_band"] == 1.0 and costs[-1] == 2.0
+    assert all(0.0 <= c <= 1.0 for c in costs[:-1]) and info["guard_interventions"] == 0.0
+    costs, info = episode("band")
+    assert info["left_gap_band"] == 0.0 and info["status"] == "ok" and max(costs) < 2.0
+    assert 0.0 < info["guard_interventions"] < 0.05
+
+
 # ---------------------------------------------------------------------- peak and gap terms
 def test_peak_terms_add_up_to_the_objective():
     env = MaglevEnv(w_peak=2.0, config={"train.count": 3})
@@ -659,8 +691,8 @@ def test_peak_terms_add_up_to_the_objective():
         peak += info["cost_peak"]
         terms = sum(info[k] for k in ("cost_acceleration", "cost_exceedance", "cost_effort",
                                       "cost_peak", "cost_gap"))
-        assert info["cost_peak"] >= 0.0 and r == -info["cost"]
-        assert info["cost"] == pytest.approx(min(terms, 10.0), rel=1e-12, abs=1e-15)
+        assert info["cost_peak"] >= 0.0 and r == -info["reward_cost"]
+        assert info["reward_cost"] == pytest.approx(min(terms, 10.0), rel=1e-12, abs=1e-15)
         costs.append(info["cost_peak"])
     assert info["status"] == "ok" and info["cost_gap"] == 0.0
     assert peak == pytest.approx(2.0 * info["a_v_max"] / info["a_rst"], rel=1e-9)
@@ -693,8 +725,9 @@ def test_gap_term_and_leaving_the_gap_band():
         previous = info["gap_excursion"]
     assert charged >= 1
     assert info["left_gap_band"] == 1.0 and info["gap_excursion"] > limit
+    assert info["cost"] == 2.0  # the constraint cost of the step that left the band
     remaining = env.core.spec["max_episode_steps"] - steps
-    assert r == -info["failure_penalty"] and info["cost"] == 10.0
+    assert r == -info["failure_penalty"] and info["reward_cost"] == 10.0
     assert 100.0 + 10.0 * remaining <= info["failure_penalty"] <= 100.0 + 10.0 * (remaining + 1)
     # The default band: the same passage is not failed at that step.
     default = MaglevEnv(**kw)

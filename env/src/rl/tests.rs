@@ -265,11 +265,70 @@ fn leaving_the_gap_band_fails_the_episode() {
     assert_eq!(ep.simulation().status(), Status::Ok);
     assert!(!ep.simulation().is_done());
     assert!(steps.iter().any(|s| s.terms.gap > 0.0));
+    // The constraint cost: the margin used beyond gap_margin (the reward's gap term over w_gap
+    // = 1 here, within [0, 1]) on the completed steps, 2 on the step that left the band.
+    for s in &steps[..steps.len() - 1] {
+        assert!(s.terms.safety == s.terms.gap.min(1.0) && s.terms.safety <= 1.0);
+    }
+    assert_eq!(last.terms.safety, 2.0);
     let mut stats = [0.0; STATS];
     env.stats(&ep, &mut stats);
+    assert_eq!(stats[Stat::SafetyCost.index()], 2.0);
+    assert_eq!(stats[Stat::GuardInterventions.index()], 0.0);
     assert_eq!(stats[Stat::LeftGapBand.index()], 1.0);
     assert!(stats[Stat::GapExcursion.index()] >= 0.2);
     assert!(env.step(&mut ep, &[0.0; 3]).unwrap().terminated);
+}
+
+/// The gap guard under a policy: the comfort `lqr` design held as a constant action on twice
+/// the printed Av at 100 km/h leaves the band (0.30-1.76 h0: `simulation/guard.rs`) and ends
+/// the episode; with `control.guard = band` in the configuration it keeps it to the end, its
+/// constraint cost stays below the failure's 2, and `info` reports the guard's share of the
+/// vehicle-steps, the Summary's.
+#[test]
+fn the_guard_keeps_a_policy_in_the_band() {
+    let episode = |guard: &str| {
+        let env = Env::new(EnvOptions {
+            irregularity: Some(crate::IrregularityKind::Psd),
+            law: Some(ControlLaw::Lqr),
+            gap_limit: 0.7,
+            gap_margin: 0.3,
+            w_gap: 10.0,
+            config: Some(Overrides::from_values(&[
+                ("control.guard", toml::Value::from(guard)),
+                ("control.lqr_body_weight", toml::Value::from(1e10)),
+                ("control.lqr_gap_weight", toml::Value::from(1e7)),
+                ("control.track_wavelength", toml::Value::from(100.0)),
+            ])),
+            ..EnvOptions::default()
+        })
+        .unwrap();
+        // The configured design as the constant action.
+        let action: Vec<f32> = crate::control::gains::gain_vector(ControlLaw::Lqr)
+            .iter()
+            .zip([1e10, 1e7, 100.0])
+            .map(|(c, x)| c.to_unit(x) as f32)
+            .collect();
+        let mut ep = env.initial();
+        env.reset(&mut ep, at(100.0, 2, 0.1, 2.0)).unwrap();
+        let mut worst = 0.0f64;
+        loop {
+            let step = env.step(&mut ep, &action).unwrap();
+            worst = worst.max(step.terms.safety);
+            if step.terminated {
+                break;
+            }
+        }
+        let mut stats = [0.0; STATS];
+        env.stats(&ep, &mut stats);
+        (ep.left_gap_band(), worst, stats, ep.simulation().summary())
+    };
+    let (left, worst, _, _) = episode("none");
+    assert!(left && worst == 2.0);
+    let (left, worst, stats, summary) = episode("band");
+    assert!(!left && worst < 2.0, "{worst}");
+    let share = stats[Stat::GuardInterventions.index()];
+    assert!(share > 0.0 && Some(share) == summary.guard_interventions);
 }
 
 /// A passage that fails in the run-in (the paper's open-loop unstable law) is an episode

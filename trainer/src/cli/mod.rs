@@ -3,6 +3,7 @@
 pub mod bound;
 pub mod database;
 pub mod graded;
+pub mod guard;
 pub mod neuro_pi;
 pub mod report;
 pub mod reproduce;
@@ -139,13 +140,16 @@ pub enum Command {
     /// The rough track: the clairvoyant bound, lqr with train and map preview, and the best
     /// constant feedback setting, chosen on tuning seeds and run on hold-out seeds.
     Rough(rough::RoughArgs),
+    /// The gap guard: every setting of the gain box on the printed Av and poorer track,
+    /// without and with `control.guard = band`, and the rough study's choices with it.
+    Guard(guard::GuardArgs),
 }
 
 /// The results and models folders of the steps that read or write both.
 #[derive(Debug, Clone, Args)]
 pub struct Folders {
     /// Results folder: REPORT.md, rl/ and every study's folder (paper/: database.csv,
-    /// neuro_pi.csv, fig13_check.csv, histories/ and the figures; graded/; rough/).
+    /// neuro_pi.csv, fig13_check.csv, histories/ and the figures; graded/; rough/; guard/).
     #[arg(long, default_value = crate::results::RESULTS_DIR)]
     pub results: PathBuf,
     /// Models folder: bpn/, mlp/, surrogate/.
@@ -198,5 +202,6 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Reproduce(args) => reproduce::run(&args),
         Command::Graded(args) => graded::run(&args),
         Command::Rough(args) => rough::run(&args),
+        Command::Guard(args) => guard::run(&args),
     }
 }

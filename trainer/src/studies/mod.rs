@@ -2,11 +2,13 @@
 //! paper's: the learning database, the neural gain models and the neuro-PI evaluation, its
 //! results in `results/paper/`), [`graded`] (gains that adapt to the track,
 //! `results/graded/`) and [`rough`] (the rough track: the bound, preview and the best constant
-//! feedback, `results/rough/`). Each holds its cases, rows, choice, report and file names
+//! feedback, `results/rough/`) and [`guard`] (the gap guard under every setting of the box,
+//! `results/guard/`). Each holds its cases, rows, choice, report and file names
 //! (`files`); the report pastes the section of every study of [`ALL`] (the studies beside the
 //! paper's) in that order, after the paper's own sections.
 
 pub mod graded;
+pub mod guard;
 pub mod paper;
 pub mod rough;
 
@@ -24,7 +26,7 @@ pub struct Study {
 }
 
 /// Every study, in report order.
-pub const ALL: [Study; 2] = [
+pub const ALL: [Study; 3] = [
     Study {
         dir: graded::files::DIR,
         section: graded::files::SECTION_FILE,
@@ -36,5 +38,11 @@ pub const ALL: [Study; 2] = [
         section: rough::files::SECTION_FILE,
         title: "The rough track: the bound, preview and the best constant feedback",
         make: "`trainer rough --bound` (about 10 minutes on 2 cores)",
+    },
+    Study {
+        dir: guard::files::DIR,
+        section: guard::files::SECTION_FILE,
+        title: "Safe by construction: the gap guard",
+        make: "`trainer guard` (about 15 minutes on 2 cores)",
     },
 ];
