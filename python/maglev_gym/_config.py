@@ -77,7 +77,10 @@ def stats_info(stats: np.ndarray) -> dict:
         info["status"] = STATUS_NAMES[int(info["status"])]
         return info
     # One copy of the batch, column by column: each entry is a row of it (its own memory).
-    columns = np.ascontiguousarray(stats.T)
+    # A copy always: for one environment stats.T is already contiguous, and
+    # np.ascontiguousarray would hand out a view of the core's buffer, which the next reset
+    # overwrites (the SB3 adapter's final infos of a single environment were the new episode's).
+    columns = np.array(stats.T, order="C", copy=True)
     info = dict(zip(STAT_NAMES, columns))
     info["status"] = _STATUS[stats[:, STAT_STATUS].astype(np.intp)]
     return info

@@ -130,3 +130,22 @@ def test_benchmark_runs_json_keeps_the_other_entries():
         dict(method="rl-ppo-voltage", seed=0, x=2),
         dict(method="rl-ppo-voltage", seed=1, x=2),
     ]
+
+
+def test_train_ppo_lagrangian_with_the_guard(tmp_path):
+    """`train --algo ppo-lag --guard` on the graded task: the env runs with control.guard =
+    band, and experiment.json carries the safe-RL figures (the limit, the multiplier's path on
+    the episode costs, the cost rate, the violation share)."""
+    out = tmp_path / "lag"
+    assert main(["train", "--algo", "ppo-lag", "--task", "graded", "--guard", "--timesteps",
+                 "1024", "--seed", "1", "--out", str(out), "--num-envs", "2", "--no-progress",
+                 "--cost-limit", "0.5", "--lagrange-lr", "0.1"]) == 0
+    meta = json.loads((out / "experiment.json").read_text())
+    assert meta["method"] == "rl-ppo-lag-gains"
+    assert meta["env_kwargs"]["config"]["control.guard"] == "band"
+    lag = meta["lagrangian"]
+    assert (lag["cost_limit"], lag["lr"]) == (0.5, 0.1) and lag["multiplier"] >= 0.0
+    for u in lag["updates"]:
+        assert u["multiplier"] >= 0.0 and u["episode_cost"] >= 0.0
+    if lag["updates"]:
+        assert lag["cost_rate"] >= 0.0 and 0.0 <= lag["violation_share"] <= 1.0

@@ -348,3 +348,28 @@ def test_the_spec_lists_the_draws_and_the_core_takes_a_row_per_env():
     with pytest.raises(maglev_gym.ConfigError) as e:
         envs.core.reset(np.ones(2, bool), np.zeros(2, np.uint64), np.array([[300.0, 0.1, 0.0], [0.0, 0.1, 0.0]]))
     assert e.value.field == "speed_kmh" and "[1, 2000] km/h" in e.value.allowed
+
+
+def test_final_info_of_a_single_environment_is_its_own_memory():
+    """SAME_STEP autoreset of one sub-environment: the final info is the finished episode's
+    statistics (its steps, its left_gap_band), not the next episode's reset (a regression: a
+    single environment's info columns were views of the core's buffer)."""
+    from maglev_gym import _core
+
+    design = {"irregularity.kind": "psd", "irregularity.seed": 2,
+              "control.lqr_body_weight": 1e10, "control.lqr_gap_weight": 1e7,
+              "control.track_wavelength": 100.0}
+    action = np.array([_core.action_of_gains("lqr", [1e10, 1e7, 100.0])], np.float32)
+    env = MaglevVectorEnv(1, autoreset_mode=AutoresetMode.SAME_STEP, law="lqr", speed_kmh=100.0,
+                          av_scale=2.0, gap_limit=0.7, gap_margin=0.3, w_gap=10.0,
+                          control_period=0.05, config=design)
+    env.reset(seed=0)
+    steps = 0
+    while True:
+        _, _, term, trunc, info = env.step(action)
+        steps += 1
+        if term[0] or trunc[0]:
+            break
+    final = info["final_info"]
+    assert final["steps"][0] == steps and info["steps"][0] == 0
+    assert final["left_gap_band"][0] == 1.0 and final["cost"][0] == 2.0

@@ -38,7 +38,7 @@ def _merge_runs(old: Sequence[Dict[str, Any]], new: Sequence[Dict[str, Any]]) ->
 
 def _train_argv(args: argparse.Namespace, algo: str, mode: str, seed: int, runs: Path) -> List[str]:
     """The ``train`` command line of one benchmark run."""
-    steps = args.ppo_timesteps if algo == "ppo" else args.sac_timesteps
+    steps = args.sac_timesteps if algo == "sac" else args.ppo_timesteps
     argv = [
         "train", "--algo", algo, "--action-mode", mode, "--a-rst", args.a_rst,
         "--timesteps", str(steps), "--seed", str(seed), "--out", str(runs / f"rl-{algo}-{mode}-seed{seed}"),
@@ -165,6 +165,15 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         "--control-period", type=float, default=None,
         help="simulated seconds per env step (default 0.01 smooth, 0.05 graded)",
     )
+    t.add_argument(
+        "--guard", action="store_true",
+        help="the gap guard under the policy (config control.guard = band, docs/model.md 5.16)",
+    )
+    t.add_argument(
+        "--cost-limit", type=float, default=1.0,
+        help="ppo-lag: the limit d of the expected episode cost J_c = E[sum info['cost']]",
+    )
+    t.add_argument("--lagrange-lr", type=float, default=0.035, help="ppo-lag: the multiplier's step")
     t.add_argument("--tensorboard", default=None, help="TensorBoard log directory (off by default)")
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
     r = t.add_argument_group("rllib-ppo (the ray extra)")

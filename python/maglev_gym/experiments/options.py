@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 from typing import Any, Dict, List, Tuple, Union
 
-SB3_ALGOS = ("ppo", "sac")
+SB3_ALGOS = ("ppo", "sac", "ppo-lag")
 RLLIB_ALGOS = ("rllib-ppo",)
 ALGOS = SB3_ALGOS + RLLIB_ALGOS
 ACTION_MODES = ("gains", "voltage")
@@ -103,4 +103,8 @@ def _env_kwargs(args: argparse.Namespace) -> Dict[str, Any]:
             env_kwargs[name] = value
     if args.law:
         env_kwargs["law"] = args.law
+    if getattr(args, "guard", False):
+        config = dict(env_kwargs.get("config") or {})
+        config["control.guard"] = "band"
+        env_kwargs["config"] = config
     return env_kwargs

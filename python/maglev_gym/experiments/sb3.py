@@ -59,7 +59,7 @@ def _algo_class(name: str) -> Any:
     _require_rl()
     from stable_baselines3 import PPO, SAC
 
-    return {"ppo": PPO, "sac": SAC}[name]
+    return {"ppo": PPO, "sac": SAC, "ppo-lag": PPO}[name]
 
 
 def _has_progress_bar() -> bool:
@@ -82,15 +82,24 @@ def train(args: argparse.Namespace) -> Dict[str, Any]:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     env_kwargs = _env_kwargs(args)
-    num_envs = args.num_envs or (8 if args.algo == "ppo" else 4)
+    ppo = args.algo in ("ppo", "ppo-lag")
+    num_envs = args.num_envs or (8 if ppo else 4)
     venv = VecMonitor(MaglevSB3VecEnv(num_envs, **env_kwargs))
+    callbacks = []
+    lagrange = None
+    if args.algo == "ppo-lag":
+        from ..lagrangian import Lagrange, LagrangeCallback, LagrangianVecEnv
+
+        lagrange = Lagrange(cost_limit=args.cost_limit, lr=args.lagrange_lr)
+        venv = LagrangianVecEnv(venv, lagrange)
+        callbacks.append(LagrangeCallback(venv))
     venv.seed(args.seed)
     cls = _algo_class(args.algo)
     common = dict(seed=args.seed, device="cpu", verbose=0, tensorboard_log=args.tensorboard)
     gamma = getattr(args, "gamma", None)
     if gamma is None:
         gamma = GRADED_GAMMA if getattr(args, "task", "smooth") == "graded" else 0.99
-    if args.algo == "ppo":
+    if ppo:
         model = cls(
             "MlpPolicy",
             venv,
@@ -118,7 +127,8 @@ def train(args: argparse.Namespace) -> Dict[str, Any]:
     curve: list = []
     t0 = time.perf_counter()
     model.learn(
-        total_timesteps=args.timesteps, progress_bar=progress, callback=_learning_callback(curve)
+        total_timesteps=args.timesteps, progress_bar=progress,
+        callback=[_learning_callback(curve), *callbacks],
     )
     elapsed = time.perf_counter() - t0
     model.save(out / "model")
@@ -147,6 +157,18 @@ def train(args: argparse.Namespace) -> Dict[str, Any]:
             float(np.mean([e["r"] for e in episodes])) if episodes else None
         ),
     )
+    if lagrange is not None:
+        # The safe-RL figures (OmniSafe's): the limit, the multiplier's path, the episode costs
+        # it was updated on, the training cost rate and the share of episodes that violated.
+        records = callbacks[0].records
+        meta["lagrangian"] = dict(
+            cost_limit=lagrange.cost_limit,
+            lr=lagrange.lr,
+            multiplier=lagrange.multiplier,
+            updates=[dict(timesteps=t, episode_cost=c, multiplier=m) for t, c, m, _, _ in records],
+            cost_rate=records[-1][3] if records else None,
+            violation_share=records[-1][4] if records else None,
+        )
     (out / "experiment.json").write_text(json.dumps(meta, indent=2) + "\n")
     print(
         f"trained {meta['method']} for {meta['timesteps']} steps in {elapsed:.1f} s "
