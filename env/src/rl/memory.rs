@@ -80,10 +80,10 @@ impl MemoryEstimate {
         };
         let steps = slow.steps().max(fast.steps()).div_ceil(substeps) as u64;
         let simulation = size_of::<Simulation>() as u64
-            // Per vehicle: 49 f64 of state, workspace and observers (2 of them the sensed
-            // rail of the roughness index, 2 the preview's feed-forward rate), 2 per mode of
-            // shapes and slopes.
-            + 8 * ((49 + 2 * modes) * count + 10 * modes)
+            // Per vehicle: 50 f64 of state, workspace and observers (2 of them the sensed
+            // rail of the roughness index, 2 the preview's feed-forward rate, 1 the gap guard's
+            // flux reference), 2 per mode of shapes and slopes.
+            + 8 * ((50 + 2 * modes) * count + 10 * modes)
             + 4 * count
             + 16 * preview_points * count;
         let episode = size_of::<Recorded>() as u64
