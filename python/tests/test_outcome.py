@@ -1,6 +1,7 @@
 """How a passage is judged comes from Rust (maglev_env::outcome): the gap band, feasibility and
 the feasibility-first chooser of constants; Python computes none of them."""
 
+import numpy as np
 import pytest
 
 import maglev_gym
@@ -74,3 +75,26 @@ def test_the_evaluation_cases_come_from_rust():
     assert isinstance(g["config"]["irregularity.seed"], int)
     with pytest.raises(ValueError, match="condition"):
         evaluation_cases(("nope",))
+
+
+def test_the_graded_action_space_contains_the_best_constant():
+    """MaglevGraded-v0 acts on the lqr gain vector, and the trainer's best constant on graded
+    track with the run-in (lqr q_a 1e10, q_h 1e6, lambda_c 100 m: findings.md 8, the graded
+    study's `best-constant`) lies in its box and on its grid: a constant action of that
+    setting's unit values runs exactly that design (docs/model.md 5.12)."""
+    from maglev_gym.vector import MaglevVectorEnv
+
+    assert GRADED["law"] == "lqr"
+    spec = MaglevVectorEnv(1, **GRADED).core.spec
+    best = [1e10, 1e6, 100.0]
+    for c, x in zip(spec["action"], best):
+        assert c["low"] <= x <= c["high"], (c, x)
+    unit = _core.action_of_gains("lqr", best)
+    assert all(-1.0 <= u <= 1.0 for u in unit)
+    env = MaglevVectorEnv(1, **{**GRADED, "av_scale": 1.0})
+    env.reset(seed=0)
+    env.step(np.array([unit], np.float32))
+    info = env._infos()
+    assert info["lqr_body_weight"][0] == pytest.approx(1e10, rel=1e-12)
+    assert info["lqr_gap_weight"][0] == pytest.approx(1e6, rel=1e-12)
+    assert info["track_wavelength"][0] == pytest.approx(100.0, rel=1e-12)
