@@ -206,6 +206,82 @@ pub struct LevelRow {
     pub min_gap_ratio: f64,
 }
 
+/// One method's choices on the hold-out cases without and with the gap guard under them
+/// (`docs/model.md` 5.16), over every case and a_rst (a row of `graded_guard.csv`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GuardRow {
+    /// Method name.
+    pub method: String,
+    /// Where its choice came from.
+    pub kind: Kind,
+    /// Passages (cases x a_rst).
+    pub passages: usize,
+    /// Infeasible without the guard.
+    pub infeasible_without: usize,
+    /// Infeasible with it.
+    pub infeasible_with: usize,
+    /// Meeting a_rst (feasible, a_v,max <= a_rst) without and with.
+    pub meets_without: usize,
+    /// With the guard.
+    pub meets_with: usize,
+    /// Mean a_v,max (m/s^2) over the passages feasible both without and with the guard.
+    pub mean_a_v_max_without: f64,
+    /// With the guard, the same passages.
+    pub mean_a_v_max_with: f64,
+    /// The guard's mean share of the vehicle-steps.
+    pub guard_interventions: f64,
+}
+
+/// Every method's choices looked up in the hold-out table `plain` and in the same table with
+/// the guard, `guarded` (the same cases and settings).
+pub fn with_guard(
+    plain: &Table,
+    guarded: &Table,
+    choices: &Choices,
+    a_rst: &[f64],
+) -> Vec<GuardRow> {
+    let mean = |s: f64, n: usize| if n == 0 { f64::NAN } else { s / n as f64 };
+    choices
+        .methods
+        .iter()
+        .map(|(name, kind, per_a)| {
+            let mut r = GuardRow {
+                method: name.clone(),
+                kind: *kind,
+                passages: 0,
+                infeasible_without: 0,
+                infeasible_with: 0,
+                meets_without: 0,
+                meets_with: 0,
+                mean_a_v_max_without: 0.0,
+                mean_a_v_max_with: 0.0,
+                guard_interventions: 0.0,
+            };
+            let mut both = 0;
+            for (&a, settings) in a_rst.iter().zip(per_a) {
+                for (c, &s) in settings.iter().enumerate() {
+                    let (o, g) = (plain.at(c, s), guarded.at(c, s));
+                    r.passages += 1;
+                    r.infeasible_without += usize::from(!o.is_feasible());
+                    r.infeasible_with += usize::from(!g.is_feasible());
+                    r.meets_without += usize::from(o.meets(a));
+                    r.meets_with += usize::from(g.meets(a));
+                    r.guard_interventions += guarded.interventions[c * guarded.settings + s];
+                    if o.is_feasible() && g.is_feasible() {
+                        both += 1;
+                        r.mean_a_v_max_without += o.a_v_max;
+                        r.mean_a_v_max_with += g.a_v_max;
+                    }
+                }
+            }
+            r.mean_a_v_max_without = mean(r.mean_a_v_max_without, both);
+            r.mean_a_v_max_with = mean(r.mean_a_v_max_with, both);
+            r.guard_interventions = mean(r.guard_interventions, r.passages);
+            r
+        })
+        .collect()
+}
+
 /// Per method, a_rst and level (and, with level NaN, over all levels): the counts and means.
 pub fn by_level(
     holdout: &Table,

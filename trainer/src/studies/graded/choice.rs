@@ -42,6 +42,9 @@ pub struct Table {
     pub outcomes: Vec<Outcome>,
     /// The `settings` text of each outcome, same order.
     pub texts: Vec<String>,
+    /// The share of each passage's vehicle-steps in which the gap guard acted (0 without it),
+    /// same order.
+    pub interventions: Vec<f64>,
     /// The static coil voltage R0 i0 (V), the scale of control in the target's cost.
     pub v_nominal: f64,
     /// The largest gap excursion of a robust setting ([`excursion_limit`]).
@@ -65,6 +68,7 @@ impl Table {
             settings,
             outcomes: Vec::with_capacity(rows.len()),
             texts: Vec::with_capacity(rows.len()),
+            interventions: Vec::with_capacity(rows.len()),
             v_nominal,
             limit: EXCURSION_LIMITS[0],
         };
@@ -81,6 +85,8 @@ impl Table {
             });
             t.outcomes.extend(chunk.iter().map(GradedRow::outcome));
             t.texts.extend(chunk.iter().map(|r| r.settings.clone()));
+            t.interventions
+                .extend(chunk.iter().map(|r| r.guard_interventions));
         }
         t
     }
@@ -93,6 +99,7 @@ impl Table {
             settings: self.settings,
             outcomes: Vec::new(),
             texts: Vec::new(),
+            interventions: Vec::new(),
             v_nominal: self.v_nominal,
             limit: self.limit,
         };
@@ -102,6 +109,8 @@ impl Table {
                 t.features.push(self.features[i]);
                 let range = i * self.settings..(i + 1) * self.settings;
                 t.outcomes.extend_from_slice(&self.outcomes[range.clone()]);
+                t.interventions
+                    .extend_from_slice(&self.interventions[range.clone()]);
                 t.texts.extend_from_slice(&self.texts[range]);
             }
         }
@@ -355,6 +364,7 @@ mod tests {
                 outcome(0.02, 1.0, 0.25),
             ],
             texts: vec![String::new(); 6],
+            interventions: vec![0.0; 6],
             v_nominal: 20.0,
             limit: 0.6,
         }

@@ -98,6 +98,10 @@ pub struct GradedRow {
     pub roughness_index: f64,
     /// The overrides that re-simulate the row from the base configuration.
     pub settings: String,
+    /// Share of the window's vehicle-steps in which the gap guard acted (0 without it; absent
+    /// from tables written before the guard existed).
+    #[serde(default)]
+    pub guard_interventions: f64,
 }
 
 impl GradedRow {
@@ -131,6 +135,7 @@ impl GradedRow {
             v_rms_dev: o.v_rms_dev,
             roughness_index: o.roughness_index,
             settings: String::new(),
+            guard_interventions: 0.0,
         }
     }
 }
@@ -189,6 +194,7 @@ pub fn run(
             ref_a_g_max: feats[c].a_g_max,
             ref_roughness_index: feats[c].roughness_index,
             settings: p.settings_from(base),
+            guard_interventions: s.guard_interventions.unwrap_or(0.0),
             ..GradedRow::with_outcome(&Outcome::of(&s, h0))
         },
     )

@@ -7,6 +7,10 @@ pub const DIR: &str = "graded";
 pub const DATABASE_FILE: &str = "graded_database.csv";
 /// The hold-out table's file (every setting on every hold-out case).
 pub const HOLDOUT_FILE: &str = "graded_holdout.csv";
+/// The hold-out table with the gap guard under every setting (`control.guard = band`).
+pub const HOLDOUT_GUARD_FILE: &str = "graded_holdout_guard.csv";
+/// Every method's choices without and with the gap guard.
+pub const GUARD_FILE: &str = "graded_guard.csv";
 /// The benchmark rows (the `neuro_pi.csv` header, condition `graded`).
 pub const ROWS_FILE: &str = "graded.csv";
 /// The per-level summary.

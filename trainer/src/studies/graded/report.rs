@@ -390,3 +390,31 @@ pub fn frontier_figure(holdout: &Table, gain_box: &[Setting], levels: &[f64]) ->
         size: (1500, 1000),
     }
 }
+
+/// The table of every method's choices without and with the gap guard (`graded_guard.csv`).
+pub fn guard_table(rows: &[super::bench::GuardRow]) -> String {
+    let mut md = String::from(
+        "\n### Every method with and without the gap guard\n\n\
+         Each method's settings on the same hold-out cases and a_rst, without and with \
+         `control.guard = band` under them (`docs/model.md` 5.16, the `trainer guard` study); \
+         a_v,max means over the passages feasible both ways.\n\n\
+         | method | kind | passages | infeasible without / with | meeting a_rst without / with | mean a_v,max without / with (m/s^2) | guard's share of vehicle-steps |\n\
+         |---|---|---|---|---|---|---|\n",
+    );
+    for r in rows {
+        md.push_str(&format!(
+            "| {} | {:?} | {} | {} / {} | {} / {} | {:.4} / {:.4} | {:.5} |\n",
+            r.method,
+            r.kind,
+            r.passages,
+            r.infeasible_without,
+            r.infeasible_with,
+            r.meets_without,
+            r.meets_with,
+            r.mean_a_v_max_without,
+            r.mean_a_v_max_with,
+            r.guard_interventions
+        ));
+    }
+    md
+}

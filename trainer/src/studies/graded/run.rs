@@ -7,8 +7,8 @@ use super::bench::{self, BEST_CONSTANT, LEVEL_SCHEDULE};
 use super::choice::{best_constant, excursion_limit, level_schedule, target, Table};
 use super::database::{self, GradedCase, GradedRow};
 use super::files::{
-    ARTIFACTS_DIR, DATABASE_FILE, DIR, GOALS_FILE, HOLDOUT_FILE, LEVELS_FILE, ROWS_FILE,
-    SECTION_FILE,
+    ARTIFACTS_DIR, DATABASE_FILE, DIR, GOALS_FILE, GUARD_FILE, HOLDOUT_FILE, HOLDOUT_GUARD_FILE,
+    LEVELS_FILE, ROWS_FILE, SECTION_FILE,
 };
 use super::models::{Chooser, ChooserKind, Query};
 use super::report::{self, Report};
@@ -218,6 +218,20 @@ pub fn run(args: &Study) -> Result<study::Section, StudyError> {
     let loose = args.a_rst.iter().copied().fold(0.0, f64::max);
     let goals = bench::goals(&level_rows, &args.levels, tight, loose);
     results::write_csv(&results_dir.join(GOALS_FILE), &goals)?;
+    // Every method's choices with the gap guard under them (`docs/model.md` 5.16): the same
+    // settings on the same hold-out cases with `control.guard = band`.
+    let mut guarded_base = base.clone();
+    guarded_base.control.guard = maglev_env::GuardMode::Band;
+    let holdout_guard = table(
+        &results_dir.join(HOLDOUT_GUARD_FILE),
+        &guarded_base,
+        &hold_cases,
+        &gain_box,
+        args.force,
+        "graded hold-out with the guard",
+    )?;
+    let guard_rows = bench::with_guard(&holdout, &holdout_guard, &choices, &args.a_rst);
+    results::write_csv(&results_dir.join(GUARD_FILE), &guard_rows)?;
     // The honest protocol: without the held-out levels in training.
     let held: Vec<f64> = HELD_OUT_LEVELS
         .iter()
@@ -298,6 +312,8 @@ pub fn run(args: &Study) -> Result<study::Section, StudyError> {
         holdout: &holdout,
         figure_a_rst: [tight, loose],
     });
+    let mut section = section;
+    section.markdown.push_str(&report::guard_table(&guard_rows));
     section.write(results_dir, SECTION_FILE)?;
     eprintln!(
         "[graded 4/4] done in {:.1} s: {} rows -> {}",
