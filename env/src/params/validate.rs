@@ -196,6 +196,26 @@ mod tests {
         assert!(e.allowed.ends_with("[0.0000001, 0.1]"), "{e}");
     }
 
+    /// The guard's keys: a margin out of (0, 0.7) h0 or a horizon out of [0, 1] s is refused
+    /// naming the key, and the guard needs a gap (a maglev vehicle); from TOML text and
+    /// `--set` alike, with the mode's kebab-case names.
+    #[test]
+    fn guard_keys_are_checked() {
+        let bad = |sets: &[&str]| {
+            let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+            Params::load("resonance", None, &sets).unwrap_err()
+        };
+        assert_eq!(bad(&["control.guard_margin=0.7"]).field, "control.guard_margin");
+        assert_eq!(bad(&["control.guard_horizon=-1"]).field, "control.guard_horizon");
+        let e = bad(&["control.guard=band", "vehicle.model=sprung-mass"]);
+        assert_eq!(e.field, "control.guard");
+        assert!(e.to_string().contains("maglev"), "{e}");
+        assert!(!bad(&["control.guard=fence"]).to_string().is_empty());
+        let ok = ["control.guard=band".to_string()];
+        let p = Params::load("resonance", None, &ok).unwrap();
+        assert_eq!(p.control.guard, GuardMode::Band);
+    }
+
     #[test]
     fn presets_validate() {
         for name in PRESETS {
