@@ -1,5 +1,6 @@
 import csv
 import json
+from pathlib import Path
 
 import pytest
 
@@ -149,3 +150,16 @@ def test_train_ppo_lagrangian_with_the_guard(tmp_path):
         assert u["multiplier"] >= 0.0 and u["episode_cost"] >= 0.0
     if lag["updates"]:
         assert lag["cost_rate"] >= 0.0 and 0.0 <= lag["violation_share"] <= 1.0
+
+
+def test_the_benchmark_passes_the_guard_and_the_lagrangian_on():
+    """`benchmark --guard --algos ppo-lag` hands each training the guard and ppo-lag's limit."""
+    from maglev_gym.experiments.cli import _parser, _train_argv
+
+    args = _parser().parse_args(["benchmark", "--task", "graded", "--guard", "--algos", "ppo-lag",
+                                 "sac", "--cost-limit", "2.5", "--ppo-timesteps", "7"])
+    lag = _train_argv(args, "ppo-lag", "gains", 0, Path("runs"))
+    assert "--guard" in lag and lag[lag.index("--cost-limit") + 1] == "2.5"
+    assert lag[lag.index("--timesteps") + 1] == "7"
+    sac = _train_argv(args, "sac", "gains", 0, Path("runs"))
+    assert "--guard" in sac and "--cost-limit" not in sac

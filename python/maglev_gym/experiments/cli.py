@@ -50,6 +50,10 @@ def _train_argv(args: argparse.Namespace, algo: str, mode: str, seed: int, runs:
         value = getattr(args, name)
         if (mode == "voltage" or args.task == "graded") and value is not None:
             argv += ["--" + name.replace("_", "-"), str(value)]
+    if getattr(args, "guard", False):
+        argv.append("--guard")
+    if algo == "ppo-lag":
+        argv += ["--cost-limit", str(args.cost_limit), "--lagrange-lr", str(args.lagrange_lr)]
     return argv
 
 
@@ -126,7 +130,8 @@ def benchmark(args: argparse.Namespace) -> List[Dict[str, Any]]:
     return done
 
 
-def main(argv: Optional[Sequence[str]] = None) -> int:
+def _parser() -> argparse.ArgumentParser:
+    """The command line of ``python -m maglev_gym.experiments``."""
     doc = sys.modules[__package__].__doc__ or ""
     p = argparse.ArgumentParser(prog="python -m maglev_gym.experiments", description=doc.split("\n")[0])
     sub = p.add_subparsers(dest="command", required=True)
@@ -210,6 +215,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         help="largest voltage correction per vehicle of the voltage-mode runs (V; default the env's, 5)",
     )
     _add_reward_weight_flags(b, "of the voltage-mode runs ")
+    b.add_argument("--guard", action="store_true", help="every training with the gap guard (see train --guard)")
+    b.add_argument("--cost-limit", type=float, default=1.0, help="ppo-lag's episode cost limit")
+    b.add_argument("--lagrange-lr", type=float, default=0.035, help="ppo-lag's multiplier step")
     m = sub.add_parser("summarize", help="the Markdown table of a folder of benchmark CSVs")
     m.add_argument("folder")
     m.add_argument(
@@ -229,6 +237,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     c.add_argument("--policies", nargs="+", required=True, help="folders written by train")
     c.add_argument("--baselines", default="results/rl/graded_baselines.json")
     c.add_argument("--out", default="results/rl/graded_confirm.json")
+    return p
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    p = _parser()
     args = p.parse_args(argv)
     if args.command == "train":
         if args.timesteps < 1:
