@@ -205,8 +205,14 @@ mod tests {
             let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
             Params::load("resonance", None, &sets).unwrap_err()
         };
-        assert_eq!(bad(&["control.guard_margin=0.7"]).field, "control.guard_margin");
-        assert_eq!(bad(&["control.guard_horizon=-1"]).field, "control.guard_horizon");
+        assert_eq!(
+            bad(&["control.guard_margin=0.7"]).field,
+            "control.guard_margin"
+        );
+        assert_eq!(
+            bad(&["control.guard_horizon=-1"]).field,
+            "control.guard_horizon"
+        );
         let e = bad(&["control.guard=band", "vehicle.model=sprung-mass"]);
         assert_eq!(e.field, "control.guard");
         assert!(e.to_string().contains("maglev"), "{e}");
