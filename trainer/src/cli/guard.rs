@@ -26,12 +26,6 @@ pub struct GuardArgs {
 /// Entry point of `trainer guard`.
 pub fn run(args: &GuardArgs) -> Result<(), CliError> {
     let base = args.config.load()?;
-    if base.vehicle.model != maglev_env::VehicleModel::Maglev {
-        return Err(CliError::Input(format!(
-            "invalid configuration: vehicle.model = {}: the gap guard needs maglev (a gap)",
-            base.vehicle.model.name()
-        )));
-    }
     let section = run::run(&Study {
         base,
         rough: Some(args.rough.clone()),

@@ -57,18 +57,75 @@ fn reported(r: &GuardRow) -> bool {
     r.role != Role::Tuning
 }
 
-/// The rows of the box by (guard, setting, case).
-type Index<'a> = BTreeMap<(bool, &'a str, (u64, u64, u64)), &'a GuardRow>;
-
-fn index(rows: &[GuardRow]) -> Index<'_> {
+/// Each passage of `rows` without the guard for which `keep` holds, with the same setting on the
+/// same case with the guard: (without, with), in the order of `rows`.
+fn pairs<'a>(rows: &'a [GuardRow], keep: impl Fn(&GuardRow) -> bool) -> Vec<[&'a GuardRow; 2]> {
+    let with: BTreeMap<(&str, (u64, u64, u64)), &GuardRow> = rows
+        .iter()
+        .filter(|r| r.guard)
+        .map(|r| ((r.setting.as_str(), r.case_key()), r))
+        .collect();
     rows.iter()
-        .map(|r| ((r.guard, r.setting.as_str(), r.case_key()), r))
+        .filter(|r| !r.guard && keep(r))
+        .filter_map(|r| {
+            with.get(&(r.setting.as_str(), r.case_key()))
+                .map(|g| [r, *g])
+        })
         .collect()
+}
+
+/// What passages give without and with the guard (index 0 without, 1 with).
+struct Compared {
+    /// Infeasible passages.
+    infeasible: [usize; 2],
+    /// Mean a_v,max (m/s^2) over the passages feasible both ways.
+    mean_a_v_max: [f64; 2],
+    /// Summed a_v,max (m/s^2) over the passages feasible without the guard.
+    sum_feasible_without: [f64; 2],
+    /// Passages feasible without the guard and not with it.
+    made_infeasible: usize,
+    /// The guard's mean share of the vehicle-steps.
+    guard_share: f64,
+    /// The largest gap excursion (h0).
+    excursion: [f64; 2],
+}
+
+fn compare(pairs: &[[&GuardRow; 2]]) -> Compared {
+    let feasible: Vec<[bool; 2]> = pairs.iter().map(|p| p.map(GuardRow::feasible)).collect();
+    let both = || {
+        pairs
+            .iter()
+            .zip(&feasible)
+            .filter(|(_, f)| f[0] && f[1])
+            .map(|(p, _)| p)
+    };
+    let count = |i: usize| feasible.iter().filter(|f| !f[i]).count();
+    let sum = |i: usize| {
+        pairs
+            .iter()
+            .zip(&feasible)
+            .filter(|(_, f)| f[0])
+            .map(|(p, _)| p[i].a_v_max)
+            .sum()
+    };
+    let excursion = |i: usize| {
+        pairs
+            .iter()
+            .map(|p| p[i].outcome().excursion())
+            .fold(0.0f64, f64::max)
+    };
+    Compared {
+        infeasible: [count(0), count(1)],
+        mean_a_v_max: [0, 1].map(|i| mean(both().map(|p| p[i].a_v_max))),
+        sum_feasible_without: [sum(0), sum(1)],
+        made_infeasible: feasible.iter().filter(|f| f[0] && !f[1]).count(),
+        guard_share: mean(pairs.iter().map(|p| p[1].guard_interventions)),
+        excursion: [excursion(0), excursion(1)],
+    }
 }
 
 /// The goals of the study.
 pub fn goals(rows: &[GuardRow], chosen: &[Option<Chosen>; 2]) -> Goals {
-    let idx = index(rows);
     let of = |guard: bool, label: &str| -> Vec<&GuardRow> {
         rows.iter()
             .filter(|r| r.guard == guard && r.setting == label && reported(r))
@@ -101,20 +158,10 @@ pub fn goals(rows: &[GuardRow], chosen: &[Option<Chosen>; 2]) -> Goals {
     let holding: Vec<&(bool, usize, usize)> = by_case.values().filter(|e| e.0).collect();
     let poor_cases_all_hold_with_guard = holding.iter().filter(|e| e.2 == 0).count();
     let poor_pairs_failing_with_guard = holding.iter().map(|e| e.2).sum();
-    let (mut without, mut with, mut made, mut sum_without, mut sum_with) = (0, 0, 0, 0.0, 0.0);
-    for r in rows.iter().filter(|r| reported(r) && !r.guard) {
-        let Some(g) = idx.get(&(true, r.setting.as_str(), r.case_key())) else {
-            continue;
-        };
-        without += usize::from(!r.feasible());
-        with += usize::from(!g.feasible());
-        if r.feasible() {
-            made += usize::from(!g.feasible());
-            sum_without += r.a_v_max;
-            sum_with += g.a_v_max;
-        }
-    }
-    let comfort_ratio = sum_with / sum_without;
+    let all = compare(&pairs(rows, reported));
+    let [without, with] = all.infeasible;
+    let made = all.made_infeasible;
+    let comfort_ratio = all.sum_feasible_without[1] / all.sum_feasible_without[0];
     let lines = vec![
         Goal {
             text: format!(
@@ -176,7 +223,6 @@ pub fn section(
     chosen: &[Option<Chosen>; 2],
     goals: &Goals,
 ) -> Section {
-    let idx = index(rows);
     let mut md = String::new();
     md.push_str(
         "## Safe by construction: the gap guard (`trainer guard`)\n\n\
@@ -200,36 +246,26 @@ pub fn section(
     );
     for role in Role::ALL {
         for level in LEVELS {
-            let pick = |guard: bool| {
-                rows.iter()
-                    .filter(move |r| r.role == role && r.av_scale == level && r.guard == guard)
-            };
-            let bad = |guard: bool| pick(guard).filter(|r| !r.feasible()).count();
-            let mut cases: BTreeMap<(u64, u64, u64), (bool, bool)> = BTreeMap::new();
-            for r in pick(false) {
-                cases.entry(r.case_key()).or_insert((false, true)).0 |= r.feasible();
+            let these = pairs(rows, |r| r.role == role && r.av_scale == level);
+            // Per case: whether some setting holds without the guard, every one with it.
+            let mut cases: BTreeMap<(u64, u64, u64), [bool; 2]> = BTreeMap::new();
+            for [r, g] in &these {
+                let c = cases.entry(r.case_key()).or_insert([false, true]);
+                c[0] |= r.feasible();
+                c[1] &= g.feasible();
             }
-            for r in pick(true) {
-                cases.entry(r.case_key()).or_insert((false, true)).1 &= r.feasible();
-            }
-            let some = cases.values().filter(|c| c.0).count();
-            let all = cases.values().filter(|c| c.0 && c.1).count();
-            let both: Vec<(&GuardRow, &GuardRow)> = pick(false)
-                .filter_map(|r| {
-                    idx.get(&(true, r.setting.as_str(), r.case_key()))
-                        .map(|g| (r, *g))
-                })
-                .filter(|(r, g)| r.feasible() && g.feasible())
-                .collect();
+            let some = cases.values().filter(|c| c[0]).count();
+            let all = cases.values().filter(|c| c[0] && c[1]).count();
+            let c = compare(&these);
             md.push_str(&format!(
                 "| {} | {level} | {} / {} | {some} of {} | {all} | {:.4} / {:.4} | {:.4} |\n",
                 role.name(),
-                bad(false),
-                bad(true),
+                c.infeasible[0],
+                c.infeasible[1],
                 cases.len(),
-                mean(both.iter().map(|(r, _)| r.a_v_max)),
-                mean(both.iter().map(|(_, g)| g.a_v_max)),
-                mean(pick(true).map(|r| r.guard_interventions)),
+                c.mean_a_v_max[0],
+                c.mean_a_v_max[1],
+                c.guard_share,
             ));
         }
     }
@@ -294,25 +330,15 @@ pub fn section(
     }
     for (name, label, text, tuning) in &constants {
         for role in [Role::Holdout, Role::Confirmation] {
-            let pick = |guard: bool| -> Vec<&GuardRow> {
-                rows.iter()
-                    .filter(|r| r.setting == *label && r.role == role && r.guard == guard)
-                    .collect()
-            };
-            let (a, b) = (pick(false), pick(true));
-            let both: Vec<(&&GuardRow, &&GuardRow)> = a
-                .iter()
-                .zip(&b)
-                .filter(|(x, y)| x.feasible() && y.feasible())
-                .collect();
+            let c = compare(&pairs(rows, |r| r.setting == *label && r.role == role));
             md.push_str(&format!(
                 "| {name} | `{text}` | {tuning} | {} | {} / {} | {:.4} / {:.4} | {:.4} |\n",
                 role.name(),
-                a.iter().filter(|r| !r.feasible()).count(),
-                b.iter().filter(|r| !r.feasible()).count(),
-                mean(both.iter().map(|(x, _)| x.a_v_max)),
-                mean(both.iter().map(|(_, y)| y.a_v_max)),
-                mean(b.iter().map(|r| r.guard_interventions)),
+                c.infeasible[0],
+                c.infeasible[1],
+                c.mean_a_v_max[0],
+                c.mean_a_v_max[1],
+                c.guard_share,
             ));
         }
     }
@@ -332,32 +358,16 @@ pub fn section(
             f
         };
         for family in families {
-            let pick = |guard: bool| -> Vec<&GuardRow> {
-                rough
-                    .iter()
-                    .filter(|r| r.setting == family && r.guard == guard)
-                    .collect()
-            };
-            let (a, b) = (pick(false), pick(true));
-            let both: Vec<(&&GuardRow, &&GuardRow)> = a
-                .iter()
-                .zip(&b)
-                .filter(|(x, y)| x.feasible() && y.feasible())
-                .collect();
-            let excursion = |rs: &[&GuardRow]| {
-                rs.iter()
-                    .map(|r| r.outcome().excursion())
-                    .fold(0.0f64, f64::max)
-            };
+            let c = compare(&pairs(rough, |r| r.setting == family));
             md.push_str(&format!(
                 "| {family} | {} / {} | {:.4} / {:.4} | {:.2} / {:.2} | {:.4} |\n",
-                a.iter().filter(|r| !r.feasible()).count(),
-                b.iter().filter(|r| !r.feasible()).count(),
-                mean(both.iter().map(|(x, _)| x.a_v_max)),
-                mean(both.iter().map(|(_, y)| y.a_v_max)),
-                excursion(&a),
-                excursion(&b),
-                mean(b.iter().map(|r| r.guard_interventions)),
+                c.infeasible[0],
+                c.infeasible[1],
+                c.mean_a_v_max[0],
+                c.mean_a_v_max[1],
+                c.excursion[0],
+                c.excursion[1],
+                c.guard_share,
             ));
         }
     }

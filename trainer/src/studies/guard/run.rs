@@ -53,6 +53,9 @@ pub fn run(args: &Study) -> Result<study::Section, StudyError> {
         })
         .collect::<Result<_, maglev_env::ConfigError>>()?;
     let cases = GuardCase::all();
+    // A base the guard cannot run on (a vehicle without a gap) is refused here, before any
+    // passage, by the configuration's own check of `control.guard`.
+    cases[0].params(base, "", true)?;
     let started = Instant::now();
     let mut rows = Vec::with_capacity(2 * settings.len() * cases.len());
     for guard in [false, true] {
