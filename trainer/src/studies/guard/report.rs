@@ -59,7 +59,7 @@ fn reported(r: &GuardRow) -> bool {
 
 /// Each passage of `rows` without the guard for which `keep` holds, with the same setting on the
 /// same case with the guard: (without, with), in the order of `rows`.
-fn pairs<'a>(rows: &'a [GuardRow], keep: impl Fn(&GuardRow) -> bool) -> Vec<[&'a GuardRow; 2]> {
+fn pairs(rows: &[GuardRow], keep: impl Fn(&GuardRow) -> bool) -> Vec<[&GuardRow; 2]> {
     let with: BTreeMap<(&str, (u64, u64, u64)), &GuardRow> = rows
         .iter()
         .filter(|r| r.guard)
