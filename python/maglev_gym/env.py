@@ -137,7 +137,9 @@ class MaglevEnv(gym.Env[np.ndarray, np.ndarray]):
     smooth guideway every vehicle is at static equilibrium; on an irregular one each is in
     steady motion: ``reset`` has played the run-in (``run_in`` metres, 600 by default, from rest
     with the irregularity faded in; ``run_in=0`` launches each vehicle riding the profile as
-    the paper does). Gains as configured (Ki = 2.28, Kp = 0.24 for ``resonance``). The speed
+    the paper does) up to ``hand_over`` seconds (1 by default) before the lead vehicle reaches
+    the span: the policy's actions take over there, and the measured window (``a_v_max``, the
+    peak terms) starts at t = 0. Gains as configured (Ki = 2.28, Kp = 0.24 for ``resonance``). The speed
     is fixed, or drawn uniformly per episode from ``speed_kmh = (low, high)`` with the
     environment's ``np_random``; so is a_rst from ``a_rst = (low, high)``; with
     ``irregularity="psd"`` a fresh irregularity profile (Eq. 26 of the paper) is generated per
@@ -209,7 +211,13 @@ class MaglevEnv(gym.Env[np.ndarray, np.ndarray]):
     * ``run_in``: metres the train runs in on the approach before each episode on an irregular
       guideway (``train.run_in``; ``None``: the configuration's, 600 m; 0: the paper's launch
       riding the profile). ``reset`` plays the run-in, so the first observation is a train in
-      steady motion at t = 0, the lead vehicle at the span.
+      steady motion, ``hand_over`` seconds before the lead vehicle reaches the span.
+    * ``hand_over``: seconds of the run-in over which the policy already acts (default 1.0,
+      whole control periods, at most the run-in; 0: the first action at t = 0), so that the
+      design it chooses has settled when the measured window starts at t = 0 (a design put in
+      force at t = 0 is a transient of its own, ``results/rl/README.md``). Those steps count
+      only the gap (the ``w_gap`` term, the band and a lost levitation); ``info["time"]`` is
+      negative there.
     * ``control_period``: simulated seconds per environment step, a multiple of dt (default 0.01).
     * ``action_mode``: ``"gains"`` (default) or ``"voltage"``; ``voltage_limit`` (V, default 5).
     * ``w_acc``, ``w_exceed``, ``w_effort``, ``w_peak``, ``w_gap``, ``cost_cap``,
@@ -233,6 +241,7 @@ class MaglevEnv(gym.Env[np.ndarray, np.ndarray]):
         av_scale: AvScaleArg = None,
         law: Optional[str] = None,
         run_in: Optional[float] = None,
+        hand_over: float = 1.0,
         a_rst: ARstArg = _core.DEFAULT_A_RST,
         control_period: float = 0.01,
         action_mode: str = "gains",

@@ -53,6 +53,11 @@ pub struct EnvSpec {
     pub psd: bool,
     /// Newmark steps per environment step.
     pub substeps: usize,
+    /// Environment steps of the hand-over before t = 0 (the option `hand_over`, in control
+    /// periods; fewer at a speed whose run-in is shorter; none without a run-in). With a
+    /// run-in the episode's first step plays it, from rest under the first action's design,
+    /// to the hand-over.
+    pub hand_over_steps: usize,
     /// Newmark time step dt (s).
     pub dt: f64,
     /// Control law in force.
@@ -108,6 +113,8 @@ impl ActionComponent {
 pub struct Transition {
     /// Peak |car-body acceleration| A_t over vehicles and the completed Newmark steps (m/s^2).
     pub peak_acceleration: f64,
+    /// Whether the period ran in the hand-over, before the window (t <= 0 at its end).
+    pub hand_over: bool,
     /// Rise of the running peak P_t - P_{t-1} over the episode (m/s^2).
     pub peak_rise: f64,
     /// G_t: largest |h - h0| / h0 over vehicles and the completed steps (0 without a gap).
@@ -229,6 +236,7 @@ impl Env {
         params.train.speed_kmh = draws[SPEED_KMH.index].range.0;
         params.validate()?;
         let substeps = options.substeps(params.solver.dt)?;
+        let hand_over_steps = options.hand_over_steps()?;
         options.validate_reward()?;
         params.irregularity.av_scale = draws[AV_SCALE.index].range.0;
         params.validate()?;
@@ -262,6 +270,7 @@ impl Env {
             draws,
             psd: options.irregularity == Some(IrregularityKind::Psd),
             substeps,
+            hand_over_steps,
             dt: params.solver.dt,
             law: params.control.law,
             span_length: params.guideway.length,
@@ -270,7 +279,12 @@ impl Env {
             nominal_voltage: params.nominal_voltage(),
             gap_limit: options.gap_limit,
             voltage_limit: options.voltage_limit,
-            max_episode_steps: params.steps().div_ceil(substeps),
+            max_episode_steps: params.steps().div_ceil(substeps)
+                + if params.has_run_in() {
+                    1 + hand_over_steps
+                } else {
+                    0
+                },
         };
         let scales = ObservationScales {
             u_ref: spec.u_ref,
@@ -304,8 +318,11 @@ impl Env {
 
     /// An episode at the base configuration, at rest at t = 0 (start it with [`Env::reset`]).
     pub fn initial(&self) -> Episode {
+        let mut sim = Simulation::new(Arc::clone(&self.model));
+        sim.set_hand_over(self.hand_over_time());
+        sim.defer_run_in(true);
         let mut ep = Episode {
-            sim: Simulation::new(Arc::clone(&self.model)),
+            sim,
             ki: 0.0,
             kp: 0.0,
             zeta: 0.0,
@@ -320,6 +337,11 @@ impl Env {
         };
         ep.reset_gains();
         ep
+    }
+
+    /// The hand-over's time (s): whole control periods.
+    fn hand_over_time(&self) -> f64 {
+        (self.spec.hand_over_steps * self.spec.substeps) as f64 * self.spec.dt
     }
 
     /// Start a new episode in `ep` (its buffers and, at an unchanged speed and guideway, its
@@ -388,9 +410,36 @@ impl Env {
     pub fn transition(&self, ep: &mut Episode, action: &[f32]) -> Result<Transition, Error> {
         check_action(action, self.spec.act_dim)?;
         self.apply_action(ep, action)?;
+        if ep.sim.run_in_pending() {
+            // The first step: the run-in under the design of the first action, from rest.
+            ep.sim.play_run_in();
+            ep.steps += 1;
+            let m = ep.sim.maxima();
+            let (lo, hi) = match ep.sim.run_in() {
+                Some(r) => (r.gap_min, r.gap_max),
+                None => (Some(m.gap_min), Some(m.gap_max)),
+            };
+            let h0 = self.spec.h0;
+            let gap = match (lo, hi) {
+                (Some(lo), Some(hi)) if self.scales.maglev && lo.is_finite() && hi.is_finite() => {
+                    ((hi - h0).abs().max((h0 - lo).abs())) / h0
+                }
+                _ => 0.0,
+            };
+            if gap >= self.spec.gap_limit && self.spec.gap_limit < 1.0 {
+                ep.left_band = true;
+            }
+            return Ok(Transition {
+                peak_acceleration: 0.0,
+                hand_over: true,
+                peak_rise: 0.0,
+                gap_excursion: gap,
+            });
+        }
         let mut peak = 0.0f64;
         let mut gap = 0.0f64;
         let h0 = self.spec.h0;
+        let hand_over = ep.sim.in_hand_over();
         for _ in 0..self.spec.substeps {
             if ep.sim.is_done() {
                 break;
@@ -410,10 +459,20 @@ impl Env {
             }
         }
         ep.steps += 1;
+        if hand_over {
+            // The window's peaks start at t = 0.
+            return Ok(Transition {
+                peak_acceleration: peak,
+                hand_over,
+                peak_rise: 0.0,
+                gap_excursion: gap,
+            });
+        }
         let rise = (peak - ep.running_peak).max(0.0);
         ep.running_peak = ep.running_peak.max(peak);
         Ok(Transition {
             peak_acceleration: peak,
+            hand_over,
             peak_rise: rise,
             gap_excursion: gap,
         })
@@ -431,15 +490,25 @@ impl Env {
             } else {
                 0.0
             };
-            let m = Measured {
-                peak: transition.peak_acceleration,
-                rise: transition.peak_rise,
-                gap_excursion: transition.gap_excursion,
-                effort,
+            let m = if transition.hand_over {
+                // In the hand-over only the gap counts.
+                Measured {
+                    peak: 0.0,
+                    rise: 0.0,
+                    gap_excursion: transition.gap_excursion,
+                    effort: 0.0,
+                }
+            } else {
+                Measured {
+                    peak: transition.peak_acceleration,
+                    rise: transition.peak_rise,
+                    gap_excursion: transition.gap_excursion,
+                    effort,
+                }
             };
             RewardTerms::measured(w, &m, ep.a_rst)
         } else {
-            let remaining = ep.sim.model().steps.saturating_sub(ep.sim.steps_taken());
+            let remaining = ep.sim.steps_to_end();
             RewardTerms::failing(w, remaining.div_ceil(self.spec.substeps))
         }
     }

@@ -45,7 +45,7 @@ pub use memory::MemoryEstimate;
 pub use observation::ObservationSpec;
 pub use options::{
     ARstOption, ActionMode, AvScaleOption, EnvOptions, RangeOption, SpeedOption, AV_SCALE_BOUNDS,
-    A_RST_BOUNDS,
+    A_RST_BOUNDS, DEFAULT_HAND_OVER,
 };
 pub use reward::{RewardTerms, RewardWeights};
 pub use snapshot::{Record, Recorded};

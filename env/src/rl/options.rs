@@ -168,6 +168,9 @@ impl<'de> Deserialize<'de> for AvScaleOption {
     }
 }
 
+/// The default hand-over (s, [`EnvOptions::hand_over`]).
+pub const DEFAULT_HAND_OVER: f64 = 1.0;
+
 /// Every option of `Maglev-v0`, with its default (see the environment's documentation in
 /// `python/maglev_gym/env.py` for the formulas).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -192,6 +195,13 @@ pub struct EnvOptions {
     /// reset plays it, so the first observation is a train that has been running); `None`:
     /// the configuration's (600 m in every preset); 0: the paper's launch riding the profile.
     pub run_in: Option<f64>,
+    /// The hand-over H (s): the policy acts over the last H of the run-in, so that a design
+    /// it puts in force has settled by the time the lead vehicle reaches the span (t = 0, where
+    /// the measured window starts). Rounded to whole control periods, at most the run-in;
+    /// in [0, 10]. Its steps are steps of the episode whose reward counts only the gap (the
+    /// w_gap term and a failure: the band or levitation lost); the window's terms start at
+    /// t = 0. Nothing to hand over without a run-in (a smooth guideway, `run_in = 0`).
+    pub hand_over: f64,
     /// Prescribed car-body acceleration a_rst (m/s^2), fixed or a range sampled per episode
     /// (each value in [`A_RST_BOUNDS`]).
     pub a_rst: ARstOption,
@@ -236,6 +246,7 @@ impl Default for EnvOptions {
             av_scale: None,
             law: None,
             run_in: None,
+            hand_over: DEFAULT_HAND_OVER,
             a_rst: RangeOption::Fixed(crate::benchmark::DEFAULT_A_RST),
             control_period: 0.01,
             action_mode: ActionMode::Gains,
@@ -318,6 +329,12 @@ impl EnvOptions {
     /// The speed range (low, high) in km/h, each end a valid `train.speed_kmh` of `base`.
     pub fn speed_range(&self, base: &Params) -> Result<(f64, f64), ConfigError> {
         Ok(self.draw(&SPEED_KMH, base)?.range)
+    }
+
+    /// Environment steps of the hand-over: hand_over / control_period, rounded (checked).
+    pub fn hand_over_steps(&self) -> Result<usize, ConfigError> {
+        finite_in("hand_over", self.hand_over, 0.0, 10.0)?;
+        Ok((self.hand_over / self.control_period).round() as usize)
     }
 
     /// Newmark steps per environment step: control_period / dt, a whole number.

@@ -140,6 +140,79 @@ fn constant_gain_episode_is_the_simulation_of_those_gains() {
     }
 }
 
+/// The start of an episode on rough track: the first step plays the run-in from rest under
+/// the first action's design (every design has the same rest state: no take-over transient),
+/// to `hand_over` seconds before the span, where the policy acts again. So a constant action
+/// is the passage `simulate` runs of that design: bit for bit without a hand-over (the
+/// run-in is the start's own), within the time shift's interpolation with one (the lead's
+/// run-in to -H, then the whole train: 1e-5, as `a_hand_over_stepped_through_is_the_run_in`).
+/// `lqr` (q_a 1e9, q_h 1e6, lambda_c 100 m) on the printed Av at 300 km/h, seed 1001, in an
+/// env configured with q_a 1e5, lambda_c 20 m: a take-over of that design at t = 0 (the
+/// earlier start) reached 0.13-1.94 h0 and 0.197 m/s^2 against `simulate`'s 0.67-1.39 h0 and
+/// 0.021, and at -1 s it lost levitation in the run-in.
+#[test]
+fn the_first_action_runs_the_train_in() {
+    use crate::control::gains::{apply_settings, gain_vector, settings};
+    let law = ControlLaw::Lqr;
+    let values = [1e9, 1e6, 100.0];
+    let action: Vec<f32> = gain_vector(law)
+        .iter()
+        .zip(values)
+        .map(|(c, v)| c.to_unit(v) as f32)
+        .collect();
+    let float = |key: &str, v: f64| (key.into(), Override::Value(Some(toml::Value::Float(v))));
+    for hand_over in [0.0, DEFAULT_HAND_OVER] {
+        let options = EnvOptions {
+            law: Some(law),
+            irregularity: Some(crate::IrregularityKind::Psd),
+            control_period: 0.05,
+            hand_over,
+            config: Some(Overrides(vec![
+                float("control.lqr_body_weight", 1e5),
+                float("control.track_wavelength", 20.0),
+            ])),
+            ..EnvOptions::default()
+        };
+        let env = Env::new(options).unwrap();
+        let mut ep = env.initial();
+        env.reset(&mut ep, at(300.0, 1001, 0.1, 1.0)).unwrap();
+        // The first observation: the train at rest where its run-in starts.
+        assert!(ep.simulation().run_in_pending() && ep.simulation().time() < -2.0);
+        let (ep, steps) = run_episode(&env, at(300.0, 1001, 0.1, 1.0), &action);
+        let handed = env.spec().hand_over_steps;
+        assert_eq!(handed, (hand_over / 0.05).round() as usize);
+        // The run-in's step and the hand-over's count only the gap; the window starts at t = 0.
+        for s in &steps[..=handed] {
+            let t = s.terms;
+            assert_eq!(
+                (t.acceleration, t.peak, t.effort, t.failed),
+                (0.0, 0.0, 0.0, false)
+            );
+        }
+        assert!(steps[handed + 1].terms.effort > 0.0);
+        let text = settings(law, &values).unwrap();
+        let p = apply_settings(ep.params(), &text).unwrap();
+        let reference = crate::simulate(&p).unwrap();
+        let summary = ep.simulation().summary();
+        eprintln!(
+            "hand-over {hand_over} s: a_v,max {} against {}; gaps {:?}..{:?}",
+            summary.a_v_max, reference.a_v_max, summary.gap_min, summary.gap_max,
+        );
+        if hand_over == 0.0 {
+            assert_eq!(summary, reference);
+        } else {
+            assert_eq!(
+                (summary.status, summary.steps),
+                (reference.status, reference.steps)
+            );
+            let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
+            assert!(rel(summary.a_v_max, reference.a_v_max) < 1e-5);
+            assert!(rel(summary.gap_min.unwrap(), reference.gap_min.unwrap()) < 1e-5);
+            assert!(rel(summary.gap_max.unwrap(), reference.gap_max.unwrap()) < 1e-5);
+        }
+    }
+}
+
 fn law_wavelength(law: ControlLaw) -> usize {
     match law {
         ControlLaw::Lqr => 2,
@@ -199,7 +272,8 @@ fn av_scale_grades_the_track_and_the_roughness_channel_senses_it() {
         env.reset(&mut ep, s).unwrap();
         let mut obs = vec![0.0f32; env.spec().observation.len()];
         let mut stats = [0.0; STATS];
-        for _ in 0..80 {
+        // The run-in's step, the hand-over, then 80 periods of the window.
+        for _ in 0..1 + env.spec().hand_over_steps + 80 {
             env.step(&mut ep, &[0.0; 3]).unwrap();
         }
         env.observation(&ep, &mut obs);
@@ -239,15 +313,28 @@ fn av_scale_grades_the_track_and_the_roughness_channel_senses_it() {
 
 /// Leaving the gap band (1 -/+ gap_limit) h0 fails the episode as a lost levitation does:
 /// terminated with the failure penalty, `left_gap_band` set, the simulation itself ok; the
-/// gap term of the cost grows from the margin.
+/// gap term of the cost grows from the margin. On the paper's launch (`run_in = 0`) the band
+/// is left mid-episode; with the run-in (the default) the same design leaves it in the run-in,
+/// which the first step plays: that step fails the same way.
 #[test]
 fn leaving_the_gap_band_fails_the_episode() {
-    let env = Env::new(EnvOptions {
+    let options = EnvOptions {
         irregularity: Some(crate::IrregularityKind::Psd),
         gap_limit: 0.35,
         gap_margin: 0.05,
         w_gap: 1.0,
         ..EnvOptions::default()
+    };
+    let env = Env::new(options.clone()).unwrap();
+    let mut ep = env.initial();
+    env.reset(&mut ep, start(450.0)).unwrap();
+    let first = env.step(&mut ep, &[0.0; 3]).unwrap();
+    assert!(first.terminated && first.terms.failed && first.reward <= -100.0);
+    assert!(ep.left_gap_band() && first.terms.safety == 2.0);
+    assert!(ep.simulation().time() < 0.0, "{}", ep.simulation().time());
+    let env = Env::new(EnvOptions {
+        run_in: Some(0.0),
+        ..options
     })
     .unwrap();
     let mut ep = env.initial();
@@ -343,13 +430,15 @@ fn a_failure_in_the_run_in_is_the_first_step() {
     .unwrap();
     let mut ep = env.initial();
     env.reset(&mut ep, start(360.0)).unwrap();
+    // Reset leaves the run-in to the first action.
+    assert!(ep.simulation().run_in_pending() && ep.simulation().run_in().is_none());
+    let act = vec![0.0; env.spec().act_dim];
+    let step = env.step(&mut ep, &act).unwrap();
     let run_in = ep.simulation().run_in().cloned().unwrap();
     assert!(
         run_in.failure.as_ref().is_some_and(|f| f.time < 0.0),
         "{run_in:?}"
     );
-    let act = vec![0.0; env.spec().act_dim];
-    let step = env.step(&mut ep, &act).unwrap();
     assert!(step.terminated && step.terms.failed && step.reward <= -100.0);
     assert_eq!(ep.steps(), 1);
     let again = env.step(&mut ep, &act).unwrap();
@@ -566,6 +655,8 @@ fn configured_psd_guideway_is_the_simulation_of_that_guideway() {
     let env = Env::new(EnvOptions {
         config: Some(config),
         action_mode: ActionMode::Voltage,
+        // Without a hand-over the run-in is the configured design's, as in `simulate`.
+        hand_over: 0.0,
         ..EnvOptions::default()
     })
     .unwrap();

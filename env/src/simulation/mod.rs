@@ -79,6 +79,18 @@ pub struct Simulation {
     /// of [`run_in`]), ascending, and the states kept.
     taps: Vec<i64>,
     taps_taken: Vec<run_in::Tap>,
+    /// The last steps of the run-in that the caller steps itself (the RL environment's
+    /// hand-over, [`Simulation::set_hand_over`]): the start stops the run-in this many steps
+    /// before t = 0.
+    hand_over: usize,
+    /// Whether the run-in is paused for the hand-over or being stepped through it: the step
+    /// that reaches t = 0 (or fails) ends the run-in ([`Simulation::end_run_in`]).
+    in_hand_over: bool,
+    /// Whether the start leaves the run-in to [`Simulation::play_run_in`] (at rest at its
+    /// first step, [`Simulation::defer_run_in`]).
+    defer_run_in: bool,
+    /// Whether the run-in waits for [`Simulation::play_run_in`].
+    run_in_pending: bool,
 }
 
 impl Simulation {
@@ -205,6 +217,12 @@ impl Simulation {
     /// Steps taken so far.
     pub fn steps_taken(&self) -> usize {
         self.state.steps
+    }
+
+    /// Steps from the committed state to the end of the window (a handed-over run-in's rest
+    /// included).
+    pub fn steps_to_end(&self) -> usize {
+        (self.model.steps as i64 - self.index()).max(0) as usize
     }
 
     /// Current status.

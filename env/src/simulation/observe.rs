@@ -289,9 +289,12 @@ impl Simulation {
 
     /// Observe a committed state of the run-in: what [`crate::RunIn`] reports (a_v,max and
     /// the gap extremes) and the levitation check, nothing of the window's indices.
+    /// The values at the last committed state (`a_v_now`, `gap_deviation_now`) are kept too,
+    /// for a caller stepping a handed-over run-in.
     pub(super) fn observe_run_in(&mut self, model: &Model) {
         let v = &model.vehicle;
         let (maglev, h0) = (v.model == VehicleModel::Maglev, v.h0);
+        let (mut a_v_now, mut gap_deviation_now) = (0.0f64, 0.0f64);
         for k in 0..model.count {
             let a = self.state.vehicles[k].udd[1].abs();
             let obs = &mut self.observer;
@@ -299,6 +302,7 @@ impl Simulation {
                 obs.a_v_max[k] = a;
             }
             obs.maxima.a_v_max = obs.maxima.a_v_max.max(a);
+            a_v_now = a_v_now.max(a);
             if !maglev {
                 continue;
             }
@@ -314,7 +318,10 @@ impl Simulation {
             let m = &mut self.observer.maxima;
             m.gap_min = m.gap_min.min(h);
             m.gap_max = m.gap_max.max(h);
+            gap_deviation_now = gap_deviation_now.max((h - h0).abs());
         }
+        let m = &mut self.observer.maxima;
+        (m.a_v_now, m.gap_deviation_now) = (a_v_now, gap_deviation_now);
     }
 
     /// Append the current row (t, u_mid, a_mid, roughness index, then gap, y2'', e per

@@ -79,23 +79,38 @@ impl Simulation {
     /// Run the run-in of `steps` steps and put the state of t = 0 in force: the window then
     /// runs exactly as a passage started in this state. The run-in's extremes are kept apart
     /// ([`Simulation::run_in`]); a failure in the run-in ends the passage there (its time
-    /// negative), with the run-in's extremes as the passage's.
+    /// negative), with the run-in's extremes as the passage's. With a hand-over
+    /// ([`Simulation::set_hand_over`]) the run-in stops that many steps before t = 0, the
+    /// train's state in force there; the caller's steps run the rest.
     pub(super) fn run_in_to_window(&mut self, steps: usize) {
+        let stop = self.hand_over.min(steps);
         if self.lead_run_in && Simulation::run_in_by_lead(&self.model) {
-            self.run_in_by_lead_vehicle(steps);
+            self.run_in_by_lead_vehicle(steps, stop);
         } else {
-            self.run_in_whole_train(steps);
+            self.run_in_whole_train(steps, stop);
         }
     }
 
     /// Every vehicle from rest, stepped by the one stepper (no vehicle is on the span, so no
-    /// mode is stepped; the vehicles waiting before the fade-in are left out).
-    fn run_in_whole_train(&mut self, steps: usize) {
-        for _ in 0..steps {
+    /// mode is stepped; the vehicles waiting before the fade-in are left out), to `stop`
+    /// steps before t = 0.
+    fn run_in_whole_train(&mut self, steps: usize, stop: usize) {
+        for _ in 0..steps - stop {
             if !self.step().is_running() {
                 break;
             }
         }
+        if stop > 0 && self.status == Status::Ok {
+            self.in_hand_over = true;
+            return;
+        }
+        self.end_run_in();
+    }
+
+    /// The end of the run-in at t = 0 (or at its failure): its record, then the window's
+    /// start.
+    pub(super) fn end_run_in(&mut self) {
+        self.in_hand_over = false;
         let m = self.observer.maxima;
         self.run_in = Some(self.run_in_record(&m, self.state.steps, self.model.count));
         if self.status != Status::Ok {
@@ -128,16 +143,19 @@ impl Simulation {
         }
     }
 
-    /// The lead vehicle alone, then every vehicle's state from the lead's (module doc).
-    fn run_in_by_lead_vehicle(&mut self, steps: usize) {
+    /// The lead vehicle alone, then every vehicle's state from the lead's (module doc), at
+    /// `stop` steps before t = 0.
+    fn run_in_by_lead_vehicle(&mut self, steps: usize, stop: usize) {
         let model = Arc::clone(&self.model);
         let n = model.count;
         let lead_model = self.lead_model();
         // The steps whose lead states the vehicles need, ascending and each once (vehicles
         // less than a step apart share them).
         let mut taps: Vec<i64> = Vec::with_capacity(2 * n);
+        let end = -(stop as i64);
         for k in 1..n {
             let (i0, theta) = shift(&model, k);
+            let i0 = i0 + end;
             taps.push(i0);
             if theta > 0.0 {
                 taps.push(i0 + 1);
@@ -145,7 +163,8 @@ impl Simulation {
         }
         taps.sort_unstable();
         taps.dedup();
-        let lead = Simulation::build(lead_model, self.observer.history.is_some(), taps);
+        let history = self.observer.history.is_some();
+        let lead = Simulation::build(lead_model, history, taps, stop);
         debug_assert_eq!(lead.model.run_in_steps, steps);
         let m = lead.observer.maxima;
         self.status = lead.status;
@@ -175,11 +194,11 @@ impl Simulation {
                 final_tap
             } else {
                 let (i0, theta) = shift(&model, k);
-                let a = find(i0);
+                let a = find(i0 + end);
                 if theta == 0.0 {
                     a
                 } else {
-                    let b = find(i0 + 1);
+                    let b = find(i0 + end + 1);
                     interpolate(&a, &b, dt, theta)
                 }
             };
@@ -190,9 +209,17 @@ impl Simulation {
             s.saturation[k] = tap.saturation;
             s.guard_flux[k] = tap.guard_flux;
         }
-        self.clock = 0;
-        self.state.steps = 0;
-        self.state.time = 0.0;
+        if stop > 0 {
+            // Paused in the run-in: the train's clock as a whole train's run-in leaves it.
+            self.clock = -(steps as i64);
+            self.state.steps = steps - stop;
+            self.state.time = -(stop as f64) * dt;
+            self.in_hand_over = true;
+        } else {
+            self.clock = 0;
+            self.state.steps = 0;
+            self.state.time = 0.0;
+        }
         self.update_contacts_committed();
         self.refresh_vehicle_accelerations();
         self.settle_rail_filter_acceleration();
@@ -202,9 +229,18 @@ impl Simulation {
         for k in 0..n {
             self.work.volts[k] = self.voltage(k);
         }
-        self.observer.reset_window();
-        self.observe_start();
-        // The history's row of t = 0 from the state itself.
+        if stop > 0 {
+            // The run-in's extremes so far are the lead's, whose run-in holds every vehicle's;
+            // its counts of vehicle-steps stand for the train's.
+            self.run_in = None;
+            self.observer.maxima = m;
+            self.observer.maxima.guarded_steps = m.guarded_steps * n;
+            self.observer.maxima.saturated_steps = m.saturated_steps * n;
+        } else {
+            self.observer.reset_window();
+            self.observe_start();
+        }
+        // The history's row of t = 0 (or of the hand-over) from the state itself.
         if let Some(h) = &mut self.observer.history {
             let width = h.width();
             h.data.truncate(h.data.len().saturating_sub(width));
@@ -222,6 +258,8 @@ impl Simulation {
         p.train.fade_in = self.model.params.fade_length();
         p.train.count = 1;
         m.count = 1;
+        // The design in force (the configured one unless a deferred run-in's caller chose).
+        m.controller = self.controller;
         m.run_in_steps = p.run_in_steps();
         m.steps = 0;
         Arc::new(m)
@@ -240,8 +278,8 @@ impl Simulation {
         }
     }
 
-    /// The run-in of a simulation built with taps: step to t = 0, keeping the lead's state at
-    /// each tapped step (none kept when it fails).
+    /// The run-in of a simulation built with taps: step to t = 0 (to its hand-over's steps
+    /// before it), keeping the lead's state at each tapped step (none kept when it fails).
     pub(super) fn run_in_tapped(&mut self, steps: usize) {
         let taps = std::mem::take(&mut self.taps);
         let mut next = 0;
@@ -253,7 +291,7 @@ impl Simulation {
             }
         };
         keep(self, &mut next);
-        for _ in 0..steps {
+        for _ in 0..steps - self.hand_over.min(steps) {
             // The last step (to t = 0) completes the lead's model: it is kept all the same.
             let outcome = self.step();
             keep(self, &mut next);
@@ -382,6 +420,59 @@ mod tests {
             assert!((x - y).abs() <= 1e-6 * y, "{x} vs {y}");
         }
         assert!(a.a_v_max_per_vehicle.iter().all(|x| *x > 0.0));
+    }
+
+    /// A handed-over run-in that the caller steps through without changing anything is the
+    /// run-in: bit for bit when the whole train runs in (one vehicle; MPC), within the time
+    /// shift's interpolation when the lead runs in alone (`ems` at 350 km/h, where the shift is
+    /// not a whole number of steps: 1e-5 as in `lead_run_in_equals_the_whole_train_run_in`,
+    /// whose interpolation error this is). The start stops H before t = 0 (rounded to steps),
+    /// the run-in record covers both parts, and a hand-over longer than the run-in hands over
+    /// the whole run-in.
+    #[test]
+    fn a_hand_over_stepped_through_is_the_run_in() {
+        for (count, speed, tol) in [(1, 360.0, 0.0), (4, 350.0, 1e-5)] {
+            let mut p = rough(speed, ControlLaw::Ems, PreviewSource::None, 3);
+            p.train.count = count;
+            let whole = Simulation::from_params(&p).unwrap().run_to_end();
+            let mut sim = Simulation::from_params(&p).unwrap();
+            assert_eq!(sim.set_hand_over(0.5004), 500);
+            assert!(!sim.in_hand_over(), "takes effect at the next start");
+            sim.reset(speed, 3, 1.0).unwrap();
+            assert!(sim.in_hand_over());
+            assert!((sim.time() + 0.5).abs() < 1e-12, "{}", sim.time());
+            assert!(sim.run_in().is_none());
+            assert_eq!(sim.steps_to_end(), 500 + sim.model().steps);
+            let handed = sim.run_to_end();
+            assert!(!sim.in_hand_over());
+            if tol == 0.0 {
+                assert_eq!(whole, handed);
+            } else {
+                let rel = |x: f64, y: f64| (x - y).abs() / y.abs();
+                assert!(
+                    rel(handed.a_v_max, whole.a_v_max) < tol,
+                    "{handed:?} {whole:?}"
+                );
+                assert!(rel(handed.gap_min.unwrap(), whole.gap_min.unwrap()) < tol);
+                let (a, b) = (handed.run_in.unwrap(), whole.run_in.unwrap());
+                assert_eq!((a.steps, a.distance), (b.steps, b.distance));
+                assert!(rel(a.a_v_max, b.a_v_max) < 1e-3, "{a:?} {b:?}");
+                assert!(rel(a.gap_min.unwrap(), b.gap_min.unwrap()) < 1e-3);
+            }
+        }
+        let p = rough(360.0, ControlLaw::Ems, PreviewSource::None, 3);
+        let mut sim = Simulation::from_params(&p).unwrap();
+        let steps = sim.model().run_in_steps;
+        assert_eq!(sim.set_hand_over(1e3), steps);
+        sim.reset(360.0, 3, 1.0).unwrap();
+        assert_eq!(sim.steps_to_end(), steps + sim.model().steps);
+        let a = sim.run_to_end();
+        let b = Simulation::from_params(&p).unwrap().run_to_end();
+        assert_eq!(a.status, b.status);
+        assert!(
+            (a.a_v_max - b.a_v_max).abs() < 1e-5 * b.a_v_max,
+            "{a:?} {b:?}"
+        );
     }
 
     #[test]

@@ -18,12 +18,18 @@ impl Simulation {
 
     /// Start a simulation of `model` at rest (static equilibrium) at t = 0.
     pub fn new(model: Arc<Model>) -> Simulation {
-        Simulation::build(model, false, Vec::new())
+        Simulation::build(model, false, Vec::new(), 0)
     }
 
     /// [`Simulation::new`], recording the history from the start when `history`, keeping the
-    /// run-in's states of vehicle 0 at the steps `taps` (ascending).
-    pub(super) fn build(model: Arc<Model>, history: bool, taps: Vec<i64>) -> Simulation {
+    /// run-in's states of vehicle 0 at the steps `taps` (ascending), the run-in stopped
+    /// `hand_over` steps before t = 0 ([`Simulation::set_hand_over`]).
+    pub(super) fn build(
+        model: Arc<Model>,
+        history: bool,
+        taps: Vec<i64>,
+        hand_over: usize,
+    ) -> Simulation {
         let modes = model.guideway.modes();
         let n = model.count;
         let mut sim = Simulation {
@@ -46,6 +52,10 @@ impl Simulation {
             lead_run_in: true,
             taps_taken: Vec::with_capacity(taps.len()),
             taps,
+            hand_over,
+            in_hand_over: false,
+            defer_run_in: false,
+            run_in_pending: false,
             model,
         };
         if history {
@@ -93,6 +103,8 @@ impl Simulation {
         self.clock = -(run_in as i64);
         self.state.time = self.clock as f64 * model.newmark.dt;
         self.run_in = None;
+        self.in_hand_over = false;
+        self.run_in_pending = false;
         self.update_contacts_committed();
         if run_in == 0 {
             self.start_on_profile();
@@ -110,12 +122,58 @@ impl Simulation {
         self.observe_start();
         self.record_row();
         if run_in > 0 {
-            if self.taps.is_empty() {
-                self.run_in_to_window(run_in);
-            } else {
+            if !self.taps.is_empty() {
                 self.run_in_tapped(run_in);
+            } else if self.defer_run_in {
+                self.run_in_pending = true;
+                self.in_hand_over = true;
+            } else {
+                self.run_in_to_window(run_in);
             }
         }
+    }
+
+    /// Leave every run-in from the next start on to [`Simulation::play_run_in`] (`defer`), or
+    /// run it in the start (the default). A caller that chooses the design the train runs in
+    /// under (the RL environment's first action) puts it in force at rest, where every design
+    /// has the same equilibrium, and then plays the run-in.
+    pub fn defer_run_in(&mut self, defer: bool) {
+        self.defer_run_in = defer;
+    }
+
+    /// Whether the run-in waits for [`Simulation::play_run_in`].
+    pub fn run_in_pending(&self) -> bool {
+        self.run_in_pending
+    }
+
+    /// Play a deferred run-in under the design in force, to the hand-over
+    /// ([`Simulation::set_hand_over`]) or to t = 0: exactly the start's own run-in
+    /// with that design configured. Does nothing when no run-in waits.
+    pub fn play_run_in(&mut self) {
+        if !self.run_in_pending {
+            return;
+        }
+        self.run_in_pending = false;
+        self.in_hand_over = false;
+        self.run_in_to_window(self.model.run_in_steps);
+    }
+
+    /// Hand the last `seconds` (s) of every run-in from now on to the caller: the start (and
+    /// [`Simulation::reset`]) runs the run-in to t = -seconds, rounded to whole steps and at
+    /// most the whole run-in, and stops there; the caller's [`Simulation::step`]s run the rest,
+    /// under whatever design it puts in force, and the step that reaches t = 0 starts the
+    /// window exactly as the run-in's own end does (`docs/model.md` 4, "Hand-over"). 0 (the
+    /// default): the start runs the whole run-in. Takes effect at the next start; without a
+    /// run-in it does nothing. Returns the steps handed over at the current configuration.
+    pub fn set_hand_over(&mut self, seconds: f64) -> usize {
+        let steps = (seconds.max(0.0) / self.model.newmark.dt).round();
+        self.hand_over = if steps.is_finite() { steps as usize } else { 0 };
+        self.hand_over.min(self.model.run_in_steps)
+    }
+
+    /// Whether the run-in is handed over (or deferred) and not yet complete (t < 0).
+    pub fn in_hand_over(&self) -> bool {
+        self.in_hand_over
     }
 
     /// Start a new passage at `speed_kmh` (km/h) and, on an irregular guideway, with the

@@ -43,6 +43,8 @@ impl Simulation {
         if self.is_done() {
             return self.outcome();
         }
+        // A deferred run-in stepped by the caller is the whole train's run-in.
+        self.run_in_pending = false;
         let model = Arc::clone(&self.model);
         self.mpc_update(&model);
         let nm = model.newmark;
@@ -173,6 +175,10 @@ impl Simulation {
             }
         }
         self.record_row();
+        // A handed-over run-in ends at t = 0 (or where it fails), as the start's own does.
+        if self.in_hand_over && (self.index() == 0 || self.status != Status::Ok) {
+            self.end_run_in();
+        }
         self.outcome()
     }
 

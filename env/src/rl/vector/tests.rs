@@ -184,7 +184,8 @@ fn next_step_autoreset_resets_instead_of_stepping() {
         .step(&acts, &[true, false], &next.starts(), &mut out.buffers())
         .unwrap();
     assert_eq!((out.rewards[0], out.terminated[0]), (0.0, false));
-    assert!(out.rewards[1] < 0.0);
+    // Environment 1 steps on (in the hand-over its reward is the gap term alone).
+    assert!(out.rewards[1] <= 0.0 && !out.terminated[1]);
     assert_eq!(vector.episode(0).unwrap().steps(), 0);
     assert_eq!(vector.episode(1).unwrap().steps(), 4);
     // The reset row is a fresh reset at the new start.
