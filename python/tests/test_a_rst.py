@@ -163,7 +163,8 @@ def test_bad_a_rst_reset_options():
 def test_zero_voltage_correction_on_the_psd_guideway_is_simulate(seed):
     """The evaluation's irregular guideway is the one of
     ``trainer simulate --set irregularity.kind=psd --set irregularity.seed=SEED``: with a zero
-    voltage correction the RL passage is maglev_gym.simulate's, bit for bit."""
+    voltage correction the RL passage is maglev_gym.simulate's, bit for bit (without a
+    hand-over, as ``simulate`` runs the train in; within 1e-9 with one: test_alignment)."""
     from maglev_gym.experiments import case_env_kwargs, evaluate_policy, evaluation_cases
 
     class Zero:
@@ -172,7 +173,7 @@ def test_zero_voltage_correction_on_the_psd_guideway_is_simulate(seed):
 
     case = [c for c in evaluation_cases(["irregular"]) if c["seed"] == seed][0]
     assert case["condition"] == "irregular" and case["speeds"] == [float(v) for v in range(100, 601, 50)]
-    kw = dict(preset="resonance", speed_kmh=[100, 600], a_rst=[0.05, 0.2], action_mode="voltage")
+    kw = dict(preset="resonance", speed_kmh=[100, 600], a_rst=[0.05, 0.2], action_mode="voltage", hand_over=0.0)
     speeds = [150.0, 450.0, 600.0]
     rows = evaluate_policy(Zero(), case_env_kwargs(kw, case["config"]), speeds, [0.1])
     for r in rows:

@@ -90,20 +90,30 @@ def test_simulate_errors():
 @pytest.mark.parametrize("av_scale", [0.0, 0.03, 0.3])
 def test_an_episode_at_a_track_level_matches_simulate_of_that_level(av_scale):
     """An episode on the PSD guideway at track quality av_scale (forced at reset, drawn levels
-    otherwise) is maglev_gym.simulate with irregularity.av_scale and the episode's PSD seed."""
-    env = MaglevEnv(irregularity="psd", av_scale=[0.01, 1.0], config={"train.count": 3},
-                    action_mode="voltage")
-    env.reset(seed=4, options={"av_scale": av_scale})
-    seed = env.episode_params()["irregularity"]["seed"]
-    done = False
-    while not done:
-        _, _, done, _, info = env.step(np.zeros(3, np.float32))
-    assert info["av_scale"] == av_scale
-    ref = maglev_gym.simulate(
-        "resonance",
-        {"train.count": 3, "irregularity.kind": "psd", "irregularity.seed": seed,
-         "irregularity.av_scale": av_scale},
-    )
-    assert info["status"] == ref["status"] and info["a_v_max"] == ref["a_v_max"]
-    assert info["roughness_index"] == ref["roughness_index"]
-    assert env.summary() == ref
+    otherwise) is maglev_gym.simulate with irregularity.av_scale and the episode's PSD seed: bit
+    for bit without a hand-over (the whole run-in played by the first step, as ``simulate``
+    plays it), within 1e-9 relative with the default one (the lead vehicle's run-in stops 1 s
+    earlier, so the other vehicles' states come from another interpolation of the time shift:
+    ``docs/model.md`` 4, Hand-over; the Rust test ``the_first_action_runs_the_train_in``)."""
+    for hand_over in (0.0, 1.0):
+        env = MaglevEnv(irregularity="psd", av_scale=[0.01, 1.0], config={"train.count": 3},
+                        action_mode="voltage", hand_over=hand_over)
+        env.reset(seed=4, options={"av_scale": av_scale})
+        seed = env.episode_params()["irregularity"]["seed"]
+        done = False
+        while not done:
+            _, _, done, _, info = env.step(np.zeros(3, np.float32))
+        assert info["av_scale"] == av_scale
+        ref = maglev_gym.simulate(
+            "resonance",
+            {"train.count": 3, "irregularity.kind": "psd", "irregularity.seed": seed,
+             "irregularity.av_scale": av_scale},
+        )
+        assert info["status"] == ref["status"]
+        if hand_over == 0.0:
+            assert info["a_v_max"] == ref["a_v_max"]
+            assert info["roughness_index"] == ref["roughness_index"]
+            assert env.summary() == ref
+        else:
+            assert info["a_v_max"] == pytest.approx(ref["a_v_max"], rel=1e-9, abs=0)
+            assert info["roughness_index"] == pytest.approx(ref["roughness_index"], rel=1e-9, abs=0)

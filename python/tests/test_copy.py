@@ -16,11 +16,14 @@ import maglev_gym
 from maglev_gym import ConfigError, MaglevEnv, MaglevVectorEnv, _core
 
 # Short passages (2 vehicles over a 20 m span) on the paper's irregular guideway with a speed
-# drawn per episode: every copy must carry the generator that draws them.
+# drawn per episode: every copy must carry the generator that draws them. A hand-over of 0.2 s
+# (the first step plays the run-in, 20 steps of hand-over, then the window): copies are made in
+# the hand-over and in the window, and episodes cross both.
 OPTIONS = dict(
     config={"train.count": 2, "guideway.length": 20.0, "train.spacing": 10.0},
     speed_kmh=(200.0, 450.0),
     irregularity="psd",
+    hand_over=0.2,
 )
 COPIES = {
     "deepcopy": copy.deepcopy,
@@ -110,7 +113,7 @@ def test_a_fresh_env_copies_and_steps_without_reset():
     "mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP, AutoresetMode.DISABLED]
 )
 def test_vector_env_copy_continues_bit_for_bit(how, mode):
-    envs = MaglevVectorEnv(5, autoreset_mode=mode, max_episode_steps=40, **OPTIONS)
+    envs = MaglevVectorEnv(5, autoreset_mode=mode, max_episode_steps=60, **OPTIONS)
     envs.reset(seed=11)
     rng = np.random.default_rng(4)
     draw = lambda: rng.uniform(-1, 1, envs.action_space.shape).astype(np.float32)  # noqa: E731

@@ -642,10 +642,12 @@ def test_roughness_index_channel_follows_the_track_quality():
     for level in levels:
         obs, info = env.reset(seed=1, options={"av_scale": level})
         assert obs[5] == np.float32(math.log(1.0 + info["roughness_index"] / 0.1))
-        for _ in range(60):
-            obs, _, _, _, info = env.step(np.zeros(3, np.float32))
+        done = False
+        while not done:  # the hand-over (index 0: the window starts at t = 0), then the window
+            obs, _, term, trunc, info = env.step(np.zeros(3, np.float32))
             assert obs[5] == np.float32(math.log(1.0 + info["roughness_index"] / 0.1))
             assert env.observation_space.contains(obs)
+            done = term or trunc
         assert info["av_scale"] == level
         final.append(info["roughness_index"])
     assert final[0] > 0.0 and all(a < b for a, b in zip(final, final[1:])), final
