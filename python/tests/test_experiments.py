@@ -142,7 +142,8 @@ def test_train_ppo_lagrangian_with_the_guard(tmp_path):
                  "1024", "--seed", "1", "--out", str(out), "--num-envs", "2", "--no-progress",
                  "--cost-limit", "0.5", "--lagrange-lr", "0.1"]) == 0
     meta = json.loads((out / "experiment.json").read_text())
-    assert meta["method"] == "rl-ppo-lag-gains"
+    # Guarded policies are methods of their own: their rows stand beside the unguarded ones.
+    assert meta["method"] == "rl-ppo-lag-gains-guard"
     assert meta["env_kwargs"]["config"]["control.guard"] == "band"
     lag = meta["lagrangian"]
     assert (lag["cost_limit"], lag["lr"]) == (0.5, 0.1) and lag["multiplier"] >= 0.0
@@ -163,3 +164,7 @@ def test_the_benchmark_passes_the_guard_and_the_lagrangian_on():
     assert lag[lag.index("--timesteps") + 1] == "7"
     sac = _train_argv(args, "sac", "gains", 0, Path("runs"))
     assert "--guard" in sac and "--cost-limit" not in sac
+    assert lag[lag.index("--out") + 1] == str(Path("runs") / "rl-ppo-lag-gains-guard-seed0")
+    assert sac[sac.index("--out") + 1] == str(Path("runs") / "rl-sac-gains-guard-seed0")
+    plain = _train_argv(_parser().parse_args(["benchmark", "--task", "graded"]), "sac", "gains", 1, Path("r"))
+    assert plain[plain.index("--out") + 1] == str(Path("r") / "rl-sac-gains-seed1") and "--guard" not in plain

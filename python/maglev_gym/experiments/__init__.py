@@ -12,7 +12,8 @@ episode) and every speed of 100..600 km/h, in either action mode::
         --timesteps 200000 --seed 0 --out runs/rl-ppo-gains-seed0
 
 ``--a-rst`` is a number (``0.10``) or a range ``LOW:HIGH``; the method is
-``rl-{algo}-{action_mode}`` (``rl-ppo-gains``, ``rl-sac-voltage``, ``rl-rllib-ppo-gains``),
+``rl-{algo}-{action_mode}`` (``rl-ppo-gains``, ``rl-sac-voltage``, ``rl-rllib-ppo-gains``;
+``-guard`` appended when ``--guard`` runs the gap guard under the policy: ``rl-ppo-lag-gains-guard``),
 stored in ``OUT/experiment.json`` with the budget, the seed and the wall time.
 
 Evaluate it on the cases of the trainer's neuro-PI benchmark, at a_rst = 0.05, 0.10, 0.15 and

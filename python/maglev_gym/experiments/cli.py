@@ -22,6 +22,7 @@ from .options import (
     RLLIB_ALGOS,
     SB3_ALGOS,
     _add_reward_weight_flags,
+    method_name,
     parse_a_rst,
 )
 from .sb3 import train
@@ -41,7 +42,8 @@ def _train_argv(args: argparse.Namespace, algo: str, mode: str, seed: int, runs:
     steps = args.sac_timesteps if algo == "sac" else args.ppo_timesteps
     argv = [
         "train", "--algo", algo, "--action-mode", mode, "--a-rst", args.a_rst,
-        "--timesteps", str(steps), "--seed", str(seed), "--out", str(runs / f"rl-{algo}-{mode}-seed{seed}"),
+        "--timesteps", str(steps), "--seed", str(seed),
+        "--out", str(runs / f"{method_name(algo, mode, getattr(args, 'guard', False))}-seed{seed}"),
         "--no-progress", "--task", args.task,
     ]
     if mode == "voltage" and args.voltage_limit is not None:
@@ -85,12 +87,13 @@ def benchmark(args: argparse.Namespace) -> List[Dict[str, Any]]:
         for key, proc, t0 in procs:
             if proc.wait() != 0:
                 raise SystemExit(f"training {key} failed (exit code {proc.returncode})")
-            meta = json.loads((runs / f"rl-{key[0]}-{key[1]}-seed{key[2]}" / "experiment.json").read_text())
+            method = method_name(key[0], key[1], getattr(args, "guard", False))
+            meta = json.loads((runs / f"{method}-seed{key[2]}" / "experiment.json").read_text())
             trained[key] = meta["train_seconds"]
     for algo in args.algos:
         for mode in args.action_modes:
             for seed in args.seeds:
-                method = f"rl-{algo}-{mode}"
+                method = method_name(algo, mode, getattr(args, "guard", False))
                 policy = runs / f"{method}-seed{seed}"
                 csv_path = out / f"{method}-seed{seed}.csv"
                 train_argv = _train_argv(args, algo, mode, seed, runs)

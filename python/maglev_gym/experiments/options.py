@@ -76,6 +76,13 @@ def task_a_rst(args: argparse.Namespace) -> Union[float, Tuple[float, float]]:
     return tuple(GRADED["a_rst"]) if getattr(args, "task", "smooth") == "graded" else DEFAULT_A_RST
 
 
+def method_name(algo: str, action_mode: str, guard: bool = False) -> str:
+    """The benchmark's method of a training: ``rl-{algo}-{action_mode}``, with ``-guard`` when
+    the gap guard runs under the policy (``--guard``), so that a guarded policy's table rows and
+    files stand beside, not over, the unguarded ones."""
+    return f"rl-{algo}-{action_mode}" + ("-guard" if guard else "")
+
+
 def _env_kwargs(args: argparse.Namespace) -> Dict[str, Any]:
     from .. import GRADED
 

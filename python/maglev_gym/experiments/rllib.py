@@ -13,7 +13,7 @@ from typing import Any, Dict
 
 import numpy as np
 
-from .options import _a_rst_json, _env_kwargs, task_a_rst
+from .options import _a_rst_json, _env_kwargs, method_name, task_a_rst
 
 
 def rllib_ppo_config(
@@ -121,7 +121,7 @@ def train_rllib(args: argparse.Namespace) -> Dict[str, Any]:
     meta = dict(
         algo=args.algo,
         action_mode=args.action_mode,
-        method=f"rl-{args.algo}-{args.action_mode}",
+        method=method_name(args.algo, args.action_mode, getattr(args, "guard", False)),
         timesteps=steps,
         budget=dict(iterations=args.iterations, timesteps=None if args.iterations else args.timesteps),
         iterations=iterations,

@@ -11,7 +11,7 @@ from typing import Any, Dict
 
 import numpy as np
 
-from .options import RLLIB_ALGOS, _a_rst_json, _env_kwargs, _require_rl, task_a_rst
+from .options import RLLIB_ALGOS, _a_rst_json, _env_kwargs, _require_rl, method_name, task_a_rst
 from .rllib import train_rllib
 
 #: The discount of the graded task: its objective is a passage's a_v,max (undiscounted), and a
@@ -142,7 +142,7 @@ def train(args: argparse.Namespace) -> Dict[str, Any]:
     meta = dict(
         algo=args.algo,
         action_mode=args.action_mode,
-        method=f"rl-{args.algo}-{args.action_mode}",
+        method=method_name(args.algo, args.action_mode, getattr(args, "guard", False)),
         task=getattr(args, "task", "smooth"),
         budget=dict(timesteps=args.timesteps),
         gamma=gamma,
