@@ -26,14 +26,5 @@ RAYON_NUM_THREADS=1 nice python -m maglev_gym.experiments benchmark --task grade
 if [ ! -f results/rl/graded_baselines.json ] || [ "${FORCE:-0}" = 1 ]; then
   nice python -m maglev_gym.experiments graded-baselines --out results/rl/graded_baselines.json
 fi
-# Every policy there is, the guarded ones of scripts/rl-safe-benchmark.sh too, so that the
-# confirmation table keeps their rows.
-policies=()
-for m in rl-ppo-gains rl-sac-gains rl-ppo-lag-gains-guard rl-sac-gains-guard; do
-  for s in 0 1 2; do
-    [ -d "runs/rl/$m-seed$s" ] && policies+=("runs/rl/$m-seed$s")
-  done
-done
-nice python -m maglev_gym.experiments graded-confirm --out results/rl/graded_confirm.json \
-  --policies "${policies[@]}"
+bash scripts/rl-confirm.sh
 python -m maglev_gym.experiments summarize results/rl --graded

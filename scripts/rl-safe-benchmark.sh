@@ -23,12 +23,5 @@ RAYON_NUM_THREADS=1 nice python -m maglev_gym.experiments benchmark --task grade
   --out results/rl --runs runs/rl --algos ppo-lag sac --action-modes gains --seeds 0 1 2 \
   --a-rst 0.05:0.20 --ppo-timesteps "$PPO_TIMESTEPS" --sac-timesteps "$SAC_TIMESTEPS" \
   --jobs "$JOBS" --guard --cost-limit "$COST_LIMIT"
-policies=()
-for m in rl-ppo-gains rl-sac-gains rl-ppo-lag-gains-guard rl-sac-gains-guard; do
-  for s in 0 1 2; do
-    [ -d "runs/rl/$m-seed$s" ] && policies+=("runs/rl/$m-seed$s")
-  done
-done
-nice python -m maglev_gym.experiments graded-confirm --out results/rl/graded_confirm.json \
-  --policies "${policies[@]}"
+bash scripts/rl-confirm.sh
 python -m maglev_gym.experiments summarize results/rl --graded
