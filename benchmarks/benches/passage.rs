@@ -149,5 +149,26 @@ fn vector_env(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, passage, rough_track, guard, vector_env);
+/// The cost of a line (`guideway.spans`, `docs/model.md` 2.1): the Section 5.2 passage at
+/// 360 km/h on the printed-Av guideway (its run-in included) over one span, beside the same
+/// train over a 40-span line (1 km of 25 m spans; the window 2.2x as long as the span's:
+/// (40 L + N d) / v against (L + N d) / v), stepping only the spans near the train. The mark:
+/// at most 6x the single span.
+fn line(c: &mut Criterion) {
+    let mut psd = Params::resonance();
+    psd.irregularity.kind = maglev_env::IrregularityKind::Psd;
+    let mut group = c.benchmark_group("line");
+    group.sample_size(10);
+    for spans in [1, 40] {
+        let mut p = psd.clone();
+        p.guideway.spans = spans;
+        let model = Arc::new(maglev_env::Model::new(&p).expect("valid configuration"));
+        group.bench_function(format!("line_{spans}_spans_psd_360"), |b| {
+            b.iter(|| black_box(Simulation::new(Arc::clone(&model)).run_to_end()))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, passage, rough_track, guard, vector_env, line);
 criterion_main!(benches);

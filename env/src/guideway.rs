@@ -1,10 +1,18 @@
-//! The guideway: a simply supported Bernoulli-Euler beam by modal superposition (Eq. 1, 3, 13-15).
+//! The guideway: simply supported Bernoulli-Euler spans by modal superposition (Eq. 1, 3, 13-15).
 //!
 //! u_d(x, t) = sum_n q_n(t) sin(n pi x / L)  (Eq. 13), and each generalised coordinate obeys
 //! m q_n'' + c q_n' + k_n q_n = p_n, k_n = EI (n pi / L)^4, p_n = (2/L) sum_k F_k sin(n pi x_k / L)
 //! (Eq. 14-15, divided through by the modal mass factor L/2).
+//!
+//! A line of N_s spans in series (`guideway.spans`, `docs/model.md` 2.1) repeats this per span:
+//! span j covers [j L, (j + 1) L], has its own modes q_(j, n) (the modal vectors are flat, span
+//! after span), and is loaded by the vehicles on it only; simple supports decouple the spans.
+//! The piers between them may settle (`guideway.settlement`): the rail then sits on the chord
+//! between the settled supports, s(x), a static part added to every span's dynamic deflection.
 
 use crate::params::GuidewayParams;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use std::f64::consts::PI;
 
 /// Modal properties of the guideway, precomputed once per run.
@@ -12,11 +20,14 @@ use std::f64::consts::PI;
 pub struct Guideway {
     /// Span L (m).
     pub length: f64,
+    /// Number of spans in series N_s (1: the paper's single span).
+    pub spans: usize,
     /// Mass per unit length m (kg/m).
     pub mass: f64,
     /// Damping per unit length c (N s/m^2).
     pub damping: f64,
-    /// Modal stiffness k_n = EI (n pi/L)^4 (N/m^2), n = 1..modes (Eq. 14).
+    /// Modal stiffness k_n = EI (n pi/L)^4 (N/m^2), n = 1..modes (Eq. 14), the same on every
+    /// span.
     pub stiffness: Vec<f64>,
     /// Wavenumbers n pi / L (1/m).
     pub wavenumber: Vec<f64>,
@@ -25,6 +36,9 @@ pub struct Guideway {
     /// sin(n pi / 2) for the modes up to [`Guideway::mid_span_cutoff`], 0 above it: the
     /// weights of the reported mid-span acceleration ([`Guideway::mid_span_acceleration`]).
     pub mid_shape_resolved: Vec<f64>,
+    /// Settlement of every support s_i (m, positive downward), i = 0..=N_s, the abutments'
+    /// s_0 = s_(N_s) = 0; empty without settlement.
+    pub settlement: Vec<f64>,
 }
 
 /// The frequency up to which the mid-span response is summed:
@@ -34,9 +48,39 @@ pub fn mid_span_cutoff_hz(fundamental_hz: f64) -> f64 {
     30.0f64.max(1.5 * fundamental_hz).max(9.0 * fundamental_hz)
 }
 
+/// The seed stream of the settlement draw: `irregularity.seed` xor this, so that the draw and
+/// the irregularity's phases are independent.
+const SETTLEMENT_STREAM: u64 = 0x5e77_1e00_0000_0001;
+
+/// The pier settlements of `p` (m), N_s - 1 values: the configured list, else `settlement_sd`
+/// times independent standard normal draws (Box-Muller on a ChaCha8 stream seeded by `seed`),
+/// else none (an empty list).
+pub fn pier_settlements(p: &GuidewayParams, seed: u64) -> Vec<f64> {
+    if !p.settlement.is_empty() {
+        return p.settlement.clone();
+    }
+    if p.settlement_sd == 0.0 || p.spans < 2 {
+        return Vec::new();
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ SETTLEMENT_STREAM);
+    (1..p.spans)
+        .map(|_| {
+            // 1 - u in (0, 1]: the logarithm is finite.
+            let (u1, u2): (f64, f64) = (1.0 - rng.random::<f64>(), rng.random::<f64>());
+            p.settlement_sd * (-2.0 * u1.ln()).sqrt() * (2.0 * PI * u2).cos()
+        })
+        .collect()
+}
+
 impl Guideway {
-    /// Precompute the modal constants of `p`.
+    /// Precompute the modal constants of `p`, without settlement.
     pub fn new(p: &GuidewayParams) -> Guideway {
+        Guideway::settled(p, &[])
+    }
+
+    /// Precompute the modal constants of `p` on piers settled by `piers` (m, N_s - 1 values,
+    /// [`pier_settlements`]; empty for none).
+    pub fn settled(p: &GuidewayParams, piers: &[f64]) -> Guideway {
         let wavenumber: Vec<f64> = (1..=p.modes).map(|n| n as f64 * PI / p.length).collect();
         let stiffness: Vec<f64> = wavenumber.iter().map(|k| p.ei * k.powi(4)).collect();
         let hz = |k: f64| (k / p.mass).sqrt() / (2.0 * PI);
@@ -48,8 +92,18 @@ impl Guideway {
             .zip(&stiffness)
             .map(|(&s, &k)| if hz(k) <= cutoff { s } else { 0.0 })
             .collect();
+        let settlement = if piers.iter().any(|&s| s != 0.0) {
+            std::iter::once(0.0)
+                .chain(piers.iter().copied())
+                .chain(std::iter::once(0.0))
+                .collect()
+        } else {
+            Vec::new()
+        };
         Guideway {
             length: p.length,
+            spans: p.spans,
+            settlement,
             mass: p.mass,
             damping: p.damping,
             stiffness,
@@ -59,9 +113,63 @@ impl Guideway {
         }
     }
 
-    /// Number of modes.
+    /// Number of modes of one span.
     pub fn modes(&self) -> usize {
         self.stiffness.len()
+    }
+
+    /// Number of modal coordinates of the line, N_s times [`Guideway::modes`].
+    pub fn dofs(&self) -> usize {
+        self.spans * self.stiffness.len()
+    }
+
+    /// Length of the line N_s L (m).
+    pub fn line_length(&self) -> f64 {
+        self.spans as f64 * self.length
+    }
+
+    /// The span under the point x (m) and x's position on it (m), `None` off the line. A point
+    /// on a pier (x = j L, 0 < j < N_s) is on span j at 0, where every mode shape of both
+    /// spans vanishes; x = N_s L is on the last span at L.
+    #[inline]
+    pub fn span_at(&self, x: f64) -> Option<(usize, f64)> {
+        if !(0.0..=self.line_length()).contains(&x) {
+            return None;
+        }
+        if self.spans == 1 {
+            return Some((0, x));
+        }
+        let j = ((x / self.length) as usize).min(self.spans - 1);
+        Some((j, x - j as f64 * self.length))
+    }
+
+    /// The modal coordinates of span j within a line's flat modal vector.
+    #[inline]
+    pub fn span_range(&self, j: usize) -> std::ops::Range<usize> {
+        let m = self.stiffness.len();
+        j * m..(j + 1) * m
+    }
+
+    /// The static rail settlement s(x) (m, positive downward) and its slope s'(x) at x (m):
+    /// the chord between the settled supports on the line, 0 off it and without settlement
+    /// (`docs/model.md` 2.1). At a pier the slope is that of the span to its right.
+    pub fn settlement_at(&self, x: f64) -> [f64; 2] {
+        if self.settlement.is_empty() {
+            return [0.0, 0.0];
+        }
+        match self.span_at(x) {
+            None => [0.0, 0.0],
+            Some((j, local)) => {
+                let (a, b) = (self.settlement[j], self.settlement[j + 1]);
+                let slope = (b - a) / self.length;
+                [a + slope * local, slope]
+            }
+        }
+    }
+
+    /// Whether any support settles.
+    pub fn is_settled(&self) -> bool {
+        !self.settlement.is_empty()
     }
 
     /// Natural circular frequency of mode n (1-based) omega_n = sqrt(k_n / m) (rad/s).
@@ -115,12 +223,14 @@ impl Guideway {
         modal.iter().zip(&self.mid_shape).map(|(a, s)| a * s).sum()
     }
 
-    /// Deflection u_d(x) = sum_n q_n sin(n pi x / L) (m) at any x (Eq. 13); 0 off the span.
-    /// The same Chebyshev recurrence as [`Guideway::shapes_at`], without buffers.
+    /// Deflection u_d(x) = sum_n q_n sin(n pi x / L) (m) at any x of the line (Eq. 13, on the
+    /// span under x, from the line's flat modal vector `q`); 0 off the line. The same
+    /// Chebyshev recurrence as [`Guideway::shapes_at`], without buffers.
     pub fn deflection_at(&self, q: &[f64], x: f64) -> f64 {
-        if !(0.0..=self.length).contains(&x) {
+        let Some((j, x)) = self.span_at(x) else {
             return 0.0;
-        }
+        };
+        let q = &q[self.span_range(j)];
         let (s1, c1) = (PI * x / self.length).sin_cos();
         let (mut s_prev, mut s) = (0.0, s1);
         let mut sum = 0.0;

@@ -76,6 +76,8 @@ mod tests {
     fn keys_are_the_serialized_fields() {
         let mut p = Params::resonance();
         (p.control.kp, p.vehicle.p0, p.solver.t_end) = (Some(0.2), Some(1e5), Some(1.0));
+        (p.guideway.spans, p.guideway.settlement_sd) = (2, 1e-3);
+        p.guideway.settlement = vec![1e-3];
         let toml::Value::Table(table) = toml::Value::try_from(&p).unwrap() else {
             panic!("a table");
         };

@@ -66,8 +66,34 @@ pub struct GuidewayParams {
     pub mass: f64,
     /// Viscous damping per unit length c (N s/m^2), Eq. 1.
     pub damping: f64,
-    /// Number of sine modes in the modal superposition, Eq. 13.
+    /// Number of sine modes in the modal superposition, Eq. 13 (per span).
     pub modes: usize,
+    /// Number of simply supported spans in series N_s, each of span L with its own `modes`
+    /// modes (`docs/model.md` 2.1, "A line of spans"); 1 is the paper's single span.
+    #[serde(default = "one_span", skip_serializing_if = "is_one")]
+    pub spans: usize,
+    /// Settlement of the N_s - 1 piers between the spans (m, positive downward), support 1 to
+    /// N_s - 1 in order; the abutments at x = 0 and x = N_s L do not settle. The rail sits on
+    /// the chord between the settled supports (the static part, `docs/model.md` 2.1). Empty:
+    /// no settlement, or the seeded draw of `settlement_sd`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub settlement: Vec<f64>,
+    /// Standard deviation (m) of a seeded draw of the pier settlements, independent normal
+    /// values from `irregularity.seed` (used when `settlement` is empty; 0 for none).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub settlement_sd: f64,
+}
+
+fn one_span() -> usize {
+    1
+}
+
+fn is_one(n: &usize) -> bool {
+    *n == 1
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 /// Which vehicle model rides the guideway.
@@ -458,10 +484,16 @@ impl Params {
         })
     }
 
-    /// End time (s): the configured one, else (L + N d)/v.
+    /// Length of the line N_s L (m): the spans in series, the paper's single span L.
+    pub fn line_length(&self) -> f64 {
+        self.guideway.spans as f64 * self.guideway.length
+    }
+
+    /// End time (s): the configured one, else (N_s L + N d)/v, the lead vehicle entering the
+    /// line at t = 0 and the last one a spacing beyond its end.
     pub fn t_end(&self) -> f64 {
         self.solver.t_end.unwrap_or(
-            (self.guideway.length + self.train.count as f64 * self.train.spacing) / self.speed(),
+            (self.line_length() + self.train.count as f64 * self.train.spacing) / self.speed(),
         )
     }
 

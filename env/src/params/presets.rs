@@ -86,6 +86,9 @@ impl Params {
                 mass: 1.5e4,
                 damping: 3.77e4,
                 modes: 16,
+                spans: 1,
+                settlement: Vec::new(),
+                settlement_sd: 0.0,
             },
             vehicle: VehicleParams {
                 model: VehicleModel::Maglev,

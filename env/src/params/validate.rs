@@ -13,6 +13,28 @@ impl Params {
         positive("guideway.mass", g.mass)?;
         non_negative("guideway.damping", g.damping)?;
         int_range("guideway.modes", g.modes, 1, 200)?;
+        int_range("guideway.spans", g.spans, 1, 10_000)?;
+        if !g.settlement.is_empty() && g.settlement.len() != g.spans - 1 {
+            return Err(ConfigError::new(
+                "guideway.settlement",
+                format!("{} values", g.settlement.len()),
+                format!(
+                    "one value per pier, guideway.spans - 1 = {} (or none)",
+                    g.spans - 1
+                ),
+            ));
+        }
+        for (i, &s) in g.settlement.iter().enumerate() {
+            range(&format!("guideway.settlement[{i}]"), s, -0.1, 0.1)?;
+        }
+        range("guideway.settlement_sd", g.settlement_sd, 0.0, 0.01)?;
+        if !g.settlement.is_empty() && g.settlement_sd != 0.0 {
+            return Err(ConfigError::new(
+                "guideway.settlement_sd",
+                g.settlement_sd,
+                "0 when guideway.settlement lists the piers (one or the other)",
+            ));
+        }
         let v = &self.vehicle;
         positive("vehicle.m1", v.m1)?;
         positive("vehicle.m2", v.m2)?;

@@ -62,7 +62,7 @@ pub struct EnvSpec {
     pub dt: f64,
     /// Control law in force.
     pub law: ControlLaw,
-    /// Span L (m).
+    /// Length of the guideway N_s L (m): the span L, or the line of `guideway.spans` spans.
     pub span_length: f64,
     /// Nominal gap h0 (m).
     pub h0: f64,
@@ -273,7 +273,7 @@ impl Env {
             hand_over_steps,
             dt: params.solver.dt,
             law: params.control.law,
-            span_length: params.guideway.length,
+            span_length: params.line_length(),
             h0: params.vehicle.h0,
             u_ref: params.reference_deflection(),
             nominal_voltage: params.nominal_voltage(),
@@ -604,7 +604,7 @@ impl Env {
         let m = ep.sim.model();
         let points = points.max(2);
         let x: Vec<f64> = (0..points)
-            .map(|j| m.guideway.length * j as f64 / (points - 1) as f64)
+            .map(|j| m.guideway.line_length() * j as f64 / (points - 1) as f64)
             .collect();
         let t = sim.time();
         SideView {

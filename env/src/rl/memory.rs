@@ -63,7 +63,7 @@ impl MemoryEstimate {
         let substeps = options.substeps(base.solver.dt)?;
         options.validate_reward()?;
         let count = base.train.count as u64;
-        let modes = base.guideway.modes as u64;
+        let modes = (base.guideway.modes * base.guideway.spans) as u64;
         // The preview memory (`docs/model.md` 5.13): (rho', rho'') per vehicle over the grid,
         // the horizon (`map`) or the spacing at the lowest speed (`train`), and its weights.
         let preview_points = match base.control.preview {
@@ -80,10 +80,11 @@ impl MemoryEstimate {
         };
         let steps = slow.steps().max(fast.steps()).div_ceil(substeps) as u64;
         let simulation = size_of::<Simulation>() as u64
-            // Per vehicle: 50 f64 of state, workspace and observers (2 of them the sensed
+            // Per vehicle: 54 words of state, workspace and observers (2 of them the sensed
             // rail of the roughness index, 2 the preview's feed-forward rate, 1 the gap guard's
-            // flux reference), 2 per mode of shapes and slopes.
-            + 8 * ((50 + 2 * modes) * count + 10 * modes)
+            // flux reference, 2 the span under it now and before, 2 the settlement there), 2
+            // per mode of shapes and slopes.
+            + 8 * ((54 + 2 * modes) * count + 10 * modes)
             + 4 * count
             + 16 * preview_points * count;
         let episode = size_of::<Recorded>() as u64
@@ -143,7 +144,7 @@ impl MemoryEstimate {
 /// (24 bytes per sample, a sample every 1/16.7 of the shortest wavelength over the track,
 /// the run-in's approach included).
 fn model_bytes(p: &Params) -> u64 {
-    let modes = p.guideway.modes as u64;
+    let modes = (p.guideway.modes * p.guideway.spans) as u64;
     let samples = if p.irregularity.kind == IrregularityKind::Psd {
         let (from, to) = Model::track_range(p);
         let dx = Profile::grid_spacing(&p.irregularity);
@@ -221,9 +222,9 @@ mod tests {
     #[test]
     fn the_issue_example_is_refused_with_the_estimate() {
         let e = MemoryEstimate::new(&options(1000), 65536).unwrap();
-        // 65536 x 1000 vehicles x (45 + 2 x 16) f64 = 40.4 GB of simulation state alone.
-        assert!(e.total() > 34_000_000_000, "{e:?}");
-        assert!(e.total() < 60_000_000_000, "{e:?}");
+        // 65536 x 1000 vehicles x (54 + 2 x 16) words = 45.1 GB of simulation state alone.
+        assert!(e.total() > 40_000_000_000, "{e:?}");
+        assert!(e.total() < 70_000_000_000, "{e:?}");
         let err = e.check(DEFAULT_LIMIT, "the default").unwrap_err();
         assert_eq!(err.field, "memory");
         assert!(err.value.contains("num_envs = 65536"), "{}", err.value);

@@ -138,7 +138,7 @@ impl Simulation {
         let mut changed = false;
         for k in 0..model.count {
             let w = &self.work;
-            if w.on_span[k] != w.was_on_span[k] {
+            if w.span[k] != w.was_span[k] {
                 let gap_rate_jump = -(w.contact[k].u_rate - w.u_rate_old[k]);
                 self.step_voltage(k, kd * gap_rate_jump);
                 changed = true;

@@ -1,6 +1,7 @@
 //! The partitioned iteration of one step: the rail under the vehicles, and the Newmark
 //! corrections of the vehicles and of the guideway modes.
 
+use super::workspace::OFF_LINE;
 use super::{Model, Simulation};
 use crate::control::equations::pseudo_force;
 use crate::control::OuterGains;
@@ -21,23 +22,27 @@ const OPEN_COIL: OuterGains = OuterGains {
 };
 
 impl Simulation {
-    /// Positions at time t, on-span flags, mode shapes and irregularity under the vehicles.
+    /// Positions at time t, the span under each vehicle, mode shapes, settlement and
+    /// irregularity under the vehicles.
     pub(super) fn locate_vehicles(&mut self, model: &Model, t: f64) {
-        let modes = model.guideway.modes();
-        let length = model.guideway.length;
+        let g = &model.guideway;
+        let modes = g.modes();
         let w = &mut self.work;
         w.on_span_list.clear();
         for k in 0..model.count {
             let x = model.position(k, t);
-            let on = (0.0..=length).contains(&x);
-            w.on_span[k] = on;
+            let on = g.span_at(x);
+            w.on_span[k] = on.is_some();
+            w.span[k] = on.map_or(OFF_LINE, |(j, _)| j);
             let c = &mut w.contact[k];
-            if on {
+            if let Some((_, local)) = on {
                 w.on_span_list.push(k);
                 let range = k * modes..(k + 1) * modes;
-                model
-                    .guideway
-                    .shapes_at(x, &mut w.shape[range.clone()], &mut w.slope[range]);
+                g.shapes_at(local, &mut w.shape[range.clone()], &mut w.slope[range]);
+                if g.is_settled() {
+                    let [s, ds] = g.settlement_at(x);
+                    w.settlement[k] = [s, model.speed * ds];
+                }
             } else {
                 (c.u, c.u_rate, c.u_acc) = (0.0, 0.0, 0.0);
             }
@@ -55,24 +60,36 @@ impl Simulation {
         self.update_contacts(&model, false);
     }
 
-    /// Guideway kinematics under each vehicle on the span from the trial (or committed) modal
-    /// state (off the span the rail is rigid: set by [`Simulation::locate_vehicles`]); for the
-    /// committed state also the forces on the guideway (during the iteration
-    /// [`Simulation::correct_vehicles`] sets them from the corrected vehicle state).
+    /// Guideway kinematics under each vehicle on the line from the trial (or committed) modal
+    /// state of its span, plus the static settlement there (off the line the rail is rigid:
+    /// set by [`Simulation::locate_vehicles`]); for the committed state also the forces on
+    /// the guideway (during the iteration [`Simulation::correct_vehicles`] sets them from the
+    /// corrected vehicle state).
     pub(super) fn update_contacts(&mut self, model: &Model, trial: bool) {
-        let modes = model.guideway.modes();
+        let g = &model.guideway;
+        let modes = g.modes();
+        let settled = g.is_settled();
         let w = &mut self.work;
         let modal = if trial { &w.modal } else { &self.state.modal };
         for &k in &w.on_span_list {
             let range = k * modes..(k + 1) * modes;
-            let [u, u_rate, u_acc] = model.guideway.kinematics(
-                (&modal.q, &modal.qd, &modal.qdd),
+            let span = g.span_range(w.span[k]);
+            let [u, u_rate, u_acc] = g.kinematics(
+                (
+                    &modal.q[span.clone()],
+                    &modal.qd[span.clone()],
+                    &modal.qdd[span],
+                ),
                 &w.shape[range.clone()],
                 &w.slope[range],
                 model.speed,
             );
             let c = &mut w.contact[k];
             (c.u, c.u_rate, c.u_acc) = (u, u_rate, u_acc);
+            if settled {
+                let [s, s_rate] = w.settlement[k];
+                (c.u, c.u_rate) = (c.u + s, c.u_rate + s_rate);
+            }
         }
         if !trial {
             for (k, d) in self.state.vehicles.iter().enumerate() {
@@ -175,36 +192,48 @@ impl Simulation {
         norm2
     }
 
-    /// Equilibrium check and correction of every guideway mode: p_n = (2/L) sum over the
-    /// vehicles on the span of F_k phi_n(x_k) (Eq. 15).
+    /// Equilibrium check and correction of every mode of the spans stepped
+    /// ([`Simulation::stepped_spans`]): p_n = (2/L) sum over the vehicles on the span of
+    /// F_k phi_n(x_k) (Eq. 15), span by span.
     pub(super) fn correct_guideway(&mut self, model: &Model) -> f64 {
         let nm = model.newmark;
         let g = &model.guideway;
         let modes = g.modes();
         let scale = 2.0 / g.length;
         let w = &mut self.work;
+        let stepped = g.span_range(w.stepped.start).start..g.span_range(w.stepped.end).start;
         // p_n summed vehicle by vehicle (in increasing k, as a sum per mode would), so that
         // the loops over the modes are flat.
-        let load = &mut w.load[..modes];
+        let load = &mut w.load[stepped.clone()];
         load.iter_mut().for_each(|p| *p = 0.0);
         for &k in &w.on_span_list {
             let f = w.force[k];
+            let span = g.span_range(w.span[k]);
+            let load = &mut w.load[span];
             for (p, phi) in load.iter_mut().zip(&w.shape[k * modes..(k + 1) * modes]) {
                 *p += f * phi;
             }
         }
         let t = &mut w.modal;
-        let (q, qd, qdd) = (&mut t.q[..modes], &mut t.qd[..modes], &mut t.qdd[..modes]);
-        let (stiffness, k_eq_inv) = (&g.stiffness[..modes], &self.beam_k_eq_inv[..modes]);
         let mut norm2 = 0.0;
-        for n in 0..modes {
-            let unbalanced =
-                scale * load[n] - (g.mass * qdd[n] + g.damping * qd[n] + stiffness[n] * q[n]);
-            let d = unbalanced * k_eq_inv[n];
-            q[n] += d;
-            qd[n] += nm.a1 * d;
-            qdd[n] += nm.a0 * d;
-            norm2 += (nm.a0 * d).powi(2);
+        for span in stepped.step_by(modes) {
+            let range = span..span + modes;
+            let (q, qd, qdd) = (
+                &mut t.q[range.clone()],
+                &mut t.qd[range.clone()],
+                &mut t.qdd[range.clone()],
+            );
+            let load = &w.load[range];
+            let (stiffness, k_eq_inv) = (&g.stiffness[..modes], &self.beam_k_eq_inv[..modes]);
+            for n in 0..modes {
+                let unbalanced =
+                    scale * load[n] - (g.mass * qdd[n] + g.damping * qd[n] + stiffness[n] * q[n]);
+                let d = unbalanced * k_eq_inv[n];
+                q[n] += d;
+                qd[n] += nm.a1 * d;
+                qdd[n] += nm.a0 * d;
+                norm2 += (nm.a0 * d).powi(2);
+            }
         }
         norm2
     }

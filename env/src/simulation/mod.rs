@@ -255,30 +255,46 @@ impl Simulation {
         self.model.speed * self.state.time
     }
 
-    /// Mid-span deflection u_d(L/2) (m), positive downward.
+    /// The span whose mid-span the history and the accessors report: the one under the lead
+    /// vehicle (the first before the line, the last after it); 0 for the single span.
+    pub fn reported_span(&self) -> usize {
+        let g = &self.model.guideway;
+        let x = self.lead_position().max(0.0);
+        ((x / g.length) as usize).min(g.spans - 1)
+    }
+
+    /// Mid-span deflection u_d(L/2) (m), positive downward, of the [`Simulation::reported_span`].
     pub fn mid_span_deflection(&self) -> f64 {
-        self.model.guideway.mid_span(&self.state.modal.q)
+        let g = &self.model.guideway;
+        g.mid_span(&self.state.modal.q[g.span_range(self.reported_span())])
     }
 
-    /// Reported mid-span acceleration a_g (m/s^2): the modes up to the cut-off of
-    /// [`crate::guideway::Guideway::mid_span_acceleration`].
+    /// Reported mid-span acceleration a_g (m/s^2) of the [`Simulation::reported_span`]: the
+    /// modes up to the cut-off of [`crate::guideway::Guideway::mid_span_acceleration`].
     pub fn mid_span_acceleration(&self) -> f64 {
-        self.model
-            .guideway
-            .mid_span_acceleration(&self.state.modal.qdd)
+        let g = &self.model.guideway;
+        g.mid_span_acceleration(&self.state.modal.qdd[g.span_range(self.reported_span())])
     }
 
-    /// Modal coordinates q_n (m).
+    /// Mid-span deflection u_d of span j (m), positive downward.
+    pub fn span_mid_deflection(&self, j: usize) -> f64 {
+        let g = &self.model.guideway;
+        g.mid_span(&self.state.modal.q[g.span_range(j)])
+    }
+
+    /// Modal coordinates q_n (m), span after span.
     pub fn modal_displacement(&self) -> &[f64] {
         &self.state.modal.q
     }
 
-    /// Guideway deflection u_d(x) (m) at any x in [0, L] by Eq. 13 (0 off the span).
+    /// Guideway deflection u_d(x) (m) at any x of the line by Eq. 13 (0 off the line), the
+    /// dynamic part only (without the static settlement).
     pub fn deflection_at(&self, x: f64) -> f64 {
         self.model.guideway.deflection_at(&self.state.modal.q, x)
     }
 
-    /// Levitation gap h_k = h0 + y1 - u_d(x_k) + r(x_k) (m) of vehicle k.
+    /// Levitation gap h_k = h0 + y1 - u(x_k) + r(x_k) (m) of vehicle k, Eq. 5: u = u_d, plus
+    /// the static settlement s(x_k) on a settled line (`docs/model.md` 2.1).
     pub fn gap(&self, k: usize) -> f64 {
         let c = &self.work.contact[k];
         self.model.vehicle.h0 + self.state.vehicles[k].u[0] - c.u + c.r
@@ -315,7 +331,7 @@ impl Simulation {
         self.gap(k) * (self.model.vehicle.gamma0 - self.flux_error(k))
     }
 
-    /// Whether vehicle k is on the span.
+    /// Whether vehicle k is on the line (on a span).
     pub fn on_span(&self, k: usize) -> bool {
         self.work.on_span[k]
     }

@@ -6,7 +6,7 @@ use crate::control::guard::GuardDesign;
 use crate::control::mpc::MpcDesign;
 use crate::control::preview::PreviewPlan;
 use crate::control::{self, Controller};
-use crate::guideway::Guideway;
+use crate::guideway::{pier_settlements, Guideway};
 use crate::irregularity::Profile;
 use crate::params::{ConfigError, IrregularityKind, Params};
 use crate::solver::Newmark;
@@ -32,6 +32,9 @@ pub struct Model {
     pub count: usize,
     /// Spacing d (m).
     pub spacing: f64,
+    /// How far the last vehicle runs beyond a span's end before the span stops being stepped,
+    /// max(d, v T_1) (m; [`super::Simulation`]'s `stepped_spans`, `docs/model.md` 2.1).
+    pub ring_down: f64,
     /// Number of steps of a full run (the window, t = 0 to t_end).
     pub steps: usize,
     /// Number of steps of the run-in before t = 0 (`train.run_in`; 0 without one).
@@ -69,9 +72,15 @@ impl Model {
     pub fn with_profile(params: &Params, profile: Arc<Profile>) -> Result<Model, ConfigError> {
         params.validate()?;
         control::check(params)?;
+        let guideway = Guideway::settled(
+            &params.guideway,
+            &pier_settlements(&params.guideway, params.irregularity.seed),
+        );
+        let period = 1.0 / guideway.fundamental_hz();
         Ok(Model {
             params: params.clone(),
-            guideway: Guideway::new(&params.guideway),
+            ring_down: params.train.spacing.max(params.speed() * period),
+            guideway,
             vehicle: Vehicle::new(params),
             profile,
             newmark: Newmark::new(&params.solver),

@@ -273,10 +273,14 @@ impl Simulation {
         obs.maxima.gap_deviation_now = gap_deviation_now;
         let g = &model.guideway;
         let m = &mut obs.maxima;
-        m.a_g_max = m
-            .a_g_max
-            .max(g.mid_span_acceleration(&self.state.modal.qdd).abs());
-        m.u_mid_max = m.u_mid_max.max(g.mid_span(&self.state.modal.q).abs());
+        let modal = &self.state.modal;
+        for j in self.work.stepped.clone() {
+            let r = g.span_range(j);
+            m.a_g_max = m
+                .a_g_max
+                .max(g.mid_span_acceleration(&modal.qdd[r.clone()]).abs());
+            m.u_mid_max = m.u_mid_max.max(g.mid_span(&modal.q[r]).abs());
+        }
         if let Some((k, h)) = lost {
             self.fail(Status::LevitationLost, Some(k), gap_lost(h, h0, ""));
         } else if maglev {

@@ -30,7 +30,7 @@ impl Simulation {
         taps: Vec<i64>,
         hand_over: usize,
     ) -> Simulation {
-        let modes = model.guideway.modes();
+        let (modes, dofs) = (model.guideway.modes(), model.guideway.dofs());
         let n = model.count;
         let mut sim = Simulation {
             controller: model.controller,
@@ -40,8 +40,8 @@ impl Simulation {
                 .unwrap_or_default(),
             rail_filter: None,
             beam_k_eq_inv: Vec::with_capacity(modes),
-            state: State::new(modes, n),
-            work: Workspace::new(modes, n),
+            state: State::new(dofs, n),
+            work: Workspace::new(modes, dofs, n),
             observer: Observer::new(n),
             status: Status::Ok,
             failure: None,
@@ -70,10 +70,13 @@ impl Simulation {
     /// configured gains) and status. Buffers are reused when the sizes are unchanged.
     pub(super) fn start(&mut self) {
         let model = Arc::clone(&self.model);
-        let (modes, n) = (model.guideway.modes(), model.count);
-        if self.state.modal.q.len() != modes || self.state.vehicles.len() != n {
-            self.state = State::new(modes, n);
-            self.work = Workspace::new(modes, n);
+        let (modes, dofs, n) = (model.guideway.modes(), model.guideway.dofs(), model.count);
+        if self.state.modal.q.len() != dofs
+            || self.work.shape.len() != modes * n
+            || self.state.vehicles.len() != n
+        {
+            self.state = State::new(dofs, n);
+            self.work = Workspace::new(modes, dofs, n);
             self.observer.a_v_max = vec![0.0; n];
             self.observer.rail = vec![[0.0; 2]; n];
         }
@@ -81,6 +84,7 @@ impl Simulation {
         // The trial modal state too: the run-in does not step the modes, and the kinematics
         // of a vehicle at the support read it (at rest, as in a fresh simulation).
         self.work.modal.reset();
+        self.work.stepped = 0..0;
         self.observer.reset();
         self.controller = model.controller;
         let (g, nm) = (&model.guideway, model.newmark);

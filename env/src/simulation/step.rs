@@ -54,10 +54,31 @@ impl Simulation {
         // modes are left out (their corrections would be exact zeros).
         let guideway = self.clock == 0;
         for k in 0..model.count {
-            self.work.was_on_span[k] = self.work.on_span[k];
+            self.work.was_span[k] = self.work.span[k];
             self.work.u_rate_old[k] = self.work.contact[k].u_rate;
         }
         self.locate_vehicles(&model, t1);
+        // The spans stepped to t1; a span that drops out keeps its committed state in both
+        // buffers (frozen: it no longer acts on anything measured).
+        let stepped = if guideway {
+            Simulation::stepped_spans(&model, t1)
+        } else {
+            0..0
+        };
+        let dropped = self.work.stepped.start..stepped.start.min(self.work.stepped.end);
+        if !dropped.is_empty() {
+            let g = &model.guideway;
+            let range = g.span_range(dropped.start).start..g.span_range(dropped.end).start;
+            let (m, t) = (&self.state.modal, &mut self.work.modal);
+            t.q[range.clone()].copy_from_slice(&m.q[range.clone()]);
+            t.qd[range.clone()].copy_from_slice(&m.qd[range.clone()]);
+            t.qdd[range.clone()].copy_from_slice(&m.qdd[range]);
+        }
+        self.work.stepped = stepped.clone();
+        let modes = {
+            let g = &model.guideway;
+            g.span_range(stepped.start).start..g.span_range(stepped.end).start
+        };
         self.prepare_preview(&model, index);
         // The vehicles from `active` on stay at rest through this step: their trial state is
         // the rest state (zeros of positive sign, as stepping the rest state leaves them), and
@@ -68,11 +89,18 @@ impl Simulation {
         // Predictor (Eq. 16-17) with the increment extrapolated from the last two steps
         // (`docs/model.md`, "Predictor"); the iteration then corrects it (Eq. 19-22).
         let (m, t) = (&self.state.modal, &mut self.work.modal);
-        let committed = m.q.iter().zip(&m.qd).zip(&m.qdd);
-        let trial = t.q.iter_mut().zip(&mut t.qd).zip(&mut t.qdd);
+        let r = modes.clone();
+        let committed = m.q[r.clone()]
+            .iter()
+            .zip(&m.qd[r.clone()])
+            .zip(&m.qdd[r.clone()]);
+        let trial = t.q[r.clone()]
+            .iter_mut()
+            .zip(&mut t.qd[r.clone()])
+            .zip(&mut t.qdd[r.clone()]);
         if guideway {
             for ((((q, qd), qdd), ((q0, qd0), qdd0)), inc) in
-                trial.zip(committed).zip(&self.state.increments.modes)
+                trial.zip(committed).zip(&self.state.increments.modes[r])
             {
                 (*q, *qd, *qdd) = nm.predict_with(*q0, *qd0, *qdd0, Increments::extrapolate(*inc));
             }
@@ -126,11 +154,10 @@ impl Simulation {
             i[0] = std::array::from_fn(|j| new.u[j] - old.u[j]);
         }
         if guideway {
-            for ((i, new), old) in inc
-                .modes
+            for ((i, new), old) in inc.modes[modes.clone()]
                 .iter_mut()
-                .zip(&self.work.modal.q)
-                .zip(&self.state.modal.q)
+                .zip(&self.work.modal.q[modes.clone()])
+                .zip(&self.state.modal.q[modes.clone()])
             {
                 *i = [new - old, i[0]];
             }
@@ -180,6 +207,34 @@ impl Simulation {
             self.end_run_in();
         }
         self.outcome()
+    }
+
+    /// The spans stepped in the step to t1 (s), a contiguous range of span indices: span j
+    /// from the time the lead vehicle reaches it (x_0 >= j L) until the last vehicle is
+    /// max(d, v T_1) beyond its end (one spacing, as the paper's window runs past its one
+    /// span, or one fundamental period T_1 if longer: the free vibration's envelope only
+    /// decays after that, so its largest values are taken); the last span to the window's
+    /// end. The others are at rest (ahead) or ring down unmeasured (behind), acting on no
+    /// vehicle: the cost of a step follows the train, not the line (`docs/model.md` 2.1).
+    pub(super) fn stepped_spans(model: &Model, t1: f64) -> std::ops::Range<usize> {
+        let g = &model.guideway;
+        let lead = model.position(0, t1);
+        if lead < 0.0 {
+            return 0..0;
+        }
+        let last = g.spans - 1;
+        let hi = ((lead / g.length) as usize).min(last);
+        if g.spans == 1 {
+            return 0..1;
+        }
+        let tail = model.position(model.count - 1, t1) - model.ring_down;
+        // The first span whose end the tail (less the ring-down) has not passed.
+        let lo = if tail <= g.length {
+            0
+        } else {
+            ((tail / g.length).ceil() as usize - 1).min(last)
+        };
+        lo..(hi + 1).max(lo)
     }
 
     /// The first of the vehicles that stay at rest through the step to t1 (s), all behind it

@@ -50,6 +50,9 @@ impl LawMatrices {
     }
 }
 
+/// The span index of a vehicle off the line.
+pub(super) const OFF_LINE: usize = usize::MAX;
+
 /// The per-step scratch of a [`super::Simulation`].
 #[derive(Debug, Clone)]
 pub(super) struct Workspace {
@@ -63,13 +66,15 @@ pub(super) struct Workspace {
     /// vehicles on the span).
     pub shape: Vec<f64>,
     pub slope: Vec<f64>,
-    /// Whether each vehicle is on the span at the time located last.
+    /// Whether each vehicle is on the line at the time located last.
     pub on_span: Vec<bool>,
-    /// The vehicles on the span, in increasing order.
+    /// The span each vehicle is on at the time located last ([`OFF_LINE`] off the line).
+    pub span: Vec<usize>,
+    /// The vehicles on the line, in increasing order.
     pub on_span_list: Vec<usize>,
-    /// On-span flags and total guideway rate under each vehicle at the committed time t (for
-    /// the support kinks).
-    pub was_on_span: Vec<bool>,
+    /// Spans and total guideway rate under each vehicle at the committed time t (for the
+    /// support kinks).
+    pub was_span: Vec<usize>,
     pub u_rate_old: Vec<f64>,
     /// The rail under each vehicle.
     pub contact: Vec<Contact>,
@@ -77,8 +82,13 @@ pub(super) struct Workspace {
     pub force: Vec<f64>,
     /// Coil voltage of each vehicle at the committed state (V), after the amplifier limit.
     pub volts: Vec<f64>,
-    /// The modal loads p_n of Eq. 15 (N/m).
+    /// The modal loads p_n of Eq. 15 (N/m), span after span.
     pub load: Vec<f64>,
+    /// The static settlement under each vehicle [s, v s'] (m, m/s) at the time located last
+    /// (`docs/model.md` 2.1; zeros without settlement).
+    pub settlement: Vec<[f64; 2]>,
+    /// The spans stepped in the step to the committed time ([`super::Simulation::stepped_spans`]).
+    pub stepped: std::ops::Range<usize>,
     /// The pseudo-force of each vehicle at its last correction in this step.
     pub pseudo_force: Vec<[f64; 3]>,
     /// The preview feed-forward's rate V_ff' (V/s) per vehicle at the trial time t + dt.
@@ -86,22 +96,25 @@ pub(super) struct Workspace {
 }
 
 impl Workspace {
-    /// Sized for `modes` modes and `n` vehicles.
-    pub fn new(modes: usize, n: usize) -> Workspace {
+    /// Sized for `modes` modes a span, `dofs` modal coordinates and `n` vehicles.
+    pub fn new(modes: usize, dofs: usize, n: usize) -> Workspace {
         Workspace {
-            modal: ModalState::new(modes),
+            modal: ModalState::new(dofs),
             vehicles: vec![Dofs::default(); n],
             rail: vec![[0.0; 3]; n],
             shape: vec![0.0; modes * n],
             slope: vec![0.0; modes * n],
             on_span: vec![false; n],
+            span: vec![OFF_LINE; n],
             on_span_list: Vec::with_capacity(n),
-            was_on_span: vec![false; n],
+            was_span: vec![OFF_LINE; n],
             u_rate_old: vec![0.0; n],
             contact: vec![Contact::default(); n],
             force: vec![0.0; n],
             volts: vec![0.0; n],
-            load: vec![0.0; modes],
+            load: vec![0.0; dofs],
+            settlement: vec![[0.0; 2]; n],
+            stepped: 0..0,
             pseudo_force: vec![[0.0; 3]; n],
             feedforward_rate: vec![0.0; n],
         }
