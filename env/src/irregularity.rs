@@ -10,7 +10,8 @@
 //! generator. The profile and its first two derivatives are tabulated once on a uniform grid
 //! (16 points per shortest wavelength) and interpolated linearly during the run.
 
-use crate::params::IrregularityParams;
+use crate::benchmark::AV_SCALE_LEVELS;
+use crate::params::{GuidewayParams, IrregularityParams};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rustfft::num_complex::Complex;
@@ -44,6 +45,62 @@ pub fn band_variance(p: &IrregularityParams, a: f64, b: f64) -> f64 {
     let (r, c) = (p.omega_r, p.omega_c);
     let f = |w: f64| ((w / r).atan() / r - (w / c).atan() / c) / (c * c - r * r);
     p.effective_av() * c * c * (f(b) - f(a))
+}
+
+/// The C2 ramp w(s) = 10 s^3 - 15 s^4 + 6 s^5 on [0, 1] and its first two derivatives in s
+/// (w' and w'' zero at both ends).
+#[inline]
+fn smoothstep(s: f64) -> [f64; 3] {
+    [
+        s * s * s * (10.0 + s * (-15.0 + 6.0 * s)),
+        30.0 * s * s * (1.0 - s) * (1.0 - s),
+        60.0 * s * (1.0 - s) * (1.0 - 2.0 * s),
+    ]
+}
+
+/// The sample [r, r', r''] times the envelope [w, w', w''] in x, by the product rule:
+/// [w r, w' r + w r', w'' r + 2 w' r' + w r''].
+#[inline]
+fn modulate([r, r1, r2]: [f64; 3], [w, w1, w2]: [f64; 3]) -> [f64; 3] {
+    [w * r, w1 * r + w * r1, w2 * r + 2.0 * w1 * r1 + w * r2]
+}
+
+/// The length R (m) over which the track quality blends from span to span at a pier
+/// ([`Profile::grade_spans`]): 5 m, or a fifth of a span shorter than 25 m.
+pub fn quality_ramp(span: f64) -> f64 {
+    QUALITY_RAMP.min(0.2 * span)
+}
+
+/// The quality ramp of spans of 25 m and longer (m): [`quality_ramp`].
+const QUALITY_RAMP: f64 = 5.0;
+
+/// The seed stream of the Markov draw of the track quality: `irregularity.seed` xor this
+/// (independent of the phases and of the settlement draw).
+const QUALITY_STREAM: u64 = 0x9a11_7e00_0000_0002;
+
+/// The track-quality factor on `av_scale` of each of the N_s spans (`docs/model.md` 6.1):
+/// `irregularity.span_scale` when it lists them, else the seeded Markov draw of
+/// `irregularity.quality_change` over the graded levels [`AV_SCALE_LEVELS`], else empty
+/// (every span `av_scale`).
+pub fn span_quality(g: &GuidewayParams, r: &IrregularityParams) -> Vec<f64> {
+    if !r.span_scale.is_empty() {
+        return r.span_scale.clone();
+    }
+    if r.quality_change == 0.0 {
+        return Vec::new();
+    }
+    let levels = AV_SCALE_LEVELS.len();
+    let mut rng = ChaCha8Rng::seed_from_u64(r.seed ^ QUALITY_STREAM);
+    let mut level = rng.random_range(0..levels);
+    (0..g.spans)
+        .map(|j| {
+            if j > 0 && rng.random::<f64>() < r.quality_change {
+                // One of the other levels, each as likely.
+                level = (level + 1 + rng.random_range(0..levels - 1)) % levels;
+            }
+            AV_SCALE_LEVELS[level]
+        })
+        .collect()
 }
 
 /// A tabulated irregularity profile r(x), r'(x), r''(x) over [x0, x0 + n dx].
@@ -140,12 +197,39 @@ impl Profile {
             if x >= start + length {
                 break;
             }
-            let s = (x - start) / length;
-            let w = s * s * s * (10.0 + s * (-15.0 + 6.0 * s));
-            let w1 = 30.0 * s * s * (1.0 - s) * (1.0 - s) / length;
-            let w2 = 60.0 * s * (1.0 - s) * (1.0 - 2.0 * s) / (length * length);
-            let [r, r1, r2] = *sample;
-            *sample = [w * r, w1 * r + w * r1, w2 * r + 2.0 * w1 * r1 + w * r2];
+            let [w, w1, w2] = smoothstep((x - start) / length);
+            *sample = modulate(*sample, [w, w1 / length, w2 / (length * length)]);
+        }
+    }
+
+    /// Grade the track span by span (`docs/model.md` 6.1): on a line of spans of `length`
+    /// (m), span j's PSD is `factors[j]` times the drawn one, so r becomes a(x) r with
+    /// a = sqrt(factors[j]) on span j (span 0's before the line, the last span's after it),
+    /// blended across every pier x_p by the C2 ramp of [`Profile::fade_in`] over
+    /// [x_p - R/2, x_p + R/2], R = [`quality_ramp`]`(length)`; r', r'' by the product rule.
+    pub fn grade_spans(&mut self, factors: &[f64], length: f64) {
+        if factors.is_empty() || self.samples.is_empty() {
+            return;
+        }
+        let amplitude: Vec<f64> = factors.iter().map(|f| f.sqrt()).collect();
+        let last = amplitude.len() - 1;
+        let ramp = quality_ramp(length);
+        let dx = 1.0 / self.inv_dx;
+        for (i, sample) in self.samples.iter_mut().enumerate() {
+            let x = self.x0 + i as f64 * dx;
+            let pier = (x / length).round();
+            let envelope =
+                if pier >= 1.0 && pier <= last as f64 && (x - pier * length).abs() < 0.5 * ramp {
+                    let p = pier as usize;
+                    let (a, b) = (amplitude[p - 1], amplitude[p]);
+                    let [w, w1, w2] = smoothstep((x - pier * length) / ramp + 0.5);
+                    let d = b - a;
+                    [a + d * w, d * w1 / ramp, d * w2 / (ramp * ramp)]
+                } else {
+                    let j = (x / length).floor().clamp(0.0, last as f64) as usize;
+                    [amplitude[j], 0.0, 0.0]
+                };
+            *sample = modulate(*sample, envelope);
         }
     }
 

@@ -5,7 +5,7 @@
 //! beam under a point load, and the chord between settled supports.
 
 use maglev_env::guideway::Guideway;
-use maglev_env::{IrregularityKind, Params, Simulation, Status, VehicleModel};
+use maglev_env::{IrregularityKind, Model, Params, Simulation, Status, VehicleModel};
 use std::f64::consts::PI;
 
 /// Fryba's closed form for a constant force P crossing an undamped simple beam, mid-span
@@ -259,4 +259,175 @@ fn settlement_draw_is_seeded() {
     let rms = (a.iter().map(|s| s * s).sum::<f64>() / 40.0).sqrt();
     // 40 draws: the sample rms is within 35 % of sigma with probability > 0.99.
     assert!((rms / 2e-3 - 1.0).abs() < 0.35, "rms {rms:e}");
+}
+
+/// A resonance-preset line of `spans` spans on the PSD guideway (seed 3), one vehicle.
+fn graded_line(spans: usize, span_scale: Vec<f64>) -> Params {
+    let mut p = Params::resonance();
+    p.irregularity.kind = IrregularityKind::Psd;
+    p.irregularity.seed = 3;
+    p.guideway.spans = spans;
+    p.irregularity.span_scale = span_scale;
+    p.train.count = 1;
+    p
+}
+
+/// Track quality per span (`irregularity.span_scale`, `docs/model.md` 6.1): away from the
+/// piers' ramps, span j's profile is sqrt(f_j) times the ungraded one, sample for sample
+/// (to round-off, 1e-15 relative); across a ramp r' and r'' stay the derivatives of r (the
+/// product rule of the C2 blend): the central differences of r and r' on the table's grid
+/// match them to 2 % of their largest values there, the table's own interpolation error.
+#[test]
+fn span_scale_grades_each_span() {
+    use maglev_env::irregularity::{quality_ramp, Profile};
+    let factors = vec![1.0, 0.01, 0.25];
+    let graded = Model::new(&graded_line(3, factors.clone())).unwrap();
+    let plain = Model::new(&graded_line(3, Vec::new())).unwrap();
+    let (l, ramp) = (graded.params.guideway.length, quality_ramp(30.0));
+    let dx = Profile::grid_spacing(&graded.params.irregularity);
+    let mut x = -50.0;
+    while x < 3.0 * l + 50.0 {
+        let near_pier = (1..3).any(|p| (x - p as f64 * l).abs() < 0.5 * ramp + dx);
+        if !near_pier {
+            let j = (x / l).floor().clamp(0.0, 2.0) as usize;
+            let (a, b) = (graded.profile.at(x), plain.profile.at(x));
+            for d in 0..3 {
+                let exact = factors[j].sqrt() * b[d];
+                assert!(
+                    (a[d] - exact).abs() <= 1e-15 * exact.abs().max(1e-12),
+                    "x {x} d {d}"
+                );
+            }
+        }
+        x += 0.37;
+    }
+    for pier in [l, 2.0 * l] {
+        let (mut err, mut scale) = ([0.0f64; 2], [0.0f64; 2]);
+        let mut x = pier - 0.5 * ramp;
+        while x < pier + 0.5 * ramp {
+            let (lo, mid, hi) = (
+                graded.profile.at(x - dx),
+                graded.profile.at(x),
+                graded.profile.at(x + dx),
+            );
+            for d in 0..2 {
+                let fd = (hi[d] - lo[d]) / (2.0 * dx);
+                err[d] = err[d].max((fd - mid[d + 1]).abs());
+                scale[d] = scale[d].max(mid[d + 1].abs());
+            }
+            x += 0.5 * dx;
+        }
+        for d in 0..2 {
+            assert!(
+                err[d] < 0.02 * scale[d],
+                "pier {pier}: r^({}) {:e} vs {:e}",
+                d + 1,
+                err[d],
+                scale[d]
+            );
+        }
+    }
+}
+
+/// The Markov draw of the track quality (`irregularity.quality_change`): seeded, over the
+/// graded levels only; with change probability 1 every pier changes the level, with 0.2 a
+/// fraction of the piers within 4 sigma of 0.2 (2000 spans: sigma = 0.009) do, and every
+/// level is drawn for 1/6 of the spans within 4 sigma of the uniform stationary share.
+#[test]
+fn quality_draw_is_a_seeded_markov_chain() {
+    use maglev_env::benchmark::AV_SCALE_LEVELS;
+    use maglev_env::irregularity::span_quality;
+    let mut p = graded_line(2000, Vec::new());
+    p.irregularity.quality_change = 0.2;
+    let draw = span_quality(&p.guideway, &p.irregularity);
+    assert_eq!(draw, span_quality(&p.guideway, &p.irregularity));
+    assert_eq!(draw.len(), 2000);
+    assert!(draw.iter().all(|f| AV_SCALE_LEVELS.contains(f)));
+    let changes = draw.windows(2).filter(|w| w[0] != w[1]).count() as f64 / 1999.0;
+    assert!((changes - 0.2).abs() < 4.0 * 0.009, "{changes}");
+    for level in AV_SCALE_LEVELS {
+        let share = draw.iter().filter(|&&f| f == level).count() as f64 / 2000.0;
+        // Runs of mean length 5 (1 / 0.2): about 400 independent runs, sigma
+        // sqrt((1/6)(5/6) / 400) = 0.019.
+        assert!(
+            (share - 1.0 / 6.0).abs() < 4.0 * 0.019,
+            "level {level}: {share}"
+        );
+    }
+    p.irregularity.quality_change = 1.0;
+    let every = span_quality(&p.guideway, &p.irregularity);
+    assert!(every.windows(2).all(|w| w[0] != w[1]));
+    p.irregularity.seed = 4;
+    assert_ne!(every, span_quality(&p.guideway, &p.irregularity));
+}
+
+/// The windowed roughness index (`control.roughness_window` W) against the running sums of
+/// the passage's index: at every state it is sqrt((S(t) - S(t - W/v)) / (n(t) - n(t - W/v)))
+/// from the passage's sum S and count n of squared sensed rail accelerations, to 1e-9
+/// relative; with W = 0 it is the passage's index exactly.
+#[test]
+fn roughness_window_is_the_recent_rms() {
+    let mut p = graded_line(3, vec![1.0, 0.01, 0.25]);
+    p.control.roughness_window = 20.0;
+    let mut sim = Simulation::from_params(&p).unwrap();
+    let states = (20.0 / (p.speed() * p.solver.dt)).ceil() as usize;
+    let mut sums = vec![(0.0, 0usize)];
+    let mut checked = 0;
+    while !sim.is_done() {
+        assert_eq!(sim.advance(1), Status::Ok);
+        let m = sim.maxima();
+        sums.push((m.rail_acceleration_sq, m.rail_acceleration_samples));
+        let (now, then) = (
+            sums[sums.len() - 1],
+            sums[sums.len().saturating_sub(states + 1)],
+        );
+        if now.1 > then.1 {
+            let exact = ((now.0 - then.0) / (now.1 - then.1) as f64).sqrt();
+            let got = sim.roughness_index();
+            assert!(
+                (got / exact - 1.0).abs() < 1e-9,
+                "t {}: {got} vs {exact}",
+                sim.time()
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked > 500, "{checked}");
+    let mut whole = p.clone();
+    whole.control.roughness_window = 0.0;
+    let mut sim = Simulation::from_params(&whole).unwrap();
+    sim.advance(300);
+    assert_eq!(sim.roughness_index(), sim.maxima().roughness_index());
+}
+
+/// The windowed index senses the track the train is on: on a line graded [1, 0.01], once the
+/// window lies on the smoother second span it reads what a line of 0.01 throughout reads
+/// there (within 2 %, measured 0.3 %: the deflection under the magnet differs with what the
+/// vehicle ran before), and about sqrt(0.01) = 0.1 of its value over the first span (within
+/// 15 %, measured 0.101: the rail's part scales as sqrt(f), the span's deflection adds a
+/// floor); the passage's index still remembers the first span.
+#[test]
+fn roughness_window_follows_the_track_quality() {
+    let run = |scale: Vec<f64>, at: f64| {
+        let mut p = graded_line(2, scale);
+        p.control.roughness_window = 15.0;
+        let mut sim = Simulation::from_params(&p).unwrap();
+        while sim.lead_position() < at {
+            assert_eq!(sim.advance(1), Status::Ok);
+        }
+        (sim.roughness_index(), sim.maxima().roughness_index())
+    };
+    let l = Params::resonance().guideway.length;
+    let (rough, _) = run(vec![1.0, 0.01], 0.9 * l);
+    let (graded, passage) = run(vec![1.0, 0.01], 1.9 * l);
+    let (uniform, _) = run(vec![0.01, 0.01], 1.9 * l);
+    assert!(
+        (graded / uniform - 1.0).abs() < 0.02,
+        "{graded} vs {uniform}"
+    );
+    assert!(
+        (graded / rough / 0.1 - 1.0).abs() < 0.15,
+        "{graded} vs {rough}"
+    );
+    assert!(passage > 2.0 * graded, "{passage} vs {graded}");
 }

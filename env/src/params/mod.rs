@@ -291,6 +291,11 @@ pub struct ControlParams {
     /// Horizon T_g of the gap guard's prediction h + T_g h' (s).
     #[serde(default = "default_guard_horizon")]
     pub guard_horizon: f64,
+    /// Window W of the roughness index the train measures as it goes (m, `docs/model.md`
+    /// 5.10): the RMS over the states of the last W metres run, in the history, the RL
+    /// observation and `info`; 0 (the default): over the whole passage so far.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub roughness_window: f64,
 }
 
 /// The gap guard (`control.guard`, `docs/model.md` 5.16).
@@ -394,6 +399,18 @@ pub struct IrregularityParams {
     /// levels [`crate::benchmark::AV_SCALE_LEVELS`] (`docs/model.md` 5.10).
     #[serde(default = "one")]
     pub av_scale: f64,
+    /// Track quality along a line (`docs/model.md` 6.1): a factor on `av_scale` per span,
+    /// N_s values (dimensionless, each in [0, 1000]), so that span j's PSD is
+    /// `span_scale[j] * av_scale * av`, blended from span to span over a ramp at the piers.
+    /// Empty: every span `av_scale` (or the Markov draw of `quality_change`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub span_scale: Vec<f64>,
+    /// A seeded Markov draw of the track quality along a line (`docs/model.md` 6.1): span 0
+    /// takes one of the graded levels [`crate::benchmark::AV_SCALE_LEVELS`] at random, and at
+    /// every pier the level changes, with this probability (in [0, 1]), to one of the others,
+    /// each as likely; the draw is the factor on `av_scale` of each span. 0: no draw.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub quality_change: f64,
     /// Omega_r (rad/m), Eq. 26 (printed 2.06e-6; the German spectrum uses 0.0206).
     pub omega_r: f64,
     /// Omega_c (rad/m), Eq. 26.

@@ -99,6 +99,12 @@ impl Params {
         // The guard acts from (0.7 - m) h0 of deviation on: m in (0, 0.7).
         range("control.guard_margin", c.guard_margin, 1e-3, 0.69)?;
         range("control.guard_horizon", c.guard_horizon, 0.0, 1.0)?;
+        range(
+            "control.roughness_window",
+            c.roughness_window,
+            0.0,
+            100_000.0,
+        )?;
         if c.guard != GuardMode::None && self.vehicle.model != VehicleModel::Maglev {
             return Err(ConfigError::new(
                 "control.guard",
@@ -120,6 +126,24 @@ impl Params {
         let r = &self.irregularity;
         non_negative("irregularity.av", r.av)?;
         range("irregularity.av_scale", r.av_scale, 0.0, 1e3)?;
+        if !r.span_scale.is_empty() && r.span_scale.len() != g.spans {
+            return Err(ConfigError::new(
+                "irregularity.span_scale",
+                format!("{} values", r.span_scale.len()),
+                format!("one value per span, guideway.spans = {} (or none)", g.spans),
+            ));
+        }
+        for (j, &f) in r.span_scale.iter().enumerate() {
+            range(&format!("irregularity.span_scale[{j}]"), f, 0.0, 1e3)?;
+        }
+        range("irregularity.quality_change", r.quality_change, 0.0, 1.0)?;
+        if !r.span_scale.is_empty() && r.quality_change != 0.0 {
+            return Err(ConfigError::new(
+                "irregularity.quality_change",
+                r.quality_change,
+                "0 when irregularity.span_scale lists the spans (one or the other)",
+            ));
+        }
         positive("irregularity.omega_r", r.omega_r)?;
         positive("irregularity.omega_c", r.omega_c)?;
         positive("irregularity.omega_min", r.omega_min)?;

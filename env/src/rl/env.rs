@@ -583,7 +583,7 @@ impl Env {
                 Stat::CostPeak => t.peak,
                 Stat::CostGap => t.gap,
                 Stat::AvScale => ep.av_scale,
-                Stat::RoughnessIndex => s.roughness_index(),
+                Stat::RoughnessIndex => ep.sim.roughness_index(),
                 Stat::GapExcursion => ep.gap_excursion(),
                 Stat::LeftGapBand => f64::from(u8::from(ep.left_band)),
                 Stat::TrackWavelength => c.track_wavelength,

@@ -63,9 +63,10 @@ pub const GUIDEWAY_ACCELERATION: Channel = Channel::new("mid_span_acceleration",
 /// The episode's prescribed car-body acceleration a_rst / 0.2 m/s^2: bounds [0, 10], i.e.
 /// a_rst up to 2 m/s^2, the upper end of [`super::draws::A_RST_BOUNDS`] (never clipped).
 pub const A_RST: Channel = Channel::new("a_rst", 0.0, 10.0);
-/// The roughness index so far, ln(1 + roughness_index / 0.1 m/s^2): the RMS over the
-/// vehicles and the steps so far of the second time difference of the sensed rail position
-/// (`docs/model.md` 5.10), which grades the track (about 0.3 m/s^2 on a smooth span at
+/// The roughness index as the train measures it, ln(1 + roughness_index / 0.1 m/s^2): the RMS
+/// over the vehicles and the steps so far (or the last `control.roughness_window` metres) of
+/// the second time difference of the sensed rail position ([`Simulation::roughness_index`],
+/// `docs/model.md` 5.10), which grades the track (about 0.3 m/s^2 on a smooth span at
 /// 350 km/h, 6.7 on the printed Av; the bound 10 is 2.2e3 m/s^2).
 pub const ROUGHNESS: Channel = Channel::new("roughness_index", 0.0, 10.0);
 /// Gap deviation (h_k - h0) / h0 (0 without a gap).
@@ -171,7 +172,7 @@ pub fn write_observation(
     out[2] = DEFLECTION.clip(sim.mid_span_deflection() / scales.u_ref);
     out[3] = GUIDEWAY_ACCELERATION.clip(sim.mid_span_acceleration() / A_G_SCALE);
     out[4] = A_RST.clip(a_rst / A_RST_SCALE);
-    out[5] = ROUGHNESS.clip((sim.maxima().roughness_index() / ROUGHNESS_SCALE).ln_1p());
+    out[5] = ROUGHNESS.clip((sim.roughness_index() / ROUGHNESS_SCALE).ln_1p());
     let (h0, gamma0) = (m.vehicle.h0, m.vehicle.gamma0);
     for (k, o) in out[TRAIN_LEN..]
         .chunks_exact_mut(VEHICLE_LEN)

@@ -42,8 +42,9 @@ pub enum Stat {
     CostGap,
     /// Track quality av_scale of the episode (the factor on Av, Eq. 26).
     AvScale,
-    /// The roughness index so far (m/s^2): RMS of the second time difference of the rail
-    /// position the magnets sense (`docs/model.md` 5.10).
+    /// The roughness index so far, or over the last `control.roughness_window` metres (m/s^2):
+    /// RMS of the second time difference of the rail position the magnets sense
+    /// ([`crate::Simulation::roughness_index`], `docs/model.md` 5.10).
     RoughnessIndex,
     /// Largest |h - h0| / h0 so far over vehicles and steps.
     GapExcursion,

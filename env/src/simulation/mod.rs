@@ -125,6 +125,14 @@ impl Simulation {
         self.observer.maxima
     }
 
+    /// The roughness index as the train measures it (m/s^2, `docs/model.md` 5.10): over the
+    /// last `control.roughness_window` metres run, or over the whole passage so far when
+    /// that is 0 (then [`Maxima::roughness_index`]); what the history, the RL observation and
+    /// `info` report.
+    pub fn roughness_index(&self) -> f64 {
+        self.observer.roughness_index()
+    }
+
     /// The controller gains in force.
     pub fn controller(&self) -> Controller {
         self.controller

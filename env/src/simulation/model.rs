@@ -7,7 +7,7 @@ use crate::control::mpc::MpcDesign;
 use crate::control::preview::PreviewPlan;
 use crate::control::{self, Controller};
 use crate::guideway::{pier_settlements, Guideway};
-use crate::irregularity::Profile;
+use crate::irregularity::{span_quality, Profile};
 use crate::params::{ConfigError, IrregularityKind, Params};
 use crate::solver::Newmark;
 use crate::vehicle::Vehicle;
@@ -97,10 +97,15 @@ impl Model {
         })
     }
 
-    /// The PSD profile of `params` drawn over [from, to] (m), faded in over the approach when
+    /// The PSD profile of `params` drawn over [from, to] (m), graded span by span on a line of
+    /// varying quality ([`span_quality`], [`Profile::grade_spans`]), faded in over the approach when
     /// the passage runs in ([`Model::fade_start`], [`Profile::fade_in`]).
     pub fn profile(params: &Params, from: f64, to: f64) -> Profile {
         let mut profile = Profile::generate(&params.irregularity, from, to);
+        profile.grade_spans(
+            &span_quality(&params.guideway, &params.irregularity),
+            params.guideway.length,
+        );
         if let Some(start) = Model::fade_start(params) {
             profile.fade_in(start, params.fade_length());
         }

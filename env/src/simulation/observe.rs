@@ -125,10 +125,86 @@ impl Default for Maxima {
     }
 }
 
+/// The roughness index over the last W metres the train ran (`control.roughness_window`,
+/// `docs/model.md` 5.10): a ring of the last ceil(W / (v dt)) committed states' sums of the
+/// squared sensed rail accelerations over the vehicles, and their counts. The running sums
+/// are recomputed from the ring each time it wraps, so no round-off accumulates.
+#[derive(Debug, Clone, Default)]
+pub(super) struct RoughnessWindow {
+    /// Sum over the vehicles of a^2 (m^2/s^4) per state of the window, oldest overwritten.
+    squares: Vec<f64>,
+    /// Number of terms of each entry of `squares`.
+    terms: Vec<u32>,
+    /// The entry the next state overwrites.
+    head: usize,
+    /// Sum of `squares` (m^2/s^4) and of `terms`.
+    sum: f64,
+    count: u64,
+}
+
+impl RoughnessWindow {
+    /// A window of `states` committed states (0: none, the passage's index is used).
+    pub fn new(states: usize) -> RoughnessWindow {
+        RoughnessWindow {
+            squares: vec![0.0; states],
+            terms: vec![0; states],
+            ..RoughnessWindow::default()
+        }
+    }
+
+    /// The states of a window of W = `window` metres at `speed` (m/s) and steps of `dt` (s):
+    /// ceil(W / (v dt)), 0 for W = 0.
+    pub fn states(window: f64, speed: f64, dt: f64) -> usize {
+        (window / (speed * dt)).ceil() as usize
+    }
+
+    /// The number of states the window holds.
+    pub fn len(&self) -> usize {
+        self.squares.len()
+    }
+
+    /// Whether a window is kept (W > 0).
+    pub fn is_on(&self) -> bool {
+        !self.squares.is_empty()
+    }
+
+    fn clear(&mut self) {
+        self.squares.iter_mut().for_each(|a| *a = 0.0);
+        self.terms.iter_mut().for_each(|n| *n = 0);
+        (self.head, self.sum, self.count) = (0, 0.0, 0);
+    }
+
+    /// One committed state's sum of squares `squares` of `terms` terms.
+    fn push(&mut self, squares: f64, terms: u32) {
+        if !self.is_on() {
+            return;
+        }
+        let i = self.head;
+        self.sum += squares - self.squares[i];
+        self.count = self.count + u64::from(terms) - u64::from(self.terms[i]);
+        (self.squares[i], self.terms[i]) = (squares, terms);
+        self.head = (i + 1) % self.squares.len();
+        if self.head == 0 {
+            self.sum = self.squares.iter().sum();
+        }
+    }
+
+    /// The RMS over the window (m/s^2); 0 without terms.
+    pub fn index(&self) -> f64 {
+        if self.count == 0 {
+            0.0
+        } else {
+            (self.sum.max(0.0) / self.count as f64).sqrt()
+        }
+    }
+}
+
 /// What the observers keep: the extremes, the per-vehicle a_v,max, the optional history.
 #[derive(Debug, Clone, Default)]
 pub(super) struct Observer {
     pub maxima: Maxima,
+    /// The roughness index over the last W metres ([`RoughnessWindow`]).
+    pub window: RoughnessWindow,
     /// Largest |y2''| of each vehicle (m/s^2).
     pub a_v_max: Vec<f64>,
     /// The sensed rail position rho_k (m) of each vehicle at the last two committed states,
@@ -141,6 +217,7 @@ impl Observer {
     pub fn new(n: usize) -> Observer {
         Observer {
             maxima: Maxima::default(),
+            window: RoughnessWindow::default(),
             a_v_max: vec![0.0; n],
             rail: vec![[0.0; 2]; n],
             history: None,
@@ -168,20 +245,35 @@ impl Observer {
 
     fn reset_extremes(&mut self) {
         self.maxima = Maxima::default();
+        self.window.clear();
         self.a_v_max.iter_mut().for_each(|a| *a = 0.0);
     }
 
     /// Vehicle k's sensed rail position `rho` (m) at a committed state after `states` earlier
-    /// ones: its second time difference (times `inv_dt2` = 1/dt^2) into the roughness index.
+    /// ones: its second time difference (times `inv_dt2` = 1/dt^2) into the roughness index;
+    /// returns its square (m^2/s^4; 0 before the third state).
     #[inline]
-    fn observe_rail(&mut self, k: usize, rho: f64, states: usize, inv_dt2: f64) {
+    fn observe_rail(&mut self, k: usize, rho: f64, states: usize, inv_dt2: f64) -> f64 {
         let [last, before] = self.rail[k];
+        self.rail[k] = [rho, last];
         if states >= 2 {
             let a = (rho - 2.0 * last + before) * inv_dt2;
             self.maxima.rail_acceleration_sq += a * a;
             self.maxima.rail_acceleration_samples += 1;
+            a * a
+        } else {
+            0.0
         }
-        self.rail[k] = [rho, last];
+    }
+
+    /// The roughness index as the train measures it (m/s^2): over the last W metres with a
+    /// window, else over the whole passage so far ([`Maxima::roughness_index`]).
+    pub fn roughness_index(&self) -> f64 {
+        if self.window.is_on() {
+            self.window.index()
+        } else {
+            self.maxima.roughness_index()
+        }
     }
 }
 
@@ -204,11 +296,12 @@ impl Simulation {
         let inv_dt2 = 1.0 / (self.model.newmark.dt * self.model.newmark.dt);
         let states = self.observer.maxima.rail_states;
         let mut power = 0.0;
+        let mut squares = 0.0;
         for k in 0..self.model.count {
             let h = self.gap(k);
             let d = &self.state.vehicles[k];
             let obs = &mut self.observer;
-            obs.observe_rail(k, d.u[0] - (h - h0), states, inv_dt2);
+            squares += obs.observe_rail(k, d.u[0] - (h - h0), states, inv_dt2);
             if maglev {
                 let m = &mut obs.maxima;
                 m.gap_min = m.gap_min.min(h);
@@ -218,6 +311,12 @@ impl Simulation {
                 power += m.observe_voltage(self.work.volts[k], current, nominal, saturated);
             }
         }
+        let terms = if states >= 2 {
+            self.model.count as u32
+        } else {
+            0
+        };
+        self.observer.window.push(squares, terms);
         let m = &mut self.observer.maxima;
         m.rail_states += 1;
         if maglev {
@@ -241,11 +340,12 @@ impl Simulation {
         let mut power = 0.0;
         let (mut a_v_now, mut gap_deviation_now) = (0.0f64, 0.0f64);
         let mut lost = None;
+        let mut squares = 0.0;
         for k in 0..model.count {
             let h = self.gap(k);
             let d = &self.state.vehicles[k];
             let obs = &mut self.observer;
-            obs.observe_rail(k, d.u[0] - (h - h0), states, inv_dt2);
+            squares += obs.observe_rail(k, d.u[0] - (h - h0), states, inv_dt2);
             let a = d.udd[1].abs();
             if a > obs.a_v_max[k] {
                 obs.a_v_max[k] = a;
@@ -268,6 +368,8 @@ impl Simulation {
             power += volts.observe_voltage(self.work.volts[k], current, nominal, saturated);
         }
         let obs = &mut self.observer;
+        let terms = if states >= 2 { model.count as u32 } else { 0 };
+        obs.window.push(squares, terms);
         obs.maxima.rail_states += 1;
         obs.maxima.a_v_now = a_v_now;
         obs.maxima.gap_deviation_now = gap_deviation_now;
@@ -337,7 +439,7 @@ impl Simulation {
         h.data.push(self.state.time);
         h.data.push(self.mid_span_deflection());
         h.data.push(self.mid_span_acceleration());
-        h.data.push(self.observer.maxima.roughness_index());
+        h.data.push(self.observer.roughness_index());
         for k in 0..self.model.count {
             h.data.push(self.gap(k));
             h.data.push(self.car_body_acceleration(k));

@@ -2,7 +2,7 @@
 //! matrices, the start on the profile or the run-in to the window), [`Simulation::reset`] to a
 //! new passage, and [`Simulation::record_history`], which starts a passage that runs in over.
 
-use super::observe::Observer;
+use super::observe::{Observer, RoughnessWindow};
 use super::workspace::{LawMatrices, Workspace};
 use super::{mpc, Model, Simulation, State};
 use crate::control;
@@ -85,6 +85,14 @@ impl Simulation {
         // of a vehicle at the support read it (at rest, as in a fresh simulation).
         self.work.modal.reset();
         self.work.stepped = 0..0;
+        let window = RoughnessWindow::states(
+            model.params.control.roughness_window,
+            model.speed,
+            model.newmark.dt,
+        );
+        if self.observer.window.len() != window {
+            self.observer.window = RoughnessWindow::new(window);
+        }
         self.observer.reset();
         self.controller = model.controller;
         let (g, nm) = (&model.guideway, model.newmark);
