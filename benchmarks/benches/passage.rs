@@ -151,15 +151,16 @@ fn vector_env(c: &mut Criterion) {
 
 /// The cost of a line (`guideway.spans`, `docs/model.md` 2.1): the Section 5.2 passage at
 /// 360 km/h on the printed-Av guideway (its run-in included) over one span, beside the same
-/// train over a 40-span line (1 km of 25 m spans; the window 2.2x as long as the span's:
-/// (40 L + N d) / v against (L + N d) / v), stepping only the spans near the train. The mark:
-/// at most 6x the single span.
+/// train over a 40-span line (1.2 km of the preset's 30 m spans; the window 4.5x as long as the
+/// span's: (40 L + N d) / v against (L + N d) / v, both after the same 600 m run-in), stepping
+/// only the spans near the train, and over an 80-span line (the per-step cost independent of N:
+/// 80 spans cost 2700 / 1500 = 1.8x the 40). The mark (issue 34): at most 6x the single span.
 fn line(c: &mut Criterion) {
     let mut psd = Params::resonance();
     psd.irregularity.kind = maglev_env::IrregularityKind::Psd;
     let mut group = c.benchmark_group("line");
     group.sample_size(10);
-    for spans in [1, 40] {
+    for spans in [1, 40, 80] {
         let mut p = psd.clone();
         p.guideway.spans = spans;
         let model = Arc::new(maglev_env::Model::new(&p).expect("valid configuration"));
