@@ -117,7 +117,8 @@ impl Params {
 
     /// Apply `(section.key, value)` overrides given as values, in order, then validate. A
     /// value `None` resets one of the optional keys (`control.kp`, `vehicle.p0`,
-    /// `solver.t_end`) to derived; tables and arrays are refused.
+    /// `solver.t_end`) to derived; a list is taken for the list keys (`guideway.settlement`,
+    /// `irregularity.span_scale`) when it holds numbers only, tables are refused.
     pub fn with_values(
         &self,
         values: &[(String, Option<toml::Value>)],
@@ -150,8 +151,28 @@ impl Params {
                         ),
                     ))
                 }
+                // The list keys (`guideway.settlement`, `irregularity.span_scale`) take a list
+                // of numbers.
+                Some(toml::Value::Array(list))
+                    if list
+                        .iter()
+                        .all(|x| matches!(x, toml::Value::Float(_) | toml::Value::Integer(_))) =>
+                {
+                    let floats = list
+                        .iter()
+                        .map(|x| match x {
+                            toml::Value::Integer(i) => toml::Value::Float(*i as f64),
+                            other => other.clone(),
+                        })
+                        .collect();
+                    set_key(&mut table, section, keys, key, toml::Value::Array(floats))?
+                }
                 Some(v @ (toml::Value::Table(_) | toml::Value::Array(_))) => {
-                    return Err(ConfigError::new(path, v, "a number, a string or a bool"))
+                    return Err(ConfigError::new(
+                        path,
+                        v,
+                        "a number, a string, a bool or a list of numbers",
+                    ))
                 }
                 Some(v) => set_key(&mut table, section, keys, key, v.clone())?,
             }
@@ -201,7 +222,7 @@ fn set_key(
             (None, toml::Value::Integer(i))
                 if !matches!(
                     key,
-                    "modes" | "count" | "components" | "seed" | "max_iterations"
+                    "modes" | "spans" | "count" | "components" | "seed" | "max_iterations"
                 ) =>
             {
                 toml::Value::Float(i as f64)
@@ -261,6 +282,43 @@ const DERIVED_KEYS: &[&str] = &["control.kp", "vehicle.p0", "solver.t_end"];
 mod tests {
     use super::super::ControlLaw;
     use super::*;
+
+    /// A line from the command line and from values: the integer key `guideway.spans`, the
+    /// list keys as lists of numbers (integers taken as floats); a list of strings is refused.
+    #[test]
+    fn a_line_is_set_by_keys_and_lists() {
+        let sets = [
+            "guideway.spans=3".to_string(),
+            "guideway.settlement=[0.001, 0]".to_string(),
+            "irregularity.span_scale=[1, 0.1, 0.3]".to_string(),
+        ];
+        let p = Params::load("resonance", None, &sets).unwrap();
+        assert_eq!(p.guideway.spans, 3);
+        assert_eq!(p.guideway.settlement, vec![0.001, 0.0]);
+        assert_eq!(p.irregularity.span_scale, vec![1.0, 0.1, 0.3]);
+        let list = |xs: Vec<toml::Value>| Some(toml::Value::Array(xs));
+        let q = Params::resonance()
+            .with_values(&[
+                ("guideway.spans".into(), Some(toml::Value::Integer(2))),
+                (
+                    "guideway.settlement".into(),
+                    list(vec![toml::Value::Integer(0)]),
+                ),
+            ])
+            .unwrap();
+        assert_eq!((q.guideway.spans, q.guideway.settlement), (2, vec![0.0]));
+        let e = Params::resonance()
+            .with_values(&[(
+                "guideway.settlement".into(),
+                list(vec![toml::Value::String("a".into())]),
+            )])
+            .unwrap_err();
+        assert_eq!(e.field, "guideway.settlement");
+        let e = Params::load("resonance", None, &["guideway.spans=2".into()])
+            .and_then(|p| p.with_overrides(&["guideway.settlement=[0.001, 0.002]".into()]))
+            .unwrap_err();
+        assert_eq!(e.field, "guideway.settlement");
+    }
 
     #[test]
     fn layered_loading_and_errors() {
