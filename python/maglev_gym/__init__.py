@@ -1,6 +1,7 @@
 """maglev_gym: the Gymnasium environment ``Maglev-v0`` on the Rust simulator ``maglev_env``.
 
-Importing the package registers ``Maglev-v0`` (with a native ``vector_entry_point``)::
+Importing the package registers ``Maglev-v0`` (with a native ``vector_entry_point``),
+``MaglevGraded-v0`` and ``MaglevLine-v0``::
 
     import gymnasium as gym
     import maglev_gym
@@ -80,10 +81,33 @@ GRADED: dict = dict(
     loss_penalty=100.0,
 )
 
+LINE_ENV_ID = "MaglevLine-v0"
+
+#: The options of the line task (``MaglevLine-v0``, ``docs/model.md`` 2.1 and 6.1): the graded
+#: task of :data:`GRADED` on a line of 20 spans (600 m of the preset's 30 m spans) whose track
+#: quality changes from span to span, a fresh line per episode (the episode's seed draws the
+#: rail and the seeded Markov chain of the graded levels, ``irregularity.quality_change`` 0.5:
+#: every second pier changes the level on average). The train measures the track over the
+#: last span it ran (``control.roughness_window`` 30 m: observation channel 5 and
+#: ``info["roughness_index"]``), and the gap guard (``control.guard = "band"``) runs under the
+#: policy. ``av_scale`` 1: the levels come from the line, not from an episode draw.
+LINE: dict = dict(
+    GRADED,
+    av_scale=1.0,
+    config={
+        "guideway.spans": 20,
+        "irregularity.quality_change": 0.5,
+        "control.roughness_window": 30.0,
+        "control.guard": "band",
+    },
+)
+
 __all__ = [
     "ENV_ID",
     "GRADED",
     "GRADED_ENV_ID",
+    "LINE",
+    "LINE_ENV_ID",
     "KI_RANGE",
     "OPTIONS",
     "PRESETS",
@@ -141,6 +165,13 @@ def _register() -> None:
             entry_point="maglev_gym.env:MaglevEnv",
             vector_entry_point="maglev_gym.vector:MaglevVectorEnv",
             kwargs=dict(GRADED),
+        )
+    if LINE_ENV_ID not in gymnasium.registry:
+        gymnasium.register(
+            id=LINE_ENV_ID,
+            entry_point="maglev_gym.env:MaglevEnv",
+            vector_entry_point="maglev_gym.vector:MaglevVectorEnv",
+            kwargs=dict(LINE),
         )
 
 

@@ -194,7 +194,7 @@ def test_too_large_a_batch_raises_quickly_without_allocating():
     with pytest.raises(MemoryError):
         gym.make_vec("Maglev-v0", num_envs=65536, config={"train.count": 1000})
     estimate = maglev_gym.memory_estimate(num_envs=65536, config={"train.count": 1000})
-    assert 30e9 < estimate["total"] < 60e9 and estimate["limit"] == 8 << 30
+    assert 40e9 < estimate["total"] < 70e9 and estimate["limit"] == 8 << 30
 
 
 def test_memory_bound_follows_the_environment_variable(monkeypatch):

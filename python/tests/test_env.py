@@ -765,3 +765,43 @@ def test_graded_env_is_maglev_with_the_graded_options():
         assert 100.0 <= info["speed_kmh"] <= 600.0 and 0.05 <= info["a_rst"] <= 0.2
         seen.add(info["av_scale"])
     assert len(seen) >= 3
+
+
+# ---------------------------------------------------------------------- MaglevLine-v0
+def _line_episode(env, seed, action):
+    obs, info = env.reset(seed=seed)
+    observed, roughness = [obs], [info["roughness_index"]]
+    done = False
+    while not done:
+        obs, _, terminated, truncated, info = env.step(action)
+        observed.append(obs)
+        roughness.append(info["roughness_index"])
+        done = terminated or truncated
+    return np.array(observed), np.array(roughness), info
+
+
+def test_line_env_runs_a_fresh_mixed_line_per_episode():
+    """``MaglevLine-v0``: the graded task on 20 spans of changing quality with the guard. An
+    episode runs to the train's exit from the line (20 L + N d at the drawn speed, whole
+    control periods), bit for bit again from the same seed; the windowed roughness index the
+    observation carries rises and falls along the line (a passage-long RMS could only settle),
+    and two seeds draw different lines."""
+    spec = gym.spec("MaglevLine-v0")
+    assert spec.kwargs == maglev_gym.LINE
+    line = maglev_gym.LINE
+    assert line["config"]["guideway.spans"] == 20 and line["config"]["control.guard"] == "band"
+    env = gym.make("MaglevLine-v0")
+    action = np.zeros(env.action_space.shape, dtype=np.float32)
+    obs, roughness, info = _line_episode(env, 7, action)
+    assert info["status"] == "ok", info
+    speed = info["speed_kmh"] / 3.6
+    window = (20 * 30.0 + 12 * 25.0) / speed
+    assert abs(len(obs) - 1 - window / 0.05) <= 2, (len(obs), window)
+    again, roughness_again, _ = _line_episode(env, 7, action)
+    assert np.array_equal(obs, again) and np.array_equal(roughness, roughness_again)
+    # The windowed index falls somewhere by a factor 1.5 from an earlier peak (a change of
+    # level: neighbouring levels differ by 1.5x or more, docs/model.md 5.10).
+    peaks = np.maximum.accumulate(roughness)
+    assert (roughness[10:] < peaks[10:] / 1.5).any(), roughness[::20]
+    other, _, _ = _line_episode(env, 8, action)
+    assert not np.array_equal(obs[:50], other[:50])

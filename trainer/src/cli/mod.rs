@@ -4,6 +4,7 @@ pub mod bound;
 pub mod database;
 pub mod graded;
 pub mod guard;
+pub mod line;
 pub mod neuro_pi;
 pub mod report;
 pub mod reproduce;
@@ -143,6 +144,9 @@ pub enum Command {
     /// The gap guard: every setting of the gain box on the printed Av and poorer track,
     /// without and with `control.guard = band`, and the rough study's choices with it.
     Guard(guard::GuardArgs),
+    /// A line of spans: the settlement finding of Yau's follow-up (a_v,max with and without
+    /// support settlement, per law, gap and speed).
+    Line(line::LineArgs),
 }
 
 /// The results and models folders of the steps that read or write both.
@@ -203,5 +207,6 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Graded(args) => graded::run(&args),
         Command::Rough(args) => rough::run(&args),
         Command::Guard(args) => guard::run(&args),
+        Command::Line(args) => line::run(&args),
     }
 }

@@ -2,13 +2,14 @@
 //! paper's: the learning database, the neural gain models and the neuro-PI evaluation, its
 //! results in `results/paper/`), [`graded`] (gains that adapt to the track,
 //! `results/graded/`) and [`rough`] (the rough track: the bound, preview and the best constant
-//! feedback, `results/rough/`) and [`guard`] (the gap guard under every setting of the box,
-//! `results/guard/`). Each holds its cases, rows, choice, report and file names
+//! feedback, `results/rough/`) [`guard`] (the gap guard under every setting of the box,
+//! `results/guard/`) and [`line`] (a line of spans: support settlement, `results/line/`). Each holds its cases, rows, choice, report and file names
 //! (`files`); the report pastes the section of every study of [`ALL`] (the studies beside the
 //! paper's) in that order, after the paper's own sections.
 
 pub mod graded;
 pub mod guard;
+pub mod line;
 pub mod paper;
 pub mod rough;
 
@@ -26,7 +27,7 @@ pub struct Study {
 }
 
 /// Every study, in report order.
-pub const ALL: [Study; 3] = [
+pub const ALL: [Study; 4] = [
     Study {
         dir: graded::files::DIR,
         section: graded::files::SECTION_FILE,
@@ -44,5 +45,11 @@ pub const ALL: [Study; 3] = [
         section: guard::files::SECTION_FILE,
         title: "Safe by construction: the gap guard",
         make: "`trainer guard` (about 15 minutes on 2 cores)",
+    },
+    Study {
+        dir: line::files::DIR,
+        section: line::files::SECTION_FILE,
+        title: "A line of spans: support settlement",
+        make: "`trainer line` (about a minute on 2 cores)",
     },
 ];

@@ -1,0 +1,46 @@
+//! The line study's pipeline (`trainer line`): every settlement case settled and not, the
+//! section and the figure, all in the output folder (`results/line/`, [`super::files`]).
+
+use super::files::{SECTION_FILE, SETTLEMENT_FILE};
+use super::report::section;
+use super::{SettlementCase, SettlementRow};
+use crate::results::write_csv;
+use crate::study::{self, run_rows, StudyError};
+use maglev_env::Params;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// What the study runs on: the base configuration and the output folder.
+#[derive(Debug, Clone)]
+pub struct Study {
+    /// The base configuration (the cases set the law, the gap, the speed, the line and its
+    /// settlement, and a smooth rail).
+    pub base: Params,
+    /// The output folder (`results/line`).
+    pub out: PathBuf,
+}
+
+/// Run the study, write its files and return its section.
+pub fn run(args: &Study) -> Result<study::Section, StudyError> {
+    std::fs::create_dir_all(&args.out)
+        .map_err(|e| StudyError::Runtime(format!("cannot create {}: {e}", args.out.display())))?;
+    let cases = SettlementCase::all();
+    let started = Instant::now();
+    let rows: Vec<SettlementRow> = run_rows(
+        &[false, true],
+        &cases,
+        |&settled, c| c.params(&args.base, settled),
+        "line: settlement",
+        |&settled, c, _, summary| SettlementRow::of(c, settled, &summary),
+    )?;
+    write_csv(&args.out.join(SETTLEMENT_FILE), &rows)?;
+    let section = section(&rows);
+    section.write(&args.out, SECTION_FILE)?;
+    eprintln!(
+        "line: {} settlement passages, {:.0} s; written to {}",
+        rows.len(),
+        started.elapsed().as_secs_f64(),
+        args.out.display()
+    );
+    Ok(section)
+}
