@@ -782,8 +782,8 @@ def _line_episode(env, seed, action):
 
 def test_line_env_runs_a_fresh_mixed_line_per_episode():
     """``MaglevLine-v0``: the graded task on 20 spans of changing quality with the guard. An
-    episode runs to the train's exit from the line (20 L + N d at the drawn speed, whole
-    control periods), bit for bit again from the same seed; the windowed roughness index the
+    episode runs to the train's exit from the line ((20 L + N d) / v, within a control
+    period), bit for bit again from the same seed; the windowed roughness index the
     observation carries rises and falls along the line (a passage-long RMS could only settle),
     and two seeds draw different lines."""
     spec = gym.spec("MaglevLine-v0")
@@ -794,9 +794,8 @@ def test_line_env_runs_a_fresh_mixed_line_per_episode():
     action = np.zeros(env.action_space.shape, dtype=np.float32)
     obs, roughness, info = _line_episode(env, 7, action)
     assert info["status"] == "ok", info
-    speed = info["speed_kmh"] / 3.6
-    window = (20 * 30.0 + 12 * 25.0) / speed
-    assert abs(len(obs) - 1 - window / 0.05) <= 2, (len(obs), window)
+    window = (20 * 30.0 + 12 * 25.0) / (info["speed_kmh"] / 3.6)
+    assert window <= info["time"] < window + 0.05, (info["time"], window)
     again, roughness_again, _ = _line_episode(env, 7, action)
     assert np.array_equal(obs, again) and np.array_equal(roughness, roughness_again)
     # The windowed index falls somewhere by a factor 1.5 from an earlier peak (a change of
