@@ -120,6 +120,26 @@ def test_a_divergent_passage_is_a_row_with_its_status(tmp_path):
     assert float(paper["failure_time"]) > 0 and "gap" in paper["failure_reason"]
 
 
+def test_a_line_study_sets_its_spans_and_settlement(tmp_path):
+    """A study on a line of spans (docs/model.md 2.1): the list keys take lists of numbers in
+    ``overrides``; its rows are those of ``simulate`` on the same line, and a settled line
+    gives another a_v,max than the same line without settlement."""
+    line = {"guideway.spans": 3, "train.count": 2}
+    s = parse_study({
+        "overrides": {**line, "guideway.settlement": [0.002, 0]},
+        "sweep": {"train.speed_kmh": [200, 400]},
+    })
+    run_study(s, tmp_path / "line.csv", progress=False)
+    rows = read(tmp_path / "line.csv")
+    for i, row in enumerate(rows):
+        ref = maglev_gym.simulate("resonance", s.overrides_of(i))
+        assert row["status"] == "ok" and float(row["a_v_max"]) == ref["a_v_max"]
+        flat = maglev_gym.simulate("resonance", {**line, "train.speed_kmh": s.point(i)[0]})
+        assert flat["a_v_max"] != ref["a_v_max"]
+    with pytest.raises(maglev_gym.ConfigError, match="guideway.settlement"):
+        parse_study({"overrides": {**line, "guideway.settlement": ["a"]}, "sweep": {"train.speed_kmh": [200]}})
+
+
 @pytest.mark.parametrize(
     "data, field, value",
     [

@@ -97,6 +97,12 @@ def _is_scalar(v: Any) -> bool:
     return isinstance(v, (bool, int, float, str))
 
 
+def _is_number_list(v: Any) -> bool:
+    """A list of numbers: the value of a list key (``guideway.settlement``,
+    ``irregularity.span_scale``)."""
+    return isinstance(v, list) and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)
+
+
 @dataclass(frozen=True)
 class Study:
     """A parsed, validated study: ``preset``, ``overrides`` (key, value) applied to every
@@ -193,8 +199,10 @@ def parse_study(data: Mapping[str, Any], where: str = "study") -> Study:
         if key in seen:
             raise _error(f"overrides.{key}", value, "each key once", where)
         seen[key] = "overrides"
-        if not _is_scalar(value):
-            raise _error(f"overrides.{key}", value, "a number, a string or a boolean", where)
+        if not (_is_scalar(value) or _is_number_list(value)):
+            raise _error(
+                f"overrides.{key}", value, "a number, a string, a boolean or a list of numbers", where
+            )
     base: Dict[str, Scalar] = {}
     for key, value in overrides:
         base[key] = value
