@@ -90,7 +90,9 @@ LINE_ENV_ID = "MaglevLine-v0"
 #: every second pier changes the level on average). The train measures the track over the
 #: last span it ran (``control.roughness_window`` 30 m: observation channel 5 and
 #: ``info["roughness_index"]``), and the gap guard (``control.guard = "band"``) runs under the
-#: policy. ``av_scale`` 1: the levels come from the line, not from an episode draw.
+#: policy. ``av_scale`` 1: the levels come from the line, not from an episode draw. 1024
+#: components make the spectral rail's period 1034 m, so the 600 m line does not repeat it
+#: (512 components: 517 m, ``docs/model.md`` 6.1).
 LINE: dict = dict(
     GRADED,
     av_scale=1.0,
@@ -99,6 +101,7 @@ LINE: dict = dict(
         "irregularity.quality_change": 0.5,
         "control.roughness_window": 30.0,
         "control.guard": "band",
+        "irregularity.components": 1024,
     },
 )
 

@@ -431,3 +431,41 @@ fn roughness_window_follows_the_track_quality() {
     );
     assert!(passage > 2.0 * graded, "{passage} vs {graded}");
 }
+
+/// A slow single maglev vehicle (36 km/h, default law, smooth rail) on a line of 3 spans gives
+/// every span the single span's largest mid-span deflection: within 1e-4 (measured 3.1e-6;
+/// what differs is the vehicle's state as it enters a span, which at 10 m/s it has all but
+/// forgotten by mid-span), and that is the static P L^3 / (48 EI) within 2 % (measured
+/// +0.65 %: the dynamic increment at 10 m/s).
+#[test]
+fn a_slow_vehicle_gives_every_span_the_single_span_deflection() {
+    let mut p = Params::resonance();
+    p.train.count = 1;
+    p.train.speed_kmh = 36.0;
+    let peak_of = |spans: usize| {
+        let mut q = p.clone();
+        q.guideway.spans = spans;
+        let mut sim = Simulation::from_params(&q).unwrap();
+        let mut peak = vec![0.0f64; spans];
+        while !sim.is_done() {
+            assert_eq!(sim.advance(1), Status::Ok);
+            for (j, m) in peak.iter_mut().enumerate() {
+                *m = m.max(sim.span_mid_deflection(j).abs());
+            }
+        }
+        peak
+    };
+    let single = peak_of(1)[0];
+    let line = peak_of(3);
+    for (j, u) in line.iter().enumerate() {
+        assert!(
+            (u / single - 1.0).abs() < 1e-4,
+            "span {j}: {u:e} vs {single:e}"
+        );
+    }
+    let static_mid = p.p0() * p.guideway.length.powi(3) / (48.0 * p.guideway.ei);
+    assert!(
+        (single / static_mid - 1.0).abs() < 0.02,
+        "{single:e} vs {static_mid:e}"
+    );
+}
