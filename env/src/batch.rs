@@ -15,7 +15,7 @@
 //! assert_eq!(summaries[0], maglev_env::simulate(&slow));
 //! ```
 
-use crate::irregularity::Profile;
+use crate::irregularity::{span_quality, Profile};
 use crate::metrics::Summary;
 use crate::params::{ConfigError, IrregularityKind, Params};
 use crate::simulation::{Model, Simulation};
@@ -92,7 +92,14 @@ fn profiles(params: &[Params], valid: &[Result<(), ConfigError>]) -> Vec<Arc<Pro
         }
         let (from, to) = Model::track_range(p);
         let fade = Model::fade_start(p).map(|x| (x.to_bits(), p.fade_length().to_bits()));
-        let key = format!("{:?} {} {fade:?}", p.irregularity, from.to_bits());
+        // A line graded span by span (`docs/model.md` 6.1) shapes the profile by its spans.
+        let grading = (!span_quality(&p.guideway, &p.irregularity).is_empty())
+            .then(|| (p.guideway.spans, p.guideway.length.to_bits()));
+        let key = format!(
+            "{:?} {} {fade:?} {grading:?}",
+            p.irregularity,
+            from.to_bits()
+        );
         let g = groups.entry(key).or_insert((i, from, to, Vec::new()));
         g.2 = g.2.max(to);
         g.3.push(i);
@@ -149,6 +156,27 @@ mod tests {
             let summary = summary.unwrap();
             assert_eq!(summary, crate::simulate(p).unwrap());
             assert!(summary.comfort.is_none());
+        }
+    }
+
+    /// Lines graded span by span shape their profile by their spans: two lines of the same
+    /// irregularity and different spans do not share it, and each gives the summary of
+    /// `simulate` (the same lines ungraded still share theirs).
+    #[test]
+    fn graded_lines_share_a_profile_only_with_the_same_spans() {
+        let line = |spans: usize, quality_change: f64| {
+            let mut p = psd(1, 360.0);
+            p.guideway.spans = spans;
+            p.irregularity.quality_change = quality_change;
+            p
+        };
+        let batch = vec![line(2, 0.5), line(3, 0.5), line(2, 0.0), line(3, 0.0)];
+        let valid = vec![Ok(()); batch.len()];
+        let shared = profiles(&batch, &valid);
+        assert!(!Arc::ptr_eq(&shared[0], &shared[1]));
+        assert!(Arc::ptr_eq(&shared[2], &shared[3]));
+        for (p, summary) in batch.iter().zip(run(&batch, Options::default(), &|_| {})) {
+            assert_eq!(summary.unwrap(), crate::simulate(p).unwrap());
         }
     }
 

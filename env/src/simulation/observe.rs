@@ -143,15 +143,6 @@ pub(super) struct RoughnessWindow {
 }
 
 impl RoughnessWindow {
-    /// A window of `states` committed states (0: none, the passage's index is used).
-    pub fn new(states: usize) -> RoughnessWindow {
-        RoughnessWindow {
-            squares: vec![0.0; states],
-            terms: vec![0; states],
-            ..RoughnessWindow::default()
-        }
-    }
-
     /// The states of a window of W = `window` metres at `speed` (m/s) and steps of `dt` (s):
     /// ceil(W / (v dt)), 0 for W = 0.
     pub fn states(window: f64, speed: f64, dt: f64) -> usize {
@@ -161,6 +152,14 @@ impl RoughnessWindow {
     /// The number of states the window holds.
     pub fn len(&self) -> usize {
         self.squares.len()
+    }
+
+    /// Hold `states` states from now on, emptied; the buffers grow only beyond their capacity
+    /// (a reset at another speed allocates nothing once the longest window was held).
+    pub fn resize(&mut self, states: usize) {
+        self.squares.resize(states, 0.0);
+        self.terms.resize(states, 0);
+        self.clear();
     }
 
     /// Whether a window is kept (W > 0).

@@ -91,7 +91,7 @@ impl Simulation {
             model.newmark.dt,
         );
         if self.observer.window.len() != window {
-            self.observer.window = RoughnessWindow::new(window);
+            self.observer.window.resize(window);
         }
         self.observer.reset();
         self.controller = model.controller;
