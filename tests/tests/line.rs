@@ -364,7 +364,8 @@ fn quality_draw_is_a_seeded_markov_chain() {
 /// The windowed roughness index (`control.roughness_window` W) against the running sums of
 /// the passage's index: at every state it is sqrt((S(t) - S(t - W/v)) / (n(t) - n(t - W/v)))
 /// from the passage's sum S and count n of squared sensed rail accelerations, to 1e-9
-/// relative; with W = 0 it is the passage's index exactly.
+/// relative; with W = 0 it is the passage's index exactly, and with a window longer than the
+/// passage to round-off.
 #[test]
 fn roughness_window_is_the_recent_rms() {
     let mut p = graded_line(3, vec![1.0, 0.01, 0.25]);
@@ -398,6 +399,16 @@ fn roughness_window_is_the_recent_rms() {
     let mut sim = Simulation::from_params(&whole).unwrap();
     sim.advance(300);
     assert_eq!(sim.roughness_index(), sim.maxima().roughness_index());
+    // A window longer than the passage (100 km at 36 km/h: 1e7 states, held as the run's
+    // 11,501) is the passage's index, to round-off.
+    let mut long = p.clone();
+    (long.control.roughness_window, long.train.speed_kmh) = (1e5, 36.0);
+    let mut sim = Simulation::from_params(&long).unwrap();
+    while !sim.is_done() {
+        sim.advance(1);
+    }
+    let (got, passage) = (sim.roughness_index(), sim.maxima().roughness_index());
+    assert!((got / passage - 1.0).abs() < 1e-12, "{got} vs {passage}");
 }
 
 /// The windowed index senses the track the train is on: on a line graded [1, 0.01], once the

@@ -85,11 +85,14 @@ impl Simulation {
         // of a vehicle at the support read it (at rest, as in a fresh simulation).
         self.work.modal.reset();
         self.work.stepped = 0..0;
+        // A window longer than the passage holds the passage's states (never more: a long
+        // window at a low speed stays the size of the run).
         let window = RoughnessWindow::states(
             model.params.control.roughness_window,
             model.speed,
             model.newmark.dt,
-        );
+        )
+        .min(model.steps + 1);
         if self.observer.window.len() != window {
             self.observer.window.resize(window);
         }
