@@ -28,7 +28,8 @@ def _fill(img: np.ndarray, x0: int, x1: int, y0: int, y1: int, colour: np.ndarra
 def render_side_view(core: "_core.Core", index: int = 0) -> np.ndarray:
     """Image (HEIGHT, WIDTH, 3) uint8 of environment ``index`` of ``core``.
 
-    The view spans from 0.35 L before the span to 0.35 L after it. Deflections are exaggerated
+    The view spans from 0.35 L before the span to 0.35 L after it (on a line of spans, L is the
+    line's length and a pier stands between every two spans). Deflections are exaggerated
     so that the reference deflection p0 L^3 / (48 EI) is 12 px; gaps are drawn as
     2 + 6 h / h0 px. Vehicles on the span are dark blue, off the span light blue, red once
     their gap has left (0, 2 h0)."""
@@ -53,7 +54,10 @@ def render_side_view(core: "_core.Core", index: int = 0) -> np.ndarray:
     sx1 = int(round((length - x_min) * px_per_m))
     _fill(img, 0, sx0, beam_top, beam_top + beam_h, _BEAM)
     _fill(img, sx1, WIDTH, beam_top, beam_top + beam_h, _BEAM)
-    for sx in (sx0, sx1):
+    # The abutments and, on a line of spans, the piers between them.
+    spans = int(spec.get("spans", 1))
+    for j in range(spans + 1):
+        sx = int(round((j * length / spans - x_min) * px_per_m))
         _fill(img, sx - 4, sx + 4, beam_top + beam_h, ground, _PIER)
 
     # The deflected span: per pixel column, the top of the beam moves down by u.

@@ -804,3 +804,11 @@ def test_line_env_runs_a_fresh_mixed_line_per_episode():
     assert (roughness[10:] < peaks[10:] / 1.5).any(), roughness[::20]
     other, _, _ = _line_episode(env, 8, action)
     assert not np.array_equal(obs[:50], other[:50])
+    # The side view draws the line's 21 supports (abutments and piers).
+    view = gym.make("MaglevLine-v0", render_mode="rgb_array")
+    view.reset(seed=7)
+    img = view.render()
+    from maglev_gym import render
+    row = img[int(render.HEIGHT * 0.8)]
+    pier = np.all(row == render._PIER, axis=1)
+    assert np.count_nonzero(np.diff(pier.astype(int)) == 1) + int(pier[0]) == 21

@@ -64,6 +64,8 @@ pub struct EnvSpec {
     pub law: ControlLaw,
     /// Length of the guideway N_s L (m): the span L, or the line of `guideway.spans` spans.
     pub span_length: f64,
+    /// Number of spans N_s of the guideway (`guideway.spans`; 1: the paper's span).
+    pub spans: usize,
     /// Nominal gap h0 (m).
     pub h0: f64,
     /// Reference deflection u_ref = p0 L^3 / (48 EI) (m).
@@ -274,6 +276,7 @@ impl Env {
             dt: params.solver.dt,
             law: params.control.law,
             span_length: params.line_length(),
+            spans: params.guideway.spans,
             h0: params.vehicle.h0,
             u_ref: params.reference_deflection(),
             nominal_voltage: params.nominal_voltage(),
