@@ -150,21 +150,33 @@ impl Guideway {
         j * m..(j + 1) * m
     }
 
+    /// The modal coordinates of the spans `spans` (a contiguous range of span indices).
+    #[inline]
+    pub fn modes_of(&self, spans: std::ops::Range<usize>) -> std::ops::Range<usize> {
+        let m = self.stiffness.len();
+        spans.start * m..spans.end * m
+    }
+
     /// The static rail settlement s(x) (m, positive downward) and its slope s'(x) at x (m):
     /// the chord between the settled supports on the line, 0 off it and without settlement
     /// (`docs/model.md` 2.1). At a pier the slope is that of the span to its right.
     pub fn settlement_at(&self, x: f64) -> [f64; 2] {
+        match self.span_at(x) {
+            Some((j, local)) => self.settlement_on(j, local),
+            None => [0.0, 0.0],
+        }
+    }
+
+    /// [`Guideway::settlement_at`] at the point `local` (m) of span j, as
+    /// [`Guideway::span_at`] gives them.
+    #[inline]
+    pub fn settlement_on(&self, j: usize, local: f64) -> [f64; 2] {
         if self.settlement.is_empty() {
             return [0.0, 0.0];
         }
-        match self.span_at(x) {
-            None => [0.0, 0.0],
-            Some((j, local)) => {
-                let (a, b) = (self.settlement[j], self.settlement[j + 1]);
-                let slope = (b - a) / self.length;
-                [a + slope * local, slope]
-            }
-        }
+        let (a, b) = (self.settlement[j], self.settlement[j + 1]);
+        let slope = (b - a) / self.length;
+        [a + slope * local, slope]
     }
 
     /// Whether any support settles.

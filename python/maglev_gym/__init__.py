@@ -156,26 +156,15 @@ def memory_estimate(num_envs: int = 1, **options: Any) -> dict:
 
 
 def _register() -> None:
-    if ENV_ID not in gymnasium.registry:
-        gymnasium.register(
-            id=ENV_ID,
-            entry_point="maglev_gym.env:MaglevEnv",
-            vector_entry_point="maglev_gym.vector:MaglevVectorEnv",
-        )
-    if GRADED_ENV_ID not in gymnasium.registry:
-        gymnasium.register(
-            id=GRADED_ENV_ID,
-            entry_point="maglev_gym.env:MaglevEnv",
-            vector_entry_point="maglev_gym.vector:MaglevVectorEnv",
-            kwargs=dict(GRADED),
-        )
-    if LINE_ENV_ID not in gymnasium.registry:
-        gymnasium.register(
-            id=LINE_ENV_ID,
-            entry_point="maglev_gym.env:MaglevEnv",
-            vector_entry_point="maglev_gym.vector:MaglevVectorEnv",
-            kwargs=dict(LINE),
-        )
+    # Every id is MaglevEnv (and its native vector env) with its own options.
+    for env_id, options in ((ENV_ID, {}), (GRADED_ENV_ID, GRADED), (LINE_ENV_ID, LINE)):
+        if env_id not in gymnasium.registry:
+            gymnasium.register(
+                id=env_id,
+                entry_point="maglev_gym.env:MaglevEnv",
+                vector_entry_point="maglev_gym.vector:MaglevVectorEnv",
+                kwargs=dict(options),
+            )
 
 
 _register()

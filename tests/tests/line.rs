@@ -6,24 +6,8 @@
 
 use maglev_env::guideway::Guideway;
 use maglev_env::{IrregularityKind, Model, Params, Simulation, Status, VehicleModel};
+use maglev_validation::fryba_mid_span;
 use std::f64::consts::PI;
-
-/// Fryba's closed form for a constant force P crossing an undamped simple beam, mid-span
-/// deflection at time t after it entered (the same series as `validation.rs`, alpha < 1).
-fn fryba_mid_span(p0: f64, l: f64, ei: f64, w1: f64, alpha: f64, t: f64, terms: usize) -> f64 {
-    let v0 = 2.0 * p0 * l.powi(3) / (PI.powi(4) * ei);
-    let w = alpha * w1;
-    (1..=terms)
-        .map(|n| {
-            let nf = n as f64;
-            let s = (nf * PI / 2.0).sin();
-            let term = ((nf * w * t).sin() - alpha / nf * (nf * nf * w1 * t).sin())
-                / (nf * nf * (nf * nf - alpha * alpha));
-            s * term
-        })
-        .sum::<f64>()
-        * v0
-}
 
 /// A slow constant force crossing a line of 3 undamped simple spans: every span's mid-span
 /// deflection, while the force is on it, is the single span's (Fryba's closed form, time from

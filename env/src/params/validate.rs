@@ -14,27 +14,22 @@ impl Params {
         non_negative("guideway.damping", g.damping)?;
         int_range("guideway.modes", g.modes, 1, 200)?;
         int_range("guideway.spans", g.spans, 1, 10_000)?;
-        if !g.settlement.is_empty() && g.settlement.len() != g.spans - 1 {
-            return Err(ConfigError::new(
-                "guideway.settlement",
-                format!("{} values", g.settlement.len()),
-                format!(
-                    "one value per pier, guideway.spans - 1 = {} (or none)",
-                    g.spans - 1
-                ),
-            ));
-        }
-        for (i, &s) in g.settlement.iter().enumerate() {
-            range(&format!("guideway.settlement[{i}]"), s, -0.1, 0.1)?;
-        }
+        let piers = format!("one value per pier, guideway.spans - 1 = {}", g.spans - 1);
+        listed(
+            "guideway.settlement",
+            &g.settlement,
+            g.spans - 1,
+            &piers,
+            -0.1,
+            0.1,
+        )?;
         range("guideway.settlement_sd", g.settlement_sd, 0.0, 0.01)?;
-        if !g.settlement.is_empty() && g.settlement_sd != 0.0 {
-            return Err(ConfigError::new(
-                "guideway.settlement_sd",
-                g.settlement_sd,
-                "0 when guideway.settlement lists the piers (one or the other)",
-            ));
-        }
+        one_or_other(
+            "guideway.settlement_sd",
+            g.settlement_sd,
+            !g.settlement.is_empty(),
+            "guideway.settlement lists the piers",
+        )?;
         let v = &self.vehicle;
         positive("vehicle.m1", v.m1)?;
         positive("vehicle.m2", v.m2)?;
@@ -126,24 +121,22 @@ impl Params {
         let r = &self.irregularity;
         non_negative("irregularity.av", r.av)?;
         range("irregularity.av_scale", r.av_scale, 0.0, 1e3)?;
-        if !r.span_scale.is_empty() && r.span_scale.len() != g.spans {
-            return Err(ConfigError::new(
-                "irregularity.span_scale",
-                format!("{} values", r.span_scale.len()),
-                format!("one value per span, guideway.spans = {} (or none)", g.spans),
-            ));
-        }
-        for (j, &f) in r.span_scale.iter().enumerate() {
-            range(&format!("irregularity.span_scale[{j}]"), f, 0.0, 1e3)?;
-        }
+        let spans = format!("one value per span, guideway.spans = {}", g.spans);
+        listed(
+            "irregularity.span_scale",
+            &r.span_scale,
+            g.spans,
+            &spans,
+            0.0,
+            1e3,
+        )?;
         range("irregularity.quality_change", r.quality_change, 0.0, 1.0)?;
-        if !r.span_scale.is_empty() && r.quality_change != 0.0 {
-            return Err(ConfigError::new(
-                "irregularity.quality_change",
-                r.quality_change,
-                "0 when irregularity.span_scale lists the spans (one or the other)",
-            ));
-        }
+        one_or_other(
+            "irregularity.quality_change",
+            r.quality_change,
+            !r.span_scale.is_empty(),
+            "irregularity.span_scale lists the spans",
+        )?;
         positive("irregularity.omega_r", r.omega_r)?;
         positive("irregularity.omega_c", r.omega_c)?;
         positive("irregularity.omega_min", r.omega_min)?;
@@ -194,6 +187,42 @@ fn non_negative(field: &str, x: f64) -> Result<(), ConfigError> {
     } else {
         Err(ConfigError::new(field, x, "a finite number >= 0"))
     }
+}
+
+/// A list key (`guideway.settlement`, `irregularity.span_scale`): empty, or `len` values
+/// (`per` says what each is for), each in [lo, hi] (named `field[i]`).
+fn listed(
+    field: &str,
+    values: &[f64],
+    len: usize,
+    per: &str,
+    lo: f64,
+    hi: f64,
+) -> Result<(), ConfigError> {
+    if !values.is_empty() && values.len() != len {
+        return Err(ConfigError::new(
+            field,
+            format!("{} values", values.len()),
+            format!("{per} (or none)"),
+        ));
+    }
+    for (i, &x) in values.iter().enumerate() {
+        range(&format!("{field}[{i}]"), x, lo, hi)?;
+    }
+    Ok(())
+}
+
+/// A seeded draw `field` = `x` beside its list (`listed`: whether the list is given, `what` it
+/// lists): one or the other, so `x` must be 0 when the list is given.
+fn one_or_other(field: &str, x: f64, listed: bool, what: &str) -> Result<(), ConfigError> {
+    if listed && x != 0.0 {
+        return Err(ConfigError::new(
+            field,
+            x,
+            format!("0 when {what} (one or the other)"),
+        ));
+    }
+    Ok(())
 }
 
 fn range(field: &str, x: f64, lo: f64, hi: f64) -> Result<(), ConfigError> {

@@ -35,12 +35,12 @@ impl Simulation {
             w.on_span[k] = on.is_some();
             w.span[k] = on.map_or(OFF_LINE, |(j, _)| j);
             let c = &mut w.contact[k];
-            if let Some((_, local)) = on {
+            if let Some((j, local)) = on {
                 w.on_span_list.push(k);
                 let range = k * modes..(k + 1) * modes;
                 g.shapes_at(local, &mut w.shape[range.clone()], &mut w.slope[range]);
                 if g.is_settled() {
-                    let [s, ds] = g.settlement_at(x);
+                    let [s, ds] = g.settlement_on(j, local);
                     w.settlement[k] = [s, model.speed * ds];
                 }
             } else {
@@ -201,7 +201,7 @@ impl Simulation {
         let modes = g.modes();
         let scale = 2.0 / g.length;
         let w = &mut self.work;
-        let stepped = g.span_range(w.stepped.start).start..g.span_range(w.stepped.end).start;
+        let stepped = g.modes_of(w.stepped.clone());
         // p_n summed vehicle by vehicle (in increasing k, as a sum per mode would), so that
         // the loops over the modes are flat.
         let load = &mut w.load[stepped.clone()];

@@ -67,18 +67,14 @@ impl Simulation {
         };
         let dropped = self.work.stepped.start..stepped.start.min(self.work.stepped.end);
         if !dropped.is_empty() {
-            let g = &model.guideway;
-            let range = g.span_range(dropped.start).start..g.span_range(dropped.end).start;
+            let range = model.guideway.modes_of(dropped);
             let (m, t) = (&self.state.modal, &mut self.work.modal);
             t.q[range.clone()].copy_from_slice(&m.q[range.clone()]);
             t.qd[range.clone()].copy_from_slice(&m.qd[range.clone()]);
             t.qdd[range.clone()].copy_from_slice(&m.qdd[range]);
         }
         self.work.stepped = stepped.clone();
-        let modes = {
-            let g = &model.guideway;
-            g.span_range(stepped.start).start..g.span_range(stepped.end).start
-        };
+        let modes = model.guideway.modes_of(stepped.clone());
         self.prepare_preview(&model, index);
         // The vehicles from `active` on stay at rest through this step: their trial state is
         // the rest state (zeros of positive sign, as stepping the rest state leaves them), and
