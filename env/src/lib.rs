@@ -51,7 +51,8 @@ pub use control::Controller;
 pub use metrics::{History, Status, Summary};
 pub use outcome::{GapBand, Outcome, GAP_BAND};
 pub use params::{
-    ConfigError, ControlLaw, GuardMode, IrregularityKind, Params, PreviewSource, VehicleModel,
+    ConfigError, ControlLaw, GuardMode, IrregularityKind, Params, PreviewSource, Support,
+    VehicleModel,
 };
 pub use simulation::{Maxima, Model, Simulation, State, StepOutcome};
 

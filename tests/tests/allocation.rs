@@ -112,33 +112,43 @@ fn reset_allocates_nothing() {
     assert_eq!(after - before, 0, "{} allocations in reset", after - before);
 }
 
-/// A line of spans (settled piers, graded quality, a roughness window): stepping it across
-/// spans allocates nothing either (a reset on the PSD guideway runs the run-in again, which
-/// builds the lead vehicle's simulation).
+/// A line of spans (settled piers, graded quality, a roughness window), on simple supports,
+/// on bearings and continuous over its piers (`docs/model.md` 2.2): stepping it across spans
+/// allocates nothing either (a reset on the PSD guideway runs the run-in again, which builds
+/// the lead vehicle's simulation).
 #[test]
 fn a_line_allocates_nothing() {
-    let mut p = Params::resonance();
-    p.irregularity.kind = maglev_env::IrregularityKind::Psd;
-    p.guideway.spans = 6;
-    p.guideway.settlement_sd = 1e-3;
-    p.irregularity.quality_change = 0.5;
-    p.control.roughness_window = 30.0;
-    let mut sim = Simulation::from_params(&p).unwrap();
-    sim.step();
-    let before = allocations();
-    for _ in 0..3000 {
+    use maglev_env::Support;
+    for (support, spans, k_b, settlement) in [
+        (Support::Simple, 6, 0.0, 1e-3),
+        (Support::Elastic, 6, 2e9, 1e-3),
+        (Support::Continuous, 3, 0.0, 0.0),
+    ] {
+        let mut p = Params::resonance();
+        p.irregularity.kind = maglev_env::IrregularityKind::Psd;
+        p.guideway.spans = spans;
+        p.guideway.support = support;
+        p.guideway.bearing_stiffness = k_b;
+        p.guideway.settlement_sd = settlement;
+        p.irregularity.quality_change = 0.5;
+        p.control.roughness_window = 30.0;
+        let mut sim = Simulation::from_params(&p).unwrap();
         sim.step();
+        let before = allocations();
+        for _ in 0..3000 {
+            sim.step();
+        }
+        let after = allocations();
+        assert_eq!(
+            after - before,
+            0,
+            "{} allocations on the {support:?} line",
+            after - before
+        );
+        assert!(
+            sim.lead_position() > 2.0 * p.guideway.length,
+            "crossed spans"
+        );
+        assert_eq!(sim.status(), maglev_env::Status::Ok);
     }
-    let after = allocations();
-    assert_eq!(
-        after - before,
-        0,
-        "{} allocations on the line",
-        after - before
-    );
-    assert!(
-        sim.lead_position() > 2.0 * p.guideway.length,
-        "crossed spans"
-    );
-    assert_eq!(sim.status(), maglev_env::Status::Ok);
 }

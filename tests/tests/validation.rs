@@ -135,7 +135,7 @@ fn sprung_mass_rk4(p: &Params, dt: f64) -> (f64, f64) {
             s[j] += dt / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
         }
         deriv(t + dt, &s, &mut k1);
-        u_max = u_max.max(g.mid_span(&s[..modes]).abs());
+        u_max = u_max.max(g.mid_span(0, &s[..modes]).abs());
         a_max = a_max.max(k1[2 * modes + 1].abs());
     }
     (u_max, a_max)

@@ -78,6 +78,7 @@ mod tests {
         (p.control.kp, p.vehicle.p0, p.solver.t_end) = (Some(0.2), Some(1e5), Some(1.0));
         (p.guideway.spans, p.guideway.settlement_sd) = (2, 1e-3);
         p.guideway.settlement = vec![1e-3];
+        (p.guideway.support, p.guideway.bearing_stiffness) = (super::super::Support::Elastic, 1e9);
         (p.irregularity.span_scale, p.irregularity.quality_change) = (vec![1.0, 0.1], 0.5);
         p.control.roughness_window = 50.0;
         let toml::Value::Table(table) = toml::Value::try_from(&p).unwrap() else {

@@ -82,6 +82,45 @@ pub struct GuidewayParams {
     /// values from `irregularity.seed` (used when `settlement` is empty; 0 for none).
     #[serde(default, skip_serializing_if = "is_zero")]
     pub settlement_sd: f64,
+    /// How the spans rest on their supports (`docs/model.md` 2.2): `simple` (rigid simple
+    /// supports, the paper's), `continuous` (one beam continuous over every pier, rigid
+    /// supports) or `elastic` (each girder simply supported on its own two bearings of
+    /// stiffness `bearing_stiffness`).
+    #[serde(default, skip_serializing_if = "Support::is_simple")]
+    pub support: Support,
+    /// Vertical stiffness k_b of one bearing (N/m), each girder end on its own (`support =
+    /// elastic`; 0 otherwise).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub bearing_stiffness: f64,
+}
+
+/// How the spans rest on their supports (`guideway.support`, `docs/model.md` 2.2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Support {
+    /// Every span simply supported on rigid supports (the paper's; spans decoupled).
+    #[default]
+    Simple,
+    /// One Bernoulli-Euler beam continuous over every pier, on rigid supports.
+    Continuous,
+    /// Every span simply supported on two elastic bearings of its own (k_b each).
+    Elastic,
+}
+
+impl Support {
+    /// The configuration name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Support::Simple => "simple",
+            Support::Continuous => "continuous",
+            Support::Elastic => "elastic",
+        }
+    }
+
+    /// Whether this is the paper's simple support (the default).
+    pub fn is_simple(&self) -> bool {
+        *self == Support::Simple
+    }
 }
 
 fn one_span() -> usize {

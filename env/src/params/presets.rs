@@ -3,7 +3,7 @@
 
 use super::{
     ConfigError, ControlLaw, ControlParams, GuardMode, GuidewayParams, IrregularityKind,
-    IrregularityParams, Params, PreviewSource, SolverParams, TrainParams, VehicleModel,
+    IrregularityParams, Params, PreviewSource, SolverParams, Support, TrainParams, VehicleModel,
     VehicleParams, DEFAULT_GUARD_HORIZON, DEFAULT_GUARD_MARGIN, DEFAULT_MPC_PERIOD,
     DEFAULT_PREVIEW_HORIZON, FADE_IN, RUN_IN,
 };
@@ -91,6 +91,8 @@ impl Params {
                 spans: 1,
                 settlement: Vec::new(),
                 settlement_sd: 0.0,
+                support: Support::Simple,
+                bearing_stiffness: 0.0,
             },
             vehicle: VehicleParams {
                 model: VehicleModel::Maglev,

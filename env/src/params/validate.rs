@@ -2,7 +2,15 @@
 //! configured law can be built (the `lqr` design's Riccati solve) is the control's check,
 //! [`crate::control::check`], which the model applies after this one.
 
-use super::{ConfigError, ControlLaw, GuardMode, Params, PreviewSource, VehicleModel};
+use super::{ConfigError, ControlLaw, GuardMode, Params, PreviewSource, Support, VehicleModel};
+
+/// The most spans of a continuous beam (`guideway.support = continuous`): its modes are
+/// global, so its cost grows with the line (`docs/model.md` 2.2).
+pub const MAX_CONTINUOUS_SPANS: usize = 10;
+
+/// The most modes of a continuous beam, `guideway.modes` x `guideway.spans` (its Ritz basis is
+/// twice that, an eigenproblem solved once per configuration).
+pub const MAX_CONTINUOUS_MODES: usize = 200;
 
 impl Params {
     /// Check every field; the first violation is returned with its field, value and range.
@@ -30,6 +38,33 @@ impl Params {
             !g.settlement.is_empty(),
             "guideway.settlement lists the piers",
         )?;
+        match g.support {
+            Support::Elastic => {
+                range("guideway.bearing_stiffness", g.bearing_stiffness, 1e6, 1e13)?
+            }
+            _ if g.bearing_stiffness != 0.0 => {
+                return Err(ConfigError::new(
+                    "guideway.bearing_stiffness",
+                    g.bearing_stiffness,
+                    "0 unless guideway.support = elastic",
+                ))
+            }
+            Support::Continuous => {
+                // The continuous beam's modes are global (docs/model.md 2.2): its cost grows
+                // with the line, so it is for short continuous units.
+                int_range("guideway.spans", g.spans, 1, MAX_CONTINUOUS_SPANS)?;
+                int_range("guideway.modes", g.modes, 1, MAX_CONTINUOUS_MODES / g.spans)?;
+                if !g.settlement.is_empty() || g.settlement_sd != 0.0 {
+                    return Err(ConfigError::new(
+                        "guideway.support",
+                        "continuous",
+                        "simple or elastic with guideway.settlement (settlement of a \
+                         continuous beam is not modelled)",
+                    ));
+                }
+            }
+            Support::Simple => {}
+        }
         let v = &self.vehicle;
         positive("vehicle.m1", v.m1)?;
         positive("vehicle.m2", v.m2)?;

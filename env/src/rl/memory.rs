@@ -19,7 +19,9 @@ use super::options::EnvOptions;
 use super::snapshot::Recorded;
 use super::stats::STATS;
 use crate::irregularity::Profile;
-use crate::params::{ConfigError, IrregularityKind, Params, PreviewSource};
+use crate::params::{
+    ConfigError, GuidewayParams, IrregularityKind, Params, PreviewSource, Support,
+};
 use crate::simulation::{Model, Simulation};
 use serde::Serialize;
 use std::mem::size_of;
@@ -82,9 +84,9 @@ impl MemoryEstimate {
         let simulation = size_of::<Simulation>() as u64
             // Per vehicle: 54 words of state, workspace and observers (2 of them the sensed
             // rail of the roughness index, 2 the preview's feed-forward rate, 1 the gap guard's
-            // flux reference, 2 the span under it now and before, 2 the settlement there), 2
-            // per mode of shapes and slopes.
-            + 8 * ((54 + 2 * modes) * count + 10 * modes)
+            // flux reference, 2 the span under it now and before, 2 the settlement there), 3
+            // per mode of shapes, slopes and curvatures.
+            + 8 * ((54 + 3 * modes) * count + 10 * modes)
             + 4 * count
             + 16 * preview_points * count;
         let episode = size_of::<Recorded>() as u64
@@ -155,8 +157,26 @@ fn model_bytes(p: &Params) -> u64 {
     };
     (size_of::<Model>() + size_of::<Profile>()) as u64
         + 8 * 3 * modes
+        + ritz_bytes(&p.guideway)
         + samples.saturating_mul(24)
         + 4 * BLOCK_OVERHEAD
+}
+
+/// The modes of a unit that are not sines (`docs/model.md` 2.2): the Ritz vectors (basis x
+/// modes), the basis wavenumbers and the mid-span shapes of every span of the unit.
+fn ritz_bytes(g: &GuidewayParams) -> u64 {
+    let (modes, spans) = (g.modes as u64, g.spans as u64);
+    match g.support {
+        Support::Simple => 0,
+        Support::Continuous => {
+            let (unit, basis) = (modes * spans, 2 * modes * spans);
+            8 * (basis * unit + basis + 2 * unit * spans)
+        }
+        Support::Elastic => {
+            let basis = 2 * modes + 2;
+            8 * (basis * modes + basis + 2 * modes)
+        }
+    }
 }
 
 /// `n` bytes in the largest binary unit that keeps it >= 1 (e.g. "37.2 GiB").

@@ -38,7 +38,13 @@ impl Simulation {
             if let Some((j, local)) = on {
                 w.on_span_list.push(k);
                 let range = k * modes..(k + 1) * modes;
-                g.shapes_at(local, &mut w.shape[range.clone()], &mut w.slope[range]);
+                g.shapes_on(
+                    j,
+                    local,
+                    &mut w.shape[range.clone()],
+                    &mut w.slope[range.clone()],
+                    &mut w.curvature[range],
+                );
                 if g.is_settled() {
                     let [s, ds] = g.settlement_on(j, local);
                     w.settlement[k] = [s, model.speed * ds];
@@ -80,8 +86,11 @@ impl Simulation {
                     &modal.qd[span.clone()],
                     &modal.qdd[span],
                 ),
-                &w.shape[range.clone()],
-                &w.slope[range],
+                (
+                    &w.shape[range.clone()],
+                    &w.slope[range.clone()],
+                    &w.curvature[range],
+                ),
                 model.speed,
             );
             let c = &mut w.contact[k];
@@ -199,7 +208,7 @@ impl Simulation {
         let nm = model.newmark;
         let g = &model.guideway;
         let modes = g.modes();
-        let scale = 2.0 / g.length;
+        let scale = 2.0 / g.unit_length();
         let w = &mut self.work;
         let stepped = g.modes_of(w.stepped.clone());
         // p_n summed vehicle by vehicle (in increasing k, as a sum per mode would), so that

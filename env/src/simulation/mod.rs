@@ -274,20 +274,22 @@ impl Simulation {
     /// Mid-span deflection u_d(L/2) (m), positive downward, of the [`Simulation::reported_span`].
     pub fn mid_span_deflection(&self) -> f64 {
         let g = &self.model.guideway;
-        g.mid_span(&self.state.modal.q[g.span_range(self.reported_span())])
+        let j = self.reported_span();
+        g.mid_span(j, &self.state.modal.q[g.span_range(j)])
     }
 
     /// Reported mid-span acceleration a_g (m/s^2) of the [`Simulation::reported_span`]: the
     /// modes up to the cut-off of [`crate::guideway::Guideway::mid_span_acceleration`].
     pub fn mid_span_acceleration(&self) -> f64 {
         let g = &self.model.guideway;
-        g.mid_span_acceleration(&self.state.modal.qdd[g.span_range(self.reported_span())])
+        let j = self.reported_span();
+        g.mid_span_acceleration(j, &self.state.modal.qdd[g.span_range(j)])
     }
 
     /// Mid-span deflection u_d of span j (m), positive downward.
     pub fn span_mid_deflection(&self, j: usize) -> f64 {
         let g = &self.model.guideway;
-        g.mid_span(&self.state.modal.q[g.span_range(j)])
+        g.mid_span(j, &self.state.modal.q[g.span_range(j)])
     }
 
     /// Modal coordinates q_n (m), span after span.

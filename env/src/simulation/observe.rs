@@ -379,8 +379,8 @@ impl Simulation {
             let r = g.span_range(j);
             m.a_g_max = m
                 .a_g_max
-                .max(g.mid_span_acceleration(&modal.qdd[r.clone()]).abs());
-            m.u_mid_max = m.u_mid_max.max(g.mid_span(&modal.q[r]).abs());
+                .max(g.mid_span_acceleration(j, &modal.qdd[r.clone()]).abs());
+            m.u_mid_max = m.u_mid_max.max(g.mid_span(j, &modal.q[r]).abs());
         }
         if let Some((k, h)) = lost {
             self.fail(Status::LevitationLost, Some(k), gap_lost(h, h0, ""));

@@ -220,8 +220,9 @@ impl Simulation {
         }
         let last = g.spans - 1;
         let hi = ((lead / g.length) as usize).min(last);
-        if g.spans == 1 {
-            return 0..1;
+        if g.units() == 1 {
+            // One modal unit (a single span, or the continuous beam): all of it.
+            return 0..g.spans;
         }
         let tail = model.position(model.count - 1, t1) - model.ring_down;
         // The first span whose end the tail (less the ring-down) has not passed.

@@ -66,6 +66,9 @@ pub(super) struct Workspace {
     /// vehicles on the span).
     pub shape: Vec<f64>,
     pub slope: Vec<f64>,
+    /// Mode curvatures under each vehicle (1/m^2, as `shape`): the Ritz modes only
+    /// ([`crate::guideway::Guideway::shapes_on`]).
+    pub curvature: Vec<f64>,
     /// Whether each vehicle is on the line at the time located last.
     pub on_span: Vec<bool>,
     /// The span each vehicle is on at the time located last ([`OFF_LINE`] off the line).
@@ -104,6 +107,7 @@ impl Workspace {
             rail: vec![[0.0; 3]; n],
             shape: vec![0.0; modes * n],
             slope: vec![0.0; modes * n],
+            curvature: vec![0.0; modes * n],
             on_span: vec![false; n],
             span: vec![OFF_LINE; n],
             on_span_list: Vec::with_capacity(n),
