@@ -140,6 +140,25 @@ def test_a_line_study_sets_its_spans_and_settlement(tmp_path):
         parse_study({"overrides": {**line, "guideway.settlement": ["a"]}, "sweep": {"train.speed_kmh": [200]}})
 
 
+def test_lines_on_other_supports_run_from_python():
+    """``guideway.support`` (docs/model.md 2.2) from Python: a continuous two-span beam and
+    girders on bearings run ok and differ from the simple spans; a bearing without
+    ``elastic`` is refused with its field named."""
+    base = {"guideway.spans": 2, "train.count": 3}
+    simple = maglev_gym.simulate("resonance", base)
+    continuous = maglev_gym.simulate("resonance", {**base, "guideway.support": "continuous"})
+    elastic = maglev_gym.simulate(
+        "resonance",
+        {**base, "guideway.support": "elastic", "guideway.bearing_stiffness": 2e9},
+    )
+    for s in (simple, continuous, elastic):
+        assert s["status"] == "ok"
+    assert continuous["u_mid_max"] < simple["u_mid_max"]
+    assert elastic["u_mid_max"] != simple["u_mid_max"]
+    with pytest.raises(maglev_gym.ConfigError, match="guideway.bearing_stiffness"):
+        maglev_gym.simulate("resonance", {**base, "guideway.bearing_stiffness": 1e9})
+
+
 @pytest.mark.parametrize(
     "data, field, value",
     [
