@@ -11,3 +11,7 @@ pub const SETTLEMENT_FILE: &str = "settlement.csv";
 pub const SECTION_FILE: &str = "line.md";
 /// The settlement figure.
 pub const SETTLEMENT_FIGURE: &str = "settlement.png";
+/// Every passage of the schedule part: database, tuning, hold-out and confirmation lines.
+pub const SCHEDULE_FILE: &str = "schedule.csv";
+/// The schedule figure.
+pub const SCHEDULE_FIGURE: &str = "schedule.png";

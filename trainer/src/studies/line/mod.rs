@@ -14,6 +14,8 @@
 pub mod files;
 pub mod report;
 pub mod run;
+pub mod schedule;
+pub mod schedule_report;
 
 use maglev_env::outcome::Outcome;
 use maglev_env::{ConfigError, ControlLaw, IrregularityKind, Params, Summary};

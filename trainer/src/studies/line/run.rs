@@ -1,7 +1,8 @@
-//! The line study's pipeline (`trainer line`): every settlement case settled and not, the
-//! section and the figure, all in the output folder (`results/line/`, [`super::files`]).
+//! The line study's pipeline (`trainer line`): every settlement case settled and not, then the
+//! schedule part (`super::schedule`), the section and the figures, all in the output folder
+//! (`results/line/`, [`super::files`]).
 
-use super::files::{SECTION_FILE, SETTLEMENT_FILE};
+use super::files::{SCHEDULE_FIGURE, SCHEDULE_FILE, SECTION_FILE, SETTLEMENT_FILE};
 use super::report::section;
 use super::{SettlementCase, SettlementRow};
 use crate::results::write_csv;
@@ -34,12 +35,22 @@ pub fn run(args: &Study) -> Result<study::Section, StudyError> {
         |&settled, c, _, summary| SettlementRow::of(c, settled, &summary),
     )?;
     write_csv(&args.out.join(SETTLEMENT_FILE), &rows)?;
-    let section = section(&rows);
+    let mut section = section(&rows);
+    let settled = started.elapsed().as_secs_f64();
+    let schedules = super::schedule::run(&args.base)?;
+    write_csv(&args.out.join(SCHEDULE_FILE), &schedules.rows)?;
+    let (md, goals, figure) = super::schedule_report::section(&schedules);
+    section.markdown.push('\n');
+    section.markdown.push_str(&md);
+    section.goals.extend(goals);
+    section.figures.push((SCHEDULE_FIGURE, figure));
     section.write(&args.out, SECTION_FILE)?;
     eprintln!(
-        "line: {} settlement passages, {:.0} s; written to {}",
+        "line: {} settlement passages, {settled:.0} s; {} schedule-part passages, {:.0} s; \
+         written to {}",
         rows.len(),
-        started.elapsed().as_secs_f64(),
+        schedules.rows.len(),
+        started.elapsed().as_secs_f64() - settled,
         args.out.display()
     );
     Ok(section)
