@@ -97,11 +97,11 @@ LINE: dict = dict(
     GRADED,
     av_scale=1.0,
     config={
-        "guideway.spans": 20,
-        "irregularity.quality_change": 0.5,
-        "control.roughness_window": 30.0,
+        "guideway.spans": _core.LINE_SPANS,
+        "irregularity.quality_change": _core.LINE_QUALITY_CHANGE,
+        "control.roughness_window": _core.LINE_WINDOW_M,
         "control.guard": "band",
-        "irregularity.components": 1024,
+        "irregularity.components": _core.LINE_COMPONENTS,
     },
 )
 

@@ -20,6 +20,14 @@ __all__ = [
     "GRADED_DATABASE_SEEDS",
     "GRADED_SEEDS",
     "KI_RANGE",
+    "LINE_COMPONENTS",
+    "LINE_CONFIRMATION_SEEDS",
+    "LINE_HOLDOUT_SEEDS",
+    "LINE_QUALITY_CHANGE",
+    "LINE_SPANS",
+    "LINE_SPEEDS",
+    "LINE_TUNING_SEEDS",
+    "LINE_WINDOW_M",
     "MemoryLimitError",
     "NEURO_PI_COLUMNS",
     "OPTIONS",
@@ -61,6 +69,14 @@ PSD_AV: float
 AV_SCALE_LEVELS: Tuple[float, ...]
 GRADED_SEEDS: Tuple[int, ...]
 GRADED_DATABASE_SEEDS: Tuple[int, ...]
+LINE_SPANS: int
+LINE_QUALITY_CHANGE: float
+LINE_WINDOW_M: float
+LINE_COMPONENTS: int
+LINE_SPEEDS: Tuple[float, ...]
+LINE_TUNING_SEEDS: Tuple[int, ...]
+LINE_HOLDOUT_SEEDS: Tuple[int, ...]
+LINE_CONFIRMATION_SEEDS: Tuple[int, ...]
 CONDITIONS: Tuple[str, ...]
 CASES: Dict[str, Tuple[Tuple[float, ...], Tuple[Optional[int], ...]]]
 NEURO_PI_COLUMNS: Tuple[str, ...]

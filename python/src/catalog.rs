@@ -52,6 +52,21 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "GRADED_SEEDS",
         PyTuple::new(py, benchmark::GRADED_SEEDS.iter().copied())?,
     )?;
+    m.add("LINE_SPANS", benchmark::LINE_SPANS)?;
+    m.add("LINE_QUALITY_CHANGE", benchmark::LINE_QUALITY_CHANGE)?;
+    m.add("LINE_WINDOW_M", benchmark::LINE_WINDOW_M)?;
+    m.add("LINE_COMPONENTS", benchmark::LINE_COMPONENTS)?;
+    m.add("LINE_SPEEDS", tuple(&benchmark::LINE_SPEEDS)?)?;
+    for (name, seeds) in [
+        ("LINE_TUNING_SEEDS", &benchmark::LINE_TUNING_SEEDS[..]),
+        ("LINE_HOLDOUT_SEEDS", &benchmark::LINE_HOLDOUT_SEEDS[..]),
+        (
+            "LINE_CONFIRMATION_SEEDS",
+            &benchmark::LINE_CONFIRMATION_SEEDS[..],
+        ),
+    ] {
+        m.add(name, PyTuple::new(py, seeds.iter().copied())?)?;
+    }
     let cases = PyDict::new(py);
     // `graded` (the track graded by av_scale over AV_SCALE_LEVELS on the hold-out seeds) is a
     // case of its own, not among the default CONDITIONS.

@@ -58,6 +58,27 @@ pub const GRADED_SEEDS: [u64; 2] = [1001, 1002];
 /// Irregularity seeds of a PSD database.
 pub const DATABASE_SEEDS: [u64; 1] = [1];
 
+/// The line of spans of changing quality (`MaglevLine-v0`, `trainer line`'s schedule part,
+/// `docs/studies.md` 5): its spans (600 m of the preset's 30 m spans).
+pub const LINE_SPANS: usize = 20;
+/// The line's probability of a change of level at a pier (`irregularity.quality_change`).
+pub const LINE_QUALITY_CHANGE: f64 = 0.5;
+/// The line's roughness window W (m, `control.roughness_window`): the last span run.
+pub const LINE_WINDOW_M: f64 = 30.0;
+/// The line's rail components (`irregularity.components`): the spectral rail's period, 1034 m,
+/// exceeds the line (512 components: 517 m, `docs/model.md` 6.1).
+pub const LINE_COMPONENTS: usize = 1024;
+/// The speeds of the line's evaluations (km/h).
+pub const LINE_SPEEDS: [f64; 6] = [100.0, 200.0, 300.0, 400.0, 500.0, 600.0];
+/// The seeds of the line database's uniform lines.
+pub const LINE_DATABASE_SEEDS: [u64; 2] = [1, 2];
+/// The seeds of the tuning lines (the best constant and the choice of law are made on them).
+pub const LINE_TUNING_SEEDS: [u64; 4] = [1, 2, 3, 4];
+/// The hold-out lines (never tuned on).
+pub const LINE_HOLDOUT_SEEDS: [u64; 4] = [1001, 1002, 1003, 1004];
+/// The confirmation lines (never tuned on).
+pub const LINE_CONFIRMATION_SEEDS: [u64; 4] = [2001, 2002, 2003, 2004];
+
 /// Car-body-acceleration weights q_a of the model-based reference (`control.law = lqr`,
 /// `control.lqr_body_weight`, docs/model.md 5.9) swept by the benchmark to trace the
 /// a_v,max-versus-energy frontier.

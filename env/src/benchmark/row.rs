@@ -85,6 +85,10 @@ pub struct NeuroPiRow {
     /// ISO 2631-1 W_k-weighted RMS acceleration of the worst car body (m/s²).
     #[serde(default)]
     pub iso2631_awk_rms: Option<f64>,
+    /// Share of the window's vehicle-steps in which the gap guard acted
+    /// ([`crate::Summary::guard_interventions`]); empty without the guard and in older tables.
+    #[serde(default)]
+    pub guard_interventions: Option<f64>,
     /// Track quality of the case: the factor `irregularity.av_scale` on Av (Eq. 26), 0 for the
     /// smooth guideway; NaN in older tables.
     #[serde(default = "nan", deserialize_with = "lenient_f64")]
@@ -122,6 +126,8 @@ pub struct Effort {
     pub sperling_wz: Option<f64>,
     /// `iso2631_awk_rms`.
     pub iso2631_awk_rms: Option<f64>,
+    /// `guard_interventions`.
+    pub guard_interventions: Option<f64>,
 }
 
 impl Effort {
@@ -135,6 +141,7 @@ impl Effort {
             gap_max_ratio: s.gap_max.map(|g| g / h0),
             sperling_wz: s.comfort.map(|c| c.sperling_wz),
             iso2631_awk_rms: s.comfort.map(|c| c.iso2631_awk_rms),
+            guard_interventions: s.guard_interventions,
         }
     }
 
@@ -190,6 +197,7 @@ impl NeuroPiRow {
             gap_max_ratio: e.gap_max_ratio,
             sperling_wz: e.sperling_wz,
             iso2631_awk_rms: e.iso2631_awk_rms,
+            guard_interventions: e.guard_interventions,
             ..self
         }
     }
@@ -216,6 +224,7 @@ impl NeuroPiRow {
             gap_max_ratio: Some(1.0),
             sperling_wz: None,
             iso2631_awk_rms: None,
+            guard_interventions: None,
             av_scale: 0.0,
             roughness_index: None,
             settings: String::new(),

@@ -16,6 +16,7 @@ from .cases import ALL_CONDITIONS, CONDITIONS, EVALUATION_A_RST
 from .evaluate import evaluate, summary_table
 from .options import (
     ACTION_MODES,
+    GRADED_TASKS,
     ALGOS,
     REWARD_WEIGHTS,
     TASKS,
@@ -50,7 +51,7 @@ def _train_argv(args: argparse.Namespace, algo: str, mode: str, seed: int, runs:
         argv += ["--voltage-limit", str(args.voltage_limit)]
     for name in REWARD_WEIGHTS:
         value = getattr(args, name)
-        if (mode == "voltage" or args.task == "graded") and value is not None:
+        if (mode == "voltage" or args.task in GRADED_TASKS) and value is not None:
             argv += ["--" + name.replace("_", "-"), str(value)]
     if getattr(args, "guard", False):
         argv.append("--guard")
@@ -154,7 +155,8 @@ def _parser() -> argparse.ArgumentParser:
     t.add_argument(
         "--task", choices=TASKS, default="smooth",
         help="smooth: the env defaults (smooth guideway, ems); graded: maglev_gym.GRADED "
-        "(graded PSD track, the lqr gain vector, the benchmark's reward)",
+        "(graded PSD track, the lqr gain vector, the benchmark's reward); line: maglev_gym.LINE "
+        "(MaglevLine-v0: the graded task on a 20-span line of changing quality, the guard on)",
     )
     t.add_argument(
         "--a-rst", type=parse_a_rst, default=None,
@@ -240,6 +242,15 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("--policies", nargs="+", required=True, help="folders written by train")
     c.add_argument("--baselines", default="results/rl/graded_baselines.json")
     c.add_argument("--out", default="results/rl/graded_confirm.json")
+    n = sub.add_parser(
+        "line",
+        help="MaglevLine-v0: trained policies and the best constant with the guard on the line "
+        "study's hold-out and confirmation lines, beside its per-span schedule",
+    )
+    n.add_argument("--policies", nargs="*", default=[], help="folders written by train --task line")
+    n.add_argument("--schedule-csv", default="results/line/schedule.csv", help="trainer line's passages")
+    n.add_argument("--schedule", default="window lqr", help="the study's per-span schedule (its method)")
+    n.add_argument("--out", default="results/rl/line.json")
     return p
 
 
@@ -265,6 +276,14 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
 
         base = json.loads(Path(args.baselines).read_text())
         print(confirm_table(confirm([Path(p) for p in args.policies], base, Path(args.out))), end="")
+    elif args.command == "line":
+        from .line import benchmark as line_benchmark, line_table
+
+        schedule_csv = Path(args.schedule_csv)
+        if not schedule_csv.is_file():
+            p.error(f"--schedule-csv {schedule_csv}: not a file (run `trainer line` first)")
+        result = line_benchmark([Path(x) for x in args.policies], schedule_csv, Path(args.out), args.schedule)
+        print(line_table(result), end="")
     elif args.command == "graded-baselines":
         from .. import GRADED
         from .graded import baselines

@@ -134,6 +134,7 @@ def evaluate_policy(
                 roughness_index=s.get("roughness_index"),
                 sperling_wz=s.get("sperling_wz"),
                 iso2631_awk_rms=s.get("iso2631_awk_rms"),
+                guard_interventions=s.get("guard_interventions"),
             )
         )
     return rows

@@ -10,10 +10,13 @@ SB3_ALGOS = ("ppo", "sac", "ppo-lag")
 RLLIB_ALGOS = ("rllib-ppo",)
 ALGOS = SB3_ALGOS + RLLIB_ALGOS
 ACTION_MODES = ("gains", "voltage")
-#: The training tasks: ``smooth`` (the env defaults: the smooth guideway, the ``ems`` law) and
+#: The training tasks: ``smooth`` (the env defaults: the smooth guideway, the ``ems`` law),
 #: ``graded`` (``maglev_gym.GRADED``: graded PSD track, the ``lqr`` gain vector, the
-#: benchmark's reward).
-TASKS = ("smooth", "graded")
+#: benchmark's reward) and ``line`` (``maglev_gym.LINE``, ``MaglevLine-v0``: the graded task on
+#: 20 spans whose quality changes at the piers, the windowed index, the gap guard).
+TASKS = ("smooth", "graded", "line")
+#: The tasks on graded track (the graded task's reward, discount and defaults).
+GRADED_TASKS = ("graded", "line")
 
 RL_EXTRA_HINT = (
     "the experiments need the rl extra (stable-baselines3, tqdm, rich): "
@@ -73,7 +76,7 @@ def task_a_rst(args: argparse.Namespace) -> Union[float, Tuple[float, float]]:
 
     if getattr(args, "a_rst", None) is not None:
         return args.a_rst
-    return tuple(GRADED["a_rst"]) if getattr(args, "task", "smooth") == "graded" else DEFAULT_A_RST
+    return tuple(GRADED["a_rst"]) if getattr(args, "task", "smooth") in GRADED_TASKS else DEFAULT_A_RST
 
 
 def method_name(algo: str, action_mode: str, guard: bool = False) -> str:
@@ -84,12 +87,16 @@ def method_name(algo: str, action_mode: str, guard: bool = False) -> str:
 
 
 def _env_kwargs(args: argparse.Namespace) -> Dict[str, Any]:
-    from .. import GRADED
+    from .. import GRADED, LINE
 
     env_kwargs: Dict[str, Any] = {}
-    if getattr(args, "task", "smooth") == "graded":
+    task = getattr(args, "task", "smooth")
+    if task == "graded":
         env_kwargs.update(GRADED)
         env_kwargs["av_scale"] = list(GRADED["av_scale"])
+    elif task == "line":
+        env_kwargs.update(LINE)
+        env_kwargs["config"] = dict(LINE["config"])
     else:
         env_kwargs["irregularity"] = args.irregularity
     env_kwargs.update(
@@ -100,7 +107,7 @@ def _env_kwargs(args: argparse.Namespace) -> Dict[str, Any]:
     )
     if args.control_period is not None:
         env_kwargs["control_period"] = args.control_period
-    elif getattr(args, "task", "smooth") != "graded":
+    elif task not in GRADED_TASKS:
         env_kwargs["control_period"] = 0.01
     if args.voltage_limit is not None:
         env_kwargs["voltage_limit"] = args.voltage_limit

@@ -11,7 +11,7 @@ from typing import Any, Dict
 
 import numpy as np
 
-from .options import RLLIB_ALGOS, _a_rst_json, _env_kwargs, _require_rl, method_name, task_a_rst
+from .options import GRADED_TASKS, RLLIB_ALGOS, _a_rst_json, _env_kwargs, _require_rl, method_name, task_a_rst
 from .rllib import train_rllib
 
 #: The discount of the graded task: its objective is a passage's a_v,max (undiscounted), and a
@@ -98,7 +98,7 @@ def train(args: argparse.Namespace) -> Dict[str, Any]:
     common = dict(seed=args.seed, device="cpu", verbose=0, tensorboard_log=args.tensorboard)
     gamma = getattr(args, "gamma", None)
     if gamma is None:
-        gamma = GRADED_GAMMA if getattr(args, "task", "smooth") == "graded" else 0.99
+        gamma = GRADED_GAMMA if getattr(args, "task", "smooth") in GRADED_TASKS else 0.99
     if ppo:
         model = cls(
             "MlpPolicy",
@@ -109,7 +109,7 @@ def train(args: argparse.Namespace) -> Dict[str, Any]:
             learning_rate=3e-4,
             gamma=gamma,
             policy_kwargs=dict(net_arch=[64, 64], **(
-                dict(log_std_init=GRADED_PPO_LOG_STD) if getattr(args, "task", "smooth") == "graded" else {}
+                dict(log_std_init=GRADED_PPO_LOG_STD) if getattr(args, "task", "smooth") in GRADED_TASKS else {}
             )),
             **common,
         )

@@ -25,6 +25,7 @@ fn rows_round_trip_with_typed_status_and_condition() {
         gap_max_ratio: Some(1.21),
         sperling_wz: None,
         iso2631_awk_rms: None,
+        guard_interventions: None,
         av_scale: 1.0,
         roughness_index: Some(2.5),
         settings: "train.speed_kmh=355 control.ki=2.5".into(),

@@ -168,6 +168,7 @@ pub fn rows(
                     gap_max_ratio: Some(o.gap_max_ratio),
                     sperling_wz: None,
                     iso2631_awk_rms: None,
+                    guard_interventions: None,
                     av_scale: case.av_scale,
                     roughness_index: Some(o.roughness_index),
                     settings: holdout.texts[c * holdout.settings + s].clone(),

@@ -33,24 +33,12 @@ use maglev_env::{ConfigError, ControlLaw, IrregularityKind, Params, Simulation, 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-/// Spans of a line.
-pub const SPANS: usize = 20;
-/// The Markov chain's probability of a change of level at a pier.
-pub const QUALITY_CHANGE: f64 = 0.5;
-/// The roughness window W (m).
-pub const WINDOW_M: f64 = 30.0;
-/// Rail components (the spectral rail's period 1034 m, longer than the line).
-pub const COMPONENTS: usize = 1024;
-/// The speeds (km/h).
-pub const SPEEDS: [f64; 6] = [100.0, 200.0, 300.0, 400.0, 500.0, 600.0];
-/// The seeds of the database's uniform lines.
-pub const DATABASE_SEEDS: [u64; 2] = [1, 2];
-/// The seeds of the tuning lines (the best constant and the choice of law).
-pub const TUNING_SEEDS: [u64; 4] = [1, 2, 3, 4];
-/// The hold-out lines.
-pub const HOLDOUT_SEEDS: [u64; 4] = [1001, 1002, 1003, 1004];
-/// The confirmation lines.
-pub const CONFIRMATION_SEEDS: [u64; 4] = [2001, 2002, 2003, 2004];
+pub use maglev_env::benchmark::{
+    LINE_COMPONENTS as COMPONENTS, LINE_CONFIRMATION_SEEDS as CONFIRMATION_SEEDS,
+    LINE_DATABASE_SEEDS as DATABASE_SEEDS, LINE_HOLDOUT_SEEDS as HOLDOUT_SEEDS,
+    LINE_QUALITY_CHANGE as QUALITY_CHANGE, LINE_SPANS as SPANS, LINE_SPEEDS as SPEEDS,
+    LINE_TUNING_SEEDS as TUNING_SEEDS, LINE_WINDOW_M as WINDOW_M,
+};
 /// The comfort requirement a_rst (m/s^2) of the goal.
 pub const A_RST: f64 = 0.05;
 /// The largest gap excursion |h / h0 - 1| of a robust database choice (the band's is 0.7).

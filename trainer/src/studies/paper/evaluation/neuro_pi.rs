@@ -89,6 +89,7 @@ pub fn passage_row(
         gap_max_ratio: None,
         sperling_wz: None,
         iso2631_awk_rms: None,
+        guard_interventions: None,
         av_scale: if psd {
             params.irregularity.av_scale
         } else {
