@@ -171,5 +171,31 @@ fn line(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, passage, rough_track, guard, vector_env, line);
+/// The cost of the other supports (`guideway.support`, `docs/model.md` 2.2): the Section 5.2
+/// passage at 360 km/h on the printed-Av guideway over 2 spans on simple supports, beside the
+/// same 2 spans continuous over their pier (one unit of 32 global Ritz modes, a basis of 64
+/// sines: 64 x 32 products per vehicle for its shapes) and on bearings (2e9 N/m: 16 Ritz modes a
+/// span over 34 basis functions).
+fn support(c: &mut Criterion) {
+    let mut psd = Params::resonance();
+    psd.irregularity.kind = maglev_env::IrregularityKind::Psd;
+    psd.guideway.spans = 2;
+    let mut group = c.benchmark_group("support");
+    group.sample_size(10);
+    for (name, support, k_b) in [
+        ("simple", maglev_env::Support::Simple, 0.0),
+        ("continuous", maglev_env::Support::Continuous, 0.0),
+        ("elastic", maglev_env::Support::Elastic, 2e9),
+    ] {
+        let mut p = psd.clone();
+        (p.guideway.support, p.guideway.bearing_stiffness) = (support, k_b);
+        let model = Arc::new(maglev_env::Model::new(&p).expect("valid configuration"));
+        group.bench_function(format!("support_{name}_2_spans_psd_360"), |b| {
+            b.iter(|| black_box(Simulation::new(Arc::clone(&model)).run_to_end()))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, passage, rough_track, guard, vector_env, line, support);
 criterion_main!(benches);
