@@ -197,5 +197,13 @@ fn support(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, passage, rough_track, guard, vector_env, line, support);
+criterion_group!(
+    benches,
+    passage,
+    rough_track,
+    guard,
+    vector_env,
+    line,
+    support
+);
 criterion_main!(benches);

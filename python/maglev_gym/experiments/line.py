@@ -175,8 +175,22 @@ def benchmark(
 
 
 def line_table(result: Dict[str, Any]) -> str:
-    """The Markdown of :func:`benchmark`'s result."""
-    lines = []
+    """The Markdown of :func:`benchmark`'s result: a section of the trainer's report (its
+    heading, what was run, the tables and the goal)."""
+    const = result["best_constant"]
+    lines = [
+        "## MaglevLine-v0: RL on a line of spans",
+        "",
+        "Trained policies (`python -m maglev_gym.experiments train --task line`; the gap guard runs "
+        "under them) and the best constant of the task's action box (the `lqr` gain vector "
+        + " / ".join(f"{v:g}" for v in const["values"])
+        + f", searched with the guard on the tuning lines {', '.join(map(str, LINE_TUNING_SEEDS))}) on "
+        "the line study's hold-out and confirmation lines (20 spans of changing quality, "
+        f"{len(LINE_SPEEDS)} speeds), beside the study's per-span schedule and its best per-passage "
+        "choice (a hindsight oracle), which the trainer ran without the guard. Made by "
+        "`bash scripts/rl-line-benchmark.sh` (`results/rl/line.json`).",
+        "",
+    ]
     for part, methods in result["parts"].items():
         n = len(next(iter(methods.values()))["rows"])
         lines += [

@@ -3,7 +3,9 @@
 //! results in `results/paper/`), [`graded`] (gains that adapt to the track,
 //! `results/graded/`) and [`rough`] (the rough track: the bound, preview and the best constant
 //! feedback, `results/rough/`) [`guard`] (the gap guard under every setting of the box,
-//! `results/guard/`) and [`line`] (a line of spans: support settlement, `results/line/`). Each holds its cases, rows, choice, report and file names
+//! `results/guard/`) and [`line`] (a line of spans: support settlement and schedules,
+//! `results/line/`, and the RL task on it, `results/rl/line.md`). Each holds its cases, rows,
+//! choice, report and file names
 //! (`files`); the report pastes the section of every study of [`ALL`] (the studies beside the
 //! paper's) in that order, after the paper's own sections.
 
@@ -27,7 +29,7 @@ pub struct Study {
 }
 
 /// Every study, in report order.
-pub const ALL: [Study; 4] = [
+pub const ALL: [Study; 5] = [
     Study {
         dir: graded::files::DIR,
         section: graded::files::SECTION_FILE,
@@ -49,7 +51,14 @@ pub const ALL: [Study; 4] = [
     Study {
         dir: line::files::DIR,
         section: line::files::SECTION_FILE,
-        title: "A line of spans: support settlement",
-        make: "`trainer line` (about a minute on 2 cores)",
+        title: "A line of spans: support settlement and schedules that follow the track",
+        make: "`trainer line` (about 3 minutes on 2 cores)",
+    },
+    Study {
+        dir: line::files::RL_DIR,
+        section: line::files::RL_SECTION_FILE,
+        title: "MaglevLine-v0: RL on a line of spans",
+        make: "`bash scripts/rl-line-benchmark.sh` (after `trainer line`; about 30 minutes on 2 \
+               cores)",
     },
 ];

@@ -15,3 +15,8 @@ pub const SETTLEMENT_FIGURE: &str = "settlement.png";
 pub const SCHEDULE_FILE: &str = "schedule.csv";
 /// The schedule figure.
 pub const SCHEDULE_FIGURE: &str = "schedule.png";
+/// The folder of the RL benchmark on the line (`results/rl`, `python -m maglev_gym.experiments
+/// line`).
+pub const RL_DIR: &str = "rl";
+/// Its section (written by the Python benchmark, pasted into `REPORT.md`).
+pub const RL_SECTION_FILE: &str = "line.md";
