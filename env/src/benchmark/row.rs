@@ -266,13 +266,13 @@ mod tests {
             NeuroPiRow::columns().join(","),
             "method,condition,a_rst,speed_kmh,kp,ki,a_v_max,a_g_max,status,seed,energy_j,\
              v_rms_dev,saturated_fraction,gap_min_ratio,gap_max_ratio,sperling_wz,iso2631_awk_rms,\
-             av_scale,roughness_index,settings,train_seed"
+             guard_interventions,av_scale,roughness_index,settings,train_seed"
         );
         let effort = Effort::columns();
-        assert_eq!(effort.len(), 7);
+        assert_eq!(effort.len(), 8);
         let all = NeuroPiRow::columns();
-        assert_eq!(&all[10..17], effort);
-        assert_eq!(NeuroPiRow::external_columns(), all[..20].to_vec());
+        assert_eq!(&all[10..18], effort);
+        assert_eq!(NeuroPiRow::external_columns(), all[..21].to_vec());
         assert!(field_names::<f64>().is_empty());
     }
 }
