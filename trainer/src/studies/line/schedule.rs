@@ -12,9 +12,10 @@
 //!   that level, which maps an index back to a level (geometric midpoints).
 //! - **Schedules** (one per law of the box: a gain change within a law is bumpless,
 //!   `Simulation::set_controller`; a change of law is not): each time the lead vehicle reaches
-//!   a pier, the setting of the level the windowed index reads (`window`), or of the roughest
-//!   true level under the train and on the span ahead (`level oracle`: the levels the train
-//!   cannot sense). A passage starts on the setting of the roughest level (the safe side).
+//!   a pier, the setting of the level the windowed index reads (`window`, from the first pier
+//!   after a full window of the line, W = 30 m), or of the roughest true level under the train
+//!   and on the span ahead (`level oracle`: the levels the train cannot sense). A passage
+//!   starts on the setting of the roughest level (the safe side).
 //!   Which law's schedule is *the* per-span schedule is chosen on the tuning lines.
 //! - **Baselines**: the best constant over the whole box (42 settings of both laws) chosen on
 //!   the tuning lines (seeds 1-4; fewest infeasible, then mean a_v,max), and the best
@@ -275,17 +276,22 @@ pub fn run_schedule(
                 next += 1;
             }
             let level = match sensing {
-                Sensing::Window => table.level_of(i, sim.roughness_index()),
+                // A full window of the line first: before it the index has not read the line,
+                // and the passage keeps its start (the roughest level's setting).
+                Sensing::Window => (x >= p.control.roughness_window)
+                    .then(|| table.level_of(i, sim.roughness_index())),
                 Sensing::Oracle => {
                     let tail = ((x - train).max(0.0) / l) as usize;
-                    roughest(&levels, tail, next)
+                    Some(roughest(&levels, tail, next))
                 }
             };
-            let s = &settings[table.choice[i][level]];
-            if let Some(c) = action.controller(&sim.controller(), &s.values) {
-                if c != sim.controller() {
-                    sim.set_controller(c)?;
-                    changes += 1;
+            if let Some(level) = level {
+                let s = &settings[table.choice[i][level]];
+                if let Some(c) = action.controller(&sim.controller(), &s.values) {
+                    if c != sim.controller() {
+                        sim.set_controller(c)?;
+                        changes += 1;
+                    }
                 }
             }
         }

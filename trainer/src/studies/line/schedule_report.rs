@@ -131,9 +131,10 @@ pub fn section(s: &Schedules) -> (String, Vec<Goal>, Figure) {
          the train measuring its roughness index over the last {WINDOW_M} m (pooled over its \
          vehicles: the track under the train). Database: every setting of the gain box on \
          uniform lines of every level (seeds {}); per law, speed and level the robust setting \
-         of least mean a_v,max. A schedule re-chooses at every pier, from the level the \
-         windowed index reads (`window`) or from the true roughest level under the train and on \
-         the span ahead (`level oracle`, which the train cannot know); one law each (gain \
+         of least mean a_v,max. A schedule starts on the roughest level's setting and \
+         re-chooses at every pier, from the level the windowed index reads once it has read a \
+         full window of the line (`window`) or from the true roughest level under the train and \
+         on the span ahead (`level oracle`, which the train cannot know); one law each (gain \
          changes within a law are bumpless). The best constant is chosen over the whole box on \
          the tuning lines (seeds {}), as is the per-span schedule's law (`{}`). The best \
          per-passage choice is, per passage, the feasible setting of the box with the least \
