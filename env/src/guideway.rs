@@ -44,6 +44,9 @@ pub struct Guideway {
     pub settlement: Vec<f64>,
     /// How the spans rest on their supports (`docs/model.md` 2.2).
     pub support: Support,
+    /// The frequency up to which the reported mid-span acceleration sums the modes (Hz):
+    /// max(30 Hz, 1.5 f1, f3) of the unit ([`mid_span_cutoff_hz`] for simple supports).
+    pub cutoff_hz: f64,
     /// Spans per modal unit: 1, or N_s for the continuous beam.
     pub unit_spans: usize,
     /// The unit's modes when they are not the sines ([`RitzModes`]): `continuous` and
@@ -130,6 +133,7 @@ impl Guideway {
                 (stiffness, Some(ritz), cutoff)
             }
         };
+        let cutoff_hz = cutoff;
         // Relative slack so that the third mode itself (f3 = 9 f1 exactly) is kept.
         let cutoff = cutoff * (1.0 + 1e-9);
         let settlement = if piers.iter().any(|&s| s != 0.0) {
@@ -151,6 +155,7 @@ impl Guideway {
             mid_shape_resolved: Vec::new(),
             wavenumber,
             support: p.support,
+            cutoff_hz,
             unit_spans,
             ritz,
         };
@@ -321,7 +326,7 @@ impl Guideway {
 
     /// The frequency up to which [`Guideway::mid_span_acceleration`] sums the modes (Hz).
     pub fn mid_span_cutoff(&self) -> f64 {
-        mid_span_cutoff_hz(self.fundamental_hz())
+        self.cutoff_hz
     }
 
     /// The reported mid-span acceleration a_g (m/s^2) of span j from its unit's q''

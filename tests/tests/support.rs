@@ -86,6 +86,8 @@ fn continuous_two_spans_have_the_closed_form_frequencies() {
     let p = guideway(2, Support::Continuous, 0.0);
     let g = Guideway::new(&p.guideway);
     assert_eq!((g.modes(), g.units(), g.dofs()), (32, 1, 32));
+    // a_g's cut-off is the unit's max(30 Hz, 1.5 f1, f3): f3 = 4 f1 = 16 Hz here, so 30 Hz.
+    assert_eq!(g.mid_span_cutoff(), 30.0);
     let (l, ei, m) = (p.guideway.length, p.guideway.ei, p.guideway.mass);
     let mut lambda: Vec<f64> = roots(|z| z.tan() - z.tanh(), 3.5, 10.5, 7000)
         .into_iter()
