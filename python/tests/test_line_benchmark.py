@@ -71,3 +71,21 @@ def test_the_study_baselines_are_read_by_its_rules(tmp_path):
     assert s["infeasible"] == 1 and s["meets"] == len(per) - 1 and s["ratio"] == pytest.approx(0.5)
     with pytest.raises(ValueError, match="window ems"):
         trainer_methods(path, "window ems")
+
+
+def test_the_line_command_refuses_bad_input(tmp_path, capsys):
+    """``experiments line`` exits 2 with the bad value named: a missing schedule CSV and a
+    folder that is no trained policy."""
+    from pathlib import Path
+
+    from maglev_gym.experiments.cli import main
+
+    study = Path(__file__).resolve().parents[2] / "results" / "line" / "schedule.csv"
+    for argv, word in (
+        (["line", "--schedule-csv", str(tmp_path / "none.csv")], "none.csv"),
+        (["line", "--schedule-csv", str(study), "--policies", str(tmp_path)], "experiment.json"),
+    ):
+        with pytest.raises(SystemExit) as e:
+            main(argv)
+        assert e.value.code == 2
+        assert word in capsys.readouterr().err

@@ -282,7 +282,13 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         schedule_csv = Path(args.schedule_csv)
         if not schedule_csv.is_file():
             p.error(f"--schedule-csv {schedule_csv}: not a file (run `trainer line` first)")
-        result = line_benchmark([Path(x) for x in args.policies], schedule_csv, Path(args.out), args.schedule)
+        for policy in args.policies:
+            if not (Path(policy) / "experiment.json").is_file():
+                p.error(f"--policies {policy}: no experiment.json (a folder written by train --task line)")
+        try:
+            result = line_benchmark([Path(x) for x in args.policies], schedule_csv, Path(args.out), args.schedule)
+        except ValueError as err:
+            p.error(str(err))
         print(line_table(result), end="")
     elif args.command == "graded-baselines":
         from .. import GRADED
