@@ -12,6 +12,21 @@ use std::fmt::Write;
 /// settlement draws; the amplification itself spreads by 9-56 % over the three draws).
 pub const MATERIAL: f64 = 1.02;
 
+/// A Markdown table's header with one column per speed (km/h): the leading cells `first`, then
+/// the separator row's leading cells `rule` and each speed column's `align`.
+pub(super) fn speed_header(md: &mut String, first: &str, rule: &str, align: &str, speeds: &[f64]) {
+    md.push_str(first);
+    for v in speeds {
+        let _ = write!(md, " {v:.0} |");
+    }
+    md.push('\n');
+    md.push_str(rule);
+    for _ in speeds {
+        md.push_str(align);
+    }
+    md.push('\n');
+}
+
 /// The amplification a_v,max settled / a_v,max unsettled of `law` at gap `h0_mm` and speed
 /// `speed`, averaged over the seeds; `None` when a passage of either kind was infeasible.
 pub fn amplification(rows: &[SettlementRow], law: &str, h0_mm: f64, speed: f64) -> Option<f64> {
@@ -51,15 +66,7 @@ pub fn section(rows: &[SettlementRow]) -> Section {
         SEEDS.map(|s| s.to_string()).join(", "),
         rows.len(),
     );
-    let _ = write!(md, "| law | h0 (mm) |");
-    for v in SPEEDS {
-        let _ = write!(md, " {v:.0} |");
-    }
-    let _ = write!(md, "\n|---|---:|");
-    for _ in SPEEDS {
-        let _ = write!(md, "---:|");
-    }
-    md.push('\n');
+    speed_header(&mut md, "| law | h0 (mm) |", "|---|---:|", "---:|", &SPEEDS);
     for law in LAWS.map(|l| l.name()) {
         for h0 in GAPS_MM {
             let _ = write!(md, "| `{law}` | {h0:.0} |");

@@ -3,6 +3,7 @@
 //! best per-passage choice), per speed, the goals and the figure.
 
 use super::files::SCHEDULE_FIGURE;
+use super::report::speed_header;
 use super::schedule::{
     ScheduleRow, Schedules, Sensing, A_RST, CONFIRMATION_SEEDS, DATABASE_SEEDS, HOLDOUT_SEEDS,
     LAWS, QUALITY_CHANGE, SPANS, SPEEDS, TUNING_SEEDS, WINDOW_M,
@@ -91,12 +92,18 @@ fn compare(p: &Passages, q: &Passages) -> (usize, usize, f64, f64) {
     )
 }
 
-/// The methods of the tables: (name in the table, method key), the baselines first.
+/// The methods of the tables: (name in the table, method key), the two baselines first.
 fn methods(s: &Schedules) -> Vec<(String, String)> {
-    let mut out = vec![(
-        format!("best constant (`{}`, tuning lines)", s.best_constant),
-        s.best_constant.clone(),
-    )];
+    let mut out = vec![
+        (
+            format!("best constant (`{}`, tuning lines)", s.best_constant),
+            s.best_constant.clone(),
+        ),
+        (
+            "best per-passage choice (hindsight oracle)".into(),
+            "per-passage".into(),
+        ),
+    ];
     for sensing in [Sensing::Window, Sensing::Oracle] {
         for law in LAWS {
             let key = format!("{} {}", sensing.name(), law.name());
@@ -164,14 +171,7 @@ pub fn section(s: &Schedules) -> (String, Vec<Goal>, Figure) {
              vs best per-passage | largest gap excursion |\n|---|---:|---:|---:|---:|---:|---:|"
         );
         let (_, c_meets, _, _) = compare(&constant, &oracle);
-        let mut rows = methods(s);
-        rows.insert(
-            1,
-            (
-                "best per-passage choice (hindsight oracle)".into(),
-                "per-passage".into(),
-            ),
-        );
+        let rows = methods(s);
         for (name, key) in &rows {
             let p = of(s, part, key, seeds);
             let (bad, meets, mean, _) = compare(&p, &p);
@@ -221,19 +221,12 @@ pub fn section(s: &Schedules) -> (String, Vec<Goal>, Figure) {
     // What the database chose.
     let settings = super::super::graded::gain_box();
     for t in &s.tables {
-        let _ = write!(
+        let _ = writeln!(
             md,
-            "The database's choice for `{}` (the gain vector, per level and speed):\n\n| level |",
+            "The database's choice for `{}` (the gain vector, per level and speed):\n",
             t.law.name()
         );
-        for v in SPEEDS {
-            let _ = write!(md, " {v:.0} |");
-        }
-        let _ = write!(md, "\n|---|");
-        for _ in SPEEDS {
-            md.push_str("---|");
-        }
-        md.push('\n');
+        speed_header(&mut md, "| level |", "|---|", "---|", &SPEEDS);
         for (j, level) in AV_SCALE_LEVELS.iter().enumerate() {
             let _ = write!(md, "| {level} |");
             for i in 0..SPEEDS.len() {
@@ -249,20 +242,12 @@ pub fn section(s: &Schedules) -> (String, Vec<Goal>, Figure) {
         md.push('\n');
     }
     // Per speed on the hold-out lines.
-    let _ = write!(
+    let _ = writeln!(
         md,
-        "Mean a_v,max (m/s^2) per speed on the hold-out lines (feasible passages):\n\n| method |"
+        "Mean a_v,max (m/s^2) per speed on the hold-out lines (feasible passages):\n"
     );
-    for v in SPEEDS {
-        let _ = write!(md, " {v:.0} |");
-    }
-    let _ = write!(md, "\n|---|");
-    for _ in SPEEDS {
-        md.push_str("---:|");
-    }
-    md.push('\n');
-    let mut all = methods(s);
-    all.insert(1, ("best per-passage choice".into(), "per-passage".into()));
+    speed_header(&mut md, "| method |", "|---|", "---:|", &SPEEDS);
+    let all = methods(s);
     let mut panel = Panel::new(
         "hold-out lines".to_string(),
         "speed (km/h)",
