@@ -168,3 +168,21 @@ def test_the_benchmark_passes_the_guard_and_the_lagrangian_on():
     assert sac[sac.index("--out") + 1] == str(Path("runs") / "rl-sac-gains-guard-seed0")
     plain = _train_argv(_parser().parse_args(["benchmark", "--task", "graded"]), "sac", "gains", 1, Path("r"))
     assert plain[plain.index("--out") + 1] == str(Path("r") / "rl-sac-gains-seed1") and "--guard" not in plain
+
+
+def test_graded_baselines_take_the_guard_and_the_reward_weights(tmp_path, monkeypatch):
+    """`graded-baselines --guard --gap-margin 0.6` searches the constants with the guard under
+    them and scores the curve returns with that reward (the yardstick of a guarded training);
+    without the flags, the task's own options."""
+    from maglev_gym import GRADED
+    from maglev_gym.experiments import graded
+
+    seen = []
+    monkeypatch.setattr(graded, "baselines", lambda kwargs, out: seen.append((kwargs, out)))
+    out = tmp_path / "b.json"
+    assert main(["graded-baselines", "--guard", "--gap-margin", "0.6", "--out", str(out)]) == 0
+    assert main(["graded-baselines", "--out", str(out)]) == 0
+    guarded, plain = seen[0][0], seen[1][0]
+    assert guarded["gap_margin"] == 0.6 and guarded["config"] == {"control.guard": "band"}
+    assert plain["gap_margin"] == GRADED["gap_margin"] and "config" not in plain
+    assert seen[0][1] == out

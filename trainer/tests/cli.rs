@@ -384,6 +384,9 @@ fn graded_rows_re_simulate_from_their_settings() {
         "graded.md",
         "graded_levels.csv",
         "graded_goals.csv",
+        "graded_risk.csv",
+        "graded_margins.json",
+        "graded_risk_pairs.csv",
         "fig20_graded_levels.png",
         "fig21_graded_frontier.png",
     ] {

@@ -235,6 +235,11 @@ def _parser() -> argparse.ArgumentParser:
     )
     g.add_argument("--out", default="results/rl/graded_baselines.json")
     g.add_argument("--law", default=None, choices=["ems", "lqr"], help="default the task's (lqr)")
+    g.add_argument(
+        "--guard", action="store_true",
+        help="the gap guard under every constant (config control.guard = band), as under a guarded policy",
+    )
+    _add_reward_weight_flags(g, "of the learning curves' returns ")
     c = sub.add_parser(
         "graded-confirm",
         help="trained policies, the best constant and the oracle on graded seeds never used (2001, 2002)",
@@ -297,6 +302,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         env_kwargs = dict(GRADED)
         if args.law:
             env_kwargs["law"] = args.law
+        for name in REWARD_WEIGHTS:
+            if getattr(args, name, None) is not None:
+                env_kwargs[name] = getattr(args, name)
+        if args.guard:
+            env_kwargs["config"] = {"control.guard": "band"}
         baselines(env_kwargs, Path(args.out))
     else:
         print(summary_table(Path(args.folder)), end="")

@@ -6,7 +6,8 @@
 use serde::Serialize;
 
 use super::choice::{best_constant, group_key, level_schedule, oracle_schedule, Table};
-use super::models::{Chooser, Query};
+use super::models::{Chooser, ChooserKind};
+use super::risk;
 use super::Setting;
 use maglev_env::benchmark::{Condition, NeuroPiRow};
 use maglev_env::{ControlLaw, Params};
@@ -44,6 +45,11 @@ pub enum Kind {
 pub struct Choices {
     /// Method name, kind and, per a_rst (outer) and case (inner), the setting index.
     pub methods: Vec<(String, Kind, Vec<Vec<usize>>)>,
+    /// Each learned chooser's own choices before the risk filter ([`super::risk::filter`]),
+    /// same layout (the filtered ones are in `methods`).
+    pub unfiltered: Vec<(String, Vec<Vec<usize>>)>,
+    /// Per hold-out case, whether the surrogate predicts no setting safe ([`risk::flagged`]).
+    pub flagged: Vec<bool>,
 }
 
 /// The index in `gain_box` of the `ems` setting (ki, lambda_c, beta), if present.
@@ -54,7 +60,8 @@ fn ems_index(gain_box: &[Setting], ki: f64, wavelength: f64, beta: f64) -> Optio
 }
 
 /// Every method's choices on the hold-out table `holdout` for each `a_rst`: the constants, the
-/// schedules (the level one chosen on `database`) and the `choosers`.
+/// schedules (the level one chosen on `database`) and the `choosers`, each learned choice
+/// through the risk filter of the calibrated surrogate among them ([`super::risk`]).
 pub fn choose(
     base: &Params,
     holdout: &Table,
@@ -104,26 +111,33 @@ pub fn choose(
         Kind::Oracle,
         a_rst.iter().map(|_| per_case.clone()).collect(),
     ));
+    let surrogate = choosers.iter().find(|c| c.kind() == ChooserKind::Surrogate);
+    let mut unfiltered = Vec::new();
     for chooser in choosers {
-        let chosen: Vec<Vec<usize>> = a_rst
+        let (own, chosen): (Vec<Vec<usize>>, Vec<Vec<usize>>) = a_rst
             .iter()
             .map(|&a| {
-                let queries: Vec<Query> = holdout
-                    .cases
-                    .iter()
-                    .zip(&holdout.features)
-                    .map(|(c, f)| Query {
-                        speed_kmh: c.speed_kmh,
-                        features: *f,
-                        a_rst: a,
-                    })
-                    .collect();
-                chooser.choose(&queries)
+                let queries = risk::queries(holdout, a);
+                let own = chooser.choose(&queries);
+                let safe = match surrogate {
+                    Some(s) => risk::filter(s, gain_box, &queries, &own).0,
+                    None => own.clone(),
+                };
+                (own, safe)
             })
-            .collect();
+            .unzip();
+        unfiltered.push((chooser.name().to_string(), own));
         methods.push((chooser.name().to_string(), Kind::Learned, chosen));
     }
-    Choices { methods }
+    let flagged = match surrogate {
+        Some(s) => risk::flagged(s, &risk::queries(holdout, 0.0)),
+        None => vec![false; n],
+    };
+    Choices {
+        methods,
+        unfiltered,
+        flagged,
+    }
 }
 
 /// The `neuro_pi.csv` rows of `choices` on `holdout` (condition `graded`): the outcome of
@@ -279,6 +293,82 @@ pub fn with_guard(
             r.mean_a_v_max_with = mean(r.mean_a_v_max_with, both);
             r.guard_interventions = mean(r.guard_interventions, r.passages);
             r
+        })
+        .collect()
+}
+
+/// One learned chooser's choices on the hold-out cases without and with the risk filter
+/// ([`super::risk::filter`]), over every case and a_rst (a row of `graded_risk.csv`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RiskRow {
+    /// Method name.
+    pub method: String,
+    /// Passages (cases x a_rst).
+    pub passages: usize,
+    /// Choices the filter changed.
+    pub changed: usize,
+    /// Passages of the cases flagged before the passage (no setting predicted safe).
+    pub flagged: usize,
+    /// Infeasible passages with the filter among the flagged ones.
+    pub infeasible_flagged: usize,
+    /// Infeasible with the chooser's own choices.
+    pub infeasible_without: usize,
+    /// Infeasible with the filtered ones.
+    pub infeasible_with: usize,
+    /// Meeting a_rst without the filter.
+    pub meets_without: usize,
+    /// Meeting a_rst with it.
+    pub meets_with: usize,
+    /// Mean a_v,max (m/s^2) over the passages feasible both without and with the filter.
+    pub mean_a_v_max_without: f64,
+    /// With the filter, the same passages.
+    pub mean_a_v_max_with: f64,
+}
+
+/// Every learned chooser's choices before and after the risk filter, looked up in `holdout`.
+pub fn with_risk_filter(holdout: &Table, choices: &Choices, a_rst: &[f64]) -> Vec<RiskRow> {
+    choices
+        .unfiltered
+        .iter()
+        .filter_map(|(name, own)| {
+            let (_, _, safe) = choices.methods.iter().find(|(n, ..)| n == name)?;
+            let mut r = RiskRow {
+                method: name.clone(),
+                passages: 0,
+                changed: 0,
+                flagged: 0,
+                infeasible_flagged: 0,
+                infeasible_without: 0,
+                infeasible_with: 0,
+                meets_without: 0,
+                meets_with: 0,
+                mean_a_v_max_without: 0.0,
+                mean_a_v_max_with: 0.0,
+            };
+            let mut both = 0;
+            for (j, &a) in a_rst.iter().enumerate() {
+                for (c, (&s0, &s1)) in own[j].iter().zip(&safe[j]).enumerate() {
+                    let (o, g) = (holdout.at(c, s0), holdout.at(c, s1));
+                    r.passages += 1;
+                    r.changed += usize::from(s0 != s1);
+                    let flag = choices.flagged.get(c).copied().unwrap_or(false);
+                    r.flagged += usize::from(flag);
+                    r.infeasible_flagged += usize::from(flag && !g.is_feasible());
+                    r.infeasible_without += usize::from(!o.is_feasible());
+                    r.infeasible_with += usize::from(!g.is_feasible());
+                    r.meets_without += usize::from(o.meets(a));
+                    r.meets_with += usize::from(g.meets(a));
+                    if o.is_feasible() && g.is_feasible() {
+                        both += 1;
+                        r.mean_a_v_max_without += o.a_v_max;
+                        r.mean_a_v_max_with += g.a_v_max;
+                    }
+                }
+            }
+            let n = if both == 0 { f64::NAN } else { both as f64 };
+            r.mean_a_v_max_without /= n;
+            r.mean_a_v_max_with /= n;
+            Some(r)
         })
         .collect()
 }

@@ -11,6 +11,12 @@ pub const HOLDOUT_FILE: &str = "graded_holdout.csv";
 pub const HOLDOUT_GUARD_FILE: &str = "graded_holdout_guard.csv";
 /// Every method's choices without and with the gap guard.
 pub const GUARD_FILE: &str = "graded_guard.csv";
+/// Every learned chooser without and with the risk filter.
+pub const RISK_FILE: &str = "graded_risk.csv";
+/// Every hold-out (case, setting) pair: the excursion, the surrogate's prediction, safe or not.
+pub const RISK_PAIRS_FILE: &str = "graded_risk_pairs.csv";
+/// The risk margin per set of database seeds and its hold-out coverage.
+pub const MARGINS_FILE: &str = "graded_margins.json";
 /// The benchmark rows (the `neuro_pi.csv` header, condition `graded`).
 pub const ROWS_FILE: &str = "graded.csv";
 /// The per-level summary.

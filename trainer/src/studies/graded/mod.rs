@@ -23,6 +23,7 @@ pub mod database;
 pub mod files;
 pub mod models;
 pub mod report;
+pub mod risk;
 pub mod run;
 
 use maglev_env::control::gains::{gain_vector, settings};

@@ -11,8 +11,9 @@
 //! - `graded-mlp`: the MLP (GELU 64-64, Adam) on standardised data, the same regression;
 //! - `graded-surrogate`: a forward MLP from (x without a_rst, the coordinates) to
 //!   (ln a_v,max, the gap excursion, ln(v_rms_dev + 0.1 V)) of every database passage, and the
-//!   target rule of [`super::choice::target`] applied to its predictions over the box, with the
-//!   database's excursion limit tightened by [`SURROGATE_MARGIN`];
+//!   target rule of [`super::choice::target`] applied to its predictions over the box, a
+//!   setting counting as robust when its predicted excursion plus the conformal margin of
+//!   [`super::risk`] stays inside the band;
 //! - `graded-table`: the database's own target of the nearest database case in
 //!   ((v - v_c) / 50 km/h, (ln ri - ln ri_c) / 0.25): the tabulated schedule.
 //!
@@ -30,6 +31,7 @@ use super::{Setting, COORDINATES};
 use crate::studies::paper::nn::bpn::{pattern_fit_dims, BpnConfig, BpnNet};
 use crate::studies::paper::nn::mlp::{train_regression, MlpConfig, MlpNet};
 use crate::studies::paper::nn::{self, NnError, Normaliser, Scaling};
+use maglev_env::outcome::GAP_BAND;
 
 /// Inputs of the inverse models.
 const INPUTS: usize = 4;
@@ -37,9 +39,6 @@ const INPUTS: usize = 4;
 const FORWARD_INPUTS: usize = 3 + COORDINATES;
 /// Outputs of the forward surrogate: ln a_v,max, excursion, ln(v_rms_dev + 0.1).
 const FORWARD_OUTPUTS: usize = 3;
-/// How much tighter than the database's excursion limit the surrogate's predicted excursion
-/// must be: 0.05 h0, about its RMS error on the database's excursions.
-pub const SURROGATE_MARGIN: f64 = 0.05;
 
 /// One query: a case's speed and features and the prescribed acceleration.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -110,9 +109,13 @@ pub struct Chooser {
     output: Option<Normaliser>,
     net: Option<Net>,
     database: Option<Table>,
-    /// The excursion limit of a robust setting and the static voltage (the target's).
-    limit: f64,
+    /// The static voltage R0 i0 (V), the scale of control in the target's cost.
     v_nominal: f64,
+    /// The surrogate's margin on its predicted gap excursion (fraction of h0): a setting is
+    /// safe when the prediction plus this stays below the band's half-width. Infinite until
+    /// [`Chooser::with_margin`] sets the calibrated one ([`super::risk::calibrate`]), so an
+    /// uncalibrated surrogate trusts no setting and takes the least predicted excursion.
+    margin: f64,
     /// The final training loss (the model's own measure; NaN for the table).
     pub final_loss: f64,
 }
@@ -162,13 +165,23 @@ fn forward_inputs(speed_kmh: f64, f: &Features, s: &Setting) -> [f64; FORWARD_IN
 /// passage: ln 100).
 fn forward_targets(o: &super::database::Outcome) -> [f64; FORWARD_OUTPUTS] {
     if o.status != maglev_env::Status::Ok {
-        return [10f64.ln(), 1.2, 100f64.ln()];
+        return [10f64.ln(), target_excursion(o), 100f64.ln()];
     }
     [
         o.a_v_max.clamp(1e-3, 10.0).ln(),
-        o.excursion().min(1.2),
+        target_excursion(o),
         (o.v_rms_dev + 0.1).ln(),
     ]
+}
+
+/// The excursion the surrogate learns for an outcome: |h / h0 - 1| clipped to 1.2 h0, and 1.2
+/// for a passage that did not end ok (both beyond the band's 0.7).
+pub fn target_excursion(o: &super::database::Outcome) -> f64 {
+    if o.status != maglev_env::Status::Ok {
+        1.2
+    } else {
+        o.excursion().min(1.2)
+    }
 }
 
 fn flat<const D: usize>(n: &Normaliser, rows: &[[f64; D]]) -> Vec<f32> {
@@ -229,8 +242,8 @@ impl Chooser {
             output: None,
             net: None,
             database: None,
-            limit: table.limit,
             v_nominal: table.v_nominal,
+            margin: f64::INFINITY,
             final_loss: f64::NAN,
         };
         match kind {
@@ -293,6 +306,37 @@ impl Chooser {
         Ok(out)
     }
 
+    /// The forward surrogate's predictions (ln a_v,max, excursion, ln(v_rms_dev + 0.1 V)) of
+    /// every setting of the box for each query, query-major (`queries.len()` x the box);
+    /// `None` for the other choosers.
+    pub fn forward(&self, queries: &[Query]) -> Option<Vec<Vec<f64>>> {
+        let (ChooserKind::Surrogate, Some(net), Some(input), Some(output)) =
+            (self.kind, &self.net, &self.input, &self.output)
+        else {
+            return None;
+        };
+        let rows: Vec<Vec<f64>> = queries
+            .iter()
+            .flat_map(|q| {
+                self.gain_box
+                    .iter()
+                    .map(|s| forward_inputs(q.speed_kmh, &q.features, s).to_vec())
+            })
+            .collect();
+        Some(predict(net, input, output, &rows))
+    }
+
+    /// The surrogate with its calibrated excursion margin `margin` (fraction of h0).
+    pub fn with_margin(mut self, margin: f64) -> Chooser {
+        self.margin = margin;
+        self
+    }
+
+    /// The surrogate's excursion margin (fraction of h0; infinite until calibrated).
+    pub fn margin(&self) -> f64 {
+        self.margin
+    }
+
     /// The method name.
     pub fn name(&self) -> &'static str {
         self.kind.name()
@@ -331,23 +375,16 @@ impl Chooser {
                     })
                     .collect()
             }
-            (ChooserKind::Surrogate, Some(net), Some(input), Some(output)) => {
+            (ChooserKind::Surrogate, ..) => {
                 let n = self.gain_box.len();
-                let rows: Vec<Vec<f64>> = queries
-                    .iter()
-                    .flat_map(|q| {
-                        self.gain_box
-                            .iter()
-                            .map(|s| forward_inputs(q.speed_kmh, &q.features, s).to_vec())
-                    })
-                    .collect();
-                let pred = predict(net, input, output, &rows);
+                let limit = GAP_BAND.half_width() - self.margin;
+                let pred = self.forward(queries).unwrap_or_default();
                 queries
                     .iter()
                     .enumerate()
-                    .map(|(i, q)| {
-                        let limit = self.limit - SURROGATE_MARGIN;
-                        surrogate_choice(&pred[i * n..(i + 1) * n], q.a_rst, limit, self.v_nominal)
+                    .map(|(i, q)| match pred.get(i * n..(i + 1) * n) {
+                        Some(p) => surrogate_choice(p, q.a_rst, limit, self.v_nominal),
+                        None => 0,
                     })
                     .collect()
             }
@@ -373,6 +410,7 @@ impl Chooser {
             input: &'a Option<Normaliser>,
             output: &'a Option<Normaliser>,
             final_loss: f64,
+            excursion_margin: Option<f64>,
         }
         let saved = Saved {
             kind: self.kind,
@@ -381,6 +419,7 @@ impl Chooser {
             input: &self.input,
             output: &self.output,
             final_loss: self.final_loss,
+            excursion_margin: (self.kind == ChooserKind::Surrogate).then_some(self.margin),
         };
         crate::results::write_json(&dir.join("config.json"), &saved)?;
         let path = dir.join("model.bpk");

@@ -418,3 +418,105 @@ pub fn guard_table(rows: &[super::bench::GuardRow]) -> String {
     }
     md
 }
+
+/// The margin's calibration on one set of database seeds and its coverage on the hold-out
+/// seeds (a row of the seeds table of [`risk_table`]).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct MarginRow {
+    /// The calibration: seeds, alpha, margin, per seed left out.
+    pub calibration: super::risk::Calibration,
+    /// The hold-out coverage of the surrogate trained on those seeds with that margin.
+    pub holdout: super::risk::Coverage,
+    /// Database passages those seeds cost (cases x settings).
+    pub passages: usize,
+}
+
+/// The section's part on choices that know their risk: the margin per set of database seeds
+/// and its hold-out coverage (`margins`, the last the study's), and every learned chooser
+/// without and with the filter (`rows`, `graded_risk.csv`).
+pub fn risk_table(
+    margins: &[MarginRow],
+    rows: &[super::bench::RiskRow],
+    seconds_per_seed: Option<f64>,
+) -> String {
+    let mut md = String::new();
+    let Some(last) = margins.last() else {
+        return md;
+    };
+    let c = &last.calibration;
+    let _ = write!(
+        md,
+        "\n### Choices that know their risk\n\n\
+         The forward surrogate's predicted gap excursion carries a conformal margin q, \
+         calibrated leave-one-seed-out on the database (each seed's (case, setting) pairs \
+         scored by a surrogate trained on the other seeds; q the ceil((n + 1)(1 - alpha))-th \
+         smallest of the n scores e - ê, alpha = {} per pair): q = {} h0 on seeds {:?} ({} \
+         scores; per seed left out {}). A setting is safe when ê + q < {} h0; the surrogate \
+         chooses among safe settings only, and every learned chooser's choice passes the \
+         filter (kept when safe, else the nearest safe setting of the box, \
+         `trainer/src/studies/graded/risk.rs`).\n\n\
+         **The margin against the number of database seeds**, each surrogate trained on the \
+         seeds it was calibrated on and scored on the hold-out pairs (never calibrated on); \
+         a database seed costs {} passages ({}):\n\n\
+         | database seeds | passages | q (h0) | hold-out pairs | missed (e > ê + q) | predicted safe | of them infeasible | infeasible pairs |\n\
+         |---|---|---|---|---|---|---|---|\n",
+        c.alpha,
+        cell(c.margin, 3),
+        c.seeds,
+        c.scores,
+        c.per_seed
+            .iter()
+            .map(|s| format!("{}: {}", s.seed, cell(s.quantile, 3)))
+            .collect::<Vec<_>>()
+            .join(", "),
+        GAP_BAND.half_width(),
+        last.passages / c.seeds.len().max(1),
+        match seconds_per_seed {
+            Some(t) => format!("{t:.1} s in this run"),
+            None => "the database was reused, not timed, in this run".to_string(),
+        },
+    );
+    for m in margins {
+        let h = &m.holdout;
+        let _ = writeln!(
+            md,
+            "| {:?} | {} | {} | {} | {} ({:.5}) | {} | {} | {} |",
+            m.calibration.seeds,
+            m.passages,
+            cell(m.calibration.margin, 3),
+            h.pairs,
+            h.missed,
+            h.missed as f64 / h.pairs.max(1) as f64,
+            h.predicted_safe,
+            h.safe_but_infeasible,
+            h.infeasible
+        );
+    }
+    md.push_str(
+        "\n**Every learned chooser without and with the filter** (the hold-out cases, every \
+         a_rst; a_v,max means over the passages feasible both ways; flagged: the passages of \
+         cases where the surrogate predicts no setting of the box safe, known before the \
+         passage, where the filter can only take the least predicted excursion):\n\n\
+         | method | passages | choices changed | infeasible without / with | flagged (infeasible of them) | infeasible not flagged | meeting a_rst without / with | mean a_v,max without / with (m/s^2) |\n\
+         |---|---|---|---|---|---|---|---|\n",
+    );
+    for r in rows {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} / {} | {} ({}) | {} | {} / {} | {} / {} |",
+            r.method,
+            r.passages,
+            r.changed,
+            r.infeasible_without,
+            r.infeasible_with,
+            r.flagged,
+            r.infeasible_flagged,
+            r.infeasible_with - r.infeasible_flagged,
+            r.meets_without,
+            r.meets_with,
+            cell(r.mean_a_v_max_without, 4),
+            cell(r.mean_a_v_max_with, 4)
+        );
+    }
+    md
+}

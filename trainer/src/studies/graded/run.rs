@@ -8,10 +8,11 @@ use super::choice::{best_constant, excursion_limit, level_schedule, target, Tabl
 use super::database::{self, GradedCase, GradedRow};
 use super::files::{
     ARTIFACTS_DIR, DATABASE_FILE, DIR, GOALS_FILE, GUARD_FILE, HOLDOUT_FILE, HOLDOUT_GUARD_FILE,
-    LEVELS_FILE, ROWS_FILE, SECTION_FILE,
+    LEVELS_FILE, MARGINS_FILE, RISK_FILE, RISK_PAIRS_FILE, ROWS_FILE, SECTION_FILE,
 };
 use super::models::{Chooser, ChooserKind, Query};
 use super::report::{self, Report};
+use super::risk;
 use super::{gain_box, Setting};
 use crate::defaults::TRAIN_SEED;
 use crate::results::{self, meta_path};
@@ -61,15 +62,17 @@ pub struct GradedMeta {
     pub gain_box: Vec<Setting>,
 }
 
-/// The table of `cases` x the box at `path`: reused when its meta matches, else run.
-fn table(
+/// The table of `cases` x the box at `path`: reused when its meta matches, else run (then with
+/// the seconds it took).
+fn timed_table(
     path: &Path,
     base: &Params,
     cases: &[GradedCase],
     gain_box: &[Setting],
     force: bool,
     what: &str,
-) -> Result<Table, StudyError> {
+) -> Result<(Table, Option<f64>), StudyError> {
+    let mut seconds = None;
     let wanted = GradedMeta {
         params: base.clone(),
         cases: cases.to_vec(),
@@ -83,6 +86,7 @@ fn table(
     } else {
         let start = Instant::now();
         let rows = database::run(base, cases, gain_box, what)?;
+        seconds = Some(start.elapsed().as_secs_f64());
         results::write_csv(path, &rows)?;
         results::write_json(&meta, &wanted)?;
         eprintln!(
@@ -102,26 +106,82 @@ fn table(
             gain_box.len()
         )));
     }
-    Ok(Table::from_rows(
-        &rows,
-        gain_box.len(),
-        base.nominal_voltage(),
-    ))
+    let t = Table::from_rows(&rows, gain_box.len(), base.nominal_voltage());
+    Ok((t, seconds))
 }
 
+/// [`timed_table`] without the time.
+fn table(
+    path: &Path,
+    base: &Params,
+    cases: &[GradedCase],
+    gain_box: &[Setting],
+    force: bool,
+    what: &str,
+) -> Result<Table, StudyError> {
+    timed_table(path, base, cases, gain_box, force, what).map(|(t, _)| t)
+}
+
+/// The four choosers trained on `db`, the surrogate with its conformal margin calibrated
+/// leave-one-seed-out on `db` ([`risk::calibrate`]), and that calibration.
 fn train_all(
     db: &Table,
     gain_box: &[Setting],
     a_rst: &[f64],
     epochs: Option<usize>,
-) -> Result<Vec<Chooser>, StudyError> {
-    ChooserKind::ALL
+) -> Result<(Vec<Chooser>, risk::Calibration), StudyError> {
+    let runtime = |e: crate::studies::paper::nn::NnError| StudyError::Runtime(e.to_string());
+    let calibration = risk::calibrate(db, gain_box, epochs, risk::RISK_ALPHA).map_err(runtime)?;
+    let choosers = ChooserKind::ALL
         .iter()
         .map(|&k| {
             Chooser::train(k, db, gain_box, a_rst, epochs, TRAIN_SEED)
-                .map_err(|e| StudyError::Runtime(e.to_string()))
+                .map(|c| c.with_margin(calibration.margin))
+                .map_err(runtime)
         })
-        .collect()
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok((choosers, calibration))
+}
+
+/// The margin calibrated on the first 2, 3, ... database seeds (the last row: all of them, the
+/// study's `surrogate` and `calibration`), each with the hold-out coverage of a surrogate
+/// trained on those seeds: what each further seed buys.
+fn margins(
+    db: &Table,
+    holdout: &Table,
+    gain_box: &[Setting],
+    epochs: Option<usize>,
+    surrogate: &Chooser,
+    calibration: &risk::Calibration,
+) -> Result<Vec<report::MarginRow>, StudyError> {
+    let runtime = |e: crate::studies::paper::nn::NnError| StudyError::Runtime(e.to_string());
+    let seeds = &calibration.seeds;
+    let mut out = Vec::new();
+    for k in 2..seeds.len() {
+        let part = db.subset(|c| seeds[..k].contains(&c.seed));
+        let cal = risk::calibrate(&part, gain_box, epochs, risk::RISK_ALPHA).map_err(runtime)?;
+        let model = Chooser::train(
+            ChooserKind::Surrogate,
+            &part,
+            gain_box,
+            &[],
+            epochs,
+            TRAIN_SEED,
+        )
+        .map_err(runtime)?
+        .with_margin(cal.margin);
+        out.push(report::MarginRow {
+            holdout: risk::coverage(&model, holdout),
+            passages: part.outcomes.len(),
+            calibration: cal,
+        });
+    }
+    out.push(report::MarginRow {
+        calibration: calibration.clone(),
+        holdout: risk::coverage(surrogate, holdout),
+        passages: db.outcomes.len(),
+    });
+    Ok(out)
 }
 
 /// The paper's protocol: per chooser, the share of database (case, a_rst) whose choice is the
@@ -182,7 +242,7 @@ pub fn run(args: &Study) -> Result<study::Section, StudyError> {
         hold_cases.len(),
         gain_box.len()
     );
-    let mut db = table(
+    let (mut db, db_seconds) = timed_table(
         &results_dir.join(DATABASE_FILE),
         base,
         &db_cases,
@@ -201,8 +261,12 @@ pub fn run(args: &Study) -> Result<study::Section, StudyError> {
     let (limit, limit_check) = excursion_limit(&db, &args.a_rst);
     (db.limit, holdout.limit) = (limit, limit);
     eprintln!("graded: excursion limit {limit} h0 (leave-one-seed-out failures per limit: {limit_check:?})");
-    eprintln!("[graded 2/4] training the choosers");
-    let choosers = train_all(&db, &gain_box, &args.a_rst, args.epochs)?;
+    eprintln!("[graded 2/4] training the choosers, the surrogate's margin leave-one-seed-out");
+    let (choosers, calibration) = train_all(&db, &gain_box, &args.a_rst, args.epochs)?;
+    eprintln!(
+        "graded: excursion margin q = {:.3} h0 (alpha {}, {} scores)",
+        calibration.margin, calibration.alpha, calibration.scores
+    );
     for ch in &choosers {
         let dir = args.artifacts.join(ARTIFACTS_DIR).join(ch.name());
         ch.save(&dir)
@@ -232,6 +296,25 @@ pub fn run(args: &Study) -> Result<study::Section, StudyError> {
     )?;
     let guard_rows = bench::with_guard(&holdout, &holdout_guard, &choices, &args.a_rst);
     results::write_csv(&results_dir.join(GUARD_FILE), &guard_rows)?;
+    // Choices that know their risk: the margin per set of database seeds, each learned
+    // chooser without and with the filter.
+    let risk_rows = bench::with_risk_filter(&holdout, &choices, &args.a_rst);
+    results::write_csv(&results_dir.join(RISK_FILE), &risk_rows)?;
+    let surrogate = choosers
+        .iter()
+        .find(|c| c.kind() == ChooserKind::Surrogate)
+        .ok_or_else(|| StudyError::Runtime("no surrogate among the choosers".into()))?;
+    let margin_rows = margins(
+        &db,
+        &holdout,
+        &gain_box,
+        args.epochs,
+        surrogate,
+        &calibration,
+    )?;
+    results::write_json(&results_dir.join(MARGINS_FILE), &margin_rows)?;
+    let pair_rows = risk::pairs(surrogate, &holdout, &gain_box);
+    results::write_csv(&results_dir.join(RISK_PAIRS_FILE), &pair_rows)?;
     // The honest protocol: without the held-out levels in training.
     let held: Vec<f64> = HELD_OUT_LEVELS
         .iter()
@@ -243,7 +326,7 @@ pub fn run(args: &Study) -> Result<study::Section, StudyError> {
     } else {
         let db_part = db.subset(|c| !held.contains(&c.av_scale));
         let hold_part = holdout.subset(|c| held.contains(&c.av_scale));
-        let part = train_all(&db_part, &gain_box, &args.a_rst, args.epochs)?;
+        let (part, _) = train_all(&db_part, &gain_box, &args.a_rst, args.epochs)?;
         let ch = bench::choose(base, &hold_part, &db_part, &gain_box, &part, &args.a_rst);
         bench::by_level(&hold_part, &ch, &args.a_rst, &held)
             .into_iter()
@@ -314,6 +397,10 @@ pub fn run(args: &Study) -> Result<study::Section, StudyError> {
     });
     let mut section = section;
     section.markdown.push_str(&report::guard_table(&guard_rows));
+    let per_seed = db_seconds.map(|t| t / args.database_seeds.len().max(1) as f64);
+    section
+        .markdown
+        .push_str(&report::risk_table(&margin_rows, &risk_rows, per_seed));
     section.write(results_dir, SECTION_FILE)?;
     eprintln!(
         "[graded 4/4] done in {:.1} s: {} rows -> {}",
