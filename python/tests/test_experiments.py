@@ -78,6 +78,9 @@ def test_train_and_evaluate_cli(tmp_path, algo, mode):
         argv += ["--conditions", "unseen", "irregular", "--a-rst-values", "0.1", "0.2"]
     assert main(argv) == 0
     assert csv_path.read_text().splitlines()[0] == ",".join(_core.EXTERNAL_COLUMNS)
+    with pytest.raises(SystemExit) as err:  # no guard to take off: a clear error, exit 2
+        main(["evaluate", "--policy", str(out), "--out", str(tmp_path / "off.csv"), "--guard-off"])
+    assert err.value.code == 2
     with csv_path.open() as fh:
         rows = list(csv.DictReader(fh))
     if algo == "ppo":
@@ -151,6 +154,21 @@ def test_train_ppo_lagrangian_with_the_guard(tmp_path):
         assert u["multiplier"] >= 0.0 and u["episode_cost"] >= 0.0
     if lag["updates"]:
         assert lag["cost_rate"] >= 0.0 and 0.0 <= lag["violation_share"] <= 1.0
+    # Evaluated with and without its guard: the same passages, the unguarded rows under the
+    # method name + "-off", the guard's share recorded with it and not without (no guard).
+    rows = {}
+    for flag in ([], ["--guard-off"]):
+        path = tmp_path / f"rows{len(flag)}.csv"
+        assert main(["evaluate", "--policy", str(out), "--out", str(path), "--conditions", "unseen",
+                     "--a-rst-values", "0.1", *flag]) == 0
+        with path.open() as fh:
+            rows[len(flag)] = list(csv.DictReader(fh))
+    on, off = rows[0], rows[1]
+    assert len(on) == len(off) > 0
+    assert {r["method"] for r in on} == {"rl-ppo-lag-gains-guard"}
+    assert {r["method"] for r in off} == {"rl-ppo-lag-gains-guard-off"}
+    assert all(float(r["guard_interventions"]) >= 0.0 for r in on)
+    assert all(r["guard_interventions"] == "" for r in off)
 
 
 def test_the_benchmark_passes_the_guard_and_the_lagrangian_on():

@@ -196,6 +196,10 @@ def _parser() -> argparse.ArgumentParser:
     e.add_argument("--policy", required=True, help="directory written by train")
     e.add_argument("--out", default=None, help="CSV path (default POLICY/evaluation.csv)")
     e.add_argument(
+        "--guard-off", action="store_true",
+        help="a policy trained with the gap guard, evaluated without it (its method name + '-off')",
+    )
+    e.add_argument(
         "--conditions", nargs="+", choices=ALL_CONDITIONS, default=list(CONDITIONS),
         help="which cases (default the three of the neuro-PI benchmark: training, unseen, "
         "irregular; graded: the trainer's graded track, 6 levels x hold-out seeds)",
@@ -272,7 +276,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                     p.error(f"--{name.replace('_', '-')} {value}: must be >= {0 if name == 'num_env_runners' else 1}")
         train(args)
     elif args.command == "evaluate":
-        evaluate(args)
+        try:
+            evaluate(args)
+        except ValueError as err:
+            p.error(str(err))
     elif args.command == "benchmark":
         parse_a_rst(args.a_rst)
         benchmark(args)

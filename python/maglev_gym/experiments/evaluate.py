@@ -187,6 +187,14 @@ def evaluate(args: argparse.Namespace) -> List[Dict[str, Any]]:
     model = load_policy(policy)
     env_kwargs = dict(meta["env_kwargs"])
     method = meta.get("method", f"rl-{meta['algo']}")
+    if getattr(args, "guard_off", False):
+        # A policy trained with the guard under it, evaluated without: what the guard does for it.
+        config = dict(env_kwargs.get("config") or {})
+        if config.get("control.guard", "none") == "none":
+            raise ValueError(f"--guard-off: {policy} was not trained with the guard (its config has no control.guard)")
+        config["control.guard"] = "none"
+        env_kwargs["config"] = config
+        method += "-off"
     a_rsts = [float(a) for a in args.a_rst_values]
     t0 = time.perf_counter()
     rows: List[Dict[str, Any]] = []

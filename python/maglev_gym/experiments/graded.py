@@ -255,6 +255,7 @@ def _policy_rows(folder: Path) -> Dict[str, List[Tuple[int, List[Dict[str, Any]]
                 seed=int(r["seed"]), av_scale=num("av_scale"), speed_kmh=num("speed_kmh"),
                 a_rst=num("a_rst"), status=r["status"], a_v_max=num("a_v_max"),
                 gap_min_ratio=num("gap_min_ratio"), gap_max_ratio=num("gap_max_ratio"),
+                guard_interventions=num("guard_interventions"),
             ))
         out.setdefault(method, []).append((int(seed), parsed))
     return out
@@ -282,6 +283,9 @@ def goals(folder: Path, base: Dict[str, Any]) -> Dict[str, Any]:
             infeasible_cases=[(r["seed"], r["av_scale"], r["speed_kmh"], r["a_rst"], r["status"]) for r in bad][:20],
             per_level=per_level, infeasible_per_level=bad_level, per_seed_mean=per_seed,
         )
+        guard = [r["guard_interventions"] for r in rows if r["guard_interventions"] is not None]
+        # The guard's mean share of the vehicle-steps (None where the rows do not record it).
+        m["guard_interventions"] = float(np.mean(guard)) if guard else None
         if const is not None:
             good = [s for s in levels if s <= 0.03]
             m["ratio_to_best_constant"] = {s: per_level[s] / const[s] for s in levels}
@@ -304,25 +308,26 @@ def graded_summary(folder: Path) -> str:
     g = goals(folder, base)
     (folder / "graded_goals.json").write_text(json.dumps(g, indent=1) + "\n")
     levels = g["levels"]
-    head = "| method | " + " | ".join(f"av_scale {s:g}" for s in levels) + " | infeasible |"
+    head = "| method | " + " | ".join(f"av_scale {s:g}" for s in levels) + " | infeasible | guard's share of steps |"
     lines = ["", "Graded track, hold-out seeds " + ", ".join(map(str, base["holdout_seeds"]))
              + ": mean a_v,max (m/s^2) per level over every passage (11 speeds x 2 seeds; the policies also "
              "x 4 a_rst and x their 3 training seeds), and in brackets the passages that lost levitation "
              "or left the band (0.3, 1.7) h0: a level with any is failed, whatever its mean",
-             "", head, "|---|" + "---:|" * (len(levels) + 1)]
+             "", head, "|---|" + "---:|" * (len(levels) + 2)]
     b = base.get("best_constant")
     if g["best_constant"] is not None:
         nb = sum(not r["feasible"] for r in b["holdout"])
         nbl = {s: sum(not r["feasible"] for r in b["holdout"] if r["av_scale"] == s) for s in levels}
         lines.append(f"| best constant action (q_a, q_h, lambda_c) = {tuple(b['values'])} (chosen on seeds "
                      f"{', '.join(map(str, base['database_seeds']))}) | "
-                     + " | ".join(f"{g['best_constant'][s]:.4f} ({nbl[s]})" for s in levels) + f" | {nb} of {len(b['holdout'])} |")
+                     + " | ".join(f"{g['best_constant'][s]:.4f} ({nbl[s]})" for s in levels) + f" | {nb} of {len(b['holdout'])} | |")
     lines.append(f"| oracle schedule (per case the best feasible of the {base['constants']} constants; an oracle) | "
-                 + " | ".join(f"{g['oracle'][s]:.4f} (0)" for s in levels) + " | 0 |")
+                 + " | ".join(f"{g['oracle'][s]:.4f} (0)" for s in levels) + " | 0 | |")
     for method, m in sorted(g["methods"].items()):
         lines.append(f"| {method} (seeds {','.join(map(str, m['seeds']))}) | "
                      + " | ".join(f"{m['per_level'][s]:.4f} ({m['infeasible_per_level'][s]})" for s in levels)
-                     + f" | {m['infeasible']} of {m['passages']} |")
+                     + f" | {m['infeasible']} of {m['passages']} | "
+                     + ("" if m["guard_interventions"] is None else f"{m['guard_interventions']:.5f}") + " |")
     lines += ["", "Goals (each policy method pooled over its training seeds):", ""]
     for method, m in sorted(g["methods"].items()):
         spread = ", ".join(f"seed {k}: {v:.4f}" for k, v in sorted(m["per_seed_mean"].items()))
