@@ -346,11 +346,11 @@ pub fn section(
         md.push_str(
             "\n### The rough study's choices with the guard\n\n\
              Its families' settings (chosen on its seeds 1-2, `results/rough/`) on its hold-out \
-             cases (the printed Av, its 11 speeds, seeds 1001-1002), re-run without and with \
-             the guard; the MPC families left out (a passage costs about a thousand plain \
-             ones).\n\n\
-             | family | infeasible without / with (of 22) | mean a_v,max without / with (m/s^2, feasible both) | largest gap excursion without / with (h0) | guard's share |\n\
-             |---|---|---|---|---|\n",
+             cases (the printed Av, its 11 speeds, seeds 1001-1002) and on the same speeds of \
+             the confirmation seeds 2001-2002, re-run without and with the guard; the MPC \
+             families left out (a passage costs about a thousand plain ones).\n\n\
+             | family | seeds | infeasible without / with | mean a_v,max without / with (m/s^2, feasible both) | largest gap excursion without / with (h0) | guard's share |\n\
+             |---|---|---|---|---|---|\n",
         );
         let families: Vec<&str> = {
             let mut f: Vec<&str> = rough.iter().map(|r| r.setting.as_str()).collect();
@@ -358,17 +358,25 @@ pub fn section(
             f
         };
         for family in families {
-            let c = compare(&pairs(rough, |r| r.setting == family));
-            md.push_str(&format!(
-                "| {family} | {} / {} | {:.4} / {:.4} | {:.2} / {:.2} | {:.4} |\n",
-                c.infeasible[0],
-                c.infeasible[1],
-                c.mean_a_v_max[0],
-                c.mean_a_v_max[1],
-                c.excursion[0],
-                c.excursion[1],
-                c.guard_share,
-            ));
+            for role in [Role::Holdout, Role::Confirmation] {
+                let p = pairs(rough, |r| r.setting == family && r.role == role);
+                if p.is_empty() {
+                    continue;
+                }
+                let c = compare(&p);
+                md.push_str(&format!(
+                    "| {family} | {} | {} / {} of {} | {:.4} / {:.4} | {:.2} / {:.2} | {:.4} |\n",
+                    role.name(),
+                    c.infeasible[0],
+                    c.infeasible[1],
+                    p.len(),
+                    c.mean_a_v_max[0],
+                    c.mean_a_v_max[1],
+                    c.excursion[0],
+                    c.excursion[1],
+                    c.guard_share,
+                ));
+            }
         }
     }
     md.push_str(&format!(

@@ -82,7 +82,9 @@ pub fn run(args: &Study) -> Result<study::Section, StudyError> {
                     label: family.to_string(),
                     settings: first.settings.clone(),
                 };
-                let cases: Vec<GuardCase> = family_rows
+                // Its hold-out cases, and the same speeds on the confirmation seeds (never
+                // chosen on by the rough study or the guard).
+                let mut cases: Vec<GuardCase> = family_rows
                     .iter()
                     .map(|r| GuardCase {
                         speed_kmh: r.speed_kmh,
@@ -91,6 +93,17 @@ pub fn run(args: &Study) -> Result<study::Section, StudyError> {
                         role: Role::Holdout,
                     })
                     .collect();
+                let mut speeds: Vec<f64> = cases.iter().map(|c| c.speed_kmh).collect();
+                speeds.sort_by(f64::total_cmp);
+                speeds.dedup();
+                for &seed in Role::Confirmation.seeds() {
+                    cases.extend(speeds.iter().map(|&speed_kmh| GuardCase {
+                        speed_kmh,
+                        av_scale: 1.0,
+                        seed,
+                        role: Role::Confirmation,
+                    }));
+                }
                 for guard in [false, true] {
                     let what = format!("guard: rough {family}");
                     out.extend(passages(
