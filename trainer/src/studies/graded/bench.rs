@@ -247,6 +247,41 @@ pub struct GuardRow {
     pub guard_interventions: f64,
 }
 
+/// The counts and means of passages in pairs (without, with: the guard or the filter), as the
+/// comparison tables report them.
+#[derive(Default)]
+struct Tally {
+    passages: usize,
+    infeasible: [usize; 2],
+    meets: [usize; 2],
+    sum_a_v_max: [f64; 2],
+    both_feasible: usize,
+}
+
+impl Tally {
+    /// One passage at `a_rst`, its outcome without and with.
+    fn add(&mut self, a_rst: f64, pair: [&super::database::Outcome; 2]) {
+        self.passages += 1;
+        for (i, o) in pair.iter().enumerate() {
+            self.infeasible[i] += usize::from(!o.is_feasible());
+            self.meets[i] += usize::from(o.meets(a_rst));
+        }
+        if pair.iter().all(|o| o.is_feasible()) {
+            self.both_feasible += 1;
+            for (i, o) in pair.iter().enumerate() {
+                self.sum_a_v_max[i] += o.a_v_max;
+            }
+        }
+    }
+
+    /// Mean a_v,max without and with over the passages feasible both ways (NaN for none).
+    fn means(&self) -> [f64; 2] {
+        let n = self.both_feasible;
+        self.sum_a_v_max
+            .map(|s| if n == 0 { f64::NAN } else { s / n as f64 })
+    }
+}
+
 /// Every method's choices looked up in the hold-out table `plain` and in the same table with
 /// the guard, `guarded` (the same cases and settings).
 pub fn with_guard(
@@ -255,44 +290,35 @@ pub fn with_guard(
     choices: &Choices,
     a_rst: &[f64],
 ) -> Vec<GuardRow> {
-    let mean = |s: f64, n: usize| if n == 0 { f64::NAN } else { s / n as f64 };
     choices
         .methods
         .iter()
         .map(|(name, kind, per_a)| {
-            let mut r = GuardRow {
-                method: name.clone(),
-                kind: *kind,
-                passages: 0,
-                infeasible_without: 0,
-                infeasible_with: 0,
-                meets_without: 0,
-                meets_with: 0,
-                mean_a_v_max_without: 0.0,
-                mean_a_v_max_with: 0.0,
-                guard_interventions: 0.0,
-            };
-            let mut both = 0;
+            let mut t = Tally::default();
+            let mut share = 0.0;
             for (&a, settings) in a_rst.iter().zip(per_a) {
                 for (c, &s) in settings.iter().enumerate() {
-                    let (o, g) = (plain.at(c, s), guarded.at(c, s));
-                    r.passages += 1;
-                    r.infeasible_without += usize::from(!o.is_feasible());
-                    r.infeasible_with += usize::from(!g.is_feasible());
-                    r.meets_without += usize::from(o.meets(a));
-                    r.meets_with += usize::from(g.meets(a));
-                    r.guard_interventions += guarded.interventions[c * guarded.settings + s];
-                    if o.is_feasible() && g.is_feasible() {
-                        both += 1;
-                        r.mean_a_v_max_without += o.a_v_max;
-                        r.mean_a_v_max_with += g.a_v_max;
-                    }
+                    t.add(a, [plain.at(c, s), guarded.at(c, s)]);
+                    share += guarded.interventions[c * guarded.settings + s];
                 }
             }
-            r.mean_a_v_max_without = mean(r.mean_a_v_max_without, both);
-            r.mean_a_v_max_with = mean(r.mean_a_v_max_with, both);
-            r.guard_interventions = mean(r.guard_interventions, r.passages);
-            r
+            let mean = t.means();
+            GuardRow {
+                method: name.clone(),
+                kind: *kind,
+                passages: t.passages,
+                infeasible_without: t.infeasible[0],
+                infeasible_with: t.infeasible[1],
+                meets_without: t.meets[0],
+                meets_with: t.meets[1],
+                mean_a_v_max_without: mean[0],
+                mean_a_v_max_with: mean[1],
+                guard_interventions: if t.passages == 0 {
+                    f64::NAN
+                } else {
+                    share / t.passages as f64
+                },
+            }
         })
         .collect()
 }
@@ -332,43 +358,31 @@ pub fn with_risk_filter(holdout: &Table, choices: &Choices, a_rst: &[f64]) -> Ve
         .iter()
         .filter_map(|(name, own)| {
             let (_, _, safe) = choices.methods.iter().find(|(n, ..)| n == name)?;
-            let mut r = RiskRow {
-                method: name.clone(),
-                passages: 0,
-                changed: 0,
-                flagged: 0,
-                infeasible_flagged: 0,
-                infeasible_without: 0,
-                infeasible_with: 0,
-                meets_without: 0,
-                meets_with: 0,
-                mean_a_v_max_without: 0.0,
-                mean_a_v_max_with: 0.0,
-            };
-            let mut both = 0;
+            let mut t = Tally::default();
+            let (mut changed, mut flagged, mut infeasible_flagged) = (0, 0, 0);
             for (j, &a) in a_rst.iter().enumerate() {
                 for (c, (&s0, &s1)) in own[j].iter().zip(&safe[j]).enumerate() {
-                    let (o, g) = (holdout.at(c, s0), holdout.at(c, s1));
-                    r.passages += 1;
-                    r.changed += usize::from(s0 != s1);
+                    t.add(a, [holdout.at(c, s0), holdout.at(c, s1)]);
+                    changed += usize::from(s0 != s1);
                     let flag = choices.flagged.get(c).copied().unwrap_or(false);
-                    r.flagged += usize::from(flag);
-                    r.infeasible_flagged += usize::from(flag && !g.is_feasible());
-                    r.infeasible_without += usize::from(!o.is_feasible());
-                    r.infeasible_with += usize::from(!g.is_feasible());
-                    r.meets_without += usize::from(o.meets(a));
-                    r.meets_with += usize::from(g.meets(a));
-                    if o.is_feasible() && g.is_feasible() {
-                        both += 1;
-                        r.mean_a_v_max_without += o.a_v_max;
-                        r.mean_a_v_max_with += g.a_v_max;
-                    }
+                    flagged += usize::from(flag);
+                    infeasible_flagged += usize::from(flag && !holdout.at(c, s1).is_feasible());
                 }
             }
-            let n = if both == 0 { f64::NAN } else { both as f64 };
-            r.mean_a_v_max_without /= n;
-            r.mean_a_v_max_with /= n;
-            Some(r)
+            let mean = t.means();
+            Some(RiskRow {
+                method: name.clone(),
+                passages: t.passages,
+                changed,
+                flagged,
+                infeasible_flagged,
+                infeasible_without: t.infeasible[0],
+                infeasible_with: t.infeasible[1],
+                meets_without: t.meets[0],
+                meets_with: t.meets[1],
+                mean_a_v_max_without: mean[0],
+                mean_a_v_max_with: mean[1],
+            })
         })
         .collect()
 }
