@@ -437,6 +437,7 @@ pub struct MarginRow {
 pub fn risk_table(
     margins: &[MarginRow],
     rows: &[super::bench::RiskRow],
+    restriction: &super::risk::SpeedRestriction,
     seconds_per_seed: Option<f64>,
 ) -> String {
     let mut md = String::new();
@@ -516,6 +517,21 @@ pub fn risk_table(
             r.meets_with,
             cell(r.mean_a_v_max_without, 4),
             cell(r.mean_a_v_max_with, 4)
+        );
+    }
+    let r = restriction;
+    if r.flagged > 0 {
+        let _ = writeln!(
+            md,
+            "\n**A speed restriction on the flagged cases** (not a method of the tables above: the \
+             train slows to the highest speed of the grid below its own at which, on the same \
+             rail and level, the surrogate predicts some setting safe, fed what the reference \
+             run measures there, and applies its choice): of {} flagged passages, {} find such a \
+             speed (on average {} km/h lower), and {} of those keep the band there.",
+            r.flagged,
+            r.restricted,
+            cell(r.mean_cut_kmh, 0),
+            r.feasible
         );
     }
     md

@@ -220,6 +220,70 @@ fn replacement(pred: &[Vec<f64>], coords: &[[f64; super::COORDINATES]], s: usize
         .unwrap_or(s)
 }
 
+/// What a speed restriction would do on the flagged cases: for each flagged hold-out case, the
+/// highest speed of the table below the case's, on the same rail (seed) and level, at which the
+/// surrogate predicts some setting safe, and the surrogate's choice there (fed the features the
+/// reference run measures at that speed). A railway's answer to a track it cannot trust.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SpeedRestriction {
+    /// Flagged passages (cases x a_rst).
+    pub flagged: usize,
+    /// Of them, those with a lower speed predicted safe.
+    pub restricted: usize,
+    /// Of those, feasible at the restricted speed with the surrogate's choice there.
+    pub feasible: usize,
+    /// Mean speed given up over the restricted passages (km/h).
+    pub mean_cut_kmh: f64,
+}
+
+/// The speed restriction of every case `surrogate` flags on `table`, at each of `a_rst`.
+pub fn speed_restriction(surrogate: &Chooser, table: &Table, a_rst: &[f64]) -> SpeedRestriction {
+    let flags = flagged(surrogate, &queries(table, 0.0));
+    let mut out = SpeedRestriction {
+        flagged: 0,
+        restricted: 0,
+        feasible: 0,
+        mean_cut_kmh: 0.0,
+    };
+    let mut cut = 0.0;
+    for (c, case) in table.cases.iter().enumerate() {
+        if !flags[c] {
+            continue;
+        }
+        // The same rail and level at a lower speed, highest first, not flagged.
+        let lower = (0..table.cases.len())
+            .filter(|&d| {
+                let o = &table.cases[d];
+                o.seed == case.seed && o.av_scale == case.av_scale && o.speed_kmh < case.speed_kmh
+            })
+            .filter(|&d| !flags[d])
+            .max_by(|&a, &b| {
+                table.cases[a]
+                    .speed_kmh
+                    .total_cmp(&table.cases[b].speed_kmh)
+            });
+        for &a in a_rst {
+            out.flagged += 1;
+            let Some(d) = lower else { continue };
+            out.restricted += 1;
+            cut += case.speed_kmh - table.cases[d].speed_kmh;
+            let q = Query {
+                speed_kmh: table.cases[d].speed_kmh,
+                features: table.features[d],
+                a_rst: a,
+            };
+            let s = surrogate.choose(&[q])[0];
+            out.feasible += usize::from(table.at(d, s).is_feasible());
+        }
+    }
+    out.mean_cut_kmh = if out.restricted == 0 {
+        f64::NAN
+    } else {
+        cut / out.restricted as f64
+    };
+    out
+}
+
 /// How well the margin covered pairs it was not calibrated on.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Coverage {
@@ -420,7 +484,8 @@ mod tests {
                         for s in &b {
                             let c = s.coordinates();
                             let e = 0.05
-                                + 0.4 * level * (0.5 + 0.5 * c[1] + 0.3 * c[4])
+                                + 0.3 * level * (0.5 + 0.5 * c[1] + 0.3 * c[4])
+                                + 0.15 * level * v / 550.0
                                 + 0.06 * noise();
                             t.outcomes.push(Outcome {
                                 status: Status::Ok,
@@ -467,5 +532,13 @@ mod tests {
             Chooser::train(ChooserKind::Surrogate, &db, &b, &[], Some(40), TRAIN_SEED).unwrap();
         assert!(flagged(&raw, &queries(&fresh, 0.1)).iter().all(|&f| f));
         assert!(flagged(&model, &queries(&fresh, 0.1)).iter().all(|&f| !f));
+        // A wide margin flags the fast cases of the roughest level; a restriction finds a
+        // lower speed on the same rail and level that the surrogate trusts, and every pair of
+        // this database keeps the band, so every restricted passage is feasible.
+        let wide = model.with_margin(0.7 - 0.25);
+        let r = speed_restriction(&wide, &fresh, &[0.1, 0.2]);
+        assert!(r.flagged > 0 && r.restricted > 0, "{r:?}");
+        assert_eq!(r.feasible, r.restricted, "{r:?}");
+        assert!(r.mean_cut_kmh >= 150.0, "one grid step at least: {r:?}");
     }
 }

@@ -313,6 +313,7 @@ pub fn run(args: &Study) -> Result<study::Section, StudyError> {
         &calibration,
     )?;
     results::write_json(&results_dir.join(MARGINS_FILE), &margin_rows)?;
+    let restriction = risk::speed_restriction(surrogate, &holdout, &args.a_rst);
     let pair_rows = risk::pairs(surrogate, &holdout, &gain_box);
     results::write_csv(&results_dir.join(RISK_PAIRS_FILE), &pair_rows)?;
     // The honest protocol: without the held-out levels in training.
@@ -398,9 +399,12 @@ pub fn run(args: &Study) -> Result<study::Section, StudyError> {
     let mut section = section;
     section.markdown.push_str(&report::guard_table(&guard_rows));
     let per_seed = db_seconds.map(|t| t / args.database_seeds.len().max(1) as f64);
-    section
-        .markdown
-        .push_str(&report::risk_table(&margin_rows, &risk_rows, per_seed));
+    section.markdown.push_str(&report::risk_table(
+        &margin_rows,
+        &risk_rows,
+        &restriction,
+        per_seed,
+    ));
     section.write(results_dir, SECTION_FILE)?;
     eprintln!(
         "[graded 4/4] done in {:.1} s: {} rows -> {}",
