@@ -13,8 +13,8 @@
 //!   ([`conformal_quantile`]); for a new pair exchangeable with the calibration pairs,
 //!   P(e <= ê + q) >= 1 - alpha. alpha = [`RISK_ALPHA`] = 0.001 was set before any run: the
 //!   hold-out benchmark makes 528 choices a method (132 cases x 4 a_rst), so a miss rate of
-//!   1e-3 per pair leaves about one chance in two of a single miss among them even if every
-//!   choice sat at the margin.
+//!   1e-3 per pair means about half a miss expected among them even if every choice sat at the
+//!   margin (and a miss leaves the band only where ê + q was close to its edge).
 //! - **Safe**: ê + q < 0.7, the band's half-width ([`GAP_BAND`]). The surrogate's target rule
 //!   takes only safe settings; the filter ([`filter`]) keeps any chooser's choice that is safe
 //!   and replaces one that is not by the safe setting nearest to it in the box's joint
