@@ -48,7 +48,7 @@ pub struct Choices {
     /// Each learned chooser's own choices before the risk filter ([`super::risk::filter`]),
     /// same layout (the filtered ones are in `methods`).
     pub unfiltered: Vec<(String, Vec<Vec<usize>>)>,
-    /// Per hold-out case, whether the surrogate predicts no setting safe ([`risk::flagged`]).
+    /// Per hold-out case, whether the surrogate predicts no setting safe ([`risk::flags`]).
     pub flagged: Vec<bool>,
 }
 
@@ -111,16 +111,19 @@ pub fn choose(
         Kind::Oracle,
         a_rst.iter().map(|_| per_case.clone()).collect(),
     ));
-    let surrogate = choosers.iter().find(|c| c.kind() == ChooserKind::Surrogate);
+    // The surrogate's predictions of every hold-out case (they do not depend on a_rst), once.
+    let surrogate = choosers
+        .iter()
+        .find(|c| c.kind() == ChooserKind::Surrogate)
+        .and_then(|s| Some((s.forward(&risk::queries(holdout, 0.0))?, s.margin())));
     let mut unfiltered = Vec::new();
     for chooser in choosers {
         let (own, chosen): (Vec<Vec<usize>>, Vec<Vec<usize>>) = a_rst
             .iter()
             .map(|&a| {
-                let queries = risk::queries(holdout, a);
-                let own = chooser.choose(&queries);
-                let safe = match surrogate {
-                    Some(s) => risk::filter(s, gain_box, &queries, &own).0,
+                let own = chooser.choose(&risk::queries(holdout, a));
+                let safe = match &surrogate {
+                    Some((pred, margin)) => risk::filter(pred, *margin, gain_box, &own),
                     None => own.clone(),
                 };
                 (own, safe)
@@ -129,8 +132,8 @@ pub fn choose(
         unfiltered.push((chooser.name().to_string(), own));
         methods.push((chooser.name().to_string(), Kind::Learned, chosen));
     }
-    let flagged = match surrogate {
-        Some(s) => risk::flagged(s, &risk::queries(holdout, 0.0)),
+    let flagged = match &surrogate {
+        Some((pred, margin)) => risk::flags(pred, gain_box.len(), *margin),
         None => vec![false; n],
     };
     Choices {

@@ -155,49 +155,43 @@ pub fn safe(predicted: f64, margin: f64) -> bool {
     predicted + margin < GAP_BAND.half_width()
 }
 
-/// `chosen` (one setting per query) through the risk filter of the calibrated `surrogate`:
-/// kept where safe, else the nearest safe setting in joint coordinates, else the least
-/// predicted excursion (module doc). Returns the filtered choices and how many changed.
+/// `chosen` (one setting per query) through the risk filter of the calibrated surrogate, given
+/// its predictions `pred` for the same queries (query-major, [`Chooser::forward`]) and its
+/// `margin`: kept where safe, else the nearest safe setting in joint coordinates, else the
+/// least predicted excursion (module doc).
 pub fn filter(
-    surrogate: &Chooser,
+    pred: &[Vec<f64>],
+    margin: f64,
     gain_box: &[Setting],
-    queries: &[Query],
     chosen: &[usize],
-) -> (Vec<usize>, usize) {
-    let Some(pred) = surrogate.forward(queries) else {
-        return (chosen.to_vec(), 0);
-    };
+) -> Vec<usize> {
     let n = gain_box.len();
     let coords: Vec<_> = gain_box.iter().map(Setting::coordinates).collect();
-    let mut changed = 0;
-    let out = chosen
+    chosen
         .iter()
         .enumerate()
-        .map(|(i, &s)| {
-            let p = &pred[i * n..(i + 1) * n];
-            let pick = replacement(p, &coords, s, surrogate.margin());
-            changed += usize::from(pick != s);
-            pick
-        })
-        .collect();
-    (out, changed)
-}
-
-/// Per query, whether the calibrated `surrogate` predicts no setting of the box safe: the cases
-/// a risk-aware choice flags before the passage (where the filter can only take the least
-/// predicted excursion); all false for another chooser.
-pub fn flagged(surrogate: &Chooser, queries: &[Query]) -> Vec<bool> {
-    let Some(pred) = surrogate.forward(queries) else {
-        return vec![false; queries.len()];
-    };
-    let n = pred.len() / queries.len().max(1);
-    (0..queries.len())
-        .map(|i| {
-            !pred[i * n..(i + 1) * n]
-                .iter()
-                .any(|p| safe(p[1], surrogate.margin()))
+        .map(|(i, &s)| match pred.get(i * n..(i + 1) * n) {
+            Some(p) => replacement(p, &coords, s, margin),
+            None => s,
         })
         .collect()
+}
+
+/// Per query of the predictions `pred` (query-major, `settings` per query), whether no
+/// setting is predicted safe under `margin`: the cases a risk-aware choice flags before the
+/// passage (where the filter can only take the least predicted excursion).
+pub fn flags(pred: &[Vec<f64>], settings: usize, margin: f64) -> Vec<bool> {
+    pred.chunks(settings.max(1))
+        .map(|p| !p.iter().any(|p| safe(p[1], margin)))
+        .collect()
+}
+
+/// [`flags`] of the calibrated `surrogate` on `queries`; all false for another chooser.
+pub fn flagged(surrogate: &Chooser, queries: &[Query]) -> Vec<bool> {
+    match surrogate.forward(queries) {
+        Some(pred) => flags(&pred, pred.len() / queries.len().max(1), surrogate.margin()),
+        None => vec![false; queries.len()],
+    }
 }
 
 /// The filter's rule for one query: `s` if safe under `pred` (per setting: ln a_v, excursion,

@@ -64,7 +64,7 @@ pub struct GradedMeta {
 
 /// The table of `cases` x the box at `path`: reused when its meta matches, else run (then with
 /// the seconds it took).
-fn timed_table(
+fn table(
     path: &Path,
     base: &Params,
     cases: &[GradedCase],
@@ -108,18 +108,6 @@ fn timed_table(
     }
     let t = Table::from_rows(&rows, gain_box.len(), base.nominal_voltage());
     Ok((t, seconds))
-}
-
-/// [`timed_table`] without the time.
-fn table(
-    path: &Path,
-    base: &Params,
-    cases: &[GradedCase],
-    gain_box: &[Setting],
-    force: bool,
-    what: &str,
-) -> Result<Table, StudyError> {
-    timed_table(path, base, cases, gain_box, force, what).map(|(t, _)| t)
 }
 
 /// The four choosers trained on `db`, the surrogate with its conformal margin calibrated
@@ -242,7 +230,7 @@ pub fn run(args: &Study) -> Result<study::Section, StudyError> {
         hold_cases.len(),
         gain_box.len()
     );
-    let (mut db, db_seconds) = timed_table(
+    let (mut db, db_seconds) = table(
         &results_dir.join(DATABASE_FILE),
         base,
         &db_cases,
@@ -250,7 +238,7 @@ pub fn run(args: &Study) -> Result<study::Section, StudyError> {
         args.force,
         "graded database",
     )?;
-    let mut holdout = table(
+    let (mut holdout, _) = table(
         &results_dir.join(HOLDOUT_FILE),
         base,
         &hold_cases,
@@ -286,7 +274,7 @@ pub fn run(args: &Study) -> Result<study::Section, StudyError> {
     // settings on the same hold-out cases with `control.guard = band`.
     let mut guarded_base = base.clone();
     guarded_base.control.guard = maglev_env::GuardMode::Band;
-    let holdout_guard = table(
+    let (holdout_guard, _) = table(
         &results_dir.join(HOLDOUT_GUARD_FILE),
         &guarded_base,
         &hold_cases,
